@@ -1,0 +1,2 @@
+//! Plant-controller wire protocol.
+#![no_std]

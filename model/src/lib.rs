@@ -1,0 +1,1 @@
+//! Stewart-platform plant: kinematics, dynamics, actuators, integrators.
