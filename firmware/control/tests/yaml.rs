@@ -105,8 +105,8 @@ fn bad_input_is_an_error_that_names_the_problem() {
         let error = parse(yaml).expect_err(yaml).to_string();
         assert!(error.contains(needle), "{yaml:?} gave {error}");
     }
-    let nine = "[".to_owned() + &vec!["{t_s: 0, voltage_v: 0}"; 9].join(", ") + "]";
-    let legs = vec![nine.as_str(); 6].join(", ");
+    let nine = "[".to_owned() + &["{t_s: 0, voltage_v: 0}"; 9].join(", ") + "]";
+    let legs = [nine.as_str(); 6].join(", ");
     let error = parse(&format!(
         "kind: open_loop\nsource: schedule\nlegs: [{legs}]\n"
     ))
