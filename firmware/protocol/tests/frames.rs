@@ -66,7 +66,7 @@ fn frame_sizes_match_the_budget() {
     assert_eq!(encode(&pid_handshake()).len(), 9 + 31 + 2 + 2);
     // 68 bytes × 10 bit times at 115200 baud: the lockstep loop rate bound.
     let rate_hz = 115_200.0 / (10.0 * (47.0 + 21.0));
-    assert!(rate_hz > 169.0 && rate_hz < 169.5 && rate_hz >= 150.0);
+    assert!((169.0..169.5).contains(&rate_hz), "{rate_hz} Hz");
 }
 
 #[test]
