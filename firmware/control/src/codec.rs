@@ -165,3 +165,6 @@ pub trait ConfigCodec: Sized {
     /// Reads the configuration back; the inverse of [`ConfigCodec::encode`].
     fn decode(reader: &mut ConfigReader<'_>) -> Result<Self, CodecError>;
 }
+
+#[cfg(feature = "std")]
+impl std::error::Error for CodecError {}

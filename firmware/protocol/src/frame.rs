@@ -384,3 +384,6 @@ impl FrameDecoder {
         Some(decode_frame_in_place(&mut self.buffer[..len]))
     }
 }
+
+#[cfg(feature = "std")]
+impl std::error::Error for DecodeError {}

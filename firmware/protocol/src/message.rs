@@ -434,3 +434,6 @@ pub(crate) fn write_payload(
     }
     Ok(())
 }
+
+#[cfg(feature = "std")]
+impl std::error::Error for EncodeError {}
