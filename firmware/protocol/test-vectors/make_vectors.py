@@ -111,6 +111,12 @@ def encode(message: dict) -> bytes:
     return frame(payload)
 
 
+def check(name: str, wire: bytes) -> None:
+    assert wire[-1] == 0 and 0 not in wire[:-1], name
+    if name.endswith("no_zero_bytes"):
+        assert wire[0] == 0xFF and len(wire) == 403 + 2 + 1, (name, len(wire))
+
+
 PID = {"kind": "pid", "kp": 250.0, "ki": 40.0, "kd": 1.5, "period_s": 0.0078125,
        "form": "eq21", "anti_windup": "clamp", "derivative": "error",
        "derivative_filter_tau_s": 0.0, "output_limit_v": 12.0}
@@ -137,6 +143,13 @@ VECTORS = [
       "controller": {"kind": "open_loop", "source": "schedule", "interpolation": "linear",
                      "legs": [[{"t_s": 0.25 * j, "voltage_v": 0.5 * (j + leg) - 1.0}
                                for j in range(8)] for leg in range(6)]}}),
+    # No zero byte anywhere in the 403-byte payload: exercises COBS 0xFF blocks (254 data bytes).
+    ("handshake_open_loop_schedule_no_zero_bytes",
+     {"type": "handshake", "period_us": 16909060, "pacing": "real_time", "pose_stream": True,
+      "controller": {"kind": "open_loop", "source": "schedule", "interpolation": "linear",
+                     "legs": [[{"t_s": round(0.101 + 0.3 * j + 0.017 * leg, 6),
+                                "voltage_v": round(1.171 + 0.71 * j - 0.23 * leg, 6)}
+                               for j in range(8)] for leg in range(6)]}}),
     ("handshake_ack_pid", {"type": "handshake_ack", "controller_kind": "pid"}),
     ("plant_sample_home", {"type": "plant_sample", "sequence": 1, "time_us": 6667,
                            "measured_leg_um": [251234, 250000, 300000, 199999, 450000, 1],
@@ -159,6 +172,8 @@ VECTORS = [
 ]
 
 if __name__ == "__main__":
+    for name, message in VECTORS:
+        check(name, encode(message))
     print(json.dumps({
         "protocol_version": PROTOCOL_VERSION,
         "crc": {"name": "CRC-16/CCITT-FALSE", "check_123456789": "%04x" % crc16_ccitt_false(b"123456789")},
