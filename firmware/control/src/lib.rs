@@ -13,6 +13,23 @@
 //!   output saturation, anti-windup and an optional derivative filter.
 //! - [`open_loop`] — constant, step and piecewise voltage sources (paper Figs. 4–6).
 //!
+//! ```
+//! use stewart_control::{pid::PidConfig, AnyController, ControlInput, Controller, ControllerConfig};
+//!
+//! let config = ControllerConfig::Pid(PidConfig::new(250.0, 40.0, 1.5, 0.005));
+//! let mut controller = AnyController::new(&config).expect("valid configuration");
+//! let input = ControlInput {
+//!     t_s: 0.0,
+//!     measured_leg_m: [0.25; 6],
+//!     reference_leg_m: [0.251; 6],
+//!     measured_pose: None,
+//! };
+//! let voltages_v = controller.update(&input);
+//! // Eq. (21) at k = 0: Kp·e + Ki·T·e + Kd·e/T with e = 1 mm.
+//! let expected_v = 250.0 * 0.001 + 40.0 * 0.005 * 0.001 + 1.5 * 0.001 / 0.005;
+//! assert!((voltages_v[0] - expected_v).abs() < 1e-5);
+//! ```
+//!
 //! # Adding a control law
 //! Everything a law needs lives in one module, plus one line in the registry:
 //! 1. Write `src/my_law.rs` with a configuration type `MyLawConfig` (derive `Debug, Clone,
