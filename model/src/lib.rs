@@ -1,1 +1,50 @@
-//! Stewart-platform plant: kinematics, dynamics, actuators, integrators.
+//! # stewart-model: the Stewart-platform plant
+//!
+//! A 6-DOF Stewart platform with six DC-motor ball-screw legs, after the paper
+//! "Digital Twin of a Stewart Platform for Embedded Control Testing Using HIL Simulation"
+//! (equation numbers below refer to it) and Bingul & Karahan's dynamic model.
+//!
+//! ## Conventions (used everywhere in this crate)
+//! - Pose `X = [x, y, z, roll, pitch, yaw]` of the platform frame in the base frame, m and rad;
+//!   the base frame has z up, gravity along −z; base joints lie in its z = 0 plane, platform
+//!   joints in the platform frame's z = 0 plane, and the platform's COM is its frame origin.
+//! - Rotation `R = Rz(yaw)·Ry(pitch)·Rx(roll)` (platform → base).
+//! - `Ẋ` holds Euler-angle rates, not angular velocity: `ω = E(pitch, yaw)·[roll̇, pitcḣ, yaẇ]`
+//!   with `E = [[cψcθ, −sψ, 0], [sψcθ, cψ, 0], [−sθ, 0, 1]]` (θ = pitch, ψ = yaw), ω in the
+//!   base frame.
+//! - Leg i joins base joint `b_i` to platform joint `p_i`: `L_i = R·p_i + P − b_i` (eq. 7).
+//!   Legs are numbered 0..6; leg forces and currents are positive when they extend the leg.
+//! - Matrices are `[[f64; 6]; 6]`, row-major.
+//!
+//! ## Map
+//! - [`params`]: the parameter set (YAML, dotted-path overrides, validation).
+//! - [`kinematics`]: IK (eq. 7), J (eq. 5), J̇ (eq. 6), FK (Newton–Raphson), stroke check.
+//! - [`dynamics`]: M, V·Ẋ, G (eq. 1), actuator constants (eq. 12), eqs. 10, 14, 19.
+//! - [`integrator`]: `euler` (eqs. 16–20), `rk4`, `exponential`.
+//! - [`plant`]: [`Plant`] (zero-order hold, divergence detection, energy ledger) and
+//!   [`hold_voltages`].
+//!
+//! A plant step allocates nothing: all state and scratch are fixed-size arrays on the stack.
+
+// Index loops over fixed 3- and 6-element arrays read like the matrix formulas they implement.
+#![allow(clippy::needless_range_loop)]
+
+pub mod dynamics;
+pub mod integrator;
+pub mod kinematics;
+pub mod linalg;
+pub mod params;
+pub mod plant;
+
+pub use dynamics::{ActuatorConstants, DynamicsTerms, Model};
+pub use integrator::{Integrator, UnknownIntegrator};
+pub use kinematics::{
+    check_stroke, euler_rate_matrix, forward_kinematics, inverse_kinematics, jacobian,
+    jacobian_dot, rotation_matrix, FkError, FkOptions, Geometry, LegKinematics, StrokeViolation,
+};
+pub use linalg::{Mat3, Mat6, Vec3};
+pub use params::{ParamError, Params};
+pub use plant::{
+    hold_voltages, DivergenceReason, EnergyLedger, ModelError, MotorCircuit, Plant, PlantError,
+    PlantOptions, PlantOutputs, PlantState,
+};

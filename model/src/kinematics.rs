@@ -1,0 +1,283 @@
+//! Geometry, inverse kinematics (eq. 7), Jacobian (eq. 5), its time derivative (eq. 6) and
+//! forward kinematics by Newton–Raphson.
+//!
+//! Pose `X = [x, y, z, roll, pitch, yaw]`, `R = Rz(yaw)·Ry(pitch)·Rx(roll)`; the angular velocity
+//! of the platform in the base frame is `ω = E(pitch, yaw)·[roll̇, pitcḣ, yaẇ]` (see [`euler_rate_matrix`]).
+
+use crate::linalg::{
+    add3, cross3, dot3, lu_solve6, mat3_t_vec, mat3_vec, norm3, scale3, sub3, Mat3, Mat6, Vec3,
+};
+use crate::params::Params;
+
+/// Joint positions: base joints in the base frame, platform joints in the platform frame, m.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Geometry {
+    /// `b_i`, base frame (z = 0).
+    pub base_joints_m: [Vec3; 6],
+    /// `p_i` (the paper's `GT_i`), platform frame (z = 0).
+    pub platform_joints_m: [Vec3; 6],
+}
+
+impl Geometry {
+    /// The joint layout described in [`crate::params::GeometryParams`].
+    pub fn from_params(params: &Params) -> Geometry {
+        let g = &params.geometry;
+        let mut base_joints_m = [[0.0; 3]; 6];
+        let mut platform_joints_m = [[0.0; 3]; 6];
+        for leg in 0..6 {
+            let pair_center_deg = 120.0 * (leg / 2) as f64;
+            let (base_deg, platform_deg) = if leg % 2 == 0 {
+                (
+                    pair_center_deg - g.base_pair_separation_deg / 2.0,
+                    pair_center_deg - 60.0 + g.platform_pair_separation_deg / 2.0,
+                )
+            } else {
+                (
+                    pair_center_deg + g.base_pair_separation_deg / 2.0,
+                    pair_center_deg + 60.0 - g.platform_pair_separation_deg / 2.0,
+                )
+            };
+            let (sb, cb) = base_deg.to_radians().sin_cos();
+            let (sp, cp) = platform_deg.to_radians().sin_cos();
+            base_joints_m[leg] = [g.base_radius_m * cb, g.base_radius_m * sb, 0.0];
+            platform_joints_m[leg] = [g.platform_radius_m * cp, g.platform_radius_m * sp, 0.0];
+        }
+        Geometry {
+            base_joints_m,
+            platform_joints_m,
+        }
+    }
+}
+
+/// `R = Rz(yaw)·Ry(pitch)·Rx(roll)`: platform frame → base frame.
+pub fn rotation_matrix(roll_rad: f64, pitch_rad: f64, yaw_rad: f64) -> Mat3 {
+    let (sr, cr) = roll_rad.sin_cos();
+    let (sp, cp) = pitch_rad.sin_cos();
+    let (sy, cy) = yaw_rad.sin_cos();
+    [
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ]
+}
+
+/// `E` with `ω = E·[roll̇, pitcḣ, yaẇ]` (ω in the base frame). For `R = Rz(ψ)Ry(θ)Rx(φ)`,
+/// `ω = ψ̇·ẑ + θ̇·Rz(ψ)ŷ + φ̇·Rz(ψ)Ry(θ)x̂`, so the columns are `Rz Ry x̂`, `Rz ŷ`, `ẑ`:
+/// `E = [[cψcθ, −sψ, 0], [sψcθ, cψ, 0], [−sθ, 0, 1]]`. It depends on pitch and yaw only and is
+/// singular at pitch = ±90°.
+pub fn euler_rate_matrix(pitch_rad: f64, yaw_rad: f64) -> Mat3 {
+    let (sp, cp) = pitch_rad.sin_cos();
+    let (sy, cy) = yaw_rad.sin_cos();
+    [[cy * cp, -sy, 0.0], [sy * cp, cy, 0.0], [-sp, 0.0, 1.0]]
+}
+
+/// `Ė = ∂E/∂pitch·pitcḣ + ∂E/∂yaw·yaẇ`.
+pub fn euler_rate_matrix_dot(pitch_rad: f64, yaw_rad: f64, pitch_rate: f64, yaw_rate: f64) -> Mat3 {
+    let (sp, cp) = pitch_rad.sin_cos();
+    let (sy, cy) = yaw_rad.sin_cos();
+    [
+        [
+            -cy * sp * pitch_rate - sy * cp * yaw_rate,
+            -cy * yaw_rate,
+            0.0,
+        ],
+        [
+            -sy * sp * pitch_rate + cy * cp * yaw_rate,
+            -sy * yaw_rate,
+            0.0,
+        ],
+        [-cp * pitch_rate, 0.0, 0.0],
+    ]
+}
+
+/// Leg vectors, lengths and unit vectors at a pose (eq. 7).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LegKinematics {
+    /// `L_i = R·p_i + P − b_i`, base frame, m.
+    pub vector_m: [Vec3; 6],
+    /// `|L_i|`, m.
+    pub length_m: [f64; 6],
+    /// `n_i = L_i/|L_i|`.
+    pub unit: [Vec3; 6],
+    /// `R·p_i`: the platform joint relative to the platform origin, base frame, m.
+    pub arm_m: [Vec3; 6],
+}
+
+/// Inverse kinematics, eq. (7): leg vectors and lengths at `pose`.
+pub fn inverse_kinematics(geometry: &Geometry, pose: &[f64; 6]) -> LegKinematics {
+    let r = rotation_matrix(pose[3], pose[4], pose[5]);
+    let p = [pose[0], pose[1], pose[2]];
+    let mut out = LegKinematics {
+        vector_m: [[0.0; 3]; 6],
+        length_m: [0.0; 6],
+        unit: [[0.0; 3]; 6],
+        arm_m: [[0.0; 3]; 6],
+    };
+    for leg in 0..6 {
+        let arm = mat3_vec(&r, geometry.platform_joints_m[leg]);
+        let v = sub3(add3(arm, p), geometry.base_joints_m[leg]);
+        let l = norm3(v);
+        out.arm_m[leg] = arm;
+        out.vector_m[leg] = v;
+        out.length_m[leg] = l;
+        out.unit[leg] = scale3(1.0 / l, v);
+    }
+    out
+}
+
+/// Jacobian `J = ∂L/∂X`, eq. (5): row i is `[n_iᵀ, ((R p_i) × n_i)ᵀ·E]`.
+pub fn jacobian(geometry: &Geometry, pose: &[f64; 6]) -> Mat6 {
+    let legs = inverse_kinematics(geometry, pose);
+    let e = euler_rate_matrix(pose[4], pose[5]);
+    let mut j = [[0.0; 6]; 6];
+    for (leg, row) in j.iter_mut().enumerate() {
+        let n = legs.unit[leg];
+        let u = mat3_t_vec(&e, cross3(legs.arm_m[leg], n));
+        *row = [n[0], n[1], n[2], u[0], u[1], u[2]];
+    }
+    j
+}
+
+/// `J̇ = dJ/dt` along `pose_rate`, eq. (6). With `r_i = R p_i`, `v_i = Ṗ + ω × r_i`,
+/// `ṅ_i = (v_i − n_i(n_i·v_i))/l_i`, `ṙ_i = ω × r_i`, row i is
+/// `[ṅ_iᵀ, (ṙ_i × n_i + r_i × ṅ_i)ᵀ·E + (r_i × n_i)ᵀ·Ė]`.
+pub fn jacobian_dot(geometry: &Geometry, pose: &[f64; 6], pose_rate: &[f64; 6]) -> Mat6 {
+    let legs = inverse_kinematics(geometry, pose);
+    let e = euler_rate_matrix(pose[4], pose[5]);
+    let e_dot = euler_rate_matrix_dot(pose[4], pose[5], pose_rate[4], pose_rate[5]);
+    let omega = mat3_vec(&e, [pose_rate[3], pose_rate[4], pose_rate[5]]);
+    let p_dot = [pose_rate[0], pose_rate[1], pose_rate[2]];
+    let mut jd = [[0.0; 6]; 6];
+    for (leg, row) in jd.iter_mut().enumerate() {
+        let n = legs.unit[leg];
+        let r = legs.arm_m[leg];
+        let l = legs.length_m[leg];
+        let r_dot = cross3(omega, r);
+        let v = add3(p_dot, r_dot);
+        let n_dot = scale3(1.0 / l, sub3(v, scale3(dot3(n, v), n)));
+        let u = cross3(r, n);
+        let u_dot = add3(cross3(r_dot, n), cross3(r, n_dot));
+        let a = mat3_t_vec(&e, u_dot);
+        let b = mat3_t_vec(&e_dot, u);
+        *row = [
+            n_dot[0],
+            n_dot[1],
+            n_dot[2],
+            a[0] + b[0],
+            a[1] + b[1],
+            a[2] + b[2],
+        ];
+    }
+    jd
+}
+
+/// Forward kinematics failed.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum FkError {
+    /// Newton–Raphson hit its iteration cap (or produced a non-finite pose).
+    #[error(
+        "forward kinematics did not converge in {iterations} iterations (largest leg-length \
+         residual {residual_m:e} m); the lengths may belong to no pose, or the guess is too far"
+    )]
+    NotConverged {
+        /// Iterations done.
+        iterations: usize,
+        /// Largest |length − target| at the last iterate, m.
+        residual_m: f64,
+    },
+    /// The Jacobian became singular at an iterate.
+    #[error("forward kinematics hit a singular Jacobian; start from another guess")]
+    Singular,
+}
+
+/// Newton–Raphson settings of [`forward_kinematics`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FkOptions {
+    /// Converged when every |length − target| is below this, m.
+    pub tolerance_m: f64,
+    /// Iteration cap.
+    pub max_iterations: usize,
+}
+
+impl Default for FkOptions {
+    fn default() -> Self {
+        FkOptions {
+            tolerance_m: 1e-12,
+            max_iterations: 50,
+        }
+    }
+}
+
+/// Forward kinematics: the pose whose leg lengths are `lengths_m`, by Newton–Raphson on
+/// `L(X) − lengths = 0` (step `J·ΔX = −residual`), warm-started from `guess`.
+pub fn forward_kinematics(
+    geometry: &Geometry,
+    lengths_m: &[f64; 6],
+    guess: &[f64; 6],
+    options: &FkOptions,
+) -> Result<[f64; 6], FkError> {
+    let mut pose = *guess;
+    let mut residual_m = f64::INFINITY;
+    for iteration in 0..=options.max_iterations {
+        let legs = inverse_kinematics(geometry, &pose);
+        let mut residual = [0.0; 6];
+        for (r, (l, target)) in residual
+            .iter_mut()
+            .zip(legs.length_m.iter().zip(lengths_m.iter()))
+        {
+            *r = target - l;
+        }
+        residual_m = residual.iter().fold(0.0_f64, |m, r| m.max(r.abs()));
+        if !residual_m.is_finite() {
+            return Err(FkError::NotConverged {
+                iterations: iteration,
+                residual_m,
+            });
+        }
+        if residual_m < options.tolerance_m {
+            return Ok(pose);
+        }
+        if iteration == options.max_iterations {
+            break;
+        }
+        let step =
+            lu_solve6(&jacobian(geometry, &pose), &residual).map_err(|_| FkError::Singular)?;
+        for (x, dx) in pose.iter_mut().zip(step.iter()) {
+            *x += dx;
+        }
+    }
+    Err(FkError::NotConverged {
+        iterations: options.max_iterations,
+        residual_m,
+    })
+}
+
+/// A leg length outside the stroke.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("leg {leg} length {length_m:.6} m is outside the stroke [{min_m}, {max_m}] m")]
+pub struct StrokeViolation {
+    /// Leg index 0..6.
+    pub leg: usize,
+    /// Its length, m.
+    pub length_m: f64,
+    /// Stroke minimum, m.
+    pub min_m: f64,
+    /// Stroke maximum, m.
+    pub max_m: f64,
+}
+
+/// Check every leg length against the stroke `[stroke_min_m, stroke_max_m]`.
+pub fn check_stroke(params: &Params, lengths_m: &[f64; 6]) -> Result<(), StrokeViolation> {
+    let (min_m, max_m) = (params.leg.stroke_min_m, params.leg.stroke_max_m);
+    for (leg, &length_m) in lengths_m.iter().enumerate() {
+        if !(length_m >= min_m && length_m <= max_m) {
+            return Err(StrokeViolation {
+                leg,
+                length_m,
+                min_m,
+                max_m,
+            });
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,867 @@
+//! The plant: state, zero-order-hold stepping with a chosen integrator, outputs, energy ledger,
+//! divergence detection, and the closed-form hold voltages.
+
+use serde::{Deserialize, Serialize};
+
+use crate::dynamics::Model;
+use crate::integrator::Integrator;
+use crate::kinematics::{check_stroke, inverse_kinematics, StrokeViolation};
+use crate::linalg::{lu_solve6, lu_solve6_transposed, mat6_vec};
+use crate::params::{ParamError, Params};
+
+/// The integrated state of the plant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlantState {
+    /// Simulation time, s.
+    pub t_s: f64,
+    /// `X = [x, y, z, roll, pitch, yaw]`, m and rad.
+    pub pose: [f64; 6],
+    /// `Ẋ`, m/s and rad/s (Euler-angle rates, not angular velocity).
+    pub pose_rate: [f64; 6],
+    /// Motor currents, A.
+    pub current_a: [f64; 6],
+}
+
+/// What the plant shows the outside world after a step.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlantOutputs {
+    /// Simulation time, s.
+    pub t_s: f64,
+    /// `X`, m and rad.
+    pub pose: [f64; 6],
+    /// `Ẋ`, m/s and rad/s.
+    pub pose_rate: [f64; 6],
+    /// Leg lengths (eq. 7), m.
+    pub leg_length_m: [f64; 6],
+    /// Leg rates `L̇ = JẊ` (eq. 5), m/s.
+    pub leg_rate_m_s: [f64; 6],
+    /// Leg lengths as incremental encoders report them (quantised to `lead/(n·counts)`), m.
+    pub measured_leg_length_m: [f64; 6],
+    /// Motor currents, A.
+    pub current_a: [f64; 6],
+    /// Actuator forces along the legs (eq. 14), N; positive extends.
+    pub actuator_force_n: [f64; 6],
+}
+
+/// Energies stored in the plant now, and energies that flowed in or were lost since t = 0.
+/// Flows are integrated with the integrator's own quadrature.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct EnergyLedger {
+    /// `½ẊᵀMẊ + ½(M_a/K_a)·ΣL̇²`: platform, legs and the reflected rotor/screw inertia, J.
+    pub kinetic_j: f64,
+    /// Gravitational potential energy (zero at the base plane), J.
+    pub potential_j: f64,
+    /// `½L·ΣI²`, J.
+    pub magnetic_j: f64,
+    /// `∫ΣV·I dt`, J.
+    pub electrical_in_j: f64,
+    /// `∫R·ΣI² dt`, J.
+    pub copper_loss_j: f64,
+    /// `∫(N_a/K_a)·ΣL̇² dt`, J.
+    pub friction_loss_j: f64,
+    /// `∫(K_b − K_t)·Σθ̇_m·I dt`, J: energy the model books as lost because the datasheet K_b and
+    /// K_t differ (0.26 % for the RE 25). Zero when K_b = K_t.
+    pub emf_mismatch_j: f64,
+    /// `kinetic + potential + magnetic` at t = 0, J.
+    pub stored_at_start_j: f64,
+}
+
+impl EnergyLedger {
+    /// `kinetic + potential + magnetic`, J.
+    pub fn stored_j(&self) -> f64 {
+        self.kinetic_j + self.potential_j + self.magnetic_j
+    }
+
+    /// `electrical_in − Δstored − copper − friction − emf_mismatch`: zero for an exact
+    /// integration, J.
+    pub fn balance_residual_j(&self) -> f64 {
+        self.electrical_in_j
+            - (self.stored_j() - self.stored_at_start_j)
+            - self.copper_loss_j
+            - self.friction_loss_j
+            - self.emf_mismatch_j
+    }
+}
+
+/// How the motor terminals are connected.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MotorCircuit {
+    /// Driven by the commanded voltages through an H-bridge (clipped to ±supply).
+    #[default]
+    Driven,
+    /// Terminals open: no current path, the current stays zero and voltages are ignored.
+    /// With zero friction this is the lossless free motion of the mechanism.
+    OpenCircuit,
+}
+
+/// Options of [`Plant::with_options`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct PlantOptions {
+    /// Motor terminals driven or open.
+    pub motor_circuit: MotorCircuit,
+    /// Skip the up-front check that the plant step is below the integrator's stability limit
+    /// (used to demonstrate the instability).
+    pub allow_unstable_step: bool,
+}
+
+/// Why the integration was stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum DivergenceReason {
+    /// A state variable became NaN or infinite.
+    NonFiniteState,
+    /// A motor current beyond ten times the stall current at the supply voltage.
+    CurrentBeyondBound {
+        /// Leg index.
+        leg: usize,
+        /// Current, A.
+        current_a: f64,
+        /// Bound, A.
+        bound_a: f64,
+    },
+    /// A platform speed beyond a physically absurd bound.
+    LinearSpeedBeyondBound {
+        /// |velocity component|, m/s.
+        speed_m_s: f64,
+        /// Bound, m/s.
+        bound_m_s: f64,
+    },
+    /// An Euler-angle rate beyond a physically absurd bound.
+    AngularRateBeyondBound {
+        /// |rate|, rad/s.
+        rate_rad_s: f64,
+        /// Bound, rad/s.
+        bound_rad_s: f64,
+    },
+    /// A leg far outside its stroke (one stroke span beyond either end).
+    LegOutsideEnvelope {
+        /// Leg index.
+        leg: usize,
+        /// Length, m.
+        length_m: f64,
+        /// Envelope minimum, m.
+        min_m: f64,
+        /// Envelope maximum, m.
+        max_m: f64,
+    },
+    /// `M + (M_a/K_a)JᵀJ` is not positive definite (e.g. pitch at ±90°).
+    SingularMassMatrix,
+    /// The Jacobian is singular: the legs cannot hold the platform.
+    SingularJacobian,
+}
+
+impl std::fmt::Display for DivergenceReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DivergenceReason::NonFiniteState => write!(f, "the state became NaN or infinite"),
+            DivergenceReason::CurrentBeyondBound {
+                leg,
+                current_a,
+                bound_a,
+            } => write!(
+                f,
+                "the current of leg {leg} reached {current_a:.3e} A (bound {bound_a:.1} A)"
+            ),
+            DivergenceReason::LinearSpeedBeyondBound {
+                speed_m_s,
+                bound_m_s,
+            } => write!(
+                f,
+                "the platform speed reached {speed_m_s:.3e} m/s (bound {bound_m_s} m/s)"
+            ),
+            DivergenceReason::AngularRateBeyondBound {
+                rate_rad_s,
+                bound_rad_s,
+            } => write!(
+                f,
+                "an Euler-angle rate reached {rate_rad_s:.3e} rad/s (bound {bound_rad_s} rad/s)"
+            ),
+            DivergenceReason::LegOutsideEnvelope {
+                leg,
+                length_m,
+                min_m,
+                max_m,
+            } => write!(
+                f,
+                "leg {leg} reached {length_m:.4} m, outside the envelope [{min_m:.4}, {max_m:.4}] m"
+            ),
+            DivergenceReason::SingularMassMatrix => {
+                write!(f, "the mass matrix became singular (pitch near ±90°?)")
+            }
+            DivergenceReason::SingularJacobian => {
+                write!(f, "the Jacobian became singular (a kinematic singularity)")
+            }
+        }
+    }
+}
+
+/// A plant step failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlantError {
+    /// The integration diverged or left the physical envelope.
+    #[error(
+        "plant diverged at t = {t_s:.6} s (integrator {integrator}, plant step h = {:.4} ms): \
+         {reason}; {advice}",
+        plant_step_s * 1e3
+    )]
+    Diverged {
+        /// Time of the offending state, s.
+        t_s: f64,
+        /// The offending state (boxed to keep `Result<(), PlantError>` small).
+        state: Box<PlantState>,
+        /// What was wrong.
+        reason: DivergenceReason,
+        /// The integrator in use.
+        integrator: Integrator,
+        /// The plant step, s.
+        plant_step_s: f64,
+        /// What to change.
+        advice: String,
+    },
+    /// The controller period is not a whole number of plant steps.
+    #[error(
+        "controller period {period_s} s is not a positive integer multiple of the plant step \
+         {plant_step_s} s; choose a plant_step that divides the period"
+    )]
+    PeriodNotMultipleOfStep {
+        /// Controller period, s.
+        period_s: f64,
+        /// Plant step, s.
+        plant_step_s: f64,
+    },
+    /// A commanded voltage is NaN or infinite.
+    #[error("commanded voltage of leg {leg} is {value_v}; voltages must be finite")]
+    NonFiniteVoltage {
+        /// Leg index.
+        leg: usize,
+        /// The value, V.
+        value_v: f64,
+    },
+}
+
+/// A plant (or a hold-voltage computation) cannot be set up.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ModelError {
+    /// The parameter set is invalid.
+    #[error(transparent)]
+    Params(#[from] ParamError),
+    /// The plant step is not a positive finite number.
+    #[error("plant step {plant_step_s} s must be a positive finite number")]
+    InvalidPlantStep {
+        /// The value, s.
+        plant_step_s: f64,
+    },
+    /// The plant step is beyond the integrator's stability limit.
+    #[error(
+        "plant step {:.4} ms is too large for integrator {integrator}: it is stable only for \
+         h < {limit_factor}·L/R = {:.4} ms (L = {:.4} mH, R = {resistance_ohm} Ω); use \
+         integrator exponential or a plant step below {:.4} ms",
+        plant_step_s * 1e3, limit_s * 1e3, inductance_h * 1e3, limit_s * 1e3
+    )]
+    UnstablePlantStep {
+        /// The integrator.
+        integrator: Integrator,
+        /// The plant step, s.
+        plant_step_s: f64,
+        /// The limit, s.
+        limit_s: f64,
+        /// The limit in units of L/R.
+        limit_factor: f64,
+        /// L, H.
+        inductance_h: f64,
+        /// R, Ω.
+        resistance_ohm: f64,
+    },
+    /// The initial pose or rate contains NaN or infinity.
+    #[error("the initial pose and pose rate must be finite")]
+    NonFiniteInitialState,
+    /// A leg is outside its stroke at the initial pose.
+    #[error("initial pose: {0}")]
+    InitialPoseOutsideStroke(StrokeViolation),
+    /// The Jacobian or the mass matrix is singular at the pose.
+    #[error("the pose {pose:?} is singular (Jacobian or mass matrix); choose another pose")]
+    SingularPose {
+        /// The pose.
+        pose: [f64; 6],
+    },
+}
+
+/// Bound on |current|: ten times the stall current at the supply voltage.
+const CURRENT_BOUND_STALL_MULTIPLE: f64 = 10.0;
+/// Bound on |ẋ|, |ẏ|, |ż|, m/s.
+const LINEAR_SPEED_BOUND_M_S: f64 = 100.0;
+/// Bound on the Euler-angle rates, rad/s.
+const ANGULAR_RATE_BOUND_RAD_S: f64 = 1000.0;
+/// Tolerance on "period is an integer multiple of the plant step", relative.
+const PERIOD_MULTIPLE_TOLERANCE: f64 = 1e-9;
+
+/// Everything integrated: mechanics, currents, and the energy flows
+/// `[electrical in, copper, friction, emf mismatch]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct FullState {
+    pose: [f64; 6],
+    rate: [f64; 6],
+    current: [f64; 6],
+    energy: [f64; 4],
+}
+
+impl FullState {
+    /// `self + h·d`.
+    fn add_scaled(&self, d: &FullState, h: f64) -> FullState {
+        let mut out = *self;
+        for i in 0..6 {
+            out.pose[i] += h * d.pose[i];
+            out.rate[i] += h * d.rate[i];
+            out.current[i] += h * d.current[i];
+        }
+        for i in 0..4 {
+            out.energy[i] += h * d.energy[i];
+        }
+        out
+    }
+}
+
+/// The simulated Stewart platform. Create with [`Plant::new`], advance with [`Plant::step`].
+#[derive(Debug, Clone)]
+pub struct Plant {
+    model: Model,
+    integrator: Integrator,
+    plant_step_s: f64,
+    options: PlantOptions,
+    full: FullState,
+    steps_taken: u64,
+    state: PlantState,
+    outputs: PlantOutputs,
+    applied_voltage_v: [f64; 6],
+    stored_at_start_j: f64,
+    envelope_m: (f64, f64),
+    current_bound_a: f64,
+}
+
+impl Plant {
+    /// A plant at `initial_pose` moving at `initial_pose_rate`, with zero current. Validates the
+    /// parameters, the plant step (for `euler` and `rk4` against their stability limit), and that
+    /// every leg is within its stroke at the initial pose.
+    pub fn new(
+        params: &Params,
+        integrator: Integrator,
+        plant_step_s: f64,
+        initial_pose: [f64; 6],
+        initial_pose_rate: [f64; 6],
+    ) -> Result<Plant, ModelError> {
+        Plant::with_options(
+            params,
+            integrator,
+            plant_step_s,
+            initial_pose,
+            initial_pose_rate,
+            PlantOptions::default(),
+        )
+    }
+
+    /// [`Plant::new`] with options (open-circuit motors, skipping the stability check).
+    pub fn with_options(
+        params: &Params,
+        integrator: Integrator,
+        plant_step_s: f64,
+        initial_pose: [f64; 6],
+        initial_pose_rate: [f64; 6],
+        options: PlantOptions,
+    ) -> Result<Plant, ModelError> {
+        let model = Model::new(params)?;
+        if !(plant_step_s.is_finite() && plant_step_s > 0.0) {
+            return Err(ModelError::InvalidPlantStep { plant_step_s });
+        }
+        let actuator = *model.actuator();
+        if let Some(limit_factor) = integrator.stability_limit_in_time_constants() {
+            let limit_s = limit_factor * actuator.electrical_time_constant_s();
+            if plant_step_s > limit_s && !options.allow_unstable_step {
+                return Err(ModelError::UnstablePlantStep {
+                    integrator,
+                    plant_step_s,
+                    limit_s,
+                    limit_factor,
+                    inductance_h: actuator.inductance_h,
+                    resistance_ohm: actuator.resistance_ohm,
+                });
+            }
+        }
+        if initial_pose
+            .iter()
+            .chain(initial_pose_rate.iter())
+            .any(|v| !v.is_finite())
+        {
+            return Err(ModelError::NonFiniteInitialState);
+        }
+        let legs = inverse_kinematics(model.geometry(), &initial_pose);
+        check_stroke(params, &legs.length_m).map_err(ModelError::InitialPoseOutsideStroke)?;
+        let span = params.leg.stroke_max_m - params.leg.stroke_min_m;
+        let envelope_m = (
+            (params.leg.stroke_min_m - span).max(0.25 * params.leg.stroke_min_m),
+            params.leg.stroke_max_m + span,
+        );
+        let full = FullState {
+            pose: initial_pose,
+            rate: initial_pose_rate,
+            current: [0.0; 6],
+            energy: [0.0; 4],
+        };
+        let state = PlantState {
+            t_s: 0.0,
+            pose: initial_pose,
+            pose_rate: initial_pose_rate,
+            current_a: [0.0; 6],
+        };
+        let mut plant = Plant {
+            current_bound_a: CURRENT_BOUND_STALL_MULTIPLE * params.drive.supply_voltage_v
+                / params.motor.resistance_ohm,
+            model,
+            integrator,
+            plant_step_s,
+            options,
+            full,
+            steps_taken: 0,
+            outputs: PlantOutputs {
+                t_s: 0.0,
+                pose: initial_pose,
+                pose_rate: initial_pose_rate,
+                leg_length_m: legs.length_m,
+                leg_rate_m_s: [0.0; 6],
+                measured_leg_length_m: [0.0; 6],
+                current_a: [0.0; 6],
+                actuator_force_n: [0.0; 6],
+            },
+            state,
+            applied_voltage_v: [0.0; 6],
+            stored_at_start_j: 0.0,
+            envelope_m,
+        };
+        plant.outputs = plant
+            .evaluate_outputs()
+            .map_err(|_| ModelError::SingularPose { pose: initial_pose })?;
+        plant.stored_at_start_j = plant.energy().stored_j();
+        Ok(plant)
+    }
+
+    /// Hold `voltages_v` (clipped to ±supply) for `period_s` (zero-order hold), advancing by
+    /// `round(period_s/h)` plant steps. The period must be an integer multiple of the plant step
+    /// (within 1e-9 relative). On divergence the plant keeps its last good state.
+    pub fn step(&mut self, voltages_v: &[f64; 6], period_s: f64) -> Result<(), PlantError> {
+        for (leg, &value_v) in voltages_v.iter().enumerate() {
+            if !value_v.is_finite() {
+                return Err(PlantError::NonFiniteVoltage { leg, value_v });
+            }
+        }
+        let substeps = self.substeps(period_s)?;
+        let supply = self.model.params().drive.supply_voltage_v;
+        let mut applied = [0.0; 6];
+        for (a, v) in applied.iter_mut().zip(voltages_v.iter()) {
+            *a = v.clamp(-supply, supply);
+        }
+        self.applied_voltage_v = applied;
+        let h = self.plant_step_s;
+        for _ in 0..substeps {
+            let result = match self.integrator {
+                Integrator::Euler => self.euler_step(&applied, h),
+                Integrator::Rk4 => self.rk4_step(&applied, h),
+                Integrator::Exponential => self.exponential_step(&applied, h),
+            };
+            let t_now = self.steps_taken as f64 * h;
+            let next = result.map_err(|reason| self.diverged(reason, &self.full, t_now))?;
+            let t_next = (self.steps_taken + 1) as f64 * h;
+            self.check_state(&next)
+                .map_err(|reason| self.diverged(reason, &next, t_next))?;
+            self.full = next;
+            self.steps_taken += 1;
+        }
+        self.state = PlantState {
+            t_s: self.steps_taken as f64 * h,
+            pose: self.full.pose,
+            pose_rate: self.full.rate,
+            current_a: self.full.current,
+        };
+        self.outputs = self
+            .evaluate_outputs()
+            .map_err(|reason| self.diverged(reason, &self.full, self.state.t_s))?;
+        Ok(())
+    }
+
+    /// The state after the last step.
+    pub fn state(&self) -> &PlantState {
+        &self.state
+    }
+
+    /// Outputs at the current state (computed at the end of the last step).
+    pub fn outputs(&self) -> PlantOutputs {
+        self.outputs.clone()
+    }
+
+    /// The energy ledger at the current state.
+    pub fn energy(&self) -> EnergyLedger {
+        let s = &self.full;
+        let terms = self.model.terms(&s.pose, &s.rate);
+        let rigid = 0.5 * crate::linalg::dot6(&s.rate, &mat6_vec(&terms.mass, &s.rate));
+        let inductance = self.model.actuator().inductance_h;
+        EnergyLedger {
+            kinetic_j: rigid + self.model.rotor_kinetic_energy_j(&terms.leg_rate_m_s),
+            potential_j: self.model.potential_energy_j(&s.pose),
+            magnetic_j: 0.5 * inductance * s.current.iter().map(|i| i * i).sum::<f64>(),
+            electrical_in_j: s.energy[0],
+            copper_loss_j: s.energy[1],
+            friction_loss_j: s.energy[2],
+            emf_mismatch_j: s.energy[3],
+            stored_at_start_j: self.stored_at_start_j,
+        }
+    }
+
+    /// The parameter set.
+    pub fn params(&self) -> &Params {
+        self.model.params()
+    }
+
+    /// The model (geometry, actuator constants, M, V, G, J).
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The integrator.
+    pub fn integrator(&self) -> Integrator {
+        self.integrator
+    }
+
+    /// The plant step h, s.
+    pub fn plant_step_s(&self) -> f64 {
+        self.plant_step_s
+    }
+
+    /// The voltages applied during the last step (commanded, clipped to ±supply), V.
+    pub fn applied_voltages_v(&self) -> [f64; 6] {
+        self.applied_voltage_v
+    }
+
+    fn substeps(&self, period_s: f64) -> Result<u64, PlantError> {
+        let err = PlantError::PeriodNotMultipleOfStep {
+            period_s,
+            plant_step_s: self.plant_step_s,
+        };
+        if !(period_s.is_finite() && period_s > 0.0) {
+            return Err(err);
+        }
+        let count = (period_s / self.plant_step_s).round();
+        if count < 1.0
+            || (count * self.plant_step_s - period_s).abs() > PERIOD_MULTIPLE_TOLERANCE * period_s
+        {
+            return Err(err);
+        }
+        Ok(count as u64)
+    }
+
+    fn driven(&self) -> bool {
+        self.options.motor_circuit == MotorCircuit::Driven
+    }
+
+    fn check_envelope(&self, leg_length_m: &[f64; 6]) -> Result<(), DivergenceReason> {
+        let (min_m, max_m) = self.envelope_m;
+        for (leg, &length_m) in leg_length_m.iter().enumerate() {
+            if !(length_m >= min_m && length_m <= max_m) {
+                return Err(DivergenceReason::LegOutsideEnvelope {
+                    leg,
+                    length_m,
+                    min_m,
+                    max_m,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn check_state(&self, s: &FullState) -> Result<(), DivergenceReason> {
+        let all = s
+            .pose
+            .iter()
+            .chain(s.rate.iter())
+            .chain(s.current.iter())
+            .chain(s.energy.iter());
+        if all.into_iter().any(|v| !v.is_finite()) {
+            return Err(DivergenceReason::NonFiniteState);
+        }
+        for (leg, &current_a) in s.current.iter().enumerate() {
+            if current_a.abs() > self.current_bound_a {
+                return Err(DivergenceReason::CurrentBeyondBound {
+                    leg,
+                    current_a,
+                    bound_a: self.current_bound_a,
+                });
+            }
+        }
+        for &speed in &s.rate[..3] {
+            if speed.abs() > LINEAR_SPEED_BOUND_M_S {
+                return Err(DivergenceReason::LinearSpeedBeyondBound {
+                    speed_m_s: speed.abs(),
+                    bound_m_s: LINEAR_SPEED_BOUND_M_S,
+                });
+            }
+        }
+        for &rate in &s.rate[3..] {
+            if rate.abs() > ANGULAR_RATE_BOUND_RAD_S {
+                return Err(DivergenceReason::AngularRateBeyondBound {
+                    rate_rad_s: rate.abs(),
+                    bound_rad_s: ANGULAR_RATE_BOUND_RAD_S,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn diverged(&self, reason: DivergenceReason, s: &FullState, t_s: f64) -> PlantError {
+        let tau_s = self.model.actuator().electrical_time_constant_s();
+        let h = self.plant_step_s;
+        let integrator_advice = match self.integrator.stability_limit_in_time_constants() {
+            Some(factor) => {
+                let limit = if factor == 2.0 {
+                    "2L/R".to_string()
+                } else {
+                    format!("{factor}·L/R")
+                };
+                format!(
+                    "{} is stable only for h < {limit} = {:.3} ms; use exponential or a smaller \
+                     plant_step",
+                    self.integrator,
+                    factor * tau_s * 1e3
+                )
+            }
+            None => "exponential is stable at large steps, so check the commanded voltages and \
+                     the controller; a smaller plant_step resolves fast motion better"
+                .to_string(),
+        };
+        let advice = match reason {
+            DivergenceReason::LegOutsideEnvelope { .. }
+            | DivergenceReason::SingularMassMatrix
+            | DivergenceReason::SingularJacobian => format!(
+                "the platform left its workspace or reached a singular pose; check the commanded \
+                 voltages and the controller (if the motion is not physical: {integrator_advice})"
+            ),
+            _ => integrator_advice,
+        };
+        PlantError::Diverged {
+            t_s,
+            state: Box::new(PlantState {
+                t_s,
+                pose: s.pose,
+                pose_rate: s.rate,
+                current_a: s.current,
+            }),
+            reason,
+            integrator: self.integrator,
+            plant_step_s: h,
+            advice,
+        }
+    }
+
+    /// Time derivative of the full state (eqs. 2, 5, 10, 14, 19) and the power flows.
+    /// Returns the derivative and the leg rates `L̇ = JẊ`.
+    fn derivative(
+        &self,
+        s: &FullState,
+        voltage_v: &[f64; 6],
+    ) -> Result<(FullState, [f64; 6]), DivergenceReason> {
+        let terms = self.model.terms(&s.pose, &s.rate);
+        self.check_envelope(&terms.leg_length_m)?;
+        let acceleration = self
+            .model
+            .pose_acceleration(&terms, &s.current)
+            .map_err(|_| DivergenceReason::SingularMassMatrix)?;
+        let mut d = FullState {
+            pose: s.rate,
+            rate: acceleration,
+            current: [0.0; 6],
+            energy: [0.0; 4],
+        };
+        d.energy = self.power_flows(voltage_v, &s.current, &terms.leg_rate_m_s);
+        if self.driven() {
+            for i in 0..6 {
+                d.current[i] =
+                    self.model
+                        .current_rate_a_s(voltage_v[i], s.current[i], terms.leg_rate_m_s[i]);
+            }
+        }
+        Ok((d, terms.leg_rate_m_s))
+    }
+
+    /// `[ΣV·I, R·ΣI², (N_a/K_a)·ΣL̇², (K_b − K_t)·(2πn/p)·ΣL̇·I]`, W.
+    fn power_flows(
+        &self,
+        voltage_v: &[f64; 6],
+        current_a: &[f64; 6],
+        leg_rate_m_s: &[f64; 6],
+    ) -> [f64; 4] {
+        let a = self.model.actuator();
+        let motor = &self.model.params().motor;
+        let mismatch_v_s_per_m = (motor.back_emf_constant_v_s_per_rad
+            - motor.torque_constant_nm_per_a)
+            * a.motor_rad_per_m;
+        let mut p = [0.0; 4];
+        for i in 0..6 {
+            if self.driven() {
+                p[0] += voltage_v[i] * current_a[i];
+                p[1] += a.resistance_ohm * current_a[i] * current_a[i];
+                p[3] += mismatch_v_s_per_m * leg_rate_m_s[i] * current_a[i];
+            }
+            p[2] += a.reflected_damping_n_s_per_m * leg_rate_m_s[i] * leg_rate_m_s[i];
+        }
+        p
+    }
+
+    /// The paper's discrete model, eqs. (16)–(20).
+    fn euler_step(&self, voltage_v: &[f64; 6], h: f64) -> Result<FullState, DivergenceReason> {
+        let s = &self.full;
+        let (d, leg_rate) = self.derivative(s, voltage_v)?;
+        // Eqs. (16), (17) and the energy flows: forward Euler.
+        let mut next = s.add_scaled(&d, h);
+        // Eq. (18): I_{k+1} = (T/L)V_k + ((L − TR)/L)I_k − (T·K_b·2πn/(L p))·L̇_k, L̇_k = J_kẊ_k (20).
+        if self.driven() {
+            let a = self.model.actuator();
+            let l = a.inductance_h;
+            for i in 0..6 {
+                next.current[i] = h / l * voltage_v[i]
+                    + (l - h * a.resistance_ohm) / l * s.current[i]
+                    - h * a.back_emf_v_s_per_m / l * leg_rate[i];
+            }
+        }
+        Ok(next)
+    }
+
+    /// Classical RK4 on the full state, with the voltages held over the step.
+    fn rk4_step(&self, voltage_v: &[f64; 6], h: f64) -> Result<FullState, DivergenceReason> {
+        let s = &self.full;
+        let (k1, _) = self.derivative(s, voltage_v)?;
+        let (k2, _) = self.derivative(&s.add_scaled(&k1, 0.5 * h), voltage_v)?;
+        let (k3, _) = self.derivative(&s.add_scaled(&k2, 0.5 * h), voltage_v)?;
+        let (k4, _) = self.derivative(&s.add_scaled(&k3, h), voltage_v)?;
+        let mut next = *s;
+        next = next.add_scaled(&k1, h / 6.0);
+        next = next.add_scaled(&k2, h / 3.0);
+        next = next.add_scaled(&k3, h / 3.0);
+        next = next.add_scaled(&k4, h / 6.0);
+        Ok(next)
+    }
+
+    /// Exponential integrator: the current exact over the step for a constant back-EMF, the
+    /// mechanics by semi-implicit Euler. The back-EMF is taken at the end-of-step leg rate
+    /// `L̇⁺ = J·Ẋ⁺`, which makes the electrical damping implicit (linear in Ẍ, folded into the
+    /// SPD solve) and the scheme stable for `h ≫ L/R`. With `a = hR/L`, `φ = (1 − e^{−a})/a`,
+    /// `I_ss = (V − K_b(2πn/p)L̇⁺)/R`:
+    /// `Ī = I_ss + φ(I − I_ss)` (mean current over the step),
+    /// `(M + (M_a/K_a + h·c)JᵀJ)Ẍ = Jᵀ(K_t/K_a·Ī|_{L̇⁺→JẊ} − (M_a/K_a)J̇Ẋ − (N_a/K_a)JẊ) − VẊ − G`
+    /// with `c = (1 − φ)(K_t/K_a)(K_b 2πn/p)/R + N_a/K_a`; then `Ẋ⁺ = Ẋ + hẌ`, `X⁺ = X + hẊ⁺`,
+    /// `I⁺ = I_ss + (I − I_ss)e^{−a}`.
+    fn exponential_step(
+        &self,
+        voltage_v: &[f64; 6],
+        h: f64,
+    ) -> Result<FullState, DivergenceReason> {
+        let s = &self.full;
+        let a = *self.model.actuator();
+        let terms = self.model.terms(&s.pose, &s.rate);
+        self.check_envelope(&terms.leg_length_m)?;
+        let decay_exponent = h * a.resistance_ohm / a.inductance_h;
+        let decay = (-decay_exponent).exp();
+        let phi = -(-decay_exponent).exp_m1() / decay_exponent;
+        let k = a.force_per_current_n_per_a;
+        let driven = self.driven();
+        let mut leg_force = [0.0; 6];
+        for i in 0..6 {
+            let electrical = if driven {
+                k * ((1.0 - phi) * (voltage_v[i] - a.back_emf_v_s_per_m * terms.leg_rate_m_s[i])
+                    / a.resistance_ohm
+                    + phi * s.current[i])
+            } else {
+                0.0
+            };
+            leg_force[i] = electrical
+                - a.reflected_mass_kg * terms.jacobian_dot_times_rate[i]
+                - a.reflected_damping_n_s_per_m * terms.leg_rate_m_s[i];
+        }
+        let electrical_damping = if driven {
+            (1.0 - phi) * k * a.back_emf_v_s_per_m / a.resistance_ohm
+        } else {
+            0.0
+        };
+        let leg_mass =
+            a.reflected_mass_kg + h * (electrical_damping + a.reflected_damping_n_s_per_m);
+        let acceleration = self
+            .model
+            .solve_acceleration(&terms, &leg_force, leg_mass)
+            .map_err(|_| DivergenceReason::SingularMassMatrix)?;
+        let mut next = *s;
+        for i in 0..6 {
+            next.rate[i] = s.rate[i] + h * acceleration[i];
+            next.pose[i] = s.pose[i] + h * next.rate[i];
+        }
+        let leg_rate_next = mat6_vec(&terms.jacobian, &next.rate);
+        let tau = a.inductance_h / a.resistance_ohm;
+        let mut mean_current = [0.0; 6];
+        let mut copper_integral_a2_s = 0.0;
+        for i in 0..6 {
+            if driven {
+                let steady =
+                    (voltage_v[i] - a.back_emf_v_s_per_m * leg_rate_next[i]) / a.resistance_ohm;
+                let excess = s.current[i] - steady;
+                mean_current[i] = steady + phi * excess;
+                next.current[i] = steady + excess * decay;
+                // ∫(I_ss + Δe^{−t/τ})² dt over [0, h], exactly.
+                copper_integral_a2_s += steady * steady * h
+                    + 2.0 * steady * excess * tau * (1.0 - decay)
+                    + excess * excess * 0.5 * tau * (1.0 - decay * decay);
+            }
+        }
+        let flows = self.power_flows(voltage_v, &mean_current, &leg_rate_next);
+        next.energy[0] += h * flows[0];
+        next.energy[1] += a.resistance_ohm * copper_integral_a2_s;
+        next.energy[2] += h * flows[2];
+        next.energy[3] += h * flows[3];
+        Ok(next)
+    }
+
+    fn evaluate_outputs(&self) -> Result<PlantOutputs, DivergenceReason> {
+        let s = &self.full;
+        let terms = self.model.terms(&s.pose, &s.rate);
+        self.check_envelope(&terms.leg_length_m)?;
+        lu_solve6(&terms.jacobian, &[1.0; 6]).map_err(|_| DivergenceReason::SingularJacobian)?;
+        let acceleration = self
+            .model
+            .pose_acceleration(&terms, &s.current)
+            .map_err(|_| DivergenceReason::SingularMassMatrix)?;
+        let mut measured = [0.0; 6];
+        for (m, &l) in measured.iter_mut().zip(terms.leg_length_m.iter()) {
+            *m = self.model.measured_leg_length_m(l);
+        }
+        Ok(PlantOutputs {
+            t_s: self.steps_taken as f64 * self.plant_step_s,
+            pose: s.pose,
+            pose_rate: s.rate,
+            leg_length_m: terms.leg_length_m,
+            leg_rate_m_s: terms.leg_rate_m_s,
+            measured_leg_length_m: measured,
+            current_a: s.current,
+            actuator_force_n: self
+                .model
+                .actuator_force_n(&terms, &s.current, &acceleration),
+        })
+    }
+}
+
+/// Closed-form statics: the voltages that hold the platform at rest at `pose`:
+/// `JᵀF = G`, `I = (K_a/K_t)·F = (K_a/K_t)·J^{-T}·G`, `V = R·I`.
+pub fn hold_voltages(params: &Params, pose: &[f64; 6]) -> Result<[f64; 6], ModelError> {
+    let model = Model::new(params)?;
+    let terms = model.terms(pose, &[0.0; 6]);
+    let force = lu_solve6_transposed(&terms.jacobian, &terms.gravity)
+        .map_err(|_| ModelError::SingularPose { pose: *pose })?;
+    let a = model.actuator();
+    let mut volts = [0.0; 6];
+    for (v, f) in volts.iter_mut().zip(force.iter()) {
+        *v = a.resistance_ohm * f / a.force_per_current_n_per_a;
+    }
+    Ok(volts)
+}
