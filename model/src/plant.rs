@@ -373,7 +373,12 @@ impl Plant {
             return Err(ModelError::InvalidPlantStep { plant_step_s });
         }
         let actuator = *model.actuator();
-        if let Some(limit_factor) = integrator.stability_limit_in_time_constants() {
+        // The limit comes from the electrical pole −R/L, which open-circuit motors do not have.
+        let electrical_pole = options.motor_circuit == MotorCircuit::Driven;
+        if let (true, Some(limit_factor)) = (
+            electrical_pole,
+            integrator.stability_limit_in_time_constants(),
+        ) {
             let limit_s = limit_factor * actuator.electrical_time_constant_s();
             if plant_step_s > limit_s && !options.allow_unstable_step {
                 return Err(ModelError::UnstablePlantStep {
