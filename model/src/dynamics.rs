@@ -16,7 +16,7 @@ use crate::kinematics::{
 };
 use crate::linalg::{
     add3, cholesky_solve6, cross3, dot3, mat3_t_vec, mat3_vec, mat6_t_mat, mat6_t_vec, mat6_vec,
-    norm3, scale3, sub3, zero6, Mat3, Mat6, SingularMatrix,
+    norm3, scale3, sub3, zero6, Mat3, Mat6, SingularMatrix, Vec3,
 };
 use crate::params::{ParamError, Params};
 
@@ -89,6 +89,8 @@ impl ActuatorConstants {
 pub struct DynamicsTerms {
     /// Leg lengths `|L_i|`, m (eq. 7).
     pub leg_length_m: [f64; 6],
+    /// Leg unit vectors `n_i = L_i/|L_i|`, base frame.
+    pub leg_unit: [Vec3; 6],
     /// `J`, eq. (5).
     pub jacobian: Mat6,
     /// `L̇ = J·Ẋ`, m/s (eq. 5, 20).
@@ -243,6 +245,7 @@ impl Model {
 
         let mut out = DynamicsTerms {
             leg_length_m: [0.0; 6],
+            leg_unit: [[0.0; 3]; 6],
             jacobian: zero6(),
             leg_rate_m_s: [0.0; 6],
             jacobian_dot_times_rate: [0.0; 6],
@@ -326,6 +329,7 @@ impl Model {
 
             let u_e = mat3_t_vec(&e, u);
             out.leg_length_m[idx] = l;
+            out.leg_unit[idx] = n;
             out.jacobian[idx] = [n[0], n[1], n[2], u_e[0], u_e[1], u_e[2]];
             out.leg_rate_m_s[idx] = l_dot;
             // J̇Ẋ = J̇_ν ν + J_ν ṪẊ, and J_ν ṪẊ = u·(Ė Θ̇).

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::dynamics::Model;
+use crate::dynamics::{DynamicsTerms, Model};
 use crate::integrator::Integrator;
 use crate::kinematics::{check_stroke, inverse_kinematics, StrokeViolation};
 use crate::linalg::{lu_solve6, lu_solve6_transposed, mat6_vec};
@@ -144,6 +144,11 @@ pub enum DivergenceReason {
         /// Envelope maximum, m.
         max_m: f64,
     },
+    /// A platform joint at or below the base joint plane (the platform went through the base).
+    JointBelowBase {
+        /// Leg index.
+        leg: usize,
+    },
     /// `M + (M_a/K_a)JᵀJ` is not positive definite (e.g. pitch at ±90°).
     SingularMassMatrix,
     /// The Jacobian is singular: the legs cannot hold the platform.
@@ -184,6 +189,10 @@ impl std::fmt::Display for DivergenceReason {
             } => write!(
                 f,
                 "leg {leg} reached {length_m:.4} m, outside the envelope [{min_m:.4}, {max_m:.4}] m"
+            ),
+            DivergenceReason::JointBelowBase { leg } => write!(
+                f,
+                "the platform joint of leg {leg} reached the base joint plane"
             ),
             DivergenceReason::SingularMassMatrix => {
                 write!(f, "the mass matrix became singular (pitch near ±90°?)")
@@ -565,9 +574,15 @@ impl Plant {
         self.options.motor_circuit == MotorCircuit::Driven
     }
 
-    fn check_envelope(&self, leg_length_m: &[f64; 6]) -> Result<(), DivergenceReason> {
+    /// Legs within one stroke span of their stroke, platform joints above the base joints.
+    fn check_envelope(&self, terms: &DynamicsTerms) -> Result<(), DivergenceReason> {
         let (min_m, max_m) = self.envelope_m;
-        for (leg, &length_m) in leg_length_m.iter().enumerate() {
+        for (leg, (&length_m, unit)) in terms
+            .leg_length_m
+            .iter()
+            .zip(terms.leg_unit.iter())
+            .enumerate()
+        {
             if !(length_m >= min_m && length_m <= max_m) {
                 return Err(DivergenceReason::LegOutsideEnvelope {
                     leg,
@@ -575,6 +590,9 @@ impl Plant {
                     min_m,
                     max_m,
                 });
+            }
+            if unit[2].is_nan() || unit[2] <= 0.0 {
+                return Err(DivergenceReason::JointBelowBase { leg });
             }
         }
         Ok(())
@@ -641,6 +659,7 @@ impl Plant {
         };
         let advice = match reason {
             DivergenceReason::LegOutsideEnvelope { .. }
+            | DivergenceReason::JointBelowBase { .. }
             | DivergenceReason::SingularMassMatrix
             | DivergenceReason::SingularJacobian => format!(
                 "the platform left its workspace or reached a singular pose; check the commanded \
@@ -671,7 +690,7 @@ impl Plant {
         voltage_v: &[f64; 6],
     ) -> Result<(FullState, [f64; 6]), DivergenceReason> {
         let terms = self.model.terms(&s.pose, &s.rate);
-        self.check_envelope(&terms.leg_length_m)?;
+        self.check_envelope(&terms)?;
         let acceleration = self
             .model
             .pose_acceleration(&terms, &s.current)
@@ -768,7 +787,7 @@ impl Plant {
         let s = &self.full;
         let a = *self.model.actuator();
         let terms = self.model.terms(&s.pose, &s.rate);
-        self.check_envelope(&terms.leg_length_m)?;
+        self.check_envelope(&terms)?;
         let decay_exponent = h * a.resistance_ohm / a.inductance_h;
         let decay = (-decay_exponent).exp();
         let phi = -(-decay_exponent).exp_m1() / decay_exponent;
@@ -831,7 +850,7 @@ impl Plant {
     fn evaluate_outputs(&self) -> Result<PlantOutputs, DivergenceReason> {
         let s = &self.full;
         let terms = self.model.terms(&s.pose, &s.rate);
-        self.check_envelope(&terms.leg_length_m)?;
+        self.check_envelope(&terms)?;
         lu_solve6(&terms.jacobian, &[1.0; 6]).map_err(|_| DivergenceReason::SingularJacobian)?;
         let acceleration = self
             .model

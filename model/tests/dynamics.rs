@@ -2,6 +2,8 @@
 //! velocities (finite differences of positions), G is the gradient of the potential energy,
 //! V·Ẋ equals the Lagrangian velocity terms `Ṁ·Ẋ − ∂T/∂X`, M is symmetric positive definite,
 //! and eq. (1) holds with the actuator force of eq. (14).
+// Index loops over 6-element arrays mirror the matrix formulas.
+#![allow(clippy::needless_range_loop)]
 
 mod common;
 

@@ -1,5 +1,7 @@
 //! Conservation laws: lossless free motion conserves mechanical energy; with losses, electrical
 //! energy in = Δ(kinetic + potential + magnetic) + copper + friction.
+// Index loops over 6-element arrays mirror the matrix formulas.
+#![allow(clippy::needless_range_loop)]
 
 use stewart_model::{Integrator, MotorCircuit, Params, Plant, PlantOptions};
 

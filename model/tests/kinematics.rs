@@ -1,5 +1,7 @@
 //! Kinematics against independent facts: J and J̇ against central finite differences of the leg
 //! lengths, E against the finite-difference angular velocity of R, FK∘IK = identity.
+// Index loops over 6-element arrays mirror the matrix formulas.
+#![allow(clippy::needless_range_loop)]
 
 mod common;
 

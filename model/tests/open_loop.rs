@@ -1,6 +1,8 @@
 //! The paper's open-loop responses (Figs. 4–6) against closed-form statics and steady states:
 //! the hold voltage keeps the platform at rest, +1 V lifts it at the steady speed of the
 //! motor-and-load balance, 0 V lets it sink at the back-EMF-braked terminal speed.
+// Index loops over 6-element arrays mirror the matrix formulas.
+#![allow(clippy::needless_range_loop)]
 
 use stewart_model::{hold_voltages, inverse_kinematics, Geometry, Integrator, Params, Plant};
 
