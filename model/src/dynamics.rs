@@ -11,9 +11,7 @@
 //! leg adds `A_iᵀ S_i A_i` to `M_ν` with
 //! `S_i = m₂ n nᵀ + (K_i/l_i²)(I₃ − n nᵀ)`, `K_i = m₁d₁² + I₁ + I₂ + m₂(l_i − d₂)²`.
 
-use crate::kinematics::{
-    euler_rate_matrix, euler_rate_matrix_dot, inverse_kinematics, rotation_matrix, Geometry,
-};
+use crate::kinematics::{inverse_kinematics, orientation_terms, Geometry};
 use crate::linalg::{
     add3, cholesky_solve6, cross3, dot3, mat3_t_vec, mat3_vec, mat6_t_mat, mat6_t_vec, mat6_vec,
     norm3, scale3, sub3, zero6, Mat3, Mat6, SingularMatrix, Vec3,
@@ -204,15 +202,9 @@ impl Model {
         let params = &self.params;
         let leg = &params.leg;
         let g = params.gravity_m_s2;
-        let rotation = rotation_matrix(pose[3], pose[4], pose[5]);
-        let e = euler_rate_matrix(pose[4], pose[5]);
-        let angle_rate = [pose_rate[3], pose_rate[4], pose_rate[5]];
-        let omega = mat3_vec(&e, angle_rate);
         // Ṫ·Ẋ = [0; Ė·Θ̇]: angular acceleration at zero Euler-angle acceleration.
-        let e_dot_rate = mat3_vec(
-            &euler_rate_matrix_dot(pose[4], pose[5], pose_rate[4], pose_rate[5]),
-            angle_rate,
-        );
+        let (rotation, e, e_dot_rate) = orientation_terms(pose, pose_rate);
+        let omega = mat3_vec(&e, [pose_rate[3], pose_rate[4], pose_rate[5]]);
         let position = [pose[0], pose[1], pose[2]];
         let velocity = [pose_rate[0], pose_rate[1], pose_rate[2]];
 

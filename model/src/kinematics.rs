@@ -90,6 +90,28 @@ pub fn euler_rate_matrix_dot(pitch_rad: f64, yaw_rad: f64, pitch_rate: f64, yaw_
     ]
 }
 
+/// `R`, `E` and `Ė·Θ̇` from one evaluation of the three sines and cosines (the dynamics need all
+/// three at every evaluation).
+pub(crate) fn orientation_terms(pose: &[f64; 6], pose_rate: &[f64; 6]) -> (Mat3, Mat3, Vec3) {
+    let (sr, cr) = pose[3].sin_cos();
+    let (sp, cp) = pose[4].sin_cos();
+    let (sy, cy) = pose[5].sin_cos();
+    let rotation = [
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ];
+    let e = [[cy * cp, -sy, 0.0], [sy * cp, cy, 0.0], [-sp, 0.0, 1.0]];
+    let (roll_rate, pitch_rate, yaw_rate) = (pose_rate[3], pose_rate[4], pose_rate[5]);
+    // Ė·Θ̇ with Ė = ∂E/∂pitch·pitcḣ + ∂E/∂yaw·yaẇ (see `euler_rate_matrix_dot`).
+    let e_dot_rate = [
+        (-cy * sp * pitch_rate - sy * cp * yaw_rate) * roll_rate - cy * yaw_rate * pitch_rate,
+        (-sy * sp * pitch_rate + cy * cp * yaw_rate) * roll_rate - sy * yaw_rate * pitch_rate,
+        -cp * pitch_rate * roll_rate,
+    ];
+    (rotation, e, e_dot_rate)
+}
+
 /// Leg vectors, lengths and unit vectors at a pose (eq. 7).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LegKinematics {
@@ -280,4 +302,23 @@ pub fn check_stroke(params: &Params, lengths_m: &[f64; 6]) -> Result<(), StrokeV
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn orientation_terms_agree_with_the_separate_functions() {
+        let pose = [0.0, 0.0, 0.25, 0.3, -0.7, 1.9];
+        let rate = [0.0, 0.0, 0.0, 0.4, -1.1, 0.6];
+        let (r, e, e_dot_rate) = orientation_terms(&pose, &rate);
+        assert_eq!(r, rotation_matrix(pose[3], pose[4], pose[5]));
+        assert_eq!(e, euler_rate_matrix(pose[4], pose[5]));
+        let e_dot = euler_rate_matrix_dot(pose[4], pose[5], rate[4], rate[5]);
+        let expected = mat3_vec(&e_dot, [rate[3], rate[4], rate[5]]);
+        for i in 0..3 {
+            assert!((e_dot_rate[i] - expected[i]).abs() < 1e-15);
+        }
+    }
 }

@@ -170,12 +170,8 @@ pub struct Params {
 }
 
 impl Default for Params {
+    /// The default set; `model/params/default.yaml` is the same set with the sources as comments.
     fn default() -> Self {
-        let platform_mass_kg = 4.0;
-        let platform_disc_radius_m: f64 = 0.15;
-        let lower_mass_kg = 0.6;
-        let upper_mass_kg = 0.25;
-        let screw_mass_kg = 7850.0 * std::f64::consts::PI * 0.006_f64.powi(2) * 0.15;
         Params {
             geometry: GeometryParams {
                 base_radius_m: 0.20,
@@ -192,18 +188,21 @@ impl Default for Params {
                 yaw_rad: 0.0,
             },
             platform: PlatformParams {
-                mass_kg: platform_mass_kg,
-                inertia_xx_kg_m2: platform_mass_kg * platform_disc_radius_m.powi(2) / 4.0,
-                inertia_yy_kg_m2: platform_mass_kg * platform_disc_radius_m.powi(2) / 4.0,
-                inertia_zz_kg_m2: platform_mass_kg * platform_disc_radius_m.powi(2) / 2.0,
+                mass_kg: 4.0,
+                // Disc of radius 0.15 m: m·r²/4 and m·r²/2.
+                inertia_xx_kg_m2: 0.0225,
+                inertia_yy_kg_m2: 0.0225,
+                inertia_zz_kg_m2: 0.045,
             },
             leg: LegParams {
-                lower_mass_kg,
+                lower_mass_kg: 0.6,
                 lower_com_from_base_joint_m: 0.08,
-                lower_transverse_inertia_kg_m2: lower_mass_kg * 0.2_f64.powi(2) / 12.0,
-                upper_mass_kg,
+                // 0.6 kg · (0.2 m)² / 12.
+                lower_transverse_inertia_kg_m2: 0.002,
+                upper_mass_kg: 0.25,
                 upper_com_from_platform_joint_m: 0.09,
-                upper_transverse_inertia_kg_m2: upper_mass_kg * 0.18_f64.powi(2) / 12.0,
+                // 0.25 kg · (0.18 m)² / 12.
+                upper_transverse_inertia_kg_m2: 0.000675,
                 stroke_min_m: 0.23,
                 stroke_max_m: 0.35,
             },
@@ -217,7 +216,8 @@ impl Default for Params {
             },
             screw: ScrewParams {
                 lead_m: 0.004,
-                inertia_kg_m2: 0.5 * screw_mass_kg * 0.006_f64.powi(2),
+                // Steel (7850 kg/m³) Ø12 mm × 150 mm: m = 0.133 kg, m·r²/2 = 2.4e-6 kg·m².
+                inertia_kg_m2: 2.4e-6,
                 viscous_friction_nm_s_per_rad: 1.0e-5,
             },
             drive: DriveParams {

@@ -264,3 +264,9 @@ fn the_plant_and_hold_voltages_refuse_invalid_parameters() {
         "{err:?}"
     );
 }
+
+#[test]
+fn the_shipped_default_yaml_is_the_default_set() {
+    let text = include_str!("../params/default.yaml");
+    assert_eq!(Params::from_yaml_str(text).unwrap(), Params::default());
+}
