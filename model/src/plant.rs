@@ -451,7 +451,7 @@ impl Plant {
             envelope_m,
         };
         plant.outputs = plant
-            .evaluate_outputs()
+            .evaluate_outputs(&full, 0.0)
             .map_err(|_| ModelError::SingularPose { pose: initial_pose })?;
         plant.stored_at_start_j = plant.energy().stored_j();
         Ok(plant)
@@ -459,7 +459,8 @@ impl Plant {
 
     /// Hold `voltages_v` (clipped to ±supply) for `period_s` (zero-order hold), advancing by
     /// `round(period_s/h)` plant steps. The period must be an integer multiple of the plant step
-    /// (within 1e-9 relative). On divergence the plant keeps its last good state.
+    /// (within 1e-9 relative). A step is all-or-nothing: on any error the plant is unchanged and
+    /// a `Diverged` error carries the offending state.
     pub fn step(&mut self, voltages_v: &[f64; 6], period_s: f64) -> Result<(), PlantError> {
         for (leg, &value_v) in voltages_v.iter().enumerate() {
             if !value_v.is_finite() {
@@ -472,31 +473,35 @@ impl Plant {
         for (a, v) in applied.iter_mut().zip(voltages_v.iter()) {
             *a = v.clamp(-supply, supply);
         }
-        self.applied_voltage_v = applied;
         let h = self.plant_step_s;
+        let mut full = self.full;
+        let mut steps = self.steps_taken;
         for _ in 0..substeps {
             let result = match self.integrator {
-                Integrator::Euler => self.euler_step(&applied, h),
-                Integrator::Rk4 => self.rk4_step(&applied, h),
-                Integrator::Exponential => self.exponential_step(&applied, h),
+                Integrator::Euler => self.euler_step(&full, &applied, h),
+                Integrator::Rk4 => self.rk4_step(&full, &applied, h),
+                Integrator::Exponential => self.exponential_step(&full, &applied, h),
             };
-            let t_now = self.steps_taken as f64 * h;
-            let next = result.map_err(|reason| self.diverged(reason, &self.full, t_now))?;
-            let t_next = (self.steps_taken + 1) as f64 * h;
+            let next = result.map_err(|reason| self.diverged(reason, &full, steps as f64 * h))?;
+            steps += 1;
             self.check_state(&next)
-                .map_err(|reason| self.diverged(reason, &next, t_next))?;
-            self.full = next;
-            self.steps_taken += 1;
+                .map_err(|reason| self.diverged(reason, &next, steps as f64 * h))?;
+            full = next;
         }
+        let t_s = steps as f64 * h;
+        let outputs = self
+            .evaluate_outputs(&full, t_s)
+            .map_err(|reason| self.diverged(reason, &full, t_s))?;
+        self.full = full;
+        self.steps_taken = steps;
+        self.outputs = outputs;
+        self.applied_voltage_v = applied;
         self.state = PlantState {
-            t_s: self.steps_taken as f64 * h,
-            pose: self.full.pose,
-            pose_rate: self.full.rate,
-            current_a: self.full.current,
+            t_s,
+            pose: full.pose,
+            pose_rate: full.rate,
+            current_a: full.current,
         };
-        self.outputs = self
-            .evaluate_outputs()
-            .map_err(|reason| self.diverged(reason, &self.full, self.state.t_s))?;
         Ok(())
     }
 
@@ -737,8 +742,12 @@ impl Plant {
     }
 
     /// The paper's discrete model, eqs. (16)–(20).
-    fn euler_step(&self, voltage_v: &[f64; 6], h: f64) -> Result<FullState, DivergenceReason> {
-        let s = &self.full;
+    fn euler_step(
+        &self,
+        s: &FullState,
+        voltage_v: &[f64; 6],
+        h: f64,
+    ) -> Result<FullState, DivergenceReason> {
         let (d, leg_rate) = self.derivative(s, voltage_v)?;
         // Eqs. (16), (17) and the energy flows: forward Euler.
         let mut next = s.add_scaled(&d, h);
@@ -756,8 +765,12 @@ impl Plant {
     }
 
     /// Classical RK4 on the full state, with the voltages held over the step.
-    fn rk4_step(&self, voltage_v: &[f64; 6], h: f64) -> Result<FullState, DivergenceReason> {
-        let s = &self.full;
+    fn rk4_step(
+        &self,
+        s: &FullState,
+        voltage_v: &[f64; 6],
+        h: f64,
+    ) -> Result<FullState, DivergenceReason> {
         let (k1, _) = self.derivative(s, voltage_v)?;
         let (k2, _) = self.derivative(&s.add_scaled(&k1, 0.5 * h), voltage_v)?;
         let (k3, _) = self.derivative(&s.add_scaled(&k2, 0.5 * h), voltage_v)?;
@@ -781,10 +794,10 @@ impl Plant {
     /// `I⁺ = I_ss + (I − I_ss)e^{−a}`.
     fn exponential_step(
         &self,
+        s: &FullState,
         voltage_v: &[f64; 6],
         h: f64,
     ) -> Result<FullState, DivergenceReason> {
-        let s = &self.full;
         let a = *self.model.actuator();
         let terms = self.model.terms(&s.pose, &s.rate);
         self.check_envelope(&terms)?;
@@ -847,8 +860,7 @@ impl Plant {
         Ok(next)
     }
 
-    fn evaluate_outputs(&self) -> Result<PlantOutputs, DivergenceReason> {
-        let s = &self.full;
+    fn evaluate_outputs(&self, s: &FullState, t_s: f64) -> Result<PlantOutputs, DivergenceReason> {
         let terms = self.model.terms(&s.pose, &s.rate);
         self.check_envelope(&terms)?;
         lu_solve6(&terms.jacobian, &[1.0; 6]).map_err(|_| DivergenceReason::SingularJacobian)?;
@@ -861,7 +873,7 @@ impl Plant {
             *m = self.model.measured_leg_length_m(l);
         }
         Ok(PlantOutputs {
-            t_s: self.steps_taken as f64 * self.plant_step_s,
+            t_s,
             pose: s.pose,
             pose_rate: s.rate,
             leg_length_m: terms.leg_length_m,

@@ -227,8 +227,11 @@ fn throw(rate: [f64; 6]) -> (Plant, Result<(), PlantError>) {
     )
     .unwrap();
     for _ in 0..100 {
+        let before = plant.state().clone();
         let outcome = plant.step(&[0.0; 6], 1e-2);
         if outcome.is_err() {
+            // A failed step leaves the plant unchanged.
+            assert_eq!(plant.state(), &before);
             return (plant, outcome);
         }
     }
@@ -249,7 +252,6 @@ fn leaving_the_workspace_is_reported_not_integrated() {
         }) => assert!(length_m > max_m),
         other => panic!("expected LegOutsideEnvelope, got {other:?}"),
     }
-    // The plant keeps its last good state.
     assert!(plant.state().pose[2] > 0.25);
     // Thrown downwards: the platform would pass through the base.
     let (_, outcome) = throw([0.0, 0.0, -2.0, 0.0, 0.0, 0.0]);
