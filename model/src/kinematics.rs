@@ -61,6 +61,20 @@ pub fn rotation_matrix(roll_rad: f64, pitch_rad: f64, yaw_rad: f64) -> Mat3 {
     ]
 }
 
+/// The unit quaternion `[w, x, y, z]` of `R = Rz(yaw)·Ry(pitch)·Rx(roll)`, i.e.
+/// `q = q_z(yaw)·q_y(pitch)·q_x(roll)` (for MCAP / Foxglove transforms, which take x, y, z, w).
+pub fn orientation_quaternion(roll_rad: f64, pitch_rad: f64, yaw_rad: f64) -> [f64; 4] {
+    let (sr, cr) = (0.5 * roll_rad).sin_cos();
+    let (sp, cp) = (0.5 * pitch_rad).sin_cos();
+    let (sy, cy) = (0.5 * yaw_rad).sin_cos();
+    [
+        cy * cp * cr + sy * sp * sr,
+        cy * cp * sr - sy * sp * cr,
+        cy * sp * cr + sy * cp * sr,
+        sy * cp * cr - cy * sp * sr,
+    ]
+}
+
 /// `E` with `ω = E·[roll̇, pitcḣ, yaẇ]` (ω in the base frame). For `R = Rz(ψ)Ry(θ)Rx(φ)`,
 /// `ω = ψ̇·ẑ + θ̇·Rz(ψ)ŷ + φ̇·Rz(ψ)Ry(θ)x̂`, so the columns are `Rz Ry x̂`, `Rz ŷ`, `ẑ`:
 /// `E = [[cψcθ, −sψ, 0], [sψcθ, cψ, 0], [−sθ, 0, 1]]`. It depends on pitch and yaw only and is
@@ -307,6 +321,37 @@ pub fn check_stroke(params: &Params, lengths_m: &[f64; 6]) -> Result<(), StrokeV
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn quaternion_rotates_like_the_rotation_matrix() {
+        let (roll, pitch, yaw) = (0.3, -0.7, 1.9);
+        let [w, x, y, z] = orientation_quaternion(roll, pitch, yaw);
+        assert!((w * w + x * x + y * y + z * z - 1.0).abs() < 1e-15);
+        // Rotation matrix of a unit quaternion.
+        let from_q = [
+            [
+                1.0 - 2.0 * (y * y + z * z),
+                2.0 * (x * y - w * z),
+                2.0 * (x * z + w * y),
+            ],
+            [
+                2.0 * (x * y + w * z),
+                1.0 - 2.0 * (x * x + z * z),
+                2.0 * (y * z - w * x),
+            ],
+            [
+                2.0 * (x * z - w * y),
+                2.0 * (y * z + w * x),
+                1.0 - 2.0 * (x * x + y * y),
+            ],
+        ];
+        let r = rotation_matrix(roll, pitch, yaw);
+        for i in 0..3 {
+            for j in 0..3 {
+                assert!((from_q[i][j] - r[i][j]).abs() < 1e-14);
+            }
+        }
+    }
 
     #[test]
     fn orientation_terms_agree_with_the_separate_functions() {

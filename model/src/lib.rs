@@ -40,7 +40,8 @@ pub use dynamics::{ActuatorConstants, DynamicsTerms, Model};
 pub use integrator::{Integrator, UnknownIntegrator};
 pub use kinematics::{
     check_stroke, euler_rate_matrix, forward_kinematics, inverse_kinematics, jacobian,
-    jacobian_dot, rotation_matrix, FkError, FkOptions, Geometry, LegKinematics, StrokeViolation,
+    jacobian_dot, orientation_quaternion, rotation_matrix, FkError, FkOptions, Geometry,
+    LegKinematics, StrokeViolation,
 };
 pub use linalg::{Mat3, Mat6, Vec3};
 pub use params::{ParamError, Params};
