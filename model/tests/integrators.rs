@@ -266,3 +266,41 @@ fn leaving_the_workspace_is_reported_not_integrated() {
         "{outcome:?}"
     );
 }
+
+mod never_panics {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn integrator() -> impl Strategy<Value = (Integrator, f64)> {
+        prop_oneof![
+            Just((Integrator::Euler, 1e-4)),
+            Just((Integrator::Rk4, 1e-4)),
+            Just((Integrator::Exponential, 1e-3)),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(16))]
+
+        /// Any finite voltages: every step is Ok with a finite state, or a typed error.
+        #[test]
+        fn arbitrary_voltages_give_a_finite_state_or_a_typed_error(
+            (integrator, h) in integrator(),
+            volts in prop::collection::vec(prop::array::uniform6(-1e6..1e6f64), 1..20),
+        ) {
+            let params = Params::default();
+            let mut plant = Plant::new(&params, integrator, h, params.home.as_pose(), [0.0; 6]).unwrap();
+            for v in &volts {
+                match plant.step(v, 1e-2) {
+                    Ok(()) => {
+                        let s = plant.state();
+                        prop_assert!(s.pose.iter().chain(&s.pose_rate).chain(&s.current_a).all(|x| x.is_finite()));
+                        prop_assert!(plant.outputs().actuator_force_n.iter().all(|x| x.is_finite()));
+                    }
+                    Err(PlantError::Diverged { .. }) => break,
+                    Err(other) => prop_assert!(false, "unexpected {other:?}"),
+                }
+            }
+        }
+    }
+}

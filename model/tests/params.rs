@@ -270,3 +270,41 @@ fn the_shipped_default_yaml_is_the_default_set() {
     let text = include_str!("../params/default.yaml");
     assert_eq!(Params::from_yaml_str(text).unwrap(), Params::default());
 }
+
+mod never_panics {
+    use proptest::prelude::*;
+    use stewart_model::{Integrator, ParamError, Params, Plant};
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// Any text parses into a set that round-trips, or gives an error that says where.
+        #[test]
+        fn arbitrary_text_is_parsed_or_rejected(text in "\\PC{0,200}") {
+            match Params::from_yaml_str(&text) {
+                Ok(params) => prop_assert_eq!(Params::from_yaml_str(&params.to_yaml_string()).unwrap(), params),
+                Err(ParamError::Yaml { line, column, message }) => {
+                    prop_assert!(line >= 1 && column >= 1 && !message.is_empty());
+                }
+                Err(ParamError::YamlWithoutLocation { message }) => prop_assert!(!message.is_empty()),
+                Err(other) => prop_assert!(false, "unexpected {other:?}"),
+            }
+        }
+
+        /// Any override either is refused by `set_path`/`validate` or gives a plant that steps
+        /// (or reports a typed error) without panicking.
+        #[test]
+        fn arbitrary_overrides_validate_or_are_rejected(key in 0usize..35, value in prop::num::f64::ANY) {
+            let mut params = Params::default();
+            let path = Params::keys()[key].clone();
+            if params.set_path(&path, value).is_ok() && params.validate().is_ok() {
+                let home = params.home.as_pose();
+                if let Ok(mut plant) = Plant::new(&params, Integrator::Exponential, 1e-3, home, [0.0; 6]) {
+                    if plant.step(&[1.0; 6], 1e-2).is_ok() {
+                        prop_assert!(plant.state().pose.iter().all(|x| x.is_finite()));
+                    }
+                }
+            }
+        }
+    }
+}
