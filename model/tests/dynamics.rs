@@ -123,6 +123,7 @@ proptest! {
         prop_assume!(reachable(&params, &pose));
         let model = Model::new(&params).unwrap();
         let from_m = 0.5 * quadratic_form(&model.mass_matrix(&pose), &rate);
+        prop_assert!((model.rigid_body_kinetic_energy_j(&pose, &rate) - from_m).abs() <= 1e-12 * from_m);
         let from_positions = kinetic_energy_from_positions(&params, &pose, &rate);
         prop_assert!((from_m - from_positions).abs() < 1e-7 * from_positions,
             "½ẊᵀMẊ = {from_m}, from body velocities {from_positions}");

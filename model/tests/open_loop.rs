@@ -157,6 +157,9 @@ fn zero_volts_sink_at_the_back_emf_braked_terminal_speed() {
     let c = m.torque_constant_nm_per_a * m.back_emf_constant_v_s_per_rad / m.resistance_ohm
         * d.motor_rad_per_m.powi(2)
         + d.friction_n_s_per_m;
+    let model = stewart_model::Model::new(&params).unwrap();
+    let crate_c = model.actuator().short_circuit_damping_n_s_per_m();
+    assert!((crate_c - c).abs() < 1e-9 * c, "{crate_c} vs {c}");
     let terminal = -static_leg_force_n(&params, &pose) / c / leg_vertical_component(&params, &pose);
     assert!(
         terminal < 0.0 && terminal > -5e-3,
