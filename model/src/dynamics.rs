@@ -211,6 +211,7 @@ impl Model {
         // Twist-space blocks: m_tw = [[tl, tr], [trᵀ, br]], b_tw = [b_lin; b_ang], g_tw likewise.
         let mut tl: Mat3 = [[0.0; 3]; 3];
         let mut tr: Mat3 = [[0.0; 3]; 3];
+        // Starts as the platform's world inertia; the legs' share is added after their loop.
         let mut br: Mat3 = [[0.0; 3]; 3];
         let mut b_lin = [0.0; 3];
         let mut b_ang = [0.0; 3];
@@ -225,7 +226,6 @@ impl Model {
             params.platform.inertia_zz_kg_m2,
         ];
         for i in 0..3 {
-            tl[i][i] = m_p;
             for j in 0..3 {
                 br[i][j] = (0..3)
                     .map(|k| rotation[i][k] * inertia[k] * rotation[j][k])
@@ -234,6 +234,15 @@ impl Model {
         }
         b_ang = add3(b_ang, cross3(omega, mat3_vec(&br, omega)));
         g_lin[2] += m_p * g;
+
+        // Leg contributions to the mass blocks (upper triangles of the symmetric sums).
+        let mut sum_beta = 0.0;
+        let mut sum_beta_arm = [0.0; 3];
+        let mut sum_beta_arm_sq = 0.0;
+        let mut sum_beta_arm_arm: Mat3 = [[0.0; 3]; 3];
+        let mut sum_nn: Mat3 = [[0.0; 3]; 3];
+        let mut sum_nu: Mat3 = [[0.0; 3]; 3];
+        let mut sum_uu: Mat3 = [[0.0; 3]; 3];
 
         let mut out = DynamicsTerms {
             leg_length_m: [0.0; 6],
@@ -277,19 +286,21 @@ impl Model {
             let along = m2 - beta;
             let u = cross3(arm, n);
             // M_ν += β·AᵀA + (m₂ − β)·j jᵀ with j = [n; r × n],
-            // AᵀA = [[I, −[r]×], [[r]×, |r|²I − r rᵀ]].
-            let r2 = dot3(arm, arm);
-            let skew = [
-                [0.0, -arm[2], arm[1]],
-                [arm[2], 0.0, -arm[0]],
-                [-arm[1], arm[0], 0.0],
-            ];
+            // AᵀA = [[I, −[r]×], [[r]×, |r|²I − r rᵀ]]; accumulated as sums, assembled below.
+            let along_n = scale3(along, n);
+            let along_u = scale3(along, u);
+            let beta_arm = scale3(beta, arm);
+            sum_beta += beta;
+            sum_beta_arm = add3(sum_beta_arm, beta_arm);
+            sum_beta_arm_sq += beta * dot3(arm, arm);
             for i in 0..3 {
+                for j in i..3 {
+                    sum_nn[i][j] += along_n[i] * n[j];
+                    sum_uu[i][j] += along_u[i] * u[j];
+                    sum_beta_arm_arm[i][j] += beta_arm[i] * arm[j];
+                }
                 for j in 0..3 {
-                    let delta = if i == j { 1.0 } else { 0.0 };
-                    tl[i][j] += beta * delta + along * n[i] * n[j];
-                    tr[i][j] += -beta * skew[i][j] + along * n[i] * u[j];
-                    br[i][j] += beta * (r2 * delta - arm[i] * arm[j]) + along * u[i] * u[j];
+                    sum_nu[i][j] += along_n[i] * u[j];
                 }
             }
             // Velocity-product force at the joint (see module docs).
@@ -326,6 +337,20 @@ impl Model {
             out.leg_rate_m_s[idx] = l_dot;
             // J̇Ẋ = J̇_ν ν + J_ν ṪẊ, and J_ν ṪẊ = u·(Ė Θ̇).
             out.jacobian_dot_times_rate[idx] = l_ddot + dot3(u, e_dot_rate);
+        }
+
+        // Twist-space mass blocks: tl = (m_p + Σβ)I + Σ(m₂−β)nnᵀ,
+        // tr = −[Σβr]× + Σ(m₂−β)n uᵀ, br = I_w + Σβ|r|²I − Σβ r rᵀ + Σ(m₂−β)u uᵀ.
+        let c = sum_beta_arm;
+        let neg_skew = [[0.0, c[2], -c[1]], [-c[2], 0.0, c[0]], [c[1], -c[0], 0.0]];
+        for i in 0..3 {
+            for j in 0..3 {
+                let (a, b) = if j >= i { (i, j) } else { (j, i) };
+                let delta = if i == j { 1.0 } else { 0.0 };
+                tl[i][j] = delta * (m_p + sum_beta) + sum_nn[a][b];
+                tr[i][j] = neg_skew[i][j] + sum_nu[i][j];
+                br[i][j] += delta * sum_beta_arm_sq - sum_beta_arm_arm[a][b] + sum_uu[a][b];
+            }
         }
 
         // Pose coordinates: M = TᵀM_νT, V·Ẋ = Tᵀ(M_ν ṪẊ + b_ν), G = TᵀG_ν.
