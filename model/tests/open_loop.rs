@@ -192,3 +192,49 @@ fn every_integrator_reproduces_the_sinking_speed() {
         );
     }
 }
+
+#[test]
+fn outputs_agree_with_kinematics_statics_and_the_encoder() {
+    let params = Params::default();
+    let home = params.home.as_pose();
+    let g = Geometry::from_params(&params);
+    let mut plant = Plant::new(&params, Integrator::Rk4, 5e-5, home, [0.0; 6]).unwrap();
+    let v = hold_voltages(&params, &home).unwrap();
+    for _ in 0..10 {
+        plant.step(&v, 0.01).unwrap();
+    }
+    // Settled at the hold: the actuator force is the static force of every leg.
+    let held = plant.outputs();
+    let static_force = static_leg_force_n(&params, &home);
+    for f in held.actuator_force_n {
+        assert!(
+            (f - static_force).abs() < 1e-6 * static_force,
+            "{f} vs {static_force}"
+        );
+    }
+    // Lift unevenly, then compare the outputs with IK, J·Ẋ and the encoder resolution.
+    let mut volts = v;
+    volts[1] += 2.0;
+    volts[4] -= 1.0;
+    for _ in 0..20 {
+        plant.step(&volts, 0.01).unwrap();
+    }
+    let out = plant.outputs();
+    assert_eq!(out.t_s, plant.state().t_s);
+    let legs = inverse_kinematics(&g, &out.pose);
+    let j = stewart_model::jacobian(&g, &out.pose);
+    let resolution = params.screw.lead_m
+        / (params.drive.gear_ratio * f64::from(params.drive.encoder_counts_per_motor_rev));
+    assert!((resolution - 0.4e-6).abs() < 1e-18);
+    for i in 0..6 {
+        assert!((out.leg_length_m[i] - legs.length_m[i]).abs() < 1e-15);
+        let rate: f64 = (0..6).map(|k| j[i][k] * out.pose_rate[k]).sum();
+        assert!((out.leg_rate_m_s[i] - rate).abs() < 1e-12);
+        // The encoder reads whole counts from the retracted end, never more than the truth.
+        let counts = (out.measured_leg_length_m[i] - params.leg.stroke_min_m) / resolution;
+        assert!((counts - counts.round()).abs() < 1e-6, "{counts}");
+        let lag = out.leg_length_m[i] - out.measured_leg_length_m[i];
+        assert!((-1e-12..resolution).contains(&lag), "{lag}");
+    }
+    assert!(out.leg_rate_m_s[1] > 0.0 && out.leg_rate_m_s[4] < out.leg_rate_m_s[1]);
+}
