@@ -25,6 +25,23 @@
 //!   [`hold_voltages`].
 //!
 //! A plant step allocates nothing: all state and scratch are fixed-size arrays on the stack.
+//!
+//! ## Example
+//! ```
+//! use stewart_model::{hold_voltages, Integrator, Params, Plant};
+//!
+//! let params = Params::default();
+//! let home = params.home.as_pose();
+//! let volts = hold_voltages(&params, &home).unwrap(); // ≈ 0.123 V per leg
+//! // A 10 ms controller period run as ten 1 ms plant steps.
+//! let mut plant = Plant::new(&params, Integrator::Exponential, 1e-3, home, [0.0; 6]).unwrap();
+//! for _ in 0..100 {
+//!     plant.step(&volts, 0.01).unwrap();
+//! }
+//! assert!((plant.state().pose[2] - 0.25).abs() < 1e-6);
+//! let outputs = plant.outputs(); // leg lengths (true and encoder-quantised), currents, forces
+//! assert!(outputs.current_a.iter().all(|i| (i - volts[0] / 2.18).abs() < 1e-6));
+//! ```
 
 // Index loops over fixed 3- and 6-element arrays read like the matrix formulas they implement.
 #![allow(clippy::needless_range_loop)]
