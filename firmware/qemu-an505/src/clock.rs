@@ -1,6 +1,7 @@
-//! SysTick as the controller clock: it interrupts once per controller period (the real-time pace)
-//! and its down-counter, extended by the period count, is a cycle-resolution monotonic clock for
-//! measuring compute time. (QEMU does not implement the DWT cycle counter, so SysTick is used.)
+//! SysTick as the controller clock, the same on every Cortex-M board: it interrupts once per
+//! controller period (the real-time pace) and its down-counter, extended by the period count, is a
+//! cycle-resolution monotonic clock for measuring compute time. (QEMU does not implement the DWT
+//! cycle counter, so SysTick serves both boards.)
 
 use core::sync::atomic::{AtomicU32, Ordering};
 
@@ -55,14 +56,24 @@ impl PeriodClock {
         if period_cycles < 2 || period_cycles > u64::from(MAX_RELOAD) + 1 {
             return Err(PeriodOutOfRange { period_us });
         }
+        self.restart(period_cycles as u32);
+        Ok(())
+    }
+
+    /// Restarts SysTick with its longest period, for a session that is not paced by the clock
+    /// (lockstep) but still measures compute time.
+    pub fn start_free_running(&mut self) {
+        self.restart(MAX_RELOAD + 1);
+    }
+
+    fn restart(&mut self, period_cycles: u32) {
         self.syst.disable_counter();
-        self.period_cycles = period_cycles as u32;
-        self.syst.set_reload(self.period_cycles - 1);
+        self.period_cycles = period_cycles;
+        self.syst.set_reload(period_cycles - 1);
         self.syst.clear_current();
         ELAPSED_PERIODS.store(0, Ordering::Release);
         self.syst.enable_interrupt();
         self.syst.enable_counter();
-        Ok(())
     }
 
     /// Controller periods elapsed since [`PeriodClock::start`].
@@ -83,6 +94,12 @@ impl PeriodClock {
             let into_period = (self.period_cycles - 1).saturating_sub(remaining);
             u64::from(periods) * u64::from(self.period_cycles) + u64::from(into_period)
         })
+    }
+
+    /// Microseconds since the last (re)start, wrapping: the clock the protocol session uses to
+    /// time the controller step.
+    pub fn now_us(&self) -> u32 {
+        (self.now_cycles() / u64::from(self.cycles_per_us())) as u32
     }
 
     /// Microseconds between two [`PeriodClock::now_cycles`] readings, saturated to `u32`.

@@ -13,6 +13,8 @@ use cortex_m::peripheral::NVIC;
 use critical_section::Mutex;
 use heapless::Deque;
 
+use crate::controller_loop::PlantLink;
+
 /// Secure-alias base address of UART0.
 const UART0_BASE: usize = 0x5020_0000;
 const DATA: usize = 0x00;
@@ -51,16 +53,8 @@ unsafe impl InterruptNumber for Uart0Interrupt {
     }
 }
 
-struct RxState {
-    bytes: Deque<u8, RX_BUFFER_BYTES>,
-    /// Bytes lost because the ring buffer was full or the device overran.
-    dropped_bytes: u32,
-}
-
-static RX: Mutex<RefCell<RxState>> = Mutex::new(RefCell::new(RxState {
-    bytes: Deque::new(),
-    dropped_bytes: 0,
-}));
+static RX_BYTES: Mutex<RefCell<Deque<u8, RX_BUFFER_BYTES>>> =
+    Mutex::new(RefCell::new(Deque::new()));
 
 fn reg(offset: usize) -> *mut u32 {
     (UART0_BASE + offset) as *mut u32
@@ -90,24 +84,14 @@ impl Uart0 {
         }
         Uart0 { _private: () }
     }
+}
 
-    /// Takes the oldest received byte, if any.
-    pub fn read_byte(&mut self) -> Option<u8> {
-        critical_section::with(|cs| RX.borrow_ref_mut(cs).bytes.pop_front())
+impl PlantLink for Uart0 {
+    fn read_byte(&mut self) -> Option<u8> {
+        critical_section::with(|cs| RX_BYTES.borrow_ref_mut(cs).pop_front())
     }
 
-    /// Whether a received byte is waiting.
-    pub fn has_received(&self) -> bool {
-        critical_section::with(|cs| !RX.borrow_ref(cs).bytes.is_empty())
-    }
-
-    /// Bytes lost so far (ring buffer full or device overrun).
-    pub fn dropped_bytes(&self) -> u32 {
-        critical_section::with(|cs| RX.borrow_ref(cs).dropped_bytes)
-    }
-
-    /// Sends all bytes, waiting for the transmit holding register as needed.
-    pub fn write_all(&mut self, bytes: &[u8]) {
+    fn write_all(&mut self, bytes: &[u8]) {
         for &byte in bytes {
             // SAFETY: see `init`.
             unsafe {
@@ -116,25 +100,37 @@ impl Uart0 {
             }
         }
     }
+
+    /// Interrupts are masked around the check so that a byte arriving in between still wakes the
+    /// `wfi` (the interrupt pends; PRIMASK only delays its handler).
+    fn sleep_until_activity(&mut self) {
+        cortex_m::interrupt::disable();
+        let idle = critical_section::with(|cs| RX_BYTES.borrow_ref(cs).is_empty());
+        if idle {
+            cortex_m::asm::wfi();
+        }
+        // SAFETY: re-enables the interrupts masked above; no critical section spans this point.
+        unsafe { cortex_m::interrupt::enable() };
+    }
 }
 
 /// The UART0 RX interrupt body: drains the device into the ring buffer.
 pub fn on_rx_interrupt() {
     critical_section::with(|cs| {
-        let mut rx = RX.borrow_ref_mut(cs);
+        let mut rx = RX_BYTES.borrow_ref_mut(cs);
         // SAFETY: see `Uart0::init`; the interrupt only runs after `init`.
         unsafe {
             // Clear the interrupt before draining: a byte that arrives after the last
             // `RX_FULL` check raises a fresh interrupt instead of being stranded.
             write_volatile(reg(INTCLEAR), INT_RX | INT_RX_OVERRUN);
             if read_volatile(reg(STATE)) & STATE_RX_OVERRUN != 0 {
-                rx.dropped_bytes += 1;
                 write_volatile(reg(STATE), STATE_RX_OVERRUN);
+                defmt::warn!("UART0 receive overrun: a byte was lost");
             }
             while read_volatile(reg(STATE)) & STATE_RX_FULL != 0 {
                 let byte = read_volatile(reg(DATA)) as u8;
-                if rx.bytes.push_back(byte).is_err() {
-                    rx.dropped_bytes += 1;
+                if rx.push_back(byte).is_err() {
+                    defmt::warn!("receive buffer full: a byte was lost");
                 }
             }
         }
