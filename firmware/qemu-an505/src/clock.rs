@@ -1,4 +1,5 @@
-//! SysTick as the controller clock, the same on every Cortex-M board: it interrupts once per
+//! SysTick as the controller clock, the same on every Cortex-M board (the FRDM-MCXN947 firmware
+//! compiles this file too): it interrupts once per
 //! controller period (the real-time pace) and its down-counter, extended by the period count, is a
 //! cycle-resolution monotonic clock for measuring compute time. (QEMU does not implement the DWT
 //! cycle counter, so SysTick serves both boards.)
