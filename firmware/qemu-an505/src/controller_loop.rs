@@ -7,10 +7,12 @@
 //!   session. A handshake builds the controller from its configuration and is acknowledged.
 //! - `Pacing::Lockstep`: every `PlantSample` is answered at once with a `Command` (echoed sequence
 //!   number, measured compute time).
-//! - `Pacing::RealTime`: SysTick interrupts once per controller period; at each tick the newest
-//!   sample received since the previous tick is computed and its command sent (Algorithm 1 lines
-//!   17–18: the board, not the plant, keeps time). A tick without a new sample is a miss, counted
-//!   and logged.
+//! - `Pacing::RealTime`: the plant sends a sample every period in wall-clock time and the
+//!   controller answers each one as soon as it is computed (PROTOCOL.md §5.3), which is Algorithm 1
+//!   with the plant's sample as the "next sampling period" of line 17: the command goes out one
+//!   compute time after the sample, the shortest delay the plant can see. SysTick ticks once per
+//!   period as the board's own clock of the loop: two whole periods without a sample mean the
+//!   plant (or the link) stalled, which is counted and logged.
 //! - `Reset` drops the session and the controller state; the next handshake starts afresh.
 
 use stewart_protocol::{encode_frame, FrameDecoder, Message, Pacing, MAX_FRAME_BYTES};
@@ -56,9 +58,7 @@ pub fn run(link: &mut impl PlantLink, clock: &mut PeriodClock) -> ! {
                 send(link, &reply);
             }
         }
-        if let Some(reply) = state.on_clock(clock) {
-            send(link, &reply);
-        }
+        state.watch_pace(clock);
         if clock.elapsed_us(last_byte_cycles, clock.now_cycles()) > SPIN_BEFORE_SLEEP_US {
             link.sleep_until_activity();
         }
@@ -69,12 +69,12 @@ pub fn run(link: &mut impl PlantLink, clock: &mut PeriodClock) -> ! {
 struct LoopState {
     session: ControllerSession,
     pacing: Pacing,
-    /// Real time: the newest sample not yet computed.
-    pending_sample: Option<Message>,
-    /// Real time: the SysTick period count last served.
-    served_periods: u32,
-    /// Real time: ticks that found no new sample since the handshake.
-    missed_periods: u32,
+    /// Real time: SysTick periods elapsed when the last sample arrived.
+    last_sample_period: u32,
+    /// Real time: whether the current stall (no sample for two periods) was already counted.
+    stall_counted: bool,
+    /// Real time: stalls since the handshake.
+    stalls: u32,
 }
 
 impl LoopState {
@@ -82,9 +82,9 @@ impl LoopState {
         LoopState {
             session: ControllerSession::new(),
             pacing: Pacing::Lockstep,
-            pending_sample: None,
-            served_periods: 0,
-            missed_periods: 0,
+            last_sample_period: 0,
+            stall_counted: false,
+            stalls: 0,
         }
     }
 
@@ -105,7 +105,6 @@ impl LoopState {
                     return Some(period_refused(out_of_range));
                 }
                 self.pacing = handshake.pacing;
-                self.served_periods = clock.elapsed_periods();
                 defmt::info!(
                     "handshake: period {=u32} us, {}",
                     handshake.period_us,
@@ -113,49 +112,46 @@ impl LoopState {
                 );
                 reply
             }
-            Message::PlantSample(_)
-                if self.pacing == Pacing::RealTime && self.session.is_running() =>
-            {
-                self.pending_sample = Some(message);
-                None
-            }
             Message::Reset => {
                 self.session.handle(&message, || 0);
                 self.close(clock);
                 defmt::info!("reset: waiting for a handshake");
                 None
             }
+            Message::PlantSample(_) => {
+                self.last_sample_period = clock.elapsed_periods();
+                self.stall_counted = false;
+                self.session.handle(&message, || clock.now_us())
+            }
             _ => self.session.handle(&message, || clock.now_us()),
         }
     }
 
-    /// Real time: at each new SysTick period, computes the newest sample and returns its command.
-    fn on_clock(&mut self, clock: &PeriodClock) -> Option<Message> {
-        if self.pacing != Pacing::RealTime {
-            return None;
+    /// Real time: counts (once each) the stretches of two whole periods without a sample.
+    fn watch_pace(&mut self, clock: &PeriodClock) {
+        if self.pacing != Pacing::RealTime || self.stall_counted {
+            return;
         }
-        let periods = clock.elapsed_periods();
-        if periods == self.served_periods {
-            return None;
-        }
-        self.served_periods = periods;
-        match self.pending_sample.take() {
-            Some(sample) => self.session.handle(&sample, || clock.now_us()),
-            None => {
-                self.missed_periods = self.missed_periods.wrapping_add(1);
-                if self.missed_periods.is_power_of_two() {
-                    defmt::warn!("{=u32} periods without a new sample", self.missed_periods);
-                }
-                None
-            }
+        let silent_periods = clock
+            .elapsed_periods()
+            .wrapping_sub(self.last_sample_period);
+        if silent_periods >= 2 {
+            self.stall_counted = true;
+            self.stalls = self.stalls.wrapping_add(1);
+            defmt::warn!(
+                "real time: no sample for {=u32} periods (stall {=u32} of this session)",
+                silent_periods,
+                self.stalls
+            );
         }
     }
 
     /// Back to lockstep bookkeeping, as before any handshake (the session is reset by the caller).
     fn close(&mut self, clock: &mut PeriodClock) {
         self.pacing = Pacing::Lockstep;
-        self.pending_sample = None;
-        self.missed_periods = 0;
+        self.last_sample_period = 0;
+        self.stall_counted = false;
+        self.stalls = 0;
         clock.start_free_running();
     }
 }

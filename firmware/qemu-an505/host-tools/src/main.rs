@@ -8,7 +8,8 @@
 //! 3. refusals: an invalid configuration and a real-time period the timer cannot count are
 //!    refused with `INVALID_CONFIG`;
 //! 4. rate: lockstep round trips per second with the real frames (median over batches);
-//! 5. real time: the firmware paces itself with its timer; commands come once per period.
+//! 5. real time: samples come once per period of wall-clock time; each is answered once, in
+//!    order, as the host session answers it (the delay is reported).
 //!
 //! Exit status: 0 all checks passed, 1 a check failed, 2 bad arguments or no connection.
 
@@ -40,7 +41,7 @@ the lockstep round-trip rate and real-time pacing.
 /// 100–200 Hz; in lockstep the period only enters the controller's arithmetic).
 const PERIOD_US: u32 = 10_000;
 /// Controller period of the real-time check, µs: long enough that a 47-byte sample crosses
-/// QEMU's one-byte-at-a-time UART (3–8 ms on a loaded host) well inside one period.
+/// QEMU's one-byte-at-a-time UART (1–8 ms on a loaded host) well inside one period.
 const REAL_TIME_PERIOD_US: u32 = 20_000;
 /// Lockstep round trips compared with the host session.
 const COMPARED_ROUND_TRIPS: u16 = 50;
@@ -325,29 +326,36 @@ fn measure_rate(link: &mut PlantLink, round_trips: usize) -> Result<(), String> 
 fn check_real_time(link: &mut PlantLink, periods: u16) -> Result<(), String> {
     let mut host = open_session(link, Pacing::RealTime)?;
     let period = Duration::from_micros(u64::from(REAL_TIME_PERIOD_US));
-    // Sample 0 is answered at the firmware's next tick: its arrival fixes the tick phase.
-    link.send(&Message::PlantSample(probe_sample(0)))?;
+    // The probe keeps wall-clock time, as the runner's real-time plant does: one sample per
+    // period, whatever came back.
+    let start = Instant::now();
+    let mut sent_at = Vec::with_capacity(usize::from(periods));
     let mut commands = Vec::new();
     let mut arrivals = Vec::new();
-    link.collect_until(Instant::now() + period * 3, 1, &mut commands, &mut arrivals)?;
-    let (Some(first), Some(&tick_zero)) = (commands.first(), arrivals.first()) else {
-        return Err("real time: sample 0 was never answered".to_string());
-    };
-    if first.sequence != 0 {
-        return Err(format!("real time: sample 0 answered as {first:?}"));
-    }
-    // Each later sample goes out a quarter period after a tick, so it is whole at the firmware
-    // well before the next tick, which must answer it: command k arrives near tick k + 1.
-    for k in 1..periods {
-        let send_at = tick_zero + period * u32::from(k) + period / 4;
-        link.collect_until(send_at, usize::MAX, &mut commands, &mut arrivals)?;
+    for k in 0..periods {
+        link.collect_until(start + period * u32::from(k), &mut commands, &mut arrivals)?;
+        sent_at.push(Instant::now());
         link.send(&Message::PlantSample(probe_sample(k)))?;
     }
     let end = Instant::now() + period * 3;
-    link.collect_until(end, usize::MAX, &mut commands, &mut arrivals)?;
+    link.collect_until(end, &mut commands, &mut arrivals)?;
     link.send(&Message::Reset)?;
 
-    for command in &commands {
+    if commands.len() != usize::from(periods) {
+        return Err(format!(
+            "real time: {} commands for {periods} samples (the firmware answers every sample)",
+            commands.len()
+        ));
+    }
+    let mut latency_us = Vec::with_capacity(commands.len());
+    for (index, (command, arrival)) in commands.iter().zip(&arrivals).enumerate() {
+        if usize::from(command.sequence) != index {
+            return Err(format!(
+                "real time: command {index} answers sample {}: samples must be answered once \
+                 each, in order",
+                command.sequence
+            ));
+        }
         let expected = host_command(&mut host, probe_sample(command.sequence))?;
         if !same_output(command, &expected) {
             return Err(format!(
@@ -355,39 +363,20 @@ fn check_real_time(link: &mut PlantLink, periods: u16) -> Result<(), String> {
                 command.sequence, command.voltage_mv, expected.voltage_mv
             ));
         }
+        let sent = sent_at[usize::from(command.sequence)];
+        latency_us.push(arrival.saturating_duration_since(sent).as_micros() as u32);
     }
-    let tolerance_us = REAL_TIME_PERIOD_US / 8;
-    let mut offsets_us: Vec<u32> = Vec::new();
-    for (command, arrival) in commands.iter().zip(&arrivals).skip(1) {
-        let due = tick_zero + period * (u32::from(command.sequence) + 1);
-        let offset = if *arrival >= due {
-            *arrival - due
-        } else {
-            due - *arrival
-        };
-        offsets_us.push(offset.as_micros() as u32);
-    }
-    // The verdict rests on medians: on a loaded host some samples cross QEMU's UART late (and are
-    // answered a tick later) or two share a tick, but a timer at the wrong rate moves them all.
-    let on_time = offsets_us
+    // The delay is reported, not judged: it is the host's scheduling of QEMU's UART (one byte
+    // per main-loop turn), not the firmware's, and it grows with the host's load.
+    let in_time = latency_us
         .iter()
-        .filter(|&&offset| offset <= tolerance_us)
+        .filter(|&&latency| latency < REAL_TIME_PERIOD_US)
         .count();
-    let median_offset_us = median(&mut offsets_us);
-    let expected_count = usize::from(periods) - 1;
-    if commands.len() * 2 < usize::from(periods) || median_offset_us > tolerance_us {
-        return Err(format!(
-            "real time: {} commands for {periods} samples, median {median_offset_us} us away from \
-             the firmware tick after their sample (tolerance {tolerance_us} us): the firmware's \
-             timer does not tick once per {REAL_TIME_PERIOD_US} us",
-            commands.len()
-        ));
-    }
+    let median_latency_us = median(&mut latency_us);
     println!(
-        "real time: {} commands for {periods} samples, {on_time}/{expected_count} at the firmware \
-         tick after their sample (median offset {median_offset_us} us, period \
-         {REAL_TIME_PERIOD_US} us), identical to the host session",
-        commands.len()
+        "real time: {periods} samples sent on the wall clock, each answered once and in order, \
+         identical to the host session (delay median {median_latency_us} us, {in_time}/{periods} \
+         within the {REAL_TIME_PERIOD_US} us period)"
     );
     Ok(())
 }
@@ -464,12 +453,10 @@ impl PlantLink {
         }
     }
 
-    /// Collects commands (and their arrival instants) until `deadline` or until `limit` are
-    /// held; any other message fails.
+    /// Collects commands (and their arrival instants) until `deadline`; any other message fails.
     fn collect_until(
         &mut self,
         deadline: Instant,
-        limit: usize,
         commands: &mut Vec<Command>,
         arrivals: &mut Vec<Instant>,
     ) -> Result<(), String> {
@@ -484,7 +471,7 @@ impl PlantLink {
                     other => return Err(format!("real time: unexpected {other:?}")),
                 }
             }
-            if commands.len() >= limit || !self.read_some(deadline)? {
+            if !self.read_some(deadline)? {
                 return Ok(());
             }
         }
