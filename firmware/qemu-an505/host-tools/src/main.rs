@@ -7,8 +7,9 @@
 //!    starts from a cleared state (its first command equals the first one of the first session);
 //! 3. refusals: an invalid configuration and a real-time period the timer cannot count are
 //!    refused with `INVALID_CONFIG`;
-//! 4. rate: lockstep round trips per second with the real frames (median over batches);
-//! 5. real time: samples come once per period of wall-clock time; each is answered once, in
+//! 4. pose stream: `PlantPose` + `PlantSample` pairs answered as the host session answers them;
+//! 5. rate: lockstep round trips per second with the real frames (median over batches);
+//! 6. real time: samples come once per period of wall-clock time; each is answered once, in
 //!    order, as the host session answers it (the delay is reported).
 //!
 //! Exit status: 0 all checks passed, 1 a check failed, 2 bad arguments or no connection.
@@ -22,7 +23,7 @@ use stewart_protocol::stewart_control::pid::PidConfig;
 use stewart_protocol::stewart_control::{ControllerConfig, ControllerKind, LEG_COUNT};
 use stewart_protocol::{
     encode_frame, Command, ControllerSession, ErrorCode, FrameDecoder, Handshake, HandshakeAck,
-    Message, Pacing, PlantSample, MAX_FRAME_BYTES,
+    Message, Pacing, PlantPose, PlantSample, MAX_FRAME_BYTES,
 };
 
 const USAGE: &str = "\
@@ -124,6 +125,7 @@ fn run_checks(link: &mut PlantLink, options: &Options) -> Result<(), String> {
     let first_command = check_lockstep(link)?;
     check_reset(link, &first_command)?;
     check_refusals(link)?;
+    check_pose_stream(link)?;
     measure_rate(link, options.round_trips)?;
     if options.realtime_periods > 0 {
         check_real_time(link, options.realtime_periods)?;
@@ -163,7 +165,14 @@ fn probe_sample(k: u16) -> PlantSample {
 
 /// Opens a session on the firmware and on a host session; both must acknowledge the same way.
 fn open_session(link: &mut PlantLink, pacing: Pacing) -> Result<ControllerSession, String> {
-    let handshake = Message::Handshake(probe_handshake(pacing));
+    open_session_with(link, probe_handshake(pacing))
+}
+
+fn open_session_with(
+    link: &mut PlantLink,
+    handshake: Handshake,
+) -> Result<ControllerSession, String> {
+    let handshake = Message::Handshake(handshake);
     let mut host = ControllerSession::new();
     let expected = host.handle(&handshake, || 0);
     link.send(&handshake)?;
@@ -253,6 +262,47 @@ fn check_reset(link: &mut PlantLink, first_command: &Command) -> Result<(), Stri
     Ok(())
 }
 
+/// A session with the pose stream: each sample is preceded by its `PlantPose`.
+fn check_pose_stream(link: &mut PlantLink) -> Result<(), String> {
+    let handshake = Handshake {
+        pose_stream: true,
+        ..probe_handshake(Pacing::Lockstep)
+    };
+    let mut host = open_session_with(link, handshake)?;
+    for k in 0..COMPARED_ROUND_TRIPS {
+        let t_s = f64::from(k) * 1e-2;
+        let pose = Message::PlantPose(PlantPose::from_si(
+            k,
+            &[
+                0.001 * t_s,
+                -0.002 * t_s,
+                0.25 + 0.01 * t_s,
+                0.01,
+                -0.02 * t_s,
+                0.03,
+            ],
+        ));
+        if host.handle(&pose, || 0).is_some() {
+            return Err("the host session answered a PlantPose".to_string());
+        }
+        link.send(&pose)?;
+        let sample = probe_sample(k);
+        let command = round_trip(link, sample)?;
+        let expected = host_command(&mut host, sample)?;
+        if !same_output(&command, &expected) {
+            return Err(format!(
+                "pose stream, sample {k}: firmware {:?} mV, host session {:?} mV",
+                command.voltage_mv, expected.voltage_mv
+            ));
+        }
+    }
+    println!(
+        "pose stream: {COMPARED_ROUND_TRIPS} PlantPose + PlantSample pairs answered as the host \
+         session answers them"
+    );
+    Ok(())
+}
+
 /// Handshakes the firmware must refuse, each leaving it waiting for a valid one.
 fn check_refusals(link: &mut PlantLink) -> Result<(), String> {
     let mut invalid = probe_handshake(Pacing::Lockstep);
@@ -337,8 +387,15 @@ fn check_real_time(link: &mut PlantLink, periods: u16) -> Result<(), String> {
         sent_at.push(Instant::now());
         link.send(&Message::PlantSample(probe_sample(k)))?;
     }
-    let end = Instant::now() + period * 3;
-    link.collect_until(end, &mut commands, &mut arrivals)?;
+    // Every sample is answered; on a loaded host QEMU's UART may still hold a backlog.
+    let end = Instant::now() + REPLY_TIMEOUT;
+    while commands.len() < usize::from(periods) && Instant::now() < end {
+        link.collect_until(
+            (Instant::now() + period).min(end),
+            &mut commands,
+            &mut arrivals,
+        )?;
+    }
     link.send(&Message::Reset)?;
 
     if commands.len() != usize::from(periods) {
