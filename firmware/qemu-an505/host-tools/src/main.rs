@@ -1,4 +1,4 @@
-//! `fw-probe`: plays the plant against the controller firmware over a TCP byte stream (QEMU's
+//! `fw-probe`: plays the plant against the controller firmware over a TCP or Unix socket (QEMU's
 //! UART chardev) and checks it, independently of the runner:
 //!
 //! 1. lockstep: handshake, then round trips whose commands must equal, bit for bit, what the host
@@ -16,6 +16,7 @@
 
 use std::io::{ErrorKind, Read, Write};
 use std::net::TcpStream;
+use std::os::unix::net::UnixStream;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
@@ -27,14 +28,16 @@ use stewart_protocol::{
 };
 
 const USAGE: &str = "\
-usage: fw-probe --connect HOST:PORT [--round-trips N] [--realtime-periods N]
+usage: fw-probe --connect HOST:PORT|unix:PATH [--round-trips N] [--realtime-periods N]
 
-Plays the plant against the controller firmware on a TCP byte stream (for QEMU:
--chardev socket,id=plant,host=127.0.0.1,port=PORT,server=on,wait=on,nodelay=on -serial chardev:plant)
+Plays the plant against the controller firmware on a TCP or Unix socket (for QEMU:
+-chardev socket,id=plant,host=127.0.0.1,port=PORT,server=on,wait=on,nodelay=on -serial chardev:plant
+or -chardev socket,id=plant,path=PATH,server=on,wait=on -serial chardev:plant)
 and checks handshake, lockstep commands (bit for bit against the host build of the session), reset,
 the lockstep round-trip rate and real-time pacing.
 
-  --connect HOST:PORT     where the firmware's UART listens (retried for 10 s)
+  --connect ADDRESS       where the firmware's UART listens: HOST:PORT or unix:PATH
+                          (retried for 10 s)
   --round-trips N         lockstep round trips timed for the rate (default 2000)
   --realtime-periods N    real-time periods of 20 ms to check (default 100; 0 skips the check)";
 
@@ -80,7 +83,8 @@ fn parse_options() -> Result<Options, String> {
             other => return Err(format!("unknown argument `{other}`")),
         }
     }
-    let address = address.ok_or_else(|| "--connect HOST:PORT is required".to_string())?;
+    let address = address
+        .ok_or_else(|| "--connect HOST:PORT or --connect unix:PATH is required".to_string())?;
     if round_trips < RATE_BATCH {
         return Err(format!("--round-trips must be at least {RATE_BATCH}"));
     }
@@ -456,9 +460,50 @@ fn percentile(values: &mut [u32], fraction: f64) -> u32 {
     values[index]
 }
 
-/// The TCP byte stream to the firmware's UART, framed with the protocol's codec.
+/// The socket QEMU bridges the firmware's UART to: TCP (`HOST:PORT`) or Unix (`unix:PATH`).
+enum ByteStream {
+    Tcp(TcpStream),
+    Unix(UnixStream),
+}
+
+impl ByteStream {
+    fn connect(address: &str) -> std::io::Result<Self> {
+        match address.strip_prefix("unix:") {
+            Some(path) => UnixStream::connect(path).map(ByteStream::Unix),
+            None => {
+                let stream = TcpStream::connect(address)?;
+                // Without it every small frame waits for Nagle's algorithm.
+                stream.set_nodelay(true)?;
+                Ok(ByteStream::Tcp(stream))
+            }
+        }
+    }
+
+    fn set_read_timeout(&self, timeout: Duration) -> std::io::Result<()> {
+        match self {
+            ByteStream::Tcp(stream) => stream.set_read_timeout(Some(timeout)),
+            ByteStream::Unix(stream) => stream.set_read_timeout(Some(timeout)),
+        }
+    }
+
+    fn read(&mut self, buffer: &mut [u8]) -> std::io::Result<usize> {
+        match self {
+            ByteStream::Tcp(stream) => stream.read(buffer),
+            ByteStream::Unix(stream) => stream.read(buffer),
+        }
+    }
+
+    fn write_all(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        match self {
+            ByteStream::Tcp(stream) => stream.write_all(bytes),
+            ByteStream::Unix(stream) => stream.write_all(bytes),
+        }
+    }
+}
+
+/// The byte stream to the firmware's UART, framed with the protocol's codec.
 struct PlantLink {
-    stream: TcpStream,
+    stream: ByteStream,
     decoder: FrameDecoder,
     pending: Vec<Message>,
 }
@@ -467,11 +512,8 @@ impl PlantLink {
     fn connect(address: &str) -> Result<Self, String> {
         let deadline = Instant::now() + Duration::from_secs(10);
         loop {
-            match TcpStream::connect(address) {
+            match ByteStream::connect(address) {
                 Ok(stream) => {
-                    stream
-                        .set_nodelay(true)
-                        .map_err(|error| format!("{address}: {error}"))?;
                     return Ok(PlantLink {
                         stream,
                         decoder: FrameDecoder::new(),
@@ -541,7 +583,7 @@ impl PlantLink {
             return Ok(false);
         }
         self.stream
-            .set_read_timeout(Some(deadline - now))
+            .set_read_timeout(deadline - now)
             .map_err(|error| format!("socket: {error}"))?;
         let mut buffer = [0u8; 512];
         let count = match self.stream.read(&mut buffer) {
