@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Smoke test of the QEMU controller firmware, without the runner:
 #   1. boots firmware/qemu-an505 in qemu-system-arm (mps2-an505) with its UART on a local TCP socket
-#      (nodelay) and runs fw-probe against it: handshake, lockstep commands compared bit for bit
-#      with the host build of the session, reset, refusals, the lockstep round-trip rate, real-time
-#      pacing by the firmware's timer;
+#      (nodelay), then on a Unix socket, and runs fw-probe against it each time: handshake, lockstep
+#      commands compared bit for bit with the host build of the session, reset, refusals, the pose
+#      stream, the lockstep round-trip rate, real-time samples;
 #   2. boots a deliberate-panic build and checks that qemu-system-arm exits non-zero.
 # Logs (defmt, decoded when defmt-print is installed) go to $QEMU_SMOKE_OUT (default
 # runs/qemu-smoke). Ends with 'qemu-smoke: N passed, M failed' and exits non-zero on any failure.
@@ -55,23 +55,33 @@ QEMU_PID=""
 cleanup() { if [ -n "$QEMU_PID" ]; then kill "$QEMU_PID" 2>/dev/null || true; fi; }
 trap cleanup EXIT
 
-# --- 1. handshake, lockstep, reset, rate, real time -------------------------------------------------
+# --- 1. handshake, lockstep, reset, rate, real time: over a TCP and over a Unix socket -------------
+probe_firmware() { # name, chardev options, fw-probe address
+  local name="$1" chardev="$2" address="$3"
+  "${QEMU[@]}" -chardev "socket,id=plant,$chardev,server=on,wait=on" -serial chardev:plant \
+    -kernel "$ELF" > "$OUT/firmware-$name.defmt" 2> "$OUT/qemu-stderr-$name.txt" &
+  QEMU_PID=$!
+  echo "qemu-smoke: fw-probe over $name ($address)"
+  if timeout 300 "$PROBE" --connect "$address" --round-trips "$ROUND_TRIPS" | tee "$OUT/probe-$name.txt"; then
+    PASSED=$((PASSED + 1))
+  else
+    echo "qemu-smoke: FAILED: fw-probe over $name (QEMU stderr: $OUT/qemu-stderr-$name.txt)" >&2
+    FAILED=$((FAILED + 1))
+  fi
+  kill "$QEMU_PID" 2>/dev/null || true
+  wait "$QEMU_PID" 2>/dev/null || true
+  QEMU_PID=""
+  decode_log "$OUT/firmware-$name.defmt" "$ELF" "$OUT/firmware-$name.log"
+  echo "qemu-smoke: firmware log ($OUT/firmware-$name.log), last lines:"
+  tail -n 3 "$OUT/firmware-$name.log" | sed 's/^/  /'
+}
 PORT="$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')"
-"${QEMU[@]}" -chardev "socket,id=plant,host=127.0.0.1,port=$PORT,server=on,wait=on,nodelay=on" \
-  -serial chardev:plant -kernel "$ELF" > "$OUT/firmware.defmt" 2> "$OUT/qemu-stderr.txt" &
-QEMU_PID=$!
-if timeout 300 "$PROBE" --connect "127.0.0.1:$PORT" --round-trips "$ROUND_TRIPS" | tee "$OUT/probe.txt"; then
-  PASSED=$((PASSED + 1))
-else
-  echo "qemu-smoke: FAILED: fw-probe against the firmware (QEMU stderr: $OUT/qemu-stderr.txt)" >&2
-  FAILED=$((FAILED + 1))
-fi
-kill "$QEMU_PID" 2>/dev/null || true
-wait "$QEMU_PID" 2>/dev/null || true
-QEMU_PID=""
-decode_log "$OUT/firmware.defmt" "$ELF" "$OUT/firmware.log"
-echo "qemu-smoke: firmware log ($OUT/firmware.log):"
-tail -n 5 "$OUT/firmware.log" | sed 's/^/  /'
+# nodelay=on: without it every small frame waits for Nagle's algorithm.
+probe_firmware tcp "host=127.0.0.1,port=$PORT,nodelay=on" "127.0.0.1:$PORT"
+SOCKET="$OUT/plant.sock"
+rm -f "$SOCKET"
+probe_firmware unix "path=$SOCKET" "unix:$SOCKET"
+rm -f "$SOCKET"
 
 # --- 2. a panic ends QEMU with a non-zero exit status -----------------------------------------------
 set +e

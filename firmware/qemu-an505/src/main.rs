@@ -24,9 +24,9 @@ fn main() -> ! {
     let mut clock = clock::PeriodClock::new(core.SYST, CORE_CLOCK_HZ);
     let mut uart = uart::Uart0::init(PLANT_LINK_BAUD);
     defmt::info!("stewart controller firmware (mps2-an505) waiting for a handshake on UART0");
-    #[cfg(feature = "deliberate-panic")]
-    panic!("deliberate panic (feature deliberate-panic)");
-    #[cfg(not(feature = "deliberate-panic"))]
+    if cfg!(feature = "deliberate-panic") {
+        panic!("deliberate panic (feature deliberate-panic)");
+    }
     controller_loop::run(&mut uart, &mut clock)
 }
 
