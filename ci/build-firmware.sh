@@ -6,6 +6,7 @@
 #
 #   BOARD       qemu-an505 and/or frdm-mcxn947 (default: both)
 #   --lint      also run `cargo fmt --check` and `cargo clippy -- -D warnings` on each firmware
+#               (and on qemu-an505's host tool, fw-probe)
 #   CARGO_ARGS  passed to `cargo build`, e.g. `-- --features deliberate-panic`
 #
 # Toolchain: rustup's target when `rustup target list --installed` lists it (install it with
@@ -26,7 +27,7 @@ while [ $# -gt 0 ]; do
     --lint) LINT=1 ;;
     qemu-an505 | frdm-mcxn947) BOARDS+=("$1") ;;
     --) shift; CARGO_ARGS=("$@"); break ;;
-    -h | --help) sed -n '2,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h | --help) sed -n '2,15p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "build-firmware: unknown argument '$1' (boards: qemu-an505 frdm-mcxn947; see --help)" >&2; exit 2 ;;
   esac
   shift
@@ -35,8 +36,11 @@ if [ ${#BOARDS[@]} -eq 0 ]; then BOARDS=(qemu-an505 frdm-mcxn947); fi
 
 fail() { echo "build-firmware: $*" >&2; exit 1; }
 
-# rustfmt needs no target: any cargo with the fmt component will do (rustup's, usually).
+# rustfmt needs no target: any cargo with the fmt component will do (rustup's, usually). The host
+# tool is built by that host toolchain too, without the Debian settings made below.
 FMT_CARGO="$(command -v cargo || true)"
+HOST_PATH="$PATH"
+host_cargo() { env -u RUSTC -u RUSTC_BOOTSTRAP -u CARGO_TARGET_THUMBV8M_MAIN_NONE_EABIHF_LINKER PATH="$HOST_PATH" "$FMT_CARGO" "$@"; }
 
 # --- choose the toolchain -------------------------------------------------------------------------
 BUILD_STD=()
@@ -78,9 +82,17 @@ for board in "${BOARDS[@]}"; do
     || fail "$board failed to build"
   if [ "$LINT" = 1 ]; then
     [ -n "$FMT_CARGO" ] || fail "--lint needs a cargo with rustfmt on PATH"
-    (cd "$dir" && "$FMT_CARGO" fmt --check) || fail "$board is not rustfmt-clean (run 'cargo fmt' in firmware/$board)"
+    (cd "$dir" && host_cargo fmt --check) || fail "$board is not rustfmt-clean (run 'cargo fmt' in firmware/$board)"
     (cd "$dir" && "${CARGO[@]}" clippy --release "${BUILD_STD[@]}" "${CARGO_ARGS[@]}" -- -D warnings) \
       || fail "$board has clippy warnings"
+  fi
+  if [ "$LINT" = 1 ] && [ -f "$dir/host-tools/Cargo.toml" ]; then
+    # The board's host tool (fw-probe) builds for the host: run from the repository root so that
+    # the firmware's .cargo/config.toml (target thumbv8m) does not apply.
+    (cd "$ROOT" && host_cargo fmt --check --manifest-path "firmware/$board/host-tools/Cargo.toml") \
+      || fail "firmware/$board/host-tools is not rustfmt-clean"
+    (cd "$ROOT" && host_cargo clippy --release --quiet --manifest-path "firmware/$board/host-tools/Cargo.toml" -- -D warnings) \
+      || fail "firmware/$board/host-tools has clippy warnings"
   fi
   [ -f "$elf" ] || fail "$board built but $elf is missing"
   echo "build-firmware: $board ELF: $elf"
