@@ -45,7 +45,6 @@ pub fn run(link: &mut impl PlantLink, clock: &mut PeriodClock) -> ! {
     let mut last_byte_cycles = clock.now_cycles();
     loop {
         while let Some(byte) = link.read_byte() {
-            last_byte_cycles = clock.now_cycles();
             let reply = match decoder.feed(byte) {
                 None => None,
                 Some(Ok(message)) => state.on_message(message, clock),
@@ -57,6 +56,8 @@ pub fn run(link: &mut impl PlantLink, clock: &mut PeriodClock) -> ! {
             if let Some(reply) = reply {
                 send(link, &reply);
             }
+            // Read after the message was handled: a handshake or reset restarts the clock.
+            last_byte_cycles = clock.now_cycles();
         }
         state.watch_pace(clock);
         if clock.elapsed_us(last_byte_cycles, clock.now_cycles()) > SPIN_BEFORE_SLEEP_US {
