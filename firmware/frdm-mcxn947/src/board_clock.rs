@@ -2,7 +2,8 @@
 //!
 //! FRO_12M (SCG "SIRC") is on after reset, needs no PLL, flash wait-state or voltage changes, and
 //! is the clock NXP's SDK examples give the debug UART on this board (`kFRO12M_to_FLEXCOMM4`).
-//! A PID for six legs takes a few microseconds even at 12 MHz, far inside a 5–10 ms period, so
+//! A PID for six legs is a few hundred floating-point operations, tens of microseconds at most at
+//! 12 MHz, far inside a 5–10 ms period, so
 //! the paper's 150 MHz (PLL0 plus over-drive voltage) is not needed for the loop.
 
 use mcx_pac::scg::SCG0;
