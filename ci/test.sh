@@ -14,3 +14,12 @@ cargo clippy --workspace --all-targets -- -D warnings
 
 step "cargo test (host crates and end-to-end tests)"
 cargo test --workspace --release
+
+step "shared no_std crates build for thumbv8m.main-none-eabihf"
+bash firmware/check-thumb.sh
+
+step "firmware: qemu-an505 and frdm-mcxn947 (fmt, clippy, build)"
+bash ci/build-firmware.sh --lint
+
+step "firmware in QEMU: handshake, lockstep bit-exactness, reset, panic exit code"
+bash ci/qemu-smoke.sh
