@@ -1,1 +1,27 @@
-fn main() {}
+//! `stewart-run`: runs YAML scenarios against a Stewart-platform controller (in-process `sim`,
+//! the firmware in QEMU, or a board on a serial port), records MCAP and writes a summary.
+//!
+//! Exit codes: 0 all scenarios passed, 1 a scenario failed its bounds (or an expected failure
+//! passed), 2 bad input or a target error.
+
+mod bounds;
+mod cli;
+mod error;
+mod execute;
+mod format;
+mod metrics;
+mod progress;
+mod record;
+mod report;
+mod scenario;
+mod signals;
+mod target;
+
+use clap::Parser;
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let cli = cli::Cli::parse();
+    let code = cli::dispatch(cli);
+    ExitCode::from(code)
+}

@@ -1,0 +1,17 @@
+//! Embeds the git revision the binary was built from (for the MCAP metadata record).
+
+use std::process::Command;
+
+fn main() {
+    let revision = Command::new("git")
+        .args(["describe", "--always", "--dirty", "--abbrev=12"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .and_then(|o| String::from_utf8(o.stdout).ok())
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+        .unwrap_or_else(|| "unknown".to_string());
+    println!("cargo:rustc-env=STEWART_GIT_REVISION={revision}");
+}

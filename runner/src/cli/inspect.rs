@@ -1,0 +1,174 @@
+//! `stewart-run inspect --pose ...`: the model at one pose, for students and for debugging:
+//! leg lengths (eq. 7), Jacobian J (eq. 5), mass matrix M, Coriolis/centrifugal term V·Ẋ and
+//! gravity G (eq. 1), and the voltages that hold the platform still.
+
+use super::{EXIT_BAD_INPUT, EXIT_PASSED};
+use crate::error::InputError;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use stewart_model::{hold_voltages, inverse_kinematics, jacobian, Geometry, Model, Params};
+
+#[derive(Debug, clap::Args)]
+pub struct InspectArgs {
+    /// Pose `x,y,z,roll,pitch,yaw` in metres and radians, e.g. 0,0,0.25,0,0,0.
+    #[arg(long, value_name = "X,Y,Z,ROLL,PITCH,YAW", value_parser = parse_six, allow_hyphen_values = true)]
+    pub pose: [f64; 6],
+    /// Pose rate (Euler-angle rates) `ẋ,ẏ,ż,roll̇,pitcḣ,yaẇ` in m/s and rad/s, for V·Ẋ.
+    #[arg(long, value_name = "RATES", value_parser = parse_six, allow_hyphen_values = true)]
+    pub rate: Option<[f64; 6]>,
+    /// Parameter-set YAML file (default: the built-in set).
+    #[arg(long, value_name = "FILE")]
+    pub params: Option<PathBuf>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn parse_six(text: &str) -> Result<[f64; 6], String> {
+    let values: Vec<f64> = text
+        .split(',')
+        .map(|v| {
+            v.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| format!("`{}` is not a finite number", v.trim()))
+        })
+        .collect::<Result<_, _>>()?;
+    <[f64; 6]>::try_from(values.as_slice())
+        .map_err(|_| format!("expected 6 comma-separated numbers, got {}", values.len()))
+}
+
+/// Everything `inspect` prints.
+#[derive(Debug, Serialize)]
+struct Inspection {
+    pose: [f64; 6],
+    pose_rate: [f64; 6],
+    leg_length_m: [f64; 6],
+    /// Leg rates `L̇ = J·Ẋ` (eq. 5), m/s.
+    leg_rate_m_s: [f64; 6],
+    within_stroke: bool,
+    jacobian: [[f64; 6]; 6],
+    mass_matrix: [[f64; 6]; 6],
+    coriolis_v_xdot: [f64; 6],
+    gravity: [f64; 6],
+    /// Voltages that hold the platform at rest at this pose, V (null if not possible).
+    hold_voltage_v: Option<[f64; 6]>,
+    hold_voltage_error: Option<String>,
+    params: Params,
+}
+
+pub fn execute(args: &InspectArgs) -> u8 {
+    match inspect(args) {
+        Ok(text) => {
+            print!("{text}");
+            EXIT_PASSED
+        }
+        Err(message) => {
+            eprintln!("{message}");
+            EXIT_BAD_INPUT
+        }
+    }
+}
+
+fn inspect(args: &InspectArgs) -> Result<String, String> {
+    let params = match &args.params {
+        None => Params::default(),
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| InputError::new(path, format!("cannot read: {e}")).to_string())?;
+            Params::from_yaml_str(&text)
+                .map_err(|e| InputError::new(path, e.to_string()).to_string())?
+        }
+    };
+    let model = Model::new(&params).map_err(|e| format!("error: invalid parameter set: {e}"))?;
+    let geometry = Geometry::from_params(&params);
+    let pose = args.pose;
+    let pose_rate = args.rate.unwrap_or([0.0; 6]);
+    let legs = inverse_kinematics(&geometry, &pose);
+    let j = jacobian(&geometry, &pose);
+    let leg_rate_m_s = std::array::from_fn(|i| (0..6).map(|c| j[i][c] * pose_rate[c]).sum());
+    let (hold_voltage_v, hold_voltage_error) = match hold_voltages(&params, &pose) {
+        Ok(v) => (Some(v), None),
+        Err(e) => (None, Some(e.to_string())),
+    };
+    let inspection = Inspection {
+        pose,
+        pose_rate,
+        leg_length_m: legs.length_m,
+        leg_rate_m_s,
+        within_stroke: stewart_model::check_stroke(&params, &legs.length_m).is_ok(),
+        jacobian: j,
+        mass_matrix: model.mass_matrix(&pose),
+        coriolis_v_xdot: model.bias_vector(&pose, &pose_rate),
+        gravity: model.gravity_vector(&pose),
+        hold_voltage_v,
+        hold_voltage_error,
+        params,
+    };
+    if args.json {
+        let mut text = serde_json::to_string_pretty(&inspection).map_err(|e| e.to_string())?;
+        text.push('\n');
+        return Ok(text);
+    }
+    Ok(render_text(&inspection))
+}
+
+fn vector(out: &mut String, title: &str, v: &[f64; 6]) {
+    let _ = write!(out, "{title:<34}");
+    for x in v {
+        let _ = write!(out, " {x:>12.6}");
+    }
+    out.push('\n');
+}
+
+fn matrix(out: &mut String, title: &str, m: &[[f64; 6]; 6]) {
+    let _ = writeln!(out, "{title}");
+    for row in m {
+        let _ = write!(out, "  ");
+        for x in row {
+            let _ = write!(out, " {x:>12.6}");
+        }
+        out.push('\n');
+    }
+}
+
+fn render_text(i: &Inspection) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "pose [x y z m, roll pitch yaw rad] and rates; R = Rz(yaw)·Ry(pitch)·Rx(roll)"
+    );
+    vector(&mut out, "pose X", &i.pose);
+    vector(&mut out, "pose rate Ẋ", &i.pose_rate);
+    vector(&mut out, "leg lengths L (eq. 7) [m]", &i.leg_length_m);
+    vector(&mut out, "leg rates L̇ = J·Ẋ (eq. 5) [m/s]", &i.leg_rate_m_s);
+    let _ = writeln!(
+        out,
+        "within stroke [{}, {}] m: {}",
+        i.params.leg.stroke_min_m,
+        i.params.leg.stroke_max_m,
+        if i.within_stroke { "yes" } else { "NO" }
+    );
+    matrix(
+        &mut out,
+        "Jacobian J (eq. 5), rows = legs 1..6",
+        &i.jacobian,
+    );
+    matrix(&mut out, "mass matrix M (eq. 1)", &i.mass_matrix);
+    vector(
+        &mut out,
+        "Coriolis/centrifugal V·Ẋ (eq. 1)",
+        &i.coriolis_v_xdot,
+    );
+    vector(&mut out, "gravity G (eq. 1)", &i.gravity);
+    match (&i.hold_voltage_v, &i.hold_voltage_error) {
+        (Some(v), _) => vector(&mut out, "hold voltages [V]", v),
+        (None, Some(e)) => {
+            let _ = writeln!(out, "hold voltages: not available: {e}");
+        }
+        (None, None) => {}
+    }
+    out
+}

@@ -1,0 +1,86 @@
+//! Command line (design.md §3). One module per subcommand; the default command runs scenarios.
+
+pub mod inspect;
+pub mod run;
+pub mod validate;
+
+use clap::{Parser, Subcommand};
+
+/// Exit code: every scenario passed.
+pub const EXIT_PASSED: u8 = 0;
+/// Exit code: a scenario failed its bounds (or an `expect: fail` scenario passed).
+pub const EXIT_FAILED: u8 = 1;
+/// Exit code: bad input (scenario, parameters, options) or a target error.
+pub const EXIT_BAD_INPUT: u8 = 2;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "stewart-run",
+    version,
+    about = "Run Stewart-platform controller scenarios against the digital twin",
+    long_about = "Run YAML scenarios against a Stewart-platform controller and record every run.\n\n\
+        Each scenario is simulated with the plant model in closed loop with the controller target \
+        (default `sim`: the firmware's control code in-process), checked against its bounds and \
+        recorded to <out>/<scenario>.mcap. summary.json and junit.xml are written to <out>.\n\n\
+        Exit codes: 0 all passed (expected failures that fail count as passed), 1 a scenario \
+        failed its bounds or an `expect: fail` scenario passed, 2 bad input or a target error.",
+    after_help = "Examples:\n  stewart-run scenarios/*.yaml\n  stewart-run --jobs 2 --out runs 'scenarios/pid_*.yaml'\n  \
+        stewart-run validate scenarios/*.yaml\n  stewart-run inspect --pose 0,0,0.25,0,0,0\n\n\
+        Scenario reference: scenarios/README.md",
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    #[command(flatten)]
+    pub run: run::RunArgs,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Check scenario files (schema, parameters, initial pose, integrator stability, CSV files)
+    /// without running them.
+    Validate(validate::ValidateArgs),
+    /// Print the model at a pose: leg lengths, Jacobian J, mass matrix M, V·Ẋ, G and the hold
+    /// voltages.
+    Inspect(inspect::InspectArgs),
+}
+
+/// Runs the selected command and returns the process exit code.
+pub fn dispatch(cli: Cli) -> u8 {
+    match cli.command {
+        Some(Command::Validate(args)) => validate::execute(&args),
+        Some(Command::Inspect(args)) => inspect::execute(&args),
+        None => run::execute(&cli.run),
+    }
+}
+
+/// Expands files and glob patterns into a sorted, de-duplicated list of files. A pattern that
+/// matches nothing, or a file that does not exist, is an error message.
+pub fn expand_scenario_args(args: &[String]) -> Result<Vec<std::path::PathBuf>, String> {
+    let mut files = Vec::new();
+    for arg in args {
+        let path = std::path::Path::new(arg);
+        if path.exists() {
+            files.push(path.to_path_buf());
+            continue;
+        }
+        let matches = glob::glob(arg).map_err(|e| format!("{arg}: invalid glob pattern: {e}"))?;
+        let before = files.len();
+        for entry in matches {
+            let entry = entry.map_err(|e| format!("{arg}: {e}"))?;
+            if entry.is_file() {
+                files.push(entry);
+            }
+        }
+        if files.len() == before {
+            return Err(format!(
+                "{arg}: no such file, and no file matches it as a pattern (give a scenario .yaml file or a glob such as 'scenarios/*.yaml')"
+            ));
+        }
+    }
+    files.sort();
+    files.dedup();
+    Ok(files)
+}

@@ -1,0 +1,214 @@
+//! Runs one scenario: the plant (stewart-model) in closed loop with a controller target,
+//! sample by sample in simulation time. At sample k (t = k·T): read the plant, send measured
+//! and reference leg lengths, receive six voltages, record the row, then hold the voltages for
+//! one period (zero-order hold) while the plant integrates with its own step h.
+
+use crate::bounds::BoundContext;
+use crate::metrics::Metrics;
+use crate::progress::ScenarioProgress;
+use crate::record::scene::SceneGeometry;
+use crate::record::{Recorder, RunMetadata};
+use crate::report::{ScenarioReport, Verdict};
+use crate::scenario::Scenario;
+use crate::signals::{SampleRow, SignalGroup, SignalId, Trace, SIGNAL_COUNT};
+use crate::target::{ControllerLink, Exchange};
+use std::path::PathBuf;
+use stewart_model::{inverse_kinematics, Geometry, Plant, PlantError};
+use stewart_protocol::{Handshake, Pacing, PlantSample};
+
+/// Where and whether to record.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    pub out_dir: PathBuf,
+    pub record: bool,
+    pub target_name: String,
+}
+
+/// A failure that prevents a run from completing (as opposed to a violated bound).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunError(pub String);
+
+/// Builds the plant for a scenario (also used by validation to surface model checks early).
+pub fn build_plant(scenario: &Scenario) -> Result<Plant, String> {
+    Plant::new(
+        &scenario.params,
+        scenario.integrator,
+        scenario.plant_step_s,
+        scenario.initial_pose,
+        scenario.initial_pose_rate,
+    )
+    .map_err(|e| e.to_string())
+}
+
+/// The integrator's name as written in scenarios.
+pub fn integrator_name(scenario: &Scenario) -> String {
+    serde_json::to_value(scenario.integrator)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_else(|| format!("{:?}", scenario.integrator))
+}
+
+fn set_group(row: &mut SampleRow, group: SignalGroup, values: &[f64]) {
+    let offset = SignalId::new(group, 0).column();
+    row[offset..offset + values.len()].copy_from_slice(values);
+}
+
+/// Runs the scenario to the end (or until the plant diverges) and judges it.
+pub fn run_scenario(
+    scenario: &Scenario,
+    link: &mut dyn ControllerLink,
+    options: &RunOptions,
+    progress: &ScenarioProgress,
+) -> Result<ScenarioReport, RunError> {
+    let mut plant = build_plant(scenario).map_err(RunError)?;
+    let geometry = Geometry::from_params(&scenario.params);
+    let period_s = scenario.controller_period_s;
+    link.handshake(&Handshake {
+        period_us: (period_s * 1e6).round() as u32,
+        pacing: Pacing::Lockstep,
+        pose_stream: false,
+        controller: scenario.controller.clone(),
+    })
+    .map_err(|e| RunError(format!("handshake failed: {e}")))?;
+
+    let mut recorder = if options.record {
+        let metadata = RunMetadata {
+            scenario_name: scenario.name.clone(),
+            scenario_yaml: scenario.yaml_text.clone(),
+            params_json: serde_json::to_string(&scenario.params).unwrap_or_default(),
+            integrator: integrator_name(scenario),
+            plant_step_s: scenario.plant_step_s,
+            controller_period_s: period_s,
+            target: options.target_name.clone(),
+        };
+        let scene = SceneGeometry {
+            base_joints_m: geometry.base_joints_m,
+            platform_joints_m: geometry.platform_joints_m,
+        };
+        let path = options.out_dir.join(format!("{}.mcap", scenario.name));
+        Some(Recorder::create(&path, &metadata, scene).map_err(RunError)?)
+    } else {
+        None
+    };
+
+    let periods = scenario.period_count();
+    let mut trace = Trace {
+        rows: Vec::with_capacity(periods as usize + 1),
+    };
+    let mut divergence = None;
+    for k in 0..=periods {
+        let t_s = k as f64 * period_s;
+        let outputs = plant.outputs();
+        let reference_pose = scenario.reference.pose_at(t_s);
+        let reference_leg_m = inverse_kinematics(&geometry, &reference_pose).length_m;
+        let sample = PlantSample::from_si(
+            k as u16,
+            t_s,
+            &outputs.measured_leg_length_m,
+            &reference_leg_m,
+        );
+        let Exchange { command, timing } = link
+            .exchange(&sample)
+            .map_err(|e| RunError(format!("target error at t = {t_s} s: {e}")))?;
+        let voltages_v = command.voltages_v();
+        let energy = plant.energy();
+
+        let mut row = [0.0; SIGNAL_COUNT];
+        row[0] = t_s;
+        set_group(&mut row, SignalGroup::Pose, &outputs.pose);
+        set_group(&mut row, SignalGroup::PoseRate, &outputs.pose_rate);
+        set_group(&mut row, SignalGroup::Reference, &reference_pose);
+        let error: [f64; 6] = std::array::from_fn(|i| reference_pose[i] - outputs.pose[i]);
+        set_group(&mut row, SignalGroup::Error, &error);
+        set_group(&mut row, SignalGroup::LegLength, &outputs.leg_length_m);
+        set_group(&mut row, SignalGroup::LegRate, &outputs.leg_rate_m_s);
+        set_group(&mut row, SignalGroup::ReferenceLeg, &reference_leg_m);
+        let leg_error: [f64; 6] =
+            std::array::from_fn(|i| reference_leg_m[i] - outputs.measured_leg_length_m[i]);
+        set_group(&mut row, SignalGroup::LegError, &leg_error);
+        set_group(
+            &mut row,
+            SignalGroup::MeasuredLeg,
+            &outputs.measured_leg_length_m,
+        );
+        set_group(&mut row, SignalGroup::Current, &outputs.current_a);
+        set_group(&mut row, SignalGroup::Voltage, &voltages_v);
+        set_group(&mut row, SignalGroup::Force, &outputs.actuator_force_n);
+        set_group(
+            &mut row,
+            SignalGroup::Energy,
+            &[
+                energy.kinetic_j,
+                energy.potential_j,
+                energy.magnetic_j,
+                energy.electrical_in_j,
+                energy.copper_loss_j,
+                energy.friction_loss_j,
+            ],
+        );
+        set_group(
+            &mut row,
+            SignalGroup::Timing,
+            &[
+                timing.period_s,
+                timing.period_s - period_s,
+                timing.round_trip_s,
+                timing.compute_s,
+            ],
+        );
+        if let Some(recorder) = recorder.as_mut() {
+            recorder
+                .record(&row)
+                .map_err(|e| RunError(format!("cannot write the MCAP recording: {e}")))?;
+        }
+        trace.rows.push(row);
+        progress.sample(k);
+        if k == periods {
+            break;
+        }
+        if let Err(error) = plant.step(&voltages_v, period_s) {
+            divergence = Some(describe_divergence(&error));
+            break;
+        }
+    }
+    if let Some(recorder) = recorder {
+        recorder
+            .finish()
+            .map_err(|e| RunError(format!("cannot finish the MCAP recording: {e}")))?;
+    }
+
+    let context = BoundContext {
+        stroke_min_m: scenario.params.leg.stroke_min_m,
+        stroke_max_m: scenario.params.leg.stroke_max_m,
+        supply_v: scenario.params.drive.supply_voltage_v,
+        divergence,
+    };
+    let bounds: Vec<_> = scenario
+        .bounds
+        .iter()
+        .map(|b| b.evaluate(&trace, &context))
+        .collect();
+    let all_held = bounds.iter().all(|b| b.pass);
+    Ok(ScenarioReport {
+        name: scenario.name.clone(),
+        file: scenario.file.display().to_string(),
+        description: scenario.description.clone(),
+        expect: scenario.expect,
+        verdict: Verdict::judge(scenario.expect, all_held),
+        error: None,
+        target: options.target_name.clone(),
+        integrator: integrator_name(scenario),
+        plant_step_s: scenario.plant_step_s,
+        controller_period_s: period_s,
+        duration_s: scenario.duration_s,
+        simulated_s: trace.last().map_or(0.0, |r| r[0]),
+        samples: trace.rows.len(),
+        bounds,
+        metrics: Metrics::of(&trace, &context),
+        wall_time_s: 0.0,
+    })
+}
+
+fn describe_divergence(error: &PlantError) -> String {
+    error.to_string()
+}

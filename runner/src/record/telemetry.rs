@@ -1,0 +1,94 @@
+//! The `/telemetry` message: one protobuf message per controller sample whose fields are the
+//! signals of [`crate::signals`] in row order, every one a `double` (field number = column + 1,
+//! name = signal name with `.` → `_`, e.g. `pose_z`, `leg_length_3`, `energy_electrical_in`).
+//! Every field is always written (no proto3 default elision), so each message has the same size.
+
+use crate::signals::{telemetry_field_name, SampleRow, SignalId, SIGNAL_COUNT};
+use foxglove::prost_types::{
+    field_descriptor_proto::{Label, Type},
+    DescriptorProto, FieldDescriptorProto, FileDescriptorProto, FileDescriptorSet,
+};
+use prost::Message;
+
+/// Fully qualified protobuf name of the telemetry message (the MCAP schema name).
+pub const TELEMETRY_SCHEMA_NAME: &str = "stewart.Telemetry";
+
+/// Bytes of one encoded telemetry message: per field a one- or two-byte tag and 8 bytes.
+pub fn encoded_len() -> usize {
+    (1..=SIGNAL_COUNT)
+        .map(|n| if n < 16 { 1 } else { 2 } + 8)
+        .sum()
+}
+
+/// The schema: a serialized `google.protobuf.FileDescriptorSet` describing `stewart.Telemetry`.
+pub fn schema_descriptor_set() -> Vec<u8> {
+    let field = SignalId::all()
+        .enumerate()
+        .map(|(i, id)| FieldDescriptorProto {
+            name: Some(telemetry_field_name(id)),
+            number: Some(i as i32 + 1),
+            label: Some(Label::Optional as i32),
+            r#type: Some(Type::Double as i32),
+            json_name: Some(telemetry_field_name(id)),
+            ..Default::default()
+        })
+        .collect();
+    let file = FileDescriptorProto {
+        name: Some("stewart/Telemetry.proto".to_string()),
+        package: Some("stewart".to_string()),
+        message_type: vec![DescriptorProto {
+            name: Some("Telemetry".to_string()),
+            field,
+            ..Default::default()
+        }],
+        syntax: Some("proto3".to_string()),
+        ..Default::default()
+    };
+    FileDescriptorSet { file: vec![file] }.encode_to_vec()
+}
+
+/// Appends one sample, encoded as `stewart.Telemetry`, to `out`.
+pub fn encode_row(row: &SampleRow, out: &mut Vec<u8>) {
+    for (i, value) in row.iter().enumerate() {
+        // Tag: field number << 3 | wire type 1 (64-bit), as a varint.
+        let tag = ((i as u64 + 1) << 3) | 1;
+        prost::encoding::encode_varint(tag, out);
+        out.extend_from_slice(&value.to_le_bytes());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn encoding_matches_prost_for_a_double_field_message() {
+        // An independent check: prost encodes `double` field n as tag (n<<3|1) + 8 LE bytes.
+        #[derive(Clone, PartialEq, prost::Message)]
+        struct FirstTwo {
+            #[prost(double, tag = "1")]
+            t: f64,
+            #[prost(double, tag = "2")]
+            x: f64,
+        }
+        let mut row = [0.0; SIGNAL_COUNT];
+        row[0] = 1.25;
+        row[1] = -3.5;
+        let mut out = Vec::new();
+        encode_row(&row, &mut out);
+        assert_eq!(out.len(), encoded_len());
+        let expected = FirstTwo { t: 1.25, x: -3.5 }.encode_to_vec();
+        assert_eq!(&out[..expected.len()], &expected[..]);
+        let decoded = FirstTwo::decode(&out[..expected.len()]).unwrap();
+        assert_eq!(decoded.x, -3.5);
+    }
+
+    #[test]
+    fn descriptor_names_every_signal() {
+        let set = FileDescriptorSet::decode(&schema_descriptor_set()[..]).unwrap();
+        let fields = &set.file[0].message_type[0].field;
+        assert_eq!(fields.len(), SIGNAL_COUNT);
+        assert_eq!(fields[3].name(), "pose_z");
+        assert!(fields.iter().any(|f| f.name() == "energy_electrical_in"));
+    }
+}

@@ -1,0 +1,282 @@
+//! Results of a batch: the per-scenario verdict and the machine-readable outputs
+//! `summary.json` and `junit.xml`. Nothing here depends on wall time or scheduling order,
+//! so the same inputs give byte-identical files.
+
+use crate::bounds::BoundOutcome;
+use crate::metrics::Metrics;
+use crate::scenario::schema::Expectation;
+use serde::Serialize;
+use std::fmt::Write as _;
+
+/// The verdict of one scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// Expected to pass and every bound held.
+    Pass,
+    /// Expected to pass and a bound was violated.
+    Fail,
+    /// Marked `expect: fail` and a bound was violated, as intended (counts as passed).
+    ExpectedFail,
+    /// Marked `expect: fail` but every bound held (counts as failed).
+    UnexpectedPass,
+    /// The scenario could not be run: bad input, a target error or an internal error.
+    Error,
+}
+
+impl Verdict {
+    /// From the expectation and whether every bound held.
+    pub fn judge(expect: Expectation, all_bounds_held: bool) -> Verdict {
+        match (expect, all_bounds_held) {
+            (Expectation::Pass, true) => Verdict::Pass,
+            (Expectation::Pass, false) => Verdict::Fail,
+            (Expectation::Fail, false) => Verdict::ExpectedFail,
+            (Expectation::Fail, true) => Verdict::UnexpectedPass,
+        }
+    }
+
+    /// Whether the verdict counts as passed for the exit code.
+    pub fn is_success(self) -> bool {
+        matches!(self, Verdict::Pass | Verdict::ExpectedFail)
+    }
+
+    pub fn label(self) -> &'static str {
+        match self {
+            Verdict::Pass => "pass",
+            Verdict::Fail => "FAIL",
+            Verdict::ExpectedFail => "expected fail",
+            Verdict::UnexpectedPass => "UNEXPECTED PASS",
+            Verdict::Error => "ERROR",
+        }
+    }
+}
+
+/// Everything known about one scenario's run.
+#[derive(Debug, Clone, Serialize)]
+pub struct ScenarioReport {
+    pub name: String,
+    /// The scenario file as given on the command line.
+    pub file: String,
+    pub description: String,
+    pub expect: Expectation,
+    pub verdict: Verdict,
+    /// Why the run could not be completed (verdict `error`).
+    pub error: Option<String>,
+    pub target: String,
+    pub integrator: String,
+    pub plant_step_s: f64,
+    pub controller_period_s: f64,
+    pub duration_s: f64,
+    /// Simulated time actually reached (less than `duration_s` if the plant diverged).
+    pub simulated_s: f64,
+    pub samples: usize,
+    pub bounds: Vec<BoundOutcome>,
+    pub metrics: Option<Metrics>,
+    /// Wall-clock time of the run: printed on stdout, never written to files.
+    #[serde(skip)]
+    pub wall_time_s: f64,
+}
+
+impl ScenarioReport {
+    /// Simulated seconds per wall-clock second.
+    pub fn real_time_factor(&self) -> f64 {
+        if self.wall_time_s > 0.0 {
+            self.simulated_s / self.wall_time_s
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
+#[derive(Debug, Serialize)]
+struct Totals {
+    scenarios: usize,
+    passed: usize,
+    failed: usize,
+    errors: usize,
+}
+
+#[derive(Debug, Serialize)]
+struct Summary<'a> {
+    tool: &'static str,
+    tool_version: &'static str,
+    git_revision: &'static str,
+    totals: Totals,
+    scenarios: &'a [ScenarioReport],
+}
+
+/// `summary.json`: totals and every scenario's verdict, bounds and metrics.
+pub fn summary_json(reports: &[ScenarioReport]) -> String {
+    let summary = Summary {
+        tool: "stewart-run",
+        tool_version: env!("CARGO_PKG_VERSION"),
+        git_revision: env!("STEWART_GIT_REVISION"),
+        totals: Totals {
+            scenarios: reports.len(),
+            passed: reports.iter().filter(|r| r.verdict.is_success()).count(),
+            failed: reports
+                .iter()
+                .filter(|r| matches!(r.verdict, Verdict::Fail | Verdict::UnexpectedPass))
+                .count(),
+            errors: reports
+                .iter()
+                .filter(|r| r.verdict == Verdict::Error)
+                .count(),
+        },
+        scenarios: reports,
+    };
+    let mut text = serde_json::to_string_pretty(&summary).expect("summary is plain data");
+    text.push('\n');
+    text
+}
+
+fn xml_escape(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            c if (c as u32) < 0x20 && c != '\n' && c != '\t' => {}
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// `junit.xml`: one testcase per scenario, one `<failure>` per violated bound (expected
+/// failures list their violations in `<system-out>` instead), `<error>` for runs that could
+/// not complete.
+pub fn junit_xml(reports: &[ScenarioReport]) -> String {
+    let failures = reports
+        .iter()
+        .filter(|r| matches!(r.verdict, Verdict::Fail | Verdict::UnexpectedPass))
+        .count();
+    let errors = reports
+        .iter()
+        .filter(|r| r.verdict == Verdict::Error)
+        .count();
+    let mut xml = String::new();
+    let _ = writeln!(xml, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
+    let _ = writeln!(
+        xml,
+        r#"<testsuites name="stewart-run" tests="{}" failures="{failures}" errors="{errors}">"#,
+        reports.len()
+    );
+    let _ = writeln!(
+        xml,
+        r#"  <testsuite name="stewart-run" tests="{}" failures="{failures}" errors="{errors}">"#,
+        reports.len()
+    );
+    for report in reports {
+        let _ = writeln!(
+            xml,
+            r#"    <testcase name="{}" classname="scenarios.{}" file="{}">"#,
+            xml_escape(&report.name),
+            xml_escape(&report.name),
+            xml_escape(&report.file)
+        );
+        let violated = report.bounds.iter().filter(|b| !b.pass);
+        match report.verdict {
+            Verdict::Pass => {}
+            Verdict::Fail => {
+                for bound in violated {
+                    let _ = writeln!(
+                        xml,
+                        r#"      <failure type="bound" message="{}">{}</failure>"#,
+                        xml_escape(&bound.message),
+                        xml_escape(&format!(
+                            "{}: actual {:?}, expected {}",
+                            bound.name, bound.actual, bound.expected
+                        ))
+                    );
+                }
+            }
+            Verdict::UnexpectedPass => {
+                let _ = writeln!(
+                    xml,
+                    r#"      <failure type="unexpected_pass" message="marked `expect: fail` but every bound held"/>"#
+                );
+            }
+            Verdict::ExpectedFail => {
+                let lines: Vec<String> = violated.map(|b| b.message.clone()).collect();
+                let _ = writeln!(
+                    xml,
+                    "      <system-out>expected failure; violated bounds:\n{}</system-out>",
+                    xml_escape(&lines.join("\n"))
+                );
+            }
+            Verdict::Error => {
+                let message = report.error.clone().unwrap_or_default();
+                let _ = writeln!(
+                    xml,
+                    r#"      <error type="error" message="{}"/>"#,
+                    xml_escape(&message)
+                );
+            }
+        }
+        let _ = writeln!(xml, "    </testcase>");
+    }
+    let _ = writeln!(xml, "  </testsuite>");
+    let _ = writeln!(xml, "</testsuites>");
+    xml
+}
+
+/// The closing table on stdout: verdict, simulated time, wall time and real-time factor.
+pub fn verdict_table(reports: &[ScenarioReport]) -> String {
+    let width = reports
+        .iter()
+        .map(|r| r.name.len())
+        .max()
+        .unwrap_or(8)
+        .max(8);
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{:<width$}  {:<15}  {:>9}  {:>9}  {:>10}",
+        "scenario", "verdict", "sim [s]", "wall [s]", "real-time×"
+    );
+    for r in reports {
+        let _ = writeln!(
+            out,
+            "{:<width$}  {:<15}  {:>9.3}  {:>9.3}  {:>10.0}",
+            r.name,
+            r.verdict.label(),
+            r.simulated_s,
+            r.wall_time_s,
+            r.real_time_factor()
+        );
+        match r.verdict {
+            Verdict::Fail => {
+                for b in r.bounds.iter().filter(|b| !b.pass) {
+                    let _ = writeln!(out, "    ✗ {}", b.message);
+                }
+            }
+            Verdict::UnexpectedPass => {
+                let _ = writeln!(out, "    ✗ marked `expect: fail` but every bound held");
+            }
+            Verdict::Error => {
+                for line in r.error.as_deref().unwrap_or("").lines() {
+                    let _ = writeln!(out, "    {line}");
+                }
+            }
+            Verdict::Pass | Verdict::ExpectedFail => {}
+        }
+    }
+    let passed = reports.iter().filter(|r| r.verdict.is_success()).count();
+    let errors = reports
+        .iter()
+        .filter(|r| r.verdict == Verdict::Error)
+        .count();
+    let simulated: f64 = reports.iter().map(|r| r.simulated_s).sum();
+    let wall: f64 = reports.iter().map(|r| r.wall_time_s).sum();
+    let _ = writeln!(
+        out,
+        "{passed} passed, {} failed ({errors} errors); simulated {simulated:.3} s in {wall:.3} s of run time (real-time factor {:.0}×)",
+        reports.len() - passed,
+        if wall > 0.0 { simulated / wall } else { f64::INFINITY }
+    );
+    out
+}

@@ -1,0 +1,291 @@
+//! The scenario file as written in YAML (serde types). Every struct denies unknown keys, so a
+//! typo is an error that lists the valid keys. Semantic checks live in `scenario::resolve`.
+
+use serde::Deserialize;
+use serde_saphyr::Spanned;
+use std::collections::BTreeMap;
+
+/// Top level of a scenario file. See `scenarios/README.md` for every key with examples.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Output name (`<out>/<name>.mcap`); defaults to the file stem.
+    pub name: Option<Spanned<String>>,
+    #[serde(default)]
+    pub description: String,
+    /// Whether the scenario is meant to pass its bounds or to fail them.
+    #[serde(default)]
+    pub expect: Expectation,
+    /// Simulated time, seconds.
+    pub duration_s: Spanned<f64>,
+    #[serde(default)]
+    pub model: ModelSpec,
+    #[serde(default)]
+    pub initial: InitialSpec,
+    /// Control law and sampling period; kept generic here and decoded into
+    /// `stewart_control::ControllerConfig` by `resolve` (so errors carry a line number).
+    pub controller: Spanned<serde_json::Value>,
+    #[serde(default)]
+    pub reference: ReferenceSpec,
+    #[serde(default)]
+    pub bounds: Vec<Spanned<BoundSpec>>,
+}
+
+/// `expect: pass` (default) or `expect: fail` (an expected failure: the run counts as passed
+/// when at least one bound is violated).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Expectation {
+    #[default]
+    Pass,
+    Fail,
+}
+
+/// Plant model selection and parameter overrides.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSpec {
+    /// A parameter-set YAML file (relative to the scenario) replacing the default set.
+    pub params_file: Option<Spanned<String>>,
+    /// Overrides by dotted path, e.g. `motor.resistance_ohm: 2.5`.
+    #[serde(default)]
+    pub params: BTreeMap<String, Spanned<f64>>,
+    /// `euler` (the paper's eqs. 16–20), `rk4` or `exponential`.
+    pub integrator: Option<Spanned<String>>,
+    /// Integrator step `h`, seconds; must divide the controller period.
+    pub plant_step_s: Option<Spanned<f64>>,
+}
+
+/// Initial pose and pose rate; default: the parameter set's home pose at rest.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    /// `[x, y, z, roll, pitch, yaw]`, metres and radians.
+    pub pose: Option<Spanned<[f64; 6]>>,
+    /// Euler-angle rates `[ẋ, ẏ, ż, roll̇, pitcḣ, yaẇ]`, m/s and rad/s.
+    pub pose_rate: Option<Spanned<[f64; 6]>>,
+}
+
+/// The reference pose over time: one absolute source (`hold`, `waypoints` or `csv`; default:
+/// hold the initial pose) plus any number of offsets added on top.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReferenceSpec {
+    /// Hold this pose (default: the initial pose).
+    pub hold: Option<Spanned<[f64; 6]>>,
+    /// Timed poses joined by a smooth interpolation.
+    pub waypoints: Option<Spanned<WaypointsSpec>>,
+    /// A CSV file `t_s,x,y,z,roll,pitch,yaw` (header line required), path relative to the
+    /// scenario; interpolated linearly, held after the last row.
+    pub csv: Option<Spanned<String>>,
+    /// Offsets added to the absolute source, per axis.
+    #[serde(default)]
+    pub add: Vec<Spanned<OffsetSpec>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaypointsSpec {
+    #[serde(default)]
+    pub interpolation: Interpolation,
+    pub points: Vec<WaypointSpec>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaypointSpec {
+    pub t_s: f64,
+    pub pose: [f64; 6],
+}
+
+/// How waypoints are joined.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Interpolation {
+    /// Minimum-jerk quintic per segment: zero velocity and acceleration at every waypoint.
+    #[default]
+    MinimumJerk,
+    /// Cubic Hermite with Catmull–Rom tangents (zero at the ends): passes through waypoints
+    /// without stopping.
+    CubicHermite,
+    /// Straight lines (velocity jumps at waypoints).
+    Linear,
+}
+
+/// Pose axis names used by offsets and pose-shaped signals.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Axis {
+    X,
+    Y,
+    Z,
+    Roll,
+    Pitch,
+    Yaw,
+}
+
+impl Axis {
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// One offset on the reference; `amplitude`/`rate` are in m (m/s) for x, y, z and rad (rad/s)
+/// for roll, pitch, yaw.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "snake_case")]
+pub enum OffsetSpec {
+    /// Jump by `amplitude` at `at_s`.
+    Step {
+        axis: Axis,
+        amplitude: f64,
+        #[serde(default)]
+        at_s: f64,
+    },
+    /// Change at `rate` per second between `start_s` and `end_s`, then hold.
+    Ramp {
+        axis: Axis,
+        rate: f64,
+        #[serde(default)]
+        start_s: f64,
+        end_s: f64,
+    },
+    /// `amplitude · sin(2π f (t − start_s) + phase_rad)` from `start_s` on (0 before).
+    Sine {
+        axis: Axis,
+        amplitude: f64,
+        frequency_hz: f64,
+        #[serde(default)]
+        phase_rad: f64,
+        #[serde(default)]
+        start_s: f64,
+    },
+    /// A circle of `radius_m` in the x–y plane that starts and ends at the base pose:
+    /// `x = r (cos θ − 1)`, `y = r sin θ`, `θ = 2π f (t − start_s)`.
+    Circle {
+        radius_m: f64,
+        frequency_hz: f64,
+        #[serde(default)]
+        start_s: f64,
+    },
+}
+
+/// Direction of a `monotonic` bound.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Direction {
+    Increasing,
+    Decreasing,
+}
+
+/// One pass/fail criterion on the recorded signals. `signal` accepts a name (`pose.z`) or a
+/// group pattern (`voltage.*`, every component must satisfy the bound). Windows `from_s`/`to_s`
+/// default to the whole run.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "snake_case")]
+pub enum BoundSpec {
+    /// `signal ≤ value` at every sample in the window, or at the last sample with `at_end`.
+    Max {
+        signal: String,
+        value: f64,
+        from_s: Option<f64>,
+        to_s: Option<f64>,
+        #[serde(default)]
+        at_end: bool,
+    },
+    /// `signal ≥ value`, like `max`.
+    Min {
+        signal: String,
+        value: f64,
+        from_s: Option<f64>,
+        to_s: Option<f64>,
+        #[serde(default)]
+        at_end: bool,
+    },
+    /// `|signal| ≤ value` in the window (max tracking error with `error.*`/`leg_error.*`).
+    MaxAbs {
+        signal: String,
+        value: f64,
+        from_s: Option<f64>,
+        to_s: Option<f64>,
+    },
+    /// Final value within `value ± tolerance`.
+    Final {
+        signal: String,
+        value: f64,
+        tolerance: f64,
+    },
+    /// Root mean square over the window `≤ max` (RMS tracking error with `error.*`).
+    Rms {
+        signal: String,
+        max: f64,
+        from_s: Option<f64>,
+        to_s: Option<f64>,
+    },
+    /// Peak overshoot past the target, in percent of the step size `|target − start|`.
+    Overshoot {
+        signal: String,
+        max_percent: f64,
+        /// Default: the final value of the matching reference (`reference.z` for `pose.z`,
+        /// `reference_leg.3` for `leg_length.3`), else the signal's final value.
+        target: Option<f64>,
+        /// When the step starts; default 0. The start value is the signal at this time.
+        #[serde(default)]
+        start_s: f64,
+    },
+    /// Time from `start_s` until the signal first covers `high_percent` of the step (after
+    /// first covering `low_percent`), `≤ max_s`.
+    RiseTime {
+        signal: String,
+        max_s: f64,
+        target: Option<f64>,
+        #[serde(default)]
+        start_s: f64,
+        #[serde(default = "default_low_percent")]
+        low_percent: f64,
+        #[serde(default = "default_high_percent")]
+        high_percent: f64,
+    },
+    /// Time from `start_s` until the signal enters `target ± band` (absolute, or
+    /// `band_percent` of the step) and stays there for at least `hold_s` (default: to the end).
+    SettlingTime {
+        signal: String,
+        max_s: f64,
+        target: Option<f64>,
+        band: Option<f64>,
+        band_percent: Option<f64>,
+        hold_s: Option<f64>,
+        #[serde(default)]
+        start_s: f64,
+    },
+    /// Never decreases (increasing) or never increases (decreasing) by more than `tolerance`
+    /// between consecutive samples in the window.
+    Monotonic {
+        signal: String,
+        direction: Direction,
+        #[serde(default)]
+        tolerance: f64,
+        from_s: Option<f64>,
+        to_s: Option<f64>,
+    },
+    /// Every leg stays within the parameter set's stroke at every sample.
+    LegStroke {},
+    /// Every commanded voltage stays within `± fraction · supply voltage` (default 1.0).
+    VoltageSaturation {
+        #[serde(default = "default_fraction")]
+        max_fraction: f64,
+    },
+    /// The run completes without the integrator diverging (always checked; listing it is
+    /// optional).
+    NoDivergence {},
+}
+
+fn default_low_percent() -> f64 {
+    10.0
+}
+fn default_high_percent() -> f64 {
+    90.0
+}
+fn default_fraction() -> f64 {
+    1.0
+}
