@@ -281,7 +281,7 @@ impl Bound {
                 high_percent,
             } => {
                 let expected = format!("≤ {} s", sig4(max_s));
-                let label = format!("{}–{}% rise time", sig4(low_percent), sig4(high_percent));
+                let label = format!("{low_percent}–{high_percent}% rise time");
                 match step_response(trace, signal, target, start_s) {
                     Err(why) => outcome(name, None, &expected, false, format!("{signal}: {why}")),
                     Ok(step) => {
@@ -302,8 +302,7 @@ impl Bound {
                                 &expected,
                                 false,
                                 format!(
-                                    "{signal} never reached {}% of the step to {}, expected {label} {expected}",
-                                    sig4(high_percent),
+                                    "{signal} never reached {high_percent}% of the step to {}, expected {label} {expected}",
                                     sig4(step.target)
                                 ),
                             ),
