@@ -164,13 +164,17 @@ impl Bound {
                 ),
             };
         }
-        if let Some(why) = &context.divergence {
+        if context.divergence.is_some() {
+            let stopped_s = trace.last().map_or(0.0, |row| row[0]);
             return outcome(
                 name.clone(),
                 None,
                 "a completed run",
                 false,
-                format!("{name} not evaluated: the plant diverged ({why})"),
+                format!(
+                    "{name} not evaluated: the run stopped at t = {} s when the plant diverged (see no_divergence)",
+                    sig4(stopped_s)
+                ),
             );
         }
         if trace.rows.is_empty() {

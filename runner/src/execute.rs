@@ -93,7 +93,7 @@ pub fn run_scenario(
 
     let periods = scenario.period_count();
     let mut trace = Trace {
-        rows: Vec::with_capacity(periods as usize + 1),
+        rows: Vec::with_capacity((periods as usize + 1).min(1 << 16)),
     };
     let mut divergence = None;
     for k in 0..=periods {

@@ -8,12 +8,18 @@ pub fn sig4(value: f64) -> String {
     if value == 0.0 {
         return "0".to_string();
     }
-    let magnitude = value.abs().log10().floor() as i32;
+    // The exponent after rounding to four significant digits (0.99999 → 1.000e0).
+    let scientific = format!("{value:.3e}");
+    let magnitude: i32 = scientific
+        .rsplit('e')
+        .next()
+        .and_then(|e| e.parse().ok())
+        .unwrap_or(0);
     if (-3..5).contains(&magnitude) {
         let decimals = (3 - magnitude).max(0) as usize;
         format!("{value:.decimals$}")
     } else {
-        format!("{value:.3e}")
+        scientific
     }
 }
 
@@ -37,5 +43,7 @@ mod tests {
         assert_eq!(sig4(-0.001234), "-0.001234");
         assert_eq!(sig4(1.5e-6), "1.500e-6");
         assert_eq!(sig4(0.0), "0");
+        assert_eq!(sig4(0.999999), "1.000");
+        assert_eq!(sig4(99999.9), "1.000e5");
     }
 }

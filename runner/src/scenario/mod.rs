@@ -114,7 +114,9 @@ fn yaml_error(file: &Path, error: &serde_saphyr::Error) -> InputError {
     } else if message.contains("missing field") {
         format!("add the key; {SCHEMA_HELP}")
     } else if message.contains("invalid type") || message.contains("invalid floating") {
-        format!("give a value of the expected type; {SCHEMA_HELP}")
+        format!("give a value of the expected type (numbers are plain decimals such as 0.25); {SCHEMA_HELP}")
+    } else if message.contains("end of input") {
+        format!("the file is empty or ends early; a scenario needs at least `duration_s` and `controller`; {SCHEMA_HELP}")
     } else {
         "fix the YAML syntax at this position (indentation, brackets, `key: value`)".to_string()
     };
@@ -142,7 +144,7 @@ impl Resolver<'_> {
         } else {
             Err(self
                 .error(
-                    &value.referenced,
+                    value.referenced,
                     format!("`{key}` is {}, not a finite number", value.value),
                 )
                 .help(format!("give `{key}` a finite number")))
@@ -156,7 +158,7 @@ impl Resolver<'_> {
         } else {
             Err(self
                 .error(
-                    &value.referenced,
+                    value.referenced,
                     format!("`{key}` must be positive, got {v}"),
                 )
                 .help(format!("give `{key}` a value greater than 0")))
@@ -168,7 +170,7 @@ impl Resolver<'_> {
             None => Ok(pose.value),
             Some(i) => Err(self
                 .error(
-                    &pose.referenced,
+                    pose.referenced,
                     format!(
                         "`{key}` component {} ({}) is {}, not a finite number",
                         i + 1,
@@ -191,7 +193,7 @@ impl Resolver<'_> {
                 if !valid {
                     return Err(self
                         .error(
-                            &name.referenced,
+                            name.referenced,
                             format!("scenario name `{}` is not a valid file name", name.value),
                         )
                         .help(
@@ -262,7 +264,7 @@ impl Resolver<'_> {
                 let full = self.relative(&path.value);
                 let text = std::fs::read_to_string(&full).map_err(|e| {
                     self.error(
-                        &path.referenced,
+                        path.referenced,
                         format!("cannot read parameter file {}: {e}", full.display()),
                     )
                     .help("the path is relative to the scenario file")
@@ -276,7 +278,7 @@ impl Resolver<'_> {
         for (path, value) in &model.params {
             let v = self.finite(value, &format!("model.params.{path}"))?;
             params.set_path(path, v).map_err(|e| {
-                self.error(&value.referenced, e.to_string())
+                self.error(value.referenced, e.to_string())
                     .help("use a dotted path such as `motor.resistance_ohm` from the list above")
             })?;
         }
@@ -301,7 +303,7 @@ impl Resolver<'_> {
         match &model.integrator {
             None => Ok(DEFAULT_INTEGRATOR),
             Some(name) => serde_json::from_value(serde_json::Value::String(name.value.clone())).map_err(|_| {
-                self.error(&name.referenced, format!("unknown integrator `{}`", name.value))
+                self.error(name.referenced, format!("unknown integrator `{}`", name.value))
                     .help("use `euler` (the paper's forward Euler, eqs. 16–20), `rk4` or `exponential`")
             }),
         }
@@ -322,7 +324,7 @@ impl Resolver<'_> {
         if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 * ratio.max(1.0) {
             return Err(self
                 .error(
-                    &step.referenced,
+                    step.referenced,
                     format!(
                         "plant_step_s = {h} s does not divide the controller period {period_s} s"
                     ),
@@ -496,7 +498,7 @@ impl Resolver<'_> {
                 .as_ref()
                 .map(|w| Pos::from(w.referenced))
                 .or(spec.csv.as_ref().map(|c| Pos::from(c.referenced)))
-                .unwrap_or_else(|| Pos { line: 1, column: 1 });
+                .unwrap_or(Pos { line: 1, column: 1 });
             return Err(self
                 .error(
                     location,
@@ -576,7 +578,7 @@ impl Resolver<'_> {
         let path = self.relative(&csv.value);
         let text = std::fs::read_to_string(&path).map_err(|e| {
             self.error(
-                &csv.referenced,
+                csv.referenced,
                 format!("cannot read reference CSV {}: {e}", path.display()),
             )
             .help("the path is relative to the scenario file")
@@ -589,7 +591,7 @@ impl Resolver<'_> {
             let values: Result<Vec<f64>, _> =
                 line.split(',').map(|v| v.trim().parse::<f64>()).collect();
             let row_error = |what: &str| {
-                InputError::new(&path, format!("{what}"))
+                InputError::new(&path, what.to_string())
                     .at(i as u64 + 1, 1)
                     .help("each row is `t_s,x,y,z,roll,pitch,yaw` (m, rad) after one header line")
             };
