@@ -78,16 +78,31 @@ fn divergence_fails_the_run_with_the_reason() {
         "duration_s: 6.0\ncontroller: {kind: pid, period_s: 0.001, kp: -20000, ki: 0, kd: 0}\nreference:\n  add:\n    - step: {axis: z, amplitude: -0.001}\nbounds:\n  - leg_stroke: {}\n",
     );
     let out = dir.join("runs");
+    // Run it together with a good scenario: the divergence must not disturb the other run.
     let output = run(&[
         "--quiet",
+        "--jobs",
+        "2",
         "--out",
         out.to_str().unwrap(),
         file.to_str().unwrap(),
+        "scenarios/hold_voltage.yaml",
     ]);
     assert_eq!(output.status.code(), Some(1), "{}", stdout(&output));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    let bounds = summary["scenarios"][0]["bounds"]
+    let scenarios = summary["scenarios"].as_array().unwrap();
+    let hold = scenarios.iter().find(|s| s["name"] == "hold_voltage");
+    assert_eq!(hold.expect("the other scenario ran")["verdict"], "pass");
+    let runaway = scenarios
+        .iter()
+        .position(|s| s["name"] == "runaway")
+        .unwrap();
+    assert!(
+        out.join("runaway.mcap").is_file(),
+        "recorded up to the divergence"
+    );
+    let bounds = summary["scenarios"][runaway]["bounds"]
         .as_array()
         .unwrap()
         .clone();
@@ -100,5 +115,10 @@ fn divergence_fails_the_run_with_the_reason() {
         divergence["message"].as_str().unwrap().contains("diverged"),
         "{divergence}"
     );
-    assert!(summary["scenarios"][0]["simulated_s"].as_f64().unwrap() < 6.0);
+    assert!(
+        summary["scenarios"][runaway]["simulated_s"]
+            .as_f64()
+            .unwrap()
+            < 6.0
+    );
 }

@@ -42,7 +42,7 @@ impl Progress {
         let total = multi.add(ProgressBar::new(scenario_count as u64));
         total.set_style(
             ProgressStyle::with_template(
-                "{prefix:>12} [{bar:30}] {pos}/{len} scenarios  {elapsed}",
+                "{prefix:>28} [{bar:30}] {pos}/{len} scenarios  {elapsed}",
             )
             .expect("static template")
             .progress_chars("=> "),
@@ -57,11 +57,11 @@ impl Progress {
             Progress::Bars { multi, total } => {
                 let bar = multi.insert_before(total, ProgressBar::new(samples));
                 bar.set_style(
-                    ProgressStyle::with_template("{prefix:>12} [{bar:30}] {percent:>3}%")
+                    ProgressStyle::with_template("{prefix:>28} [{bar:30}] {percent:>3}%")
                         .expect("static template")
                         .progress_chars("=> "),
                 );
-                bar.set_prefix(truncate(name, 12));
+                bar.set_prefix(truncate(name, 28));
                 Some(bar)
             }
             _ => None,
@@ -91,7 +91,7 @@ impl Progress {
                     multi.remove(&bar);
                 }
                 total.inc(1);
-                let _ = multi.println(format!("{:>12} {}", report.verdict.label(), report.name));
+                let _ = multi.println(format!("{:>28} {}", report.verdict.label(), report.name));
             }
         }
     }

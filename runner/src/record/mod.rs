@@ -69,7 +69,7 @@ impl Recorder {
             .chunk_size(Some(CHUNK_SIZE_BYTES))
             .profile("");
         let mut writer = options
-            .create(BufWriter::with_capacity(16 * 1024, file))
+            .create(BufWriter::with_capacity(CHUNK_SIZE_BYTES as usize, file))
             .map_err(|e| mcap_error(path, e))?;
         writer
             .write_metadata(&Metadata {
@@ -102,7 +102,7 @@ impl Recorder {
             sequence: 0,
             geometry,
             next_scene_t_s: 0.0,
-            buffer: Vec::with_capacity(telemetry::encoded_len().max(4096)),
+            buffer: Vec::with_capacity(4096),
         })
     }
 

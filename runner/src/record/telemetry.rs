@@ -13,11 +13,14 @@ use prost::Message;
 /// Fully qualified protobuf name of the telemetry message (the MCAP schema name).
 pub const TELEMETRY_SCHEMA_NAME: &str = "stewart.Telemetry";
 
+// Two-byte tags cover field numbers up to 2047.
+const _: () = assert!(SIGNAL_COUNT < 2048);
+
 /// Bytes of one encoded telemetry message: per field a one- or two-byte tag and 8 bytes.
-pub fn encoded_len() -> usize {
-    (1..=SIGNAL_COUNT)
-        .map(|n| if n < 16 { 1 } else { 2 } + 8)
-        .sum()
+pub const fn encoded_len() -> usize {
+    // Field numbers 1..=15 have one-byte tags, 16..=2047 two-byte tags.
+    let one_byte = if SIGNAL_COUNT < 15 { SIGNAL_COUNT } else { 15 };
+    one_byte * 9 + (SIGNAL_COUNT - one_byte) * 10
 }
 
 /// The schema: a serialized `google.protobuf.FileDescriptorSet` describing `stewart.Telemetry`.
@@ -49,10 +52,16 @@ pub fn schema_descriptor_set() -> Vec<u8> {
 
 /// Appends one sample, encoded as `stewart.Telemetry`, to `out`.
 pub fn encode_row(row: &SampleRow, out: &mut Vec<u8>) {
+    out.reserve(encoded_len());
     for (i, value) in row.iter().enumerate() {
-        // Tag: field number << 3 | wire type 1 (64-bit), as a varint.
-        let tag = ((i as u64 + 1) << 3) | 1;
-        prost::encoding::encode_varint(tag, out);
+        // Tag: field number << 3 | wire type 1 (64-bit), as a varint (1 or 2 bytes here).
+        let tag = ((i as u32 + 1) << 3) | 1;
+        if tag < 0x80 {
+            out.push(tag as u8);
+        } else {
+            out.push((tag & 0x7f) as u8 | 0x80);
+            out.push((tag >> 7) as u8);
+        }
         out.extend_from_slice(&value.to_le_bytes());
     }
 }
