@@ -61,6 +61,20 @@ pub fn rotation_matrix(roll_rad: f64, pitch_rad: f64, yaw_rad: f64) -> Mat3 {
     ]
 }
 
+/// The unit quaternion `[w, x, y, z]` of `R = Rz(yaw)·Ry(pitch)·Rx(roll)`, i.e.
+/// `q = q_z(yaw)·q_y(pitch)·q_x(roll)` (for MCAP / Foxglove transforms, which take x, y, z, w).
+pub fn orientation_quaternion(roll_rad: f64, pitch_rad: f64, yaw_rad: f64) -> [f64; 4] {
+    let (sr, cr) = (0.5 * roll_rad).sin_cos();
+    let (sp, cp) = (0.5 * pitch_rad).sin_cos();
+    let (sy, cy) = (0.5 * yaw_rad).sin_cos();
+    [
+        cy * cp * cr + sy * sp * sr,
+        cy * cp * sr - sy * sp * cr,
+        cy * sp * cr + sy * cp * sr,
+        sy * cp * cr - cy * sp * sr,
+    ]
+}
+
 /// `E` with `ω = E·[roll̇, pitcḣ, yaẇ]` (ω in the base frame). For `R = Rz(ψ)Ry(θ)Rx(φ)`,
 /// `ω = ψ̇·ẑ + θ̇·Rz(ψ)ŷ + φ̇·Rz(ψ)Ry(θ)x̂`, so the columns are `Rz Ry x̂`, `Rz ŷ`, `ẑ`:
 /// `E = [[cψcθ, −sψ, 0], [sψcθ, cψ, 0], [−sθ, 0, 1]]`. It depends on pitch and yaw only and is
@@ -88,6 +102,28 @@ pub fn euler_rate_matrix_dot(pitch_rad: f64, yaw_rad: f64, pitch_rate: f64, yaw_
         ],
         [-cp * pitch_rate, 0.0, 0.0],
     ]
+}
+
+/// `R`, `E` and `Ė·Θ̇` from one evaluation of the three sines and cosines (the dynamics need all
+/// three at every evaluation).
+pub(crate) fn orientation_terms(pose: &[f64; 6], pose_rate: &[f64; 6]) -> (Mat3, Mat3, Vec3) {
+    let (sr, cr) = pose[3].sin_cos();
+    let (sp, cp) = pose[4].sin_cos();
+    let (sy, cy) = pose[5].sin_cos();
+    let rotation = [
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ];
+    let e = [[cy * cp, -sy, 0.0], [sy * cp, cy, 0.0], [-sp, 0.0, 1.0]];
+    let (roll_rate, pitch_rate, yaw_rate) = (pose_rate[3], pose_rate[4], pose_rate[5]);
+    // Ė·Θ̇ with Ė = ∂E/∂pitch·pitcḣ + ∂E/∂yaw·yaẇ (see `euler_rate_matrix_dot`).
+    let e_dot_rate = [
+        (-cy * sp * pitch_rate - sy * cp * yaw_rate) * roll_rate - cy * yaw_rate * pitch_rate,
+        (-sy * sp * pitch_rate + cy * cp * yaw_rate) * roll_rate - sy * yaw_rate * pitch_rate,
+        -cp * pitch_rate * roll_rate,
+    ];
+    (rotation, e, e_dot_rate)
 }
 
 /// Leg vectors, lengths and unit vectors at a pose (eq. 7).
@@ -280,4 +316,54 @@ pub fn check_stroke(params: &Params, lengths_m: &[f64; 6]) -> Result<(), StrokeV
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quaternion_rotates_like_the_rotation_matrix() {
+        let (roll, pitch, yaw) = (0.3, -0.7, 1.9);
+        let [w, x, y, z] = orientation_quaternion(roll, pitch, yaw);
+        assert!((w * w + x * x + y * y + z * z - 1.0).abs() < 1e-15);
+        // Rotation matrix of a unit quaternion.
+        let from_q = [
+            [
+                1.0 - 2.0 * (y * y + z * z),
+                2.0 * (x * y - w * z),
+                2.0 * (x * z + w * y),
+            ],
+            [
+                2.0 * (x * y + w * z),
+                1.0 - 2.0 * (x * x + z * z),
+                2.0 * (y * z - w * x),
+            ],
+            [
+                2.0 * (x * z - w * y),
+                2.0 * (y * z + w * x),
+                1.0 - 2.0 * (x * x + y * y),
+            ],
+        ];
+        let r = rotation_matrix(roll, pitch, yaw);
+        for i in 0..3 {
+            for j in 0..3 {
+                assert!((from_q[i][j] - r[i][j]).abs() < 1e-14);
+            }
+        }
+    }
+
+    #[test]
+    fn orientation_terms_agree_with_the_separate_functions() {
+        let pose = [0.0, 0.0, 0.25, 0.3, -0.7, 1.9];
+        let rate = [0.0, 0.0, 0.0, 0.4, -1.1, 0.6];
+        let (r, e, e_dot_rate) = orientation_terms(&pose, &rate);
+        assert_eq!(r, rotation_matrix(pose[3], pose[4], pose[5]));
+        assert_eq!(e, euler_rate_matrix(pose[4], pose[5]));
+        let e_dot = euler_rate_matrix_dot(pose[4], pose[5], rate[4], rate[5]);
+        let expected = mat3_vec(&e_dot, [rate[3], rate[4], rate[5]]);
+        for i in 0..3 {
+            assert!((e_dot_rate[i] - expected[i]).abs() < 1e-15);
+        }
+    }
 }
