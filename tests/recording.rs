@@ -257,3 +257,23 @@ fn a_killed_run_leaves_a_readable_recording() {
         assert_eq!(fields["t"], k as f64 * 0.001);
     }
 }
+
+#[test]
+fn no_record_writes_the_summary_but_no_recording() {
+    let out = scratch_dir("no-record");
+    let output = run(&[
+        "--quiet",
+        "--no-record",
+        "--out",
+        out.to_str().unwrap(),
+        "scenarios/hold_voltage.yaml",
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    assert!(!out.join("hold_voltage.mcap").exists());
+    assert!(out.join("summary.json").is_file() && out.join("junit.xml").is_file());
+    let table = stdout(&output);
+    assert!(
+        table.contains("hold_voltage") && table.contains("real-time factor"),
+        "{table}"
+    );
+}

@@ -5,7 +5,7 @@ use crate::execute::{integrator_name, run_scenario, RunOptions};
 use crate::progress::Progress;
 use crate::report::{junit_xml, summary_json, verdict_table, ScenarioReport, Verdict};
 use crate::scenario::{self, Scenario};
-use crate::target::{self, TargetSpec};
+use crate::target::{self, TargetOptions, TargetSpec};
 use rayon::prelude::*;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
@@ -110,8 +110,13 @@ pub fn execute(args: &RunArgs) -> u8 {
     if bad_input {
         return EXIT_BAD_INPUT;
     }
-    if !matches!(args.target, TargetSpec::Sim) {
-        eprintln!("error: {}", target::not_available(&args.target));
+    let target_options = TargetOptions {
+        spec: args.target.clone(),
+        baud: args.baud,
+        firmware: args.firmware.clone(),
+    };
+    if let Err(e) = target::check_available(&target_options) {
+        eprintln!("error: {e}");
         return EXIT_BAD_INPUT;
     }
     if let Err(e) = std::fs::create_dir_all(&args.out) {
@@ -147,7 +152,7 @@ pub fn execute(args: &RunArgs) -> u8 {
     let reports: Vec<ScenarioReport> = pool.install(|| {
         scenarios
             .par_iter()
-            .map(|s| run_isolated(s, &args.target, &options, &progress))
+            .map(|s| run_isolated(s, &target_options, &options, &progress))
             .collect()
     });
     progress.close();
@@ -182,7 +187,7 @@ pub fn execute(args: &RunArgs) -> u8 {
 /// never touches the others.
 fn run_isolated(
     scenario: &Scenario,
-    target: &TargetSpec,
+    target: &TargetOptions,
     options: &RunOptions,
     progress: &Progress,
 ) -> ScenarioReport {

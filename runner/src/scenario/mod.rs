@@ -60,6 +60,16 @@ pub fn default_plant_step_s(params: &Params, integrator: Integrator, period_s: f
     period_s / (period_s / max_step_s).ceil().max(1.0)
 }
 
+/// Shortest and longest controller period accepted, s.
+const MIN_PERIOD_S: f64 = 1e-5;
+const MAX_PERIOD_S: f64 = 1.0;
+
+/// Whether `period_s` is a whole number of microseconds (the protocol's unit).
+fn is_whole_microseconds(period_s: f64) -> bool {
+    let us = period_s * 1e6;
+    (us - us.round()).abs() < 1e-6
+}
+
 /// A scenario that passed every check and can be run.
 #[derive(Debug, Clone)]
 pub struct Scenario {
@@ -371,14 +381,14 @@ impl Resolver<'_> {
         };
         let period_s =
             match fields.get("period_s").and_then(|v| v.as_f64()) {
-                Some(p) if p.is_finite() && p > 0.0 => p,
+                Some(p) if (MIN_PERIOD_S..=MAX_PERIOD_S).contains(&p) && is_whole_microseconds(p) => p,
                 Some(p) => {
                     return Err(self
                         .error(
                             self.key_location(location, "period_s"),
-                            format!("`controller.period_s` must be positive, got {p}"),
+                            format!("`controller.period_s` = {p} s is not a whole number of microseconds between {MIN_PERIOD_S} and {MAX_PERIOD_S} s"),
                         )
-                        .help("give the controller sampling period in seconds, e.g. 0.001"))
+                        .help("the protocol carries the period in µs; give e.g. 0.001 (1 kHz) or 0.005 (200 Hz)"))
                 }
                 None => return Err(self
                     .error(location, "`controller.period_s` is missing or not a number")
