@@ -6,9 +6,10 @@ use crate::progress::Progress;
 use crate::report::{junit_xml, summary_json, verdict_table, ScenarioReport, Verdict};
 use crate::scenario::{self, Scenario};
 use crate::target::{self, TargetOptions, TargetSpec};
-use rayon::prelude::*;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 use std::time::Instant;
 
 #[derive(Debug, clap::Args)]
@@ -149,11 +150,8 @@ pub fn execute(args: &RunArgs) -> u8 {
     };
     let progress = Progress::new(args.quiet, scenarios.len());
     let started = Instant::now();
-    let reports: Vec<ScenarioReport> = pool.install(|| {
-        scenarios
-            .par_iter()
-            .map(|s| run_isolated(s, &target_options, &options, &progress))
-            .collect()
+    let reports = run_longest_first(&pool, jobs, &scenarios, |s| {
+        run_isolated(s, &target_options, &options, &progress)
     });
     progress.close();
     let batch_wall_s = started.elapsed().as_secs_f64();
@@ -181,6 +179,45 @@ pub fn execute(args: &RunArgs) -> u8 {
     } else {
         EXIT_FAILED
     }
+}
+
+/// Relative cost of a scenario: plant-step evaluations of the dynamics over the run.
+fn estimated_cost(scenario: &Scenario) -> f64 {
+    let evaluations_per_step = match scenario.integrator {
+        stewart_model::Integrator::Rk4 => 4.0,
+        stewart_model::Integrator::Euler | stewart_model::Integrator::Exponential => 1.0,
+    };
+    scenario.duration_s / scenario.plant_step_s * evaluations_per_step
+}
+
+/// Runs every scenario on `jobs` workers of `pool`, longest first (so that the batch is not
+/// left waiting on one long run at the end), and returns the reports in input order.
+fn run_longest_first(
+    pool: &rayon::ThreadPool,
+    jobs: usize,
+    scenarios: &[Scenario],
+    run: impl Fn(&Scenario) -> ScenarioReport + Sync,
+) -> Vec<ScenarioReport> {
+    let mut order: Vec<usize> = (0..scenarios.len()).collect();
+    order.sort_by(|&a, &b| estimated_cost(&scenarios[b]).total_cmp(&estimated_cost(&scenarios[a])));
+    let next = AtomicUsize::new(0);
+    let reports: Mutex<Vec<Option<ScenarioReport>>> = Mutex::new(vec![None; scenarios.len()]);
+    pool.scope(|scope| {
+        for _ in 0..jobs.min(scenarios.len()) {
+            scope.spawn(|_| {
+                while let Some(&index) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
+                    let report = run(&scenarios[index]);
+                    reports.lock().unwrap_or_else(|e| e.into_inner())[index] = Some(report);
+                }
+            });
+        }
+    });
+    reports
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .into_iter()
+        .map(|r| r.expect("every scenario ran"))
+        .collect()
 }
 
 /// Runs one scenario so that an error or a panic becomes that scenario's `error` verdict and
