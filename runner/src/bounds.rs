@@ -165,7 +165,7 @@ impl Bound {
             };
         }
         if context.divergence.is_some() {
-            let stopped_s = trace.last().map_or(0.0, |row| row[0]);
+            let stopped_s = trace.end_s().unwrap_or(0.0);
             return outcome(
                 name.clone(),
                 None,
@@ -177,7 +177,7 @@ impl Bound {
                 ),
             );
         }
-        if trace.rows.is_empty() {
+        if trace.is_empty() {
             return outcome(name, None, "samples", false, "no samples recorded".into());
         }
         match *self {
@@ -487,7 +487,7 @@ fn windowed(
 }
 
 fn final_value(trace: &Trace, signal: SignalId) -> f64 {
-    trace.last().map_or(f64::NAN, |row| row[signal.column()])
+    trace.last(signal).unwrap_or(f64::NAN)
 }
 
 #[derive(Clone, Copy)]
@@ -680,7 +680,7 @@ mod tests {
             row[0] = t;
             row[Z.column()] = 1.0 - (-t / tau_s).exp();
             row[SignalId::new(SignalGroup::Reference, 2).column()] = 1.0;
-            trace.rows.push(row);
+            trace.push(&row);
         }
         trace
     }

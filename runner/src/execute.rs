@@ -92,9 +92,7 @@ pub fn run_scenario(
     };
 
     let periods = scenario.period_count();
-    let mut trace = Trace {
-        rows: Vec::with_capacity((periods as usize + 1).min(1 << 16)),
-    };
+    let mut trace = Trace::with_capacity((periods as usize + 1).min(1 << 16));
     let mut divergence = None;
     for k in 0..=periods {
         let t_s = k as f64 * period_s;
@@ -161,7 +159,7 @@ pub fn run_scenario(
                 .record(&row)
                 .map_err(|e| RunError(format!("cannot write the MCAP recording: {e}")))?;
         }
-        trace.rows.push(row);
+        trace.push(&row);
         progress.sample(k);
         if k == periods {
             break;
@@ -201,8 +199,8 @@ pub fn run_scenario(
         plant_step_s: scenario.plant_step_s,
         controller_period_s: period_s,
         duration_s: scenario.duration_s,
-        simulated_s: trace.last().map_or(0.0, |r| r[0]),
-        samples: trace.rows.len(),
+        simulated_s: trace.end_s().unwrap_or(0.0),
+        samples: trace.len(),
         bounds,
         metrics: Metrics::of(&trace, &context),
         wall_time_s: 0.0,

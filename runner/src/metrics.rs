@@ -41,10 +41,13 @@ fn max_abs(values: impl Iterator<Item = f64>) -> f64 {
 
 impl Metrics {
     pub fn of(trace: &Trace, context: &BoundContext) -> Option<Metrics> {
-        let last = trace.last()?;
-        let first = trace.rows.first()?;
+        if trace.is_empty() {
+            return None;
+        }
         let column = |g, c| SignalId::new(g, c);
-        let final_pose = std::array::from_fn(|i| last[column(SignalGroup::Pose, i).column()]);
+        let last = |id: SignalId| trace.last(id).unwrap_or(f64::NAN);
+        let first = |id: SignalId| trace.first(id).unwrap_or(f64::NAN);
+        let final_pose = std::array::from_fn(|i| last(column(SignalGroup::Pose, i)));
         let rms_error_pose =
             std::array::from_fn(|i| rms(trace.column(column(SignalGroup::Error, i))));
         let max_error_pose =
@@ -57,7 +60,7 @@ impl Metrics {
         let mut overshoot_percent = BTreeMap::new();
         for (axis, name) in POSE_AXES.iter().enumerate() {
             let reference = column(SignalGroup::Reference, axis);
-            let moved = (last[reference.column()] - first[reference.column()]).abs();
+            let moved = (last(reference) - first(reference)).abs();
             if moved <= 1e-6 {
                 continue;
             }
@@ -65,7 +68,7 @@ impl Metrics {
             // The step starts when the reference first leaves its initial value.
             let start_s = trace
                 .series(reference)
-                .find(|(_, r)| (r - first[reference.column()]).abs() > 1e-9)
+                .find(|(_, r)| (r - first(reference)).abs() > 1e-9)
                 .map_or(0.0, |(t, _)| t);
             let settle = Bound::SettlingTime {
                 signal: pose,
@@ -89,7 +92,7 @@ impl Metrics {
         let peak_current_a = (0..6)
             .map(|leg| max_abs(trace.column(column(SignalGroup::Current, leg))))
             .fold(0.0, f64::max);
-        let energy_in_j = last[column(SignalGroup::Energy, 3).column()];
+        let energy_in_j = last(column(SignalGroup::Energy, 3));
         Some(Metrics {
             final_pose,
             rms_error_pose,

@@ -241,27 +241,70 @@ pub fn telemetry_field_name(id: SignalId) -> String {
     id.to_string().replace('.', "_")
 }
 
-/// All recorded samples of one run, in time order.
-#[derive(Debug, Default, Clone)]
+/// All recorded samples of one run, in time order, stored by column so that a bound reads one
+/// contiguous array per signal.
+#[derive(Debug, Clone)]
 pub struct Trace {
-    pub rows: Vec<SampleRow>,
+    columns: Vec<Vec<f64>>,
+}
+
+impl Default for Trace {
+    fn default() -> Self {
+        Trace::with_capacity(0)
+    }
 }
 
 impl Trace {
+    /// An empty trace with room for `samples` rows.
+    pub fn with_capacity(samples: usize) -> Self {
+        Trace {
+            columns: (0..SIGNAL_COUNT)
+                .map(|_| Vec::with_capacity(samples))
+                .collect(),
+        }
+    }
+
+    /// Appends one sample.
+    pub fn push(&mut self, row: &SampleRow) {
+        for (column, value) in self.columns.iter_mut().zip(row) {
+            column.push(*value);
+        }
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.columns[0].len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
     /// The values of one signal over the whole run.
     pub fn column(&self, id: SignalId) -> impl Iterator<Item = f64> + '_ {
-        let c = id.column();
-        self.rows.iter().map(move |r| r[c])
+        self.columns[id.column()].iter().copied()
     }
 
     /// `(t_s, value)` pairs of one signal.
     pub fn series(&self, id: SignalId) -> impl Iterator<Item = (f64, f64)> + '_ {
-        let c = id.column();
-        self.rows.iter().map(move |r| (r[0], r[c]))
+        self.columns[0]
+            .iter()
+            .copied()
+            .zip(self.columns[id.column()].iter().copied())
     }
 
-    pub fn last(&self) -> Option<&SampleRow> {
-        self.rows.last()
+    /// The first and the last value of a signal.
+    pub fn first(&self, id: SignalId) -> Option<f64> {
+        self.columns[id.column()].first().copied()
+    }
+
+    pub fn last(&self, id: SignalId) -> Option<f64> {
+        self.columns[id.column()].last().copied()
+    }
+
+    /// Time of the last sample.
+    pub fn end_s(&self) -> Option<f64> {
+        self.columns[0].last().copied()
     }
 }
 
