@@ -81,3 +81,26 @@ fn validate_accepts_the_whole_suite() {
     assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
     assert!(stdout(&output).contains(" valid, 0 invalid"));
 }
+
+#[test]
+fn progress_is_plain_lines_without_a_terminal_and_silent_with_quiet() {
+    let out = scratch_dir("progress");
+    let output = run(&[
+        "--out",
+        out.to_str().unwrap(),
+        "scenarios/hold_voltage.yaml",
+    ]);
+    assert_eq!(output.status.code(), Some(0));
+    assert!(
+        stderr(&output).contains("[1/1] hold_voltage ... pass"),
+        "{}",
+        stderr(&output)
+    );
+    let quiet = run(&[
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "scenarios/hold_voltage.yaml",
+    ]);
+    assert_eq!(stderr(&quiet), "");
+}

@@ -47,6 +47,8 @@ pub struct Recorder {
     scene_channel: u16,
     sequence: u32,
     geometry: SceneGeometry,
+    /// Reused `/tf` message (its frame ids never change).
+    transform: foxglove::messages::FrameTransform,
     next_scene_t_s: f64,
     buffer: Vec<u8>,
 }
@@ -101,6 +103,7 @@ impl Recorder {
             scene_channel,
             sequence: 0,
             geometry,
+            transform: scene::platform_transform(0, &[0.0; 6]),
             next_scene_t_s: 0.0,
             buffer: Vec::with_capacity(4096),
         })
@@ -117,7 +120,8 @@ impl Recorder {
         let pose: [f64; 6] =
             std::array::from_fn(|i| row[SignalId::new(SignalGroup::Pose, i).column()]);
         self.buffer.clear();
-        scene::platform_transform(t_ns, &pose)
+        scene::update_platform_transform(&mut self.transform, t_ns, &pose);
+        self.transform
             .encode(&mut self.buffer)
             .expect("a Vec grows as needed");
         self.write(self.tf_channel, t_ns)?;

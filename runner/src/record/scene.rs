@@ -63,25 +63,32 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     ]
 }
 
+/// Sets timestamp, translation and rotation of a `base → platform` transform in place.
+pub fn update_platform_transform(transform: &mut FrameTransform, t_ns: u64, pose: &[f64; 6]) {
+    let q = quaternion_from_euler(pose[3], pose[4], pose[5]);
+    transform.timestamp = Some(timestamp(t_ns));
+    transform.translation = Some(Vector3 {
+        x: pose[0],
+        y: pose[1],
+        z: pose[2],
+    });
+    transform.rotation = Some(Quaternion {
+        x: q[0],
+        y: q[1],
+        z: q[2],
+        w: q[3],
+    });
+}
+
 /// `base → platform` at `pose = [x, y, z, roll, pitch, yaw]`.
 pub fn platform_transform(t_ns: u64, pose: &[f64; 6]) -> FrameTransform {
-    let q = quaternion_from_euler(pose[3], pose[4], pose[5]);
-    FrameTransform {
-        timestamp: Some(timestamp(t_ns)),
+    let mut transform = FrameTransform {
         parent_frame_id: BASE_FRAME.to_string(),
         child_frame_id: PLATFORM_FRAME.to_string(),
-        translation: Some(Vector3 {
-            x: pose[0],
-            y: pose[1],
-            z: pose[2],
-        }),
-        rotation: Some(Quaternion {
-            x: q[0],
-            y: q[1],
-            z: q[2],
-            w: q[3],
-        }),
-    }
+        ..Default::default()
+    };
+    update_platform_transform(&mut transform, t_ns, pose);
+    transform
 }
 
 fn plate(radius_m: f64, color: Color) -> CylinderPrimitive {
