@@ -287,6 +287,9 @@ pub enum ModelError {
     /// A leg is outside its stroke at the initial pose.
     #[error("initial pose: {0}")]
     InitialPoseOutsideStroke(StrokeViolation),
+    /// [`Plant::set_params`] was given another geometry or stroke.
+    #[error("the geometry and the leg stroke cannot change during a run (set_params)")]
+    GeometryChangedMidRun,
     /// The Jacobian or the mass matrix is singular at the pose.
     #[error("the pose {pose:?} is singular (Jacobian or mass matrix); choose another pose")]
     SingularPose {
@@ -502,6 +505,36 @@ impl Plant {
             pose_rate: full.rate,
             current_a: full.current,
         };
+        Ok(())
+    }
+
+    /// Replaces the parameter set mid-run (a payload put on the platform, a sagging supply, a
+    /// worn motor), keeping the state `(X, Ẋ, I)` and the time. The geometry and the stroke must
+    /// not change (the state is only meaningful for the same legs). The energy ledger stays
+    /// balanced: the stored energy the change adds (e.g. `Δm·g·z` for a payload) is booked
+    /// as if it had been there at the start.
+    pub fn set_params(&mut self, params: &Params) -> Result<(), ModelError> {
+        let old = self.model.params();
+        if params.geometry != old.geometry
+            || params.leg.stroke_min_m != old.leg.stroke_min_m
+            || params.leg.stroke_max_m != old.leg.stroke_max_m
+        {
+            return Err(ModelError::GeometryChangedMidRun);
+        }
+        let stored_before_j = self.energy().stored_j();
+        let previous = std::mem::replace(&mut self.model, Model::new(params)?);
+        match self.evaluate_outputs(&self.full, self.state.t_s) {
+            Ok(outputs) => self.outputs = outputs,
+            Err(_) => {
+                self.model = previous;
+                return Err(ModelError::SingularPose {
+                    pose: self.full.pose,
+                });
+            }
+        }
+        self.current_bound_a = CURRENT_BOUND_STALL_MULTIPLE * params.drive.supply_voltage_v
+            / params.motor.resistance_ohm;
+        self.stored_at_start_j += self.energy().stored_j() - stored_before_j;
         Ok(())
     }
 

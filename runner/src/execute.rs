@@ -4,6 +4,8 @@
 //! one period (zero-order hold) while the plant integrates with its own step h.
 
 use crate::bounds::BoundContext;
+use crate::fault::link::FaultyLink;
+use crate::fault::PlantFaults;
 use crate::metrics::Metrics;
 use crate::progress::ScenarioProgress;
 use crate::record::scene::SceneGeometry;
@@ -61,6 +63,14 @@ pub fn run_scenario(
     progress: &ScenarioProgress,
 ) -> Result<ScenarioReport, RunError> {
     let mut plant = build_plant(scenario).map_err(RunError)?;
+    let mut plant_faults = PlantFaults::new(&scenario.faults, &scenario.params, scenario.seed);
+    let mut faulty_link = FaultyLink::new(
+        link,
+        &scenario.faults.link,
+        scenario.seed,
+        scenario.controller_period_s,
+    );
+    let link = &mut faulty_link;
     let geometry = Geometry::from_params(&scenario.params);
     let period_s = scenario.controller_period_s;
     link.handshake(&Handshake {
@@ -96,7 +106,12 @@ pub fn run_scenario(
     let mut divergence = None;
     for k in 0..=periods {
         let t_s = k as f64 * period_s;
-        let outputs = plant.outputs();
+        plant_faults
+            .change_plant(t_s, &mut plant)
+            .map_err(RunError)?;
+        plant_faults.note_actuator_starts(t_s, period_s);
+        let mut outputs = plant.outputs();
+        outputs.measured_leg_length_m = plant_faults.sense(&outputs.measured_leg_length_m);
         let reference_pose = scenario.reference.pose_at(t_s);
         let reference_leg_m = inverse_kinematics(&geometry, &reference_pose).length_m;
         let sample = PlantSample::from_si(
@@ -158,13 +173,21 @@ pub fn run_scenario(
             recorder
                 .record(&row)
                 .map_err(|e| RunError(format!("cannot write the MCAP recording: {e}")))?;
+            for event in plant_faults.events.iter().chain(&link.events) {
+                recorder
+                    .record_fault(event)
+                    .map_err(|e| RunError(format!("cannot write the MCAP recording: {e}")))?;
+            }
         }
+        plant_faults.events.clear();
+        link.events.clear();
         trace.push(&row);
         progress.sample(k);
         if k == periods {
             break;
         }
-        if let Err(error) = plant.step(&voltages_v, period_s) {
+        let applied_v = plant_faults.actuate(t_s, &voltages_v);
+        if let Err(error) = plant.step(&applied_v, period_s) {
             divergence = Some(describe_divergence(&error));
             break;
         }
@@ -203,6 +226,9 @@ pub fn run_scenario(
         samples: trace.len(),
         bounds,
         metrics: Metrics::of(&trace, &context),
+        variant: None,
+        faults: (!scenario.faults.is_empty())
+            .then(|| plant_faults.counts.merged(&faulty_link.counts)),
         wall_time_s: 0.0,
     })
 }

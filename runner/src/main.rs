@@ -8,13 +8,16 @@ mod bounds;
 mod cli;
 mod error;
 mod execute;
+mod fault;
 mod format;
 mod metrics;
 mod progress;
 mod record;
 mod report;
 mod scenario;
+mod shard;
 mod signals;
+mod sweep;
 mod target;
 
 use clap::Parser;

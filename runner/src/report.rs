@@ -72,6 +72,12 @@ pub struct ScenarioReport {
     pub samples: usize,
     pub bounds: Vec<BoundOutcome>,
     pub metrics: Option<Metrics>,
+    /// The sweep this run is a variant of, and its values.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub variant: Option<crate::sweep::VariantInfo>,
+    /// Faults injected during the run (scenarios with `faults:`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub faults: Option<crate::fault::FaultCounts>,
     /// Wall-clock time of the run: printed on stdout, never written to files.
     #[serde(skip)]
     pub wall_time_s: f64,
@@ -103,6 +109,8 @@ struct Summary<'a> {
     git_revision: &'static str,
     totals: Totals,
     scenarios: &'a [ScenarioReport],
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    sweeps: Vec<crate::sweep::aggregate::SweepAggregate>,
 }
 
 /// `summary.json`: totals and every scenario's verdict, bounds and metrics.
@@ -124,6 +132,13 @@ pub fn summary_json(reports: &[ScenarioReport]) -> String {
                 .count(),
         },
         scenarios: reports,
+        sweeps: crate::sweep::aggregate::aggregate(
+            &reports
+                .iter()
+                .filter(|r| r.variant.is_some())
+                .map(|r| serde_json::to_value(r).expect("reports are plain data"))
+                .collect::<Vec<_>>(),
+        ),
     };
     let mut text = serde_json::to_string_pretty(&summary).expect("summary is plain data");
     text.push('\n');

@@ -4,7 +4,8 @@ use super::{expand_scenario_args, EXIT_BAD_INPUT, EXIT_FAILED, EXIT_PASSED};
 use crate::execute::{integrator_name, run_scenario, RunOptions};
 use crate::progress::Progress;
 use crate::report::{junit_xml, summary_json, verdict_table, ScenarioReport, Verdict};
-use crate::scenario::{self, Scenario};
+use crate::scenario::Scenario;
+use crate::sweep::RunItem;
 use crate::target::{self, TargetOptions, TargetSpec};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
@@ -40,9 +41,17 @@ pub struct RunArgs {
     #[arg(long, short = 'j', value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
     pub jobs: Option<u16>,
 
-    /// Run only shard K of N (1-based) of the sorted scenario list, e.g. `--shard 2/4`.
-    #[arg(long, value_name = "K/N", value_parser = parse_shard)]
-    pub shard: Option<(usize, usize)>,
+    /// Run only shard K of N (1-based) of the runs sorted by name (sweep variants included),
+    /// e.g. `--shard 2/4`; `auto` reads it from STEWART_SHARD=K/N, a Slurm job array
+    /// (SLURM_ARRAY_TASK_ID) or a Kubernetes Indexed Job (JOB_COMPLETION_INDEX). Join the
+    /// shards' outputs with `stewart-run merge`.
+    #[arg(long, value_name = "K/N|auto", value_parser = crate::shard::parse_shard_arg)]
+    pub shard: Option<crate::shard::ShardArg>,
+
+    /// Number of shards for `--shard auto` where the environment does not say
+    /// (Kubernetes Indexed Jobs: the Job's `completions`).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub shard_count: Option<u32>,
 
     /// No progress output on stderr (the verdict table still goes to stdout).
     #[arg(long, short = 'q')]
@@ -58,58 +67,39 @@ fn parse_target(text: &str) -> Result<TargetSpec, String> {
     text.parse()
 }
 
-fn parse_shard(text: &str) -> Result<(usize, usize), String> {
-    let usage = || format!("`{text}` is not K/N with 1 ≤ K ≤ N, e.g. 1/4");
-    let (k, n) = text.split_once('/').ok_or_else(usage)?;
-    let k: usize = k.trim().parse().map_err(|_| usage())?;
-    let n: usize = n.trim().parse().map_err(|_| usage())?;
-    if k == 0 || n == 0 || k > n {
-        return Err(usage());
-    }
-    Ok((k, n))
-}
-
 pub fn execute(args: &RunArgs) -> u8 {
-    let mut files = match expand_scenario_args(&args.scenarios) {
+    let files = match expand_scenario_args(&args.scenarios) {
         Ok(files) => files,
         Err(message) => {
             eprintln!("error: {message}");
             return EXIT_BAD_INPUT;
         }
     };
-    if let Some((k, n)) = args.shard {
-        files = files
+    // Check everything (every sweep variant too) before running anything.
+    let mut scenarios = match crate::sweep::plan(&files) {
+        Ok(items) => items,
+        Err(errors) => {
+            for e in errors {
+                eprintln!("{e}");
+            }
+            return EXIT_BAD_INPUT;
+        }
+    };
+    if let Some(shard) = args.shard {
+        let count = args.shard_count.map(|n| n as usize);
+        let (k, n) = match crate::shard::resolve(shard, count, |name| std::env::var(name).ok()) {
+            Ok(kn) => kn,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return EXIT_BAD_INPUT;
+            }
+        };
+        scenarios = scenarios
             .into_iter()
             .enumerate()
-            .filter(|(i, _)| i % n == k - 1)
-            .map(|(_, f)| f)
+            .filter(|(i, _)| crate::shard::owns(*i, k, n))
+            .map(|(_, s)| s)
             .collect();
-    }
-    // Check everything before running anything.
-    let mut scenarios = Vec::new();
-    let mut bad_input = false;
-    for file in &files {
-        match scenario::load(file) {
-            Ok(s) => scenarios.push(s),
-            Err(e) => {
-                eprintln!("{e}");
-                bad_input = true;
-            }
-        }
-    }
-    for (i, s) in scenarios.iter().enumerate() {
-        if let Some(other) = scenarios[..i].iter().find(|o| o.name == s.name) {
-            eprintln!(
-                "{}: error: scenario name `{}` is also used by {}\n  help: give one of them another `name:` (it names <out>/<name>.mcap)",
-                s.file.display(),
-                s.name,
-                other.file.display()
-            );
-            bad_input = true;
-        }
-    }
-    if bad_input {
-        return EXIT_BAD_INPUT;
     }
     let target_options = TargetOptions {
         spec: args.target.clone(),
@@ -167,6 +157,15 @@ pub fn execute(args: &RunArgs) -> u8 {
             exit = EXIT_BAD_INPUT;
         }
     }
+    if let Err(e) =
+        crate::sweep::aggregate::write_report_section(&args.out, &summary_sweeps(&reports))
+    {
+        eprintln!(
+            "{}: error: cannot write the sweep section: {e}",
+            args.out.display()
+        );
+        exit = EXIT_BAD_INPUT;
+    }
     print!("{}", verdict_table(&reports));
     println!(
         "batch wall time {batch_wall_s:.3} s with {jobs} job(s); outputs in {}",
@@ -181,13 +180,14 @@ pub fn execute(args: &RunArgs) -> u8 {
     }
 }
 
-/// Relative cost of a scenario: plant-step evaluations of the dynamics over the run.
-fn estimated_cost(scenario: &Scenario) -> f64 {
-    let evaluations_per_step = match scenario.integrator {
-        stewart_model::Integrator::Rk4 => 4.0,
-        stewart_model::Integrator::Euler | stewart_model::Integrator::Exponential => 1.0,
-    };
-    scenario.duration_s / scenario.plant_step_s * evaluations_per_step
+/// The `sweeps` aggregation of these reports (as in summary.json).
+fn summary_sweeps(reports: &[ScenarioReport]) -> Vec<crate::sweep::aggregate::SweepAggregate> {
+    let entries: Vec<serde_json::Value> = reports
+        .iter()
+        .filter(|r| r.variant.is_some())
+        .map(|r| serde_json::to_value(r).expect("reports are plain data"))
+        .collect();
+    crate::sweep::aggregate::aggregate(&entries)
 }
 
 /// Runs every scenario on `jobs` workers of `pool`, longest first (so that the batch is not
@@ -195,11 +195,11 @@ fn estimated_cost(scenario: &Scenario) -> f64 {
 fn run_longest_first(
     pool: &rayon::ThreadPool,
     jobs: usize,
-    scenarios: &[Scenario],
-    run: impl Fn(&Scenario) -> ScenarioReport + Sync,
+    scenarios: &[RunItem],
+    run: impl Fn(&RunItem) -> ScenarioReport + Sync,
 ) -> Vec<ScenarioReport> {
     let mut order: Vec<usize> = (0..scenarios.len()).collect();
-    order.sort_by(|&a, &b| estimated_cost(&scenarios[b]).total_cmp(&estimated_cost(&scenarios[a])));
+    order.sort_by(|&a, &b| scenarios[b].cost.total_cmp(&scenarios[a].cost));
     let next = AtomicUsize::new(0);
     let reports: Mutex<Vec<Option<ScenarioReport>>> = Mutex::new(vec![None; scenarios.len()]);
     pool.scope(|scope| {
@@ -223,11 +223,23 @@ fn run_longest_first(
 /// Runs one scenario so that an error or a panic becomes that scenario's `error` verdict and
 /// never touches the others.
 fn run_isolated(
-    scenario: &Scenario,
+    item: &RunItem,
     target: &TargetOptions,
     options: &RunOptions,
     progress: &Progress,
 ) -> ScenarioReport {
+    // Resolved here and dropped with the run: a sweep holds its variants as small items.
+    let scenario = match item.materialize() {
+        Ok(scenario) => scenario,
+        Err(e) => {
+            let progress_bar = progress.start(&item.name, 1);
+            let mut report = error_report_named(&item.name, options, e.to_string());
+            report.variant = item.variant.clone();
+            progress.finish(progress_bar, &report);
+            return report;
+        }
+    };
+    let scenario = &scenario;
     let scenario_progress = progress.start(&scenario.name, scenario.period_count() + 1);
     let started = Instant::now();
     let result = catch_unwind(AssertUnwindSafe(|| {
@@ -248,8 +260,33 @@ fn run_isolated(
         }
     };
     report.wall_time_s = started.elapsed().as_secs_f64();
+    report.variant = item.variant.clone();
     progress.finish(scenario_progress, &report);
     report
+}
+
+/// The report of a run whose scenario could not even be resolved.
+fn error_report_named(name: &str, options: &RunOptions, error: String) -> ScenarioReport {
+    ScenarioReport {
+        name: name.to_string(),
+        file: String::new(),
+        description: String::new(),
+        expect: crate::scenario::schema::Expectation::Pass,
+        verdict: Verdict::Error,
+        error: Some(error),
+        target: options.target_name.clone(),
+        integrator: String::new(),
+        plant_step_s: 0.0,
+        controller_period_s: 0.0,
+        duration_s: 0.0,
+        simulated_s: 0.0,
+        samples: 0,
+        bounds: vec![],
+        metrics: None,
+        variant: None,
+        faults: None,
+        wall_time_s: 0.0,
+    }
 }
 
 fn error_report(scenario: &Scenario, options: &RunOptions, error: String) -> ScenarioReport {
@@ -269,6 +306,8 @@ fn error_report(scenario: &Scenario, options: &RunOptions, error: String) -> Sce
         samples: 0,
         bounds: vec![],
         metrics: None,
+        variant: None,
+        faults: None,
         wall_time_s: 0.0,
     }
 }

@@ -1,7 +1,6 @@
 //! `stewart-run validate <SCENARIO>...`: parse and check scenarios without running them.
 
 use super::{expand_scenario_args, EXIT_BAD_INPUT, EXIT_PASSED};
-use crate::scenario;
 
 #[derive(Debug, clap::Args)]
 pub struct ValidateArgs {
@@ -20,11 +19,17 @@ pub fn execute(args: &ValidateArgs) -> u8 {
     };
     let mut bad = 0;
     for file in &files {
-        match scenario::load(file) {
-            Ok(s) => println!("ok    {} ({})", file.display(), s.name),
-            Err(e) => {
+        // A sweep is checked variant by variant.
+        match crate::sweep::plan(std::slice::from_ref(file)) {
+            Ok(items) if items.len() == 1 => {
+                println!("ok    {} ({})", file.display(), items[0].name)
+            }
+            Ok(items) => println!("ok    {} ({} sweep variants)", file.display(), items.len()),
+            Err(errors) => {
                 bad += 1;
-                eprintln!("{e}");
+                for e in errors {
+                    eprintln!("{e}");
+                }
                 println!("error {}", file.display());
             }
         }

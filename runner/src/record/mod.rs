@@ -3,6 +3,7 @@
 //! uncompressed and are written as they fill, so a killed run leaves a file that is readable
 //! up to its last complete chunk. Nothing from the wall clock goes into the file.
 
+pub mod faults;
 pub mod scene;
 pub mod telemetry;
 
@@ -45,6 +46,8 @@ pub struct Recorder {
     telemetry_channel: u16,
     tf_channel: u16,
     scene_channel: u16,
+    /// `/faults`, added with the first fault event.
+    faults_channel: Option<u16>,
     sequence: u32,
     geometry: SceneGeometry,
     /// Reused `/tf` message (its frame ids never change).
@@ -101,6 +104,7 @@ impl Recorder {
             telemetry_channel,
             tf_channel,
             scene_channel,
+            faults_channel: None,
             sequence: 0,
             geometry,
             transform: scene::platform_transform(0, &[0.0; 6]),

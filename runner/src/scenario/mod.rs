@@ -90,6 +90,9 @@ pub struct Scenario {
     pub controller_period_s: f64,
     pub reference: ReferenceTrajectory,
     pub bounds: Vec<Bound>,
+    /// Seed of the random faults.
+    pub seed: u64,
+    pub faults: crate::fault::FaultPlan,
 }
 
 impl Scenario {
@@ -105,8 +108,21 @@ pub fn load(file: &Path) -> Result<Scenario, InputError> {
         InputError::new(file, format!("cannot read the scenario: {e}"))
             .help("check the path; scenarios are YAML files such as scenarios/fig4.yaml")
     })?;
-    let parsed: ScenarioFile = serde_saphyr::from_str(&text).map_err(|e| yaml_error(file, &e))?;
-    Resolver { file, text: &text }.resolve(parsed)
+    load_text(file, &text)
+}
+
+/// Parses and checks scenario `text` read from `file` (paths in it are relative to `file`).
+pub fn load_text(file: &Path, text: &str) -> Result<Scenario, InputError> {
+    let parsed: ScenarioFile = serde_saphyr::from_str(text).map_err(|e| yaml_error(file, &e))?;
+    if let Some(sweep) = &parsed.sweep {
+        return Err(InputError::new(
+            file,
+            "this scenario has a `sweep:`; it runs as its variants",
+        )
+        .at(sweep.referenced.line(), sweep.referenced.column())
+        .help("expand it with crate::sweep::plan (stewart-run and validate do)"));
+    }
+    Resolver { file, text }.resolve(parsed)
 }
 
 /// Converts a serde-saphyr error into an [`InputError`] with the position and a hint.
@@ -219,8 +235,10 @@ impl Resolver<'_> {
                 .unwrap_or_else(|| "scenario".to_string()),
         };
         let duration_s = self.positive(&file.duration_s, "duration_s")?;
-        let params = self.params(&file.model)?;
+        let mut params = self.params(&file.model)?;
         let (controller, controller_period_s) = self.controller(&file.controller)?;
+        let faults = crate::fault::resolve(self.file, &file.faults, controller_period_s)?;
+        faults.adjust_params(&mut params);
         let integrator = self.integrator(&file.model)?;
         let plant_step_s =
             self.plant_step(&file.model, integrator, controller_period_s, &params)?;
@@ -262,6 +280,8 @@ impl Resolver<'_> {
             controller_period_s,
             reference,
             bounds,
+            seed: file.seed.as_ref().map_or(0, |s| s.value),
+            faults,
         };
         self.plant_accepts(&scenario, &file)?;
         Ok(scenario)

@@ -29,6 +29,13 @@ pub struct ScenarioFile {
     pub reference: ReferenceSpec,
     #[serde(default)]
     pub bounds: Vec<Spanned<BoundSpec>>,
+    /// Seed of every random fault (same seed → same run); default 0.
+    pub seed: Option<Spanned<u64>>,
+    /// Fault injection (`crate::fault`).
+    #[serde(default)]
+    pub faults: crate::fault::schema::FaultsSpec,
+    /// Variants of this scenario (`crate::sweep`); expanded before the scenario is resolved.
+    pub sweep: Option<Spanned<crate::sweep::schema::SweepSpec>>,
 }
 
 /// `expect: pass` (default) or `expect: fail` (an expected failure: the run counts as passed

@@ -1,0 +1,536 @@
+//! Fault injection (scenario key `faults:`): sensor noise, encoder resolution and measurement
+//! delay, dropped / corrupted / delayed link frames, stuck or weakened actuators, supply sag
+//! and payload changes. Everything is drawn from the scenario's `seed:` with [`rng::Rng`], so
+//! the same seed gives the same run bit for bit. Every fault that fires is an event on the
+//! MCAP `/faults` channel, and the counts go into summary.json (`faults`).
+
+pub mod link;
+pub mod rng;
+pub mod schema;
+
+use crate::error::InputError;
+use rng::{Rng, Stream};
+use schema::{FaultsSpec, LinkDirection, LinkFaultSpec};
+use serde::Serialize;
+use serde_saphyr::Spanned;
+use std::collections::VecDeque;
+use std::path::Path;
+use stewart_model::{Params, Plant};
+
+/// A link fault after checks.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkFault {
+    pub probability: f64,
+    /// Sorted sample indices k hit on their first transmission.
+    pub at_samples: Vec<u64>,
+    pub direction: LinkDirection,
+    /// Bits flipped (`corrupt`) or lateness in seconds (`delay`).
+    pub bits: u32,
+    pub delay_s: f64,
+}
+
+impl LinkFault {
+    pub fn hits_direction(&self, to_controller: bool) -> bool {
+        match self.direction {
+            LinkDirection::Both => true,
+            LinkDirection::ToController => to_controller,
+            LinkDirection::ToPlant => !to_controller,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LinkFaults {
+    pub drop: Option<LinkFault>,
+    pub corrupt: Option<LinkFault>,
+    pub delay: Option<LinkFault>,
+}
+
+impl LinkFaults {
+    pub fn is_empty(&self) -> bool {
+        self.drop.is_none() && self.corrupt.is_none() && self.delay.is_none()
+    }
+}
+
+/// What an actuator fault does from its time on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ActuatorEffect {
+    StuckV(f64),
+    DriveGain(f64),
+    TorqueConstantScale(f64),
+    ExtraFriction(f64),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct ActuatorFault {
+    /// 0-based legs (voltage faults).
+    pub legs: Vec<usize>,
+    pub from_s: f64,
+    pub effect: ActuatorEffect,
+}
+
+/// The faults of one scenario, checked.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FaultPlan {
+    pub noise_leg_length_m: Option<[f64; 6]>,
+    pub encoder_counts_per_rev: Option<u32>,
+    pub delay_samples: u32,
+    pub link: LinkFaults,
+    pub actuator: Vec<ActuatorFault>,
+    /// `(at_s, supply_v)`, sorted by time.
+    pub supply: Vec<(f64, f64)>,
+    /// `(at_s, added_mass_kg)`, sorted by time.
+    pub payload: Vec<(f64, f64)>,
+}
+
+impl FaultPlan {
+    pub fn is_empty(&self) -> bool {
+        *self == FaultPlan::default()
+    }
+
+    /// Parameter changes known before the run (the encoder resolution).
+    pub fn adjust_params(&self, params: &mut Params) {
+        if let Some(counts) = self.encoder_counts_per_rev {
+            params.drive.encoder_counts_per_motor_rev = counts;
+        }
+    }
+}
+
+/// Counts of the faults that fired during a run (summary.json `faults`).
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize)]
+pub struct FaultCounts {
+    pub noisy_samples: u64,
+    pub delayed_measurements: u64,
+    pub dropped_frames: u64,
+    /// Corrupted frames the CRC or COBS check caught.
+    pub corrupted_frames: u64,
+    /// Corrupted frames that still decoded (CRC collision) and were used.
+    pub undetected_corruptions: u64,
+    pub delayed_frames: u64,
+    /// PlantSamples sent again (PROTOCOL.md §5.4) after a lost, corrupted or late frame.
+    pub retransmissions: u64,
+    /// Actuator, supply and payload changes applied.
+    pub plant_changes: u64,
+}
+
+impl FaultCounts {
+    /// The plant-side and link-side counts together.
+    pub fn merged(&self, link: &FaultCounts) -> FaultCounts {
+        FaultCounts {
+            noisy_samples: self.noisy_samples + link.noisy_samples,
+            delayed_measurements: self.delayed_measurements + link.delayed_measurements,
+            dropped_frames: self.dropped_frames + link.dropped_frames,
+            corrupted_frames: self.corrupted_frames + link.corrupted_frames,
+            undetected_corruptions: self.undetected_corruptions + link.undetected_corruptions,
+            delayed_frames: self.delayed_frames + link.delayed_frames,
+            retransmissions: self.retransmissions + link.retransmissions,
+            plant_changes: self.plant_changes + link.plant_changes,
+        }
+    }
+}
+
+/// One fault that fired, for the `/faults` channel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FaultEvent {
+    pub t_s: f64,
+    /// `drop`, `corrupt`, `delay`, `retransmission`, `actuator`, `supply`, `payload`.
+    pub kind: &'static str,
+    pub detail: String,
+    /// The fault's size where it has one (bits, seconds, volts, kilograms), else 0.
+    pub value: f64,
+}
+
+fn at(file: &Path, referenced: serde_saphyr::Location, message: String) -> InputError {
+    InputError::new(file, message).at(referenced.line(), referenced.column())
+}
+
+fn check_time(
+    file: &Path,
+    loc: serde_saphyr::Location,
+    key: &str,
+    t: f64,
+) -> Result<(), InputError> {
+    if t.is_finite() && t >= 0.0 {
+        Ok(())
+    } else {
+        Err(at(file, loc, format!("`{key}` = {t} must be a time ≥ 0 s"))
+            .help("give the time from the start of the run in seconds"))
+    }
+}
+
+fn link_fault(
+    file: &Path,
+    spec: &Spanned<LinkFaultSpec>,
+    key: &str,
+) -> Result<LinkFault, InputError> {
+    let s = &spec.value;
+    let loc = spec.referenced;
+    if !(0.0..=1.0).contains(&s.probability) {
+        return Err(at(
+            file,
+            loc,
+            format!(
+                "`faults.link.{key}.probability` = {} is not in [0, 1]",
+                s.probability
+            ),
+        )
+        .help("give the chance per frame, e.g. 0.01"));
+    }
+    let bits = match (key, s.bits) {
+        ("corrupt", None) => 1,
+        ("corrupt", Some(b)) if (1..=32).contains(&b) => b,
+        ("corrupt", Some(b)) => {
+            return Err(at(
+                file,
+                loc,
+                format!("`faults.link.corrupt.bits` = {b} is not in 1..=32"),
+            )
+            .help("flip a few bits per frame (1–3 are always caught by the CRC-16)"))
+        }
+        (_, Some(_)) => {
+            return Err(at(
+                file,
+                loc,
+                format!("`bits` belongs to `faults.link.corrupt`, not `{key}`"),
+            )
+            .help("remove `bits` here"))
+        }
+        _ => 0,
+    };
+    let delay_s = match (key, s.delay_s) {
+        ("delay", Some(d)) if d.is_finite() && d > 0.0 => d,
+        ("delay", _) => {
+            return Err(at(
+                file,
+                loc,
+                "`faults.link.delay` needs `delay_s` > 0".to_string(),
+            )
+            .help("give how late the frame arrives, e.g. `delay_s: 0.002`"))
+        }
+        (_, Some(_)) => {
+            return Err(at(
+                file,
+                loc,
+                format!("`delay_s` belongs to `faults.link.delay`, not `{key}`"),
+            )
+            .help("remove `delay_s` here"))
+        }
+        _ => 0.0,
+    };
+    if s.probability == 0.0 && s.at_samples.is_empty() {
+        return Err(at(file, loc, format!("`faults.link.{key}` never fires"))
+            .help("give `probability` > 0 or a list `at_samples: [k, ...]`"));
+    }
+    let mut at_samples = s.at_samples.clone();
+    at_samples.sort_unstable();
+    at_samples.dedup();
+    Ok(LinkFault {
+        probability: s.probability,
+        at_samples,
+        direction: s.direction,
+        bits,
+        delay_s,
+    })
+}
+
+/// Checks the `faults:` section (`period_s`: the controller period, for `delay_s`).
+pub fn resolve(file: &Path, spec: &FaultsSpec, period_s: f64) -> Result<FaultPlan, InputError> {
+    let mut plan = FaultPlan::default();
+    if let Some(noise) = &spec.sensor.noise_leg_length_m {
+        let values = noise.value.values();
+        if values.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(at(
+                file,
+                noise.referenced,
+                format!("`faults.sensor.noise_leg_length_m` = {values:?} must be ≥ 0"),
+            )
+            .help("give the noise σ in metres, one value or six (one per leg)"));
+        }
+        plan.noise_leg_length_m = Some(values);
+    }
+    if let Some(counts) = &spec.sensor.encoder_counts_per_rev {
+        if counts.value == 0 {
+            return Err(at(
+                file,
+                counts.referenced,
+                "`faults.sensor.encoder_counts_per_rev` must be ≥ 1".to_string(),
+            )
+            .help("give the encoder's counts per motor revolution, e.g. 64"));
+        }
+        plan.encoder_counts_per_rev = Some(counts.value);
+    }
+    match (&spec.sensor.delay_samples, &spec.sensor.delay_s) {
+        (Some(_), Some(d)) => {
+            return Err(at(
+                file,
+                d.referenced,
+                "give `delay_samples` or `delay_s`, not both".to_string(),
+            )
+            .help("remove one of them"))
+        }
+        (Some(n), None) => plan.delay_samples = n.value,
+        (None, Some(d)) => {
+            let periods = d.value / period_s;
+            if !(d.value.is_finite() && d.value >= 0.0) || (periods - periods.round()).abs() > 1e-6
+            {
+                return Err(at(file, d.referenced, format!("`faults.sensor.delay_s` = {} s is not a whole number of controller periods ({period_s} s)", d.value))
+                    .help("give a multiple of controller.period_s, or use `delay_samples`"));
+            }
+            plan.delay_samples = periods.round() as u32;
+        }
+        (None, None) => {}
+    }
+    let link = &spec.link;
+    plan.link = LinkFaults {
+        drop: link
+            .drop
+            .as_ref()
+            .map(|s| link_fault(file, s, "drop"))
+            .transpose()?,
+        corrupt: link
+            .corrupt
+            .as_ref()
+            .map(|s| link_fault(file, s, "corrupt"))
+            .transpose()?,
+        delay: link
+            .delay
+            .as_ref()
+            .map(|s| link_fault(file, s, "delay"))
+            .transpose()?,
+    };
+    for entry in &spec.actuator {
+        let s = &entry.value;
+        let loc = entry.referenced;
+        check_time(file, loc, "faults.actuator.from_s", s.from_s)?;
+        let effects = [
+            s.stuck_v.map(ActuatorEffect::StuckV),
+            s.drive_gain.map(ActuatorEffect::DriveGain),
+            s.torque_constant_scale
+                .map(ActuatorEffect::TorqueConstantScale),
+            s.extra_friction_nm_s_per_rad
+                .map(ActuatorEffect::ExtraFriction),
+        ];
+        let mut given = effects.iter().flatten();
+        let (Some(&effect), None) = (given.next(), given.next()) else {
+            return Err(at(file, loc, "an actuator fault needs exactly one of `stuck_v`, `drive_gain`, `torque_constant_scale`, `extra_friction_nm_s_per_rad`".to_string())
+                .help("split it into one entry per effect"));
+        };
+        let (valid, per_leg) = match effect {
+            ActuatorEffect::StuckV(v) => (v.is_finite(), true),
+            ActuatorEffect::DriveGain(g) => (g.is_finite() && g >= 0.0, true),
+            ActuatorEffect::TorqueConstantScale(k) => (k.is_finite() && k > 0.0, false),
+            ActuatorEffect::ExtraFriction(b) => (b.is_finite() && b >= 0.0, false),
+        };
+        if !valid {
+            return Err(at(file, loc, format!("actuator fault {effect:?} is out of range"))
+                .help("stuck_v: a finite voltage; drive_gain ≥ 0; torque_constant_scale > 0; extra_friction_nm_s_per_rad ≥ 0"));
+        }
+        if per_leg && (s.legs.is_empty() || s.legs.iter().any(|&l| !(1..=6).contains(&l))) {
+            return Err(at(
+                file,
+                loc,
+                format!(
+                    "`legs` = {:?}: list the legs (1 to 6) the fault hits",
+                    s.legs
+                ),
+            )
+            .help("e.g. `legs: [1]`"));
+        }
+        if !per_leg && !s.legs.is_empty() {
+            return Err(at(file, loc, "`torque_constant_scale` and `extra_friction_nm_s_per_rad` change the motor model of every leg; remove `legs`".to_string())
+                .help("for one weak leg use `drive_gain`"));
+        }
+        plan.actuator.push(ActuatorFault {
+            legs: s.legs.iter().map(|&l| usize::from(l) - 1).collect(),
+            from_s: s.from_s,
+            effect,
+        });
+    }
+    for step in &spec.supply {
+        check_time(file, step.referenced, "faults.supply.at_s", step.value.at_s)?;
+        if !(step.value.voltage_v.is_finite() && step.value.voltage_v > 0.0) {
+            return Err(at(
+                file,
+                step.referenced,
+                format!(
+                    "`faults.supply.voltage_v` = {} must be > 0",
+                    step.value.voltage_v
+                ),
+            )
+            .help("give the sagged supply voltage in volts"));
+        }
+        plan.supply.push((step.value.at_s, step.value.voltage_v));
+    }
+    for step in &spec.payload {
+        check_time(
+            file,
+            step.referenced,
+            "faults.payload.at_s",
+            step.value.at_s,
+        )?;
+        if !step.value.mass_kg.is_finite() {
+            return Err(at(
+                file,
+                step.referenced,
+                "`faults.payload.mass_kg` must be finite".to_string(),
+            )
+            .help("give the added mass in kg (negative removes mass)"));
+        }
+        plan.payload.push((step.value.at_s, step.value.mass_kg));
+    }
+    plan.supply.sort_by(|a, b| a.0.total_cmp(&b.0));
+    plan.payload.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(plan)
+}
+
+/// The plant-side faults while a run goes: measurement noise and delay, actuator voltage
+/// faults, and the model changes (supply, payload, motor constants) at their times.
+pub struct PlantFaults<'a> {
+    plan: &'a FaultPlan,
+    nominal: Params,
+    noise: Rng,
+    history: VecDeque<[f64; 6]>,
+    /// Model changes already applied (index into the time-sorted change list).
+    changes: Vec<(f64, &'static str, f64)>,
+    next_change: usize,
+    pub counts: FaultCounts,
+    pub events: Vec<FaultEvent>,
+}
+
+impl<'a> PlantFaults<'a> {
+    pub fn new(plan: &'a FaultPlan, nominal: &Params, seed: u64) -> Self {
+        let mut changes: Vec<(f64, &'static str, f64)> = Vec::new();
+        changes.extend(plan.supply.iter().map(|&(t, v)| (t, "supply", v)));
+        changes.extend(plan.payload.iter().map(|&(t, m)| (t, "payload", m)));
+        for fault in &plan.actuator {
+            match fault.effect {
+                ActuatorEffect::TorqueConstantScale(k) => {
+                    changes.push((fault.from_s, "torque_constant_scale", k))
+                }
+                ActuatorEffect::ExtraFriction(b) => {
+                    changes.push((fault.from_s, "extra_friction", b))
+                }
+                ActuatorEffect::StuckV(_) | ActuatorEffect::DriveGain(_) => {}
+            }
+        }
+        changes.sort_by(|a, b| a.0.total_cmp(&b.0));
+        PlantFaults {
+            plan,
+            nominal: nominal.clone(),
+            noise: Rng::new(seed, Stream::SensorNoise),
+            history: VecDeque::with_capacity(plan.delay_samples as usize + 1),
+            changes,
+            next_change: 0,
+            counts: FaultCounts::default(),
+            events: Vec::new(),
+        }
+    }
+
+    /// Applies the model changes due at `t_s` (supply, payload, motor constants).
+    pub fn change_plant(&mut self, t_s: f64, plant: &mut Plant) -> Result<(), String> {
+        let due = self.changes[self.next_change..]
+            .iter()
+            .take_while(|c| c.0 <= t_s + 1e-12)
+            .count();
+        if due == 0 {
+            return Ok(());
+        }
+        self.next_change += due;
+        // The parameters are rebuilt from the nominal set and every change so far.
+        let mut params = self.nominal.clone();
+        for &(_, kind, value) in &self.changes[..self.next_change] {
+            match kind {
+                "supply" => params.drive.supply_voltage_v = value,
+                "payload" => params.platform.mass_kg = self.nominal.platform.mass_kg + value,
+                "torque_constant_scale" => {
+                    params.motor.torque_constant_nm_per_a *= value;
+                    params.motor.back_emf_constant_v_s_per_rad *= value;
+                }
+                _ => params.motor.viscous_friction_nm_s_per_rad += value,
+            }
+        }
+        for &(_, kind, value) in &self.changes[self.next_change - due..self.next_change] {
+            self.counts.plant_changes += 1;
+            self.events.push(FaultEvent {
+                t_s,
+                kind: if kind == "supply" || kind == "payload" {
+                    kind
+                } else {
+                    "actuator"
+                },
+                detail: format!("{kind} = {value}"),
+                value,
+            });
+        }
+        plant
+            .set_params(&params)
+            .map_err(|e| format!("fault injection at t = {t_s} s: {e}"))
+    }
+
+    /// What the controller receives for the measured leg lengths: delayed, then noisy.
+    pub fn sense(&mut self, measured_m: &[f64; 6]) -> [f64; 6] {
+        let delay = self.plan.delay_samples as usize;
+        let mut sensed = *measured_m;
+        if delay > 0 {
+            self.history.push_back(*measured_m);
+            if self.history.len() > delay + 1 {
+                self.history.pop_front();
+            }
+            // Until `delay` samples exist the oldest one stands in (the sensor's first reading).
+            sensed = self.history[0];
+            self.counts.delayed_measurements += 1;
+        }
+        if let Some(sigma) = &self.plan.noise_leg_length_m {
+            for (value, s) in sensed.iter_mut().zip(sigma) {
+                *value += s * self.noise.standard_normal();
+            }
+            self.counts.noisy_samples += 1;
+        }
+        sensed
+    }
+
+    /// The voltages the motors get for the commanded ones at `t_s` (stuck or weak drives).
+    pub fn actuate(&mut self, t_s: f64, commanded_v: &[f64; 6]) -> [f64; 6] {
+        let mut applied = *commanded_v;
+        for fault in &self.plan.actuator {
+            if t_s + 1e-12 < fault.from_s {
+                continue;
+            }
+            for &leg in &fault.legs {
+                match fault.effect {
+                    ActuatorEffect::StuckV(v) => applied[leg] = v,
+                    ActuatorEffect::DriveGain(g) => applied[leg] *= g,
+                    ActuatorEffect::TorqueConstantScale(_) | ActuatorEffect::ExtraFriction(_) => {}
+                }
+            }
+        }
+        applied
+    }
+
+    /// Events of voltage faults as they start (one each), for the `/faults` channel.
+    pub fn note_actuator_starts(&mut self, t_s: f64, period_s: f64) {
+        for fault in &self.plan.actuator {
+            let starts_now = fault.from_s <= t_s + 1e-12 && fault.from_s > t_s - period_s + 1e-12;
+            if !starts_now {
+                continue;
+            }
+            let (what, value) = match fault.effect {
+                ActuatorEffect::StuckV(v) => ("stuck_v", v),
+                ActuatorEffect::DriveGain(g) => ("drive_gain", g),
+                ActuatorEffect::TorqueConstantScale(_) | ActuatorEffect::ExtraFriction(_) => {
+                    continue
+                }
+            };
+            {
+                self.counts.plant_changes += 1;
+                let legs: Vec<usize> = fault.legs.iter().map(|l| l + 1).collect();
+                self.events.push(FaultEvent {
+                    t_s,
+                    kind: "actuator",
+                    detail: format!("{what} = {value} on legs {legs:?}"),
+                    value,
+                });
+            }
+        }
+    }
+}

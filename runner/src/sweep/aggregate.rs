@@ -1,0 +1,370 @@
+//! The `sweeps` section of summary.json, computed from the scenario entries (so that
+//! `stewart-run merge` recomputes it from merged shards exactly as a single run would), and a
+//! markdown + SVG section for the report: pass rate, worst variant, the metric over each
+//! swept parameter.
+
+use serde::Serialize;
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+/// Metric names: a `Metrics` field, with `.<axis>` (x, y, z, roll, pitch, yaw) for pose
+/// arrays and maps, `.<leg>` (1..6) for leg arrays.
+pub const METRIC_HELP: &str = "max_error_pose.<axis>, rms_error_pose.<axis>, final_pose.<axis>, \
+    max_error_leg_m.<leg>, rms_error_leg_m.<leg>, settling_time_s.<axis>, overshoot_percent.<axis>, \
+    peak_current_a, energy_in_j (axis: x y z roll pitch yaw; leg: 1..6)";
+
+const AXES: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
+
+fn split_metric(metric: &str) -> (&str, Option<&str>) {
+    match metric.split_once('.') {
+        Some((field, part)) => (field, Some(part)),
+        None => (metric, None),
+    }
+}
+
+/// Whether `metric` names a metric of a run.
+pub fn is_known_metric(metric: &str) -> bool {
+    let (field, part) = split_metric(metric);
+    let axis = |p: Option<&str>| p.is_some_and(|p| AXES.contains(&p));
+    let leg = |p: Option<&str>| {
+        p.and_then(|p| p.parse::<usize>().ok())
+            .is_some_and(|l| (1..=6).contains(&l))
+    };
+    match field {
+        "max_error_pose" | "rms_error_pose" | "final_pose" | "settling_time_s"
+        | "overshoot_percent" => axis(part),
+        "max_error_leg_m" | "rms_error_leg_m" => leg(part),
+        "peak_current_a" | "energy_in_j" => part.is_none(),
+        _ => false,
+    }
+}
+
+/// The value of `metric` in a run's `metrics` object (None when absent or null).
+pub fn metric_value(metrics: &Value, metric: &str) -> Option<f64> {
+    let (field, part) = split_metric(metric);
+    let node = metrics.get(field)?;
+    let node = match (node, part) {
+        (Value::Array(items), Some(p)) => {
+            let index = AXES
+                .iter()
+                .position(|a| *a == p)
+                .or_else(|| p.parse::<usize>().ok().map(|l| l - 1))?;
+            items.get(index)?
+        }
+        (Value::Object(map), Some(p)) => map.get(p)?,
+        (other, None) => other,
+        _ => return None,
+    };
+    node.as_f64()
+}
+
+/// The worst variant of a sweep (largest metric).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Worst {
+    pub variant: String,
+    pub metric: String,
+    pub value: f64,
+}
+
+/// The metric over one swept parameter: `[parameter value, metric]` per variant, sorted.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Series {
+    pub param: String,
+    pub metric: String,
+    pub points: Vec<[f64; 2]>,
+}
+
+/// One sweep in summary.json.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SweepAggregate {
+    pub name: String,
+    pub variants: usize,
+    pub passed: usize,
+    pub worst: Option<Worst>,
+    pub series: Vec<Series>,
+}
+
+/// Aggregates the `scenarios` entries of a summary (as JSON) that carry a `variant`.
+pub fn aggregate(scenarios: &[Value]) -> Vec<SweepAggregate> {
+    let mut sweeps: BTreeMap<String, SweepAggregate> = BTreeMap::new();
+    let mut series: BTreeMap<(String, String), Series> = BTreeMap::new();
+    for entry in scenarios {
+        let Some(variant) = entry.get("variant").filter(|v| v.is_object()) else {
+            continue;
+        };
+        let sweep = variant
+            .get("sweep")
+            .and_then(Value::as_str)
+            .unwrap_or_default()
+            .to_string();
+        let metric = variant
+            .get("metric")
+            .and_then(Value::as_str)
+            .unwrap_or_default()
+            .to_string();
+        let name = entry
+            .get("name")
+            .and_then(Value::as_str)
+            .unwrap_or_default()
+            .to_string();
+        let passed = matches!(
+            entry.get("verdict").and_then(Value::as_str),
+            Some("pass" | "expected_fail")
+        );
+        let value = entry.get("metrics").and_then(|m| metric_value(m, &metric));
+        let aggregate = sweeps
+            .entry(sweep.clone())
+            .or_insert_with(|| SweepAggregate {
+                name: sweep.clone(),
+                variants: 0,
+                passed: 0,
+                worst: None,
+                series: vec![],
+            });
+        aggregate.variants += 1;
+        aggregate.passed += usize::from(passed);
+        if let Some(value) = value {
+            // Ties keep the first variant by name (the entries come sorted by name).
+            if aggregate.worst.as_ref().is_none_or(|w| value > w.value) {
+                aggregate.worst = Some(Worst {
+                    variant: name.clone(),
+                    metric: metric.clone(),
+                    value,
+                });
+            }
+            if let Some(Value::Object(params)) = variant.get("params") {
+                for (param, x) in params {
+                    if param == "seed" {
+                        continue;
+                    }
+                    if let Some(x) = x.as_f64() {
+                        series
+                            .entry((sweep.clone(), param.clone()))
+                            .or_insert_with(|| Series {
+                                param: param.clone(),
+                                metric: metric.clone(),
+                                points: vec![],
+                            })
+                            .points
+                            .push([x, value]);
+                    }
+                }
+            }
+        }
+    }
+    for ((sweep, _), mut s) in series {
+        s.points
+            .sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+        if let Some(aggregate) = sweeps.get_mut(&sweep) {
+            aggregate.series.push(s);
+        }
+    }
+    sweeps.into_values().collect()
+}
+
+fn file_safe(text: &str) -> String {
+    text.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// An SVG scatter plot of one series (metric over the swept parameter).
+pub fn series_svg(series: &Series) -> String {
+    let (w, h, margin) = (480.0, 300.0, 50.0);
+    let xs = series.points.iter().map(|p| p[0]);
+    let ys = series.points.iter().map(|p| p[1]);
+    let range = |it: &mut dyn Iterator<Item = f64>| {
+        let (lo, hi) = it.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+        if lo.is_finite() && hi > lo {
+            (lo, hi)
+        } else if lo.is_finite() {
+            (lo - 0.5, lo + 0.5)
+        } else {
+            (0.0, 1.0)
+        }
+    };
+    let (x0, x1) = range(&mut xs.into_iter());
+    let (y0, y1) = range(&mut ys.into_iter());
+    let px = |x: f64| margin + (x - x0) / (x1 - x0) * (w - 2.0 * margin);
+    let py = |y: f64| h - margin - (y - y0) / (y1 - y0) * (h - 2.0 * margin);
+    let mut svg = String::new();
+    let _ = write!(
+        svg,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="11">"#
+    );
+    let _ = write!(
+        svg,
+        r#"<rect width="{w}" height="{h}" fill="white"/><rect x="{margin}" y="{margin}" width="{}" height="{}" fill="none" stroke="gray"/>"#,
+        w - 2.0 * margin,
+        h - 2.0 * margin
+    );
+    for p in &series.points {
+        let _ = write!(
+            svg,
+            r#"<circle cx="{:.2}" cy="{:.2}" r="3" fill="steelblue"/>"#,
+            px(p[0]),
+            py(p[1])
+        );
+    }
+    let _ = write!(
+        svg,
+        r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
+        w / 2.0,
+        h - 12.0,
+        xml(&series.param)
+    );
+    let _ = write!(
+        svg,
+        r#"<text x="12" y="{}" transform="rotate(-90 12 {})" text-anchor="middle">{}</text>"#,
+        h / 2.0,
+        h / 2.0,
+        xml(&series.metric)
+    );
+    let _ = write!(
+        svg,
+        r#"<text x="{margin}" y="{}">{x0:.4}</text><text x="{}" y="{}" text-anchor="end">{x1:.4}</text>"#,
+        h - margin + 14.0,
+        w - margin,
+        h - margin + 14.0
+    );
+    let _ = write!(
+        svg,
+        r#"<text x="{}" y="{}" text-anchor="end">{y0:.4e}</text><text x="{}" y="{}" text-anchor="end">{y1:.4e}</text>"#,
+        margin - 4.0,
+        h - margin,
+        margin - 4.0,
+        margin + 4.0
+    );
+    svg.push_str("</svg>\n");
+    svg
+}
+
+fn xml(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// The report's sweep section: a markdown table per sweep (variants, pass rate, worst
+/// variant) and one SVG plot per swept parameter. Returns the markdown and the SVG files as
+/// `(file name, contents)`; the markdown links the files by name (write them next to it).
+pub fn sweep_section_markdown(sweeps: &[SweepAggregate]) -> (String, Vec<(String, String)>) {
+    let mut md = String::new();
+    let mut files = Vec::new();
+    if sweeps.is_empty() {
+        return (md, files);
+    }
+    md.push_str("## Sweeps\n\n| sweep | variants | passed | pass rate | worst variant | metric | worst value |\n|---|---:|---:|---:|---|---|---:|\n");
+    for s in sweeps {
+        let rate = if s.variants > 0 {
+            100.0 * s.passed as f64 / s.variants as f64
+        } else {
+            0.0
+        };
+        let (variant, metric, value) = match &s.worst {
+            Some(w) => (
+                w.variant.as_str(),
+                w.metric.as_str(),
+                format!("{:.6e}", w.value),
+            ),
+            None => ("–", "–", "–".to_string()),
+        };
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {rate:.1} % | {variant} | {metric} | {value} |",
+            s.name, s.variants, s.passed
+        );
+    }
+    md.push('\n');
+    for s in sweeps {
+        for series in &s.series {
+            let file = format!(
+                "sweep-{}-{}.svg",
+                file_safe(&s.name),
+                file_safe(&series.param)
+            );
+            let _ = writeln!(
+                md,
+                "![{} over {} ({})]({file})\n",
+                series.metric, series.param, s.name
+            );
+            files.push((file, series_svg(series)));
+        }
+    }
+    (md, files)
+}
+
+/// Writes `<out>/sweeps.md` and its SVG plots (nothing when there are no sweeps).
+pub fn write_report_section(
+    out: &std::path::Path,
+    sweeps: &[SweepAggregate],
+) -> std::io::Result<()> {
+    if sweeps.is_empty() {
+        return Ok(());
+    }
+    let (markdown, files) = sweep_section_markdown(sweeps);
+    std::fs::write(out.join("sweeps.md"), markdown)?;
+    for (name, svg) in files {
+        std::fs::write(out.join(name), svg)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn entry(name: &str, kp: f64, verdict: &str, z: f64) -> Value {
+        json!({
+            "name": name, "verdict": verdict,
+            "variant": {"sweep": "s", "index": 0, "metric": "max_error_pose.z", "params": {"controller.kp": kp, "seed": 3}},
+            "metrics": {"max_error_pose": [0, 0, z, 0, 0, 0]}
+        })
+    }
+
+    #[test]
+    fn aggregate_counts_passes_finds_the_worst_and_sorts_the_series() {
+        let entries = vec![
+            entry("s__kp=400", 400.0, "pass", 0.002),
+            entry("s__kp=100", 100.0, "fail", 0.009),
+            entry("s__kp=200", 200.0, "pass", 0.004),
+            json!({"name": "plain", "verdict": "pass", "metrics": {}}),
+        ];
+        let sweeps = aggregate(&entries);
+        assert_eq!(sweeps.len(), 1);
+        let s = &sweeps[0];
+        assert_eq!((s.variants, s.passed), (3, 2));
+        let worst = s.worst.as_ref().unwrap();
+        assert_eq!((worst.variant.as_str(), worst.value), ("s__kp=100", 0.009));
+        assert_eq!(s.series.len(), 1, "the seed is not a series");
+        assert_eq!(
+            s.series[0].points,
+            vec![[100.0, 0.009], [200.0, 0.004], [400.0, 0.002]]
+        );
+        let (md, files) = sweep_section_markdown(&sweeps);
+        assert!(md.contains("| s | 3 | 2 | 66.7 % | s__kp=100 |"), "{md}");
+        assert_eq!(files.len(), 1);
+        assert_eq!(files[0].1.matches("<circle").count(), 3);
+    }
+
+    #[test]
+    fn metric_names_resolve_against_the_metrics_layout() {
+        let m = json!({"rms_error_leg_m": [1, 2, 3, 4, 5, 6], "settling_time_s": {"z": 0.5}, "peak_current_a": 2.0});
+        assert_eq!(metric_value(&m, "rms_error_leg_m.4"), Some(4.0));
+        assert_eq!(metric_value(&m, "settling_time_s.z"), Some(0.5));
+        assert_eq!(metric_value(&m, "peak_current_a"), Some(2.0));
+        assert!(is_known_metric("overshoot_percent.pitch"));
+        assert!(!is_known_metric("max_error_pose.w"));
+        assert!(!is_known_metric("rms_error_leg_m.7"));
+    }
+}
