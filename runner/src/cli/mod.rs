@@ -1,6 +1,7 @@
 //! Command line (design.md §3). One module per subcommand; the default command runs scenarios.
 
 pub mod inspect;
+pub mod merge;
 pub mod run;
 pub mod validate;
 
@@ -45,6 +46,9 @@ pub enum Command {
     /// Print the model at a pose: leg lengths, Jacobian J, mass matrix M, V·Ẋ, G and the hold
     /// voltages.
     Inspect(inspect::InspectArgs),
+    /// Join the output directories of shards (`--shard K/N`) into one summary.json,
+    /// junit.xml and sweeps.md; exits with the merged verdicts.
+    Merge(merge::MergeArgs),
 }
 
 /// Runs the selected command and returns the process exit code.
@@ -52,6 +56,7 @@ pub fn dispatch(cli: Cli) -> u8 {
     match cli.command {
         Some(Command::Validate(args)) => validate::execute(&args),
         Some(Command::Inspect(args)) => inspect::execute(&args),
+        Some(Command::Merge(args)) => merge::execute(&args),
         None => run::execute(&cli.run),
     }
 }

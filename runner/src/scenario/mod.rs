@@ -102,15 +102,6 @@ impl Scenario {
     }
 }
 
-/// Reads, parses and checks one scenario file.
-pub fn load(file: &Path) -> Result<Scenario, InputError> {
-    let text = std::fs::read_to_string(file).map_err(|e| {
-        InputError::new(file, format!("cannot read the scenario: {e}"))
-            .help("check the path; scenarios are YAML files such as scenarios/fig4.yaml")
-    })?;
-    load_text(file, &text)
-}
-
 /// Parses and checks scenario `text` read from `file` (paths in it are relative to `file`).
 pub fn load_text(file: &Path, text: &str) -> Result<Scenario, InputError> {
     let parsed: ScenarioFile = serde_saphyr::from_str(text).map_err(|e| yaml_error(file, &e))?;

@@ -1,0 +1,238 @@
+//! `stewart-run merge <DIR>... --out <DIR>`: joins the outputs of shards (`--shard K/N`) into
+//! what one unsharded run writes: summary.json (scenario entries byte for byte, sorted by name;
+//! totals and `sweeps` recomputed), junit.xml (test cases sorted by name) and sweeps.md. The
+//! exit code is that of the merged verdicts (0 all passed, 1 a failure, 2 an error or bad input).
+
+use super::{EXIT_BAD_INPUT, EXIT_FAILED, EXIT_PASSED};
+use serde::{Deserialize, Serialize};
+use serde_json::value::RawValue;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// Output directories of the shards (each with summary.json and junit.xml).
+    #[arg(required = true, value_name = "DIR")]
+    pub dirs: Vec<PathBuf>,
+    /// Where to write the merged summary.json, junit.xml and sweeps.md.
+    #[arg(long, default_value = "runs", value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+#[derive(Deserialize)]
+struct ShardSummary {
+    tool: String,
+    tool_version: String,
+    git_revision: String,
+    scenarios: Vec<Box<RawValue>>,
+}
+
+#[derive(Serialize)]
+struct Totals {
+    scenarios: usize,
+    passed: usize,
+    failed: usize,
+    errors: usize,
+}
+
+/// The same layout as `report::summary_json`.
+#[derive(Serialize)]
+struct MergedSummary<'a> {
+    tool: &'a str,
+    tool_version: &'a str,
+    git_revision: &'a str,
+    totals: Totals,
+    scenarios: Vec<&'a RawValue>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    sweeps: Vec<crate::sweep::aggregate::SweepAggregate>,
+}
+
+/// One scenario entry: its raw text and the fields merging needs.
+struct Entry<'a> {
+    raw: &'a RawValue,
+    value: serde_json::Value,
+    name: String,
+    verdict: String,
+}
+
+fn read(path: &Path) -> Result<String, String> {
+    std::fs::read_to_string(path).map_err(|e| {
+        format!(
+            "{}: error: cannot read: {e}\n  help: give the --out directories of finished shards",
+            path.display()
+        )
+    })
+}
+
+/// The `<testcase …>…</testcase>` blocks of a junit.xml written by stewart-run, with names.
+fn testcases(xml: &str) -> Vec<(String, String)> {
+    let mut cases = Vec::new();
+    let mut rest = xml;
+    while let Some(start) = rest.find("    <testcase ") {
+        let Some(end) = rest[start..].find("    </testcase>\n") else {
+            break;
+        };
+        let block = &rest[start..start + end + "    </testcase>\n".len()];
+        let name = block
+            .split("name=\"")
+            .nth(1)
+            .and_then(|s| s.split('"').next())
+            .unwrap_or_default()
+            .to_string();
+        cases.push((name, block.to_string()));
+        rest = &rest[start + block.len()..];
+    }
+    cases
+}
+
+/// XML-escaped like report.rs writes names, to match test cases to scenario names.
+fn xml_name(name: &str) -> String {
+    name.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+pub fn execute(args: &MergeArgs) -> u8 {
+    match merge(args) {
+        Ok(code) => code,
+        Err(message) => {
+            eprintln!("{message}");
+            EXIT_BAD_INPUT
+        }
+    }
+}
+
+fn merge(args: &MergeArgs) -> Result<u8, String> {
+    let mut texts = Vec::new();
+    let mut junits = Vec::new();
+    for dir in &args.dirs {
+        texts.push((dir.join("summary.json"), read(&dir.join("summary.json"))?));
+        junits.push(read(&dir.join("junit.xml"))?);
+    }
+    let mut summaries = Vec::new();
+    for (path, text) in &texts {
+        let summary: ShardSummary = serde_json::from_str(text).map_err(|e| {
+            format!(
+                "{}: error: not a stewart-run summary.json: {e}",
+                path.display()
+            )
+        })?;
+        summaries.push(summary);
+    }
+    let mut entries = Vec::new();
+    for summary in &summaries {
+        for raw in &summary.scenarios {
+            let value: serde_json::Value =
+                serde_json::from_str(raw.get()).map_err(|e| e.to_string())?;
+            let field = |k: &str| {
+                value
+                    .get(k)
+                    .and_then(|v| v.as_str())
+                    .unwrap_or_default()
+                    .to_string()
+            };
+            entries.push(Entry {
+                raw,
+                name: field("name"),
+                verdict: field("verdict"),
+                value,
+            });
+        }
+    }
+    entries.sort_by(|a, b| a.name.cmp(&b.name));
+    if let Some(pair) = entries.windows(2).find(|p| p[0].name == p[1].name) {
+        return Err(format!(
+            "error: scenario `{}` is in more than one shard\n  help: merge the outputs of one sharded batch (--shard 1/N … N/N), each once",
+            pair[0].name
+        ));
+    }
+    let first = &summaries[0];
+    if let Some(other) = summaries
+        .iter()
+        .find(|s| s.tool_version != first.tool_version || s.git_revision != first.git_revision)
+    {
+        eprintln!(
+            "warning: shards come from different builds ({} {} and {} {})",
+            first.tool_version, first.git_revision, other.tool_version, other.git_revision
+        );
+    }
+    let count = |verdicts: &[&str]| {
+        entries
+            .iter()
+            .filter(|e| verdicts.contains(&e.verdict.as_str()))
+            .count()
+    };
+    let totals = Totals {
+        scenarios: entries.len(),
+        passed: count(&["pass", "expected_fail"]),
+        failed: count(&["fail", "unexpected_pass"]),
+        errors: count(&["error"]),
+    };
+    let variants: Vec<serde_json::Value> = entries
+        .iter()
+        .filter(|e| e.value.get("variant").is_some())
+        .map(|e| e.value.clone())
+        .collect();
+    let sweeps = crate::sweep::aggregate::aggregate(&variants);
+    let merged = MergedSummary {
+        tool: &first.tool,
+        tool_version: &first.tool_version,
+        git_revision: &first.git_revision,
+        totals,
+        scenarios: entries.iter().map(|e| e.raw).collect(),
+        sweeps: sweeps.clone(),
+    };
+    let mut summary = serde_json::to_string_pretty(&merged).map_err(|e| e.to_string())?;
+    summary.push('\n');
+
+    let mut cases: Vec<(String, String)> = junits.iter().flat_map(|x| testcases(x)).collect();
+    cases.sort_by(|a, b| a.0.cmp(&b.0));
+    let expected: Vec<String> = entries.iter().map(|e| xml_name(&e.name)).collect();
+    let found: Vec<&String> = cases.iter().map(|c| &c.0).collect();
+    if found
+        .iter()
+        .map(|s| s.as_str())
+        .ne(expected.iter().map(|s| s.as_str()))
+    {
+        return Err("error: the junit.xml files do not list the same scenarios as the summary.json files\n  help: merge complete shard output directories".to_string());
+    }
+    let (tests, failures, errors) = (
+        merged.totals.scenarios,
+        merged.totals.failed,
+        merged.totals.errors,
+    );
+    let mut junit = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    junit.push_str(&format!("<testsuites name=\"stewart-run\" tests=\"{tests}\" failures=\"{failures}\" errors=\"{errors}\">\n"));
+    junit.push_str(&format!("  <testsuite name=\"stewart-run\" tests=\"{tests}\" failures=\"{failures}\" errors=\"{errors}\">\n"));
+    for (_, block) in &cases {
+        junit.push_str(block);
+    }
+    junit.push_str("  </testsuite>\n</testsuites>\n");
+
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| format!("{}: error: cannot create: {e}", args.out.display()))?;
+    for (name, text) in [("summary.json", &summary), ("junit.xml", &junit)] {
+        let path = args.out.join(name);
+        std::fs::write(&path, text)
+            .map_err(|e| format!("{}: error: cannot write: {e}", path.display()))?;
+    }
+    crate::sweep::aggregate::write_report_section(&args.out, &sweeps).map_err(|e| {
+        format!(
+            "{}: error: cannot write the sweep section: {e}",
+            args.out.display()
+        )
+    })?;
+    println!(
+        "merged {} shard(s): {tests} scenarios, {} passed, {failures} failed, {errors} errors → {}",
+        args.dirs.len(),
+        merged.totals.passed,
+        args.out.display()
+    );
+    Ok(if errors > 0 {
+        EXIT_BAD_INPUT
+    } else if failures > 0 {
+        EXIT_FAILED
+    } else {
+        EXIT_PASSED
+    })
+}
