@@ -23,7 +23,7 @@ pub const MIN_COMMAND_TIMEOUT_S: f64 = 0.2;
 enum Transit {
     /// Arrived (possibly a different message, when a corruption slipped past the CRC),
     /// `late_s` after it was sent.
-    Arrived(Message, f64),
+    Arrived(Box<Message>, f64),
     /// Never arrived, or arrived after the timeout: the plant waited the full timeout.
     TimedOut,
     /// Arrived broken: the receiver's decoder rejected it (the plant retransmits at once).
@@ -156,7 +156,7 @@ impl<'a> FaultyLink<'a> {
                 Some(m) if rejected == 0 => {
                     self.counts.undetected_corruptions += 1;
                     self.event("corrupt", format!("sample {k}: {direction} frame, {bits} bit(s) flipped, NOT caught by the CRC"), f64::from(bits));
-                    return Ok(Transit::Arrived(m, late_s));
+                    return Ok(Transit::Arrived(Box::new(m), late_s));
                 }
                 _ => {
                     self.counts.corrupted_frames += 1;
@@ -174,7 +174,7 @@ impl<'a> FaultyLink<'a> {
             }
         }
         match arrived {
-            Some(Ok(m)) => Ok(Transit::Arrived(m, late_s)),
+            Some(Ok(m)) => Ok(Transit::Arrived(Box::new(m), late_s)),
             other => Err(LinkError(format!(
                 "an intact frame failed to decode: {other:?}"
             ))),
@@ -208,30 +208,35 @@ impl ControllerLink for FaultyLink<'_> {
             }
             let first = attempt == 0;
             let delivered = match self.transmit(&Message::PlantSample(*sample), true, first)? {
-                Transit::Arrived(Message::PlantSample(s), late_s) => {
-                    waited_s += late_s;
-                    s
-                }
+                Transit::Arrived(message, late_s) => match *message {
+                    Message::PlantSample(s) => {
+                        waited_s += late_s;
+                        s
+                    }
+                    _ => continue,
+                },
                 // Lost or late: the plant waits out the timeout. Broken: Error 6 comes back.
                 Transit::TimedOut => {
                     waited_s += self.timeout_s;
                     continue;
                 }
-                Transit::Rejected | Transit::Arrived(..) => continue,
+                Transit::Rejected => continue,
             };
             let exchange = self.inner.exchange(&delivered)?;
             match self.transmit(&Message::Command(exchange.command), false, first)? {
-                Transit::Arrived(Message::Command(command), late_s)
-                    if command.sequence == sample.sequence =>
-                {
-                    waited_s += late_s;
-                    let mut timing = exchange.timing;
-                    timing.round_trip_s += waited_s;
-                    result = Some(Exchange { command, timing });
-                    break;
-                }
+                Transit::Arrived(message, late_s) => match *message {
+                    Message::Command(command) if command.sequence == sample.sequence => {
+                        waited_s += late_s;
+                        let mut timing = exchange.timing;
+                        timing.round_trip_s += waited_s;
+                        result = Some(Exchange { command, timing });
+                        break;
+                    }
+                    // Another sequence or type: discarded (§5.4), the sample goes again.
+                    _ => {}
+                },
                 Transit::TimedOut => waited_s += self.timeout_s,
-                Transit::Rejected | Transit::Arrived(..) => {}
+                Transit::Rejected => {}
             }
         }
         let k = self.sample_index;

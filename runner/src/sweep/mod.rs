@@ -174,6 +174,9 @@ fn number(value: f64) -> Value {
     serde_json::Number::from_f64(value).map_or(Value::Null, Value::Number)
 }
 
+/// One random draw: the drawn values by path, and the fault seed of the variant.
+type Draw = (Vec<(String, Value)>, u64);
+
 /// Expands one sweep into its variants (checking each one).
 fn expand(
     file: &Path,
@@ -230,7 +233,7 @@ fn expand(
             })
             .collect();
     }
-    let draws: Vec<(Vec<(String, Value)>, u64)> = match &spec.random {
+    let draws: Vec<Draw> = match &spec.random {
         None => vec![],
         Some(random) => {
             let r = &random.value;
@@ -280,7 +283,7 @@ fn expand(
         sweep_at: at,
     });
     let mut items = Vec::new();
-    let draw_list: Vec<Option<&(Vec<(String, Value)>, u64)>> = if draws.is_empty() {
+    let draw_list: Vec<Option<&Draw>> = if draws.is_empty() {
         vec![None]
     } else {
         draws.iter().map(Some).collect()

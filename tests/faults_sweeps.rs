@@ -1,0 +1,376 @@
+//! End-to-end: fault injection shows its effect in a bound, seeds make runs byte-identical,
+//! sweeps expand deterministically, shards merged equal the unsharded run, and `--shard auto`
+//! reads the GitHub/generic, Slurm and Kubernetes conventions.
+
+mod common;
+
+use common::{scratch_dir, stderr, stewart_run, write_file};
+use serde_json::Value;
+use std::path::Path;
+
+const PID: &str = "controller: {kind: pid, period_s: 0.001, kp: 20000, ki: 0, kd: 40}\n";
+
+fn run_in(dir: &Path, args: &[&str], env: &[(&str, &str)]) -> std::process::Output {
+    let mut command = stewart_run();
+    command.args(args).current_dir(dir);
+    for var in [
+        "STEWART_SHARD",
+        "STEWART_SHARD_COUNT",
+        "SLURM_ARRAY_TASK_ID",
+        "SLURM_ARRAY_TASK_COUNT",
+        "SLURM_ARRAY_TASK_MIN",
+        "SLURM_ARRAY_TASK_MAX",
+        "JOB_COMPLETION_INDEX",
+    ] {
+        command.env_remove(var);
+    }
+    command.envs(env.iter().copied());
+    command.output().expect("run stewart-run")
+}
+
+/// Runs one scenario text (no recording) and returns its summary entry.
+fn run_one(dir: &Path, name: &str, text: &str) -> Value {
+    let file = write_file(dir, &format!("{name}.yaml"), text);
+    let out = dir.join(format!("out-{name}"));
+    let output = run_in(
+        dir,
+        &[
+            "-q",
+            "--no-record",
+            "--out",
+            out.to_str().unwrap(),
+            file.to_str().unwrap(),
+        ],
+        &[],
+    );
+    // Exit 2 is a run's target error (verdict `error`), still with a summary.
+    assert!(out.join("summary.json").exists(), "{}", stderr(&output));
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    summary["scenarios"][0].clone()
+}
+
+fn metric(entry: &Value, field: &str, index: usize) -> f64 {
+    entry["metrics"][field][index].as_f64().unwrap()
+}
+
+#[test]
+fn sensor_noise_raises_the_rms_error() {
+    let dir = scratch_dir("noise");
+    let base = format!("duration_s: 0.3\nseed: 3\n{PID}");
+    let quiet = run_one(&dir, "quiet", &base);
+    let noisy = run_one(
+        &dir,
+        "noisy",
+        &format!("{base}faults: {{sensor: {{noise_leg_length_m: 2.0e-4}}}}\n"),
+    );
+    let (q, n) = (
+        metric(&quiet, "rms_error_pose", 2),
+        metric(&noisy, "rms_error_pose", 2),
+    );
+    assert!(
+        n > 3.0 * q.max(1e-9),
+        "rms heave error quiet {q}, noisy {n}"
+    );
+    assert_eq!(noisy["faults"]["noisy_samples"], 301);
+    assert!(quiet.get("faults").is_none());
+}
+
+#[test]
+fn dropped_and_corrupted_frames_are_counted_and_recovered() {
+    let dir = scratch_dir("link");
+    let base = format!("duration_s: 0.1\n{PID}");
+    let clean = run_one(&dir, "clean", &base);
+    let faulty = run_one(
+        &dir,
+        "faulty",
+        &format!("{base}faults:\n  link:\n    drop: {{at_samples: [10, 20], direction: to_controller}}\n    corrupt: {{at_samples: [30], bits: 2, direction: to_plant}}\n"),
+    );
+    let counts = &faulty["faults"];
+    assert_eq!(counts["dropped_frames"], 2);
+    assert_eq!(counts["corrupted_frames"], 1);
+    assert_eq!(counts["retransmissions"], 3);
+    // The retransmitted samples are answered with the stored commands: the run is unchanged.
+    assert_eq!(clean["metrics"], faulty["metrics"]);
+    assert_eq!(faulty["verdict"], "pass");
+}
+
+#[test]
+fn a_frame_lost_four_times_fails_the_run_as_a_target_error() {
+    let dir = scratch_dir("lost");
+    let entry = run_one(
+        &dir,
+        "lost",
+        &format!("duration_s: 0.05\n{PID}faults: {{link: {{drop: {{probability: 1.0}}}}}}\n"),
+    );
+    assert_eq!(entry["verdict"], "error");
+    assert!(
+        entry["error"]
+            .as_str()
+            .unwrap()
+            .contains("3 retransmissions"),
+        "{}",
+        entry["error"]
+    );
+}
+
+#[test]
+fn a_weakened_actuator_lowers_the_reachable_heave() {
+    let dir = scratch_dir("weak");
+    let base = "duration_s: 0.5\ncontroller: {kind: open_loop, period_s: 0.001, source: constant, voltage_v: 1.0}\n";
+    let nominal = run_one(&dir, "nominal", base);
+    let weak = run_one(
+        &dir,
+        "weak",
+        &format!("{base}faults: {{actuator: [{{legs: [1, 2, 3, 4, 5, 6], drive_gain: 0.6}}]}}\n"),
+    );
+    let rise = |e: &Value| metric(e, "final_pose", 2) - 0.25;
+    assert!(rise(&nominal) > 0.0);
+    assert!(
+        rise(&weak) < 0.7 * rise(&nominal),
+        "nominal {} m, weak {} m",
+        rise(&nominal),
+        rise(&weak)
+    );
+    // K_t·0.1 needs ten times the hold voltage (≈ 1.2 V > 1 V): the platform sinks.
+    let weaker_motor = run_one(
+        &dir,
+        "kt",
+        &format!("{base}faults: {{actuator: [{{torque_constant_scale: 0.1}}]}}\n"),
+    );
+    assert!(
+        rise(&weaker_motor) < 0.0,
+        "K_t scaled: {} m",
+        rise(&weaker_motor)
+    );
+    let stuck = run_one(
+        &dir,
+        "stuck",
+        &format!("{base}faults: {{actuator: [{{legs: [1, 2, 3, 4, 5, 6], stuck_v: 0.0}}]}}\n"),
+    );
+    assert!(rise(&stuck) < 0.0, "0 V lets the platform sink");
+}
+
+#[test]
+fn a_payload_moves_the_hold_equilibrium() {
+    let dir = scratch_dir("payload");
+    // PD only (ki = 0), soft gain: the steady-state error kp·e = V_hold grows with the load.
+    let base =
+        "duration_s: 0.6\ncontroller: {kind: pid, period_s: 0.001, kp: 2000, ki: 0, kd: 20}\n";
+    let light = run_one(&dir, "light", base);
+    let heavy = run_one(
+        &dir,
+        "heavy",
+        &format!("{base}faults: {{payload: [{{at_s: 0.1, mass_kg: 1.0}}]}}\n"),
+    );
+    let sag = metric(&light, "final_pose", 2) - metric(&heavy, "final_pose", 2);
+    assert!(sag > 5e-6, "payload sag {sag} m");
+    // A supply sagging to 0.5 V clips the 1 V command: the platform rises more slowly.
+    let open_loop = "duration_s: 0.3\ncontroller: {kind: open_loop, period_s: 0.001, source: constant, voltage_v: 1.0}\n";
+    let full_supply = run_one(&dir, "full", open_loop);
+    let sagged = run_one(
+        &dir,
+        "sag",
+        &format!("{open_loop}faults: {{supply: [{{at_s: 0.0, voltage_v: 0.5}}]}}\n"),
+    );
+    let rise = |e: &Value| metric(e, "final_pose", 2) - 0.25;
+    assert!(
+        rise(&sagged) > 0.0 && rise(&sagged) < 0.7 * rise(&full_supply),
+        "{} vs {}",
+        rise(&sagged),
+        rise(&full_supply)
+    );
+}
+
+#[test]
+fn the_same_seed_gives_byte_identical_sweeps_and_shards_merge_to_the_unsharded_run() {
+    let dir = scratch_dir("shards");
+    let text = format!(
+        "name: sw\nduration_s: 0.05\nseed: 9\n{PID}faults: {{sensor: {{noise_leg_length_m: 1.0e-5}}, link: {{drop: {{probability: 0.05}}}}}}\n\
+         bounds:\n  - max_abs: {{signal: error.z, value: 1.0e-4}}\n\
+         sweep:\n  grid: {{controller.kp: [5000, 20000]}}\n  random: {{count: 3, seed: 4, params: {{controller.kd: {{uniform: [10, 60]}}}}}}\n"
+    );
+    let file = write_file(&dir, "sw.yaml", &text);
+    let f = file.to_str().unwrap();
+    let full = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let a = run_in(&dir, &["-q", "--no-record", "--out", &full("a"), f], &[]);
+    let b = run_in(
+        &dir,
+        &["-q", "--no-record", "--jobs", "1", "--out", &full("b"), f],
+        &[],
+    );
+    let read = |d: &str, f: &str| std::fs::read_to_string(dir.join(d).join(f)).unwrap();
+    assert_eq!(a.status.code(), b.status.code());
+    assert_eq!(read("a", "summary.json"), read("b", "summary.json"));
+    let summary: Value = serde_json::from_str(&read("a", "summary.json")).unwrap();
+    let names: Vec<&str> = summary["scenarios"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names.len(), 6);
+    assert_eq!(names[0], "sw__kp=20000__0000");
+    assert!(
+        names.windows(2).all(|w| w[0] < w[1]),
+        "sorted by name: {names:?}"
+    );
+    assert_eq!(summary["sweeps"][0]["variants"], 6);
+
+    // Shards by the three conventions, then merged.
+    let shard_envs: [&[(&str, &str)]; 3] = [
+        &[("STEWART_SHARD", "1/3")],
+        &[
+            ("SLURM_ARRAY_TASK_ID", "1"),
+            ("SLURM_ARRAY_TASK_MIN", "0"),
+            ("SLURM_ARRAY_TASK_MAX", "2"),
+        ],
+        &[("JOB_COMPLETION_INDEX", "2")],
+    ];
+    for (i, env) in shard_envs.iter().enumerate() {
+        let out = full(&format!("shard{i}"));
+        let output = run_in(
+            &dir,
+            &[
+                "-q",
+                "--no-record",
+                "--shard",
+                "auto",
+                "--shard-count",
+                "3",
+                "--out",
+                &out,
+                f,
+            ],
+            env,
+        );
+        assert!(
+            output.status.code().is_some_and(|c| c < 2),
+            "{}",
+            stderr(&output)
+        );
+        let part: Value =
+            serde_json::from_str(&read(&format!("shard{i}"), "summary.json")).unwrap();
+        assert_eq!(part["totals"]["scenarios"], 2, "shard {} of 3", i + 1);
+    }
+    let merged = run_in(
+        &dir,
+        &[
+            "merge",
+            &full("shard2"),
+            &full("shard0"),
+            &full("shard1"),
+            "--out",
+            &full("merged"),
+        ],
+        &[],
+    );
+    assert_eq!(merged.status.code(), a.status.code(), "{}", stderr(&merged));
+    assert_eq!(read("merged", "summary.json"), read("a", "summary.json"));
+    assert_eq!(read("merged", "junit.xml"), read("a", "junit.xml"));
+    assert_eq!(read("merged", "sweeps.md"), read("a", "sweeps.md"));
+    // Merging a shard twice is refused.
+    let twice = run_in(
+        &dir,
+        &[
+            "merge",
+            &full("shard0"),
+            &full("shard0"),
+            "--out",
+            &full("bad"),
+        ],
+        &[],
+    );
+    assert_eq!(twice.status.code(), Some(2));
+    assert!(stderr(&twice).contains("more than one shard"));
+}
+
+#[test]
+fn shard_auto_without_an_index_is_a_clear_error() {
+    let dir = scratch_dir("auto");
+    let file = write_file(&dir, "s.yaml", &format!("duration_s: 0.01\n{PID}"));
+    let output = run_in(
+        &dir,
+        &[
+            "-q",
+            "--no-record",
+            "--shard",
+            "auto",
+            file.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert_eq!(output.status.code(), Some(2));
+    for hint in [
+        "STEWART_SHARD",
+        "SLURM_ARRAY_TASK_ID",
+        "JOB_COMPLETION_INDEX",
+    ] {
+        assert!(stderr(&output).contains(hint), "{}", stderr(&output));
+    }
+    let k8s = run_in(
+        &dir,
+        &[
+            "-q",
+            "--no-record",
+            "--shard",
+            "auto",
+            file.to_str().unwrap(),
+        ],
+        &[("JOB_COMPLETION_INDEX", "0")],
+    );
+    assert_eq!(k8s.status.code(), Some(2));
+    assert!(stderr(&k8s).contains("--shard-count"));
+}
+
+#[test]
+fn fault_and_sweep_mistakes_name_the_file_and_line() {
+    let dir = scratch_dir("badfaults");
+    let cases = [
+        (
+            format!("duration_s: 0.1\n{PID}faults:\n  sensor:\n    noise_m: 1.0\n"),
+            ":5:",
+            "unknown field",
+        ),
+        (
+            format!("duration_s: 0.1\n{PID}faults:\n  link:\n    drop: {{probability: 1.5}}\n"),
+            ":5:",
+            "not in [0, 1]",
+        ),
+        (
+            format!(
+                "duration_s: 0.1\n{PID}faults:\n  actuator:\n    - {{legs: [7], stuck_v: 0}}\n"
+            ),
+            ":5:",
+            "legs",
+        ),
+        (
+            format!("duration_s: 0.1\n{PID}sweep:\n  grid: {{controller.kp: []}}\n"),
+            ":4:",
+            "no values",
+        ),
+        (
+            format!("duration_s: 0.1\n{PID}sweep:\n  grid: {{controller.kq: [1]}}\n"),
+            ":4:",
+            "sweep variant",
+        ),
+        (
+            format!(
+                "duration_s: 0.1\n{PID}sweep:\n  metric: speed\n  grid: {{controller.kp: [1]}}\n"
+            ),
+            ":4:",
+            "unknown sweep metric",
+        ),
+    ];
+    for (i, (text, line, words)) in cases.iter().enumerate() {
+        let file = write_file(&dir, &format!("bad{i}.yaml"), text);
+        let output = run_in(&dir, &["validate", file.to_str().unwrap()], &[]);
+        let err = stderr(&output);
+        assert_eq!(output.status.code(), Some(2), "case {i}: {err}");
+        assert!(
+            err.contains(&format!("bad{i}.yaml{line}")) && err.contains(words),
+            "case {i}: {err}"
+        );
+        assert!(err.contains("help:"), "case {i}: {err}");
+    }
+}
