@@ -4,6 +4,7 @@
 //! Exit codes: 0 all scenarios passed, 1 a scenario failed its bounds (or an expected failure
 //! passed), 2 bad input or a target error.
 
+mod batch_output;
 mod bounds;
 mod cli;
 mod error;

@@ -132,13 +132,7 @@ pub fn summary_json(reports: &[ScenarioReport]) -> String {
                 .count(),
         },
         scenarios: reports,
-        sweeps: crate::sweep::aggregate::aggregate(
-            &reports
-                .iter()
-                .filter(|r| r.variant.is_some())
-                .map(|r| serde_json::to_value(r).expect("reports are plain data"))
-                .collect::<Vec<_>>(),
-        ),
+        sweeps: crate::batch_output::sweeps_of(reports),
     };
     let mut text = serde_json::to_string_pretty(&summary).expect("summary is plain data");
     text.push('\n');

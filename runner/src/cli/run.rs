@@ -1,9 +1,10 @@
 //! `stewart-run [OPTIONS] <SCENARIO>...`: run scenarios in parallel, record them, judge them.
 
 use super::{expand_scenario_args, EXIT_BAD_INPUT, EXIT_FAILED, EXIT_PASSED};
+use crate::batch_output::BatchOutput;
 use crate::execute::{integrator_name, run_scenario, RunOptions};
 use crate::progress::Progress;
-use crate::report::{junit_xml, summary_json, verdict_table, ScenarioReport, Verdict};
+use crate::report::{verdict_table, ScenarioReport, Verdict};
 use crate::scenario::Scenario;
 use crate::sweep::RunItem;
 use crate::target::{self, TargetOptions, TargetSpec};
@@ -140,26 +141,45 @@ pub fn execute(args: &RunArgs) -> u8 {
     };
     let progress = Progress::new(args.quiet, scenarios.len());
     let started = Instant::now();
+    // Each run's summary entry and test case go to disk as it ends; only a slim report stays.
+    let batch_output = match BatchOutput::create(&args.out) {
+        Ok(output) => output,
+        Err(e) => {
+            eprintln!("{}: error: cannot write: {e}", args.out.display());
+            return EXIT_BAD_INPUT;
+        }
+    };
+    let spool_error = Mutex::new(None);
     let reports = run_longest_first(&pool, jobs, &scenarios, |s| {
-        run_isolated(s, &target_options, &options, &progress)
+        let report = run_isolated(s, &target_options, &options, &progress);
+        batch_output.add(report).unwrap_or_else(|e| {
+            *spool_error.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+            error_report_named(
+                &s.name,
+                &options,
+                "cannot write the run's summary entry".to_string(),
+            )
+        })
     });
     progress.close();
     let batch_wall_s = started.elapsed().as_secs_f64();
 
     let mut exit = EXIT_PASSED;
-    for (name, text) in [
-        ("summary.json", summary_json(&reports)),
-        ("junit.xml", junit_xml(&reports)),
-    ] {
-        let path = args.out.join(name);
-        if let Err(e) = std::fs::write(&path, text) {
-            eprintln!("{}: error: cannot write: {e}", path.display());
-            exit = EXIT_BAD_INPUT;
-        }
+    let write_result = match spool_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        Some(e) => Err(e),
+        None => batch_output.finish(&reports),
+    };
+    if let Err(e) = write_result {
+        eprintln!(
+            "{}: error: cannot write summary.json / junit.xml: {e}",
+            args.out.display()
+        );
+        exit = EXIT_BAD_INPUT;
     }
-    if let Err(e) =
-        crate::sweep::aggregate::write_report_section(&args.out, &summary_sweeps(&reports))
-    {
+    if let Err(e) = crate::sweep::aggregate::write_report_section(
+        &args.out,
+        &crate::batch_output::sweeps_of(&reports),
+    ) {
         eprintln!(
             "{}: error: cannot write the sweep section: {e}",
             args.out.display()
@@ -178,16 +198,6 @@ pub fn execute(args: &RunArgs) -> u8 {
     } else {
         EXIT_FAILED
     }
-}
-
-/// The `sweeps` aggregation of these reports (as in summary.json).
-fn summary_sweeps(reports: &[ScenarioReport]) -> Vec<crate::sweep::aggregate::SweepAggregate> {
-    let entries: Vec<serde_json::Value> = reports
-        .iter()
-        .filter(|r| r.variant.is_some())
-        .map(|r| serde_json::to_value(r).expect("reports are plain data"))
-        .collect();
-    crate::sweep::aggregate::aggregate(&entries)
 }
 
 /// Runs every scenario on `jobs` workers of `pool`, longest first (so that the batch is not
