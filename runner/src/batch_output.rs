@@ -6,7 +6,7 @@
 //! the full reports (checked by a test), and removes the spools.
 
 use crate::report::{junit_xml, summary_json, ScenarioReport, Verdict};
-use crate::sweep::aggregate::{aggregate, SweepAggregate};
+use crate::sweep::aggregate::{aggregate, metric_value, SweepAggregate, VariantResult};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -86,24 +86,22 @@ fn summary_frame(reports: &[ScenarioReport]) -> (String, String) {
     )
 }
 
-/// The `sweeps` aggregation of `reports`, from one small JSON object per variant.
+/// The `sweeps` aggregation of `reports` (each report's metrics looked at one at a time).
 pub fn sweeps_of(reports: &[ScenarioReport]) -> Vec<SweepAggregate> {
-    let entries: Vec<serde_json::Value> = reports
-        .iter()
-        .filter_map(|r| {
-            let variant = r.variant.as_ref()?;
-            let field = variant.metric.split('.').next().unwrap_or_default();
-            let metrics = serde_json::to_value(&r.metrics).ok()?;
-            let value = metrics.get(field).cloned().unwrap_or_default();
-            Some(serde_json::json!({
-                "name": r.name,
-                "verdict": r.verdict,
-                "variant": variant,
-                "metrics": {field: value},
-            }))
+    aggregate(reports.iter().filter_map(|r| {
+        let variant = r.variant.as_ref()?;
+        let value = r
+            .metrics
+            .as_ref()
+            .and_then(|m| serde_json::to_value(m).ok())
+            .and_then(|m| metric_value(&m, &variant.metric));
+        Some(VariantResult {
+            name: &r.name,
+            passed: r.verdict.is_success(),
+            variant,
+            value,
         })
-        .collect();
-    aggregate(&entries)
+    }))
 }
 
 /// One report as it appears inside summary.json's scenario list (indented two levels).

@@ -168,12 +168,28 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
         failed: count(&["fail", "unexpected_pass"]),
         errors: count(&["error"]),
     };
-    let variants: Vec<serde_json::Value> = entries
-        .iter()
-        .filter(|e| e.value.get("variant").is_some())
-        .map(|e| e.value.clone())
-        .collect();
-    let sweeps = crate::sweep::aggregate::aggregate(&variants);
+    let mut variants = Vec::new();
+    for e in &entries {
+        if let Some(v) = e.value.get("variant") {
+            let info: crate::sweep::VariantInfo =
+                serde_json::from_value(v.clone()).map_err(|err| {
+                    format!("error: scenario `{}`: unreadable `variant`: {err}", e.name)
+                })?;
+            let value = e
+                .value
+                .get("metrics")
+                .and_then(|m| crate::sweep::aggregate::metric_value(m, &info.metric));
+            variants.push((e, info, value));
+        }
+    }
+    let sweeps = crate::sweep::aggregate::aggregate(variants.iter().map(|(e, info, value)| {
+        crate::sweep::aggregate::VariantResult {
+            name: &e.name,
+            passed: matches!(e.verdict.as_str(), "pass" | "expected_fail"),
+            variant: info,
+            value: *value,
+        }
+    }));
     let merged = MergedSummary {
         tool: &first.tool,
         tool_version: &first.tool_version,

@@ -3,6 +3,7 @@
 //! markdown + SVG section for the report: pass rate, worst variant, the metric over each
 //! swept parameter.
 
+use super::VariantInfo;
 use serde::Serialize;
 use serde_json::Value;
 use std::collections::BTreeMap;
@@ -85,72 +86,55 @@ pub struct SweepAggregate {
     pub series: Vec<Series>,
 }
 
-/// Aggregates the `scenarios` entries of a summary (as JSON) that carry a `variant`.
-pub fn aggregate(scenarios: &[Value]) -> Vec<SweepAggregate> {
+/// One variant's result, as aggregation needs it.
+#[derive(Debug, Clone, Copy)]
+pub struct VariantResult<'a> {
+    pub name: &'a str,
+    pub passed: bool,
+    pub variant: &'a VariantInfo,
+    /// The sweep metric of this run (None when the run has no metrics, e.g. an error).
+    pub value: Option<f64>,
+}
+
+/// Aggregates variant results (given in name order) into one entry per sweep.
+pub fn aggregate<'a>(results: impl IntoIterator<Item = VariantResult<'a>>) -> Vec<SweepAggregate> {
     let mut sweeps: BTreeMap<String, SweepAggregate> = BTreeMap::new();
     let mut series: BTreeMap<(String, String), Series> = BTreeMap::new();
-    for entry in scenarios {
-        let Some(variant) = entry.get("variant").filter(|v| v.is_object()) else {
-            continue;
-        };
-        let sweep = variant
-            .get("sweep")
-            .and_then(Value::as_str)
-            .unwrap_or_default()
-            .to_string();
-        let metric = variant
-            .get("metric")
-            .and_then(Value::as_str)
-            .unwrap_or_default()
-            .to_string();
-        let name = entry
-            .get("name")
-            .and_then(Value::as_str)
-            .unwrap_or_default()
-            .to_string();
-        let passed = matches!(
-            entry.get("verdict").and_then(Value::as_str),
-            Some("pass" | "expected_fail")
-        );
-        let value = entry.get("metrics").and_then(|m| metric_value(m, &metric));
+    for result in results {
+        let variant = result.variant;
         let aggregate = sweeps
-            .entry(sweep.clone())
+            .entry(variant.sweep.clone())
             .or_insert_with(|| SweepAggregate {
-                name: sweep.clone(),
+                name: variant.sweep.clone(),
                 variants: 0,
                 passed: 0,
                 worst: None,
                 series: vec![],
             });
         aggregate.variants += 1;
-        aggregate.passed += usize::from(passed);
-        if let Some(value) = value {
-            // Ties keep the first variant by name (the entries come sorted by name).
-            if aggregate.worst.as_ref().is_none_or(|w| value > w.value) {
-                aggregate.worst = Some(Worst {
-                    variant: name.clone(),
-                    metric: metric.clone(),
-                    value,
-                });
-            }
-            if let Some(Value::Object(params)) = variant.get("params") {
-                for (param, x) in params {
-                    if param == "seed" {
-                        continue;
-                    }
-                    if let Some(x) = x.as_f64() {
-                        series
-                            .entry((sweep.clone(), param.clone()))
-                            .or_insert_with(|| Series {
-                                param: param.clone(),
-                                metric: metric.clone(),
-                                points: vec![],
-                            })
-                            .points
-                            .push([x, value]);
-                    }
-                }
-            }
+        aggregate.passed += usize::from(result.passed);
+        let Some(value) = result.value else { continue };
+        // Ties keep the first variant by name.
+        if aggregate.worst.as_ref().is_none_or(|w| value > w.value) {
+            aggregate.worst = Some(Worst {
+                variant: result.name.to_string(),
+                metric: variant.metric.clone(),
+                value,
+            });
+        }
+        for (param, x) in &variant.params {
+            let Some(x) = x.as_f64().filter(|_| param != "seed") else {
+                continue;
+            };
+            series
+                .entry((variant.sweep.clone(), param.clone()))
+                .or_insert_with(|| Series {
+                    param: param.clone(),
+                    metric: variant.metric.clone(),
+                    points: vec![],
+                })
+                .points
+                .push([x, value]);
         }
     }
     for ((sweep, _), mut s) in series {
@@ -324,23 +308,43 @@ mod tests {
     use super::*;
     use serde_json::json;
 
-    fn entry(name: &str, kp: f64, verdict: &str, z: f64) -> Value {
-        json!({
-            "name": name, "verdict": verdict,
-            "variant": {"sweep": "s", "index": 0, "metric": "max_error_pose.z", "params": {"controller.kp": kp, "seed": 3}},
-            "metrics": {"max_error_pose": [0, 0, z, 0, 0, 0]}
-        })
+    fn variant(kp: f64) -> VariantInfo {
+        VariantInfo {
+            sweep: "s".to_string(),
+            index: 0,
+            params: [
+                ("controller.kp".to_string(), json!(kp)),
+                ("seed".to_string(), json!(3)),
+            ]
+            .into(),
+            metric: "max_error_pose.z".to_string(),
+        }
     }
 
     #[test]
     fn aggregate_counts_passes_finds_the_worst_and_sorts_the_series() {
-        let entries = vec![
-            entry("s__kp=400", 400.0, "pass", 0.002),
-            entry("s__kp=100", 100.0, "fail", 0.009),
-            entry("s__kp=200", 200.0, "pass", 0.004),
-            json!({"name": "plain", "verdict": "pass", "metrics": {}}),
+        let variants = [variant(100.0), variant(200.0), variant(400.0)];
+        let results = [
+            VariantResult {
+                name: "s__kp=100",
+                passed: false,
+                variant: &variants[0],
+                value: Some(0.009),
+            },
+            VariantResult {
+                name: "s__kp=200",
+                passed: true,
+                variant: &variants[1],
+                value: Some(0.004),
+            },
+            VariantResult {
+                name: "s__kp=400",
+                passed: true,
+                variant: &variants[2],
+                value: Some(0.002),
+            },
         ];
-        let sweeps = aggregate(&entries);
+        let sweeps = aggregate(results);
         assert_eq!(sweeps.len(), 1);
         let s = &sweeps[0];
         assert_eq!((s.variants, s.passed), (3, 2));

@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// Where a variant comes from, in summary.json (`variant` of a scenario).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct VariantInfo {
     /// The sweep: the scenario's own name.
     pub sweep: String,
