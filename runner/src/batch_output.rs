@@ -127,10 +127,26 @@ fn junit_case(report: &ScenarioReport) -> String {
 }
 
 /// The report kept in memory once the run's entry is on disk.
+/// Kept: name, verdict and times (the verdict table), the bounds and error of runs that did
+/// not pass (their table lines), and of a sweep variant the metrics its sweep aggregates.
 fn slim(mut report: ScenarioReport) -> ScenarioReport {
     if report.verdict.is_success() {
         report.bounds = Vec::new();
-        report.description = String::new();
+    }
+    report.description = String::new();
+    report.file = String::new();
+    report.integrator = String::new();
+    report.faults = None;
+    match (&report.variant, report.metrics.as_mut()) {
+        (Some(variant), Some(metrics)) => {
+            if !variant.metric.starts_with("settling_time_s") {
+                metrics.settling_time_s.clear();
+            }
+            if !variant.metric.starts_with("overshoot_percent") {
+                metrics.overshoot_percent.clear();
+            }
+        }
+        _ => report.metrics = None,
     }
     report
 }
@@ -298,7 +314,7 @@ mod tests {
         assert_eq!(read("summary.json"), summary_json(&all));
         assert_eq!(read("junit.xml"), junit_xml(&all));
         assert!(!dir.join(SUMMARY_SPOOL).exists());
-        assert!(slim[0].description.is_empty() && !slim[1].description.is_empty());
+        assert!(slim[0].description.is_empty() && slim[0].bounds.is_empty());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

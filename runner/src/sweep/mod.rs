@@ -48,7 +48,7 @@ struct Source {
 pub struct RunItem {
     pub name: String,
     source: Arc<Source>,
-    assignments: Vec<(String, Value)>,
+    /// The values of a sweep variant are in `variant.params`.
     pub variant: Option<VariantInfo>,
     /// Relative cost (plant-step evaluations), for longest-first scheduling.
     pub cost: f64,
@@ -73,14 +73,15 @@ impl RunItem {
             return scenario::load_text(&source.file, &source.text);
         };
         let mut tree = tree.clone();
-        for (path, value) in &self.assignments {
+        let params = self.variant.as_ref().map(|v| &v.params);
+        for (path, value) in params.into_iter().flatten() {
             set_path(&mut tree, path, value.clone());
         }
         let text = serde_json::to_string_pretty(&tree).expect("a tree of plain values");
         let mut resolved = scenario::load_text(&source.file, &text).map_err(|e| {
-            let what = self
-                .assignments
-                .iter()
+            let what = params
+                .into_iter()
+                .flatten()
                 .map(|(p, v)| format!("{p} = {v}"))
                 .collect::<Vec<_>>()
                 .join(", ");
@@ -315,10 +316,9 @@ fn expand(
                 variant: Some(VariantInfo {
                     sweep: base_name.to_string(),
                     index,
-                    params: assignments.iter().cloned().collect(),
+                    params: assignments.into_iter().collect(),
                     metric: metric.clone(),
                 }),
-                assignments,
                 cost: 0.0,
             };
             item.cost = cost_of(&item.materialize()?);
@@ -395,7 +395,6 @@ fn plan_file(file: &Path) -> Result<Vec<RunItem>, InputError> {
                     tree: None,
                     sweep_at: (1, 1),
                 }),
-                assignments: vec![],
                 variant: None,
             }])
         }
