@@ -374,3 +374,145 @@ fn fault_and_sweep_mistakes_name_the_file_and_line() {
         assert!(err.contains("help:"), "case {i}: {err}");
     }
 }
+
+#[test]
+fn a_measurement_delay_makes_the_step_response_overshoot_more() {
+    let dir = scratch_dir("delay");
+    let base = "duration_s: 0.4\ncontroller: {kind: pid, period_s: 0.001, kp: 20000, ki: 200000, kd: 40, anti_windup: clamp}\n\
+                reference: {add: [{step: {axis: z, amplitude: 0.005, at_s: 0.05}}]}\n";
+    let prompt = run_one(&dir, "prompt", base);
+    let late = run_one(
+        &dir,
+        "late",
+        &format!("{base}faults: {{sensor: {{delay_s: 0.003}}}}\n"),
+    );
+    let overshoot = |e: &Value| e["metrics"]["overshoot_percent"]["z"].as_f64().unwrap();
+    // Phase lag of 3 ms in a loop crossing over at tens of Hz: less damping.
+    assert!(
+        overshoot(&late) > overshoot(&prompt) + 1.0,
+        "prompt {} %, late {} %",
+        overshoot(&prompt),
+        overshoot(&late)
+    );
+    assert_eq!(late["faults"]["delayed_measurements"], 401);
+}
+
+#[test]
+fn injected_faults_are_events_on_the_faults_channel() {
+    let dir = scratch_dir("channel");
+    let file = write_file(
+        &dir,
+        "ev.yaml",
+        &format!("duration_s: 0.05\n{PID}faults: {{link: {{drop: {{at_samples: [5, 9]}}}}, payload: [{{at_s: 0.02, mass_kg: 0.2}}]}}\n"),
+    );
+    let out = dir.join("out");
+    let output = run_in(
+        &dir,
+        &["-q", "--out", out.to_str().unwrap(), file.to_str().unwrap()],
+        &[],
+    );
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let bytes = std::fs::read(out.join("ev.mcap")).unwrap();
+    let mut kinds = Vec::new();
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        let message = message.unwrap();
+        if message.channel.topic == "/faults" {
+            assert_eq!(
+                message.channel.schema.as_ref().unwrap().name,
+                "stewart.FaultEvent"
+            );
+            // Field 2 (`kind`): tag 0x12, then a length byte, after the 9-byte double of field 1.
+            let data = &message.data;
+            assert_eq!(data[9], 0x12);
+            let len = data[10] as usize;
+            kinds.push((
+                message.log_time,
+                String::from_utf8(data[11..11 + len].to_vec()).unwrap(),
+            ));
+        }
+    }
+    let names: Vec<&str> = kinds.iter().map(|(_, k)| k.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "drop",
+            "retransmission",
+            "drop",
+            "retransmission",
+            "payload"
+        ]
+    );
+    assert_eq!(kinds[0].0, 5_000_000, "at sample 5 = 5 ms");
+    assert_eq!(kinds[4].0, 20_000_000);
+}
+
+#[test]
+fn the_shard_examples_use_shard_auto_with_matching_counts() {
+    let root = common::repo_root().join("ci/shard-examples");
+    let read = |f: &str| std::fs::read_to_string(root.join(f)).unwrap();
+    let github = read("github-matrix.yml");
+    assert!(
+        github.contains("shard: [1, 2, 3, 4]")
+            && github.contains("STEWART_SHARD: ${{ matrix.shard }}/4")
+    );
+    let slurm = read("slurm-array.sh");
+    assert!(slurm.contains("#SBATCH --array=0-7"));
+    let k8s = read("k8s-indexed-job.yaml");
+    assert!(
+        k8s.contains("completionMode: Indexed")
+            && k8s.contains("completions: 6")
+            && k8s.contains("--shard-count 6")
+    );
+    for text in [&github, &slurm, &k8s] {
+        assert!(text.contains("--shard auto") && text.contains("merge"));
+    }
+    // What each scheduler sets, run for every task of a small batch: every run exactly once.
+    let dir = scratch_dir("examples");
+    let text = format!("name: ex\nduration_s: 0.01\n{PID}sweep: {{grid: {{controller.kp: [1000, 2000, 3000, 4000, 5000, 6000, 7000, 8000, 9000]}}}}\n");
+    let file = write_file(&dir, "ex.yaml", &text);
+    let mut seen = Vec::new();
+    let tasks: Vec<Vec<(String, String)>> = (0..4)
+        .map(|k| vec![("STEWART_SHARD".to_string(), format!("{}/4", k + 1))])
+        .chain((0..8).map(|id| {
+            vec![
+                ("SLURM_ARRAY_TASK_ID".to_string(), id.to_string()),
+                ("SLURM_ARRAY_TASK_MIN".to_string(), "0".to_string()),
+                ("SLURM_ARRAY_TASK_MAX".to_string(), "7".to_string()),
+            ]
+        }))
+        .chain((0..6).map(|i| vec![("JOB_COMPLETION_INDEX".to_string(), i.to_string())]))
+        .collect();
+    for (t, env) in tasks.iter().enumerate() {
+        let env: Vec<(&str, &str)> = env.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
+        let out = dir.join(format!("t{t}"));
+        let mut args = vec![
+            "-q",
+            "--no-record",
+            "--shard",
+            "auto",
+            "--out",
+            out.to_str().unwrap(),
+            file.to_str().unwrap(),
+        ];
+        if env[0].0 == "JOB_COMPLETION_INDEX" {
+            args.extend(["--shard-count", "6"]);
+        }
+        let output = run_in(&dir, &args, &env);
+        assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+        let summary: Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        for s in summary["scenarios"].as_array().unwrap() {
+            seen.push(s["name"].as_str().unwrap().to_string());
+        }
+    }
+    seen.sort();
+    let mut expected: Vec<String> = (1..=9).map(|k| format!("ex__kp={k}000")).collect();
+    expected.sort();
+    // Three schedulers, each covering the batch once.
+    let thrice: Vec<String> = expected
+        .iter()
+        .flat_map(|n| [n.clone(), n.clone(), n.clone()])
+        .collect();
+    assert_eq!(seen, thrice);
+}
