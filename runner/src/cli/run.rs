@@ -3,7 +3,7 @@
 use super::{expand_scenario_args, EXIT_BAD_INPUT, EXIT_FAILED, EXIT_PASSED};
 use crate::execute::{integrator_name, run_scenario, RunOptions};
 use crate::progress::Progress;
-use crate::report::{junit_xml, summary_json, verdict_table, ScenarioReport, Verdict};
+use crate::report::{batch as report_batch, verdict_table, ScenarioReport, Verdict};
 use crate::scenario::{self, Scenario};
 use crate::target::{self, TargetSpec};
 use rayon::prelude::*;
@@ -51,6 +51,20 @@ pub struct RunArgs {
     /// benchmarking the simulation alone.
     #[arg(long)]
     pub no_record: bool,
+
+    /// Compare the run with a regression baseline (e.g. reports/baseline.json); exit 1 on
+    /// drift beyond its tolerances.
+    #[arg(long, value_name = "FILE")]
+    pub baseline: Option<PathBuf>,
+
+    /// Rewrite the --baseline file (and its reference traces) from this run instead of
+    /// comparing.
+    #[arg(long, requires = "baseline")]
+    pub update_baseline: bool,
+
+    /// Paper claims to check (default: reports/paper_claims.yaml when it exists).
+    #[arg(long, value_name = "FILE")]
+    pub paper_claims: Option<PathBuf>,
 }
 
 fn parse_target(text: &str) -> Result<TargetSpec, String> {
@@ -107,9 +121,22 @@ pub fn execute(args: &RunArgs) -> u8 {
             bad_input = true;
         }
     }
-    if bad_input {
+    let report_inputs = match report_batch::load_inputs(
+        &args.out,
+        &args.target.to_string(),
+        args.baseline.as_deref(),
+        args.update_baseline,
+        args.paper_claims.as_deref(),
+    ) {
+        Ok(inputs) => Some(inputs),
+        Err(e) => {
+            eprintln!("{e}");
+            None
+        }
+    };
+    let Some(report_inputs) = report_inputs.filter(|_| !bad_input) else {
         return EXIT_BAD_INPUT;
-    }
+    };
     if !matches!(args.target, TargetSpec::Sim) {
         eprintln!("error: {}", target::not_available(&args.target));
         return EXIT_BAD_INPUT;
@@ -154,16 +181,14 @@ pub fn execute(args: &RunArgs) -> u8 {
     let batch_wall_s = started.elapsed().as_secs_f64();
 
     let mut exit = EXIT_PASSED;
-    for (name, text) in [
-        ("summary.json", summary_json(&reports)),
-        ("junit.xml", junit_xml(&reports)),
-    ] {
-        let path = args.out.join(name);
-        if let Err(e) = std::fs::write(&path, text) {
-            eprintln!("{}: error: cannot write: {e}", path.display());
+    let baseline_failed = match report_batch::report_batch(&reports, &scenarios, &report_inputs) {
+        Ok(failed) => failed,
+        Err(e) => {
+            eprintln!("error: {e}");
             exit = EXIT_BAD_INPUT;
+            false
         }
-    }
+    };
     print!("{}", verdict_table(&reports));
     println!(
         "batch wall time {batch_wall_s:.3} s with {jobs} job(s); outputs in {}",
@@ -171,7 +196,7 @@ pub fn execute(args: &RunArgs) -> u8 {
     );
     if exit != EXIT_PASSED || reports.iter().any(|r| r.verdict == Verdict::Error) {
         EXIT_BAD_INPUT
-    } else if reports.iter().all(|r| r.verdict.is_success()) {
+    } else if reports.iter().all(|r| r.verdict.is_success()) && !baseline_failed {
         EXIT_PASSED
     } else {
         EXIT_FAILED

@@ -1,11 +1,25 @@
-//! Results of a batch: the per-scenario verdict and the machine-readable outputs
-//! `summary.json` and `junit.xml`. Nothing here depends on wall time or scheduling order,
-//! so the same inputs give byte-identical files.
+//! Results of a batch: the per-scenario verdict, `summary.json` and the stdout table here;
+//! `junit.xml`, `report.md`, `report.html`, the SVG plots, the paper comparison and the
+//! regression baseline in the submodules. Nothing here depends on wall time or scheduling
+//! order, so the same inputs give byte-identical files.
+
+pub mod baseline;
+pub mod batch;
+pub mod figures;
+pub mod html;
+pub mod junit;
+pub mod markdown;
+pub mod paper;
+pub mod readback;
+pub mod replay;
+pub mod svg_plot;
+pub mod trace_compare;
 
 use crate::bounds::BoundOutcome;
 use crate::metrics::Metrics;
 use crate::scenario::schema::Expectation;
 use serde::Serialize;
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 /// The verdict of one scenario.
@@ -96,6 +110,14 @@ struct Totals {
     errors: usize,
 }
 
+/// A paper claim's verdict in `summary.json`.
+#[derive(Debug, Serialize)]
+struct ClaimSummary<'a> {
+    id: &'a str,
+    verdict: paper::ClaimVerdict,
+    targets: BTreeMap<&'a str, paper::ClaimVerdict>,
+}
+
 #[derive(Debug, Serialize)]
 struct Summary<'a> {
     tool: &'static str,
@@ -103,10 +125,21 @@ struct Summary<'a> {
     git_revision: &'static str,
     totals: Totals,
     scenarios: &'a [ScenarioReport],
+    /// The comparison with `--baseline` (absent without one).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    baseline: Option<&'a baseline::BaselineComparison>,
+    /// The paper claims' verdicts (absent without a claims file).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    paper: Option<Vec<ClaimSummary<'a>>>,
 }
 
-/// `summary.json`: totals and every scenario's verdict, bounds and metrics.
-pub fn summary_json(reports: &[ScenarioReport]) -> String {
+/// `summary.json`: totals and every scenario's verdict, bounds and metrics, plus the baseline
+/// comparison and the paper claims' verdicts when there are any.
+pub fn summary_json(
+    reports: &[ScenarioReport],
+    baseline: Option<&baseline::BaselineComparison>,
+    claims: Option<&[paper::ClaimOutcome]>,
+) -> String {
     let summary = Summary {
         tool: "stewart-run",
         tool_version: env!("CARGO_PKG_VERSION"),
@@ -124,104 +157,21 @@ pub fn summary_json(reports: &[ScenarioReport]) -> String {
                 .count(),
         },
         scenarios: reports,
+        baseline,
+        paper: claims.map(|claims| {
+            claims
+                .iter()
+                .map(|c| ClaimSummary {
+                    id: &c.id,
+                    verdict: c.verdict,
+                    targets: c.targets.iter().map(|(t, v)| (t.as_str(), *v)).collect(),
+                })
+                .collect()
+        }),
     };
     let mut text = serde_json::to_string_pretty(&summary).expect("summary is plain data");
     text.push('\n');
     text
-}
-
-fn xml_escape(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            c if (c as u32) < 0x20 && c != '\n' && c != '\t' => {}
-            c => out.push(c),
-        }
-    }
-    out
-}
-
-/// `junit.xml`: one testcase per scenario, one `<failure>` per violated bound (expected
-/// failures list their violations in `<system-out>` instead), `<error>` for runs that could
-/// not complete.
-pub fn junit_xml(reports: &[ScenarioReport]) -> String {
-    let failures = reports
-        .iter()
-        .filter(|r| matches!(r.verdict, Verdict::Fail | Verdict::UnexpectedPass))
-        .count();
-    let errors = reports
-        .iter()
-        .filter(|r| r.verdict == Verdict::Error)
-        .count();
-    let mut xml = String::new();
-    let _ = writeln!(xml, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
-    let _ = writeln!(
-        xml,
-        r#"<testsuites name="stewart-run" tests="{}" failures="{failures}" errors="{errors}">"#,
-        reports.len()
-    );
-    let _ = writeln!(
-        xml,
-        r#"  <testsuite name="stewart-run" tests="{}" failures="{failures}" errors="{errors}">"#,
-        reports.len()
-    );
-    for report in reports {
-        let _ = writeln!(
-            xml,
-            r#"    <testcase name="{}" classname="scenarios.{}" file="{}">"#,
-            xml_escape(&report.name),
-            xml_escape(&report.name),
-            xml_escape(&report.file)
-        );
-        let violated = report.bounds.iter().filter(|b| !b.pass);
-        match report.verdict {
-            Verdict::Pass => {}
-            Verdict::Fail => {
-                for bound in violated {
-                    let _ = writeln!(
-                        xml,
-                        r#"      <failure type="bound" message="{}">{}</failure>"#,
-                        xml_escape(&bound.message),
-                        xml_escape(&format!(
-                            "{}: actual {:?}, expected {}",
-                            bound.name, bound.actual, bound.expected
-                        ))
-                    );
-                }
-            }
-            Verdict::UnexpectedPass => {
-                let _ = writeln!(
-                    xml,
-                    r#"      <failure type="unexpected_pass" message="marked `expect: fail` but every bound held"/>"#
-                );
-            }
-            Verdict::ExpectedFail => {
-                let lines: Vec<String> = violated.map(|b| b.message.clone()).collect();
-                let _ = writeln!(
-                    xml,
-                    "      <system-out>expected failure; violated bounds:\n{}</system-out>",
-                    xml_escape(&lines.join("\n"))
-                );
-            }
-            Verdict::Error => {
-                let message = report.error.clone().unwrap_or_default();
-                let _ = writeln!(
-                    xml,
-                    r#"      <error type="error" message="{}"/>"#,
-                    xml_escape(&message)
-                );
-            }
-        }
-        let _ = writeln!(xml, "    </testcase>");
-    }
-    let _ = writeln!(xml, "  </testsuite>");
-    let _ = writeln!(xml, "</testsuites>");
-    xml
 }
 
 /// The closing table on stdout: verdict, simulated time, wall time and real-time factor.

@@ -1,0 +1,151 @@
+//! The plots of one scenario, built from its recorded trace and decimated for drawing:
+//! pose vs reference per moving axis, leg lengths, currents, voltages and tracking error.
+
+use super::svg_plot::{decimate_min_max, LinePlot, LineStyle, Series};
+use crate::signals::{SignalGroup, SignalId, Trace, POSE_AXES};
+
+/// A plot and the file stem it is written under (`<out>/plots/<stem>.svg`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct NamedPlot {
+    pub file_stem: String,
+    pub plot: LinePlot,
+}
+
+/// Movement below this (m or rad) counts as "not moving" when choosing what to plot.
+const STILL: f64 = 1e-6;
+
+/// `(t, value)` of one signal, decimated for drawing.
+pub fn decimated(trace: &Trace, signal: SignalId) -> Vec<(f64, f64)> {
+    let full: Vec<(f64, f64)> = trace.series(signal).collect();
+    decimate_min_max(&full)
+}
+
+fn span(trace: &Trace, signal: SignalId) -> f64 {
+    let (lo, hi) = trace
+        .column(signal)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if hi >= lo {
+        hi - lo
+    } else {
+        0.0
+    }
+}
+
+/// Pose axes whose pose or reference moves; z when none does.
+pub fn moving_axes(trace: &Trace) -> Vec<usize> {
+    let moving: Vec<usize> = (0..6)
+        .filter(|&axis| {
+            span(trace, SignalId::new(SignalGroup::Pose, axis)) > STILL
+                || span(trace, SignalId::new(SignalGroup::Reference, axis)) > STILL
+        })
+        .collect();
+    if moving.is_empty() {
+        vec![2]
+    } else {
+        moving
+    }
+}
+
+fn axis_label(group: SignalGroup, axis: usize) -> String {
+    format!("{} [{}]", POSE_AXES[axis], group.unit(axis))
+}
+
+fn six_legs(trace: &Trace, group: SignalGroup, title: String, y_label: &str) -> LinePlot {
+    LinePlot {
+        title,
+        x_label: "t [s]".into(),
+        y_label: y_label.into(),
+        series: (0..6)
+            .map(|leg| Series {
+                label: format!("leg {}", leg + 1),
+                points: decimated(trace, SignalId::new(group, leg)),
+                style: LineStyle::Solid,
+                colour: leg,
+            })
+            .collect(),
+    }
+}
+
+/// Every plot of one scenario.
+pub fn scenario_plots(scenario: &str, trace: &Trace) -> Vec<NamedPlot> {
+    let mut plots = Vec::new();
+    let axes = moving_axes(trace);
+    for &axis in &axes {
+        let name = POSE_AXES[axis];
+        plots.push(NamedPlot {
+            file_stem: format!("{scenario}_pose_{name}"),
+            plot: LinePlot {
+                title: format!("{scenario}: pose.{name} vs reference"),
+                x_label: "t [s]".into(),
+                y_label: axis_label(SignalGroup::Pose, axis),
+                series: vec![
+                    Series {
+                        label: format!("pose.{name}"),
+                        points: decimated(trace, SignalId::new(SignalGroup::Pose, axis)),
+                        style: LineStyle::Solid,
+                        colour: 0,
+                    },
+                    Series {
+                        label: format!("reference.{name}"),
+                        points: decimated(trace, SignalId::new(SignalGroup::Reference, axis)),
+                        style: LineStyle::Dashed,
+                        colour: 1,
+                    },
+                ],
+            },
+        });
+    }
+    plots.push(NamedPlot {
+        file_stem: format!("{scenario}_leg_lengths"),
+        plot: six_legs(
+            trace,
+            SignalGroup::LegLength,
+            format!("{scenario}: leg lengths"),
+            "leg length [m]",
+        ),
+    });
+    plots.push(NamedPlot {
+        file_stem: format!("{scenario}_currents"),
+        plot: six_legs(
+            trace,
+            SignalGroup::Current,
+            format!("{scenario}: motor currents"),
+            "current [A]",
+        ),
+    });
+    plots.push(NamedPlot {
+        file_stem: format!("{scenario}_voltages"),
+        plot: six_legs(
+            trace,
+            SignalGroup::Voltage,
+            format!("{scenario}: commanded voltages"),
+            "voltage [V]",
+        ),
+    });
+    for (kind, range, unit) in [("position", 0..3, "m"), ("orientation", 3..6, "rad")] {
+        let shown: Vec<usize> = range.filter(|a| axes.contains(a)).collect();
+        if shown.is_empty() {
+            continue;
+        }
+        plots.push(NamedPlot {
+            file_stem: format!("{scenario}_error_{kind}"),
+            plot: LinePlot {
+                title: format!("{scenario}: tracking error (reference − pose), {kind}"),
+                x_label: "t [s]".into(),
+                y_label: format!("error [{unit}]"),
+                series: shown
+                    .iter()
+                    .map(|&axis| Series {
+                        label: format!("error.{}", POSE_AXES[axis]),
+                        points: decimated(trace, SignalId::new(SignalGroup::Error, axis)),
+                        style: LineStyle::Solid,
+                        colour: axis,
+                    })
+                    .collect(),
+            },
+        });
+    }
+    plots
+}

@@ -1,0 +1,280 @@
+//! `report.md`: the batch summary table, the paper section, the baseline comparison and, per
+//! scenario, its bounds (actual vs expected) and plots (`plots/*.svg`). Deterministic: no wall
+//! times, no absolute paths beyond what the command line gave.
+
+use super::baseline::Severity;
+use super::batch::BatchReport;
+use super::paper::ClaimVerdict;
+use super::{ScenarioReport, Verdict};
+use crate::format::sig4;
+use std::fmt::Write as _;
+
+/// Escapes `|` so text can sit in a table cell, and keeps it on one line.
+pub fn cell(text: &str) -> String {
+    text.replace('|', "\\|").replace('\n', " ")
+}
+
+/// Number of violated bounds.
+pub fn failed_bounds(report: &ScenarioReport) -> usize {
+    report.bounds.iter().filter(|b| !b.pass).count()
+}
+
+/// The `expect:` of the scenario as a word.
+pub fn expected_label(report: &ScenarioReport) -> &'static str {
+    match report.expect {
+        crate::scenario::schema::Expectation::Pass => "pass",
+        crate::scenario::schema::Expectation::Fail => "fail",
+    }
+}
+
+/// The baseline column of the summary for one scenario.
+pub fn baseline_label(batch: &BatchReport, name: &str) -> String {
+    let Some(b) = &batch.baseline else {
+        return "—".to_string();
+    };
+    if b.updated {
+        return "updated".to_string();
+    }
+    let metric_failures = b.failures_of(name).count();
+    let trace_failures = b
+        .traces
+        .iter()
+        .filter(|t| t.scenario == name && !t.pass)
+        .count();
+    let known = b.findings.iter().all(|f| {
+        !(f.scenario == name
+            && f.metric.is_empty()
+            && f.severity == Severity::Warning
+            && f.message.contains("new scenario"))
+    });
+    match (metric_failures + trace_failures, known) {
+        (0, true) => "ok".to_string(),
+        (0, false) => "new".to_string(),
+        (n, _) => format!("{n} drift(s)"),
+    }
+}
+
+/// Counts for the headline: passed, failed, errors.
+pub fn totals(batch: &BatchReport) -> (usize, usize, usize) {
+    let passed = batch
+        .reports
+        .iter()
+        .filter(|r| r.verdict.is_success())
+        .count();
+    let errors = batch
+        .reports
+        .iter()
+        .filter(|r| r.verdict == Verdict::Error)
+        .count();
+    (passed, batch.reports.len() - passed - errors, errors)
+}
+
+pub fn render(batch: &BatchReport) -> String {
+    let mut md = String::new();
+    let (passed, failed, errors) = totals(batch);
+    let _ = writeln!(md, "# stewart-run report\n");
+    let _ = writeln!(
+        md,
+        "Target `{}` · {} scenario(s): {passed} passed, {failed} failed, {errors} error(s) · stewart-run {}\n",
+        batch.target,
+        batch.reports.len(),
+        env!("CARGO_PKG_VERSION")
+    );
+    if batch.baseline_failed() {
+        let _ = writeln!(
+            md,
+            "**Baseline: regression detected** (see [Baseline](#baseline)).\n"
+        );
+    }
+
+    let _ = writeln!(md, "## Summary\n");
+    let _ = writeln!(
+        md,
+        "| scenario | target | verdict | expected | failed bounds | baseline |\n|---|---|---|---|---:|---|"
+    );
+    for r in batch.reports {
+        let _ = writeln!(
+            md,
+            "| [{0}](#{0}) | {1} | {2} | {3} | {4} | {5} |",
+            r.name,
+            r.target,
+            r.verdict.label(),
+            expected_label(r),
+            failed_bounds(r),
+            baseline_label(batch, &r.name)
+        );
+    }
+    md.push('\n');
+
+    render_paper(batch, &mut md);
+    render_baseline(batch, &mut md);
+
+    let _ = writeln!(md, "## Scenarios\n");
+    for (r, figures) in batch.reports.iter().zip(&batch.figures) {
+        let _ = writeln!(md, "### {}\n", r.name);
+        let _ = writeln!(
+            md,
+            "**{}** (expected {}) · `{}` · target {} · integrator {} (h = {} s) · controller period {} s · simulated {} s of {} s · {} samples\n",
+            r.verdict.label(),
+            expected_label(r),
+            r.file,
+            r.target,
+            r.integrator,
+            sig4(r.plant_step_s),
+            sig4(r.controller_period_s),
+            sig4(r.simulated_s),
+            sig4(r.duration_s),
+            r.samples
+        );
+        if !r.description.trim().is_empty() {
+            let _ = writeln!(md, "{}\n", r.description.trim());
+        }
+        if let Some(error) = &r.error {
+            let _ = writeln!(md, "Error: {}\n", cell(error));
+        }
+        if !r.bounds.is_empty() {
+            let _ = writeln!(
+                md,
+                "| bound | actual | expected | result |\n|---|---:|---|---|"
+            );
+            for b in &r.bounds {
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {} | {} |",
+                    cell(&b.name),
+                    b.actual.map_or("—".to_string(), sig4),
+                    cell(&b.expected),
+                    if b.pass { "held" } else { "**violated**" }
+                );
+            }
+            md.push('\n');
+        }
+        if let Some(note) = &figures.note {
+            let _ = writeln!(md, "_{}_\n", cell(note));
+        }
+        for plot in &figures.plots {
+            let _ = writeln!(md, "![{}](plots/{}.svg)\n", plot.plot.title, plot.file_stem);
+        }
+    }
+    md
+}
+
+fn render_paper(batch: &BatchReport, md: &mut String) {
+    let _ = writeln!(md, "## Paper comparison (Section IV, Figs. 4–6, HIL)\n");
+    let (file, claims) = match &batch.paper {
+        Ok(p) => p,
+        Err(why) => {
+            let _ = writeln!(md, "_{}_\n", cell(why));
+            return;
+        }
+    };
+    let _ = writeln!(md, "Claims and criteria from `{file}`.\n");
+    let _ = writeln!(md, "| claim | verdict |\n|---|---|");
+    for c in claims {
+        let _ = writeln!(md, "| {} | {} |", cell(&c.title), verdict_md(c.verdict));
+    }
+    md.push('\n');
+    for c in claims {
+        let _ = writeln!(md, "### {}\n", c.title);
+        let _ = writeln!(md, "> {}\n", c.paper.replace('\n', " "));
+        let _ = writeln!(md, "| criterion | measured | verdict |\n|---|---|---|");
+        for check in &c.checks {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} |",
+                cell(&check.criterion),
+                cell(&check.measured),
+                verdict_md(check.verdict)
+            );
+        }
+        md.push('\n');
+        if !c.targets.is_empty() {
+            let _ = writeln!(md, "| target | verdict |\n|---|---|");
+            for (target, verdict) in &c.targets {
+                let _ = writeln!(md, "| {target} | {} |", verdict_md(*verdict));
+            }
+            md.push('\n');
+        }
+        for plot in &c.plots {
+            let _ = writeln!(md, "![{}](plots/{}.svg)\n", plot.plot.title, plot.file_stem);
+        }
+    }
+}
+
+fn verdict_md(v: ClaimVerdict) -> String {
+    match v {
+        ClaimVerdict::Holds => "holds".to_string(),
+        ClaimVerdict::DoesNotHold => "**does not hold**".to_string(),
+        ClaimVerdict::NotRun => "not run".to_string(),
+    }
+}
+
+fn render_baseline(batch: &BatchReport, md: &mut String) {
+    let _ = writeln!(md, "## Baseline\n");
+    let Some(b) = &batch.baseline else {
+        let _ = writeln!(
+            md,
+            "_No baseline given (use `--baseline reports/baseline.json`)._\n"
+        );
+        return;
+    };
+    if b.updated {
+        let _ = writeln!(
+            md,
+            "Baseline `{}` rewritten from this run (`--update-baseline`).\n",
+            b.file
+        );
+        return;
+    }
+    let failures = b.failures().count() + b.traces.iter().filter(|t| !t.pass).count();
+    let warnings = b
+        .findings
+        .iter()
+        .filter(|f| f.severity == Severity::Warning)
+        .count();
+    let _ = writeln!(
+        md,
+        "`{}`: {} metric(s) and {} trace(s) compared, **{failures} failure(s)**, {warnings} warning(s).\n",
+        b.file,
+        b.compared_metrics,
+        b.traces.len()
+    );
+    for (severity, heading) in [
+        (Severity::Failure, "Failures"),
+        (Severity::Warning, "Warnings"),
+        (Severity::Note, "Notes"),
+    ] {
+        let lines: Vec<&str> = b
+            .findings
+            .iter()
+            .filter(|f| f.severity == severity)
+            .map(|f| f.message.as_str())
+            .collect();
+        if lines.is_empty() {
+            continue;
+        }
+        let _ = writeln!(md, "{heading}:\n");
+        for line in lines {
+            let _ = writeln!(md, "- {line}");
+        }
+        md.push('\n');
+    }
+    if !b.traces.is_empty() {
+        let _ = writeln!(
+            md,
+            "| scenario | signal | reference | result |\n|---|---|---|---|"
+        );
+        for t in &b.traces {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} {} |",
+                t.scenario,
+                t.signal,
+                t.file,
+                if t.pass { "held:" } else { "**drifted:**" },
+                cell(t.message.split_once(": ").map_or(&t.message, |m| m.1))
+            );
+        }
+        md.push('\n');
+    }
+}

@@ -1,0 +1,60 @@
+//! The HIL check of the paper (Section IV): the response with the controller on the target
+//! equals the response to the same voltages applied directly. The voltages the controller
+//! sent (recorded in the run) are applied open loop, sample by sample with the same zero-order
+//! hold, to a fresh plant built from the same scenario; the poses are compared sample by sample.
+
+use crate::execute::build_plant;
+use crate::scenario::Scenario;
+use crate::signals::{SignalGroup, SignalId, Trace};
+
+/// The difference between a closed-loop run and the open-loop replay of its voltages.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplayDifference {
+    /// max over samples and x, y, z of |pose_run − pose_replay|, m.
+    pub max_abs_position_m: f64,
+    /// max over samples and roll, pitch, yaw, rad.
+    pub max_abs_angle_rad: f64,
+    /// Time of the largest position difference, s.
+    pub at_t_s: f64,
+    pub compared_samples: usize,
+    /// `(t, pose)` of the replay, one per compared sample (for plots).
+    pub replay_pose: Vec<(f64, [f64; 6])>,
+}
+
+/// Replays the recorded voltages of `trace` through a new plant of `scenario`.
+pub fn replay(scenario: &Scenario, trace: &Trace) -> Result<ReplayDifference, String> {
+    let mut plant = build_plant(scenario)?;
+    let column = |group, i| SignalId::new(group, i).column();
+    let mut result = ReplayDifference {
+        max_abs_position_m: 0.0,
+        max_abs_angle_rad: 0.0,
+        at_t_s: 0.0,
+        compared_samples: 0,
+        replay_pose: Vec::with_capacity(trace.rows.len()),
+    };
+    for (k, row) in trace.rows.iter().enumerate() {
+        if k > 0 {
+            let previous = &trace.rows[k - 1];
+            let voltages_v: [f64; 6] =
+                std::array::from_fn(|leg| previous[column(SignalGroup::Voltage, leg)]);
+            plant
+                .step(&voltages_v, scenario.controller_period_s)
+                .map_err(|e| format!("the replay diverged at t = {} s: {e}", previous[0]))?;
+        }
+        let pose = plant.outputs().pose;
+        for axis in 0..6 {
+            let delta = (row[column(SignalGroup::Pose, axis)] - pose[axis]).abs();
+            if axis < 3 {
+                if delta > result.max_abs_position_m {
+                    result.max_abs_position_m = delta;
+                    result.at_t_s = row[0];
+                }
+            } else {
+                result.max_abs_angle_rad = result.max_abs_angle_rad.max(delta);
+            }
+        }
+        result.compared_samples += 1;
+        result.replay_pose.push((row[0], pose));
+    }
+    Ok(result)
+}

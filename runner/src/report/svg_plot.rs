@@ -1,0 +1,394 @@
+//! A small, dependency-free SVG line-plot writer for the reports: axes with "nice" ticks
+//! (1, 2, 5 × 10^k), tick labels, axis labels with units, a title and a legend. Output is a
+//! standalone SVG document with inline styles only (no fonts, scripts or links to fetch), and
+//! the same input always gives the same bytes.
+
+use std::fmt::Write as _;
+
+/// Largest number of points kept per series (see [`decimate_min_max`]).
+pub const MAX_POINTS_PER_SERIES: usize = 2000;
+
+/// Stroke colours, chosen to stay distinguishable (Okabe–Ito palette plus black).
+const PALETTE: [&str; 8] = [
+    "#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442",
+];
+
+const WIDTH: f64 = 760.0;
+const HEIGHT: f64 = 320.0;
+const LEFT: f64 = 78.0;
+const RIGHT: f64 = 590.0;
+const TOP: f64 = 34.0;
+const BOTTOM: f64 = 270.0;
+const LEGEND_X: f64 = 606.0;
+
+/// How a series is stroked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LineStyle {
+    Solid,
+    Dashed,
+}
+
+/// One named line of a plot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    pub label: String,
+    /// `(x, y)` in plot units, in x order.
+    pub points: Vec<(f64, f64)>,
+    pub style: LineStyle,
+    /// Index into the palette; series with the same index share a colour.
+    pub colour: usize,
+}
+
+/// A line plot: title, axis labels (with units) and series.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinePlot {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub series: Vec<Series>,
+}
+
+/// Keeps at most [`MAX_POINTS_PER_SERIES`] points: the samples are split into equal buckets and
+/// each bucket keeps its minimum and its maximum (in time order), so peaks survive.
+pub fn decimate_min_max(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    if points.len() <= MAX_POINTS_PER_SERIES {
+        return points.to_vec();
+    }
+    let bucket = points.len().div_ceil(MAX_POINTS_PER_SERIES / 2);
+    let mut out = Vec::with_capacity(MAX_POINTS_PER_SERIES);
+    for chunk in points.chunks(bucket) {
+        let (mut lo, mut hi) = (0, 0);
+        for (i, p) in chunk.iter().enumerate() {
+            if p.1 < chunk[lo].1 {
+                lo = i;
+            }
+            if p.1 > chunk[hi].1 {
+                hi = i;
+            }
+        }
+        let (a, b) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+        out.push(chunk[a]);
+        if b != a {
+            out.push(chunk[b]);
+        }
+    }
+    out
+}
+
+/// Ticks covering `[min, max]`: a step of 1, 2 or 5 × 10^k giving about `target` intervals.
+pub fn nice_ticks(min: f64, max: f64, target: usize) -> (Vec<f64>, f64) {
+    let span = (max - min).abs().max(f64::MIN_POSITIVE);
+    let raw = span / target.max(1) as f64;
+    let magnitude = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * magnitude)
+        .find(|s| *s >= raw * (1.0 - 1e-9))
+        .unwrap_or(10.0 * magnitude);
+    let first = (min / step).ceil();
+    let last = (max / step).floor();
+    let ticks = (first as i64..=last as i64)
+        .map(|i| {
+            let v = i as f64 * step;
+            // Snap values that are zero up to rounding.
+            if v.abs() < step * 1e-9 {
+                0.0
+            } else {
+                v
+            }
+        })
+        .collect();
+    (ticks, step)
+}
+
+/// A tick label with as many decimals as the step needs; scientific for very small or large
+/// steps.
+pub fn tick_label(value: f64, step: f64) -> String {
+    let decimals = (-step.log10().floor()).max(0.0) as usize;
+    if !(1e-4..1e6).contains(&step) {
+        let text = format!("{value:.1e}");
+        if value == 0.0 {
+            "0".to_string()
+        } else {
+            text
+        }
+    } else {
+        format!("{value:.decimals$}")
+    }
+}
+
+/// Escapes text for XML content and attribute values.
+pub fn xml_escape(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            c if (c as u32) < 0x20 && c != '\n' && c != '\t' => {}
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// Data range of every finite point, widened when flat so that the axis has a span.
+fn range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if lo > hi {
+        return None;
+    }
+    let span = hi - lo;
+    let scale = lo.abs().max(hi.abs());
+    if span <= scale * 1e-9 || span < 1e-15 {
+        let pad = if scale > 0.0 { scale * 0.01 } else { 1.0 };
+        Some((lo - pad, hi + pad))
+    } else {
+        Some((lo - span * 0.04, hi + span * 0.04))
+    }
+}
+
+impl LinePlot {
+    /// The plot as a standalone SVG document.
+    pub fn to_svg(&self) -> String {
+        let mut svg = String::new();
+        let _ = writeln!(svg, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
+        svg.push_str(&self.to_svg_element("plot-area"));
+        svg
+    }
+
+    /// The `<svg>` element alone, for inlining into HTML; `clip_id` must be unique in the
+    /// document.
+    pub fn to_svg_element(&self, clip_id: &str) -> String {
+        let mut svg = String::new();
+        let _ = writeln!(
+            svg,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {WIDTH} {HEIGHT}" width="{WIDTH}" height="{HEIGHT}" font-family="DejaVu Sans, Arial, Helvetica, sans-serif" font-size="12" role="img" aria-label="{}">"#,
+            xml_escape(&self.title)
+        );
+        let _ = writeln!(
+            svg,
+            r##"<rect x="0" y="0" width="{WIDTH}" height="{HEIGHT}" fill="#ffffff"/>"##
+        );
+        let _ = writeln!(
+            svg,
+            r#"<text x="{}" y="20" text-anchor="middle" font-size="14" font-weight="bold">{}</text>"#,
+            (LEFT + RIGHT) / 2.0,
+            xml_escape(&self.title)
+        );
+        let x_range = range(
+            self.series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|p| p.0)),
+        );
+        let y_range = range(
+            self.series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|p| p.1)),
+        );
+        let (Some((x_min, x_max)), Some((y_min, y_max))) = (x_range, y_range) else {
+            let _ = writeln!(
+                svg,
+                r#"<text x="{}" y="{}" text-anchor="middle">no data</text>"#,
+                (LEFT + RIGHT) / 2.0,
+                (TOP + BOTTOM) / 2.0
+            );
+            svg.push_str("</svg>\n");
+            return svg;
+        };
+        // Time axes start where the data starts (no padding on the left/right).
+        let (x_min, x_max) = {
+            let lo = self
+                .series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|p| p.0))
+                .filter(|v| v.is_finite())
+                .fold(f64::INFINITY, f64::min);
+            let hi = self
+                .series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|p| p.0))
+                .filter(|v| v.is_finite())
+                .fold(f64::NEG_INFINITY, f64::max);
+            if hi > lo {
+                (lo, hi)
+            } else {
+                (x_min, x_max)
+            }
+        };
+        let px = |x: f64| LEFT + (x - x_min) / (x_max - x_min) * (RIGHT - LEFT);
+        let py = |y: f64| BOTTOM - (y - y_min) / (y_max - y_min) * (BOTTOM - TOP);
+
+        // Grid, ticks and tick labels.
+        let (x_ticks, x_step) = nice_ticks(x_min, x_max, 8);
+        let (y_ticks, y_step) = nice_ticks(y_min, y_max, 6);
+        svg.push_str(r##"<g stroke="#dddddd" stroke-width="1">"##);
+        svg.push('\n');
+        for &x in &x_ticks {
+            let _ = writeln!(
+                svg,
+                r#"<line x1="{0:.1}" y1="{TOP}" x2="{0:.1}" y2="{BOTTOM}"/>"#,
+                px(x)
+            );
+        }
+        for &y in &y_ticks {
+            let _ = writeln!(
+                svg,
+                r#"<line x1="{LEFT}" y1="{0:.1}" x2="{RIGHT}" y2="{0:.1}"/>"#,
+                py(y)
+            );
+        }
+        svg.push_str("</g>\n");
+        let _ = writeln!(
+            svg,
+            r##"<rect x="{LEFT}" y="{TOP}" width="{}" height="{}" fill="none" stroke="#333333"/>"##,
+            RIGHT - LEFT,
+            BOTTOM - TOP
+        );
+        svg.push_str(r##"<g fill="#222222">"##);
+        svg.push('\n');
+        for &x in &x_ticks {
+            let _ = writeln!(
+                svg,
+                r##"<line x1="{0:.1}" y1="{BOTTOM}" x2="{0:.1}" y2="{1}" stroke="#333333"/><text x="{0:.1}" y="{2}" text-anchor="middle">{3}</text>"##,
+                px(x),
+                BOTTOM + 5.0,
+                BOTTOM + 18.0,
+                xml_escape(&tick_label(x, x_step))
+            );
+        }
+        for &y in &y_ticks {
+            let _ = writeln!(
+                svg,
+                r##"<line x1="{0}" y1="{1:.1}" x2="{LEFT}" y2="{1:.1}" stroke="#333333"/><text x="{2}" y="{3:.1}" text-anchor="end">{4}</text>"##,
+                LEFT - 5.0,
+                py(y),
+                LEFT - 8.0,
+                py(y) + 4.0,
+                xml_escape(&tick_label(y, y_step))
+            );
+        }
+        svg.push_str("</g>\n");
+        let _ = writeln!(
+            svg,
+            r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
+            (LEFT + RIGHT) / 2.0,
+            BOTTOM + 38.0,
+            xml_escape(&self.x_label)
+        );
+        let _ = writeln!(
+            svg,
+            r#"<text x="16" y="{0}" text-anchor="middle" transform="rotate(-90 16 {0})">{1}</text>"#,
+            (TOP + BOTTOM) / 2.0,
+            xml_escape(&self.y_label)
+        );
+
+        // Series, clipped to the plot area.
+        let _ = writeln!(
+            svg,
+            r#"<clipPath id="{clip_id}"><rect x="{LEFT}" y="{TOP}" width="{}" height="{}"/></clipPath>"#,
+            RIGHT - LEFT,
+            BOTTOM - TOP
+        );
+        let _ = writeln!(
+            svg,
+            r#"<g clip-path="url(#{clip_id})" fill="none" stroke-width="1.6">"#
+        );
+        for series in &self.series {
+            let mut points = String::new();
+            for &(x, y) in series
+                .points
+                .iter()
+                .filter(|p| p.0.is_finite() && p.1.is_finite())
+            {
+                let _ = write!(points, "{:.1},{:.1} ", px(x), py(y));
+            }
+            let _ = writeln!(
+                svg,
+                r#"<polyline stroke="{}"{} points="{}"/>"#,
+                PALETTE[series.colour % PALETTE.len()],
+                dash(series.style),
+                points.trim_end()
+            );
+        }
+        svg.push_str("</g>\n");
+
+        // Legend.
+        for (i, series) in self.series.iter().enumerate() {
+            let y = TOP + 8.0 + i as f64 * 18.0;
+            let _ = writeln!(
+                svg,
+                r#"<line x1="{LEGEND_X}" y1="{y}" x2="{}" y2="{y}" stroke="{}" stroke-width="2"{}/><text x="{}" y="{}">{}</text>"#,
+                LEGEND_X + 24.0,
+                PALETTE[series.colour % PALETTE.len()],
+                dash(series.style),
+                LEGEND_X + 30.0,
+                y + 4.0,
+                xml_escape(&series.label)
+            );
+        }
+        svg.push_str("</svg>\n");
+        svg
+    }
+}
+
+fn dash(style: LineStyle) -> &'static str {
+    match style {
+        LineStyle::Solid => "",
+        LineStyle::Dashed => r#" stroke-dasharray="6 4""#,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ticks_are_round_and_cover_the_range() {
+        let (ticks, step) = nice_ticks(0.2487, 0.2501, 6);
+        assert!((step - 0.0002).abs() < 1e-15, "{step}");
+        assert!(ticks.first().unwrap() >= &0.2487 && ticks.last().unwrap() <= &0.2501);
+        assert_eq!(tick_label(ticks[0], step), "0.2488");
+        let (ticks, step) = nice_ticks(0.0, 2.0, 8);
+        assert_eq!(step, 0.5);
+        assert_eq!(ticks, vec![0.0, 0.5, 1.0, 1.5, 2.0]);
+        assert_eq!(tick_label(1.0, step), "1.0");
+    }
+
+    #[test]
+    fn decimation_bounds_points_and_keeps_extremes() {
+        let points: Vec<(f64, f64)> = (0..100_000)
+            .map(|i| (i as f64, if i == 54_321 { 7.0 } else { (i % 10) as f64 }))
+            .collect();
+        let kept = decimate_min_max(&points);
+        assert!(kept.len() <= MAX_POINTS_PER_SERIES);
+        assert!(kept.contains(&(54_321.0, 7.0)));
+        assert!(kept.windows(2).all(|w| w[0].0 < w[1].0));
+    }
+
+    #[test]
+    fn svg_has_axes_labels_legend_and_escapes_text() {
+        let plot = LinePlot {
+            title: "z <rise> & fall".into(),
+            x_label: "t [s]".into(),
+            y_label: "z [m]".into(),
+            series: vec![Series {
+                label: "pose.z".into(),
+                points: vec![(0.0, 0.25), (1.0, 0.26)],
+                style: LineStyle::Solid,
+                colour: 0,
+            }],
+        };
+        let svg = plot.to_svg();
+        assert!(svg.contains("z &lt;rise&gt; &amp; fall"));
+        assert!(svg.contains(">t [s]</text>") && svg.contains(">z [m]</text>"));
+        assert!(svg.contains(">pose.z</text>"));
+        assert!(svg.contains("<polyline"));
+    }
+}
