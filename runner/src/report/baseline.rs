@@ -134,6 +134,9 @@ pub struct TraceCheck {
     pub max_lag_s: f64,
     pub deviation: Option<TraceDeviation>,
     pub pass: bool,
+    /// The measurement alone (max deviation, where, lag).
+    pub detail: String,
+    /// `<scenario>: trace <signal> vs <file>: <detail>`.
     pub message: String,
 }
 
@@ -432,8 +435,9 @@ pub fn compare_metrics(
     (compared, findings)
 }
 
+/// A metric value at full precision (the shortest text that reads back to the same number).
 fn show(value: Option<f64>) -> String {
-    value.map_or("null".to_string(), sig4)
+    value.map_or("null".to_string(), |v| format!("{v}"))
 }
 
 /// Path of a trace CSV given relative to the baseline file.
@@ -488,6 +492,7 @@ pub fn check_traces(
                     "{scenario}: trace {} vs {}: {message}",
                     spec.signal, spec.file
                 ),
+                detail: message,
             }
         })
         .collect()

@@ -273,7 +273,7 @@ fn render_baseline(batch: &BatchReport, html: &mut String) {
                 esc(&t.signal),
                 esc(&t.file),
                 if t.pass { "pass" } else { "fail" },
-                esc(t.message.split_once(": ").map_or(&t.message, |m| m.1))
+                esc(&t.detail)
             );
         }
         let _ = writeln!(html, "</tbody>\n</table>");

@@ -272,7 +272,7 @@ fn render_baseline(batch: &BatchReport, md: &mut String) {
                 t.signal,
                 t.file,
                 if t.pass { "held:" } else { "**drifted:**" },
-                cell(t.message.split_once(": ").map_or(&t.message, |m| m.1))
+                cell(&t.detail)
             );
         }
         md.push('\n');

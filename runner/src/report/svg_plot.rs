@@ -16,10 +16,10 @@ const PALETTE: [&str; 8] = [
 const WIDTH: f64 = 760.0;
 const HEIGHT: f64 = 320.0;
 const LEFT: f64 = 78.0;
-const RIGHT: f64 = 590.0;
 const TOP: f64 = 34.0;
 const BOTTOM: f64 = 270.0;
-const LEGEND_X: f64 = 606.0;
+/// Approximate advance of one legend character at font size 12, px.
+const CHAR_WIDTH: f64 = 7.2;
 
 /// How a series is stroked.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -166,6 +166,15 @@ impl LinePlot {
     /// The `<svg>` element alone, for inlining into HTML; `clip_id` must be unique in the
     /// document.
     pub fn to_svg_element(&self, clip_id: &str) -> String {
+        // The legend sits right of the plot area and is as wide as its longest label.
+        let longest = self
+            .series
+            .iter()
+            .map(|s| s.label.chars().count())
+            .max()
+            .unwrap_or(0) as f64;
+        let legend_x = (WIDTH - 44.0 - longest * CHAR_WIDTH).clamp(480.0, 640.0);
+        let right = legend_x - 14.0;
         let mut svg = String::new();
         let _ = writeln!(
             svg,
@@ -179,7 +188,7 @@ impl LinePlot {
         let _ = writeln!(
             svg,
             r#"<text x="{}" y="20" text-anchor="middle" font-size="14" font-weight="bold">{}</text>"#,
-            (LEFT + RIGHT) / 2.0,
+            (LEFT + right) / 2.0,
             xml_escape(&self.title)
         );
         let x_range = range(
@@ -196,7 +205,7 @@ impl LinePlot {
             let _ = writeln!(
                 svg,
                 r#"<text x="{}" y="{}" text-anchor="middle">no data</text>"#,
-                (LEFT + RIGHT) / 2.0,
+                (LEFT + right) / 2.0,
                 (TOP + BOTTOM) / 2.0
             );
             svg.push_str("</svg>\n");
@@ -222,7 +231,7 @@ impl LinePlot {
                 (x_min, x_max)
             }
         };
-        let px = |x: f64| LEFT + (x - x_min) / (x_max - x_min) * (RIGHT - LEFT);
+        let px = |x: f64| LEFT + (x - x_min) / (x_max - x_min) * (right - LEFT);
         let py = |y: f64| BOTTOM - (y - y_min) / (y_max - y_min) * (BOTTOM - TOP);
 
         // Grid, ticks and tick labels.
@@ -240,7 +249,7 @@ impl LinePlot {
         for &y in &y_ticks {
             let _ = writeln!(
                 svg,
-                r#"<line x1="{LEFT}" y1="{0:.1}" x2="{RIGHT}" y2="{0:.1}"/>"#,
+                r#"<line x1="{LEFT}" y1="{0:.1}" x2="{right}" y2="{0:.1}"/>"#,
                 py(y)
             );
         }
@@ -248,7 +257,7 @@ impl LinePlot {
         let _ = writeln!(
             svg,
             r##"<rect x="{LEFT}" y="{TOP}" width="{}" height="{}" fill="none" stroke="#333333"/>"##,
-            RIGHT - LEFT,
+            right - LEFT,
             BOTTOM - TOP
         );
         svg.push_str(r##"<g fill="#222222">"##);
@@ -278,7 +287,7 @@ impl LinePlot {
         let _ = writeln!(
             svg,
             r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
-            (LEFT + RIGHT) / 2.0,
+            (LEFT + right) / 2.0,
             BOTTOM + 38.0,
             xml_escape(&self.x_label)
         );
@@ -293,7 +302,7 @@ impl LinePlot {
         let _ = writeln!(
             svg,
             r#"<clipPath id="{clip_id}"><rect x="{LEFT}" y="{TOP}" width="{}" height="{}"/></clipPath>"#,
-            RIGHT - LEFT,
+            right - LEFT,
             BOTTOM - TOP
         );
         let _ = writeln!(
@@ -324,11 +333,11 @@ impl LinePlot {
             let y = TOP + 8.0 + i as f64 * 18.0;
             let _ = writeln!(
                 svg,
-                r#"<line x1="{LEGEND_X}" y1="{y}" x2="{}" y2="{y}" stroke="{}" stroke-width="2"{}/><text x="{}" y="{}">{}</text>"#,
-                LEGEND_X + 24.0,
+                r#"<line x1="{legend_x}" y1="{y}" x2="{}" y2="{y}" stroke="{}" stroke-width="2"{}/><text x="{}" y="{}">{}</text>"#,
+                legend_x + 24.0,
                 PALETTE[series.colour % PALETTE.len()],
                 dash(series.style),
-                LEGEND_X + 30.0,
+                legend_x + 30.0,
                 y + 4.0,
                 xml_escape(&series.label)
             );
