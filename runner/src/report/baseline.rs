@@ -356,7 +356,9 @@ pub fn compare_metrics(
                 (Some(b), Some(a)) => {
                     let allowed = tolerance.allowed(*b);
                     let delta = (a - b).abs();
-                    (!(delta <= allowed)).then(|| {
+                    // NaN compares false: a NaN actual is a drift.
+                    let within = delta <= allowed;
+                    (!within).then(|| {
                         format!(
                             "{}: {metric} drifted: baseline {}, actual {}, |Δ| {} > tolerance {} (abs {} + rel {}·|baseline|)",
                             report.name,

@@ -188,7 +188,7 @@ impl LinePlot {
         let _ = writeln!(
             svg,
             r#"<text x="{}" y="20" text-anchor="middle" font-size="14" font-weight="bold">{}</text>"#,
-            (LEFT + right) / 2.0,
+            WIDTH / 2.0,
             xml_escape(&self.title)
         );
         let x_range = range(
