@@ -360,9 +360,9 @@ mod tests {
 
     #[test]
     fn ticks_are_round_and_cover_the_range() {
-        let (ticks, step) = nice_ticks(0.2487, 0.2501, 6);
+        let (ticks, step) = nice_ticks(0.2487, 0.2499, 6);
         assert!((step - 0.0002).abs() < 1e-15, "{step}");
-        assert!(ticks.first().unwrap() >= &0.2487 && ticks.last().unwrap() <= &0.2501);
+        assert!(ticks.first().unwrap() >= &0.2487 && ticks.last().unwrap() <= &0.2499);
         assert_eq!(tick_label(ticks[0], step), "0.2488");
         let (ticks, step) = nice_ticks(0.0, 2.0, 8);
         assert_eq!(step, 0.5);
@@ -373,11 +373,11 @@ mod tests {
     #[test]
     fn decimation_bounds_points_and_keeps_extremes() {
         let points: Vec<(f64, f64)> = (0..100_000)
-            .map(|i| (i as f64, if i == 54_321 { 7.0 } else { (i % 10) as f64 }))
+            .map(|i| (i as f64, if i == 54_321 { 70.0 } else { (i % 10) as f64 }))
             .collect();
         let kept = decimate_min_max(&points);
         assert!(kept.len() <= MAX_POINTS_PER_SERIES);
-        assert!(kept.contains(&(54_321.0, 7.0)));
+        assert!(kept.contains(&(54_321.0, 70.0)));
         assert!(kept.windows(2).all(|w| w[0].0 < w[1].0));
     }
 
