@@ -11,12 +11,10 @@
 //! leg adds `A_iᵀ S_i A_i` to `M_ν` with
 //! `S_i = m₂ n nᵀ + (K_i/l_i²)(I₃ − n nᵀ)`, `K_i = m₁d₁² + I₁ + I₂ + m₂(l_i − d₂)²`.
 
-use crate::kinematics::{
-    euler_rate_matrix, euler_rate_matrix_dot, inverse_kinematics, rotation_matrix, Geometry,
-};
+use crate::kinematics::{inverse_kinematics, orientation_terms, Geometry};
 use crate::linalg::{
     add3, cholesky_solve6, cross3, dot3, mat3_t_vec, mat3_vec, mat6_t_mat, mat6_t_vec, mat6_vec,
-    norm3, scale3, sub3, zero6, Mat3, Mat6, SingularMatrix,
+    norm3, scale3, sub3, zero6, Mat3, Mat6, SingularMatrix, Vec3,
 };
 use crate::params::{ParamError, Params};
 
@@ -89,6 +87,8 @@ impl ActuatorConstants {
 pub struct DynamicsTerms {
     /// Leg lengths `|L_i|`, m (eq. 7).
     pub leg_length_m: [f64; 6],
+    /// Leg unit vectors `n_i = L_i/|L_i|`, base frame.
+    pub leg_unit: [Vec3; 6],
     /// `J`, eq. (5).
     pub jacobian: Mat6,
     /// `L̇ = J·Ẋ`, m/s (eq. 5, 20).
@@ -202,21 +202,16 @@ impl Model {
         let params = &self.params;
         let leg = &params.leg;
         let g = params.gravity_m_s2;
-        let rotation = rotation_matrix(pose[3], pose[4], pose[5]);
-        let e = euler_rate_matrix(pose[4], pose[5]);
-        let angle_rate = [pose_rate[3], pose_rate[4], pose_rate[5]];
-        let omega = mat3_vec(&e, angle_rate);
         // Ṫ·Ẋ = [0; Ė·Θ̇]: angular acceleration at zero Euler-angle acceleration.
-        let e_dot_rate = mat3_vec(
-            &euler_rate_matrix_dot(pose[4], pose[5], pose_rate[4], pose_rate[5]),
-            angle_rate,
-        );
+        let (rotation, e, e_dot_rate) = orientation_terms(pose, pose_rate);
+        let omega = mat3_vec(&e, [pose_rate[3], pose_rate[4], pose_rate[5]]);
         let position = [pose[0], pose[1], pose[2]];
         let velocity = [pose_rate[0], pose_rate[1], pose_rate[2]];
 
         // Twist-space blocks: m_tw = [[tl, tr], [trᵀ, br]], b_tw = [b_lin; b_ang], g_tw likewise.
         let mut tl: Mat3 = [[0.0; 3]; 3];
         let mut tr: Mat3 = [[0.0; 3]; 3];
+        // Starts as the platform's world inertia; the legs' share is added after their loop.
         let mut br: Mat3 = [[0.0; 3]; 3];
         let mut b_lin = [0.0; 3];
         let mut b_ang = [0.0; 3];
@@ -231,7 +226,6 @@ impl Model {
             params.platform.inertia_zz_kg_m2,
         ];
         for i in 0..3 {
-            tl[i][i] = m_p;
             for j in 0..3 {
                 br[i][j] = (0..3)
                     .map(|k| rotation[i][k] * inertia[k] * rotation[j][k])
@@ -241,8 +235,18 @@ impl Model {
         b_ang = add3(b_ang, cross3(omega, mat3_vec(&br, omega)));
         g_lin[2] += m_p * g;
 
+        // Leg contributions to the mass blocks (upper triangles of the symmetric sums).
+        let mut sum_beta = 0.0;
+        let mut sum_beta_arm = [0.0; 3];
+        let mut sum_beta_arm_sq = 0.0;
+        let mut sum_beta_arm_arm: Mat3 = [[0.0; 3]; 3];
+        let mut sum_nn: Mat3 = [[0.0; 3]; 3];
+        let mut sum_nu: Mat3 = [[0.0; 3]; 3];
+        let mut sum_uu: Mat3 = [[0.0; 3]; 3];
+
         let mut out = DynamicsTerms {
             leg_length_m: [0.0; 6],
+            leg_unit: [[0.0; 3]; 6],
             jacobian: zero6(),
             leg_rate_m_s: [0.0; 6],
             jacobian_dot_times_rate: [0.0; 6],
@@ -282,19 +286,21 @@ impl Model {
             let along = m2 - beta;
             let u = cross3(arm, n);
             // M_ν += β·AᵀA + (m₂ − β)·j jᵀ with j = [n; r × n],
-            // AᵀA = [[I, −[r]×], [[r]×, |r|²I − r rᵀ]].
-            let r2 = dot3(arm, arm);
-            let skew = [
-                [0.0, -arm[2], arm[1]],
-                [arm[2], 0.0, -arm[0]],
-                [-arm[1], arm[0], 0.0],
-            ];
+            // AᵀA = [[I, −[r]×], [[r]×, |r|²I − r rᵀ]]; accumulated as sums, assembled below.
+            let along_n = scale3(along, n);
+            let along_u = scale3(along, u);
+            let beta_arm = scale3(beta, arm);
+            sum_beta += beta;
+            sum_beta_arm = add3(sum_beta_arm, beta_arm);
+            sum_beta_arm_sq += beta * dot3(arm, arm);
             for i in 0..3 {
+                for j in i..3 {
+                    sum_nn[i][j] += along_n[i] * n[j];
+                    sum_uu[i][j] += along_u[i] * u[j];
+                    sum_beta_arm_arm[i][j] += beta_arm[i] * arm[j];
+                }
                 for j in 0..3 {
-                    let delta = if i == j { 1.0 } else { 0.0 };
-                    tl[i][j] += beta * delta + along * n[i] * n[j];
-                    tr[i][j] += -beta * skew[i][j] + along * n[i] * u[j];
-                    br[i][j] += beta * (r2 * delta - arm[i] * arm[j]) + along * u[i] * u[j];
+                    sum_nu[i][j] += along_n[i] * u[j];
                 }
             }
             // Velocity-product force at the joint (see module docs).
@@ -326,10 +332,25 @@ impl Model {
 
             let u_e = mat3_t_vec(&e, u);
             out.leg_length_m[idx] = l;
+            out.leg_unit[idx] = n;
             out.jacobian[idx] = [n[0], n[1], n[2], u_e[0], u_e[1], u_e[2]];
             out.leg_rate_m_s[idx] = l_dot;
             // J̇Ẋ = J̇_ν ν + J_ν ṪẊ, and J_ν ṪẊ = u·(Ė Θ̇).
             out.jacobian_dot_times_rate[idx] = l_ddot + dot3(u, e_dot_rate);
+        }
+
+        // Twist-space mass blocks: tl = (m_p + Σβ)I + Σ(m₂−β)nnᵀ,
+        // tr = −[Σβr]× + Σ(m₂−β)n uᵀ, br = I_w + Σβ|r|²I − Σβ r rᵀ + Σ(m₂−β)u uᵀ.
+        let c = sum_beta_arm;
+        let neg_skew = [[0.0, c[2], -c[1]], [-c[2], 0.0, c[0]], [c[1], -c[0], 0.0]];
+        for i in 0..3 {
+            for j in 0..3 {
+                let (a, b) = if j >= i { (i, j) } else { (j, i) };
+                let delta = if i == j { 1.0 } else { 0.0 };
+                tl[i][j] = delta * (m_p + sum_beta) + sum_nn[a][b];
+                tr[i][j] = neg_skew[i][j] + sum_nu[i][j];
+                br[i][j] += delta * sum_beta_arm_sq - sum_beta_arm_arm[a][b] + sum_uu[a][b];
+            }
         }
 
         // Pose coordinates: M = TᵀM_νT, V·Ẋ = Tᵀ(M_ν ṪẊ + b_ν), G = TᵀG_ν.

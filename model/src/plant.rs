@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::dynamics::Model;
+use crate::dynamics::{DynamicsTerms, Model};
 use crate::integrator::Integrator;
 use crate::kinematics::{check_stroke, inverse_kinematics, StrokeViolation};
 use crate::linalg::{lu_solve6, lu_solve6_transposed, mat6_vec};
@@ -144,6 +144,11 @@ pub enum DivergenceReason {
         /// Envelope maximum, m.
         max_m: f64,
     },
+    /// A platform joint at or below the base joint plane (the platform went through the base).
+    JointBelowBase {
+        /// Leg index.
+        leg: usize,
+    },
     /// `M + (M_a/K_a)JᵀJ` is not positive definite (e.g. pitch at ±90°).
     SingularMassMatrix,
     /// The Jacobian is singular: the legs cannot hold the platform.
@@ -184,6 +189,10 @@ impl std::fmt::Display for DivergenceReason {
             } => write!(
                 f,
                 "leg {leg} reached {length_m:.4} m, outside the envelope [{min_m:.4}, {max_m:.4}] m"
+            ),
+            DivergenceReason::JointBelowBase { leg } => write!(
+                f,
+                "the platform joint of leg {leg} reached the base joint plane"
             ),
             DivergenceReason::SingularMassMatrix => {
                 write!(f, "the mass matrix became singular (pitch near ±90°?)")
@@ -373,7 +382,12 @@ impl Plant {
             return Err(ModelError::InvalidPlantStep { plant_step_s });
         }
         let actuator = *model.actuator();
-        if let Some(limit_factor) = integrator.stability_limit_in_time_constants() {
+        // The limit comes from the electrical pole −R/L, which open-circuit motors do not have.
+        let electrical_pole = options.motor_circuit == MotorCircuit::Driven;
+        if let (true, Some(limit_factor)) = (
+            electrical_pole,
+            integrator.stability_limit_in_time_constants(),
+        ) {
             let limit_s = limit_factor * actuator.electrical_time_constant_s();
             if plant_step_s > limit_s && !options.allow_unstable_step {
                 return Err(ModelError::UnstablePlantStep {
@@ -437,7 +451,7 @@ impl Plant {
             envelope_m,
         };
         plant.outputs = plant
-            .evaluate_outputs()
+            .evaluate_outputs(&full, 0.0)
             .map_err(|_| ModelError::SingularPose { pose: initial_pose })?;
         plant.stored_at_start_j = plant.energy().stored_j();
         Ok(plant)
@@ -445,7 +459,8 @@ impl Plant {
 
     /// Hold `voltages_v` (clipped to ±supply) for `period_s` (zero-order hold), advancing by
     /// `round(period_s/h)` plant steps. The period must be an integer multiple of the plant step
-    /// (within 1e-9 relative). On divergence the plant keeps its last good state.
+    /// (within 1e-9 relative). A step is all-or-nothing: on any error the plant is unchanged and
+    /// a `Diverged` error carries the offending state.
     pub fn step(&mut self, voltages_v: &[f64; 6], period_s: f64) -> Result<(), PlantError> {
         for (leg, &value_v) in voltages_v.iter().enumerate() {
             if !value_v.is_finite() {
@@ -458,31 +473,35 @@ impl Plant {
         for (a, v) in applied.iter_mut().zip(voltages_v.iter()) {
             *a = v.clamp(-supply, supply);
         }
-        self.applied_voltage_v = applied;
         let h = self.plant_step_s;
+        let mut full = self.full;
+        let mut steps = self.steps_taken;
         for _ in 0..substeps {
             let result = match self.integrator {
-                Integrator::Euler => self.euler_step(&applied, h),
-                Integrator::Rk4 => self.rk4_step(&applied, h),
-                Integrator::Exponential => self.exponential_step(&applied, h),
+                Integrator::Euler => self.euler_step(&full, &applied, h),
+                Integrator::Rk4 => self.rk4_step(&full, &applied, h),
+                Integrator::Exponential => self.exponential_step(&full, &applied, h),
             };
-            let t_now = self.steps_taken as f64 * h;
-            let next = result.map_err(|reason| self.diverged(reason, &self.full, t_now))?;
-            let t_next = (self.steps_taken + 1) as f64 * h;
+            let next = result.map_err(|reason| self.diverged(reason, &full, steps as f64 * h))?;
+            steps += 1;
             self.check_state(&next)
-                .map_err(|reason| self.diverged(reason, &next, t_next))?;
-            self.full = next;
-            self.steps_taken += 1;
+                .map_err(|reason| self.diverged(reason, &next, steps as f64 * h))?;
+            full = next;
         }
+        let t_s = steps as f64 * h;
+        let outputs = self
+            .evaluate_outputs(&full, t_s)
+            .map_err(|reason| self.diverged(reason, &full, t_s))?;
+        self.full = full;
+        self.steps_taken = steps;
+        self.outputs = outputs;
+        self.applied_voltage_v = applied;
         self.state = PlantState {
-            t_s: self.steps_taken as f64 * h,
-            pose: self.full.pose,
-            pose_rate: self.full.rate,
-            current_a: self.full.current,
+            t_s,
+            pose: full.pose,
+            pose_rate: full.rate,
+            current_a: full.current,
         };
-        self.outputs = self
-            .evaluate_outputs()
-            .map_err(|reason| self.diverged(reason, &self.full, self.state.t_s))?;
         Ok(())
     }
 
@@ -560,9 +579,15 @@ impl Plant {
         self.options.motor_circuit == MotorCircuit::Driven
     }
 
-    fn check_envelope(&self, leg_length_m: &[f64; 6]) -> Result<(), DivergenceReason> {
+    /// Legs within one stroke span of their stroke, platform joints above the base joints.
+    fn check_envelope(&self, terms: &DynamicsTerms) -> Result<(), DivergenceReason> {
         let (min_m, max_m) = self.envelope_m;
-        for (leg, &length_m) in leg_length_m.iter().enumerate() {
+        for (leg, (&length_m, unit)) in terms
+            .leg_length_m
+            .iter()
+            .zip(terms.leg_unit.iter())
+            .enumerate()
+        {
             if !(length_m >= min_m && length_m <= max_m) {
                 return Err(DivergenceReason::LegOutsideEnvelope {
                     leg,
@@ -570,6 +595,9 @@ impl Plant {
                     min_m,
                     max_m,
                 });
+            }
+            if unit[2].is_nan() || unit[2] <= 0.0 {
+                return Err(DivergenceReason::JointBelowBase { leg });
             }
         }
         Ok(())
@@ -636,6 +664,7 @@ impl Plant {
         };
         let advice = match reason {
             DivergenceReason::LegOutsideEnvelope { .. }
+            | DivergenceReason::JointBelowBase { .. }
             | DivergenceReason::SingularMassMatrix
             | DivergenceReason::SingularJacobian => format!(
                 "the platform left its workspace or reached a singular pose; check the commanded \
@@ -666,7 +695,7 @@ impl Plant {
         voltage_v: &[f64; 6],
     ) -> Result<(FullState, [f64; 6]), DivergenceReason> {
         let terms = self.model.terms(&s.pose, &s.rate);
-        self.check_envelope(&terms.leg_length_m)?;
+        self.check_envelope(&terms)?;
         let acceleration = self
             .model
             .pose_acceleration(&terms, &s.current)
@@ -713,8 +742,12 @@ impl Plant {
     }
 
     /// The paper's discrete model, eqs. (16)–(20).
-    fn euler_step(&self, voltage_v: &[f64; 6], h: f64) -> Result<FullState, DivergenceReason> {
-        let s = &self.full;
+    fn euler_step(
+        &self,
+        s: &FullState,
+        voltage_v: &[f64; 6],
+        h: f64,
+    ) -> Result<FullState, DivergenceReason> {
         let (d, leg_rate) = self.derivative(s, voltage_v)?;
         // Eqs. (16), (17) and the energy flows: forward Euler.
         let mut next = s.add_scaled(&d, h);
@@ -732,8 +765,12 @@ impl Plant {
     }
 
     /// Classical RK4 on the full state, with the voltages held over the step.
-    fn rk4_step(&self, voltage_v: &[f64; 6], h: f64) -> Result<FullState, DivergenceReason> {
-        let s = &self.full;
+    fn rk4_step(
+        &self,
+        s: &FullState,
+        voltage_v: &[f64; 6],
+        h: f64,
+    ) -> Result<FullState, DivergenceReason> {
         let (k1, _) = self.derivative(s, voltage_v)?;
         let (k2, _) = self.derivative(&s.add_scaled(&k1, 0.5 * h), voltage_v)?;
         let (k3, _) = self.derivative(&s.add_scaled(&k2, 0.5 * h), voltage_v)?;
@@ -757,13 +794,13 @@ impl Plant {
     /// `I⁺ = I_ss + (I − I_ss)e^{−a}`.
     fn exponential_step(
         &self,
+        s: &FullState,
         voltage_v: &[f64; 6],
         h: f64,
     ) -> Result<FullState, DivergenceReason> {
-        let s = &self.full;
         let a = *self.model.actuator();
         let terms = self.model.terms(&s.pose, &s.rate);
-        self.check_envelope(&terms.leg_length_m)?;
+        self.check_envelope(&terms)?;
         let decay_exponent = h * a.resistance_ohm / a.inductance_h;
         let decay = (-decay_exponent).exp();
         let phi = -(-decay_exponent).exp_m1() / decay_exponent;
@@ -823,10 +860,9 @@ impl Plant {
         Ok(next)
     }
 
-    fn evaluate_outputs(&self) -> Result<PlantOutputs, DivergenceReason> {
-        let s = &self.full;
+    fn evaluate_outputs(&self, s: &FullState, t_s: f64) -> Result<PlantOutputs, DivergenceReason> {
         let terms = self.model.terms(&s.pose, &s.rate);
-        self.check_envelope(&terms.leg_length_m)?;
+        self.check_envelope(&terms)?;
         lu_solve6(&terms.jacobian, &[1.0; 6]).map_err(|_| DivergenceReason::SingularJacobian)?;
         let acceleration = self
             .model
@@ -837,7 +873,7 @@ impl Plant {
             *m = self.model.measured_leg_length_m(l);
         }
         Ok(PlantOutputs {
-            t_s: self.steps_taken as f64 * self.plant_step_s,
+            t_s,
             pose: s.pose,
             pose_rate: s.rate,
             leg_length_m: terms.leg_length_m,
