@@ -122,7 +122,7 @@ fn a_deliberate_drift_is_caught_and_named_with_exit_1() {
         .find(|l| l.contains("pid_step_heave: peak_current_a drifted"))
         .unwrap_or_else(|| panic!("no peak_current_a drift line in:\n{text}"));
     assert!(
-        line.contains(&format!("baseline {expected_peak},")),
+        line.contains(&format!("baseline {expected_peak:?},")),
         "{line}"
     );
     assert!(
@@ -134,7 +134,7 @@ fn a_deliberate_drift_is_caught_and_named_with_exit_1() {
     let actual_peak = summary["scenarios"][0]["metrics"]["peak_current_a"]
         .as_f64()
         .unwrap();
-    assert!(line.contains(&format!("actual {actual_peak},")), "{line}");
+    assert!(line.contains(&format!("actual {actual_peak:?},")), "{line}");
     // A larger resistance limits the current: the drift goes the physical way.
     assert!(
         actual_peak < expected_peak,

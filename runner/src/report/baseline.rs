@@ -439,7 +439,7 @@ pub fn compare_metrics(
 
 /// A metric value at full precision (the shortest text that reads back to the same number).
 fn show(value: Option<f64>) -> String {
-    value.map_or("null".to_string(), |v| format!("{v}"))
+    value.map_or("null".to_string(), |v| format!("{v:?}"))
 }
 
 /// Path of a trace CSV given relative to the baseline file.
