@@ -10,6 +10,9 @@ use super::svg_plot::xml_escape;
 use super::{ScenarioReport, Verdict};
 use std::fmt::Write as _;
 
+/// The bound that records a diverged plant (`bounds::Bound::NoDivergence`).
+const DIVERGENCE_BOUND: &str = "no_divergence";
+
 /// A failure or error element to write.
 struct Problem {
     element: &'static str,
@@ -22,7 +25,25 @@ fn problems(report: &ScenarioReport, baseline: Option<&BaselineComparison>) -> V
     let mut out = Vec::new();
     match report.verdict {
         Verdict::Fail => {
-            for bound in report.bounds.iter().filter(|b| !b.pass) {
+            let diverged = report
+                .bounds
+                .iter()
+                .find(|b| b.name == DIVERGENCE_BOUND && !b.pass);
+            if let Some(bound) = diverged {
+                // The run stopped early: an error, and the bounds it could not evaluate are
+                // consequences of it, not failures of their own.
+                out.push(Problem {
+                    element: "error",
+                    kind: "divergence",
+                    message: bound.message.clone(),
+                    detail: String::new(),
+                });
+            }
+            for bound in report
+                .bounds
+                .iter()
+                .filter(|b| !b.pass && diverged.is_none())
+            {
                 out.push(Problem {
                     element: "failure",
                     kind: "bound",
@@ -204,4 +225,70 @@ pub fn junit_xml(reports: &[ScenarioReport], baseline: Option<&BaselineCompariso
     }
     xml.push_str("  </testsuite>\n</testsuites>\n");
     xml
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bounds::BoundOutcome;
+    use crate::scenario::schema::Expectation;
+
+    fn report(verdict: Verdict, bounds: Vec<BoundOutcome>) -> ScenarioReport {
+        ScenarioReport {
+            name: "s<1>".into(),
+            file: "s.yaml".into(),
+            description: String::new(),
+            expect: Expectation::Pass,
+            verdict,
+            error: None,
+            target: "sim".into(),
+            integrator: "euler".into(),
+            plant_step_s: 1e-4,
+            controller_period_s: 1e-3,
+            duration_s: 1.0,
+            simulated_s: 0.25,
+            samples: 251,
+            bounds,
+            metrics: None,
+            wall_time_s: 3.0,
+        }
+    }
+
+    fn bound(name: &str, pass: bool, message: &str) -> BoundOutcome {
+        BoundOutcome {
+            name: name.into(),
+            actual: None,
+            expected: "x".into(),
+            pass,
+            message: message.into(),
+        }
+    }
+
+    #[test]
+    fn a_diverged_run_is_one_error_and_time_is_simulated() {
+        let r = report(
+            Verdict::Fail,
+            vec![
+                bound(
+                    DIVERGENCE_BOUND,
+                    false,
+                    "the plant diverged: current not finite",
+                ),
+                bound("final pose.z", false, "final pose.z not evaluated"),
+            ],
+        );
+        let xml = junit_xml(&[r], None);
+        assert!(
+            xml.contains(
+                r#"<error message="the plant diverged: current not finite" type="divergence"/>"#
+            ),
+            "{xml}"
+        );
+        assert!(!xml.contains("<failure"), "{xml}");
+        assert!(xml.contains(r#"errors="1""#) && xml.contains(r#"failures="0""#));
+        assert!(
+            xml.contains(r#"name="s&lt;1&gt;" time="0.250000""#),
+            "{xml}"
+        );
+    }
 }
