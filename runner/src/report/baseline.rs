@@ -500,6 +500,37 @@ pub fn check_traces(
         .collect()
 }
 
+/// The scenario's trace checks as failures when there is no recording to compare (`why`).
+pub fn unchecked_traces(
+    baseline: &BaselineFile,
+    baseline_path: &Path,
+    scenario: &str,
+    why: &str,
+) -> Vec<TraceCheck> {
+    let Some(expected) = baseline.scenarios.get(scenario) else {
+        return vec![];
+    };
+    expected
+        .traces
+        .iter()
+        .map(|spec| TraceCheck {
+            scenario: scenario.to_string(),
+            signal: spec.signal.clone(),
+            file: spec.file.clone(),
+            tolerance: spec.tolerance,
+            max_lag_s: spec.max_lag_s,
+            deviation: None,
+            pass: false,
+            detail: format!("not compared: {why}"),
+            message: format!(
+                "{scenario}: trace {} vs {}: not compared: {why}",
+                spec.signal,
+                trace_path(baseline_path, spec).display()
+            ),
+        })
+        .collect()
+}
+
 /// Writes the reference CSVs of the scenario's trace specifications from this run.
 pub fn write_traces(
     baseline: &BaselineFile,

@@ -61,19 +61,27 @@ pub fn build<'a>(
     let mut traces = Vec::new();
     for (report, scenario) in reports.iter().zip(scenarios) {
         let path = inputs.out_dir.join(format!("{}.mcap", report.name));
-        if !path.exists() {
-            figures.push(ScenarioFigures {
-                plots: vec![],
-                note: Some("no recording (run without --no-record to get plots)".to_string()),
-            });
-            continue;
-        }
-        let recording = match readback::read(&path) {
+        let recording = if path.exists() {
+            readback::read(&path)
+        } else {
+            Err("no recording (run without --no-record to get plots and trace checks)".to_string())
+        };
+        let recording = match recording {
             Ok(r) => r,
-            Err(e) => {
+            Err(why) => {
+                if let (Some((baseline_path, file)), false) =
+                    (&inputs.baseline, inputs.update_baseline)
+                {
+                    traces.extend(baseline::unchecked_traces(
+                        file,
+                        baseline_path,
+                        &report.name,
+                        &why,
+                    ));
+                }
                 figures.push(ScenarioFigures {
                     plots: vec![],
-                    note: Some(e),
+                    note: Some(why),
                 });
                 continue;
             }
