@@ -75,7 +75,7 @@ pub fn read(path: &Path) -> Result<Recording, String> {
                         header.log_time
                     )
                 })?;
-                recording.trace.rows.push(row);
+                recording.trace.push(&row);
             }
             _ => {}
         }

@@ -24,37 +24,40 @@ pub struct ReplayDifference {
 /// Replays the recorded voltages of `trace` through a new plant of `scenario`.
 pub fn replay(scenario: &Scenario, trace: &Trace) -> Result<ReplayDifference, String> {
     let mut plant = build_plant(scenario)?;
-    let column = |group, i| SignalId::new(group, i).column();
+    let column = |group, i| -> Vec<f64> { trace.column(SignalId::new(group, i)).collect() };
+    let time_s: Vec<f64> = trace.column(SignalId::new(SignalGroup::Time, 0)).collect();
+    let voltages_v: Vec<Vec<f64>> = (0..6)
+        .map(|leg| column(SignalGroup::Voltage, leg))
+        .collect();
+    let recorded_pose: Vec<Vec<f64>> = (0..6).map(|axis| column(SignalGroup::Pose, axis)).collect();
     let mut result = ReplayDifference {
         max_abs_position_m: 0.0,
         max_abs_angle_rad: 0.0,
         at_t_s: 0.0,
         compared_samples: 0,
-        replay_pose: Vec::with_capacity(trace.rows.len()),
+        replay_pose: Vec::with_capacity(time_s.len()),
     };
-    for (k, row) in trace.rows.iter().enumerate() {
+    for (k, &t_s) in time_s.iter().enumerate() {
         if k > 0 {
-            let previous = &trace.rows[k - 1];
-            let voltages_v: [f64; 6] =
-                std::array::from_fn(|leg| previous[column(SignalGroup::Voltage, leg)]);
+            let held_v: [f64; 6] = std::array::from_fn(|leg| voltages_v[leg][k - 1]);
             plant
-                .step(&voltages_v, scenario.controller_period_s)
-                .map_err(|e| format!("the replay diverged at t = {} s: {e}", previous[0]))?;
+                .step(&held_v, scenario.controller_period_s)
+                .map_err(|e| format!("the replay diverged at t = {} s: {e}", time_s[k - 1]))?;
         }
         let pose = plant.outputs().pose;
         for axis in 0..6 {
-            let delta = (row[column(SignalGroup::Pose, axis)] - pose[axis]).abs();
+            let delta = (recorded_pose[axis][k] - pose[axis]).abs();
             if axis < 3 {
                 if delta > result.max_abs_position_m {
                     result.max_abs_position_m = delta;
-                    result.at_t_s = row[0];
+                    result.at_t_s = t_s;
                 }
             } else {
                 result.max_abs_angle_rad = result.max_abs_angle_rad.max(delta);
             }
         }
         result.compared_samples += 1;
-        result.replay_pose.push((row[0], pose));
+        result.replay_pose.push((t_s, pose));
     }
     Ok(result)
 }
