@@ -61,3 +61,59 @@ pub fn replay(scenario: &Scenario, trace: &Trace) -> Result<ReplayDifference, St
     }
     Ok(result)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::signals::{SampleRow, SIGNAL_COUNT};
+
+    /// Rows recorded by stepping the scenario's plant open loop with `voltage_v(k)` at sample k.
+    fn open_loop_rows(scenario: &Scenario, voltage_v: impl Fn(usize) -> f64) -> Vec<SampleRow> {
+        let mut plant = build_plant(scenario).unwrap();
+        (0..200)
+            .map(|k| {
+                let v = [voltage_v(k); 6];
+                let mut row = [0.0; SIGNAL_COUNT];
+                row[0] = k as f64 * scenario.controller_period_s;
+                let pose = plant.outputs().pose;
+                for axis in 0..6 {
+                    row[SignalId::new(SignalGroup::Pose, axis).column()] = pose[axis];
+                    row[SignalId::new(SignalGroup::Voltage, axis).column()] = v[axis];
+                }
+                plant.step(&v, scenario.controller_period_s).unwrap();
+                row
+            })
+            .collect()
+    }
+
+    fn trace(rows: &[SampleRow]) -> Trace {
+        let mut trace = Trace::with_capacity(rows.len());
+        rows.iter().for_each(|r| trace.push(r));
+        trace
+    }
+
+    #[test]
+    fn the_replay_reproduces_the_run_and_sees_a_voltage_that_was_not_applied() {
+        let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../scenarios/fig4_constant_voltage.yaml");
+        let scenario = crate::scenario::load(&file).unwrap();
+        let mut rows = open_loop_rows(&scenario, |_| 1.0);
+        let same = replay(&scenario, &trace(&rows)).unwrap();
+        assert_eq!(same.compared_samples, 200);
+        assert_eq!(same.max_abs_position_m, 0.0);
+        // The plant saw 1 V throughout, but the recording claims 0.9 V from sample 100 on:
+        // the replay must leave the recorded poses after t = 0.1 s, and not before.
+        for row in rows.iter_mut().skip(100) {
+            for leg in 0..6 {
+                row[SignalId::new(SignalGroup::Voltage, leg).column()] = 0.9;
+            }
+        }
+        let changed = replay(&scenario, &trace(&rows)).unwrap();
+        assert!(changed.max_abs_position_m > 1e-7, "{changed:?}");
+        assert!(changed.at_t_s > 0.1, "{}", changed.at_t_s);
+        let z = SignalId::new(SignalGroup::Pose, 2).column();
+        for ((t_s, pose), row) in changed.replay_pose.iter().zip(&rows).take(101) {
+            assert_eq!(pose[2], row[z], "t = {t_s}");
+        }
+    }
+}

@@ -310,13 +310,20 @@ impl LinePlot {
             r#"<g clip-path="url(#{clip_id})" fill="none" stroke-width="1.6">"#
         );
         for series in &self.series {
+            // A point on the same tenth of a pixel as the one before adds nothing.
             let mut points = String::new();
+            let mut previous = String::new();
             for &(x, y) in series
                 .points
                 .iter()
                 .filter(|p| p.0.is_finite() && p.1.is_finite())
             {
-                let _ = write!(points, "{:.1},{:.1} ", px(x), py(y));
+                let point = format!("{:.1},{:.1}", px(x), py(y));
+                if point != previous {
+                    points.push_str(&point);
+                    points.push(' ');
+                    previous = point;
+                }
             }
             let _ = writeln!(
                 svg,
