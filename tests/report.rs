@@ -365,3 +365,48 @@ fn report_html_renders_in_headless_chromium_without_console_errors() {
         );
     }
 }
+
+#[test]
+fn bad_baseline_and_claims_files_are_named_with_exit_2() {
+    let dir = scratch_dir("report-bad-input");
+    let baseline = write_file(
+        &dir,
+        "baseline.json",
+        "{\n  \"scenarios\": {},\n  \"tolerances\": {\"default\": {\"abs\": 1e-9}}\n}\n",
+    );
+    let output = run(&[
+        "--out",
+        dir.join("out").to_str().unwrap(),
+        "--baseline",
+        baseline.to_str().unwrap(),
+        "scenarios/fail_tight_settling.yaml",
+    ]);
+    let err = common::stderr(&output);
+    assert_eq!(output.status.code(), Some(2), "{err}");
+    assert!(err.contains("baseline.json:3:"), "{err}");
+    assert!(err.contains("missing field `rel`"), "{err}");
+
+    let claims = write_file(
+        &dir,
+        "claims.yaml",
+        "claims:\n  - id: x\n    title: t\n    paper: p\n    checks:\n      - criterion: c\n        change: {scenario: s, signal: pose.q}\n",
+    );
+    let output = run(&[
+        "--out",
+        dir.join("out").to_str().unwrap(),
+        "--paper-claims",
+        claims.to_str().unwrap(),
+        "scenarios/fail_tight_settling.yaml",
+    ]);
+    let err = common::stderr(&output);
+    assert_eq!(output.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("claims.yaml") && err.contains("unknown signal `pose.q`"),
+        "{err}"
+    );
+
+    // --update-baseline needs the file it rewrites.
+    let output = run(&["--update-baseline", "scenarios/fail_tight_settling.yaml"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(common::stderr(&output).contains("--baseline"));
+}

@@ -21,10 +21,14 @@ pub const EXIT_BAD_INPUT: u8 = 2;
     long_about = "Run YAML scenarios against a Stewart-platform controller and record every run.\n\n\
         Each scenario is simulated with the plant model in closed loop with the controller target \
         (default `sim`: the firmware's control code in-process), checked against its bounds and \
-        recorded to <out>/<scenario>.mcap. summary.json and junit.xml are written to <out>.\n\n\
+        recorded to <out>/<scenario>.mcap. summary.json, junit.xml, report.md, report.html and \
+        plots/*.svg (with the paper comparison of reports/paper_claims.yaml) are written to <out>.\n\n\
         Exit codes: 0 all passed (expected failures that fail count as passed), 1 a scenario \
-        failed its bounds or an `expect: fail` scenario passed, 2 bad input or a target error.",
+        failed its bounds, an `expect: fail` scenario passed or --baseline found a drift, 2 bad \
+        input or a target error.",
     after_help = "Examples:\n  stewart-run scenarios/*.yaml\n  stewart-run --jobs 2 --out runs 'scenarios/pid_*.yaml'\n  \
+        stewart-run scenarios/*.yaml --baseline reports/baseline.json --out runs/sim\n  \
+        stewart-run scenarios/*.yaml --baseline reports/baseline.json --update-baseline\n  \
         stewart-run validate scenarios/*.yaml\n  stewart-run inspect --pose 0,0,0.25,0,0,0\n\n\
         Scenario reference: scenarios/README.md",
     args_conflicts_with_subcommands = true,

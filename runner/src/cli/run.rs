@@ -31,7 +31,8 @@ pub struct RunArgs {
     #[arg(long, value_name = "ELF")]
     pub firmware: Option<PathBuf>,
 
-    /// Output directory for <scenario>.mcap, summary.json and junit.xml.
+    /// Output directory for <scenario>.mcap, summary.json, junit.xml, report.md, report.html
+    /// and plots/*.svg.
     #[arg(long, default_value = "runs", value_name = "DIR")]
     pub out: PathBuf,
 

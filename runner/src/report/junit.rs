@@ -3,7 +3,9 @@
 //! `classname` = target and `name` = scenario, `time` = the simulated duration (never wall
 //! time, so the file is deterministic). Each violated bound and each baseline failure is one
 //! `<failure message type>` with actual vs expected; an expected failure passes with a
-//! `<system-out>` note; a run that could not complete is an `<error>`.
+//! `<system-out>` note; a run that could not complete is an `<error>`. Elements and attributes
+//! are those of the Jenkins `junit-4.xsd` (errors before failures inside a testcase), which the
+//! other readers accept too.
 
 use super::baseline::BaselineComparison;
 use super::svg_plot::xml_escape;
@@ -105,15 +107,13 @@ fn write_testcase(
     xml: &mut String,
     classname: &str,
     name: &str,
-    file: Option<&str>,
     time_s: f64,
     problems: &[Problem],
     system_out: Option<String>,
 ) {
-    let file = file.map_or(String::new(), |f| format!(r#" file="{}""#, xml_escape(f)));
     let _ = write!(
         xml,
-        r#"    <testcase classname="{}" name="{}" time="{}"{file}"#,
+        r#"    <testcase classname="{}" name="{}" time="{}""#,
         xml_escape(classname),
         xml_escape(name),
         seconds(time_s)
@@ -201,7 +201,6 @@ pub fn junit_xml(reports: &[ScenarioReport], baseline: Option<&BaselineCompariso
             &mut xml,
             &report.target,
             &report.name,
-            Some(&report.file),
             report.simulated_s,
             problems,
             system_out,
@@ -212,7 +211,6 @@ pub fn junit_xml(reports: &[ScenarioReport], baseline: Option<&BaselineCompariso
             &mut xml,
             "baseline",
             &finding.scenario,
-            None,
             0.0,
             &[Problem {
                 element: "failure",
