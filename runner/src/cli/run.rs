@@ -184,6 +184,7 @@ pub fn execute(args: &RunArgs) -> u8 {
     progress.close();
     let batch_wall_s = started.elapsed().as_secs_f64();
 
+    print!("{}", verdict_table(&reports));
     let mut exit = EXIT_PASSED;
     let baseline_failed = match report_batch::report_batch(&reports, &scenarios, &report_inputs) {
         Ok(failed) => failed,
@@ -193,7 +194,6 @@ pub fn execute(args: &RunArgs) -> u8 {
             false
         }
     };
-    print!("{}", verdict_table(&reports));
     println!(
         "batch wall time {batch_wall_s:.3} s with {jobs} job(s); outputs in {}",
         args.out.display()

@@ -251,6 +251,14 @@ pub fn report_batch(
         }
         if b.updated {
             println!("baseline {} updated from this run", b.file);
+        } else {
+            let failures = b.failures().count() + b.traces.iter().filter(|t| !t.pass).count();
+            println!(
+                "baseline {}: {} metric(s) and {} trace(s) compared, {failures} failure(s)",
+                b.file,
+                b.compared_metrics,
+                b.traces.len()
+            );
         }
     }
     Ok(batch.baseline_failed())
