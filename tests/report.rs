@@ -47,6 +47,20 @@ fn report_md_is_deterministic_and_matches_the_snapshot() {
     assert!(!md.contains("wall"), "wall time in report.md");
     insta::assert_snapshot!("report_md", md);
 
+    // The set covers every scenario the paper claims name, and on the sim target each claim
+    // holds (Fig. 4 rises, Figs. 5/6 sink alike at the closed-form speed, the HIL replay agrees).
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(&out.join("summary.json"))).unwrap();
+    let claims = summary["paper"]
+        .as_array()
+        .expect("paper claims in summary.json");
+    assert_eq!(claims.len(), 3);
+    for claim in claims {
+        assert_eq!(claim["verdict"], "holds", "{claim}");
+    }
+    assert_eq!(claims[2]["targets"]["sim"], "holds");
+    assert_eq!(claims[2]["targets"]["qemu"], "not_run");
+
     // Every plot the report links exists and is well-formed SVG with axes labels and a legend.
     let mut linked = 0;
     for line in md.lines().filter(|l| l.starts_with("![")) {
