@@ -424,3 +424,45 @@ fn bad_baseline_and_claims_files_are_named_with_exit_2() {
     assert_eq!(output.status.code(), Some(2));
     assert!(common::stderr(&output).contains("--baseline"));
 }
+
+#[test]
+fn outputs_are_byte_identical_across_runs() {
+    let dir = scratch_dir("report-determinism");
+    let outputs: Vec<_> = ["a", "b"]
+        .iter()
+        .map(|name| {
+            let out = dir.join(name);
+            let output = run(&[
+                "--quiet",
+                "--jobs",
+                if *name == "a" { "1" } else { "2" },
+                "--out",
+                out.to_str().unwrap(),
+                "--baseline",
+                "reports/baseline.json",
+                "scenarios/fail_tight_settling.yaml",
+                "scenarios/pid_step_heave.yaml",
+            ]);
+            assert_eq!(output.status.code(), Some(0), "{}", stdout(&output));
+            out
+        })
+        .collect();
+    let mut compared = 0;
+    for file in ["report.md", "report.html", "junit.xml", "summary.json"]
+        .into_iter()
+        .map(String::from)
+        .chain(
+            std::fs::read_dir(outputs[0].join("plots"))
+                .unwrap()
+                .map(|e| format!("plots/{}", e.unwrap().file_name().to_string_lossy())),
+        )
+    {
+        assert_eq!(
+            read(&outputs[0].join(&file)),
+            read(&outputs[1].join(&file)),
+            "{file} differs between two runs"
+        );
+        compared += 1;
+    }
+    assert!(compared > 8, "{compared}");
+}
