@@ -110,9 +110,44 @@ pub enum Severity {
     Note,
 }
 
+/// What a finding is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FindingKind {
+    /// A metric moved beyond its tolerance (failure).
+    Drift,
+    /// A baseline metric the run does not have (failure).
+    MissingMetric,
+    /// A baseline scenario whose file is gone (failure).
+    ScenarioGone,
+    /// A metric the baseline does not have (warning).
+    NewMetric,
+    /// A scenario the baseline does not have (warning).
+    NewScenario,
+    /// The baseline was recorded on another target (warning).
+    TargetMismatch,
+    /// A baseline scenario not selected in this batch (note).
+    NotRun,
+}
+
+impl FindingKind {
+    pub fn severity(self) -> Severity {
+        match self {
+            FindingKind::Drift | FindingKind::MissingMetric | FindingKind::ScenarioGone => {
+                Severity::Failure
+            }
+            FindingKind::NewMetric | FindingKind::NewScenario | FindingKind::TargetMismatch => {
+                Severity::Warning
+            }
+            FindingKind::NotRun => Severity::Note,
+        }
+    }
+}
+
 /// One result of comparing a run with the baseline that is not a plain pass.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Finding {
+    pub kind: FindingKind,
     pub severity: Severity,
     pub scenario: String,
     /// The metric or `trace:<signal>`; empty for scenario-level findings.
@@ -302,8 +337,9 @@ pub fn compare_metrics(
 ) -> (usize, Vec<Finding>) {
     let mut findings = Vec::new();
     let mut compared = 0;
-    let finding = |severity, scenario: &str, metric: &str, message: String| Finding {
-        severity,
+    let finding = |kind: FindingKind, scenario: &str, metric: &str, message: String| Finding {
+        kind,
+        severity: kind.severity(),
         scenario: scenario.to_string(),
         metric: metric.to_string(),
         baseline: None,
@@ -315,7 +351,7 @@ pub fn compare_metrics(
         let actual = flatten(report);
         let Some(expected) = baseline.scenarios.get(&report.name) else {
             findings.push(finding(
-                Severity::Warning,
+                FindingKind::NewScenario,
                 &report.name,
                 "",
                 format!(
@@ -327,7 +363,7 @@ pub fn compare_metrics(
         };
         if expected.target != report.target {
             findings.push(finding(
-                Severity::Warning,
+                FindingKind::TargetMismatch,
                 &report.name,
                 "",
                 format!(
@@ -341,7 +377,7 @@ pub fn compare_metrics(
             let tolerance = baseline.tolerance(&report.name, metric);
             let Some(actual_value) = actual.get(metric) else {
                 findings.push(finding(
-                    Severity::Failure,
+                    FindingKind::MissingMetric,
                     &report.name,
                     metric,
                     format!(
@@ -384,6 +420,7 @@ pub fn compare_metrics(
             };
             if let Some(message) = drift {
                 findings.push(Finding {
+                    kind: FindingKind::Drift,
                     severity: Severity::Failure,
                     scenario: report.name.clone(),
                     metric: metric.clone(),
@@ -396,7 +433,7 @@ pub fn compare_metrics(
         }
         for metric in actual.keys().filter(|m| !expected.metrics.contains_key(*m)) {
             findings.push(finding(
-                Severity::Warning,
+                FindingKind::NewMetric,
                 &report.name,
                 metric,
                 format!(
@@ -414,14 +451,14 @@ pub fn compare_metrics(
         let file = base_dir.join(&expected.file);
         if file.exists() {
             findings.push(finding(
-                Severity::Note,
+                FindingKind::NotRun,
                 name,
                 "",
                 format!("{name}: in the baseline, not run in this batch"),
             ));
         } else {
             findings.push(finding(
-                Severity::Failure,
+                FindingKind::ScenarioGone,
                 name,
                 "",
                 format!(

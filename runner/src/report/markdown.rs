@@ -2,7 +2,7 @@
 //! scenario, its bounds (actual vs expected) and plots (`plots/*.svg`). Deterministic: no wall
 //! times, no absolute paths beyond what the command line gave.
 
-use super::baseline::Severity;
+use super::baseline::{FindingKind, Severity};
 use super::batch::BatchReport;
 use super::paper::ClaimVerdict;
 use super::{ScenarioReport, Verdict};
@@ -41,12 +41,10 @@ pub fn baseline_label(batch: &BatchReport, name: &str) -> String {
         .iter()
         .filter(|t| t.scenario == name && !t.pass)
         .count();
-    let known = b.findings.iter().all(|f| {
-        !(f.scenario == name
-            && f.metric.is_empty()
-            && f.severity == Severity::Warning
-            && f.message.contains("new scenario"))
-    });
+    let known = !b
+        .findings
+        .iter()
+        .any(|f| f.scenario == name && f.kind == FindingKind::NewScenario);
     match (metric_failures + trace_failures, known) {
         (0, true) => "ok".to_string(),
         (0, false) => "new".to_string(),
