@@ -23,3 +23,6 @@ bash ci/build-firmware.sh --lint
 
 step "firmware in QEMU: handshake, lockstep bit-exactness, reset, panic exit code"
 bash ci/qemu-smoke.sh
+
+step "scenario suite against the committed baseline (report in runs/sim)"
+bash ci/suite.sh
