@@ -3,15 +3,23 @@
 //! A controller maps one [`ControlInput`] per sampling period (measured and reference leg lengths,
 //! paper Section II.C) to six actuator voltages. The same code, built from the same
 //! [`ControllerConfig`], runs in all three targets, so a controller that passes in `sim` is the very
-//! code that is flashed. The arithmetic uses only `+ − × ÷` on `f32` (no transcendental functions,
-//! no fused multiply-add), which IEEE-754 fixes bit for bit on the host and on the Cortex-M33 FPU:
-//! given bit-identical inputs (see `stewart-protocol`'s quantisation), `sim` and `qemu` produce
-//! bit-identical voltages.
+//! code that is flashed. The arithmetic uses only `+ − × ÷` on `f32` (no fused multiply-add), which
+//! IEEE-754 fixes bit for bit on the host and on the Cortex-M33 FPU, plus `sqrtf` (correctly rounded
+//! everywhere) and `sinf`/`cosf` from the pure-Rust `libm` (the same instruction sequence on both) in
+//! the pose-space laws: given bit-identical inputs (see `stewart-protocol`'s quantisation), `sim` and
+//! `qemu` produce bit-identical voltages.
 //!
 //! Control laws:
 //! - [`pid`] — the paper's discrete PID per leg on leg length, Algorithm 1 or eq. (21)/(22), with
 //!   output saturation, anti-windup and an optional derivative filter.
 //! - [`open_loop`] — constant, step and piecewise voltage sources (paper Figs. 4–6).
+//! - [`leg_pid_ff`] — the leg PID plus a back-EMF feed-forward `K_b·(2πn/p)·ṙ` and a hold term.
+//! - [`pose_pid`] — forward kinematics on the controller, a PID per pose axis, `V = J·u`.
+//! - [`computed_torque`] — inverse-dynamics feed-forward (point-mass platform, the actuator of
+//!   eq. 12, eq. 8 for the voltage) plus the leg PID.
+//!
+//! Shared pieces: [`kinematics`] (f32 IK, Jacobian, Newton–Raphson FK), [`actuator`] (eqs. 8–14
+//! in leg units), [`reference_rate`] (reference rate and acceleration from samples).
 //!
 //! ```
 //! use stewart_control::{pid::PidConfig, AnyController, ControlInput, Controller, ControllerConfig};
@@ -50,9 +58,15 @@
 #[cfg(any(test, feature = "std"))]
 extern crate std;
 
+pub mod actuator;
 pub mod codec;
+pub mod computed_torque;
+pub mod kinematics;
+pub mod leg_pid_ff;
 pub mod open_loop;
 pub mod pid;
+pub mod pose_pid;
+pub mod reference_rate;
 
 use codec::{CodecError, ConfigCodec, ConfigReader, ConfigWriter};
 use core::fmt;
@@ -254,6 +268,13 @@ control_laws! {
     Pid = 1, "pid" => pid::PidConfig, PidController;
     /// Open-loop voltage sources: constant, step, piecewise schedule (paper Figs. 4–6).
     OpenLoop = 2, "open_loop" => open_loop::OpenLoopConfig, OpenLoopController;
+    /// Leg PID plus back-EMF velocity feed-forward and a static hold term.
+    LegPidFf = 3, "leg_pid_ff" => leg_pid_ff::LegPidFfConfig, LegPidFfController;
+    /// Pose-space PID on forward kinematics, mapped to the legs by the Jacobian.
+    PosePid = 4, "pose_pid" => pose_pid::PosePidConfig, PosePidController;
+    /// Inverse-dynamics feed-forward (eqs. 1, 8–14, simplified) plus the leg PID.
+    ComputedTorque = 5, "computed_torque" => computed_torque::ComputedTorqueConfig,
+        ComputedTorqueController;
 }
 
 /// Largest encoded configuration body of the built-in laws, bytes (a full open-loop schedule).

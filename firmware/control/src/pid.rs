@@ -69,7 +69,7 @@ pub enum AntiWindup {
     },
 }
 
-fn default_output_limit_v() -> f32 {
+pub(crate) fn default_output_limit_v() -> f32 {
     12.0
 }
 
@@ -161,90 +161,111 @@ impl PidConfig {
 /// `back_calculation_gain` f32 LE (0 unless back_calculation).
 impl ConfigCodec for PidConfig {
     fn encode(&self, writer: &mut ConfigWriter<'_>) -> Result<(), CodecError> {
-        for value in [
-            self.kp,
-            self.ki,
-            self.kd,
-            self.period_s,
-            self.output_limit_v,
-            self.derivative_filter_tau_s,
-        ] {
+        for value in [self.kp, self.ki, self.kd] {
             writer.f32(value)?;
         }
-        writer.u8(match self.form {
-            PidForm::Eq21 => 0,
-            PidForm::Algorithm1 => 1,
-        })?;
-        writer.u8(match self.derivative {
-            DerivativeSource::Error => 0,
-            DerivativeSource::Measurement => 1,
-        })?;
-        let (anti_windup, gain) = match self.anti_windup {
-            AntiWindup::Off => (0, 0.0),
-            AntiWindup::Clamp => (1, 0.0),
-            AntiWindup::BackCalculation { gain } => (2, gain),
-        };
-        writer.u8(anti_windup)?;
-        writer.f32(gain)
+        encode_options(self, writer)
     }
 
     fn decode(reader: &mut ConfigReader<'_>) -> Result<Self, CodecError> {
         let kp = reader.f32()?;
         let ki = reader.f32()?;
         let kd = reader.f32()?;
-        let period_s = reader.f32()?;
-        let output_limit_v = reader.f32()?;
-        let derivative_filter_tau_s = reader.f32()?;
-        let form = match reader.u8()? {
-            0 => PidForm::Eq21,
-            1 => PidForm::Algorithm1,
-            value => {
-                return Err(CodecError::BadEnum {
-                    field: "form",
-                    value,
-                })
-            }
-        };
-        let derivative = match reader.u8()? {
-            0 => DerivativeSource::Error,
-            1 => DerivativeSource::Measurement,
-            value => {
-                return Err(CodecError::BadEnum {
-                    field: "derivative",
-                    value,
-                })
-            }
-        };
-        let anti_windup_code = reader.u8()?;
-        let gain = reader.f32()?;
-        let anti_windup = match anti_windup_code {
-            0 => AntiWindup::Off,
-            1 => AntiWindup::Clamp,
-            2 => AntiWindup::BackCalculation { gain },
-            value => {
-                return Err(CodecError::BadEnum {
-                    field: "anti_windup",
-                    value,
-                })
-            }
-        };
-        Ok(PidConfig {
-            kp,
-            ki,
-            kd,
-            period_s,
-            form,
-            anti_windup,
-            derivative,
-            derivative_filter_tau_s,
-            output_limit_v,
-        })
+        decode_options(reader, kp, ki, kd)
     }
 }
 
-/// Stored variables of one leg's loop (Algorithm 1, lines 15–16).
+/// Bytes 12–30 of the PID layout (everything but the gains): `period_s, output_limit_v,
+/// derivative_filter_tau_s` f32, `form, derivative, anti_windup` u8, `back_calculation_gain` f32.
+/// Shared by the laws that embed a PID.
+pub(crate) fn encode_options(
+    config: &PidConfig,
+    writer: &mut ConfigWriter<'_>,
+) -> Result<(), CodecError> {
+    for value in [
+        config.period_s,
+        config.output_limit_v,
+        config.derivative_filter_tau_s,
+    ] {
+        writer.f32(value)?;
+    }
+    writer.u8(match config.form {
+        PidForm::Eq21 => 0,
+        PidForm::Algorithm1 => 1,
+    })?;
+    writer.u8(match config.derivative {
+        DerivativeSource::Error => 0,
+        DerivativeSource::Measurement => 1,
+    })?;
+    let (anti_windup, gain) = match config.anti_windup {
+        AntiWindup::Off => (0, 0.0),
+        AntiWindup::Clamp => (1, 0.0),
+        AntiWindup::BackCalculation { gain } => (2, gain),
+    };
+    writer.u8(anti_windup)?;
+    writer.f32(gain)
+}
+
+/// Reads what [`encode_options`] wrote and completes a [`PidConfig`] with the given gains.
+pub(crate) fn decode_options(
+    reader: &mut ConfigReader<'_>,
+    kp: f32,
+    ki: f32,
+    kd: f32,
+) -> Result<PidConfig, CodecError> {
+    let period_s = reader.f32()?;
+    let output_limit_v = reader.f32()?;
+    let derivative_filter_tau_s = reader.f32()?;
+    let form = match reader.u8()? {
+        0 => PidForm::Eq21,
+        1 => PidForm::Algorithm1,
+        value => {
+            return Err(CodecError::BadEnum {
+                field: "form",
+                value,
+            })
+        }
+    };
+    let derivative = match reader.u8()? {
+        0 => DerivativeSource::Error,
+        1 => DerivativeSource::Measurement,
+        value => {
+            return Err(CodecError::BadEnum {
+                field: "derivative",
+                value,
+            })
+        }
+    };
+    let anti_windup_code = reader.u8()?;
+    let gain = reader.f32()?;
+    let anti_windup = match anti_windup_code {
+        0 => AntiWindup::Off,
+        1 => AntiWindup::Clamp,
+        2 => AntiWindup::BackCalculation { gain },
+        value => {
+            return Err(CodecError::BadEnum {
+                field: "anti_windup",
+                value,
+            })
+        }
+    };
+    Ok(PidConfig {
+        kp,
+        ki,
+        kd,
+        period_s,
+        form,
+        anti_windup,
+        derivative,
+        derivative_filter_tau_s,
+        output_limit_v,
+    })
+}
+
+/// Stored variables of one loop (Algorithm 1, lines 15–16): a leg here, a pose axis in
+/// `pose_pid`.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-struct LegState {
+pub(crate) struct ChannelState {
     previous_error_m: f32,
     previous_measured_m: f32,
     integral_v: f32,
@@ -256,7 +277,7 @@ struct LegState {
 #[derive(Debug, Clone)]
 pub struct PidController {
     config: PidConfig,
-    legs: [LegState; LEG_COUNT],
+    legs: [ChannelState; LEG_COUNT],
     started: bool,
 }
 
@@ -275,12 +296,15 @@ impl PidController {
         out
     }
 
-    fn update_leg(
+    /// One loop's update. `feedforward_v` is added to `u_P + u_I + u_D` before the saturation, so
+    /// that anti-windup sees the whole command (0 for the plain PID).
+    pub(crate) fn update_channel(
         config: &PidConfig,
-        leg: &mut LegState,
+        leg: &mut ChannelState,
         started: bool,
         measured_m: f32,
         reference_m: f32,
+        feedforward_v: f32,
     ) -> f32 {
         let period_s = config.period_s;
         let limit_v = config.output_limit_v;
@@ -303,7 +327,7 @@ impl PidController {
         let rate_m_per_s = (tau_s * leg.rate_m_per_s + change_m) / (tau_s + period_s);
         let derivative_v = config.kd * rate_m_per_s;
 
-        let unsaturated_v = proportional_v + integral_candidate_v + derivative_v;
+        let unsaturated_v = proportional_v + integral_candidate_v + derivative_v + feedforward_v;
         let mut output_v = unsaturated_v.clamp(-limit_v, limit_v);
         leg.integral_v = match config.anti_windup {
             AntiWindup::Off => integral_candidate_v,
@@ -312,8 +336,8 @@ impl PidController {
                 let pushes_further = (unsaturated_v > limit_v && increment_v > 0.0)
                     || (unsaturated_v < -limit_v && increment_v < 0.0);
                 if pushes_further {
-                    output_v =
-                        (proportional_v + leg.integral_v + derivative_v).clamp(-limit_v, limit_v);
+                    output_v = (proportional_v + leg.integral_v + derivative_v + feedforward_v)
+                        .clamp(-limit_v, limit_v);
                     leg.integral_v
                 } else {
                     integral_candidate_v
@@ -338,7 +362,7 @@ impl ControlLaw for PidController {
         config.validate()?;
         Ok(PidController {
             config: *config,
-            legs: [LegState::default(); LEG_COUNT],
+            legs: [ChannelState::default(); LEG_COUNT],
             started: false,
         })
     }
@@ -348,12 +372,13 @@ impl Controller for PidController {
     fn update(&mut self, input: &ControlInput) -> [f32; LEG_COUNT] {
         let mut voltages_v = [0.0; LEG_COUNT];
         for (leg_index, voltage_v) in voltages_v.iter_mut().enumerate() {
-            *voltage_v = Self::update_leg(
+            *voltage_v = Self::update_channel(
                 &self.config,
                 &mut self.legs[leg_index],
                 self.started,
                 input.measured_leg_m[leg_index],
                 input.reference_leg_m[leg_index],
+                0.0,
             );
         }
         self.started = true;
@@ -361,7 +386,7 @@ impl Controller for PidController {
     }
 
     fn reset(&mut self) {
-        self.legs = [LegState::default(); LEG_COUNT];
+        self.legs = [ChannelState::default(); LEG_COUNT];
         self.started = false;
     }
 }

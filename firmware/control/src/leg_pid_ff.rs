@@ -1,0 +1,227 @@
+//! Leg-space PID with a velocity feed-forward from the reference (`kind: leg_pid_ff`).
+//!
+//! Per leg i, the paper's PID on the leg error (see [`crate::pid`]) plus
+//! `u_ff,i = K_emf·ṙ_i + V_hold,i`, added before the saturation:
+//! - `K_emf = K_b·2πn/p` (V·s/m) is the back-EMF reflected to the leg (eqs. 8–9): at a steady leg
+//!   speed `ṙ` the motor needs this voltage just to cancel its own back-EMF, which the PID would
+//!   otherwise have to build up from a tracking error;
+//! - `ṙ_i` is the reference leg rate, estimated from successive reference leg lengths
+//!   ([`crate::reference_rate`], raw differences or a tracking filter);
+//! - `V_hold,i` is an optional static term, e.g. the hold voltage at home (gravity), so the
+//!   integral does not have to carry it.
+//!
+//! The resistive part of a moving leg (`R·(N_a/K_a)/(K_t/K_a)·ṙ`, about 1 V per m/s with the
+//! default actuator, against 184 V per m/s of back-EMF) and all inertia are left to the PID;
+//! `computed_torque` models them.
+
+use crate::actuator::ActuatorModel;
+use crate::codec::{CodecError, ConfigCodec, ConfigReader, ConfigWriter};
+use crate::open_loop::LegValues;
+use crate::pid::{
+    decode_options, AntiWindup, ChannelState, DerivativeSource, PidConfig, PidController, PidForm,
+};
+use crate::reference_rate::ReferenceRate;
+use crate::{ConfigError, ControlInput, ControlLaw, Controller, LEG_COUNT};
+
+#[cfg(feature = "serde")]
+fn default_back_emf_v_s_per_m() -> f32 {
+    ActuatorModel::default().back_emf_v_s_per_m()
+}
+
+#[cfg(feature = "serde")]
+fn zero_legs() -> LegValues {
+    LegValues([0.0; LEG_COUNT])
+}
+
+/// Configuration of [`LegPidFfController`]: the PID keys of `kind: pid` plus the feed-forward.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+pub struct LegPidFfConfig {
+    /// Proportional gain `K_P`, V/m.
+    pub kp: f32,
+    /// Integral gain `K_I`, V/(m·s).
+    pub ki: f32,
+    /// Derivative gain `K_D`, V·s/m.
+    pub kd: f32,
+    /// Sampling period `T`, s.
+    pub period_s: f32,
+    /// Integral form; default eq. (21).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub form: PidForm,
+    /// Anti-windup; default off.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub anti_windup: AntiWindup,
+    /// Derivative source; default the error.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub derivative: DerivativeSource,
+    /// Derivative low-pass time constant, s; 0 (default) disables it.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub derivative_filter_tau_s: f32,
+    /// Output saturation ±V; default 12 V.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default = "crate::pid::default_output_limit_v")
+    )]
+    pub output_limit_v: f32,
+    /// Feed-forward gain `K_b·2πn/p`, V·s/m; default that of the default actuator
+    /// (0.023463 V·s/rad · 2π·5 / 0.004 m = 184.3 V·s/m).
+    #[cfg_attr(feature = "serde", serde(default = "default_back_emf_v_s_per_m"))]
+    pub back_emf_v_s_per_m: f32,
+    /// Bandwidth of the reference-rate filter, Hz; 0 (default) uses raw differences.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub rate_filter_hz: f32,
+    /// Static voltage added on every leg, V (one number or six); default 0.
+    #[cfg_attr(feature = "serde", serde(default = "zero_legs"))]
+    pub hold_v: LegValues,
+}
+
+impl LegPidFfConfig {
+    /// The feedback part as a plain PID configuration.
+    pub fn feedback(&self) -> PidConfig {
+        PidConfig {
+            kp: self.kp,
+            ki: self.ki,
+            kd: self.kd,
+            period_s: self.period_s,
+            form: self.form,
+            anti_windup: self.anti_windup,
+            derivative: self.derivative,
+            derivative_filter_tau_s: self.derivative_filter_tau_s,
+            output_limit_v: self.output_limit_v,
+        }
+    }
+
+    /// A configuration with the feedback of `pid`, the default actuator's back-EMF gain, raw
+    /// differences and no hold term.
+    pub fn from_pid(pid: &PidConfig) -> Self {
+        LegPidFfConfig {
+            kp: pid.kp,
+            ki: pid.ki,
+            kd: pid.kd,
+            period_s: pid.period_s,
+            form: pid.form,
+            anti_windup: pid.anti_windup,
+            derivative: pid.derivative,
+            derivative_filter_tau_s: pid.derivative_filter_tau_s,
+            output_limit_v: pid.output_limit_v,
+            back_emf_v_s_per_m: ActuatorModel::default().back_emf_v_s_per_m(),
+            rate_filter_hz: 0.0,
+            hold_v: LegValues([0.0; LEG_COUNT]),
+        }
+    }
+
+    /// Checks every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.feedback().validate()?;
+        if !(self.back_emf_v_s_per_m.is_finite() && self.back_emf_v_s_per_m >= 0.0) {
+            return Err(ConfigError::new(
+                "back_emf_v_s_per_m",
+                "must be a finite gain >= 0 V·s/m (K_b·2πn/p)",
+            ));
+        }
+        if !ReferenceRate::cutoff_is_valid(self.period_s, self.rate_filter_hz) {
+            return Err(ConfigError::new(
+                "rate_filter_hz",
+                "must be >= 0 Hz (0 = raw differences) and at most 0.5/(2π·period_s)",
+            ));
+        }
+        for (leg, value) in self.hold_v.0.iter().enumerate() {
+            if !value.is_finite() {
+                return Err(ConfigError::at("hold_v", leg, "must be a finite voltage"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Wire layout (kind 3, 63 bytes): the 31 bytes of `pid` (kind 1), then `back_emf_v_s_per_m`,
+/// `rate_filter_hz` and `hold_v[6]` as f32 LE.
+impl ConfigCodec for LegPidFfConfig {
+    fn encode(&self, writer: &mut ConfigWriter<'_>) -> Result<(), CodecError> {
+        self.feedback().encode(writer)?;
+        writer.f32(self.back_emf_v_s_per_m)?;
+        writer.f32(self.rate_filter_hz)?;
+        writer.f32x6(&self.hold_v.0)
+    }
+
+    fn decode(reader: &mut ConfigReader<'_>) -> Result<Self, CodecError> {
+        let kp = reader.f32()?;
+        let ki = reader.f32()?;
+        let kd = reader.f32()?;
+        let pid = decode_options(reader, kp, ki, kd)?;
+        let mut config = LegPidFfConfig::from_pid(&pid);
+        config.back_emf_v_s_per_m = reader.f32()?;
+        config.rate_filter_hz = reader.f32()?;
+        config.hold_v = LegValues(reader.f32x6()?);
+        Ok(config)
+    }
+}
+
+/// Six PID loops on leg length plus the back-EMF and hold feed-forward.
+#[derive(Debug, Clone)]
+pub struct LegPidFfController {
+    config: LegPidFfConfig,
+    feedback: PidConfig,
+    legs: [ChannelState; LEG_COUNT],
+    reference_rate: ReferenceRate,
+    started: bool,
+    last_feedforward_v: [f32; LEG_COUNT],
+}
+
+impl LegPidFfController {
+    /// The configuration this controller runs.
+    pub fn config(&self) -> &LegPidFfConfig {
+        &self.config
+    }
+
+    /// The feed-forward voltages of the last update (before saturation), V.
+    pub fn feedforward_v(&self) -> [f32; LEG_COUNT] {
+        self.last_feedforward_v
+    }
+}
+
+impl ControlLaw for LegPidFfController {
+    type Config = LegPidFfConfig;
+
+    fn new(config: &LegPidFfConfig) -> Result<Self, ConfigError> {
+        config.validate()?;
+        Ok(LegPidFfController {
+            config: *config,
+            feedback: config.feedback(),
+            legs: [ChannelState::default(); LEG_COUNT],
+            reference_rate: ReferenceRate::new(config.period_s, config.rate_filter_hz),
+            started: false,
+            last_feedforward_v: [0.0; LEG_COUNT],
+        })
+    }
+}
+
+impl Controller for LegPidFfController {
+    fn update(&mut self, input: &ControlInput) -> [f32; LEG_COUNT] {
+        let (rate_m_s, _) = self.reference_rate.update(&input.reference_leg_m);
+        let mut voltages_v = [0.0; LEG_COUNT];
+        for leg in 0..LEG_COUNT {
+            let feedforward_v =
+                self.config.back_emf_v_s_per_m * rate_m_s[leg] + self.config.hold_v.0[leg];
+            self.last_feedforward_v[leg] = feedforward_v;
+            voltages_v[leg] = PidController::update_channel(
+                &self.feedback,
+                &mut self.legs[leg],
+                self.started,
+                input.measured_leg_m[leg],
+                input.reference_leg_m[leg],
+                feedforward_v,
+            );
+        }
+        self.started = true;
+        voltages_v
+    }
+
+    fn reset(&mut self) {
+        self.legs = [ChannelState::default(); LEG_COUNT];
+        self.reference_rate.reset();
+        self.started = false;
+        self.last_feedforward_v = [0.0; LEG_COUNT];
+    }
+}

@@ -1,0 +1,251 @@
+//! Pose-space PID (`kind: pose_pid`): six PID loops on the pose error, mapped to the legs through
+//! the Jacobian.
+//!
+//! Each sample:
+//! 1. measured pose `X`: the plant's `PlantPose` when the pose stream is on
+//!    ([`ControlInput::measured_pose`]), otherwise forward kinematics of the measured leg lengths
+//!    on the controller ([`crate::kinematics::ForwardKinematics`], warm-started);
+//! 2. reference pose `X_ref`: forward kinematics of the reference leg lengths (warm-started too);
+//! 3. per axis a the PID of [`crate::pid`] on `e_a = X_ref,a − X_a` with the axis' gains, giving
+//!    `u_a` (integral, anti-windup and saturation at `±output_limit_v` act per axis);
+//! 4. leg voltages `V = J(X)·u` (eq. 5: `J·e_pose` is the leg-length change that removes the pose
+//!    error), saturated to `±output_limit_v`.
+//!
+//! Units: `J`'s translational columns are dimensionless and its rotational columns are metres per
+//! radian, so every gain is in volts per metre of leg motion ("leg-equivalent"): with the same
+//! gains on all axes, `V ≈ K·J·e_pose ≈ K·e_leg` and the law behaves like `pid` with those gains
+//! for small errors. Separate gains per axis tune heave, tilt and yaw independently; the
+//! orientation error is the difference of Euler angles (valid for small errors).
+//!
+//! **Failure.** When forward kinematics does not converge ([`FkError`]), the controller repeats
+//! its last output (0 V before the first success), leaves its loop states untouched and counts
+//! the failure ([`PosePidController::fk_failures`]).
+
+use crate::codec::{CodecError, ConfigCodec, ConfigReader, ConfigWriter};
+use crate::kinematics::{legs_and_jacobian, mat6_vec, FkError, ForwardKinematics, Geometry};
+use crate::open_loop::LegValues;
+use crate::pid::{
+    decode_options, encode_options, AntiWindup, ChannelState, DerivativeSource, PidConfig,
+    PidController, PidForm,
+};
+use crate::{ConfigError, ControlInput, ControlLaw, Controller, LEG_COUNT};
+
+/// Configuration of [`PosePidController`]. Gains are one number for all axes or six
+/// (`x, y, z, roll, pitch, yaw`), each in V per metre of leg-equivalent motion (see the module
+/// documentation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+pub struct PosePidConfig {
+    /// Proportional gains, V/m.
+    pub kp: LegValues,
+    /// Integral gains, V/(m·s).
+    pub ki: LegValues,
+    /// Derivative gains, V·s/m.
+    pub kd: LegValues,
+    /// Sampling period `T`, s.
+    pub period_s: f32,
+    /// Integral form; default eq. (21).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub form: PidForm,
+    /// Anti-windup (per axis, on the axis command `u_a`); default off.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub anti_windup: AntiWindup,
+    /// Derivative source; default the error.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub derivative: DerivativeSource,
+    /// Derivative low-pass time constant, s; 0 (default) disables it.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub derivative_filter_tau_s: f32,
+    /// Saturation ±V of each axis command and of each leg voltage; default 12 V.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default = "crate::pid::default_output_limit_v")
+    )]
+    pub output_limit_v: f32,
+    /// Joint coordinates for forward kinematics and the Jacobian; default the layout of
+    /// `stewart-model`'s default parameter set.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub geometry: Geometry,
+}
+
+impl PosePidConfig {
+    /// Same gains on every axis, default options and geometry.
+    pub fn new(kp: f32, ki: f32, kd: f32, period_s: f32) -> Self {
+        PosePidConfig {
+            kp: LegValues([kp; 6]),
+            ki: LegValues([ki; 6]),
+            kd: LegValues([kd; 6]),
+            period_s,
+            form: PidForm::Eq21,
+            anti_windup: AntiWindup::Off,
+            derivative: DerivativeSource::Error,
+            derivative_filter_tau_s: 0.0,
+            output_limit_v: crate::pid::default_output_limit_v(),
+            geometry: Geometry::default(),
+        }
+    }
+
+    /// The PID of one axis (0 = x … 5 = yaw).
+    pub fn axis(&self, axis: usize) -> PidConfig {
+        PidConfig {
+            kp: self.kp.0[axis],
+            ki: self.ki.0[axis],
+            kd: self.kd.0[axis],
+            period_s: self.period_s,
+            form: self.form,
+            anti_windup: self.anti_windup,
+            derivative: self.derivative,
+            derivative_filter_tau_s: self.derivative_filter_tau_s,
+            output_limit_v: self.output_limit_v,
+        }
+    }
+
+    /// Checks every field; the error names the first bad one (with the axis for gains).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        for axis in 0..6 {
+            self.axis(axis)
+                .validate()
+                .map_err(|e| ConfigError::at(e.field, axis, e.requirement))?;
+        }
+        self.geometry.validate()
+    }
+}
+
+/// Wire layout (kind 4, 235 bytes): `kp[6], ki[6], kd[6]` f32 (axes x, y, z, roll, pitch, yaw),
+/// bytes 12–30 of the `pid` layout (`period_s, output_limit_v, derivative_filter_tau_s` f32,
+/// `form, derivative, anti_windup` u8, `back_calculation_gain` f32), then the geometry:
+/// `base_joints_m[6][3]`, `platform_joints_m[6][3]` f32.
+impl ConfigCodec for PosePidConfig {
+    fn encode(&self, writer: &mut ConfigWriter<'_>) -> Result<(), CodecError> {
+        writer.f32x6(&self.kp.0)?;
+        writer.f32x6(&self.ki.0)?;
+        writer.f32x6(&self.kd.0)?;
+        encode_options(&self.axis(0), writer)?;
+        self.geometry.encode(writer)
+    }
+
+    fn decode(reader: &mut ConfigReader<'_>) -> Result<Self, CodecError> {
+        let kp = LegValues(reader.f32x6()?);
+        let ki = LegValues(reader.f32x6()?);
+        let kd = LegValues(reader.f32x6()?);
+        let options = decode_options(reader, kp.0[0], ki.0[0], kd.0[0])?;
+        let geometry = Geometry::decode(reader)?;
+        Ok(PosePidConfig {
+            kp,
+            ki,
+            kd,
+            period_s: options.period_s,
+            form: options.form,
+            anti_windup: options.anti_windup,
+            derivative: options.derivative,
+            derivative_filter_tau_s: options.derivative_filter_tau_s,
+            output_limit_v: options.output_limit_v,
+            geometry,
+        })
+    }
+}
+
+/// Six PID loops in pose space on a pose from forward kinematics.
+#[derive(Debug, Clone)]
+pub struct PosePidController {
+    config: PosePidConfig,
+    axes: [PidConfig; 6],
+    states: [ChannelState; 6],
+    measured_fk: ForwardKinematics,
+    reference_fk: ForwardKinematics,
+    started: bool,
+    last_output_v: [f32; LEG_COUNT],
+    fk_failures: u32,
+    last_fk_error: Option<FkError>,
+}
+
+impl PosePidController {
+    /// The configuration this controller runs.
+    pub fn config(&self) -> &PosePidConfig {
+        &self.config
+    }
+
+    /// Samples on which forward kinematics failed (the output was held).
+    pub fn fk_failures(&self) -> u32 {
+        self.fk_failures
+    }
+
+    /// The most recent forward-kinematics failure.
+    pub fn last_fk_error(&self) -> Option<FkError> {
+        self.last_fk_error
+    }
+
+    /// The pose of the last successful forward kinematics of the measured legs.
+    pub fn measured_pose(&self) -> Option<[f32; 6]> {
+        self.measured_fk.last_pose()
+    }
+
+    fn fail(&mut self, error: FkError) -> [f32; LEG_COUNT] {
+        self.fk_failures = self.fk_failures.saturating_add(1);
+        self.last_fk_error = Some(error);
+        self.last_output_v
+    }
+}
+
+impl ControlLaw for PosePidController {
+    type Config = PosePidConfig;
+
+    fn new(config: &PosePidConfig) -> Result<Self, ConfigError> {
+        config.validate()?;
+        Ok(PosePidController {
+            config: *config,
+            axes: core::array::from_fn(|axis| config.axis(axis)),
+            states: [ChannelState::default(); 6],
+            measured_fk: ForwardKinematics::new(),
+            reference_fk: ForwardKinematics::new(),
+            started: false,
+            last_output_v: [0.0; LEG_COUNT],
+            fk_failures: 0,
+            last_fk_error: None,
+        })
+    }
+}
+
+impl Controller for PosePidController {
+    fn update(&mut self, input: &ControlInput) -> [f32; LEG_COUNT] {
+        let geometry = self.config.geometry;
+        let (measured_pose, jacobian) = match input.measured_pose {
+            Some(pose) => (pose, legs_and_jacobian(&geometry, &pose).1),
+            None => match self.measured_fk.solve(&geometry, &input.measured_leg_m) {
+                Ok(solution) => (solution.pose, solution.jacobian),
+                Err(error) => return self.fail(error),
+            },
+        };
+        let reference_pose = match self.reference_fk.solve(&geometry, &input.reference_leg_m) {
+            Ok(solution) => solution.pose,
+            Err(error) => return self.fail(error),
+        };
+        let mut axis_command_v = [0.0f32; 6];
+        for axis in 0..6 {
+            axis_command_v[axis] = PidController::update_channel(
+                &self.axes[axis],
+                &mut self.states[axis],
+                self.started,
+                measured_pose[axis],
+                reference_pose[axis],
+                0.0,
+            );
+        }
+        self.started = true;
+        let limit_v = self.config.output_limit_v;
+        let voltages_v = mat6_vec(&jacobian, &axis_command_v).map(|v| v.clamp(-limit_v, limit_v));
+        self.last_output_v = voltages_v;
+        voltages_v
+    }
+
+    fn reset(&mut self) {
+        self.states = [ChannelState::default(); 6];
+        self.measured_fk = ForwardKinematics::new();
+        self.reference_fk = ForwardKinematics::new();
+        self.started = false;
+        self.last_output_v = [0.0; LEG_COUNT];
+        self.fk_failures = 0;
+        self.last_fk_error = None;
+    }
+}
