@@ -288,7 +288,8 @@ pub fn solve6(a: &Mat6, b: &[f32; 6]) -> Option<[f32; 6]> {
                 pivot_row = row;
             }
         }
-        if !(m[pivot_row][col].abs() > threshold) {
+        let pivot = m[pivot_row][col].abs();
+        if pivot.is_nan() || pivot <= threshold {
             return None;
         }
         m.swap(col, pivot_row);

@@ -54,6 +54,8 @@
 //! configuration's byte layout in `firmware/protocol/PROTOCOL.md`.
 #![no_std]
 #![forbid(unsafe_code)]
+// Index loops over the six legs and fixed 6 × 6 matrices read like the formulas they implement.
+#![allow(clippy::needless_range_loop)]
 
 #[cfg(any(test, feature = "std"))]
 extern crate std;

@@ -7,7 +7,10 @@
 //!    on the controller ([`crate::kinematics::ForwardKinematics`], warm-started);
 //! 2. reference pose `X_ref`: forward kinematics of the reference leg lengths (warm-started too);
 //! 3. per axis a the PID of [`crate::pid`] on `e_a = X_ref,a − X_a` with the axis' gains, giving
-//!    `u_a` (integral, anti-windup and saturation at `±output_limit_v` act per axis);
+//!    `u_a`; integral, anti-windup and saturation act per axis, with the axis limit
+//!    `output_limit_v / max_i |J_ia|` (the command at which that axis alone saturates the leg it
+//!    moves most: the rotational columns of J are lever arms of about 0.1 m, so a roll command
+//!    of 12 V would move a leg by only about 1 V);
 //! 4. leg voltages `V = J(X)·u` (eq. 5: `J·e_pose` is the leg-length change that removes the pose
 //!    error), saturated to `±output_limit_v`.
 //!
@@ -57,7 +60,8 @@ pub struct PosePidConfig {
     /// Derivative low-pass time constant, s; 0 (default) disables it.
     #[cfg_attr(feature = "serde", serde(default))]
     pub derivative_filter_tau_s: f32,
-    /// Saturation ±V of each axis command and of each leg voltage; default 12 V.
+    /// Saturation ±V of each leg voltage (and, scaled by the Jacobian, of each axis command);
+    /// default 12 V.
     #[cfg_attr(
         feature = "serde",
         serde(default = "crate::pid::default_output_limit_v")
@@ -223,6 +227,11 @@ impl Controller for PosePidController {
         };
         let mut axis_command_v = [0.0f32; 6];
         for axis in 0..6 {
+            // The command of one axis alone may just saturate the leg it moves most.
+            let largest = jacobian
+                .iter()
+                .fold(0.0f32, |acc, row| acc.max(row[axis].abs()));
+            self.axes[axis].output_limit_v = self.config.output_limit_v / largest.max(1e-3);
             axis_command_v[axis] = PidController::update_channel(
                 &self.axes[axis],
                 &mut self.states[axis],

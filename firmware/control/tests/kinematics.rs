@@ -2,11 +2,13 @@
 //! implementation): geometry, inverse kinematics, Jacobian, and forward kinematics on random
 //! poses.
 
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use common::{random_pose, Rng};
 use stewart_control::kinematics::{
-    legs_and_jacobian, solve6, FkError, ForwardKinematics, Geometry, FK_MAX_ITERATIONS,
+    legs_and_jacobian, solve6, FkError, ForwardKinematics, Geometry,
 };
 use stewart_model::{inverse_kinematics, jacobian, Geometry as ModelGeometry, Params};
 
@@ -112,7 +114,6 @@ fn inconsistent_lengths_fail_with_a_typed_error_and_keep_the_warm_start() {
         "{error:?}"
     );
     assert_eq!(fk.last_pose(), Some(good.pose));
-    assert!(FK_MAX_ITERATIONS >= 4);
 }
 
 #[test]
