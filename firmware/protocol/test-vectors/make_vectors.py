@@ -7,6 +7,7 @@ exactly these bytes and decodes these bytes back to the message. A C implementat
 against the same file. Run: python3 make_vectors.py > frames.json
 """
 import json
+import math
 import struct
 
 PROTOCOL_VERSION = 1
@@ -54,9 +55,15 @@ def f32(value: float) -> bytes:
     return struct.pack("<f", value)
 
 
-def pid_config(c: dict) -> bytes:
-    body = b"".join(f32(c[k]) for k in
-                    ("kp", "ki", "kd", "period_s", "output_limit_v", "derivative_filter_tau_s"))
+def six(v) -> bytes:
+    v = v if isinstance(v, list) else [v] * 6
+    assert len(v) == 6
+    return b"".join(f32(x) for x in v)
+
+
+def pid_options(c: dict) -> bytes:
+    """Bytes 12-30 of the pid layout: everything but the three gains."""
+    body = b"".join(f32(c[k]) for k in ("period_s", "output_limit_v", "derivative_filter_tau_s"))
     body += bytes([{"eq21": 0, "algorithm1": 1}[c["form"]],
                    {"error": 0, "measurement": 1}[c["derivative"]]])
     aw = c["anti_windup"]
@@ -67,10 +74,38 @@ def pid_config(c: dict) -> bytes:
     return body
 
 
+def pid_config(c: dict) -> bytes:
+    return f32(c["kp"]) + f32(c["ki"]) + f32(c["kd"]) + pid_options(c)
+
+
+def geometry(g: dict) -> bytes:
+    joints = g["base_joints_m"] + g["platform_joints_m"]
+    assert len(joints) == 12 and all(len(j) == 3 for j in joints)
+    return b"".join(f32(x) for joint in joints for x in joint)
+
+
+def leg_pid_ff_config(c: dict) -> bytes:
+    return (pid_config(c) + f32(c["back_emf_v_s_per_m"]) + f32(c["rate_filter_hz"])
+            + six(c["hold_v"]))
+
+
+def pose_pid_config(c: dict) -> bytes:
+    return six(c["kp"]) + six(c["ki"]) + six(c["kd"]) + pid_options(c) + geometry(c["geometry"])
+
+
+ACTUATOR_FIELDS = ("resistance_ohm", "torque_constant_nm_per_a", "back_emf_constant_v_s_per_rad",
+                   "gear_ratio", "screw_lead_m", "rotor_inertia_kg_m2", "screw_inertia_kg_m2",
+                   "motor_viscous_friction_nm_s_per_rad", "screw_viscous_friction_nm_s_per_rad")
+
+
+def computed_torque_config(c: dict) -> bytes:
+    body = pid_config(c) + b"".join(f32(c["actuator"][k]) for k in ACTUATOR_FIELDS)
+    body += f32(c["payload_mass_kg"]) + b"".join(f32(x) for x in c["platform_inertia_kg_m2"])
+    body += f32(c["gravity_m_s2"]) + f32(c["rate_filter_hz"]) + geometry(c["geometry"])
+    return body
+
+
 def open_loop_config(c: dict) -> bytes:
-    def six(v):
-        v = v if isinstance(v, list) else [v] * 6
-        return b"".join(f32(x) for x in v)
     if c["source"] == "constant":
         return bytes([0]) + six(c["voltage_v"])
     if c["source"] == "step":
@@ -81,17 +116,22 @@ def open_loop_config(c: dict) -> bytes:
     return body
 
 
+KINDS = {"pid": (1, pid_config), "open_loop": (2, open_loop_config),
+         "leg_pid_ff": (3, leg_pid_ff_config), "pose_pid": (4, pose_pid_config),
+         "computed_torque": (5, computed_torque_config)}
+
+
 def encode(message: dict) -> bytes:
     kind = message["type"]
     if kind == "handshake":
         controller = message["controller"]
-        code, body = {"pid": (1, pid_config), "open_loop": (2, open_loop_config)}[controller["kind"]]
+        code, body = KINDS[controller["kind"]]
         payload = bytes([HANDSHAKE, PROTOCOL_VERSION, int(message["pose_stream"]),
                          {"lockstep": 0, "real_time": 1}[message["pacing"]]])
         payload += struct.pack("<I", message["period_us"]) + bytes([code]) + body(controller)
     elif kind == "handshake_ack":
         payload = bytes([HANDSHAKE_ACK, PROTOCOL_VERSION,
-                         {"pid": 1, "open_loop": 2}[message["controller_kind"]]])
+                         KINDS[message["controller_kind"]][0]])
     elif kind == "plant_sample":
         payload = bytes([PLANT_SAMPLE]) + struct.pack("<HI", message["sequence"], message["time_us"])
         payload += b"".join(i24(v) for v in message["measured_leg_um"] + message["reference_leg_um"])
@@ -120,6 +160,27 @@ def check(name: str, wire: bytes) -> None:
 PID = {"kind": "pid", "kp": 250.0, "ki": 40.0, "kd": 1.5, "period_s": 0.0078125,
        "form": "eq21", "anti_windup": "clamp", "derivative": "error",
        "derivative_filter_tau_s": 0.0, "output_limit_v": 12.0}
+
+def circular_geometry(base_r, platform_r, base_sep_deg, platform_sep_deg) -> dict:
+    """Joints in pairs (PROTOCOL.md 6.4), rounded to 1 um: any 12 points would do."""
+    base, platform = [], []
+    for leg in range(6):
+        centre = 120.0 * (leg // 2)
+        sign = -1 if leg % 2 == 0 else 1
+        b = math.radians(centre + sign * base_sep_deg / 2)
+        p = math.radians(centre + sign * (60.0 - platform_sep_deg / 2))
+        base.append([round(base_r * math.cos(b), 6), round(base_r * math.sin(b), 6), 0.0])
+        platform.append([round(platform_r * math.cos(p), 6), round(platform_r * math.sin(p), 6), 0.0])
+    return {"base_joints_m": base, "platform_joints_m": platform}
+
+
+GEOMETRY = circular_geometry(0.2, 0.12, 20.0, 20.0)
+
+ACTUATOR = {"resistance_ohm": 2.18, "torque_constant_nm_per_a": 0.0234,
+            "back_emf_constant_v_s_per_rad": 0.023462645, "gear_ratio": 5.0, "screw_lead_m": 0.004,
+            "rotor_inertia_kg_m2": 1.03e-6, "screw_inertia_kg_m2": 2.4e-6,
+            "motor_viscous_friction_nm_s_per_rad": 1.0e-6,
+            "screw_viscous_friction_nm_s_per_rad": 1.0e-5}
 
 VECTORS = [
     ("handshake_pid_lockstep", {"type": "handshake", "period_us": 7813, "pacing": "lockstep",
@@ -150,7 +211,32 @@ VECTORS = [
                      "legs": [[{"t_s": round(0.101 + 0.3 * j + 0.017 * leg, 6),
                                 "voltage_v": round(1.171 + 0.71 * j - 0.23 * leg, 6)}
                                for j in range(8)] for leg in range(6)]}}),
+    ("handshake_leg_pid_ff", {"type": "handshake", "period_us": 1000, "pacing": "lockstep",
+                              "pose_stream": False,
+                              "controller": dict(PID, kind="leg_pid_ff", period_s=0.001,
+                                                 back_emf_v_s_per_m=184.275, rate_filter_hz=25.0,
+                                                 hold_v=[0.12, 0.12, 0.13, 0.13, 0.11, -0.5])}),
+    ("handshake_pose_pid", {"type": "handshake", "period_us": 1000, "pacing": "lockstep",
+                            "pose_stream": True,
+                            "controller": {"kind": "pose_pid", "period_s": 0.001,
+                                           "kp": [20000.0, 20000.0, 20000.0, 40000.0, 40000.0, 30000.0],
+                                           "ki": [200000.0] * 6, "kd": [40.0] * 3 + [60.0] * 3,
+                                           "form": "eq21", "anti_windup": "clamp",
+                                           "derivative": "measurement",
+                                           "derivative_filter_tau_s": 0.0005,
+                                           "output_limit_v": 12.0, "geometry": GEOMETRY}}),
+    ("handshake_computed_torque", {"type": "handshake", "period_us": 1000, "pacing": "real_time",
+                                   "pose_stream": False,
+                                   "controller": dict(PID, kind="computed_torque", period_s=0.001,
+                                                      kp=10000.0, ki=50000.0, kd=20.0,
+                                                      anti_windup={"back_calculation": {"gain": 200.0}},
+                                                      actuator=ACTUATOR, payload_mass_kg=5.6,
+                                                      platform_inertia_kg_m2=[0.0225, 0.0225, 0.045],
+                                                      gravity_m_s2=9.80665, rate_filter_hz=25.0,
+                                                      geometry=GEOMETRY)}),
     ("handshake_ack_pid", {"type": "handshake_ack", "controller_kind": "pid"}),
+    ("handshake_ack_computed_torque", {"type": "handshake_ack",
+                                       "controller_kind": "computed_torque"}),
     ("plant_sample_home", {"type": "plant_sample", "sequence": 1, "time_us": 6667,
                            "measured_leg_um": [251234, 250000, 300000, 199999, 450000, 1],
                            "reference_leg_um": [250000, 250000, 250000, 250000, 250000, -1]}),

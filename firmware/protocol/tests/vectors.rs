@@ -39,10 +39,12 @@ fn message_of(json: &Value) -> Message {
                 .expect("controller configuration"),
         }),
         "handshake_ack" => Message::HandshakeAck(HandshakeAck {
-            controller_kind: match json["controller_kind"].as_str().unwrap() {
-                "pid" => ControllerKind::Pid,
-                "open_loop" => ControllerKind::OpenLoop,
-                other => panic!("kind {other}"),
+            controller_kind: {
+                let name = json["controller_kind"].as_str().unwrap();
+                (0..=u8::MAX)
+                    .filter_map(ControllerKind::from_wire)
+                    .find(|kind| kind.name() == name)
+                    .unwrap_or_else(|| panic!("kind {name}"))
             },
         }),
         "plant_sample" => Message::PlantSample(PlantSample {
