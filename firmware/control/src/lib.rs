@@ -86,7 +86,8 @@ pub struct ControlInput {
     /// Reference leg lengths `r_k` (inverse kinematics of the reference pose), metres.
     pub reference_leg_m: [f32; LEG_COUNT],
     /// Measured pose `[x, y, z, roll, pitch, yaw]` (m, rad) when the plant streams it (the
-    /// protocol's optional `PlantPose` message); `None` otherwise. The built-in laws ignore it.
+    /// protocol's optional `PlantPose` message); `None` otherwise. Only `pose_pid` uses it (in
+    /// place of forward kinematics of the measured legs).
     pub measured_pose: Option<[f32; 6]>,
 }
 

@@ -114,3 +114,100 @@ fn bad_input_is_an_error_that_names_the_problem() {
     .to_string();
     assert!(error.contains("at most 8"), "{error}");
 }
+
+#[test]
+fn leg_pid_ff_keys_and_defaults() {
+    use stewart_control::leg_pid_ff::LegPidFfConfig;
+    let config = parse("kind: leg_pid_ff\nkp: 1\nki: 2\nkd: 3\nperiod_s: 0.001\n").unwrap();
+    let ControllerConfig::LegPidFf(config) = config else {
+        panic!("{config:?}")
+    };
+    assert_eq!(config.feedback(), PidConfig::new(1.0, 2.0, 3.0, 0.001));
+    // K_b·2πn/p of the default actuator: 0.023462645 · 2π·5 / 0.004.
+    assert!((config.back_emf_v_s_per_m - 184.275).abs() < 1e-3);
+    assert_eq!(config.rate_filter_hz, 0.0);
+    assert_eq!(config.hold_v, LegValues([0.0; 6]));
+    let full = parse(
+        "kind: leg_pid_ff\nkp: 1\nki: 2\nkd: 3\nperiod_s: 0.001\nback_emf_v_s_per_m: 100\n\
+         rate_filter_hz: 20\nhold_v: [0.1, 0.1, 0.1, 0.2, 0.2, 0.2]\nanti_windup: clamp\n",
+    )
+    .unwrap();
+    assert_eq!(
+        full,
+        ControllerConfig::LegPidFf(LegPidFfConfig {
+            back_emf_v_s_per_m: 100.0,
+            rate_filter_hz: 20.0,
+            hold_v: LegValues([0.1, 0.1, 0.1, 0.2, 0.2, 0.2]),
+            anti_windup: AntiWindup::Clamp,
+            ..config
+        })
+    );
+    assert!(parse("kind: leg_pid_ff\nkp: 1\nki: 2\nkd: 3\nperiod_s: 0.001\nhold: 1\n").is_err());
+}
+
+#[test]
+fn pose_pid_takes_one_gain_or_six_and_an_optional_geometry() {
+    use stewart_control::kinematics::Geometry;
+    use stewart_control::pose_pid::PosePidConfig;
+    let simple = parse("kind: pose_pid\nkp: 20000\nki: 0\nkd: 40\nperiod_s: 0.001\n").unwrap();
+    assert_eq!(
+        simple,
+        ControllerConfig::PosePid(PosePidConfig::new(20000.0, 0.0, 40.0, 0.001))
+    );
+    let per_axis = parse(
+        "kind: pose_pid\nkp: [1, 2, 3, 4, 5, 6]\nki: 0\nkd: 0\nperiod_s: 0.001\ngeometry:\n  \
+         base_joints_m: [[0.2, 0, 0], [0, 0.2, 0], [-0.2, 0, 0], [0, -0.2, 0], [0.1, 0.1, 0], [-0.1, -0.1, 0]]\n  \
+         platform_joints_m: [[0.1, 0, 0], [0, 0.1, 0], [-0.1, 0, 0], [0, -0.1, 0], [0.05, 0.05, 0], [-0.05, -0.05, 0]]\n",
+    )
+    .unwrap();
+    let ControllerConfig::PosePid(per_axis) = per_axis else {
+        panic!()
+    };
+    assert_eq!(per_axis.kp, LegValues([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]));
+    assert_eq!(per_axis.geometry.base_joints_m[1], [0.0, 0.2, 0.0]);
+    assert_ne!(per_axis.geometry, Geometry::default());
+    // Five joints are an error, not a silently shortened geometry.
+    assert!(parse(
+        "kind: pose_pid\nkp: 1\nki: 0\nkd: 0\nperiod_s: 0.001\ngeometry:\n  \
+         base_joints_m: [[0.2, 0, 0], [0, 0.2, 0], [-0.2, 0, 0], [0, -0.2, 0], [0.1, 0.1, 0]]\n  \
+         platform_joints_m: [[0.1, 0, 0], [0, 0.1, 0], [-0.1, 0, 0], [0, -0.1, 0], [0.05, 0.05, 0], [-0.05, -0.05, 0]]\n"
+    )
+    .is_err());
+}
+
+#[test]
+fn computed_torque_keys_and_defaults() {
+    use stewart_control::actuator::ActuatorModel;
+    use stewart_control::computed_torque::ComputedTorqueConfig;
+    let config = parse("kind: computed_torque\nkp: 1\nki: 2\nkd: 3\nperiod_s: 0.001\n").unwrap();
+    assert_eq!(
+        config,
+        ControllerConfig::ComputedTorque(ComputedTorqueConfig::from_pid(&PidConfig::new(
+            1.0, 2.0, 3.0, 0.001
+        )))
+    );
+    let tuned = parse(
+        "kind: computed_torque\nkp: 1\nki: 2\nkd: 3\nperiod_s: 0.001\npayload_mass_kg: 6\n\
+         platform_inertia_kg_m2: [0.1, 0.1, 0.2]\ngravity_m_s2: 9.81\nrate_filter_hz: 30\n\
+         actuator: {resistance_ohm: 2.5, gear_ratio: 4}\n",
+    )
+    .unwrap();
+    let ControllerConfig::ComputedTorque(tuned) = tuned else {
+        panic!()
+    };
+    assert_eq!(tuned.payload_mass_kg, 6.0);
+    assert_eq!(tuned.platform_inertia_kg_m2, [0.1, 0.1, 0.2]);
+    assert_eq!(tuned.rate_filter_hz, 30.0);
+    assert_eq!(
+        tuned.actuator,
+        ActuatorModel {
+            resistance_ohm: 2.5,
+            gear_ratio: 4.0,
+            ..ActuatorModel::default()
+        }
+    );
+    assert!(parse(
+        "kind: computed_torque\nkp: 1\nki: 2\nkd: 3\nperiod_s: 0.001\nactuator: {ohms: 2}\n"
+    )
+    .is_err());
+}
