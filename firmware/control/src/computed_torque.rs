@@ -35,6 +35,10 @@ use crate::pid::{
 use crate::reference_rate::ReferenceRate;
 use crate::{require_finite, ConfigError, ControlInput, ControlLaw, Controller, LEG_COUNT};
 
+/// Encoded size of [`ComputedTorqueConfig`] in a handshake, bytes (PROTOCOL.md §6.5).
+pub const ENCODED_BYTES: usize =
+    31 + crate::actuator::ACTUATOR_MODEL_BYTES + 4 * 6 + crate::kinematics::GEOMETRY_BYTES;
+
 /// Default mass the legs carry, kg: the default platform (4 kg) plus the share of the six legs'
 /// weight that loads the actuators at home (a test derives it from `stewart-model`'s hold force).
 pub const DEFAULT_PAYLOAD_MASS_KG: f32 = 5.6;

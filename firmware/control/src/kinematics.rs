@@ -26,6 +26,9 @@ pub const FK_MAX_ITERATIONS: u32 = 8;
 /// steps of a 0.3 m leg; the protocol's leg lengths are quantised to 1 µm.
 pub const FK_TOLERANCE_M: f32 = 2.0e-7;
 
+/// Encoded size of a [`Geometry`], bytes: 12 joints × 3 coordinates × f32.
+pub const GEOMETRY_BYTES: usize = 12 * 3 * 4;
+
 /// Joint coordinates: base joints `b_i` in the base frame, platform joints `p_i` in the platform
 /// frame, m, leg 1 first.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -33,6 +33,9 @@ fn zero_legs() -> LegValues {
     LegValues([0.0; LEG_COUNT])
 }
 
+/// Encoded size of [`LegPidFfConfig`] in a handshake, bytes (PROTOCOL.md §6.3).
+pub const ENCODED_BYTES: usize = 31 + 4 + 4 + 6 * 4;
+
 /// Configuration of [`LegPidFfController`]: the PID keys of `kind: pid` plus the feed-forward.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]

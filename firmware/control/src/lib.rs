@@ -281,4 +281,22 @@ control_laws! {
 }
 
 /// Largest encoded configuration body of the built-in laws, bytes (a full open-loop schedule).
-pub const MAX_CONFIG_BYTES: usize = open_loop::MAX_ENCODED_BYTES;
+pub const MAX_CONFIG_BYTES: usize = max_of(&[
+    pid::ENCODED_BYTES,
+    open_loop::MAX_ENCODED_BYTES,
+    leg_pid_ff::ENCODED_BYTES,
+    pose_pid::ENCODED_BYTES,
+    computed_torque::ENCODED_BYTES,
+]);
+
+const fn max_of(sizes: &[usize]) -> usize {
+    let mut largest = 0;
+    let mut i = 0;
+    while i < sizes.len() {
+        if sizes[i] > largest {
+            largest = sizes[i];
+        }
+        i += 1;
+    }
+    largest
+}

@@ -73,6 +73,9 @@ pub(crate) fn default_output_limit_v() -> f32 {
     12.0
 }
 
+/// Encoded size of [`PidConfig`] in a handshake, bytes (PROTOCOL.md §6.1).
+pub const ENCODED_BYTES: usize = 6 * 4 + 3 + 4;
+
 /// Configuration of [`PidController`] (same gains for all six legs).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]

@@ -33,6 +33,9 @@ use crate::pid::{
 };
 use crate::{ConfigError, ControlInput, ControlLaw, Controller, LEG_COUNT};
 
+/// Encoded size of [`PosePidConfig`] in a handshake, bytes (PROTOCOL.md §6.4).
+pub const ENCODED_BYTES: usize = 3 * 6 * 4 + 19 + crate::kinematics::GEOMETRY_BYTES;
+
 /// Configuration of [`PosePidController`]. Gains are one number for all axes or six
 /// (`x, y, z, roll, pitch, yaw`), each in V per metre of leg-equivalent motion (see the module
 /// documentation).

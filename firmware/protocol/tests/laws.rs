@@ -104,6 +104,14 @@ fn truncated_or_padded_bodies_are_config_errors() {
         let mut writer = stewart_control::codec::ConfigWriter::new(&mut body);
         config.encode_body(&mut writer).unwrap();
         assert_eq!(writer.len(), body_bytes);
+        let documented = match config.kind() {
+            ControllerKind::LegPidFf => stewart_control::leg_pid_ff::ENCODED_BYTES,
+            ControllerKind::PosePid => stewart_control::pose_pid::ENCODED_BYTES,
+            ControllerKind::ComputedTorque => stewart_control::computed_torque::ENCODED_BYTES,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(documented, body_bytes);
+        assert!(body_bytes <= stewart_control::MAX_CONFIG_BYTES);
         let kind = config.kind() as u8;
         assert_eq!(
             ControllerConfig::decode_body(kind, &body[..body_bytes]),
