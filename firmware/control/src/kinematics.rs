@@ -7,8 +7,10 @@
 //! Jacobian `J_i = [n_iᵀ, ((R p_i) × n_i)ᵀ·E]` with `n_i = L_i/|L_i|` and
 //! `E = [[cψcθ, −sψ, 0], [sψcθ, cψ, 0], [−sθ, 0, 1]]`, so that `L̇ = J·Ẋ` with Euler-angle rates.
 //!
-//! `sin`, `cos` and `sqrt` come from `libm` (pure Rust; `sqrtf` is correctly rounded in hardware
-//! and software alike), so the host and the Cortex-M33 run the same arithmetic.
+//! `sqrt` comes from `libm` (correctly rounded in hardware and software alike); `sin` and `cos`
+//! are [`sin_cos`], an f32 polynomial of `+ − ×` only (libm's `sinf` computes in f64, which is
+//! soft-float on the Cortex-M33's single-precision FPU and cost about 500 instructions a call). The
+//! host and the Cortex-M33 therefore run the same arithmetic.
 
 use crate::codec::{CodecError, ConfigReader, ConfigWriter};
 use crate::ConfigError;
@@ -28,6 +30,34 @@ pub const FK_TOLERANCE_M: f32 = 2.0e-7;
 
 /// Encoded size of a [`Geometry`], bytes: 12 joints × 3 coordinates × f32.
 pub const GEOMETRY_BYTES: usize = 12 * 3 * 4;
+
+/// `(sin x, cos x)` in f32 with `+ − ×` only: `x = k·π/2 + r` with `|r| ≤ π/4` (π/2 split in
+/// two f32 parts so that `r` is exact to ~1e-7 for `|x| < 1000`), then the Taylor series of
+/// `sin r` to `r⁹` and `cos r` to `r¹⁰` (truncation below 1e-9 on `|r| ≤ π/4`), and the quadrant
+/// `k mod 4`. Absolute error about 1e-7 (a few f32 ulps of 1), checked against f64 in the tests.
+pub fn sin_cos(x: f32) -> (f32, f32) {
+    const FRAC_2_PI: f32 = core::f32::consts::FRAC_2_PI;
+    const PIO2_HI: f32 = 1.570_796_4; // f32(π/2)
+    const PIO2_LO: f32 = -4.371_139e-8; // π/2 − PIO2_HI
+    let half = if x >= 0.0 { 0.5 } else { -0.5 };
+    let k = (x * FRAC_2_PI + half) as i32;
+    let kf = k as f32;
+    let r = (x - kf * PIO2_HI) - kf * PIO2_LO;
+    let r2 = r * r;
+    let sin_r = r + r
+        * r2
+        * (-1.0 / 6.0 + r2 * (1.0 / 120.0 + r2 * (-1.0 / 5040.0 + r2 * (1.0 / 362_880.0))));
+    let cos_r = 1.0
+        + r2 * (-0.5
+            + r2 * (1.0 / 24.0
+                + r2 * (-1.0 / 720.0 + r2 * (1.0 / 40_320.0 + r2 * (-1.0 / 3_628_800.0)))));
+    match k & 3 {
+        0 => (sin_r, cos_r),
+        1 => (cos_r, -sin_r),
+        2 => (-sin_r, -cos_r),
+        _ => (-cos_r, sin_r),
+    }
+}
 
 /// Joint coordinates: base joints `b_i` in the base frame, platform joints `p_i` in the platform
 /// frame, m, leg 1 first.
@@ -78,17 +108,11 @@ impl Geometry {
                     centre_deg + 60.0 - platform_pair_separation_deg / 2.0,
                 )
             };
-            let (base, platform) = (base_deg * to_rad, platform_deg * to_rad);
-            geometry.base_joints_m[leg] = [
-                base_radius_m * libm::cosf(base),
-                base_radius_m * libm::sinf(base),
-                0.0,
-            ];
-            geometry.platform_joints_m[leg] = [
-                platform_radius_m * libm::cosf(platform),
-                platform_radius_m * libm::sinf(platform),
-                0.0,
-            ];
+            let (sin_b, cos_b) = sin_cos(base_deg * to_rad);
+            let (sin_p, cos_p) = sin_cos(platform_deg * to_rad);
+            geometry.base_joints_m[leg] = [base_radius_m * cos_b, base_radius_m * sin_b, 0.0];
+            geometry.platform_joints_m[leg] =
+                [platform_radius_m * cos_p, platform_radius_m * sin_p, 0.0];
         }
         geometry
     }
@@ -178,9 +202,9 @@ struct Orientation {
 
 impl Orientation {
     fn of(pose: &Pose) -> Self {
-        let (sr, cr) = (libm::sinf(pose[3]), libm::cosf(pose[3]));
-        let (sp, cp) = (libm::sinf(pose[4]), libm::cosf(pose[4]));
-        let (sy, cy) = (libm::sinf(pose[5]), libm::cosf(pose[5]));
+        let (sr, cr) = sin_cos(pose[3]);
+        let (sp, cp) = sin_cos(pose[4]);
+        let (sy, cy) = sin_cos(pose[5]);
         Orientation {
             rotation: [
                 [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],

@@ -4,9 +4,9 @@
 //! paper Section II.C) to six actuator voltages. The same code, built from the same
 //! [`ControllerConfig`], runs in all three targets, so a controller that passes in `sim` is the very
 //! code that is flashed. The arithmetic uses only `+ − × ÷` on `f32` (no fused multiply-add), which
-//! IEEE-754 fixes bit for bit on the host and on the Cortex-M33 FPU, plus `sqrtf` (correctly rounded
-//! everywhere) and `sinf`/`cosf` from the pure-Rust `libm` (the same instruction sequence on both) in
-//! the pose-space laws: given bit-identical inputs (see `stewart-protocol`'s quantisation), `sim` and
+//! IEEE-754 fixes bit for bit on the host and on the Cortex-M33 FPU, plus `libm`'s `sqrtf` (correctly
+//! rounded everywhere) and a polynomial sine/cosine of `+ − ×` ([`kinematics::sin_cos`]) in the
+//! pose-space laws: given bit-identical inputs (see `stewart-protocol`'s quantisation), `sim` and
 //! `qemu` produce bit-identical voltages.
 //!
 //! Control laws:

@@ -129,3 +129,19 @@ fn solve6_solves_and_detects_singular_matrices() {
     singular[5] = singular[4];
     assert_eq!(solve6(&singular, &b), None);
 }
+
+#[test]
+fn sin_cos_matches_f64_to_a_few_ulps() {
+    use stewart_control::kinematics::sin_cos;
+    let mut worst = 0.0f64;
+    for i in -20_000..=20_000 {
+        let x = i as f32 * 5e-4; // −10 … 10 rad, every quadrant
+        let (s, c) = sin_cos(x);
+        let x64 = f64::from(x);
+        worst = worst
+            .max((f64::from(s) - x64.sin()).abs())
+            .max((f64::from(c) - x64.cos()).abs());
+    }
+    assert!(worst < 3e-7, "worst error {worst}");
+    assert_eq!(sin_cos(0.0), (0.0, 1.0));
+}
