@@ -7,10 +7,10 @@
 //! Jacobian `J_i = [n_iᵀ, ((R p_i) × n_i)ᵀ·E]` with `n_i = L_i/|L_i|` and
 //! `E = [[cψcθ, −sψ, 0], [sψcθ, cψ, 0], [−sθ, 0, 1]]`, so that `L̇ = J·Ẋ` with Euler-angle rates.
 //!
-//! `sqrt` comes from `libm` (correctly rounded in hardware and software alike); `sin` and `cos`
-//! are [`sin_cos`], an f32 polynomial of `+ − ×` only (libm's `sinf` computes in f64, which is
-//! soft-float on the Cortex-M33's single-precision FPU and cost about 500 instructions a call). The
-//! host and the Cortex-M33 therefore run the same arithmetic.
+//! `sin`, `cos` and `sqrt` are [`sin_cos`] and [`sqrt`], made of `+ − × ÷` on f32 only, so the
+//! host and the Cortex-M33 run the same arithmetic bit for bit (`core` has no `f32::sqrt` in
+//! `no_std`; `libm`'s `sinf` computes in f64, soft-float on the M33's single-precision FPU, about
+//! 500 instructions a call, and its `sqrtf` is a bitwise software loop there).
 
 use crate::codec::{CodecError, ConfigReader, ConfigWriter};
 use crate::ConfigError;
@@ -30,6 +30,23 @@ pub const FK_TOLERANCE_M: f32 = 2.0e-7;
 
 /// Encoded size of a [`Geometry`], bytes: 12 joints × 3 coordinates × f32.
 pub const GEOMETRY_BYTES: usize = 12 * 3 * 4;
+
+/// `√x` in f32 within 2 ulps: a bit-level first guess (within 4 %) refined by three Newton steps
+/// `y ← (y + x/y)/2` (the error squares each step). `sqrt(0) = 0`, `sqrt(∞) = ∞`, NaN for
+/// negative or NaN `x`.
+pub fn sqrt(x: f32) -> f32 {
+    if !(x > 0.0 && x < f32::INFINITY) {
+        return if x == 0.0 || x == f32::INFINITY {
+            x
+        } else {
+            f32::NAN
+        };
+    }
+    let mut y = f32::from_bits((x.to_bits() >> 1) + 0x1fbd_1df5);
+    y = 0.5 * (y + x / y);
+    y = 0.5 * (y + x / y);
+    0.5 * (y + x / y)
+}
 
 /// `(sin x, cos x)` in f32 with `+ − ×` only: `x = k·π/2 + r` with `|r| ≤ π/4` (π/2 split in
 /// two f32 parts so that `r` is exact to ~1e-7 for `|x| < 1000`), then the Taylor series of
@@ -177,7 +194,7 @@ impl Geometry {
         let dy = self.platform_joints_m[0][1] - self.base_joints_m[0][1];
         let dz = self.platform_joints_m[0][2] - self.base_joints_m[0][2];
         let height_sq = mean_m * mean_m - dx * dx - dy * dy;
-        let z = libm::sqrtf(height_sq.max(mean_m * mean_m * 0.01)) - dz;
+        let z = sqrt(height_sq.max(mean_m * mean_m * 0.01)) - dz;
         [0.0, 0.0, z, 0.0, 0.0, 0.0]
     }
 }
@@ -250,8 +267,7 @@ pub fn legs_and_jacobian(geometry: &Geometry, pose: &Pose) -> (Legs, Mat6) {
             arm[1] + pose[1] - b[1],
             arm[2] + pose[2] - b[2],
         ];
-        let length =
-            libm::sqrtf(vector[0] * vector[0] + vector[1] * vector[1] + vector[2] * vector[2]);
+        let length = sqrt(vector[0] * vector[0] + vector[1] * vector[1] + vector[2] * vector[2]);
         let unit = [vector[0] / length, vector[1] / length, vector[2] / length];
         let moment = cross(&arm, &unit);
         let e = &orientation.euler_rate;

@@ -4,10 +4,10 @@
 //! paper Section II.C) to six actuator voltages. The same code, built from the same
 //! [`ControllerConfig`], runs in all three targets, so a controller that passes in `sim` is the very
 //! code that is flashed. The arithmetic uses only `+ − × ÷` on `f32` (no fused multiply-add), which
-//! IEEE-754 fixes bit for bit on the host and on the Cortex-M33 FPU, plus `libm`'s `sqrtf` (correctly
-//! rounded everywhere) and a polynomial sine/cosine of `+ − ×` ([`kinematics::sin_cos`]) in the
-//! pose-space laws: given bit-identical inputs (see `stewart-protocol`'s quantisation), `sim` and
-//! `qemu` produce bit-identical voltages.
+//! IEEE-754 fixes bit for bit on the host and on the Cortex-M33 FPU; the pose-space laws' sine,
+//! cosine and square root are built from the same operations ([`kinematics::sin_cos`],
+//! [`kinematics::sqrt`]): given bit-identical inputs (see `stewart-protocol`'s quantisation), `sim`
+//! and `qemu` produce bit-identical voltages.
 //!
 //! Control laws:
 //! - [`pid`] — the paper's discrete PID per leg on leg length, Algorithm 1 or eq. (21)/(22), with

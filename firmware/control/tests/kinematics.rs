@@ -145,3 +145,24 @@ fn sin_cos_matches_f64_to_a_few_ulps() {
     assert!(worst < 3e-7, "worst error {worst}");
     assert_eq!(sin_cos(0.0), (0.0, 1.0));
 }
+
+#[test]
+fn sqrt_is_within_two_ulps_and_handles_the_edges() {
+    use stewart_control::kinematics::sqrt;
+    let mut rng = Rng::new(3);
+    for _ in 0..100_000 {
+        // 1e-9 … 1e3, spread over the exponents.
+        let x = 10f64.powf(6.0 * rng.signed_unit() - 3.0) as f32;
+        let exact = f64::from(x).sqrt();
+        let ulp = f64::from(f32::EPSILON) * exact;
+        assert!(
+            (f64::from(sqrt(x)) - exact).abs() <= 2.0 * ulp,
+            "sqrt({x}) = {}",
+            sqrt(x)
+        );
+    }
+    assert_eq!(sqrt(0.0), 0.0);
+    assert_eq!(sqrt(4.0), 2.0);
+    assert_eq!(sqrt(f32::INFINITY), f32::INFINITY);
+    assert!(sqrt(-1.0).is_nan() && sqrt(f32::NAN).is_nan());
+}
