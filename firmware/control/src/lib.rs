@@ -46,7 +46,8 @@
 //!    it (its bytes in the protocol's handshake), and a controller `MyLaw` implementing
 //!    [`Controller`] and [`ControlLaw`].
 //! 2. Add `pub mod my_law;` and one line `MyLaw = <kind byte>, "my_law" => my_law::MyLawConfig,
-//!    MyLaw;` to the `control_laws!` invocation in this file.
+//!    MyLaw;` to the `control_laws!` invocation in this file, and the law's largest encoded size
+//!    to [`MAX_CONFIG_BYTES`] (it sizes the protocol's frame buffers).
 //!
 //! The macro generates the variants of [`ControllerConfig`], [`ControllerKind`] and
 //! [`AnyController`] (enum dispatch, no allocation) and their `match` arms, so the runner, the QEMU
