@@ -22,3 +22,7 @@ cargo build --release --locked -p stewart-runner
 out=runs/sim
 rm -rf "$out"
 ./target/release/stewart-run scenarios/*.yaml "${mode[@]}" --out "$out" --quiet "$@"
+
+# The control-law comparison set (scenarios/laws): every law on the same references, each with
+# bounds it must meet and a deliberately broken gain set that must fail.
+./target/release/stewart-run scenarios/laws/*.yaml --out runs/laws --quiet "$@"
