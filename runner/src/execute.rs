@@ -11,6 +11,7 @@ use crate::record::{Recorder, RunMetadata};
 use crate::report::{ScenarioReport, Verdict};
 use crate::scenario::Scenario;
 use crate::signals::{SampleRow, SignalGroup, SignalId, Trace, SIGNAL_COUNT};
+use crate::target::timing::TimingSummary;
 use crate::target::{ControllerLink, Exchange};
 use std::path::PathBuf;
 use stewart_model::{inverse_kinematics, Geometry, Plant, PlantError};
@@ -22,6 +23,10 @@ pub struct RunOptions {
     pub out_dir: PathBuf,
     pub record: bool,
     pub target_name: String,
+    /// Lockstep (reproducible) or real time (wall-clock schedule, PROTOCOL.md §5.3).
+    pub pacing: Pacing,
+    /// Serial baud rate: sets the wire-limited loop rate in the timing summary.
+    pub baud: u32,
 }
 
 /// A failure that prevents a run from completing (as opposed to a violated bound).
@@ -65,7 +70,7 @@ pub fn run_scenario(
     let period_s = scenario.controller_period_s;
     link.handshake(&Handshake {
         period_us: (period_s * 1e6).round() as u32,
-        pacing: Pacing::Lockstep,
+        pacing: options.pacing,
         pose_stream: false,
         controller: scenario.controller.clone(),
     })
@@ -80,6 +85,7 @@ pub fn run_scenario(
             plant_step_s: scenario.plant_step_s,
             controller_period_s: period_s,
             target: options.target_name.clone(),
+            pacing: crate::target::timing::pacing_name(options.pacing).to_string(),
         };
         let scene = SceneGeometry {
             base_joints_m: geometry.base_joints_m,
@@ -105,9 +111,21 @@ pub fn run_scenario(
             &outputs.measured_leg_length_m,
             &reference_leg_m,
         );
-        let Exchange { command, timing } = link
-            .exchange(&sample)
-            .map_err(|e| RunError(format!("target error at t = {t_s} s: {e}")))?;
+        let Exchange { command, timing } = match link.exchange(&sample) {
+            Ok(exchange) => exchange,
+            Err(e) => {
+                // Keep the recording up to the cut: finish the MCAP before reporting.
+                let kept = match recorder.map(|r| r.finish()) {
+                    Some(Ok(())) => format!(
+                        "; recording kept up to t = {} s",
+                        trace.end_s().unwrap_or(0.0)
+                    ),
+                    Some(Err(m)) => format!("; the recording could not be finished: {m}"),
+                    None => String::new(),
+                };
+                return Err(RunError(format!("target error at t = {t_s} s: {e}{kept}")));
+            }
+        };
         let voltages_v = command.voltages_v();
         let energy = plant.energy();
 
@@ -149,9 +167,11 @@ pub fn run_scenario(
             SignalGroup::Timing,
             &[
                 timing.period_s,
-                timing.period_s - period_s,
+                timing.jitter_s,
                 timing.round_trip_s,
                 timing.compute_s,
+                f64::from(timing.retransmissions),
+                f64::from(timing.misses),
             ],
         );
         if let Some(recorder) = recorder.as_mut() {
@@ -203,6 +223,12 @@ pub fn run_scenario(
         samples: trace.len(),
         bounds,
         metrics: Metrics::of(&trace, &context),
+        timing: TimingSummary::of(
+            &trace,
+            options.pacing,
+            options.baud,
+            options.target_name != "sim",
+        ),
         wall_time_s: 0.0,
     })
 }

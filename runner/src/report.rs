@@ -1,6 +1,6 @@
 //! Results of a batch: the per-scenario verdict and the machine-readable outputs
 //! `summary.json` and `junit.xml`. Nothing here depends on wall time or scheduling order,
-//! so the same inputs give byte-identical files.
+//! so the same inputs give byte-identical files on `sim` (hardware targets add measured timing).
 
 use crate::bounds::BoundOutcome;
 use crate::metrics::Metrics;
@@ -72,6 +72,9 @@ pub struct ScenarioReport {
     pub samples: usize,
     pub bounds: Vec<BoundOutcome>,
     pub metrics: Option<Metrics>,
+    /// Link timing: latency and compute-time distributions, retransmissions, misses, the
+    /// wire-limited and achieved loop rates (zeros and no achieved rate for `sim`).
+    pub timing: Option<crate::target::timing::TimingSummary>,
     /// Wall-clock time of the run: printed on stdout, never written to files.
     #[serde(skip)]
     pub wall_time_s: f64,

@@ -19,8 +19,17 @@ pub const ENERGY_TERMS: [&str; 6] = [
     "copper_loss",
     "friction_loss",
 ];
-/// Components of the controller-timing group.
-pub const TIMING_TERMS: [&str; 4] = ["period", "jitter", "latency", "compute"];
+/// Components of the controller-timing group: wall-clock period between samples, lateness
+/// against the real-time schedule, round-trip latency and the controller's compute time (s),
+/// then the link's cumulative retransmission and real-time miss counts (all 0 for `sim`).
+pub const TIMING_TERMS: [&str; 6] = [
+    "period",
+    "jitter",
+    "latency",
+    "compute",
+    "retransmissions",
+    "misses",
+];
 
 /// A group of related signals sharing a prefix and a unit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -144,13 +153,19 @@ impl SignalGroup {
             SignalGroup::Voltage => "V",
             SignalGroup::Force => "N",
             SignalGroup::Energy => "J",
-            SignalGroup::Timing => "s",
+            SignalGroup::Timing => {
+                if component >= 4 {
+                    "count"
+                } else {
+                    "s"
+                }
+            }
         }
     }
 }
 
 /// Total number of columns in a sample row.
-pub const SIGNAL_COUNT: usize = 1 + 6 * 12 + 6 + 4;
+pub const SIGNAL_COUNT: usize = 1 + 6 * 12 + 6 + TIMING_TERMS.len();
 
 /// One recorded sample: every signal at one controller instant.
 pub type SampleRow = [f64; SIGNAL_COUNT];

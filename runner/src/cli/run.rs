@@ -11,6 +11,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
+use stewart_protocol::Pacing;
 
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
@@ -27,9 +28,16 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 115_200, value_name = "BAUD")]
     pub baud: u32,
 
-    /// Firmware ELF for the qemu target.
+    /// Firmware ELF for the qemu target (default: the one `bash ci/build-firmware.sh` builds,
+    /// firmware/qemu-an505/target/thumbv8m.main-none-eabihf/release/stewart-fw-qemu-an505).
     #[arg(long, value_name = "ELF")]
     pub firmware: Option<PathBuf>,
+
+    /// How the plant paces the loop on qemu and serial: `lockstep` (wait for each command;
+    /// reproducible bit for bit) or `realtime` (a sample every controller period of wall time,
+    /// the newest command applied, late ones counted as misses).
+    #[arg(long, default_value = "lockstep", value_name = "PACING", value_parser = parse_pacing)]
+    pub pacing: Pacing,
 
     /// Output directory for <scenario>.mcap, summary.json and junit.xml.
     #[arg(long, default_value = "runs", value_name = "DIR")]
@@ -56,6 +64,16 @@ pub struct RunArgs {
 
 fn parse_target(text: &str) -> Result<TargetSpec, String> {
     text.parse()
+}
+
+fn parse_pacing(text: &str) -> Result<Pacing, String> {
+    match text {
+        "lockstep" => Ok(Pacing::Lockstep),
+        "realtime" | "real-time" | "real_time" => Ok(Pacing::RealTime),
+        _ => Err(format!(
+            "unknown pacing `{text}`: use `lockstep` or `realtime`"
+        )),
+    }
 }
 
 fn parse_shard(text: &str) -> Result<(usize, usize), String> {
@@ -115,6 +133,7 @@ pub fn execute(args: &RunArgs) -> u8 {
         spec: args.target.clone(),
         baud: args.baud,
         firmware: args.firmware.clone(),
+        log_dir: args.out.clone(),
     };
     if let Err(e) = target::check_available(&target_options) {
         eprintln!("error: {e}");
@@ -134,6 +153,12 @@ pub fn execute(args: &RunArgs) -> u8 {
             usize::from,
         )
     } else {
+        if args.jobs.is_some_and(|n| n > 1) && !args.quiet {
+            eprintln!(
+                "note: --target {} runs one scenario at a time (one serial port); --jobs ignored",
+                args.target
+            );
+        }
         1
     };
     let pool = match rayon::ThreadPoolBuilder::new().num_threads(jobs).build() {
@@ -147,6 +172,8 @@ pub fn execute(args: &RunArgs) -> u8 {
         out_dir: args.out.clone(),
         record: !args.no_record,
         target_name: args.target.to_string(),
+        pacing: args.pacing,
+        baud: args.baud,
     };
     let progress = Progress::new(args.quiet, scenarios.len());
     let started = Instant::now();
@@ -231,7 +258,7 @@ fn run_isolated(
     let scenario_progress = progress.start(&scenario.name, scenario.period_count() + 1);
     let started = Instant::now();
     let result = catch_unwind(AssertUnwindSafe(|| {
-        let mut link = target::connect(target, scenario.controller_period_s)
+        let mut link = target::connect(target, scenario.controller_period_s, &scenario.name)
             .map_err(|e| crate::execute::RunError(e.to_string()))?;
         run_scenario(scenario, link.as_mut(), options, &scenario_progress)
     }));
@@ -269,6 +296,7 @@ fn error_report(scenario: &Scenario, options: &RunOptions, error: String) -> Sce
         samples: 0,
         bounds: vec![],
         metrics: None,
+        timing: None,
         wall_time_s: 0.0,
     }
 }

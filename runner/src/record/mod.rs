@@ -1,7 +1,8 @@
 //! MCAP recording of a run (design.md §3): `/telemetry`, `/tf`, `/scene` and one metadata
 //! record. Log and publish times are simulation time in nanoseconds. Chunks are small and
 //! uncompressed and are written as they fill, so a killed run leaves a file that is readable
-//! up to its last complete chunk. Nothing from the wall clock goes into the file.
+//! up to its last complete chunk. Nothing from the wall clock goes into the file on `sim`; the
+//! `timing.*` telemetry of the `qemu` and `serial` targets is measured on the host's wall clock.
 
 pub mod scene;
 pub mod telemetry;
@@ -37,6 +38,8 @@ pub struct RunMetadata {
     pub plant_step_s: f64,
     pub controller_period_s: f64,
     pub target: String,
+    /// `lockstep` or `realtime`.
+    pub pacing: String,
 }
 
 /// Writes one run to `<out>/<scenario>.mcap`.
@@ -185,6 +188,7 @@ fn metadata_map(metadata: &RunMetadata) -> BTreeMap<String, String> {
             format!("{}", metadata.controller_period_s),
         ),
         ("target".to_string(), metadata.target.clone()),
+        ("pacing".to_string(), metadata.pacing.clone()),
         (
             "tool_version".to_string(),
             env!("CARGO_PKG_VERSION").to_string(),

@@ -1,0 +1,573 @@
+//! The plant side of a protocol session over a byte stream (PROTOCOL.md §5), shared by the `qemu`
+//! (Unix socket to QEMU's UART) and `serial` (a tty) targets: handshake with retries (§5.4),
+//! lockstep exchanges with retransmission, real-time pacing with misses counted (§5.3), and the
+//! wall-clock timing of every exchange.
+
+use super::{ControllerLink, Exchange, ExchangeTiming, LinkError};
+use std::collections::VecDeque;
+use std::io;
+use std::time::{Duration, Instant};
+use stewart_protocol::{
+    encode_frame, Command, DecodeError, ErrorCode, ErrorReport, FrameDecoder, Handshake,
+    HandshakeAck, Message, Pacing, PlantSample, MAX_FRAME_BYTES,
+};
+
+/// How long the plant waits for a HandshakeAck (or Error) per attempt (§5.4).
+pub const HANDSHAKE_TIMEOUT: Duration = Duration::from_millis(500);
+/// Handshake attempts: the first one and 10 retries (§5.4: a board may be booting).
+pub const HANDSHAKE_ATTEMPTS: u32 = 11;
+/// Retransmissions of one PlantSample before the run fails (§5.4).
+pub const MAX_RETRANSMISSIONS: u32 = 3;
+/// The shortest lockstep wait for a Command (§5.4: `max(200 ms, 20 · period)`).
+pub const MIN_COMMAND_TIMEOUT: Duration = Duration::from_millis(200);
+
+/// A bidirectional byte stream to the controller (a socket or a serial port).
+pub trait ByteStream: Send {
+    /// Writes every byte and flushes.
+    fn send(&mut self, bytes: &[u8]) -> io::Result<()>;
+    /// Waits at most `timeout` for bytes and returns how many were read (0 on timeout). A peer
+    /// that closed the connection is an error.
+    fn receive(&mut self, buffer: &mut [u8], timeout: Duration) -> io::Result<usize>;
+    /// Drops whatever was received and not read yet.
+    fn discard_input(&mut self) -> io::Result<()>;
+    /// Extra words for an error message when the stream fails (e.g. how QEMU ended).
+    fn failure_context(&mut self) -> String {
+        String::new()
+    }
+}
+
+/// Counters of one session (cumulative since the handshake).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct LinkCounters {
+    /// PlantSamples sent again after a timeout, an Error 6 or a corrupted reply.
+    pub retransmissions: u32,
+    /// Real-time samples whose command had not arrived when the next sample was due.
+    pub misses: u32,
+    /// Frames received that failed to decode (CRC, COBS, length, …).
+    pub corrupt_frames: u32,
+    /// Commands with a sequence other than the one awaited, and other unexpected messages.
+    pub discarded: u32,
+}
+
+/// The plant side of one controller session over `stream`.
+pub struct PlantSession<S: ByteStream> {
+    stream: S,
+    decoder: FrameDecoder,
+    received: VecDeque<Result<Message, DecodeError>>,
+    read_buffer: [u8; 512],
+    frame: [u8; MAX_FRAME_BYTES],
+    pacing: Pacing,
+    period: Duration,
+    counters: LinkCounters,
+    /// Wall-clock time the previous sample was sent.
+    last_send: Option<Instant>,
+    /// Real time: when sample 0 of this session was sent, and samples sent since.
+    schedule_start: Option<Instant>,
+    samples_sent: u64,
+    /// Real time: the newest command received (applied while a later one is missing).
+    newest_command: Option<Command>,
+}
+
+/// True when sequence `k` is newer than `l` (modulo 2¹⁶, PROTOCOL.md §5.2).
+fn is_newer(k: u16, l: u16) -> bool {
+    k.wrapping_sub(l).wrapping_sub(1) < 32768
+}
+
+fn describe_report(report: &ErrorReport) -> String {
+    let text = report.text();
+    if text.is_empty() {
+        format!("{} (detail {})", report.code.name(), report.detail)
+    } else {
+        format!("{} (detail {}): {text}", report.code.name(), report.detail)
+    }
+}
+
+impl<S: ByteStream> PlantSession<S> {
+    pub fn new(stream: S) -> Self {
+        PlantSession {
+            stream,
+            decoder: FrameDecoder::new(),
+            received: VecDeque::new(),
+            read_buffer: [0; 512],
+            frame: [0; MAX_FRAME_BYTES],
+            pacing: Pacing::Lockstep,
+            period: Duration::ZERO,
+            counters: LinkCounters::default(),
+            last_send: None,
+            schedule_start: None,
+            samples_sent: 0,
+            newest_command: None,
+        }
+    }
+
+    #[cfg(test)]
+    fn counters(&self) -> LinkCounters {
+        self.counters
+    }
+
+    fn stream_error(&mut self, what: &str, error: io::Error) -> LinkError {
+        let context = self.stream.failure_context();
+        LinkError(format!("{what}: {error}{context}"))
+    }
+
+    /// Encodes `messages` one after the other (each with its delimiter), after a lone 0x00 when
+    /// `flush_first`, and sends them in one write.
+    fn send_messages(&mut self, flush_first: bool, messages: &[Message]) -> Result<(), LinkError> {
+        let mut bytes = Vec::with_capacity(64);
+        if flush_first {
+            bytes.push(0);
+        }
+        for message in messages {
+            let len = encode_frame(message, &mut self.frame).map_err(|e| {
+                LinkError(format!(
+                    "cannot encode a 0x{:02x} frame: {e}",
+                    message.type_byte()
+                ))
+            })?;
+            bytes.extend_from_slice(&self.frame[..len]);
+        }
+        self.stream
+            .send(&bytes)
+            .map_err(|e| self.stream_error("cannot send to the controller", e))
+    }
+
+    /// The next decoded frame (or decode error), or `None` once `deadline` has passed.
+    fn next_frame(
+        &mut self,
+        deadline: Instant,
+    ) -> Result<Option<Result<Message, DecodeError>>, LinkError> {
+        loop {
+            if let Some(frame) = self.received.pop_front() {
+                return Ok(Some(frame));
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                return Ok(None);
+            }
+            let mut buffer = self.read_buffer;
+            let count = self
+                .stream
+                .receive(&mut buffer, deadline - now)
+                .map_err(|e| self.stream_error("lost the connection to the controller", e))?;
+            for &byte in &buffer[..count] {
+                if let Some(frame) = self.decoder.feed(byte) {
+                    self.received.push_back(frame);
+                }
+            }
+        }
+    }
+
+    /// Forgets every byte in flight (before a handshake).
+    fn discard_input(&mut self) -> Result<(), LinkError> {
+        self.stream
+            .discard_input()
+            .map_err(|e| self.stream_error("cannot flush the input", e))?;
+        self.decoder.clear();
+        self.received.clear();
+        Ok(())
+    }
+
+    /// Sends Reset (the controller drops its session; no reply, PROTOCOL.md §3.7).
+    fn reset(&mut self) -> Result<(), LinkError> {
+        self.send_messages(true, &[Message::Reset])
+    }
+
+    fn command_timeout(&self) -> Duration {
+        MIN_COMMAND_TIMEOUT.max(self.period * 20)
+    }
+
+    fn lockstep_exchange(&mut self, sample: &PlantSample) -> Result<Exchange, LinkError> {
+        let k = sample.sequence;
+        let timeout = self.command_timeout();
+        let message = Message::PlantSample(*sample);
+        for attempt in 0..=MAX_RETRANSMISSIONS {
+            if attempt > 0 {
+                self.counters.retransmissions += 1;
+            }
+            self.send_messages(false, std::slice::from_ref(&message))?;
+            let sent = Instant::now();
+            let period_s = self
+                .last_send
+                .map_or(0.0, |last| (sent - last).as_secs_f64());
+            if attempt == 0 {
+                self.last_send = Some(sent);
+            }
+            let deadline = sent + timeout;
+            while let Some(frame) = self.next_frame(deadline)? {
+                match frame {
+                    Ok(Message::Command(command)) if command.sequence == k => {
+                        return Ok(Exchange {
+                            command,
+                            timing: self.timing(period_s, 0.0, sent.elapsed(), &command),
+                        });
+                    }
+                    Ok(Message::Error(report)) if report.code == ErrorCode::DECODE_FAILED => {
+                        // The controller saw our sample corrupted: send it again.
+                        break;
+                    }
+                    Ok(Message::Error(report)) => {
+                        return Err(LinkError(format!(
+                            "the controller answered sample {k} with error {}",
+                            describe_report(&report)
+                        )));
+                    }
+                    Ok(_) => self.counters.discarded += 1,
+                    Err(_) => {
+                        // Most likely the command itself, corrupted on the way: retransmit at
+                        // once instead of waiting out the timeout. The controller answers a
+                        // retransmission with its stored command, so the run stays exact.
+                        self.counters.corrupt_frames += 1;
+                        break;
+                    }
+                }
+            }
+        }
+        // Best effort: the link may be gone, the run fails either way.
+        let _ = self.send_messages(
+            false,
+            &[Message::Error(ErrorReport::new(
+                ErrorCode::TIMEOUT,
+                u32::from(k),
+            ))],
+        );
+        Err(LinkError(format!(
+            "no valid command for sample {k} after {MAX_RETRANSMISSIONS} retransmissions \
+             (waited {} ms each; {} corrupt frames received so far){}",
+            timeout.as_millis(),
+            self.counters.corrupt_frames,
+            self.stream.failure_context()
+        )))
+    }
+
+    /// Real time (PROTOCOL.md §5.3): sample k leaves at `start + k · period` whatever happened
+    /// before; the newest command (by sequence) received before sample k+1 is due is applied.
+    fn real_time_exchange(&mut self, sample: &PlantSample) -> Result<Exchange, LinkError> {
+        let k = sample.sequence;
+        let now = Instant::now();
+        let start = *self.schedule_start.get_or_insert(now);
+        let scheduled = start + self.period.mul_f64(self.samples_sent as f64);
+        self.samples_sent += 1;
+        if let Some(wait) = scheduled.checked_duration_since(Instant::now()) {
+            std::thread::sleep(wait);
+        }
+        self.send_messages(false, &[Message::PlantSample(*sample)])?;
+        let sent = Instant::now();
+        let jitter_s = (sent - scheduled).as_secs_f64();
+        let period_s = self
+            .last_send
+            .map_or(0.0, |last| (sent - last).as_secs_f64());
+        self.last_send = Some(sent);
+        let deadline = scheduled + self.period;
+        while let Some(frame) = self.next_frame(deadline)? {
+            match frame {
+                Ok(Message::Command(command)) => {
+                    let newest = self.newest_command.map(|c| c.sequence);
+                    if newest.is_none_or(|l| is_newer(command.sequence, l)) {
+                        self.newest_command = Some(command);
+                    } else {
+                        self.counters.discarded += 1;
+                    }
+                    if command.sequence == k {
+                        return Ok(Exchange {
+                            command,
+                            timing: self.timing(period_s, jitter_s, sent.elapsed(), &command),
+                        });
+                    }
+                }
+                Ok(Message::Error(report)) if report.code == ErrorCode::DECODE_FAILED => {
+                    self.counters.corrupt_frames += 1;
+                }
+                Ok(Message::Error(report)) => {
+                    return Err(LinkError(format!(
+                        "the controller answered sample {k} with error {}",
+                        describe_report(&report)
+                    )));
+                }
+                Ok(_) => self.counters.discarded += 1,
+                Err(_) => self.counters.corrupt_frames += 1,
+            }
+        }
+        // Missed: hold the newest command (zero volts before the first one arrives).
+        self.counters.misses += 1;
+        let held = self.newest_command.unwrap_or(Command {
+            sequence: k.wrapping_sub(1),
+            voltage_mv: [0; 6],
+            compute_time_us: 0,
+        });
+        let mut timing = self.timing(period_s, jitter_s, Duration::ZERO, &held);
+        timing.round_trip_s = f64::NAN;
+        timing.compute_s = f64::NAN;
+        Ok(Exchange {
+            command: held,
+            timing,
+        })
+    }
+
+    fn timing(
+        &self,
+        period_s: f64,
+        jitter_s: f64,
+        round_trip: Duration,
+        command: &Command,
+    ) -> ExchangeTiming {
+        ExchangeTiming {
+            period_s,
+            jitter_s,
+            round_trip_s: round_trip.as_secs_f64(),
+            compute_s: f64::from(command.compute_time_us) * 1e-6,
+            retransmissions: self.counters.retransmissions,
+            misses: self.counters.misses,
+        }
+    }
+}
+
+impl<S: ByteStream> ControllerLink for PlantSession<S> {
+    /// Reset, then `0x00` + Handshake, up to [`HANDSHAKE_ATTEMPTS`] times (PROTOCOL.md §5.4).
+    fn handshake(&mut self, handshake: &Handshake) -> Result<HandshakeAck, LinkError> {
+        self.pacing = handshake.pacing;
+        self.period = Duration::from_micros(u64::from(handshake.period_us));
+        self.counters = LinkCounters::default();
+        self.last_send = None;
+        self.schedule_start = None;
+        self.samples_sent = 0;
+        self.newest_command = None;
+        let message = Message::Handshake(handshake.clone());
+        for _ in 0..HANDSHAKE_ATTEMPTS {
+            self.discard_input()?;
+            // Reset first: a board left running by an earlier run starts from scratch.
+            self.reset()?;
+            self.send_messages(true, std::slice::from_ref(&message))?;
+            let deadline = Instant::now() + HANDSHAKE_TIMEOUT;
+            while let Some(frame) = self.next_frame(deadline)? {
+                match frame {
+                    Ok(Message::HandshakeAck(ack))
+                        if ack.controller_kind == handshake.controller.kind() =>
+                    {
+                        return Ok(ack)
+                    }
+                    Ok(Message::HandshakeAck(ack)) => {
+                        return Err(LinkError(format!(
+                            "the controller acknowledged the handshake with controller kind \
+                             {:?}, not the {:?} that was asked for: does the firmware speak \
+                             this protocol version?",
+                            ack.controller_kind,
+                            handshake.controller.kind()
+                        )))
+                    }
+                    Ok(Message::Error(report))
+                        if matches!(
+                            report.code,
+                            ErrorCode::UNSUPPORTED_VERSION
+                                | ErrorCode::UNKNOWN_CONTROLLER
+                                | ErrorCode::INVALID_CONFIG
+                        ) =>
+                    {
+                        return Err(LinkError(format!(
+                            "the controller rejected the handshake: {}",
+                            describe_report(&report)
+                        )))
+                    }
+                    // Leftovers of an earlier session, or line noise while the board boots.
+                    Ok(_) => self.counters.discarded += 1,
+                    Err(_) => self.counters.corrupt_frames += 1,
+                }
+            }
+        }
+        Err(LinkError(format!(
+            "the controller did not answer the handshake ({HANDSHAKE_ATTEMPTS} attempts, {} ms \
+             each; {} corrupt frames received): is the firmware flashed and running, and the \
+             baud rate right?{}",
+            HANDSHAKE_TIMEOUT.as_millis(),
+            self.counters.corrupt_frames,
+            self.stream.failure_context()
+        )))
+    }
+
+    fn exchange(&mut self, sample: &PlantSample) -> Result<Exchange, LinkError> {
+        match self.pacing {
+            Pacing::Lockstep => self.lockstep_exchange(sample),
+            Pacing::RealTime => self.real_time_exchange(sample),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender};
+    use stewart_control::pid::PidConfig;
+    use stewart_control::ControllerConfig;
+    use stewart_protocol::ControllerSession;
+
+    /// An in-memory stream whose far end is the controller's session on a thread; `corrupt`
+    /// picks the controller → plant frames (by index) whose first byte is flipped.
+    struct Loopback {
+        to_controller: Sender<Vec<u8>>,
+        from_controller: Receiver<Vec<u8>>,
+        pending: Vec<u8>,
+    }
+
+    fn loopback(corrupt: fn(usize) -> bool, silent_after_frames: usize) -> Loopback {
+        let (to_controller, controller_rx) = channel::<Vec<u8>>();
+        let (controller_tx, from_controller) = channel::<Vec<u8>>();
+        std::thread::spawn(move || {
+            let mut session = ControllerSession::new();
+            let mut decoder = FrameDecoder::new();
+            let mut frame = [0u8; MAX_FRAME_BYTES];
+            let mut replies = 0usize;
+            let mut seen = 0usize;
+            while let Ok(bytes) = controller_rx.recv() {
+                for byte in bytes {
+                    let Some(result) = decoder.feed(byte) else {
+                        continue;
+                    };
+                    seen += 1;
+                    if seen > silent_after_frames {
+                        continue;
+                    }
+                    let reply = match result {
+                        Ok(message) => session.handle(&message, || 7),
+                        Err(error) => session.handle_decode_error(&error),
+                    };
+                    if let Some(reply) = reply {
+                        let len = encode_frame(&reply, &mut frame).unwrap();
+                        let mut out = frame[..len].to_vec();
+                        if corrupt(replies) {
+                            out[1] ^= 0x10;
+                        }
+                        replies += 1;
+                        if controller_tx.send(out).is_err() {
+                            return;
+                        }
+                    }
+                }
+            }
+        });
+        Loopback {
+            to_controller,
+            from_controller,
+            pending: Vec::new(),
+        }
+    }
+
+    impl ByteStream for Loopback {
+        fn send(&mut self, bytes: &[u8]) -> io::Result<()> {
+            self.to_controller
+                .send(bytes.to_vec())
+                .map_err(|_| io::Error::from(io::ErrorKind::BrokenPipe))
+        }
+        fn receive(&mut self, buffer: &mut [u8], timeout: Duration) -> io::Result<usize> {
+            if self.pending.is_empty() {
+                match self.from_controller.recv_timeout(timeout) {
+                    Ok(bytes) => self.pending = bytes,
+                    Err(RecvTimeoutError::Timeout) => return Ok(0),
+                    Err(RecvTimeoutError::Disconnected) => {
+                        return Err(io::ErrorKind::UnexpectedEof.into())
+                    }
+                }
+            }
+            let n = self.pending.len().min(buffer.len());
+            buffer[..n].copy_from_slice(&self.pending[..n]);
+            self.pending.drain(..n);
+            Ok(n)
+        }
+        fn discard_input(&mut self) -> io::Result<()> {
+            self.pending.clear();
+            while self.from_controller.try_recv().is_ok() {}
+            Ok(())
+        }
+    }
+
+    fn handshake(pacing: Pacing, period_us: u32) -> Handshake {
+        Handshake {
+            period_us,
+            pacing,
+            pose_stream: false,
+            controller: ControllerConfig::Pid(PidConfig::new(250.0, 40.0, 1.5, 0.006667)),
+        }
+    }
+
+    fn sample(k: u16) -> PlantSample {
+        PlantSample::from_si(k, f64::from(k) * 0.006667, &[0.25; 6], &[0.251; 6])
+    }
+
+    /// The commands the controller's session gives for samples 0..n, computed in-process.
+    fn reference_commands(n: u16) -> Vec<Command> {
+        let mut session = ControllerSession::new();
+        session.handle(&Message::Handshake(handshake(Pacing::Lockstep, 6667)), || 7);
+        (0..n)
+            .map(
+                |k| match session.handle(&Message::PlantSample(sample(k)), || 7) {
+                    Some(Message::Command(c)) => c,
+                    other => panic!("no command: {other:?}"),
+                },
+            )
+            .collect()
+    }
+
+    #[test]
+    fn corrupted_replies_are_retransmitted_and_the_commands_stay_exact() {
+        // Every 5th reply corrupted (the ack is reply 0: the handshake is retried too).
+        let mut link = PlantSession::new(loopback(|i| i % 5 == 0, usize::MAX));
+        link.handshake(&handshake(Pacing::Lockstep, 6667)).unwrap();
+        let expected = reference_commands(40);
+        for (k, expected) in expected.iter().enumerate() {
+            let exchange = link.exchange(&sample(k as u16)).unwrap();
+            assert_eq!(&exchange.command, expected, "sample {k}");
+            assert_eq!(exchange.timing.compute_s, 7e-6);
+        }
+        let counters = link.counters();
+        assert!(counters.retransmissions >= 7, "{counters:?}");
+        assert_eq!(counters.corrupt_frames, counters.retransmissions);
+    }
+
+    #[test]
+    fn a_silent_controller_fails_the_run_after_three_retransmissions() {
+        // Reset, handshake, 3 samples answered, then nothing.
+        let mut link = PlantSession::new(loopback(|_| false, 5));
+        link.handshake(&handshake(Pacing::Lockstep, 1000)).unwrap();
+        for k in 0..3 {
+            link.exchange(&sample(k)).unwrap();
+        }
+        let started = Instant::now();
+        let error = link.exchange(&sample(3)).unwrap_err();
+        assert!(error.0.contains("after 3 retransmissions"), "{error}");
+        assert_eq!(link.counters().retransmissions, 3);
+        // Four waits of max(200 ms, 20 · 1 ms).
+        assert!(started.elapsed() >= MIN_COMMAND_TIMEOUT * 4);
+    }
+
+    #[test]
+    fn a_controller_that_never_answers_fails_the_handshake_with_advice() {
+        let mut link = PlantSession::new(loopback(|_| false, 0));
+        let error = link
+            .handshake(&handshake(Pacing::Lockstep, 6667))
+            .unwrap_err();
+        assert!(error.0.contains("did not answer the handshake"), "{error}");
+        assert!(error.0.contains("11 attempts"), "{error}");
+    }
+
+    #[test]
+    fn real_time_applies_commands_and_measures_the_schedule() {
+        let mut link = PlantSession::new(loopback(|_| false, usize::MAX));
+        link.handshake(&handshake(Pacing::RealTime, 5000)).unwrap();
+        let started = Instant::now();
+        let expected = reference_commands(20);
+        for (k, expected) in expected.iter().enumerate() {
+            let exchange = link.exchange(&sample(k as u16)).unwrap();
+            assert_eq!(&exchange.command, expected);
+            assert!(exchange.timing.jitter_s >= 0.0);
+        }
+        // Sample 19 leaves no earlier than 19 periods after sample 0.
+        assert!(started.elapsed() >= Duration::from_micros(19 * 5000));
+        assert_eq!(link.counters().misses, 0);
+    }
+
+    #[test]
+    fn sequence_order_wraps() {
+        assert!(is_newer(1, 0));
+        assert!(is_newer(0, 65535));
+        assert!(!is_newer(5, 5));
+        assert!(!is_newer(4, 5));
+    }
+}
