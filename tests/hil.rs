@@ -628,3 +628,184 @@ fn qemu_missing_from_path_says_how_to_install_it() {
     assert!(text.contains("`qemu-system-arm` is not on PATH"), "{text}");
     assert!(text.contains("apt-get install qemu-system-arm"), "{text}");
 }
+
+/// Processes whose command line mentions `needle` (QEMUs started with a socket under it).
+fn processes_mentioning(needle: &str) -> Vec<u32> {
+    std::fs::read_dir("/proc")
+        .unwrap()
+        .filter_map(|entry| entry.ok()?.file_name().to_str()?.parse::<u32>().ok())
+        .filter(|pid| {
+            std::fs::read(format!("/proc/{pid}/cmdline"))
+                .is_ok_and(|cmdline| String::from_utf8_lossy(&cmdline).contains(needle))
+        })
+        .collect()
+}
+
+/// Waits up to `timeout` for `condition`.
+fn eventually(timeout: Duration, mut condition: impl FnMut() -> bool) -> bool {
+    let started = Instant::now();
+    while started.elapsed() < timeout {
+        if condition() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    condition()
+}
+
+/// stewart-run on qemu with its temporary directory (QEMU's socket) under `dir`.
+fn spawn_qemu_run(dir: &Path, scenarios: &[&Path]) -> KillOnDrop {
+    let tmp = dir.join("tmp");
+    std::fs::create_dir_all(&tmp).unwrap();
+    let mut command = stewart_run();
+    command
+        .args(["--quiet", "--jobs", "1", "--target", "qemu", "--out"])
+        .arg(dir.join("out"))
+        .args(scenarios)
+        .current_dir(repo_root())
+        .env("TMPDIR", &tmp)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    KillOnDrop(command.spawn().unwrap())
+}
+
+/// QEMU killed midway (as a firmware crash would end it): the run is an error that says how
+/// QEMU ended, its MCAP is readable up to the cut, the next scenario gets a fresh QEMU and
+/// passes, and no QEMU is left behind.
+#[test]
+#[ignore = "boots the QEMU firmware: bash ci/build-firmware.sh, then cargo test --test hil -- --ignored"]
+fn qemu_killed_midway_is_an_error_and_the_next_scenario_runs() {
+    firmware();
+    let dir = scratch_dir("hil-qemu-kill");
+    let first = pid_scenario(&dir, "qemu_killed", 30.0);
+    let second = pid_scenario(&dir, "qemu_after_kill", 0.2);
+    let needle = dir.join("tmp").display().to_string();
+    let mut runner = spawn_qemu_run(&dir, &[&first, &second]);
+    let mcap = dir.join("out/qemu_killed.mcap");
+    // Let it record a few chunks (64 KiB each) first.
+    assert!(eventually(Duration::from_secs(60), || {
+        std::fs::metadata(&mcap).is_ok_and(|m| m.len() > 200_000)
+    }));
+    let qemus = processes_mentioning(&needle);
+    assert_eq!(qemus.len(), 1, "one QEMU at a time with --jobs 1");
+    Command::new("kill")
+        .args(["-KILL", &qemus[0].to_string()])
+        .status()
+        .unwrap();
+    let status = runner.0.wait().unwrap();
+    assert_eq!(status.code(), Some(2));
+    let killed = scenario_of(&dir.join("out"), "qemu_killed");
+    assert_eq!(killed["verdict"], "error");
+    let error = killed["error"].as_str().unwrap();
+    assert!(error.contains("QEMU exited with signal: 9"), "{error}");
+    assert!(error.contains("qemu_killed.firmware.defmt"), "{error}");
+    // Every sample up to the cut is in the file, the last one where the error says.
+    let rows = telemetry(&mcap);
+    assert!(rows.len() > 100, "{} samples before the cut", rows.len());
+    for (k, row) in rows.iter().enumerate() {
+        assert_eq!(row["t"], k as f64 * 0.001);
+    }
+    let kept_s: f64 = error
+        .split("recording kept up to t = ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("no cut time in: {error}"));
+    assert_eq!(rows.last().unwrap()["t"], kept_s);
+    assert_eq!(
+        scenario_of(&dir.join("out"), "qemu_after_kill")["verdict"],
+        "pass"
+    );
+    assert!(
+        processes_mentioning(&needle).is_empty(),
+        "a QEMU outlived its run"
+    );
+}
+
+/// stewart-run killed by SIGKILL (no destructors run): its QEMU dies with it (PR_SET_PDEATHSIG).
+#[test]
+#[ignore = "boots the QEMU firmware: bash ci/build-firmware.sh, then cargo test --test hil -- --ignored"]
+fn a_killed_runner_leaves_no_qemu_behind() {
+    firmware();
+    let dir = scratch_dir("hil-runner-kill");
+    let scenario = pid_scenario(&dir, "runner_killed", 30.0);
+    let needle = dir.join("tmp").display().to_string();
+    let mut runner = spawn_qemu_run(&dir, &[&scenario]);
+    assert!(eventually(Duration::from_secs(30), || {
+        !processes_mentioning(&needle).is_empty()
+    }));
+    runner.0.kill().unwrap();
+    runner.0.wait().unwrap();
+    assert!(
+        eventually(Duration::from_secs(5), || processes_mentioning(&needle)
+            .is_empty()),
+        "QEMU outlived the runner: {:?}",
+        processes_mentioning(&needle)
+    );
+}
+
+/// Real-time pacing on QEMU: a 50 Hz open loop at 1 V takes at least its simulated second of
+/// wall time, records when each sample left against its schedule, and applies the newest
+/// command: 0 V until the first command arrives, then 1 V. Every sample either has a measured
+/// latency or is counted as a miss.
+#[test]
+#[ignore = "boots the QEMU firmware: bash ci/build-firmware.sh, then cargo test --test hil -- --ignored"]
+fn qemu_real_time_pacing_keeps_the_schedule() {
+    firmware();
+    let dir = scratch_dir("hil-realtime");
+    let scenario = write_file(
+        &dir,
+        "realtime.yaml",
+        "name: realtime_open_loop\nduration_s: 1.0\ncontroller: {kind: open_loop, period_s: 0.02, source: constant, voltage_v: 1.0}\n",
+    );
+    let out = dir.join("out");
+    let started = Instant::now();
+    let output = run(&[
+        "--quiet",
+        "--target",
+        "qemu",
+        "--pacing",
+        "realtime",
+        "--out",
+        out.to_str().unwrap(),
+        scenario.to_str().unwrap(),
+    ]);
+    let wall = started.elapsed();
+    assert_eq!(
+        output.status.code(),
+        Some(0),
+        "{}{}",
+        stdout(&output),
+        stderr(&output)
+    );
+    assert!(
+        wall >= Duration::from_secs(1),
+        "real time took only {wall:?}"
+    );
+    let report = scenario_of(&out, "realtime_open_loop");
+    let timing = &report["timing"];
+    assert_eq!(timing["pacing"], "realtime");
+    assert_eq!(timing["round_trips"], 51);
+    let rows = telemetry(&out.join("realtime_open_loop.mcap"));
+    assert_eq!(rows.len(), 51);
+    let misses = rows.iter().filter(|r| r["timing_latency"].is_nan()).count();
+    assert_eq!(timing["misses"].as_u64().unwrap() as usize, misses);
+    assert_eq!(rows.last().unwrap()["timing_misses"], misses as f64);
+    let mut commanded = false;
+    for row in &rows {
+        assert!(row["timing_jitter"] >= 0.0 && row["timing_jitter"].is_finite());
+        let v = row["voltage_1"];
+        if v == 1.0 {
+            commanded = true;
+        } else {
+            assert!(!commanded && v == 0.0, "voltage {v} after a 1 V command");
+        }
+    }
+    assert!(commanded, "no command ever arrived");
+    let mcap = std::fs::read(out.join("realtime_open_loop.mcap")).unwrap();
+    let metadata_text = String::from_utf8_lossy(&mcap);
+    assert!(
+        metadata_text.contains("realtime"),
+        "pacing in the MCAP metadata"
+    );
+}

@@ -46,7 +46,7 @@ pub fn check_available(firmware: Option<&Path>) -> Result<PathBuf, LinkError> {
              (Debian: `apt-get install qemu-system-arm`, or `bash ci/install-system-packages.sh`)"
         )));
     }
-    match firmware {
+    let elf = match firmware {
         Some(elf) if elf.is_file() => Ok(elf.to_path_buf()),
         Some(elf) => Err(LinkError(format!(
             "{}: firmware ELF not found (given with --firmware); build it with \
@@ -68,7 +68,20 @@ pub fn check_available(firmware: Option<&Path>) -> Result<PathBuf, LinkError> {
                     ))
                 })
         }
+    }?;
+    let mut magic = [0u8; 4];
+    let is_elf = File::open(&elf)
+        .and_then(|mut file| file.read_exact(&mut magic))
+        .is_ok()
+        && magic == *b"\x7fELF";
+    if !is_elf {
+        return Err(LinkError(format!(
+            "{}: not an ELF file: give the firmware ELF that `bash ci/build-firmware.sh \
+             qemu-an505` prints (not a .bin or .hex)",
+            elf.display()
+        )));
     }
+    Ok(elf)
 }
 
 /// A running QEMU and the socket to its UART.
@@ -267,9 +280,11 @@ impl ByteStream for QemuStream {
             }
         };
         let state = match status {
-            Some(status) => {
-                format!("QEMU exited with {status} (a firmware panic or fault exits with status 1)")
-            }
+            Some(status) => format!(
+                "QEMU exited with {status} (a firmware panic or fault exits with status 1); its \
+                 stderr: {}",
+                read_stderr(&self.work_dir)
+            ),
             None => "QEMU is still running".to_string(),
         };
         format!(
