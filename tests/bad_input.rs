@@ -170,10 +170,15 @@ fn missing_file_and_unknown_target() {
         "{}",
         stderr(&output)
     );
-    let output = run(&["--target", "qemu", "--quiet", "scenarios/hold_voltage.yaml"]);
+    let output = run(&[
+        "--target",
+        "serial:/dev/ttyNOPE9",
+        "--quiet",
+        "scenarios/hold_voltage.yaml",
+    ]);
     assert_eq!(output.status.code(), Some(2));
     assert!(
-        stderr(&output).contains("not available yet"),
+        stderr(&output).contains("no such serial port"),
         "{}",
         stderr(&output)
     );
