@@ -43,8 +43,8 @@ pub struct RunArgs {
     #[arg(long, default_value = "runs", value_name = "DIR")]
     pub out: PathBuf,
 
-    /// Scenarios run at once (default: the number of cores; the serial and qemu targets run
-    /// one at a time).
+    /// Scenarios run at once (default: the number of cores; qemu starts one QEMU per running
+    /// scenario; a serial port runs one at a time).
     #[arg(long, short = 'j', value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
     pub jobs: Option<u16>,
 
