@@ -407,7 +407,12 @@ mod tests {
         pending: Vec<u8>,
     }
 
-    fn loopback(corrupt: fn(usize) -> bool, silent_after_frames: usize) -> Loopback {
+    /// `delay` holds back the reply to one sample (by sequence), and with it every later reply.
+    fn loopback(
+        corrupt: fn(usize) -> bool,
+        silent_after_frames: usize,
+        delay: Option<(u16, Duration)>,
+    ) -> Loopback {
         let (to_controller, controller_rx) = channel::<Vec<u8>>();
         let (controller_tx, from_controller) = channel::<Vec<u8>>();
         std::thread::spawn(move || {
@@ -431,6 +436,11 @@ mod tests {
                         now_us += 7;
                         now_us
                     };
+                    if let (Ok(Message::PlantSample(sample)), Some((k, pause))) = (&result, delay) {
+                        if sample.sequence == k {
+                            std::thread::sleep(pause);
+                        }
+                    }
                     let reply = match result {
                         Ok(message) => session.handle(&message, clock),
                         Err(error) => session.handle_decode_error(&error),
@@ -519,7 +529,7 @@ mod tests {
     #[test]
     fn corrupted_replies_are_retransmitted_and_the_commands_stay_exact() {
         // Every 5th reply corrupted (the ack is reply 0: the handshake is retried too).
-        let mut link = PlantSession::new(loopback(|i| i % 5 == 0, usize::MAX));
+        let mut link = PlantSession::new(loopback(|i| i % 5 == 0, usize::MAX, None));
         link.handshake(&handshake(Pacing::Lockstep, 6667)).unwrap();
         let expected = reference_commands(40);
         for (k, expected) in expected.iter().enumerate() {
@@ -535,7 +545,7 @@ mod tests {
     #[test]
     fn a_silent_controller_fails_the_run_after_three_retransmissions() {
         // Reset, handshake, 3 samples answered, then nothing.
-        let mut link = PlantSession::new(loopback(|_| false, 5));
+        let mut link = PlantSession::new(loopback(|_| false, 5, None));
         link.handshake(&handshake(Pacing::Lockstep, 1000)).unwrap();
         for k in 0..3 {
             link.exchange(&sample(k)).unwrap();
@@ -550,7 +560,7 @@ mod tests {
 
     #[test]
     fn a_controller_that_never_answers_fails_the_handshake_with_advice() {
-        let mut link = PlantSession::new(loopback(|_| false, 0));
+        let mut link = PlantSession::new(loopback(|_| false, 0, None));
         let error = link
             .handshake(&handshake(Pacing::Lockstep, 6667))
             .unwrap_err();
@@ -560,7 +570,7 @@ mod tests {
 
     #[test]
     fn real_time_applies_commands_and_measures_the_schedule() {
-        let mut link = PlantSession::new(loopback(|_| false, usize::MAX));
+        let mut link = PlantSession::new(loopback(|_| false, usize::MAX, None));
         link.handshake(&handshake(Pacing::RealTime, 5000)).unwrap();
         let started = Instant::now();
         let expected = reference_commands(20);
@@ -581,6 +591,29 @@ mod tests {
         }
         // Sample 19 leaves no earlier than 19 periods after sample 0.
         assert!(started.elapsed() >= Duration::from_micros(19 * 5000));
+    }
+
+    /// Period 50 ms; the reply to sample 3 comes 125 ms late (and 4's and 5's behind it): samples
+    /// 3 and 4 are misses that hold command 2, the late commands 3 and 4 arrive while sample 5
+    /// waits and are superseded by command 5.
+    #[test]
+    fn real_time_misses_hold_the_newest_command() {
+        let delay = Some((3, Duration::from_millis(125)));
+        let mut link = PlantSession::new(loopback(|_| false, usize::MAX, delay));
+        link.handshake(&handshake(Pacing::RealTime, 50_000))
+            .unwrap();
+        let expected = reference_commands(8);
+        let applied: Vec<Exchange> = (0..8).map(|k| link.exchange(&sample(k)).unwrap()).collect();
+        let sequences: Vec<u16> = applied.iter().map(|e| e.command.sequence).collect();
+        assert_eq!(sequences, [0, 1, 2, 2, 2, 5, 6, 7]);
+        assert_eq!(applied[3].command, expected[2]);
+        assert_eq!(applied[5].command, expected[5]);
+        let misses: Vec<u32> = applied.iter().map(|e| e.timing.misses).collect();
+        assert_eq!(misses, [0, 0, 0, 1, 2, 2, 2, 2]);
+        assert!(applied[3].timing.round_trip_s.is_nan());
+        assert!(applied[5].timing.round_trip_s < 0.05);
+        // The late commands were received and superseded, not counted as discarded.
+        assert_eq!(link.counters().discarded, 0);
     }
 
     #[test]
