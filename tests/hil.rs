@@ -564,17 +564,15 @@ fn a_missing_serial_port_is_bad_input() {
     assert!(text.contains("ls /dev/ttyACM*"), "{text}");
 }
 
-/// A port another program holds (an exclusive flock, as serial monitors and stewart-run take).
+/// A port another program holds, opened exclusively as stewart-run and serial monitors open it.
 #[test]
 fn a_busy_serial_port_is_a_target_error() {
     let dir = scratch_dir("hil-busy");
     let (_socat, pty, _other) = pty_pair(&dir);
-    let holder = OpenOptions::new()
-        .read(true)
-        .write(true)
-        .open(&pty)
-        .unwrap();
-    holder.try_lock().expect("lock the pty");
+    // Held as another serial program holds it (TIOCEXCL and an exclusive flock).
+    let holder = serialport::new(pty.to_string_lossy(), 115_200)
+        .open_native()
+        .expect("open the pty");
     let target = format!("serial:{}", pty.display());
     let output = run(&[
         "--quiet",
