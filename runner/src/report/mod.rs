@@ -86,6 +86,9 @@ pub struct ScenarioReport {
     pub samples: usize,
     pub bounds: Vec<BoundOutcome>,
     pub metrics: Option<Metrics>,
+    /// Link timing: latency and compute-time distributions, retransmissions, misses, the
+    /// wire-limited and achieved loop rates (zeros and no achieved rate for `sim`).
+    pub timing: Option<crate::target::timing::TimingSummary>,
     /// Wall-clock time of the run: printed on stdout, never written to files.
     #[serde(skip)]
     pub wall_time_s: f64,

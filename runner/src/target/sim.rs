@@ -71,6 +71,7 @@ impl ControllerLink for SimLink {
                     period_s: self.period_s,
                     round_trip_s: 0.0,
                     compute_s: f64::from(command.compute_time_us) * 1e-6,
+                    ..ExchangeTiming::default()
                 },
             }),
             Some(Message::Error(report)) => Err(LinkError(format!(
