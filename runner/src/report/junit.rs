@@ -248,6 +248,7 @@ mod tests {
             samples: 251,
             bounds,
             metrics: None,
+            timing: None,
             wall_time_s: 3.0,
         }
     }
