@@ -21,6 +21,9 @@
 //! - [`kinematics`]: IK (eq. 7), J (eq. 5), J̇ (eq. 6), FK (Newton–Raphson), stroke check.
 //! - [`dynamics`]: M, V·Ẋ, G (eq. 1), actuator constants (eq. 12), eqs. 10, 14, 19.
 //! - [`integrator`]: `euler` (eqs. 16–20), `rk4`, `exponential`.
+//! - [`limits`]: stroke, joint-angle and leg-clearance checks of a pose; the legs' no-load
+//!   speed, stall force and torque–speed line; the motor force a motion needs.
+//! - [`workspace`]: the reachable heave interval at a pose.
 //! - [`plant`]: [`Plant`] (zero-order hold, divergence detection, energy ledger) and
 //!   [`hold_voltages`].
 //!
@@ -49,9 +52,11 @@
 pub mod dynamics;
 pub mod integrator;
 pub mod kinematics;
+pub mod limits;
 pub mod linalg;
 pub mod params;
 pub mod plant;
+pub mod workspace;
 
 pub use dynamics::{ActuatorConstants, DynamicsTerms, Model};
 pub use integrator::{Integrator, UnknownIntegrator};
@@ -60,9 +65,15 @@ pub use kinematics::{
     jacobian_dot, orientation_quaternion, rotation_matrix, FkError, FkOptions, Geometry,
     LegKinematics, StrokeViolation,
 };
+pub use limits::{
+    check_motion, check_pose, motor_force_needed_n, pose_clearances, segment_distance_m,
+    ActuatorCapability, MechanismLimits, MotionViolation, PoseClearances, PoseViolation,
+    SingularPose,
+};
 pub use linalg::{Mat3, Mat6, Vec3};
 pub use params::{ParamError, Params};
 pub use plant::{
     hold_voltages, DivergenceReason, EnergyLedger, ModelError, MotorCircuit, Plant, PlantError,
     PlantOptions, PlantOutputs, PlantState,
 };
+pub use workspace::{heave_interval, HeaveInterval, HeaveSearch};
