@@ -12,6 +12,7 @@ mod format;
 mod metrics;
 mod progress;
 mod record;
+mod reference_check;
 mod report;
 mod scenario;
 mod signals;

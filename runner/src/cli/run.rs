@@ -89,7 +89,10 @@ pub fn execute(args: &RunArgs) -> u8 {
     let mut bad_input = false;
     for file in &files {
         match scenario::load(file) {
-            Ok(s) => scenarios.push(s),
+            Ok(s) => {
+                crate::reference_check::print_warning(&s);
+                scenarios.push(s);
+            }
             Err(e) => {
                 eprintln!("{e}");
                 bad_input = true;

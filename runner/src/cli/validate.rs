@@ -21,7 +21,10 @@ pub fn execute(args: &ValidateArgs) -> u8 {
     let mut bad = 0;
     for file in &files {
         match scenario::load(file) {
-            Ok(s) => println!("ok    {} ({})", file.display(), s.name),
+            Ok(s) => {
+                println!("ok    {} ({})", file.display(), s.name);
+                crate::reference_check::print_report(&s);
+            }
             Err(e) => {
                 bad += 1;
                 eprintln!("{e}");

@@ -90,6 +90,9 @@ pub struct Scenario {
     pub controller_period_s: f64,
     pub reference: ReferenceTrajectory,
     pub bounds: Vec<Bound>,
+    /// What the reference asks of the hardware (`reference_check`); with
+    /// `reference_checks: warn` it may hold a violation.
+    pub reference_report: Option<crate::reference_check::ReferenceReport>,
 }
 
 impl Scenario {
@@ -262,9 +265,10 @@ impl Resolver<'_> {
             controller_period_s,
             reference,
             bounds,
+            reference_report: None,
         };
         self.plant_accepts(&scenario, &file)?;
-        Ok(scenario)
+        self.reference_followable(scenario, &file)
     }
 
     fn params(&self, model: &schema::ModelSpec) -> Result<Params, InputError> {
@@ -970,6 +974,26 @@ impl Resolver<'_> {
             }
             BoundSpec::NoDivergence {} => Ok(vec![Bound::NoDivergence]),
         }
+    }
+
+    /// Checks the reference against the mechanism and the actuators (`reference_check`); a
+    /// violation refuses the scenario unless it says `reference_checks: warn`.
+    fn reference_followable(
+        &self,
+        mut scenario: Scenario,
+        file: &ScenarioFile,
+    ) -> Result<Scenario, InputError> {
+        use crate::reference_check::{check_reference, ReferenceCheckMode, ReferenceCheckSettings};
+        let report = check_reference(&scenario, &ReferenceCheckSettings::default());
+        if let (Some(v), ReferenceCheckMode::Enforce) = (&report.violation, file.reference_checks) {
+            let at = self.key_location(Pos { line: 1, column: 1 }, "reference");
+            return Err(self.error(at, v.to_string()).help(format!(
+                "{}; or set `reference_checks: warn` if the scenario is meant to saturate",
+                v.advice()
+            )));
+        }
+        scenario.reference_report = Some(report);
+        Ok(scenario)
     }
 
     /// Builds the plant once, so that every check the model makes (integrator stability,

@@ -29,6 +29,9 @@ pub struct ScenarioFile {
     pub reference: ReferenceSpec,
     #[serde(default)]
     pub bounds: Vec<Spanned<BoundSpec>>,
+    /// `enforce` (default): refuse a reference the hardware cannot follow; `warn`: run anyway.
+    #[serde(default)]
+    pub reference_checks: crate::reference_check::ReferenceCheckMode,
 }
 
 /// `expect: pass` (default) or `expect: fail` (an expected failure: the run counts as passed
