@@ -12,8 +12,25 @@ use stewart_model::{hold_voltages, inverse_kinematics, jacobian, Geometry, Model
 #[derive(Debug, clap::Args)]
 pub struct InspectArgs {
     /// Pose `x,y,z,roll,pitch,yaw` in metres and radians, e.g. 0,0,0.25,0,0,0.
-    #[arg(long, value_name = "X,Y,Z,ROLL,PITCH,YAW", value_parser = parse_six, allow_hyphen_values = true)]
-    pub pose: [f64; 6],
+    #[arg(long, value_name = "X,Y,Z,ROLL,PITCH,YAW", value_parser = parse_six, allow_hyphen_values = true, required_unless_present = "workspace")]
+    pub pose: Option<[f64; 6]>,
+    /// Instead of one pose: the reachable region, the heave interval [z_min, z_max] allowed by
+    /// the stroke, the joint angles and the leg clearance on a grid around home.
+    #[arg(long, conflicts_with_all = ["pose", "rate"])]
+    pub workspace: bool,
+    /// With --workspace: the grid's plane (the other coordinates stay at home).
+    #[arg(long, value_enum, default_value = "roll-pitch", requires = "workspace")]
+    pub plane: super::workspace::WorkspacePlane,
+    /// With --workspace: half-width of the grid, degrees (roll-pitch) or mm (x-y); default
+    /// 20° or 80 mm.
+    #[arg(long, value_name = "EXTENT", requires = "workspace", value_parser = parse_positive)]
+    pub extent: Option<f64>,
+    /// With --workspace: grid points per axis (odd counts include the home pose).
+    #[arg(long, value_name = "N", default_value_t = 17, requires = "workspace", value_parser = clap::value_parser!(u16).range(1..=201))]
+    pub cells: u16,
+    /// With --workspace: also plot the map as an SVG heat map to this file.
+    #[arg(long, value_name = "FILE", requires = "workspace")]
+    pub svg: Option<PathBuf>,
     /// Pose rate (Euler-angle rates) `ẋ,ẏ,ż,roll̇,pitcḣ,yaẇ` in m/s and rad/s, for V·Ẋ.
     #[arg(long, value_name = "RATES", value_parser = parse_six, allow_hyphen_values = true)]
     pub rate: Option<[f64; 6]>,
@@ -23,6 +40,13 @@ pub struct InspectArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+fn parse_positive(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("`{text}` is not a positive number")),
+    }
 }
 
 fn parse_six(text: &str) -> Result<[f64; 6], String> {
@@ -73,18 +97,18 @@ pub fn execute(args: &InspectArgs) -> u8 {
 }
 
 fn inspect(args: &InspectArgs) -> Result<String, String> {
-    let params = match &args.params {
-        None => Params::default(),
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| InputError::new(path, format!("cannot read: {e}")).to_string())?;
-            Params::from_yaml_str(&text)
-                .map_err(|e| InputError::new(path, e.to_string()).to_string())?
-        }
+    let params = load_params(args)?;
+    if args.workspace {
+        return workspace(args, &params);
+    }
+    if args.svg.is_some() || args.extent.is_some() {
+        return Err("error: --svg and --extent belong to --workspace\n  help: add --workspace, or drop them to inspect one pose".to_string());
+    }
+    let Some(pose) = args.pose else {
+        return Err("error: give --pose x,y,z,roll,pitch,yaw or --workspace".to_string());
     };
     let model = Model::new(&params).map_err(|e| format!("error: invalid parameter set: {e}"))?;
     let geometry = Geometry::from_params(&params);
-    let pose = args.pose;
     let pose_rate = args.rate.unwrap_or([0.0; 6]);
     let legs = inverse_kinematics(&geometry, &pose);
     let j = jacobian(&geometry, &pose);
@@ -113,6 +137,50 @@ fn inspect(args: &InspectArgs) -> Result<String, String> {
         return Ok(text);
     }
     Ok(render_text(&inspection))
+}
+
+/// The parameter set from `--params`, or the built-in one.
+fn load_params(args: &InspectArgs) -> Result<Params, String> {
+    let params = match &args.params {
+        None => Params::default(),
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| InputError::new(path, format!("cannot read: {e}")).to_string())?;
+            Params::from_yaml_str(&text)
+                .map_err(|e| InputError::new(path, e.to_string()).to_string())?
+        }
+    };
+    params
+        .validate()
+        .map_err(|e| format!("error: invalid parameter set: {e}"))?;
+    Ok(params)
+}
+
+/// `--workspace`: the map as a table or JSON, and the SVG if asked.
+fn workspace(args: &InspectArgs, params: &Params) -> Result<String, String> {
+    use super::workspace::{render_svg, render_table, workspace_map};
+    let extent = args.extent.unwrap_or_else(|| args.plane.default_extent());
+    let map = workspace_map(
+        params,
+        &stewart_model::MechanismLimits::default(),
+        args.plane,
+        extent,
+        usize::from(args.cells),
+    );
+    if let Some(path) = &args.svg {
+        std::fs::write(path, render_svg(&map)).map_err(|e| {
+            format!(
+                "{}: error: cannot write the SVG: {e}\n  help: check that the directory exists",
+                path.display()
+            )
+        })?;
+    }
+    if args.json {
+        let mut text = serde_json::to_string_pretty(&map).map_err(|e| e.to_string())?;
+        text.push('\n');
+        return Ok(text);
+    }
+    Ok(render_table(&map))
 }
 
 fn vector(out: &mut String, title: &str, v: &[f64; 6]) {

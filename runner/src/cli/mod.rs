@@ -3,6 +3,7 @@
 pub mod inspect;
 pub mod run;
 pub mod validate;
+pub mod workspace;
 
 use clap::{Parser, Subcommand};
 
@@ -43,7 +44,7 @@ pub enum Command {
     /// without running them.
     Validate(validate::ValidateArgs),
     /// Print the model at a pose: leg lengths, Jacobian J, mass matrix M, V·Ẋ, G and the hold
-    /// voltages.
+    /// voltages; or, with --workspace, the reachable region (table, JSON, SVG heat map).
     Inspect(inspect::InspectArgs),
 }
 
