@@ -1,8 +1,8 @@
 name: lab3_refused_euler_h0p25ms
 description: >
-  Paper Fig. 4 (a constant +1 V on every leg from home) with the euler integrator at a plant
-  step h = 0.00025 s under a 1 ms controller period. The platform rises at the terminal speed
-  (1 V − 0.1233 V)/(K_b·2πn/p)/J_z ≈ 5.39 mm/s whatever the integrator, as long as it is stable.
+  Refused by design (exit 2, nothing runs): forward Euler on the motor current (eq. 18)
+  multiplies the current error by 1 − hR/L each step; at h = 0.25 ms that is −1.29, so the
+  current would grow without bound. `stewart-run` checks h < 2L/R = 0.218 ms before running.
 duration_s: 1.0
 model:
   integrator: euler
