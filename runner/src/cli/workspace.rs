@@ -324,7 +324,7 @@ pub fn render_svg(map: &WorkspaceMap) -> String {
     if let (Some(x), Some(y)) = (zero_x, zero_y) {
         let _ = writeln!(
             svg,
-            r#"<circle cx="{x:.2}" cy="{y:.2}" r="5" fill="none" stroke="white" stroke-width="2"/><circle cx="{x:.2}" cy="{y:.2}" r="5" fill="none" stroke="black" stroke-width="1"/><text x="{:.2}" y="{:.2}" font-size="11" fill="white" stroke="black" stroke-width="0.3">home</text>"#,
+            r#"<circle cx="{x:.2}" cy="{y:.2}" r="5" fill="none" stroke="white" stroke-width="2"/><circle cx="{x:.2}" cy="{y:.2}" r="5" fill="none" stroke="black" stroke-width="1"/><text x="{:.2}" y="{:.2}" font-size="12" fill="black" stroke="white" stroke-width="3" paint-order="stroke">home</text>"#,
             x + 8.0,
             y - 6.0
         );
