@@ -163,3 +163,49 @@ fn validate_reports_what_a_followable_reference_asks() {
     assert!((speed - expected).abs() < 0.1, "{speed} vs {expected} mm/s");
     assert!(text.contains("(no-load 65.1)") && text.contains("(stall 1012)"));
 }
+
+#[test]
+fn the_peak_motor_force_matches_the_inverse_dynamics_with_exact_derivatives() {
+    // A minimum-jerk heave of 20 mm in 1 s: z = 0.25 + Δ·b(s), s = t/T, with exact
+    // ż = Δ·b'(s)/T and z̈ = Δ·b''(s)/T². The force the motors need, from the model's inverse
+    // dynamics with these exact derivatives, must equal what `validate` reports from its
+    // finite differences (printed to the newton).
+    let dir = scratch_dir("refcheck-force-peak");
+    let file = scenario(
+        &dir,
+        "heave",
+        "duration_s: 1.1\nreference:\n  waypoints:\n    points:\n      - {t_s: 0.0, pose: [0, 0, 0.25, 0, 0, 0]}\n      - {t_s: 1.0, pose: [0, 0, 0.27, 0, 0, 0]}\n",
+    );
+    let output = run(&["validate", &file]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let text = stdout(&output);
+    let printed: f64 = text
+        .split("peak motor force ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no peak motor force in {text}"));
+    let model = stewart_model::Model::new(&stewart_model::Params::default()).unwrap();
+    let (delta, move_s) = (0.02, 1.0);
+    let mut peak: f64 = 0.0;
+    for k in 0..=1100 {
+        let t = k as f64 * 1e-3;
+        let s = (t / move_s).min(1.0);
+        let b = s * s * s * (10.0 + s * (-15.0 + 6.0 * s));
+        let b1 = 30.0 * s * s * (1.0 - s) * (1.0 - s);
+        let b2 = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s);
+        let pose = [0.0, 0.0, 0.25 + delta * b, 0.0, 0.0, 0.0];
+        let rate = [0.0, 0.0, delta * b1 / move_s, 0.0, 0.0, 0.0];
+        let accel = [0.0, 0.0, delta * b2 / (move_s * move_s), 0.0, 0.0, 0.0];
+        let force = stewart_model::motor_force_needed_n(&model, &pose, &rate, &accel).unwrap();
+        peak = force.iter().fold(peak, |m, f| m.max(f.abs()));
+    }
+    assert!(
+        peak > 15.0,
+        "the move must ask for more than the hold force: {peak}"
+    );
+    assert!(
+        (printed - peak).abs() <= 0.6,
+        "printed {printed} N vs exact {peak} N"
+    );
+}
