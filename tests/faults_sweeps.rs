@@ -196,12 +196,14 @@ fn the_same_seed_gives_byte_identical_sweeps_and_shards_merge_to_the_unsharded_r
     let a = run_in(&dir, &["-q", "--no-record", "--out", &full("a"), f], &[]);
     let b = run_in(
         &dir,
-        &["-q", "--no-record", "--jobs", "1", "--out", &full("b"), f],
+        &["-q", "--no-record", "--jobs", "1", "--stream-summary", "--out", &full("b"), f],
         &[],
     );
     let read = |d: &str, f: &str| std::fs::read_to_string(dir.join(d).join(f)).unwrap();
     assert_eq!(a.status.code(), b.status.code());
+    // One job with the streaming writer, two without: the same bytes.
     assert_eq!(read("a", "summary.json"), read("b", "summary.json"));
+    assert_eq!(read("a", "junit.xml"), read("b", "junit.xml"));
     let summary: Value = serde_json::from_str(&read("a", "summary.json")).unwrap();
     let names: Vec<&str> = summary["scenarios"]
         .as_array()

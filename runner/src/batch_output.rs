@@ -1,11 +1,13 @@
-//! Streams a batch's summary.json and junit.xml to disk as runs finish, so that a sweep of
-//! 10 000 variants keeps only a slim report per run in memory (verdict, metrics, variant; bound
-//! details only for runs that did not pass). Each finished run's summary entry and JUnit test
-//! case go to spool files in the output directory; [`BatchOutput::finish`] writes the two files
-//! in name order, byte for byte what `report::summary_json` and `report::junit_xml` write for
-//! the full reports (checked by a test), and removes the spools.
+//! `--stream-summary`: streams a batch's summary.json to disk as runs finish, so that a sweep
+//! of 10 000 variants keeps only a slim report per run in memory (verdict, times, the sweep
+//! metric, bound details only for runs that did not pass). Each finished run's summary entry
+//! goes to a spool file in the output directory; [`BatchOutput::finish`] writes summary.json in
+//! name order and junit.xml from the slim reports, byte for byte what `report::summary_json`
+//! and `report::junit::junit_xml` write for the full reports (checked by a test), and removes
+//! the spool.
 
-use crate::report::{junit_xml, summary_json, ScenarioReport, Verdict};
+use crate::report::junit::junit_xml;
+use crate::report::{summary_json, ScenarioReport, Verdict};
 use crate::sweep::aggregate::{aggregate, metric_value, SweepAggregate, VariantResult};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -15,16 +17,13 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 const SUMMARY_SPOOL: &str = ".summary.json.spool";
-const JUNIT_SPOOL: &str = ".junit.xml.spool";
 
-/// Where a run's pieces are in the spools: (summary offset, length, junit offset, length).
-type Slots = (u64, usize, u64, usize);
+/// Where a run's summary entry is in the spool: (offset, length).
+type Slots = (u64, usize);
 
 struct Spools {
     summary: File,
-    junit: File,
     summary_len: u64,
-    junit_len: u64,
     slots: BTreeMap<String, Slots>,
 }
 
@@ -118,19 +117,12 @@ fn summary_entry(report: &ScenarioReport) -> String {
     out
 }
 
-/// The `<testcase>` block of one report, from `report::junit_xml` itself.
-fn junit_case(report: &ScenarioReport) -> String {
-    let text = junit_xml(std::slice::from_ref(report));
-    let start = text.find("    <testcase ").expect("one test case");
-    let end = text.rfind("  </testsuite>").expect("a test suite");
-    text[start..end].to_string()
-}
-
 /// The report kept in memory once the run's entry is on disk.
 /// Kept: name, verdict and times (the verdict table), the bounds and error of runs that did
 /// not pass (their table lines), and of a sweep variant the metrics its sweep aggregates.
 fn slim(mut report: ScenarioReport) -> ScenarioReport {
-    if report.verdict.is_success() {
+    // junit.xml lists the violated bounds of failures and expected failures.
+    if report.verdict == Verdict::Pass {
         report.bounds = Vec::new();
     }
     report.description = String::new();
@@ -183,9 +175,7 @@ impl BatchOutput {
             out: out.to_path_buf(),
             spools: Mutex::new(Spools {
                 summary: open(SUMMARY_SPOOL)?,
-                junit: open(JUNIT_SPOOL)?,
                 summary_len: 0,
-                junit_len: 0,
                 slots: BTreeMap::new(),
             }),
         })
@@ -194,15 +184,11 @@ impl BatchOutput {
     /// Puts a finished run's entry on disk and returns the slim report to keep.
     pub fn add(&self, report: ScenarioReport) -> std::io::Result<ScenarioReport> {
         let entry = summary_entry(&report);
-        let case = junit_case(&report);
         let mut spools = self.spools.lock().unwrap_or_else(|e| e.into_inner());
         let s = &mut *spools;
         let summary_at = append(&mut s.summary, &mut s.summary_len, &entry)?;
-        let junit_at = append(&mut s.junit, &mut s.junit_len, &case)?;
-        s.slots.insert(
-            report.name.clone(),
-            (summary_at, entry.len(), junit_at, case.len()),
-        );
+        s.slots
+            .insert(report.name.clone(), (summary_at, entry.len()));
         Ok(slim(report))
     }
 
@@ -215,13 +201,16 @@ impl BatchOutput {
         let mut buffer = Vec::new();
 
         if names.is_empty() {
-            std::fs::write(self.out.join("summary.json"), summary_json(reports))?;
+            std::fs::write(
+                self.out.join("summary.json"),
+                summary_json(reports, None, None),
+            )?;
         } else {
             let (head, tail) = summary_frame(reports);
             let mut summary = BufWriter::new(File::create(self.out.join("summary.json"))?);
             summary.write_all(head.as_bytes())?;
             for (i, name) in names.iter().enumerate() {
-                let (offset, len, _, _) = spools.slots[*name];
+                let (offset, len) = spools.slots[*name];
                 read_slot(&mut spools.summary, offset, len, &mut buffer)?;
                 if i > 0 {
                     summary.write_all(b",\n")?;
@@ -232,27 +221,10 @@ impl BatchOutput {
             summary.flush()?;
         }
 
-        let failures = reports
-            .iter()
-            .filter(|r| matches!(r.verdict, Verdict::Fail | Verdict::UnexpectedPass))
-            .count();
-        let errors = reports
-            .iter()
-            .filter(|r| r.verdict == Verdict::Error)
-            .count();
-        let tests = reports.len();
-        let mut junit = BufWriter::new(File::create(self.out.join("junit.xml"))?);
-        write!(junit, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"stewart-run\" tests=\"{tests}\" failures=\"{failures}\" errors=\"{errors}\">\n  <testsuite name=\"stewart-run\" tests=\"{tests}\" failures=\"{failures}\" errors=\"{errors}\">\n")?;
-        for name in &names {
-            let (_, _, offset, len) = spools.slots[*name];
-            read_slot(&mut spools.junit, offset, len, &mut buffer)?;
-            junit.write_all(&buffer)?;
-        }
-        junit.write_all(b"  </testsuite>\n</testsuites>\n")?;
-        junit.flush()?;
+        // The slim reports keep everything junit.xml shows.
+        std::fs::write(self.out.join("junit.xml"), junit_xml(reports, None))?;
         drop(spools);
         std::fs::remove_file(self.out.join(SUMMARY_SPOOL))?;
-        std::fs::remove_file(self.out.join(JUNIT_SPOOL))?;
         Ok(())
     }
 }
@@ -285,6 +257,7 @@ mod tests {
                 params: [("controller.kp".to_string(), serde_json::json!(100))].into(),
                 metric: "peak_current_a".to_string(),
             }),
+            timing: None,
             faults: Some(crate::fault::FaultCounts {
                 retransmissions: 2,
                 ..Default::default()
@@ -311,8 +284,8 @@ mod tests {
         slim.sort_by(|x, y| x.name.cmp(&y.name));
         output.finish(&slim).unwrap();
         let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap();
-        assert_eq!(read("summary.json"), summary_json(&all));
-        assert_eq!(read("junit.xml"), junit_xml(&all));
+        assert_eq!(read("summary.json"), summary_json(&all, None, None));
+        assert_eq!(read("junit.xml"), junit_xml(&all, None));
         assert!(!dir.join(SUMMARY_SPOOL).exists());
         assert!(slim[0].description.is_empty() && slim[0].bounds.is_empty());
         std::fs::remove_dir_all(&dir).unwrap();

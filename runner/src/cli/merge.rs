@@ -63,23 +63,32 @@ fn read(path: &Path) -> Result<String, String> {
     })
 }
 
-/// The `<testcase …>…</testcase>` blocks of a junit.xml written by stewart-run, with names.
+/// The `<testcase …/>` or `<testcase …>…</testcase>` elements of a junit.xml written by
+/// stewart-run, with their names.
 fn testcases(xml: &str) -> Vec<(String, String)> {
     let mut cases = Vec::new();
     let mut rest = xml;
     while let Some(start) = rest.find("    <testcase ") {
-        let Some(end) = rest[start..].find("    </testcase>\n") else {
-            break;
+        let line_end = rest[start..]
+            .find('\n')
+            .map_or(rest.len(), |e| start + e + 1);
+        let end = if rest[start..line_end].trim_end().ends_with("/>") {
+            line_end
+        } else {
+            match rest[start..].find("    </testcase>\n") {
+                Some(e) => start + e + "    </testcase>\n".len(),
+                None => break,
+            }
         };
-        let block = &rest[start..start + end + "    </testcase>\n".len()];
+        let block = &rest[start..end];
         let name = block
-            .split("name=\"")
+            .split(" name=\"")
             .nth(1)
             .and_then(|s| s.split('"').next())
             .unwrap_or_default()
             .to_string();
         cases.push((name, block.to_string()));
-        rest = &rest[start + block.len()..];
+        rest = &rest[end..];
     }
     cases
 }
@@ -212,14 +221,26 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
     {
         return Err("error: the junit.xml files do not list the same scenarios as the summary.json files\n  help: merge complete shard output directories".to_string());
     }
-    let (tests, failures, errors) = (
-        merged.totals.scenarios,
-        merged.totals.failed,
-        merged.totals.errors,
-    );
+    // Counted as report::junit counts them: a case with an <error> is an error, one with only
+    // <failure>s a failure; the time is the simulated time summed in name order.
+    let tests = cases.len();
+    let errors = cases.iter().filter(|(_, c)| c.contains("<error ")).count();
+    let failures = cases
+        .iter()
+        .filter(|(_, c)| c.contains("<failure ") && !c.contains("<error "))
+        .count();
+    let time_s: f64 = entries
+        .iter()
+        .map(|e| {
+            e.value
+                .get("simulated_s")
+                .and_then(|t| t.as_f64())
+                .unwrap_or(0.0)
+        })
+        .sum();
     let mut junit = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    junit.push_str(&format!("<testsuites name=\"stewart-run\" tests=\"{tests}\" failures=\"{failures}\" errors=\"{errors}\">\n"));
-    junit.push_str(&format!("  <testsuite name=\"stewart-run\" tests=\"{tests}\" failures=\"{failures}\" errors=\"{errors}\">\n"));
+    junit.push_str(&format!("<testsuites name=\"stewart-run\" tests=\"{tests}\" failures=\"{failures}\" errors=\"{errors}\" time=\"{time_s:.6}\">\n"));
+    junit.push_str(&format!("  <testsuite name=\"stewart-run\" tests=\"{tests}\" failures=\"{failures}\" errors=\"{errors}\" skipped=\"0\" time=\"{time_s:.6}\">\n"));
     for (_, block) in &cases {
         junit.push_str(block);
     }
@@ -239,14 +260,17 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
         )
     })?;
     println!(
-        "merged {} shard(s): {tests} scenarios, {} passed, {failures} failed, {errors} errors → {}",
+        "merged {} shard(s): {} scenarios, {} passed, {} failed, {} errors → {}",
         args.dirs.len(),
+        merged.totals.scenarios,
         merged.totals.passed,
+        merged.totals.failed,
+        merged.totals.errors,
         args.out.display()
     );
-    Ok(if errors > 0 {
+    Ok(if merged.totals.errors > 0 {
         EXIT_BAD_INPUT
-    } else if failures > 0 {
+    } else if merged.totals.failed > 0 {
         EXIT_FAILED
     } else {
         EXIT_PASSED

@@ -4,6 +4,7 @@ pub mod inspect;
 pub mod merge;
 pub mod run;
 pub mod validate;
+pub mod workspace;
 
 use clap::{Parser, Subcommand};
 
@@ -22,10 +23,14 @@ pub const EXIT_BAD_INPUT: u8 = 2;
     long_about = "Run YAML scenarios against a Stewart-platform controller and record every run.\n\n\
         Each scenario is simulated with the plant model in closed loop with the controller target \
         (default `sim`: the firmware's control code in-process), checked against its bounds and \
-        recorded to <out>/<scenario>.mcap. summary.json and junit.xml are written to <out>.\n\n\
+        recorded to <out>/<scenario>.mcap. summary.json, junit.xml, report.md, report.html and \
+        plots/*.svg (with the paper comparison of reports/paper_claims.yaml) are written to <out>.\n\n\
         Exit codes: 0 all passed (expected failures that fail count as passed), 1 a scenario \
-        failed its bounds or an `expect: fail` scenario passed, 2 bad input or a target error.",
+        failed its bounds, an `expect: fail` scenario passed or --baseline found a drift, 2 bad \
+        input or a target error.",
     after_help = "Examples:\n  stewart-run scenarios/*.yaml\n  stewart-run --jobs 2 --out runs 'scenarios/pid_*.yaml'\n  \
+        stewart-run scenarios/*.yaml --baseline reports/baseline.json --out runs/sim\n  \
+        stewart-run scenarios/*.yaml --baseline reports/baseline.json --update-baseline\n  \
         stewart-run validate scenarios/*.yaml\n  stewart-run inspect --pose 0,0,0.25,0,0,0\n\n\
         Scenario reference: scenarios/README.md",
     args_conflicts_with_subcommands = true,
@@ -44,7 +49,7 @@ pub enum Command {
     /// without running them.
     Validate(validate::ValidateArgs),
     /// Print the model at a pose: leg lengths, Jacobian J, mass matrix M, V·Ẋ, G and the hold
-    /// voltages.
+    /// voltages; or, with --workspace, the reachable region (table, JSON, SVG heat map).
     Inspect(inspect::InspectArgs),
     /// Join the output directories of shards (`--shard K/N`) into one summary.json,
     /// junit.xml and sweeps.md; exits with the merged verdicts.

@@ -4,7 +4,7 @@ use super::{expand_scenario_args, EXIT_BAD_INPUT, EXIT_FAILED, EXIT_PASSED};
 use crate::batch_output::BatchOutput;
 use crate::execute::{integrator_name, run_scenario, RunOptions};
 use crate::progress::Progress;
-use crate::report::{verdict_table, ScenarioReport, Verdict};
+use crate::report::{batch as report_batch, verdict_table, ScenarioReport, Verdict};
 use crate::scenario::Scenario;
 use crate::sweep::RunItem;
 use crate::target::{self, TargetOptions, TargetSpec};
@@ -13,6 +13,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
+use stewart_protocol::Pacing;
 
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
@@ -29,16 +30,24 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 115_200, value_name = "BAUD")]
     pub baud: u32,
 
-    /// Firmware ELF for the qemu target.
+    /// Firmware ELF for the qemu target (default: the one `bash ci/build-firmware.sh` builds,
+    /// firmware/qemu-an505/target/thumbv8m.main-none-eabihf/release/stewart-fw-qemu-an505).
     #[arg(long, value_name = "ELF")]
     pub firmware: Option<PathBuf>,
 
-    /// Output directory for <scenario>.mcap, summary.json and junit.xml.
+    /// How the plant paces the loop on qemu and serial: `lockstep` (wait for each command;
+    /// reproducible bit for bit) or `realtime` (a sample every controller period of wall time,
+    /// the newest command applied, late ones counted as misses).
+    #[arg(long, default_value = "lockstep", value_name = "PACING", value_parser = parse_pacing)]
+    pub pacing: Pacing,
+
+    /// Output directory for <scenario>.mcap, summary.json, junit.xml, report.md, report.html
+    /// and plots/*.svg.
     #[arg(long, default_value = "runs", value_name = "DIR")]
     pub out: PathBuf,
 
-    /// Scenarios run at once (default: the number of cores; the serial and qemu targets run
-    /// one at a time).
+    /// Scenarios run at once (default: the number of cores; qemu starts one QEMU per running
+    /// scenario; a serial port runs one at a time).
     #[arg(long, short = 'j', value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
     pub jobs: Option<u16>,
 
@@ -58,14 +67,44 @@ pub struct RunArgs {
     #[arg(long, short = 'q')]
     pub quiet: bool,
 
+    /// For very large sweeps: write each run's summary entry and JUnit case to disk as it ends
+    /// and keep only a slim report per run (flat memory). Writes summary.json, junit.xml and
+    /// sweeps.md, not report.md/html (those read every recording back); no --baseline.
+    #[arg(long)]
+    pub stream_summary: bool,
+
     /// Do not write MCAP recordings (summary.json and junit.xml are still written); for
     /// benchmarking the simulation alone.
     #[arg(long)]
     pub no_record: bool,
+
+    /// Compare the run with a regression baseline (e.g. reports/baseline.json); exit 1 on
+    /// drift beyond its tolerances.
+    #[arg(long, value_name = "FILE")]
+    pub baseline: Option<PathBuf>,
+
+    /// Rewrite the --baseline file (and its reference traces) from this run instead of
+    /// comparing.
+    #[arg(long, requires = "baseline")]
+    pub update_baseline: bool,
+
+    /// Paper claims to check (default: reports/paper_claims.yaml when it exists).
+    #[arg(long, value_name = "FILE")]
+    pub paper_claims: Option<PathBuf>,
 }
 
 fn parse_target(text: &str) -> Result<TargetSpec, String> {
     text.parse()
+}
+
+fn parse_pacing(text: &str) -> Result<Pacing, String> {
+    match text {
+        "lockstep" => Ok(Pacing::Lockstep),
+        "realtime" | "real-time" | "real_time" => Ok(Pacing::RealTime),
+        _ => Err(format!(
+            "unknown pacing `{text}`: use `lockstep` or `realtime`"
+        )),
+    }
 }
 
 pub fn execute(args: &RunArgs) -> u8 {
@@ -102,10 +141,31 @@ pub fn execute(args: &RunArgs) -> u8 {
             .map(|(_, s)| s)
             .collect();
     }
+    let report_inputs = match report_batch::load_inputs(
+        &args.out,
+        &args.target.to_string(),
+        args.baseline.as_deref(),
+        args.update_baseline,
+        args.paper_claims.as_deref(),
+    ) {
+        Ok(inputs) => Some(inputs),
+        Err(e) => {
+            eprintln!("{e}");
+            None
+        }
+    };
+    let Some(report_inputs) = report_inputs else {
+        return EXIT_BAD_INPUT;
+    };
+    if args.stream_summary && args.baseline.is_some() {
+        eprintln!("error: --stream-summary writes summary.json and junit.xml only; the --baseline comparison needs every report at the end\n  help: drop one of them");
+        return EXIT_BAD_INPUT;
+    }
     let target_options = TargetOptions {
         spec: args.target.clone(),
         baud: args.baud,
         firmware: args.firmware.clone(),
+        log_dir: args.out.clone(),
     };
     if let Err(e) = target::check_available(&target_options) {
         eprintln!("error: {e}");
@@ -125,6 +185,12 @@ pub fn execute(args: &RunArgs) -> u8 {
             usize::from,
         )
     } else {
+        if args.jobs.is_some_and(|n| n > 1) && !args.quiet {
+            eprintln!(
+                "note: --target {} runs one scenario at a time (one serial port); --jobs ignored",
+                args.target
+            );
+        }
         1
     };
     let pool = match rayon::ThreadPoolBuilder::new().num_threads(jobs).build() {
@@ -138,21 +204,31 @@ pub fn execute(args: &RunArgs) -> u8 {
         out_dir: args.out.clone(),
         record: !args.no_record,
         target_name: args.target.to_string(),
+        pacing: args.pacing,
+        baud: args.baud,
     };
     let progress = Progress::new(args.quiet, scenarios.len());
     let started = Instant::now();
-    // Each run's summary entry and test case go to disk as it ends; only a slim report stays.
-    let batch_output = match BatchOutput::create(&args.out) {
-        Ok(output) => output,
-        Err(e) => {
-            eprintln!("{}: error: cannot write: {e}", args.out.display());
-            return EXIT_BAD_INPUT;
+    // --stream-summary: each run's summary entry and test case go to disk as it ends and only a
+    // slim report stays; otherwise the full reports go to the report writer at the end.
+    let batch_output = if args.stream_summary {
+        match BatchOutput::create(&args.out) {
+            Ok(output) => Some(output),
+            Err(e) => {
+                eprintln!("{}: error: cannot write: {e}", args.out.display());
+                return EXIT_BAD_INPUT;
+            }
         }
+    } else {
+        None
     };
     let spool_error = Mutex::new(None);
     let reports = run_longest_first(&pool, jobs, &scenarios, |s| {
         let report = run_isolated(s, &target_options, &options, &progress);
-        batch_output.add(report).unwrap_or_else(|e| {
+        let Some(output) = &batch_output else {
+            return report;
+        };
+        output.add(report).unwrap_or_else(|e| {
             *spool_error.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
             error_report_named(
                 &s.name,
@@ -165,16 +241,32 @@ pub fn execute(args: &RunArgs) -> u8 {
     let batch_wall_s = started.elapsed().as_secs_f64();
 
     let mut exit = EXIT_PASSED;
-    let write_result = match spool_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
-        Some(e) => Err(e),
-        None => batch_output.finish(&reports),
-    };
-    if let Err(e) = write_result {
-        eprintln!(
-            "{}: error: cannot write summary.json / junit.xml: {e}",
-            args.out.display()
-        );
-        exit = EXIT_BAD_INPUT;
+    let mut baseline_failed = false;
+    if let Some(output) = batch_output {
+        let write_result = match spool_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
+            Some(e) => Err(e),
+            None => output.finish(&reports),
+        };
+        if let Err(e) = write_result {
+            eprintln!(
+                "{}: error: cannot write summary.json / junit.xml: {e}",
+                args.out.display()
+            );
+            exit = EXIT_BAD_INPUT;
+        }
+    } else {
+        // The report writer reads each scenario (plots, paper claims): resolved again here.
+        let resolved: Result<Vec<_>, _> = scenarios.iter().map(RunItem::materialize).collect();
+        match resolved
+            .map_err(|e| e.to_string())
+            .and_then(|resolved| report_batch::report_batch(&reports, &resolved, &report_inputs))
+        {
+            Ok(failed) => baseline_failed = failed,
+            Err(e) => {
+                eprintln!("error: {e}");
+                exit = EXIT_BAD_INPUT;
+            }
+        }
     }
     if let Err(e) = crate::sweep::aggregate::write_report_section(
         &args.out,
@@ -193,7 +285,7 @@ pub fn execute(args: &RunArgs) -> u8 {
     );
     if exit != EXIT_PASSED || reports.iter().any(|r| r.verdict == Verdict::Error) {
         EXIT_BAD_INPUT
-    } else if reports.iter().all(|r| r.verdict.is_success()) {
+    } else if reports.iter().all(|r| r.verdict.is_success()) && !baseline_failed {
         EXIT_PASSED
     } else {
         EXIT_FAILED
@@ -250,10 +342,11 @@ fn run_isolated(
         }
     };
     let scenario = &scenario;
+    crate::reference_check::print_warning(scenario);
     let scenario_progress = progress.start(&scenario.name, scenario.period_count() + 1);
     let started = Instant::now();
     let result = catch_unwind(AssertUnwindSafe(|| {
-        let mut link = target::connect(target, scenario.controller_period_s)
+        let mut link = target::connect(target, scenario.controller_period_s, &scenario.name)
             .map_err(|e| crate::execute::RunError(e.to_string()))?;
         run_scenario(scenario, link.as_mut(), options, &scenario_progress)
     }));
@@ -295,6 +388,7 @@ fn error_report_named(name: &str, options: &RunOptions, error: String) -> Scenar
         metrics: None,
         variant: None,
         faults: None,
+        timing: None,
         wall_time_s: 0.0,
     }
 }
@@ -318,6 +412,7 @@ fn error_report(scenario: &Scenario, options: &RunOptions, error: String) -> Sce
         metrics: None,
         variant: None,
         faults: None,
+        timing: None,
         wall_time_s: 0.0,
     }
 }

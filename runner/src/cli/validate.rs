@@ -22,7 +22,10 @@ pub fn execute(args: &ValidateArgs) -> u8 {
         // A sweep is checked variant by variant.
         match crate::sweep::plan(std::slice::from_ref(file)) {
             Ok(items) if items.len() == 1 => {
-                println!("ok    {} ({})", file.display(), items[0].name)
+                println!("ok    {} ({})", file.display(), items[0].name);
+                if let Ok(scenario) = items[0].materialize() {
+                    crate::reference_check::print_report(&scenario);
+                }
             }
             Ok(items) => println!("ok    {} ({} sweep variants)", file.display(), items.len()),
             Err(errors) => {

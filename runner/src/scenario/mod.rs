@@ -93,6 +93,9 @@ pub struct Scenario {
     /// Seed of the random faults.
     pub seed: u64,
     pub faults: crate::fault::FaultPlan,
+    /// What the reference asks of the hardware (`reference_check`); with
+    /// `reference_checks: warn` it may hold a violation.
+    pub reference_report: Option<crate::reference_check::ReferenceReport>,
 }
 
 impl Scenario {
@@ -100,6 +103,17 @@ impl Scenario {
     pub fn period_count(&self) -> u64 {
         (self.duration_s / self.controller_period_s).round() as u64
     }
+}
+
+/// Reads, parses and checks one scenario file (one without `sweep:`; sweeps go through
+/// `crate::sweep::plan`; the runner itself goes through that).
+#[cfg(test)]
+pub fn load(file: &Path) -> Result<Scenario, InputError> {
+    let text = std::fs::read_to_string(file).map_err(|e| {
+        InputError::new(file, format!("cannot read the scenario: {e}"))
+            .help("check the path; scenarios are YAML files such as scenarios/fig4.yaml")
+    })?;
+    load_text(file, &text)
 }
 
 /// Parses and checks scenario `text` read from `file` (paths in it are relative to `file`).
@@ -273,9 +287,10 @@ impl Resolver<'_> {
             bounds,
             seed: file.seed.as_ref().map_or(0, |s| s.value),
             faults,
+            reference_report: None,
         };
         self.plant_accepts(&scenario, &file)?;
-        Ok(scenario)
+        self.reference_followable(scenario, &file)
     }
 
     fn params(&self, model: &schema::ModelSpec) -> Result<Params, InputError> {
@@ -981,6 +996,26 @@ impl Resolver<'_> {
             }
             BoundSpec::NoDivergence {} => Ok(vec![Bound::NoDivergence]),
         }
+    }
+
+    /// Checks the reference against the mechanism and the actuators (`reference_check`); a
+    /// violation refuses the scenario unless it says `reference_checks: warn`.
+    fn reference_followable(
+        &self,
+        mut scenario: Scenario,
+        file: &ScenarioFile,
+    ) -> Result<Scenario, InputError> {
+        use crate::reference_check::{check_reference, ReferenceCheckMode, ReferenceCheckSettings};
+        let report = check_reference(&scenario, &ReferenceCheckSettings::default());
+        if let (Some(v), ReferenceCheckMode::Enforce) = (&report.violation, file.reference_checks) {
+            let at = self.key_location(Pos { line: 1, column: 1 }, "reference");
+            return Err(self.error(at, v.to_string()).help(format!(
+                "{}; or set `reference_checks: warn` if the scenario is meant to saturate",
+                v.advice()
+            )));
+        }
+        scenario.reference_report = Some(report);
+        Ok(scenario)
     }
 
     /// Builds the plant once, so that every check the model makes (integrator stability,

@@ -36,6 +36,9 @@ pub struct ScenarioFile {
     pub faults: crate::fault::schema::FaultsSpec,
     /// Variants of this scenario (`crate::sweep`); expanded before the scenario is resolved.
     pub sweep: Option<Spanned<crate::sweep::schema::SweepSpec>>,
+    /// `enforce` (default): refuse a reference the hardware cannot follow; `warn`: run anyway.
+    #[serde(default)]
+    pub reference_checks: crate::reference_check::ReferenceCheckMode,
 }
 
 /// `expect: pass` (default) or `expect: fail` (an expected failure: the run counts as passed

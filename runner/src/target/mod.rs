@@ -1,8 +1,13 @@
 //! Controller targets: where the controller runs and how the runner talks to it. Every target
 //! speaks `stewart-protocol` messages, so `sim`, `qemu` and `serial` see the same quantised
-//! numbers. `sim` is in-process; `qemu` and `serial` are parsed here and added in this folder.
+//! numbers. `sim` is in-process; `qemu` (the firmware in QEMU, [`qemu`]) and `serial` (a board,
+//! [`serial`]) drive the firmware over a byte stream with the shared plant session of [`link`].
 
+pub mod link;
+pub mod qemu;
+pub mod serial;
 pub mod sim;
+pub mod timing;
 
 use std::fmt;
 use std::path::PathBuf;
@@ -48,22 +53,31 @@ impl fmt::Display for TargetSpec {
 }
 
 impl TargetSpec {
-    /// Whether several scenarios may run at once on this target.
+    /// Whether several scenarios may run at once on this target (one QEMU per scenario; a
+    /// serial port serves one scenario at a time).
     pub fn is_parallel(&self) -> bool {
-        matches!(self, TargetSpec::Sim)
+        matches!(self, TargetSpec::Sim | TargetSpec::Qemu)
     }
 }
 
-/// Timing of one exchange as measured by the link (simulation-deterministic for `sim`).
+/// Timing of one exchange as measured by the link (simulation-deterministic for `sim`; wall
+/// clock, host side, for `qemu` and `serial`, so their recordings are not byte-reproducible).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ExchangeTiming {
     /// Time between this sample and the previous one as the controller saw it, s (`sim`: the
-    /// configured period).
+    /// configured period; hardware: wall time between the two sends, 0 for the first sample).
     pub period_s: f64,
-    /// Sample sent → command received, s (`sim`: 0).
+    /// Real-time pacing: how late the sample left against its schedule `start + k·T`, s
+    /// (0 in lockstep).
+    pub jitter_s: f64,
+    /// Sample sent → command received, s (`sim`: 0; NaN for a real-time miss).
     pub round_trip_s: f64,
-    /// Controller compute time reported in the command, s (`sim`: 0).
+    /// Controller compute time reported in the command, s (`sim`: 0; NaN for a real-time miss).
     pub compute_s: f64,
+    /// PlantSamples retransmitted since the handshake (cumulative).
+    pub retransmissions: u32,
+    /// Real-time samples whose command came too late, since the handshake (cumulative).
+    pub misses: u32,
 }
 
 /// A command and how long it took.
@@ -100,33 +114,34 @@ pub struct TargetOptions {
     pub baud: u32,
     /// Firmware ELF (`qemu`).
     pub firmware: Option<PathBuf>,
+    /// Where `qemu` writes each run's firmware log (`<dir>/<scenario>.firmware.defmt`).
+    pub log_dir: PathBuf,
 }
 
 /// Checks, before any scenario runs, that the target can be used at all.
 pub fn check_available(options: &TargetOptions) -> Result<(), LinkError> {
-    match options.spec {
+    match &options.spec {
         TargetSpec::Sim => Ok(()),
-        TargetSpec::Qemu | TargetSpec::Serial(_) => Err(not_available(&options.spec)),
+        TargetSpec::Qemu => qemu::check_available(options.firmware.as_deref()).map(|_| ()),
+        TargetSpec::Serial(path) => serial::check_available(path),
     }
 }
 
-/// Connects to the target for one scenario with sampling period `period_s`.
+/// Connects to the target for the scenario `run_name` with sampling period `period_s`.
 pub fn connect(
     options: &TargetOptions,
     period_s: f64,
+    run_name: &str,
 ) -> Result<Box<dyn ControllerLink>, LinkError> {
-    check_available(options)?;
-    match options.spec {
+    match &options.spec {
         TargetSpec::Sim => Ok(Box::new(sim::SimLink::new(period_s))),
-        TargetSpec::Qemu | TargetSpec::Serial(_) => Err(not_available(&options.spec)),
+        TargetSpec::Qemu => {
+            let firmware = qemu::check_available(options.firmware.as_deref())?;
+            let log = options.log_dir.join(format!("{run_name}.firmware.defmt"));
+            Ok(Box::new(qemu::connect(&firmware, &log)?))
+        }
+        TargetSpec::Serial(path) => Ok(Box::new(serial::connect(path, options.baud)?)),
     }
-}
-
-/// The error for targets this build cannot drive yet.
-fn not_available(spec: &TargetSpec) -> LinkError {
-    LinkError(format!(
-        "target `{spec}` is not available yet in this build of stewart-run; use `--target sim`"
-    ))
 }
 
 #[cfg(test)]
