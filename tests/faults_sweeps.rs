@@ -196,7 +196,16 @@ fn the_same_seed_gives_byte_identical_sweeps_and_shards_merge_to_the_unsharded_r
     let a = run_in(&dir, &["-q", "--no-record", "--out", &full("a"), f], &[]);
     let b = run_in(
         &dir,
-        &["-q", "--no-record", "--jobs", "1", "--stream-summary", "--out", &full("b"), f],
+        &[
+            "-q",
+            "--no-record",
+            "--jobs",
+            "1",
+            "--stream-summary",
+            "--out",
+            &full("b"),
+            f,
+        ],
         &[],
     );
     let read = |d: &str, f: &str| std::fs::read_to_string(dir.join(d).join(f)).unwrap();
