@@ -90,6 +90,12 @@ fn dropped_and_corrupted_frames_are_counted_and_recovered() {
     assert_eq!(counts["dropped_frames"], 2);
     assert_eq!(counts["corrupted_frames"], 1);
     assert_eq!(counts["retransmissions"], 3);
+    // … and in the timing record: the cumulative count reaches 3.
+    assert_eq!(
+        faulty["timing"]["retransmissions"], 3,
+        "{}",
+        faulty["timing"]
+    );
     // The retransmitted samples are answered with the stored commands: the run is unchanged.
     assert_eq!(clean["metrics"], faulty["metrics"]);
     assert_eq!(faulty["verdict"], "pass");

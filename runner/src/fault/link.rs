@@ -229,6 +229,11 @@ impl ControllerLink for FaultyLink<'_> {
                         waited_s += late_s;
                         let mut timing = exchange.timing;
                         timing.round_trip_s += waited_s;
+                        // The timing record's cumulative count: the wrapped link's own
+                        // retransmissions plus the injected ones.
+                        timing.retransmissions = timing.retransmissions.saturating_add(
+                            u32::try_from(self.counts.retransmissions).unwrap_or(u32::MAX),
+                        );
                         result = Some(Exchange { command, timing });
                         break;
                     }
