@@ -1,0 +1,75 @@
+# stewart-hil C implementation: portable C99 protocol + PID library, a host controller, tests.
+#
+#   make            library + host controller (system gcc)          -> build/host/
+#   make arm        library for the Cortex-M33 (arm-none-eabi-gcc)  -> build/arm/
+#   make test       C unit tests under ASan/UBSan, then the pty end-to-end test
+#   make clean      remove build/
+#
+# -ffp-contract=off keeps a*b+c as two roundings (no FMA), as the Rust firmware does, so the
+# voltages are bit-identical to stewart-control's on both x86-64 and the Cortex-M33 FPU.
+
+CC        = gcc
+ARM_CC    ?= arm-none-eabi-gcc
+AR        = ar
+ARM_AR    ?= arm-none-eabi-ar
+PYTHON    ?= python3
+
+WARNINGS  := -Wall -Wextra -Werror -pedantic -Wshadow -Wstrict-prototypes -Wmissing-prototypes
+COMMON    := -std=c99 $(WARNINGS) -ffp-contract=off -Iinclude
+HOST_CFLAGS := $(COMMON) -O2 -g
+ARM_CFLAGS  := $(COMMON) -O2 -mcpu=cortex-m33 -mthumb -mfloat-abi=hard -mfpu=fpv5-sp-d16 \
+               -ffreestanding -fno-builtin -ffunction-sections -fdata-sections
+TEST_CFLAGS := $(COMMON) -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined \
+               -fno-sanitize-recover=all
+
+LIB_SOURCES := src/stewart_control.c src/stewart_pid.c src/stewart_open_loop.c \
+               src/stewart_controller.c src/stewart_protocol.c src/stewart_session.c
+HEADERS     := $(wildcard include/*.h) src/stewart_bytes.h
+VECTORS     ?= ../protocol/test-vectors/frames.json
+
+HOST_OBJS := $(LIB_SOURCES:src/%.c=build/host/%.o)
+ARM_OBJS  := $(LIB_SOURCES:src/%.c=build/arm/%.o)
+TEST_OBJS := $(LIB_SOURCES:src/%.c=build/test/%.o)
+TESTS     := build/test/test_vectors build/test/test_pid build/test/test_decoder_robustness \
+             build/test/test_session
+
+.PHONY: all host arm test unit-test e2e-test clean
+all: host
+host: build/host/libstewart.a build/host/stewart_c_controller
+arm: build/arm/libstewart.a
+
+build/host/%.o: src/%.c $(HEADERS) | build/host
+	$(CC) $(HOST_CFLAGS) -c $< -o $@
+build/host/libstewart.a: $(HOST_OBJS)
+	$(AR) rcs $@ $^
+build/host/stewart_c_controller: host/stewart_c_controller.c build/host/libstewart.a
+	$(CC) $(HOST_CFLAGS) $< build/host/libstewart.a -o $@
+
+build/arm/%.o: src/%.c $(HEADERS) | build/arm
+	$(ARM_CC) $(ARM_CFLAGS) -c $< -o $@
+build/arm/libstewart.a: $(ARM_OBJS)
+	$(ARM_AR) rcs $@ $^
+
+build/test/%.o: src/%.c $(HEADERS) | build/test
+	$(CC) $(TEST_CFLAGS) -c $< -o $@
+build/test/test_vectors: tests/test_vectors.c tests/json_mini.c tests/json_mini.h $(TEST_OBJS)
+	$(CC) $(TEST_CFLAGS) tests/test_vectors.c tests/json_mini.c $(TEST_OBJS) -o $@
+build/test/test_%: tests/test_%.c tests/check.h $(TEST_OBJS)
+	$(CC) $(TEST_CFLAGS) $< $(TEST_OBJS) -o $@
+
+unit-test: $(TESTS)
+	build/test/test_vectors $(VECTORS)
+	build/test/test_pid
+	build/test/test_decoder_robustness
+	build/test/test_session
+
+e2e-test: build/host/stewart_c_controller
+	$(PYTHON) tests/pty_plant.py --controller build/host/stewart_c_controller --vectors $(VECTORS)
+
+test: unit-test e2e-test
+
+build/host build/arm build/test:
+	mkdir -p $@
+
+clean:
+	rm -rf build
