@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Builds and tests the portable C implementation (firmware/c):
+#   1. library + host controller with the system gcc (-std=c99 -pedantic -Wall -Wextra -Werror),
+#   2. library for the Cortex-M33 with arm-none-eabi-gcc (hard float, fpv5-sp-d16, freestanding),
+#   3. C unit tests under AddressSanitizer + UBSan (shared test vectors, PID sequences, decoder
+#      robustness, session state machine),
+#   4. the end-to-end test: the C controller on a socat pty pair against a Python plant.
+# Needs: gcc, make, python3, socat, gcc-arm-none-eabi (ci/install-system-packages.sh).
+set -euo pipefail
+cd "$(dirname "$0")/../firmware/c"
+JOBS="${JOBS:-2}"
+
+echo "== host build (gcc)"
+make -j"$JOBS" host
+echo "== Cortex-M33 build (arm-none-eabi-gcc)"
+make -j"$JOBS" arm
+arm-none-eabi-size -t build/arm/libstewart.a | tail -1
+echo "== C unit tests (ASan + UBSan)"
+make -j"$JOBS" unit-test
+echo "== end-to-end over a pty (socat)"
+make e2e-test
+echo "== firmware/c: all builds and tests passed"
