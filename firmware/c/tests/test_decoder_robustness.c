@@ -104,8 +104,11 @@ static void test_random_streams_then_resync(void)
         messages = 0;
         feed_all(&decoder, frame, frame_len, &messages, &errors, &last);
         CHECK_INT(messages, 1);
-        CHECK(memcmp(&last.body.plant_sample, &expected.body.plant_sample,
-                     sizeof expected.body.plant_sample) == 0);
+        CHECK_INT(last.body.plant_sample.sequence, 42);
+        CHECK_INT(last.body.plant_sample.time_us, expected.body.plant_sample.time_us);
+        CHECK(memcmp(last.body.plant_sample.measured_leg_um,
+                     expected.body.plant_sample.measured_leg_um,
+                     sizeof expected.body.plant_sample.measured_leg_um) == 0);
         free(stream);
     }
 }

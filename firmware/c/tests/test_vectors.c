@@ -284,6 +284,14 @@ static int configs_equal(const stewart_controller_config *a, const stewart_contr
     }
 }
 
+/* Field by field: struct padding bytes are unspecified. */
+static int samples_equal(const stewart_plant_sample *a, const stewart_plant_sample *b)
+{
+    return a->sequence == b->sequence && a->time_us == b->time_us &&
+           memcmp(a->measured_leg_um, b->measured_leg_um, sizeof a->measured_leg_um) == 0 &&
+           memcmp(a->reference_leg_um, b->reference_leg_um, sizeof a->reference_leg_um) == 0;
+}
+
 static int messages_equal(const stewart_message *a, const stewart_message *b)
 {
     if (a->type != b->type) {
@@ -299,12 +307,18 @@ static int messages_equal(const stewart_message *a, const stewart_message *b)
     case STEWART_MSG_HANDSHAKE_ACK:
         return a->body.handshake_ack.controller_kind == b->body.handshake_ack.controller_kind;
     case STEWART_MSG_PLANT_SAMPLE:
-        return memcmp(&a->body.plant_sample, &b->body.plant_sample,
-                      sizeof a->body.plant_sample) == 0;
+        return samples_equal(&a->body.plant_sample, &b->body.plant_sample);
     case STEWART_MSG_PLANT_POSE:
-        return memcmp(&a->body.plant_pose, &b->body.plant_pose, sizeof a->body.plant_pose) == 0;
+        return a->body.plant_pose.sequence == b->body.plant_pose.sequence &&
+               memcmp(a->body.plant_pose.position_um, b->body.plant_pose.position_um,
+                      sizeof a->body.plant_pose.position_um) == 0 &&
+               memcmp(a->body.plant_pose.orientation_urad, b->body.plant_pose.orientation_urad,
+                      sizeof a->body.plant_pose.orientation_urad) == 0;
     case STEWART_MSG_COMMAND:
-        return memcmp(&a->body.command, &b->body.command, sizeof a->body.command) == 0;
+        return a->body.command.sequence == b->body.command.sequence &&
+               memcmp(a->body.command.voltage_mv, b->body.command.voltage_mv,
+                      sizeof a->body.command.voltage_mv) == 0 &&
+               a->body.command.compute_time_us == b->body.command.compute_time_us;
     case STEWART_MSG_ERROR:
         return a->body.error.code == b->body.error.code &&
                a->body.error.detail == b->body.error.detail &&
