@@ -4,8 +4,10 @@
 #   2. library for the Cortex-M33 with arm-none-eabi-gcc (hard float, fpv5-sp-d16, freestanding),
 #   3. C unit tests under AddressSanitizer + UBSan (shared test vectors, PID sequences, decoder
 #      robustness, session state machine),
-#   4. the end-to-end test: the C controller on a socat pty pair against a Python plant.
-# Needs: gcc, make, python3, socat, gcc-arm-none-eabi (ci/install-system-packages.sh).
+#   4. the differential test: random plant streams through the Rust ControllerSession and the C
+#      session must give the same replies (a small Rust generator, tests/differential),
+#   5. the end-to-end test: the C controller on a socat pty pair against a Python plant.
+# Needs: gcc, make, python3, socat, gcc-arm-none-eabi (ci/install-system-packages.sh), cargo.
 set -euo pipefail
 cd "$(dirname "$0")/../firmware/c"
 JOBS="${JOBS:-2}"
@@ -17,6 +19,8 @@ make -j"$JOBS" arm
 arm-none-eabi-size -t build/arm/libstewart.a | tail -1
 echo "== C unit tests (ASan + UBSan)"
 make -j"$JOBS" unit-test
+echo "== differential test against the Rust session"
+make differential-test
 echo "== end-to-end over a pty (socat)"
 make e2e-test
 echo "== firmware/c: all builds and tests passed"

@@ -2,7 +2,8 @@
 #
 #   make            library + host controller (system gcc)          -> build/host/
 #   make arm        library for the Cortex-M33 (arm-none-eabi-gcc)  -> build/arm/
-#   make test       C unit tests under ASan/UBSan, then the pty end-to-end test
+#   make test       C unit tests under ASan/UBSan, the differential test against the Rust
+#                   session (needs cargo), then the pty end-to-end test
 #   make clean      remove build/
 #
 # -ffp-contract=off keeps a*b+c as two roundings (no FMA), as the Rust firmware does, so the
@@ -31,9 +32,12 @@ HOST_OBJS := $(LIB_SOURCES:src/%.c=build/host/%.o)
 ARM_OBJS  := $(LIB_SOURCES:src/%.c=build/arm/%.o)
 TEST_OBJS := $(LIB_SOURCES:src/%.c=build/test/%.o)
 TESTS     := build/test/test_vectors build/test/test_pid build/test/test_decoder_robustness \
-             build/test/test_session
+             build/test/test_session build/test/test_differential
+CARGO     ?= cargo
+DIFF_SEED ?= 20261213
+DIFF_SESSIONS ?= 3000
 
-.PHONY: all host arm test unit-test e2e-test clean
+.PHONY: all host arm test unit-test differential-test e2e-test clean
 all: host
 host: build/host/libstewart.a build/host/stewart_c_controller
 arm: build/arm/libstewart.a
@@ -63,10 +67,16 @@ unit-test: $(TESTS)
 	build/test/test_decoder_robustness
 	build/test/test_session
 
+# Random streams through the Rust reference (tests/differential) and the C session: same replies.
+differential-test: build/test/test_differential
+	$(CARGO) run --quiet --release --offline --manifest-path tests/differential/Cargo.toml -- \
+	    $(DIFF_SEED) $(DIFF_SESSIONS) build/differential
+	build/test/test_differential build/differential
+
 e2e-test: build/host/stewart_c_controller
 	$(PYTHON) tests/pty_plant.py --controller build/host/stewart_c_controller --vectors $(VECTORS)
 
-test: unit-test e2e-test
+test: unit-test differential-test e2e-test
 
 build/host build/arm build/test:
 	mkdir -p $@
