@@ -4,6 +4,7 @@
 #   make arm        library for the Cortex-M33 (arm-none-eabi-gcc)  -> build/arm/
 #   make test       C unit tests under ASan/UBSan, the differential test against the Rust
 #                   session (needs cargo), then the pty end-to-end test
+#   make bench      median time of a lockstep round trip and of one PID update (host)
 #   make clean      remove build/
 #
 # -ffp-contract=off keeps a*b+c as two roundings (no FMA), as the Rust firmware does, so the
@@ -37,7 +38,7 @@ CARGO     ?= cargo
 DIFF_SEED ?= 20261213
 DIFF_SESSIONS ?= 3000
 
-.PHONY: all host arm test unit-test differential-test e2e-test clean
+.PHONY: all host arm test unit-test differential-test e2e-test bench clean
 all: host
 host: build/host/libstewart.a build/host/stewart_c_controller
 arm: build/arm/libstewart.a
@@ -77,6 +78,12 @@ e2e-test: build/host/stewart_c_controller
 	$(PYTHON) tests/pty_plant.py --controller build/host/stewart_c_controller --vectors $(VECTORS)
 
 test: unit-test differential-test e2e-test
+
+# Timing of a lockstep round trip and of the PID (prints medians; not part of `test`).
+build/host/bench: tests/bench.c build/host/libstewart.a
+	$(CC) $(HOST_CFLAGS) $< build/host/libstewart.a -o $@
+bench: build/host/bench
+	build/host/bench
 
 build/host build/arm build/test:
 	mkdir -p $@

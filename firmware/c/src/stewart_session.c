@@ -58,7 +58,6 @@ static void answer_sample(stewart_session *session, const stewart_plant_sample *
     case STEWART_SEQUENCE_DUPLICATE:
         /* A retransmitted sample: the command was lost. Resend it, do not step again. */
         if (session->has_last_command) {
-            stewart_zero_bytes(reply, sizeof *reply);
             reply->type = STEWART_MSG_COMMAND;
             reply->body.command = session->last_command;
             return;
@@ -82,7 +81,6 @@ static void answer_sample(stewart_session *session, const stewart_plant_sample *
     stewart_command_from_voltages(sample->sequence, voltage_v, (uint32_t)(end_us - start_us),
                                   &session->last_command);
     session->has_last_command = true;
-    stewart_zero_bytes(reply, sizeof *reply);
     reply->type = STEWART_MSG_COMMAND;
     reply->body.command = session->last_command;
 }

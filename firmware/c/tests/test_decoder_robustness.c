@@ -345,11 +345,44 @@ static void test_cobs_round_trip(void)
     }
 }
 
+/* The table-driven CRC equals the bitwise definition of PROTOCOL.md §2.2 on random data, and
+ * the catalogue's check value. */
+static uint16_t crc16_bitwise(const uint8_t *data, size_t n)
+{
+    uint16_t crc = 0xFFFF;
+    size_t i;
+    int b;
+    for (i = 0; i < n; i++) {
+        crc ^= (uint16_t)(data[i] << 8);
+        for (b = 0; b < 8; b++) {
+            crc = (crc & 0x8000) ? (uint16_t)((crc << 1) ^ 0x1021) : (uint16_t)(crc << 1);
+        }
+    }
+    return crc;
+}
+
+static void test_crc_table_matches_bitwise_definition(void)
+{
+    uint8_t data[512];
+    size_t n;
+    int mismatches = 0;
+    CHECK_INT(stewart_crc16((const uint8_t *)"123456789", 9), 0x29B1);
+    for (n = 0; n <= sizeof data; n++) {
+        size_t i;
+        for (i = 0; i < n; i++) {
+            data[i] = (uint8_t)next_random();
+        }
+        mismatches += stewart_crc16(data, n) != crc16_bitwise(data, n);
+    }
+    CHECK_INT(mismatches, 0);
+}
+
 int main(int argc, char **argv)
 {
     if (argc > 1) {
         rng_state = (uint32_t)strtoul(argv[1], NULL, 0);
     }
+    test_crc_table_matches_bitwise_definition();
     test_random_streams_then_resync();
     test_mutated_frames();
     test_single_bit_errors_never_accepted();
