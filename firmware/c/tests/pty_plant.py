@@ -222,6 +222,20 @@ def run_closed_loop(link, controller_cfg, steps, pose_stream, label, first_seque
     return reference
 
 
+def wait_until_ready(log_path, controller, timeout_s=10.0):
+    """Waits for the controller's `waiting for a handshake` line: it has opened and flushed the
+    device, so nothing sent from now on is lost."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        with open(log_path) as f:
+            if "waiting for a handshake" in f.read():
+                return
+        if controller.poll() is not None:
+            raise SystemExit(f"pty_plant.py: the controller exited early ({controller.returncode})")
+        time.sleep(0.02)
+    raise SystemExit("pty_plant.py: the controller did not open its device within 10 s")
+
+
 def main():
     global mv
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -245,15 +259,18 @@ def main():
                               f"pty,raw,echo=0,link={controller_path}"],
                              stderr=subprocess.DEVNULL)
     controller = None
+    log = None
     try:
         for _ in range(100):
             if os.path.exists(plant_path) and os.path.exists(controller_path):
                 break
             time.sleep(0.05)
         link = Link(plant_path)
+        log_path = os.path.join(workdir, "controller.log")
+        log = open(log_path, "w")
         controller = subprocess.Popen([args.controller, "--device", controller_path,
-                                       "--baud", "115200"])
-        time.sleep(0.2)
+                                       "--baud", "115200", "--verbose"], stderr=log)
+        wait_until_ready(log_path, controller)
 
         # 1. A sample before any handshake: Error 4 (not ready), detail = sequence.
         link.send(sample_frame(7, 0, [250000] * 6, [250000] * 6))
@@ -351,6 +368,12 @@ def main():
             controller.kill()
         if socat.poll() is None:
             socat.kill()
+        if log is not None:
+            log.close()
+            if FAILURES:
+                with open(log.name) as f:
+                    tail = f.read().splitlines()[-20:]
+                print("controller log (last lines):", *tail, sep="\n  ", file=sys.stderr)
         shutil.rmtree(workdir, ignore_errors=True)
     if FAILURES:
         print(f"pty_plant.py: {len(FAILURES)} check(s) FAILED", file=sys.stderr)
