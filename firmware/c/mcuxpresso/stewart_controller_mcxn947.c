@@ -51,11 +51,8 @@ static void init_lpuart4(void)
     lpuart_config_t config;
     CLOCK_SetClkDiv(kCLOCK_DivFlexcom4Clk, 1u);
     CLOCK_AttachClk(kFRO12M_to_FLEXCOMM4);
-    LPUART_GetDefaultConfig(&config);
+    LPUART_GetDefaultConfig(&config); /* 8 data bits, no parity, 1 stop bit, no flow control */
     config.baudRate_Bps = STEWART_BAUD_BPS;
-    config.dataBitsCount = kLPUART_EightDataBits;
-    config.parityMode = kLPUART_ParityDisabled;
-    config.stopBitCount = kLPUART_OneStopBit;
     config.enableTx = true;
     config.enableRx = true;
     (void)LPUART_Init(STEWART_LPUART, &config, CLOCK_GetLPFlexCommClkFreq(STEWART_LPUART_INSTANCE));
