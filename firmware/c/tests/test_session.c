@@ -219,5 +219,25 @@ int main(void)
     m.body.plant_pose.position_um[2] = 250000;
     CHECK(!stewart_session_handle(&session, &m, ticking_clock, NULL, &reply));
     CHECK(session.has_pose && session.pose.position_um[2] == 250000);
+
+    /* An invalid config while running drops the session (as the Rust reference does). */
+    m = handshake(STEWART_CONTROLLER_PID, -1.0f);
+    CHECK(stewart_session_handle(&session, &m, ticking_clock, NULL, &reply));
+    expect_error(&reply, STEWART_ERROR_INVALID_CONFIG, 0);
+    CHECK(!session.running);
+
+    /* A PlantPose while awaiting a handshake is ignored (no reply, not stored). */
+    session.has_pose = false;
+    memset(&m, 0, sizeof m);
+    m.type = STEWART_MSG_PLANT_POSE;
+    CHECK(!stewart_session_handle(&session, &m, ticking_clock, NULL, &reply));
+    CHECK(!session.has_pose);
+
+    /* A HandshakeAck from the plant → Error 7 with its type byte, in any state. */
+    memset(&m, 0, sizeof m);
+    m.type = STEWART_MSG_HANDSHAKE_ACK;
+    m.body.handshake_ack.controller_kind = STEWART_CONTROLLER_PID;
+    CHECK(stewart_session_handle(&session, &m, ticking_clock, NULL, &reply));
+    expect_error(&reply, STEWART_ERROR_UNEXPECTED_MESSAGE, 0x02);
     return check_report("test_session");
 }
