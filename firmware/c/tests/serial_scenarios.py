@@ -41,11 +41,19 @@ def numbers(prefix, value):
         yield prefix, float(value)
 
 
+def without_timing(report):
+    """The report without its target name and without bounds on timing signals."""
+    kept = {k: v for k, v in report.items() if k not in ("target", "error", "bounds")}
+    kept["bounds"] = {b.get("name", str(i)): b for i, b in enumerate(report.get("bounds") or [])
+                      if not any(key in b.get("name", "") for key in TIMING_KEYS)}
+    return kept
+
+
 def compare(serial, sim, tolerance):
     """Differences between two scenario reports (all fields but target and timing)."""
     differences = []
-    a = dict(numbers("", {k: v for k, v in serial.items() if k not in ("target", "error")}))
-    b = dict(numbers("", {k: v for k, v in sim.items() if k not in ("target", "error")}))
+    a = dict(numbers("", without_timing(serial)))
+    b = dict(numbers("", without_timing(sim)))
     for path in sorted(set(a) | set(b)):
         x, y = a.get(path, "<missing>"), b.get(path, "<missing>")
         if isinstance(x, float) and isinstance(y, float):
