@@ -18,8 +18,10 @@ PYTHON    ?= python3
 
 WARNINGS  := -Wall -Wextra -Werror -pedantic -Wshadow -Wstrict-prototypes -Wmissing-prototypes
 COMMON    := -std=c99 $(WARNINGS) -ffp-contract=off -Iinclude
+# The library also builds clean of implicit conversions (every narrowing is an explicit cast).
+LIB_WARNINGS := -Wconversion -Wsign-conversion -Wcast-qual -Wdouble-promotion
 HOST_CFLAGS := $(COMMON) -O2 -g
-ARM_CFLAGS  := $(COMMON) -O2 -mcpu=cortex-m33 -mthumb -mfloat-abi=hard -mfpu=fpv5-sp-d16 \
+ARM_CFLAGS  := $(COMMON) $(LIB_WARNINGS) -O2 -mcpu=cortex-m33 -mthumb -mfloat-abi=hard -mfpu=fpv5-sp-d16 \
                -ffreestanding -fno-builtin -ffunction-sections -fdata-sections
 TEST_CFLAGS := $(COMMON) -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined \
                -fno-sanitize-recover=all
@@ -44,7 +46,7 @@ host: build/host/libstewart.a build/host/stewart_c_controller
 arm: build/arm/libstewart.a
 
 build/host/%.o: src/%.c $(HEADERS) | build/host
-	$(CC) $(HOST_CFLAGS) -c $< -o $@
+	$(CC) $(HOST_CFLAGS) $(LIB_WARNINGS) -c $< -o $@
 build/host/libstewart.a: $(HOST_OBJS)
 	$(AR) rcs $@ $^
 build/host/stewart_c_controller: host/stewart_c_controller.c build/host/libstewart.a
