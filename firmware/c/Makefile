@@ -43,7 +43,7 @@ DIFF_SESSIONS ?= 3000
 .PHONY: all host arm test unit-test differential-test e2e-test bench clean
 all: host
 host: build/host/libstewart.a build/host/stewart_c_controller
-arm: build/arm/libstewart.a
+arm: build/arm/libstewart.a build/arm/link_check.elf
 
 build/host/%.o: src/%.c $(HEADERS) | build/host
 	$(CC) $(HOST_CFLAGS) $(LIB_WARNINGS) -c $< -o $@
@@ -56,6 +56,10 @@ build/arm/%.o: src/%.c $(HEADERS) | build/arm
 	$(ARM_CC) $(ARM_CFLAGS) -c $< -o $@
 build/arm/libstewart.a: $(ARM_OBJS)
 	$(ARM_AR) rcs $@ $^
+# Links the library bare metal with libgcc only (-nostdlib): nothing from a C library is needed.
+build/arm/link_check.elf: tests/arm_link_check.c build/arm/libstewart.a
+	$(ARM_CC) $(ARM_CFLAGS) -nostdlib -Wl,--gc-sections -Wl,-e,_start $< build/arm/libstewart.a \
+	    -lgcc -o $@
 
 build/test/%.o: src/%.c $(HEADERS) | build/test
 	$(CC) $(TEST_CFLAGS) -c $< -o $@
