@@ -6,7 +6,9 @@
 #      robustness, session state machine),
 #   4. the differential test: random plant streams through the Rust ControllerSession and the C
 #      session must give the same replies (a small Rust generator, tests/differential),
-#   5. the end-to-end test: the C controller on a socat pty pair against a Python plant.
+#   5. the end-to-end test: the C controller on a socat pty pair against a Python plant,
+#   6. the digital twin (stewart-model) in closed loop with the C controller over a pty, against
+#      the same loop with the Rust session in-process.
 # Needs: gcc, make, python3, socat, gcc-arm-none-eabi (ci/install-system-packages.sh), cargo.
 set -euo pipefail
 cd "$(dirname "$0")/../firmware/c"
@@ -23,4 +25,6 @@ echo "== differential test against the Rust session"
 make differential-test
 echo "== end-to-end over a pty (socat)"
 make e2e-test
+echo "== the twin in closed loop with the C controller over a pty"
+make twin-test
 echo "== firmware/c: all builds and tests passed"

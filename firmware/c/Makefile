@@ -3,7 +3,8 @@
 #   make            library + host controller (system gcc)          -> build/host/
 #   make arm        library for the Cortex-M33 (arm-none-eabi-gcc)  -> build/arm/
 #   make test       C unit tests under ASan/UBSan, the differential test against the Rust
-#                   session (needs cargo), then the pty end-to-end test
+#                   session (needs cargo), the pty end-to-end test, and the digital twin in
+#                   closed loop with the C controller over a pty (twin-test)
 #   make bench      median time of a lockstep round trip and of one PID update (host)
 #   make clean      remove build/
 #
@@ -40,7 +41,7 @@ CARGO     ?= cargo
 DIFF_SEED ?= 20261213
 DIFF_SESSIONS ?= 3000
 
-.PHONY: all host arm test unit-test differential-test e2e-test bench clean
+.PHONY: all host arm test unit-test differential-test twin-test e2e-test bench clean
 all: host
 host: build/host/libstewart.a build/host/stewart_c_controller
 arm: build/arm/libstewart.a build/arm/link_check.elf
@@ -76,14 +77,21 @@ unit-test: $(TESTS)
 
 # Random streams through the Rust reference (tests/differential) and the C session: same replies.
 differential-test: build/test/test_differential
-	$(CARGO) run --quiet --release --offline --manifest-path tests/differential/Cargo.toml -- \
-	    $(DIFF_SEED) $(DIFF_SESSIONS) build/differential
+	$(CARGO) run --quiet --release --offline --manifest-path tests/differential/Cargo.toml \
+	    --bin stewart-c-differential -- $(DIFF_SEED) $(DIFF_SESSIONS) build/differential
 	build/test/test_differential build/differential
+
+# The digital twin (stewart-model) in closed loop with the C controller over a pty, checked
+# against the same loop with the Rust session in-process (tests/differential/src/bin/twin.rs).
+twin-test: build/host/stewart_c_controller
+	$(CARGO) build --quiet --release --offline --manifest-path tests/differential/Cargo.toml
+	tests/with_pty_controller.sh build/host/stewart_c_controller \
+	    tests/differential/target/release/stewart-c-twin --device @PLANT@
 
 e2e-test: build/host/stewart_c_controller
 	$(PYTHON) tests/pty_plant.py --controller build/host/stewart_c_controller --vectors $(VECTORS)
 
-test: unit-test differential-test e2e-test
+test: unit-test differential-test e2e-test twin-test
 
 # Timing of a lockstep round trip and of the PID (prints medians; not part of `test`).
 build/host/bench: tests/bench.c build/host/libstewart.a
