@@ -232,6 +232,9 @@ stewart_decode_status stewart_decode_payload(const uint8_t *payload, size_t len,
 
 /**
  * COBS-decodes `frame` (without its 0x00 delimiter) in place, then stewart_decode_payload.
+ * @param frame   the encoded bytes, overwritten by the decoded payload
+ * @param len     bytes in `frame`
+ * @return STEWART_DECODE_OK or the error (also in `*error` when it is not NULL)
  */
 stewart_decode_status stewart_decode_frame_in_place(uint8_t *frame, size_t len,
                                                     stewart_message *message,
@@ -259,8 +262,12 @@ void stewart_decoder_init(stewart_decoder *decoder);
  * frames give one STEWART_FEED_ERROR at their delimiter and decoding restarts after it
  * (resynchronisation). Bytes beyond STEWART_MAX_ENCODED_BYTES are dropped and reported as
  * OVERSIZED at the next 0x00; nothing is ever written outside the decoder's buffer.
- * @param message receives the message on STEWART_FEED_MESSAGE
+ * @param decoder initialised with stewart_decoder_init (one per link; not reentrant)
+ * @param byte    the next received byte
+ * @param message receives the message on STEWART_FEED_MESSAGE (must not be NULL; may be written
+ *                also when the frame is then rejected)
  * @param error   receives the reason on STEWART_FEED_ERROR (may be NULL)
+ * @return what the byte completed
  */
 stewart_feed_result stewart_decoder_feed(stewart_decoder *decoder, uint8_t byte,
                                          stewart_message *message, stewart_decode_error *error);
@@ -303,7 +310,8 @@ void stewart_control_input_from_sample(const stewart_plant_sample *sample,
                                        stewart_control_input *input);
 
 /**
- * Fills a Command: quantises `voltage_v` (V) to mV and saturates `compute_time_us` at 65535.
+ * Fills a Command: quantises `voltage_v` (V) to mV (half away from zero, ±32767, NaN → 0) and
+ * saturates `compute_time_us` (µs) at 65535.
  */
 void stewart_command_from_voltages(uint16_t sequence, const float voltage_v[STEWART_LEG_COUNT],
                                    uint32_t compute_time_us, stewart_command *command);
