@@ -355,6 +355,39 @@ static void print_hex(const char *label, const uint8_t *bytes, size_t len)
     fprintf(stderr, "\n");
 }
 
+/* The C library implements the `pid` and `open_loop` controller kinds (PROTOCOL.md §6.1-6.2).
+ * Vectors of the other kinds (§6.3-6.5, Rust-only laws) must still frame and check correctly,
+ * and be refused by name: the session answers them with Error 2 (unknown_controller). */
+static int implemented_in_c(const json_value *m)
+{
+    const char *type = string(m, "type");
+    const char *kind = "pid";
+    if (strcmp(type, "handshake") == 0) {
+        const json_value *controller = need(m, "controller", JSON_OBJECT);
+        kind = controller != NULL ? string(controller, "kind") : "pid";
+    } else if (strcmp(type, "handshake_ack") == 0) {
+        kind = string(m, "controller_kind");
+    }
+    return strcmp(kind, "pid") == 0 || strcmp(kind, "open_loop") == 0;
+}
+
+static void check_refused_as_unknown_controller(const uint8_t *wire, size_t wire_len)
+{
+    stewart_decoder decoder;
+    stewart_message decoded;
+    stewart_decode_error error;
+    size_t k;
+    int refusals = 0;
+    stewart_decoder_init(&decoder);
+    for (k = 0; k < wire_len; k++) {
+        if (stewart_decoder_feed(&decoder, wire[k], &decoded, &error) == STEWART_FEED_ERROR) {
+            CHECK_INT(error.status, STEWART_DECODE_UNKNOWN_CONTROLLER);
+            refusals++;
+        }
+    }
+    CHECK_INT(refusals, 1);
+}
+
 int main(int argc, char **argv)
 {
     char *text;
@@ -411,8 +444,13 @@ int main(int argc, char **argv)
         if (json_message == NULL) {
             continue;
         }
-        message_from_json(json_message, &expected);
         wire_len = hex_to_bytes(string(vector, "frame_hex"), wire, sizeof wire);
+        if (!implemented_in_c(json_message)) {
+            check_refused_as_unknown_controller(wire, wire_len);
+            printf("  %-45s refused as unknown controller (not in C)\n", current_vector);
+            continue;
+        }
+        message_from_json(json_message, &expected);
 
         /* (1) the encoder reproduces the frame byte for byte. */
         CHECK_INT(stewart_encode_frame(&expected, encoded, sizeof encoded, &encoded_len),
