@@ -26,3 +26,13 @@ bash ci/qemu-smoke.sh
 
 step "scenario suite against the committed baseline (report in runs/sim)"
 bash ci/suite.sh
+
+step "C99 protocol + PID library: host and Cortex-M33 builds, vectors, sanitizers, pty tests"
+bash ci/build-c.sh
+
+step "the C controller on a pty against stewart-run --target serial equals --target sim"
+python3 firmware/c/tests/serial_scenarios.py --stewart-run target/release/stewart-run \
+  --controller firmware/c/build/host/stewart_c_controller --out runs/c-serial scenarios/pid_*.yaml
+
+step "HIL suite: paper and PID scenarios on the firmware in QEMU against sim, serial-path tests"
+bash ci/hil-suite.sh

@@ -43,7 +43,7 @@ def numbers(prefix, value):
 
 def without_timing(report):
     """The report without its target name and without bounds on timing signals."""
-    kept = {k: v for k, v in report.items() if k not in ("target", "error", "bounds")}
+    kept = {k: v for k, v in report.items() if k not in ("target", "error", "bounds", "timing")}
     kept["bounds"] = {b.get("name", str(i)): b for i, b in enumerate(report.get("bounds") or [])
                       if not any(key in b.get("name", "") for key in TIMING_KEYS)}
     return kept

@@ -625,7 +625,8 @@ fn claim_plots(claim: &Claim, data: &ClaimData) -> Vec<NamedPlot> {
         let replay_z: Vec<(f64, f64)> =
             replay.replay_pose.iter().map(|(t, p)| (*t, p[2])).collect();
         plots.push(NamedPlot {
-            file_stem: format!("paper_{}_{target}", claim.id),
+            // `serial:/dev/ttyACM0` names a port: only the target kind goes into a file name.
+            file_stem: format!("paper_{}_{}", claim.id, target_kind(target)),
             plot: LinePlot {
                 title: format!(
                     "{}: closed loop on `{target}` vs open-loop replay of its voltages",
@@ -737,5 +738,19 @@ mod tests {
             evaluate(&claims, &data, "sim")[0].verdict,
             ClaimVerdict::Holds
         );
+    }
+}
+
+/// The kind of a target (`sim`, `qemu`, `serial`) without its argument, for file names.
+fn target_kind(target: &str) -> &str {
+    target.split(':').next().unwrap_or(target)
+}
+
+#[cfg(test)]
+mod target_kind_tests {
+    #[test]
+    fn a_serial_port_path_never_reaches_a_file_name() {
+        assert_eq!(super::target_kind("serial:/dev/ttyACM0"), "serial");
+        assert_eq!(super::target_kind("qemu"), "qemu");
     }
 }
