@@ -26,3 +26,6 @@ rm -rf "$out"
 # The control-law comparison set (scenarios/laws): every law on the same references, each with
 # bounds it must meet and a deliberately broken gain set that must fail.
 ./target/release/stewart-run scenarios/laws/*.yaml --out runs/laws --quiet "$@"
+
+# A parameter sweep with seeded sensor noise (scenarios/sweeps): variants, pass rate, worst case.
+./target/release/stewart-run scenarios/sweeps/*.yaml --out runs/sweeps --quiet "$@"
