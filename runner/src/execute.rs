@@ -22,6 +22,8 @@ pub struct RunOptions {
     pub out_dir: PathBuf,
     pub record: bool,
     pub target_name: String,
+    /// Live views (`--rerun-live`, `--foxglove-live`).
+    pub live: crate::viz::live::LiveOptions,
 }
 
 /// A failure that prevents a run from completing (as opposed to a violated bound).
@@ -91,6 +93,8 @@ pub fn run_scenario(
         None
     };
 
+    let mut live = crate::viz::live::LiveRun::start(&options.live, scenario, &options.target_name)
+        .map_err(RunError)?;
     let periods = scenario.period_count();
     let mut trace = Trace {
         rows: Vec::with_capacity((periods as usize + 1).min(1 << 16)),
@@ -161,6 +165,7 @@ pub fn run_scenario(
                 .record(&row)
                 .map_err(|e| RunError(format!("cannot write the MCAP recording: {e}")))?;
         }
+        live.record(&row).map_err(RunError)?;
         trace.rows.push(row);
         progress.sample(k);
         if k == periods {
@@ -171,6 +176,7 @@ pub fn run_scenario(
             break;
         }
     }
+    live.finish().map_err(RunError)?;
     if let Some(recorder) = recorder {
         recorder
             .finish()

@@ -16,6 +16,7 @@ mod report;
 mod scenario;
 mod signals;
 mod target;
+mod viz;
 
 use clap::Parser;
 use std::process::ExitCode;

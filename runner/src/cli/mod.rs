@@ -45,6 +45,9 @@ pub enum Command {
     /// Print the model at a pose: leg lengths, Jacobian J, mass matrix M, V·Ẋ, G and the hold
     /// voltages.
     Inspect(inspect::InspectArgs),
+    /// Show a recorded run (<out>/<scenario>.mcap) in the Rerun viewer, or write it to an .rrd
+    /// file: the platform in 3D and plots of pose, legs, currents, voltages, error and timing.
+    Replay(crate::viz::replay::ReplayArgs),
 }
 
 /// Runs the selected command and returns the process exit code.
@@ -52,6 +55,7 @@ pub fn dispatch(cli: Cli) -> u8 {
     match cli.command {
         Some(Command::Validate(args)) => validate::execute(&args),
         Some(Command::Inspect(args)) => inspect::execute(&args),
+        Some(Command::Replay(args)) => crate::viz::replay::execute(&args),
         None => run::execute(&cli.run),
     }
 }

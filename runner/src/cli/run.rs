@@ -51,6 +51,17 @@ pub struct RunArgs {
     /// benchmarking the simulation alone.
     #[arg(long)]
     pub no_record: bool,
+
+    /// Stream each scenario to the Rerun viewer while it runs, one recording per scenario:
+    /// `--rerun-live` spawns `rerun` (or uses the one on 127.0.0.1:9876),
+    /// `--rerun-live=HOST:PORT` connects to a running viewer.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, require_equals = true, default_missing_value = crate::viz::live::SPAWN)]
+    pub rerun_live: Option<String>,
+
+    /// Serve the runs live to Foxglove on ws://127.0.0.1:PORT (default 8765), the same topics as
+    /// the MCAP; waits for Foxglove to connect, then runs the scenarios one at a time in real time.
+    #[arg(long, value_name = "PORT", num_args = 0..=1, require_equals = true, default_missing_value = "8765")]
+    pub foxglove_live: Option<u16>,
 }
 
 fn parse_target(text: &str) -> Result<TargetSpec, String> {
@@ -122,7 +133,14 @@ pub fn execute(args: &RunArgs) -> u8 {
         return EXIT_BAD_INPUT;
     }
 
-    let jobs = if args.target.is_parallel() {
+    let live = match crate::viz::live::LiveOptions::from_args(args.rerun_live.as_deref(), args.foxglove_live) {
+        Ok(live) => live,
+        Err(message) => {
+            eprintln!("error: {message}");
+            return EXIT_BAD_INPUT;
+        }
+    };
+    let jobs = if args.target.is_parallel() && !live.needs_sequential_runs() {
         args.jobs.map_or_else(
             || std::thread::available_parallelism().map_or(1, |n| n.get()),
             usize::from,
@@ -141,6 +159,7 @@ pub fn execute(args: &RunArgs) -> u8 {
         out_dir: args.out.clone(),
         record: !args.no_record,
         target_name: args.target.to_string(),
+        live,
     };
     let progress = Progress::new(args.quiet, scenarios.len());
     let started = Instant::now();
@@ -165,6 +184,7 @@ pub fn execute(args: &RunArgs) -> u8 {
         }
     }
     print!("{}", verdict_table(&reports));
+    options.live.finish_batch();
     println!(
         "batch wall time {batch_wall_s:.3} s with {jobs} job(s); outputs in {}",
         args.out.display()

@@ -3,12 +3,13 @@
 //! uncompressed and are written as they fill, so a killed run leaves a file that is readable
 //! up to its last complete chunk. Nothing from the wall clock goes into the file.
 
+pub mod sample_messages;
 pub mod scene;
 pub mod telemetry;
 
-use crate::signals::{SampleRow, SignalGroup, SignalId};
-use foxglove::Encode;
+use crate::signals::SampleRow;
 use mcap::records::{MessageHeader, Metadata};
+use sample_messages::{SampleEncoder, Topic, MESSAGE_ENCODING};
 use scene::SceneGeometry;
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -17,8 +18,6 @@ use std::path::Path;
 
 /// Target uncompressed chunk size, bytes.
 pub const CHUNK_SIZE_BYTES: u64 = 64 * 1024;
-/// `/scene` is published at most this often (simulation time), to keep files small.
-pub const SCENE_PERIOD_S: f64 = 0.02;
 
 /// Topics of a run recording.
 pub const TELEMETRY_TOPIC: &str = "/telemetry";
@@ -42,13 +41,10 @@ pub struct RunMetadata {
 /// Writes one run to `<out>/<scenario>.mcap`.
 pub struct Recorder {
     writer: mcap::Writer<BufWriter<File>>,
-    telemetry_channel: u16,
-    tf_channel: u16,
-    scene_channel: u16,
+    /// MCAP channel id of each [`Topic`], in `Topic::ALL` order.
+    channels: [u16; 3],
     sequence: u32,
-    geometry: SceneGeometry,
-    next_scene_t_s: f64,
-    buffer: Vec<u8>,
+    encoder: SampleEncoder,
 }
 
 fn mcap_error(path: &Path, e: mcap::McapError) -> String {
@@ -77,72 +73,44 @@ impl Recorder {
                 metadata: metadata_map(metadata),
             })
             .map_err(|e| mcap_error(path, e))?;
-        let no_metadata = BTreeMap::new();
-        let telemetry_schema = writer
-            .add_schema(
-                telemetry::TELEMETRY_SCHEMA_NAME,
-                "protobuf",
-                &telemetry::schema_descriptor_set(),
-            )
-            .map_err(|e| mcap_error(path, e))?;
-        let telemetry_channel = writer
-            .add_channel(telemetry_schema, TELEMETRY_TOPIC, "protobuf", &no_metadata)
-            .map_err(|e| mcap_error(path, e))?;
-        let tf_channel =
-            add_foxglove_channel::<foxglove::messages::FrameTransform>(&mut writer, TF_TOPIC)
+        let mut channels = [0; 3];
+        for (channel, topic) in channels.iter_mut().zip(Topic::ALL) {
+            let (name, encoding, data) = topic.schema();
+            let schema_id = writer
+                .add_schema(&name, &encoding, &data)
                 .map_err(|e| mcap_error(path, e))?;
-        let scene_channel =
-            add_foxglove_channel::<foxglove::messages::SceneUpdate>(&mut writer, SCENE_TOPIC)
+            *channel = writer
+                .add_channel(schema_id, topic.name(), MESSAGE_ENCODING, &BTreeMap::new())
                 .map_err(|e| mcap_error(path, e))?;
+        }
         Ok(Recorder {
             writer,
-            telemetry_channel,
-            tf_channel,
-            scene_channel,
+            channels,
             sequence: 0,
-            geometry,
-            next_scene_t_s: 0.0,
-            buffer: Vec::with_capacity(telemetry::encoded_len().max(4096)),
+            encoder: SampleEncoder::new(geometry),
         })
     }
 
-    /// Records one controller sample: telemetry and transform always, the scene every
-    /// [`SCENE_PERIOD_S`].
+    /// Records one controller sample (see [`SampleEncoder::encode`]).
     pub fn record(&mut self, row: &SampleRow) -> Result<(), mcap::McapError> {
-        let t_s = row[0];
-        let t_ns = (t_s * 1e9).round() as u64;
-        self.buffer.clear();
-        telemetry::encode_row(row, &mut self.buffer);
-        self.write(self.telemetry_channel, t_ns)?;
-        let pose: [f64; 6] =
-            std::array::from_fn(|i| row[SignalId::new(SignalGroup::Pose, i).column()]);
-        self.buffer.clear();
-        scene::platform_transform(t_ns, &pose)
-            .encode(&mut self.buffer)
-            .expect("a Vec grows as needed");
-        self.write(self.tf_channel, t_ns)?;
-        if t_s >= self.next_scene_t_s - 1e-12 {
-            self.next_scene_t_s = t_s + SCENE_PERIOD_S;
-            self.buffer.clear();
-            scene::scene_update(t_ns, &self.geometry, &pose)
-                .encode(&mut self.buffer)
-                .expect("a Vec grows as needed");
-            self.write(self.scene_channel, t_ns)?;
-        }
-        Ok(())
-    }
-
-    fn write(&mut self, channel_id: u16, t_ns: u64) -> Result<(), mcap::McapError> {
-        self.sequence += 1;
-        self.writer.write_to_known_channel(
-            &MessageHeader {
-                channel_id,
-                sequence: self.sequence,
-                log_time: t_ns,
-                publish_time: t_ns,
-            },
-            &self.buffer,
-        )
+        let Recorder {
+            writer,
+            channels,
+            sequence,
+            encoder,
+        } = self;
+        encoder.encode(row, |topic, t_ns, data| {
+            *sequence += 1;
+            writer.write_to_known_channel(
+                &MessageHeader {
+                    channel_id: channels[topic as usize],
+                    sequence: *sequence,
+                    log_time: t_ns,
+                    publish_time: t_ns,
+                },
+                data,
+            )
+        })
     }
 
     /// Writes the summary section and closes the file.
@@ -150,20 +118,6 @@ impl Recorder {
         self.writer.finish()?;
         Ok(())
     }
-}
-
-fn add_foxglove_channel<T: Encode>(
-    writer: &mut mcap::Writer<BufWriter<File>>,
-    topic: &str,
-) -> Result<u16, mcap::McapError> {
-    let schema = T::get_schema().expect("foxglove message types carry a schema");
-    let schema_id = writer.add_schema(&schema.name, &schema.encoding, &schema.data)?;
-    writer.add_channel(
-        schema_id,
-        topic,
-        &T::get_message_encoding(),
-        &BTreeMap::new(),
-    )
 }
 
 fn metadata_map(metadata: &RunMetadata) -> BTreeMap<String, String> {

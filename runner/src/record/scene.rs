@@ -42,7 +42,7 @@ pub fn quaternion_from_euler(roll_rad: f64, pitch_rad: f64, yaw_rad: f64) -> [f6
 }
 
 /// Rotates `v` by the unit quaternion `q = [x, y, z, w]`.
-fn rotate(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
+pub fn rotate(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
     let [x, y, z, w] = q;
     // v' = v + 2w (u × v) + 2 u × (u × v), u = (x, y, z).
     let u = [x, y, z];

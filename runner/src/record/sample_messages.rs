@@ -1,0 +1,99 @@
+//! The one place that turns a controller sample into the messages of a run: `/telemetry` and
+//! `/tf` for every sample, `/scene` every [`SCENE_PERIOD_S`] of simulation time. The MCAP
+//! recorder and the live Foxglove server both publish what this produces, so a live view and a
+//! recording of the same run carry the same bytes.
+
+use super::scene::{self, SceneGeometry};
+use super::telemetry;
+use crate::signals::{SampleRow, SignalGroup, SignalId};
+use foxglove::Encode;
+
+/// `/scene` is published at most this often (simulation time), to keep files small.
+pub const SCENE_PERIOD_S: f64 = 0.02;
+
+/// The topics of a run, with their schemas.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Topic {
+    Telemetry,
+    Tf,
+    Scene,
+}
+
+impl Topic {
+    pub const ALL: [Topic; 3] = [Topic::Telemetry, Topic::Tf, Topic::Scene];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Topic::Telemetry => super::TELEMETRY_TOPIC,
+            Topic::Tf => super::TF_TOPIC,
+            Topic::Scene => super::SCENE_TOPIC,
+        }
+    }
+
+    /// `(schema name, schema encoding, schema data)`; the message encoding is `protobuf`.
+    pub fn schema(self) -> (String, String, Vec<u8>) {
+        fn of<T: Encode>() -> (String, String, Vec<u8>) {
+            let schema = T::get_schema().expect("foxglove message types carry a schema");
+            (schema.name, schema.encoding, schema.data.into_owned())
+        }
+        match self {
+            Topic::Telemetry => (
+                telemetry::TELEMETRY_SCHEMA_NAME.to_string(),
+                "protobuf".to_string(),
+                telemetry::schema_descriptor_set(),
+            ),
+            Topic::Tf => of::<foxglove::messages::FrameTransform>(),
+            Topic::Scene => of::<foxglove::messages::SceneUpdate>(),
+        }
+    }
+}
+
+/// The message encoding of every topic.
+pub const MESSAGE_ENCODING: &str = "protobuf";
+
+/// Encodes samples into messages; keeps the scene throttle and a reusable buffer.
+pub struct SampleEncoder {
+    geometry: SceneGeometry,
+    next_scene_t_s: f64,
+    buffer: Vec<u8>,
+}
+
+impl SampleEncoder {
+    pub fn new(geometry: SceneGeometry) -> Self {
+        SampleEncoder {
+            geometry,
+            next_scene_t_s: 0.0,
+            buffer: Vec::with_capacity(telemetry::encoded_len().max(4096)),
+        }
+    }
+
+    /// Calls `publish(topic, log_time_ns, bytes)` for each message of one sample, in the order
+    /// telemetry, transform, scene (when due). Stops at the first error.
+    pub fn encode<E>(
+        &mut self,
+        row: &SampleRow,
+        mut publish: impl FnMut(Topic, u64, &[u8]) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let t_s = row[0];
+        let t_ns = (t_s * 1e9).round() as u64;
+        self.buffer.clear();
+        telemetry::encode_row(row, &mut self.buffer);
+        publish(Topic::Telemetry, t_ns, &self.buffer)?;
+        let pose: [f64; 6] =
+            std::array::from_fn(|i| row[SignalId::new(SignalGroup::Pose, i).column()]);
+        self.buffer.clear();
+        scene::platform_transform(t_ns, &pose)
+            .encode(&mut self.buffer)
+            .expect("a Vec grows as needed");
+        publish(Topic::Tf, t_ns, &self.buffer)?;
+        if t_s >= self.next_scene_t_s - 1e-12 {
+            self.next_scene_t_s = t_s + SCENE_PERIOD_S;
+            self.buffer.clear();
+            scene::scene_update(t_ns, &self.geometry, &pose)
+                .encode(&mut self.buffer)
+                .expect("a Vec grows as needed");
+            publish(Topic::Scene, t_ns, &self.buffer)?;
+        }
+        Ok(())
+    }
+}
