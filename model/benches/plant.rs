@@ -1,1 +1,138 @@
-fn main() {}
+//! Time per plant step for each integrator, and per evaluation of M/V/G/J.
+//! `cargo bench -p stewart-model`. Each `plant_step` iteration runs 100 plant steps (one
+//! `Plant::step` over a period of 100·h), so the time per plant step is the median / 100.
+//!
+//! The machine is shared with other builds, so the measurement is the benchmark thread's own CPU
+//! time (`CLOCK_THREAD_CPUTIME_ID`): time while the thread is preempted is not counted. Set
+//! `STEWART_BENCH_WALL_CLOCK=1` to measure wall-clock time instead.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::measurement::{Measurement, ValueFormatter, WallTime};
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
+use stewart_model::{hold_voltages, jacobian, Integrator, Model, Params, Plant};
+
+const SUBSTEPS: u64 = 100;
+
+/// CPU time consumed by the calling thread, or wall-clock time when
+/// `STEWART_BENCH_WALL_CLOCK` is set.
+struct BenchTime {
+    wall: WallTime,
+    wall_clock: bool,
+    origin: std::time::Instant,
+}
+
+impl BenchTime {
+    fn now(&self) -> Duration {
+        if self.wall_clock {
+            return self.origin.elapsed();
+        }
+        let mut ts = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: `ts` is a valid, writable timespec; CLOCK_THREAD_CPUTIME_ID exists on Linux.
+        let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+        assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
+        Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32)
+    }
+}
+
+impl Measurement for BenchTime {
+    type Intermediate = Duration;
+    type Value = Duration;
+
+    fn start(&self) -> Duration {
+        self.now()
+    }
+
+    fn end(&self, start: Duration) -> Duration {
+        self.now().saturating_sub(start)
+    }
+
+    fn add(&self, a: &Duration, b: &Duration) -> Duration {
+        *a + *b
+    }
+
+    fn zero(&self) -> Duration {
+        Duration::ZERO
+    }
+
+    fn to_f64(&self, value: &Duration) -> f64 {
+        value.as_nanos() as f64
+    }
+
+    fn formatter(&self) -> &dyn ValueFormatter {
+        self.wall.formatter()
+    }
+}
+
+fn plant_step(c: &mut Criterion<BenchTime>) {
+    let params = Params::default();
+    let home = params.home.as_pose();
+    let volts = hold_voltages(&params, &home).unwrap();
+    let mut group = c.benchmark_group("plant_step_x100");
+    group.throughput(Throughput::Elements(SUBSTEPS));
+    for (integrator, h) in [
+        (Integrator::Euler, 1e-4),
+        (Integrator::Rk4, 1e-4),
+        (Integrator::Exponential, 1e-3),
+    ] {
+        // Constant voltages hold the platform only neutrally (no position feedback), so each
+        // iteration starts from a fresh copy of the plant at home.
+        let fresh = Plant::new(&params, integrator, h, home, [0.0; 6]).unwrap();
+        let period = SUBSTEPS as f64 * h;
+        group.bench_function(integrator.name(), |b| {
+            b.iter_batched_ref(
+                || fresh.clone(),
+                |plant| plant.step(black_box(&volts), black_box(period)).unwrap(),
+                BatchSize::SmallInput,
+            )
+        });
+    }
+    group.finish();
+}
+
+fn evaluation(c: &mut Criterion<BenchTime>) {
+    let params = Params::default();
+    let model = Model::new(&params).unwrap();
+    let pose = [0.01, -0.02, 0.26, 0.05, -0.04, 0.1];
+    let rate = [0.1, 0.05, -0.02, 0.3, -0.2, 0.1];
+    let current = [0.1, 0.2, 0.05, -0.1, 0.0, 0.3];
+    let mut group = c.benchmark_group("evaluation");
+    group.bench_function("terms_m_v_g_j", |b| {
+        b.iter(|| model.terms(black_box(&pose), black_box(&rate)))
+    });
+    group.bench_function("terms_and_eq19_acceleration", |b| {
+        b.iter(|| {
+            let terms = model.terms(black_box(&pose), black_box(&rate));
+            model
+                .pose_acceleration(&terms, black_box(&current))
+                .unwrap()
+        })
+    });
+    group.bench_function("jacobian", |b| {
+        b.iter(|| jacobian(model.geometry(), black_box(&pose)))
+    });
+    group.finish();
+}
+
+fn short() -> Criterion<BenchTime> {
+    Criterion::default()
+        .with_measurement(BenchTime {
+            wall: WallTime,
+            wall_clock: std::env::var_os("STEWART_BENCH_WALL_CLOCK").is_some(),
+            origin: std::time::Instant::now(),
+        })
+        .measurement_time(Duration::from_secs(3))
+        .warm_up_time(Duration::from_secs(1))
+        .sample_size(30)
+}
+
+criterion_group! {
+    name = benches;
+    config = short();
+    targets = plant_step, evaluation
+}
+criterion_main!(benches);

@@ -96,9 +96,7 @@ pub fn run_scenario(
     let mut live = crate::viz::live::LiveRun::start(&options.live, scenario, &options.target_name)
         .map_err(RunError)?;
     let periods = scenario.period_count();
-    let mut trace = Trace {
-        rows: Vec::with_capacity((periods as usize + 1).min(1 << 16)),
-    };
+    let mut trace = Trace::with_capacity((periods as usize + 1).min(1 << 16));
     let mut divergence = None;
     for k in 0..=periods {
         let t_s = k as f64 * period_s;
@@ -166,7 +164,7 @@ pub fn run_scenario(
                 .map_err(|e| RunError(format!("cannot write the MCAP recording: {e}")))?;
         }
         live.record(&row).map_err(RunError)?;
-        trace.rows.push(row);
+        trace.push(&row);
         progress.sample(k);
         if k == periods {
             break;
@@ -207,8 +205,8 @@ pub fn run_scenario(
         plant_step_s: scenario.plant_step_s,
         controller_period_s: period_s,
         duration_s: scenario.duration_s,
-        simulated_s: trace.last().map_or(0.0, |r| r[0]),
-        samples: trace.rows.len(),
+        simulated_s: trace.end_s().unwrap_or(0.0),
+        samples: trace.len(),
         bounds,
         metrics: Metrics::of(&trace, &context),
         wall_time_s: 0.0,

@@ -65,7 +65,7 @@ impl Recorder {
             .chunk_size(Some(CHUNK_SIZE_BYTES))
             .profile("");
         let mut writer = options
-            .create(BufWriter::with_capacity(16 * 1024, file))
+            .create(BufWriter::with_capacity(CHUNK_SIZE_BYTES as usize, file))
             .map_err(|e| mcap_error(path, e))?;
         writer
             .write_metadata(&Metadata {

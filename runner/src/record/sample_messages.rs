@@ -54,6 +54,8 @@ pub const MESSAGE_ENCODING: &str = "protobuf";
 /// Encodes samples into messages; keeps the scene throttle and a reusable buffer.
 pub struct SampleEncoder {
     geometry: SceneGeometry,
+    /// Reused `/tf` message (its frame ids never change).
+    transform: foxglove::messages::FrameTransform,
     next_scene_t_s: f64,
     buffer: Vec<u8>,
 }
@@ -62,6 +64,7 @@ impl SampleEncoder {
     pub fn new(geometry: SceneGeometry) -> Self {
         SampleEncoder {
             geometry,
+            transform: scene::platform_transform(0, &[0.0; 6]),
             next_scene_t_s: 0.0,
             buffer: Vec::with_capacity(telemetry::encoded_len().max(4096)),
         }
@@ -82,7 +85,8 @@ impl SampleEncoder {
         let pose: [f64; 6] =
             std::array::from_fn(|i| row[SignalId::new(SignalGroup::Pose, i).column()]);
         self.buffer.clear();
-        scene::platform_transform(t_ns, &pose)
+        scene::update_platform_transform(&mut self.transform, t_ns, &pose);
+        self.transform
             .encode(&mut self.buffer)
             .expect("a Vec grows as needed");
         publish(Topic::Tf, t_ns, &self.buffer)?;
