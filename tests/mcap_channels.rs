@@ -5,7 +5,7 @@
 
 mod common;
 use common::*;
-use prost_reflect::{DescriptorPool, DynamicMessage, MessageDescriptor, Value};
+use prost_reflect::{DescriptorPool, DynamicMessage, MessageDescriptor, ReflectMessage, Value};
 use std::collections::{BTreeMap, BTreeSet};
 
 const SCENARIO: &str = "name: channels_check\nduration_s: 0.1\nmodel:\n  integrator: rk4\n  plant_step_s: 0.0001\ncontroller: {kind: open_loop, period_s: 0.002, source: constant, voltage_v: 1.0}\n";

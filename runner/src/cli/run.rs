@@ -139,7 +139,10 @@ pub fn execute(args: &RunArgs) -> u8 {
         return EXIT_BAD_INPUT;
     }
 
-    let live = match crate::viz::live::LiveOptions::from_args(args.rerun_live.as_deref(), args.foxglove_live) {
+    let live = match crate::viz::live::LiveOptions::from_args(
+        args.rerun_live.as_deref(),
+        args.foxglove_live,
+    ) {
         Ok(live) => live,
         Err(message) => {
             eprintln!("error: {message}");

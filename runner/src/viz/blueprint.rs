@@ -5,16 +5,14 @@
 
 use super::rerun_log::{plots, SIM_TIME};
 use rerun::blueprint::{
-    Blueprint, ContainerLike, Grid, Horizontal, Spatial3DView, Tabs, TextDocumentView,
-    TimePanel, TimeSeriesView,
+    Blueprint, ContainerLike, Grid, Horizontal, Spatial3DView, Tabs, TextDocumentView, TimePanel,
+    TimeSeriesView,
 };
 
 /// The layout for one run.
 pub fn run_blueprint() -> Blueprint {
     let scene: ContainerLike = Tabs::new([
-        Spatial3DView::new("platform")
-            .with_origin("/world")
-            .into(),
+        Spatial3DView::new("platform").with_origin("/world").into(),
         TextDocumentView::new("scenario")
             .with_origin("/run/scenario")
             .into(),

@@ -11,8 +11,6 @@ use foxglove::{ChannelBuilder, Context, PartialMetadata, RawChannel, Schema, Web
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// The Foxglove WebSocket port used when `--foxglove-live` has no value.
-pub const DEFAULT_PORT: u16 = 8765;
 /// Interface the server binds: this machine only.
 pub const BIND_HOST: &str = "127.0.0.1";
 
@@ -41,7 +39,9 @@ impl FoxgloveServer {
                     .message_encoding(MESSAGE_ENCODING)
                     .schema(Schema::new(name, encoding, data))
                     .build_raw()
-                    .map_err(|e| format!("cannot create the Foxglove channel {}: {e}", topic.name()))
+                    .map_err(|e| {
+                        format!("cannot create the Foxglove channel {}: {e}", topic.name())
+                    })
             })
             .collect::<Result<Vec<_>, _>>()?;
         let server = WebSocketServer::new()

@@ -19,11 +19,13 @@ pub struct LiveOptions {
 }
 
 /// The error for `replay` / `--rerun-live` in a build without Rerun.
+#[cfg(not(feature = "rerun"))]
 pub fn rerun_not_built() -> String {
     "this stewart-run was built without Rerun support (cargo feature `rerun`)\n  help: rebuild with the default features: cargo build --release -p stewart-runner (or add --features rerun)".to_string()
 }
 
 /// The error for `--foxglove-live` in a build without the WebSocket server.
+#[cfg(not(feature = "foxglove-live"))]
 pub fn foxglove_not_built() -> String {
     "this stewart-run was built without the Foxglove live server (cargo feature `foxglove-live`)\n  help: rebuild with the default features: cargo build --release -p stewart-runner (or add --features foxglove-live)".to_string()
 }
@@ -100,7 +102,11 @@ pub struct LiveRun<'a> {
 
 impl<'a> LiveRun<'a> {
     /// Opens the live views for `scenario` (a Rerun recording named after it, a Foxglove session).
-    pub fn start(options: &'a LiveOptions, scenario: &Scenario, target_name: &str) -> Result<Self, String> {
+    pub fn start(
+        options: &'a LiveOptions,
+        scenario: &Scenario,
+        target_name: &str,
+    ) -> Result<Self, String> {
         #[cfg(any(feature = "rerun", feature = "foxglove-live"))]
         let geometry = {
             let geometry = stewart_model::Geometry::from_params(&scenario.params);
@@ -118,7 +124,8 @@ impl<'a> LiveRun<'a> {
             rerun: match &options.rerun {
                 Some(sink) => {
                     let rec = sink.open(&scenario.name)?;
-                    let logger = super::rerun_log::RerunLogger::new(geometry.clone(), &scenario.params);
+                    let logger =
+                        super::rerun_log::RerunLogger::new(geometry.clone(), &scenario.params);
                     let metadata = [
                         ("scenario", scenario.name.clone()),
                         ("target", target_name.to_string()),

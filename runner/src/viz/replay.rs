@@ -4,11 +4,13 @@ use crate::cli::{EXIT_BAD_INPUT, EXIT_PASSED};
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
-#[command(after_help = "Examples:\n  stewart-run replay runs/pid_step_heave.mcap\n  \
+#[command(
+    after_help = "Examples:\n  stewart-run replay runs/pid_step_heave.mcap\n  \
     stewart-run replay runs/pid_step_heave.mcap --save /tmp/pid_step_heave.rrd\n  \
     stewart-run replay runs/pid_step_heave.mcap --connect 127.0.0.1:9876\n\n\
     The viewer must be the Rerun version this binary was built with \
-    (`pip install rerun-sdk==0.36.3`).")]
+    (`pip install rerun-sdk==0.36.3`)."
+)]
 pub struct ReplayArgs {
     /// A recording written by `stewart-run` (<out>/<scenario>.mcap).
     #[arg(value_name = "RUN.mcap")]
@@ -63,9 +65,11 @@ pub fn execute(args: &ReplayArgs) -> u8 {
         .iter()
         .map(|(k, v)| (k.clone(), v.clone()))
         .collect();
-    let logged = logger
-        .log_static(&rec, &metadata)
-        .and_then(|()| run.rows.iter().try_for_each(|row| logger.log_sample(&rec, row)));
+    let logged = logger.log_static(&rec, &metadata).and_then(|()| {
+        run.rows
+            .iter()
+            .try_for_each(|row| logger.log_sample(&rec, row))
+    });
     if let Err(e) = logged.map_err(|e| e.to_string()).and_then(|()| close(rec)) {
         eprintln!("error: {e}");
         return EXIT_BAD_INPUT;

@@ -249,10 +249,7 @@ impl RerunLogger {
         if let Some(yaml) = yaml {
             text.push_str(&format!("\n```yaml\n{yaml}\n```\n"));
         }
-        rec.log_static(
-            "run/scenario",
-            &rerun::TextDocument::from_markdown(text),
-        )?;
+        rec.log_static("run/scenario", &rerun::TextDocument::from_markdown(text))?;
         Ok(())
     }
 

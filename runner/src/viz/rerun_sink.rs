@@ -8,9 +8,6 @@ use std::path::PathBuf;
 /// Application id of every stewart-run recording (the viewer groups recordings by it).
 pub const APPLICATION_ID: &str = "stewart-run";
 
-/// Address `rerun` listens on by default.
-pub const DEFAULT_VIEWER_ADDR: &str = "127.0.0.1:9876";
-
 /// Where to send a recording.
 #[derive(Debug, Clone, PartialEq)]
 pub enum RerunSink {
@@ -48,8 +45,7 @@ fn executable_on_path(name: &str) -> bool {
     std::env::var_os("PATH").is_some_and(|paths| {
         std::env::split_paths(&paths).any(|dir| {
             let candidate = dir.join(name);
-            candidate.is_file()
-                || (cfg!(windows) && candidate.with_extension("exe").is_file())
+            candidate.is_file() || (cfg!(windows) && candidate.with_extension("exe").is_file())
         })
     })
 }

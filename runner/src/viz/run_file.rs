@@ -68,8 +68,9 @@ pub fn decode_run(bytes: &[u8]) -> Result<RunFile, String> {
     if !bytes.starts_with(mcap::MAGIC) {
         return Err("not an MCAP file (it does not start with the MCAP magic bytes)".to_string());
     }
-    let metadata = read_metadata(bytes)?
-        .ok_or_else(|| format!("no `{METADATA_NAME}` metadata record: not a stewart-run recording"))?;
+    let metadata = read_metadata(bytes)?.ok_or_else(|| {
+        format!("no `{METADATA_NAME}` metadata record: not a stewart-run recording")
+    })?;
     let params_json = metadata
         .get("params_json")
         .ok_or("the metadata record has no `params_json`")?;
@@ -79,8 +80,9 @@ pub fn decode_run(bytes: &[u8]) -> Result<RunFile, String> {
     let mut columns: Option<HashMap<u32, usize>> = None;
     let mut rows = Vec::new();
     let mut truncated = None;
-    let stream = mcap::MessageStream::new_with_options(bytes, mcap::read::Options::IgnoreEndMagic.into())
-        .map_err(|e| format!("cannot read MCAP: {e}"))?;
+    let stream =
+        mcap::MessageStream::new_with_options(bytes, mcap::read::Options::IgnoreEndMagic.into())
+            .map_err(|e| format!("cannot read MCAP: {e}"))?;
     for message in stream {
         let message = match message {
             Ok(message) => message,
@@ -104,8 +106,12 @@ pub fn decode_run(bytes: &[u8]) -> Result<RunFile, String> {
             columns = Some(field_columns(&schema.data)?);
         }
         let columns = columns.as_ref().expect("set above");
-        let row = decode_telemetry(&message.data, columns)
-            .map_err(|e| format!("a `{TELEMETRY_TOPIC}` message at log time {} ns does not decode: {e}", message.log_time))?;
+        let row = decode_telemetry(&message.data, columns).map_err(|e| {
+            format!(
+                "a `{TELEMETRY_TOPIC}` message at log time {} ns does not decode: {e}",
+                message.log_time
+            )
+        })?;
         rows.push(row);
     }
     if columns.is_none() {
@@ -140,8 +146,9 @@ fn read_metadata(bytes: &[u8]) -> Result<Option<BTreeMap<String, String>>, Strin
 /// Field number → row column, from the telemetry schema (a `FileDescriptorSet`). Fields this
 /// runner does not know are skipped; the time and pose fields must be there.
 fn field_columns(schema: &[u8]) -> Result<HashMap<u32, usize>, String> {
-    let set = FileDescriptorSet::decode(schema)
-        .map_err(|e| format!("the `{TELEMETRY_SCHEMA_NAME}` schema is not a FileDescriptorSet: {e}"))?;
+    let set = FileDescriptorSet::decode(schema).map_err(|e| {
+        format!("the `{TELEMETRY_SCHEMA_NAME}` schema is not a FileDescriptorSet: {e}")
+    })?;
     let message = set
         .file
         .iter()
@@ -224,7 +231,9 @@ mod tests {
 
     #[test]
     fn other_files_are_refused_with_the_reason() {
-        assert!(decode_run(b"hello").unwrap_err().contains("not an MCAP file"));
+        assert!(decode_run(b"hello")
+            .unwrap_err()
+            .contains("not an MCAP file"));
         let mut cursor = std::io::Cursor::new(Vec::new());
         let mut writer = mcap::Writer::new(&mut cursor).unwrap();
         writer.finish().unwrap();
