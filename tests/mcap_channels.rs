@@ -156,14 +156,14 @@ fn scene_entities_are_well_formed_and_legs_match_the_leg_lengths() {
             // between two scene updates.
             if let Some(lifetime) = field(entity, "lifetime").as_message() {
                 assert_eq!(
-                    f64_of_int(lifetime, "sec") + f64_of_int(lifetime, "nsec"),
+                    f64_of_int(lifetime, "seconds") + f64_of_int(lifetime, "nanos"),
                     0.0,
                     "{id}"
                 );
             }
             let stamp = field(entity, "timestamp");
             let stamp = stamp.as_message().unwrap();
-            let stamp_ns = f64_of_int(stamp, "sec") * 1e9 + f64_of_int(stamp, "nsec");
+            let stamp_ns = f64_of_int(stamp, "seconds") * 1e9 + f64_of_int(stamp, "nanos");
             assert_eq!(stamp_ns, *log_time as f64, "{id}");
         }
         let legs = entities
