@@ -29,6 +29,8 @@ pub struct RunOptions {
     pub pacing: Pacing,
     /// Serial baud rate: sets the wire-limited loop rate in the timing summary.
     pub baud: u32,
+    /// Live views (`--rerun-live`, `--foxglove-live`).
+    pub live: crate::viz::live::LiveOptions,
 }
 
 /// A failure that prevents a run from completing (as opposed to a violated bound).
@@ -107,6 +109,8 @@ pub fn run_scenario(
         None
     };
 
+    let mut live = crate::viz::live::LiveRun::start(&options.live, scenario, &options.target_name)
+        .map_err(RunError)?;
     let periods = scenario.period_count();
     let mut trace = Trace::with_capacity((periods as usize + 1).min(1 << 16));
     let mut divergence = None;
@@ -201,6 +205,7 @@ pub fn run_scenario(
         }
         plant_faults.events.clear();
         link.events.clear();
+        live.record(&row).map_err(RunError)?;
         trace.push(&row);
         progress.sample(k);
         if k == periods {
@@ -212,6 +217,7 @@ pub fn run_scenario(
             break;
         }
     }
+    live.finish().map_err(RunError)?;
     if let Some(recorder) = recorder {
         recorder
             .finish()

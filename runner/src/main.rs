@@ -21,6 +21,7 @@ mod shard;
 mod signals;
 mod sweep;
 mod target;
+mod viz;
 
 use clap::Parser;
 use std::process::ExitCode;

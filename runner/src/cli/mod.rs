@@ -54,6 +54,9 @@ pub enum Command {
     /// Join the output directories of shards (`--shard K/N`) into one summary.json,
     /// junit.xml and sweeps.md; exits with the merged verdicts.
     Merge(merge::MergeArgs),
+    /// Show a recorded run (<out>/<scenario>.mcap) in the Rerun viewer, or write it to an .rrd
+    /// file: the platform in 3D and plots of pose, legs, currents, voltages, error and timing.
+    Replay(crate::viz::replay::ReplayArgs),
 }
 
 /// Runs the selected command and returns the process exit code.
@@ -62,6 +65,7 @@ pub fn dispatch(cli: Cli) -> u8 {
         Some(Command::Validate(args)) => validate::execute(&args),
         Some(Command::Inspect(args)) => inspect::execute(&args),
         Some(Command::Merge(args)) => merge::execute(&args),
+        Some(Command::Replay(args)) => crate::viz::replay::execute(&args),
         None => run::execute(&cli.run),
     }
 }

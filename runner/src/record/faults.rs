@@ -73,15 +73,23 @@ impl Recorder {
                 channel
             }
         };
-        self.buffer.clear();
-        FaultEventMessage {
+        let data = FaultEventMessage {
             t_s: event.t_s,
             kind: event.kind.to_string(),
             detail: event.detail.clone(),
             value: event.value,
         }
-        .encode(&mut self.buffer)
-        .expect("a Vec grows as needed");
-        self.write(channel, (event.t_s * 1e9).round() as u64)
+        .encode_to_vec();
+        let t_ns = (event.t_s * 1e9).round() as u64;
+        self.sequence += 1;
+        self.writer.write_to_known_channel(
+            &mcap::records::MessageHeader {
+                channel_id: channel,
+                sequence: self.sequence,
+                log_time: t_ns,
+                publish_time: t_ns,
+            },
+            &data,
+        )
     }
 }
