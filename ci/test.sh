@@ -35,4 +35,4 @@ python3 firmware/c/tests/serial_scenarios.py --stewart-run target/release/stewar
   --controller firmware/c/build/host/stewart_c_controller --out runs/c-serial scenarios/pid_*.yaml
 
 step "HIL suite: paper and PID scenarios on the firmware in QEMU against sim, serial-path tests"
-bash ci/hil-suite.sh
+HIL_OUT="$PWD/runs/hil" bash ci/hil-suite.sh   # runs/hil/{sim,qemu}: keeps the suite report in runs/sim
