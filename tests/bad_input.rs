@@ -183,3 +183,17 @@ fn missing_file_and_unknown_target() {
         stderr(&output)
     );
 }
+
+/// A lean build (without the `rerun` feature) says how to get `replay`, with exit code 2.
+#[cfg(not(feature = "rerun"))]
+#[test]
+fn replay_without_the_rerun_feature_says_how_to_enable_it() {
+    let out = run(&["replay", "runs/anything.mcap"]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let message = stderr(&out);
+    assert!(message.contains("--features rerun"), "{message}");
+    assert!(
+        message.contains("pip install rerun-sdk==0.36.3"),
+        "{message}"
+    );
+}

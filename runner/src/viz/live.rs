@@ -21,13 +21,13 @@ pub struct LiveOptions {
 /// The error for `replay` / `--rerun-live` in a build without Rerun.
 #[cfg(not(feature = "rerun"))]
 pub fn rerun_not_built() -> String {
-    "this stewart-run was built without Rerun support (cargo feature `rerun`)\n  help: rebuild with the default features: cargo build --release -p stewart-runner (or add --features rerun)".to_string()
+    "this stewart-run was built without Rerun support (cargo feature `rerun`)\n  help: rebuild with the feature: cargo install --path runner --features rerun (then pip install rerun-sdk==0.36.3 for the viewer)".to_string()
 }
 
 /// The error for `--foxglove-live` in a build without the WebSocket server.
 #[cfg(not(feature = "foxglove-live"))]
 pub fn foxglove_not_built() -> String {
-    "this stewart-run was built without the Foxglove live server (cargo feature `foxglove-live`)\n  help: rebuild with the default features: cargo build --release -p stewart-runner (or add --features foxglove-live)".to_string()
+    "this stewart-run was built without the Foxglove live server (cargo feature `foxglove-live`)\n  help: rebuild with the feature: cargo install --path runner --features foxglove-live".to_string()
 }
 
 impl LiveOptions {
