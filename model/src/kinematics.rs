@@ -290,7 +290,8 @@ pub fn forward_kinematics(
 
 /// A leg length outside the stroke.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
-#[error("leg {leg} length {length_m:.6} m is outside the stroke [{min_m}, {max_m}] m")]
+/// Messages number legs 1..6, as everywhere users see them; `leg` is the index 0..6.
+#[error("leg {} length {length_m:.6} m is outside the stroke [{min_m}, {max_m}] m", .leg + 1)]
 pub struct StrokeViolation {
     /// Leg index 0..6.
     pub leg: usize,

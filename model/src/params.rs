@@ -324,8 +324,9 @@ pub enum ParamError {
     },
     /// A leg is too short to reach the home pose.
     #[error(
-        "leg {leg} cannot reach the home pose: it needs {home_length_m:.6} m but \
-         leg.stroke_max_m = {max_m} m; raise the stroke or lower home.z_m"
+        "leg {} cannot reach the home pose: it needs {home_length_m:.6} m but \
+         leg.stroke_max_m = {max_m} m; raise the stroke or lower home.z_m",
+        .leg + 1
     )]
     LegCannotReachHome {
         /// Leg index 0..6.
@@ -337,8 +338,9 @@ pub enum ParamError {
     },
     /// A leg cannot retract enough for the home pose.
     #[error(
-        "leg {leg} cannot retract to the home pose: it needs {home_length_m:.6} m but \
-         leg.stroke_min_m = {min_m} m; lower the stroke minimum or raise home.z_m"
+        "leg {} cannot retract to the home pose: it needs {home_length_m:.6} m but \
+         leg.stroke_min_m = {min_m} m; lower the stroke minimum or raise home.z_m",
+        .leg + 1
     )]
     HomeBelowStrokeMin {
         /// Leg index 0..6.

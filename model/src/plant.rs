@@ -165,7 +165,8 @@ impl std::fmt::Display for DivergenceReason {
                 bound_a,
             } => write!(
                 f,
-                "the current of leg {leg} reached {current_a:.3e} A (bound {bound_a:.1} A)"
+                "the current of leg {} reached {current_a:.3e} A (bound {bound_a:.1} A)",
+                leg + 1
             ),
             DivergenceReason::LinearSpeedBeyondBound {
                 speed_m_s,
@@ -188,11 +189,13 @@ impl std::fmt::Display for DivergenceReason {
                 max_m,
             } => write!(
                 f,
-                "leg {leg} reached {length_m:.4} m, outside the envelope [{min_m:.4}, {max_m:.4}] m"
+                "leg {} reached {length_m:.4} m, outside the envelope [{min_m:.4}, {max_m:.4}] m",
+                leg + 1
             ),
             DivergenceReason::JointBelowBase { leg } => write!(
                 f,
-                "the platform joint of leg {leg} reached the base joint plane"
+                "the platform joint of leg {} reached the base joint plane",
+                leg + 1
             ),
             DivergenceReason::SingularMassMatrix => {
                 write!(f, "the mass matrix became singular (pitch near ±90°?)")
@@ -239,7 +242,7 @@ pub enum PlantError {
         plant_step_s: f64,
     },
     /// A commanded voltage is NaN or infinite.
-    #[error("commanded voltage of leg {leg} is {value_v}; voltages must be finite")]
+    #[error("commanded voltage of leg {} is {value_v}; voltages must be finite", .leg + 1)]
     NonFiniteVoltage {
         /// Leg index.
         leg: usize,

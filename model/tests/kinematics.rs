@@ -171,5 +171,8 @@ fn stroke_check_names_the_leg() {
     lengths[4] = params.leg.stroke_max_m + 1e-6;
     let err = stewart_model::check_stroke(&params, &lengths).unwrap_err();
     assert_eq!(err.leg, 4);
-    assert!(err.to_string().contains("leg 4"));
+    assert!(
+        err.to_string().contains("leg 5"),
+        "legs are numbered 1..6 in messages"
+    );
 }
