@@ -19,6 +19,25 @@ th{background:#eee}td.num{text-align:right}.pass,.holds{color:#11702b;font-weigh
 blockquote{border-left:4px solid #ccc;margin:8px 0;padding:4px 12px;color:#444}\
 figure{margin:8px 0}svg{max-width:100%;height:auto}code{background:#f3f3f3;padding:0 3px}";
 
+/// Opens a `<table>` (with `attrs`, e.g. ` id="x"`) and its header row; rows follow, then
+/// `</tbody></table>`.
+fn open_table(html: &mut String, attrs: &str, headers: &[&str]) {
+    let cells: String = headers.iter().map(|h| format!("<th>{h}</th>")).collect();
+    let _ = writeln!(
+        html,
+        "<table{attrs}>\n<thead><tr>{cells}</tr></thead>\n<tbody>"
+    );
+}
+
+/// The CSS class of a pass/fail cell.
+fn pass_class(pass: bool) -> &'static str {
+    if pass {
+        "pass"
+    } else {
+        "fail"
+    }
+}
+
 fn verdict_class(v: Verdict) -> &'static str {
     if v.is_success() {
         "pass"
@@ -67,9 +86,17 @@ pub fn render(batch: &BatchReport) -> String {
         );
     }
     let _ = writeln!(html, "<h2 id=\"summary\">Summary</h2>");
-    let _ = writeln!(
-        html,
-        "<table id=\"summary-table\">\n<thead><tr><th>scenario</th><th>target</th><th>verdict</th><th>expected</th><th>failed bounds</th><th>baseline</th></tr></thead>\n<tbody>"
+    open_table(
+        &mut html,
+        " id=\"summary-table\"",
+        &[
+            "scenario",
+            "target",
+            "verdict",
+            "expected",
+            "failed bounds",
+            "baseline",
+        ],
     );
     for r in batch.reports {
         let _ = writeln!(
@@ -114,9 +141,10 @@ pub fn render(batch: &BatchReport) -> String {
             let _ = writeln!(html, "<p class=\"fail\">Error: {}</p>", esc(error));
         }
         if !r.bounds.is_empty() {
-            let _ = writeln!(
-                html,
-                "<table class=\"bounds\">\n<thead><tr><th>bound</th><th>actual</th><th>expected</th><th>result</th></tr></thead>\n<tbody>"
+            open_table(
+                &mut html,
+                " class=\"bounds\"",
+                &["bound", "actual", "expected", "result"],
             );
             for b in &r.bounds {
                 let _ = writeln!(
@@ -125,7 +153,7 @@ pub fn render(batch: &BatchReport) -> String {
                     esc(&b.name),
                     b.actual.map_or("—".to_string(), sig4),
                     esc(&b.expected),
-                    if b.pass { "pass" } else { "fail" },
+                    pass_class(b.pass),
                     if b.pass { "held" } else { "violated" }
                 );
             }
@@ -156,9 +184,10 @@ fn render_paper(batch: &BatchReport, html: &mut String) {
     };
     let _ = writeln!(
         html,
-        "<p>Claims and criteria from <code>{}</code>.</p>\n<table id=\"paper-table\">\n<thead><tr><th>claim</th><th>verdict</th></tr></thead>\n<tbody>",
+        "<p>Claims and criteria from <code>{}</code>.</p>",
         esc(file)
     );
+    open_table(html, " id=\"paper-table\"", &["claim", "verdict"]);
     for c in claims {
         let _ = writeln!(
             html,
@@ -178,10 +207,7 @@ fn render_paper(batch: &BatchReport, html: &mut String) {
             esc(&c.title)
         );
         let _ = writeln!(html, "<blockquote>{}</blockquote>", esc(&c.paper));
-        let _ = writeln!(
-            html,
-            "<table>\n<thead><tr><th>criterion</th><th>measured</th><th>verdict</th></tr></thead>\n<tbody>"
-        );
+        open_table(html, "", &["criterion", "measured", "verdict"]);
         for check in &c.checks {
             let _ = writeln!(
                 html,
@@ -194,10 +220,7 @@ fn render_paper(batch: &BatchReport, html: &mut String) {
         }
         let _ = writeln!(html, "</tbody>\n</table>");
         if !c.targets.is_empty() {
-            let _ = writeln!(
-                html,
-                "<table>\n<thead><tr><th>target</th><th>verdict</th></tr></thead>\n<tbody>"
-            );
+            open_table(html, "", &["target", "verdict"]);
             for (target, verdict) in &c.targets {
                 let _ = writeln!(
                     html,
@@ -239,7 +262,7 @@ fn render_baseline(batch: &BatchReport, html: &mut String) {
         esc(&b.file),
         b.compared_metrics,
         b.traces.len(),
-        if failures == 0 { "pass" } else { "fail" }
+        pass_class(failures == 0)
     );
     for (severity, heading, class) in [
         (Severity::Failure, "Failures", "fail"),
@@ -261,10 +284,7 @@ fn render_baseline(batch: &BatchReport, html: &mut String) {
         }
     }
     if !b.traces.is_empty() {
-        let _ = writeln!(
-            html,
-            "<table>\n<thead><tr><th>scenario</th><th>signal</th><th>reference</th><th>result</th></tr></thead>\n<tbody>"
-        );
+        open_table(html, "", &["scenario", "signal", "reference", "result"]);
         for t in &b.traces {
             let _ = writeln!(
                 html,
@@ -272,7 +292,7 @@ fn render_baseline(batch: &BatchReport, html: &mut String) {
                 esc(&t.scenario),
                 esc(&t.signal),
                 esc(&t.file),
-                if t.pass { "pass" } else { "fail" },
+                pass_class(t.pass),
                 esc(&t.detail)
             );
         }
