@@ -6,7 +6,7 @@
 #
 #   BOARD       qemu-an505 and/or frdm-mcxn947 (default: both)
 #   --lint      also run `cargo fmt --check` and `cargo clippy -- -D warnings` on each firmware
-#               (and on qemu-an505's host tool, fw-probe)
+#               (and on qemu-an505's host tool, fw-probe, and on firmware/runtime's Cortex-M parts)
 #   CARGO_ARGS  passed to `cargo build`, e.g. `-- --features deliberate-panic`
 #
 # Toolchain: rustup's target when `rustup target list --installed` lists it (install it with
@@ -72,6 +72,14 @@ SIZE=""
 for candidate in llvm-size llvm-size-22 arm-none-eabi-size; do
   if command -v "$candidate" >/dev/null 2>&1; then SIZE="$candidate"; break; fi
 done
+
+# --- lint the shared runtime's Cortex-M parts --------------------------------------------------------
+# The boards' clippy lints only their own crates; the workspace's host clippy builds stewart-runtime
+# without its `cortex-m` and `defmt` features. Lint those on the host (nothing is linked).
+if [ "$LINT" = 1 ]; then
+  (cd "$ROOT" && host_cargo clippy --quiet -p stewart-runtime --all-targets --features cortex-m,defmt -- -D warnings) \
+    || fail "firmware/runtime (features cortex-m, defmt) has clippy warnings"
+fi
 
 # --- build -----------------------------------------------------------------------------------------
 for board in "${BOARDS[@]}"; do

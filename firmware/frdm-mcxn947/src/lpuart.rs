@@ -8,19 +8,16 @@
 //! Reception is interrupt driven (LP_FLEXCOMM4 interrupt → ring buffer), as on QEMU, so that the
 //! loop can sleep between frames; transmission polls the transmit FIFO.
 
-use core::cell::RefCell;
-
 use cortex_m::peripheral::NVIC;
-use critical_section::Mutex;
-use heapless::Deque;
 use mcx_pac::lp_flexcomm::LP_FLEXCOMM4;
 use mcx_pac::lpuart::{regs, LPUART, LPUART4};
 use mcx_pac::port::PORT1;
 use mcx_pac::syscon::SYSCON0;
 use mcx_pac::Interrupt;
+use stewart_runtime::rx_buffer::RxBuffer;
+use stewart_runtime::ByteUart;
 
 use crate::board_clock::FLEXCOMM4_CLOCK_HZ;
-use crate::controller_loop::PlantLink;
 
 /// The paper's link rate.
 pub const BAUD: u32 = 115_200;
@@ -43,8 +40,7 @@ const PERSEL_LPUART: u8 = 1;
 /// Capacity of the receive ring buffer: several full frames.
 const RX_BUFFER_BYTES: usize = 1024;
 
-static RX_BYTES: Mutex<RefCell<Deque<u8, RX_BUFFER_BYTES>>> =
-    Mutex::new(RefCell::new(Deque::new()));
+static RX_BYTES: RxBuffer<RX_BUFFER_BYTES> = RxBuffer::new();
 
 fn lpuart() -> LPUART {
     // SAFETY: LPUART4 exists on the MCXN947; only this module touches it.
@@ -106,9 +102,9 @@ impl Lpuart4 {
     }
 }
 
-impl PlantLink for Lpuart4 {
+impl ByteUart for Lpuart4 {
     fn read_byte(&mut self) -> Option<u8> {
-        critical_section::with(|cs| RX_BYTES.borrow_ref_mut(cs).pop_front())
+        RX_BYTES.pop()
     }
 
     fn write_all(&mut self, bytes: &[u8]) {
@@ -119,34 +115,23 @@ impl PlantLink for Lpuart4 {
         }
     }
 
-    /// Interrupts are masked around the check so that a byte arriving in between still wakes the
-    /// `wfi` (the interrupt pends; PRIMASK only delays its handler).
     fn sleep_until_activity(&mut self) {
-        cortex_m::interrupt::disable();
-        let idle = critical_section::with(|cs| RX_BYTES.borrow_ref(cs).is_empty());
-        if idle {
-            cortex_m::asm::wfi();
-        }
-        // SAFETY: re-enables the interrupts masked above; no critical section spans this point.
-        unsafe { cortex_m::interrupt::enable() };
+        RX_BYTES.sleep_until_nonempty();
     }
 }
 
 /// The LP_FLEXCOMM4 interrupt body: drains the receive FIFO into the ring buffer.
 pub fn on_interrupt() {
     let uart = lpuart();
-    critical_section::with(|cs| {
-        let mut rx = RX_BYTES.borrow_ref_mut(cs);
-        if uart.STAT().read().OR() {
-            // Write-one-to-clear; the other flags written as 0 keep their reset configuration.
-            uart.STAT().write(|w| w.set_OR(true));
-            defmt::warn!("LPUART4 receive overrun: bytes were lost");
+    if uart.STAT().read().OR() {
+        // Write-one-to-clear; the other flags written as 0 keep their reset configuration.
+        uart.STAT().write(|w| w.set_OR(true));
+        defmt::warn!("LPUART4 receive overrun: bytes were lost");
+    }
+    while !uart.FIFO().read().RXEMPT() {
+        let byte = uart.DATA().read().0 as u8;
+        if RX_BYTES.push(byte).is_err() {
+            defmt::warn!("receive buffer full: a byte was lost");
         }
-        while !uart.FIFO().read().RXEMPT() {
-            let byte = uart.DATA().read().0 as u8;
-            if rx.push_back(byte).is_err() {
-                defmt::warn!("receive buffer full: a byte was lost");
-            }
-        }
-    });
+    }
 }

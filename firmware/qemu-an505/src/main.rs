@@ -1,15 +1,15 @@
 //! Controller firmware for QEMU's mps2-an505 (Cortex-M33): the plant talks to it over UART0; the
-//! loop itself (`controller_loop`) is shared with the FRDM-MCXN947 firmware.
+//! loop and the SysTick clock are `stewart-runtime`'s, shared with the FRDM-MCXN947 firmware.
 #![no_std]
 #![no_main]
 
-mod clock;
-mod controller_loop;
 mod exit;
 mod uart;
 
 use cortex_m_rt::{entry, exception};
 use defmt_semihosting as _;
+use stewart_runtime::systick::{self, PeriodClock};
+use stewart_runtime::DefmtLog;
 
 /// Core clock of the AN505 in QEMU (the machine's 20 MHz `sysclk`, which also drives SysTick).
 const CORE_CLOCK_HZ: u32 = 20_000_000;
@@ -21,18 +21,18 @@ const PLANT_LINK_BAUD: u32 = 115_200;
 #[entry]
 fn main() -> ! {
     let core = cortex_m::Peripherals::take().expect("core peripherals are taken once");
-    let mut clock = clock::PeriodClock::new(core.SYST, CORE_CLOCK_HZ);
+    let mut clock = PeriodClock::new(core.SYST, CORE_CLOCK_HZ);
     let mut uart = uart::Uart0::init(PLANT_LINK_BAUD);
     defmt::info!("stewart controller firmware (mps2-an505) waiting for a handshake on UART0");
     if cfg!(feature = "deliberate-panic") {
         panic!("deliberate panic (feature deliberate-panic)");
     }
-    controller_loop::run(&mut uart, &mut clock)
+    stewart_runtime::run(&mut uart, &mut clock, &mut DefmtLog)
 }
 
 #[exception]
 fn SysTick() {
-    clock::on_systick();
+    systick::on_systick();
 }
 
 #[exception]

@@ -5,15 +5,12 @@
 //! of this UART holds a single received byte; draining it in the interrupt lets QEMU fetch the next
 //! byte from the socket at once. Transmission polls `STATE.TXFULL` (QEMU sends each byte at once).
 
-use core::cell::RefCell;
 use core::ptr::{read_volatile, write_volatile};
 
 use cortex_m::interrupt::InterruptNumber;
 use cortex_m::peripheral::NVIC;
-use critical_section::Mutex;
-use heapless::Deque;
-
-use crate::controller_loop::PlantLink;
+use stewart_runtime::rx_buffer::RxBuffer;
+use stewart_runtime::ByteUart;
 
 /// Secure-alias base address of UART0.
 const UART0_BASE: usize = 0x5020_0000;
@@ -53,8 +50,7 @@ unsafe impl InterruptNumber for Uart0Interrupt {
     }
 }
 
-static RX_BYTES: Mutex<RefCell<Deque<u8, RX_BUFFER_BYTES>>> =
-    Mutex::new(RefCell::new(Deque::new()));
+static RX_BYTES: RxBuffer<RX_BUFFER_BYTES> = RxBuffer::new();
 
 fn reg(offset: usize) -> *mut u32 {
     (UART0_BASE + offset) as *mut u32
@@ -86,9 +82,9 @@ impl Uart0 {
     }
 }
 
-impl PlantLink for Uart0 {
+impl ByteUart for Uart0 {
     fn read_byte(&mut self) -> Option<u8> {
-        critical_section::with(|cs| RX_BYTES.borrow_ref_mut(cs).pop_front())
+        RX_BYTES.pop()
     }
 
     fn write_all(&mut self, bytes: &[u8]) {
@@ -101,38 +97,27 @@ impl PlantLink for Uart0 {
         }
     }
 
-    /// Interrupts are masked around the check so that a byte arriving in between still wakes the
-    /// `wfi` (the interrupt pends; PRIMASK only delays its handler).
     fn sleep_until_activity(&mut self) {
-        cortex_m::interrupt::disable();
-        let idle = critical_section::with(|cs| RX_BYTES.borrow_ref(cs).is_empty());
-        if idle {
-            cortex_m::asm::wfi();
-        }
-        // SAFETY: re-enables the interrupts masked above; no critical section spans this point.
-        unsafe { cortex_m::interrupt::enable() };
+        RX_BYTES.sleep_until_nonempty();
     }
 }
 
 /// The UART0 RX interrupt body: drains the device into the ring buffer.
 pub fn on_rx_interrupt() {
-    critical_section::with(|cs| {
-        let mut rx = RX_BYTES.borrow_ref_mut(cs);
-        // SAFETY: see `Uart0::init`; the interrupt only runs after `init`.
-        unsafe {
-            // Clear the interrupt before draining: a byte that arrives after the last
-            // `RX_FULL` check raises a fresh interrupt instead of being stranded.
-            write_volatile(reg(INTCLEAR), INT_RX | INT_RX_OVERRUN);
-            if read_volatile(reg(STATE)) & STATE_RX_OVERRUN != 0 {
-                write_volatile(reg(STATE), STATE_RX_OVERRUN);
-                defmt::warn!("UART0 receive overrun: a byte was lost");
-            }
-            while read_volatile(reg(STATE)) & STATE_RX_FULL != 0 {
-                let byte = read_volatile(reg(DATA)) as u8;
-                if rx.push_back(byte).is_err() {
-                    defmt::warn!("receive buffer full: a byte was lost");
-                }
+    // SAFETY: see `Uart0::init`; the interrupt only runs after `init`.
+    unsafe {
+        // Clear the interrupt before draining: a byte that arrives after the last `RX_FULL`
+        // check raises a fresh interrupt instead of being stranded.
+        write_volatile(reg(INTCLEAR), INT_RX | INT_RX_OVERRUN);
+        if read_volatile(reg(STATE)) & STATE_RX_OVERRUN != 0 {
+            write_volatile(reg(STATE), STATE_RX_OVERRUN);
+            defmt::warn!("UART0 receive overrun: a byte was lost");
+        }
+        while read_volatile(reg(STATE)) & STATE_RX_FULL != 0 {
+            let byte = read_volatile(reg(DATA)) as u8;
+            if RX_BYTES.push(byte).is_err() {
+                defmt::warn!("receive buffer full: a byte was lost");
             }
         }
-    });
+    }
 }
