@@ -257,6 +257,446 @@ VECTORS = [
     ("reset", {"type": "reset"}),
 ]
 
+# --- decode errors (PROTOCOL.md 2.5: the order of the checks decides the code) -----------------
+
+def raw_frame(payload: bytes) -> bytes:
+    """A frame around arbitrary payload bytes (type byte and fields), with a correct CRC."""
+    return frame(payload)
+
+
+def handshake_payload(message: dict) -> bytes:
+    """The payload of a valid handshake, without the CRC (to be edited into invalid ones)."""
+    wire = encode(message)
+    return cobs_decode(wire[:-1])[:-2]
+
+
+def cobs_decode(data: bytes) -> bytes:
+    out, read = bytearray(), 0
+    while read < len(data):
+        code = data[read]
+        assert code != 0 and read + code <= len(data)
+        out += data[read + 1:read + code]
+        read += code
+        if code < 0xFF and read < len(data):
+            out.append(0)
+    return bytes(out)
+
+
+HANDSHAKE_PID = {"type": "handshake", "period_us": 5000, "pacing": "lockstep",
+                 "pose_stream": False, "controller": dict(PID, period_s=0.005)}
+HS = handshake_payload(HANDSHAKE_PID)
+SAMPLE_PAYLOAD = cobs_decode(encode({"type": "plant_sample", "sequence": 7, "time_us": 0,
+                                     "measured_leg_um": [250000] * 6,
+                                     "reference_leg_um": [250000] * 6})[:-1])
+
+
+def with_byte(payload: bytes, offset: int, value: int) -> bytes:
+    return payload[:offset] + bytes([value]) + payload[offset + 1:]
+
+
+# (name, frame bytes, decode error code of PROTOCOL.md 7, its "received" value for codes 7 and 9)
+DECODE_ERRORS = [
+    ("oversized_406_bytes", bytes([0x55] * 406) + b"\x00", 1, None),
+    ("cobs_block_past_the_end", bytes([0x05, 0x10, 0x01, 0x00]), 2, None),
+    ("too_short_two_bytes", cobs_encode(b"\x7f\xff") + b"\x00", 3, None),
+    ("crc_mismatch", cobs_encode(SAMPLE_PAYLOAD[:-1] + bytes([SAMPLE_PAYLOAD[-1] ^ 1])) + b"\x00",
+     4, None),
+    # CRC before type: an unknown type with a wrong CRC is a CRC error.
+    ("crc_before_type", cobs_encode(b"\x33\x00\x00") + b"\x00", 4, None),
+    ("unknown_type", raw_frame(b"\x33"), 5, None),
+    ("plant_sample_one_byte_short", raw_frame(SAMPLE_PAYLOAD[:-3]), 6, None),
+    ("reset_with_a_field", raw_frame(b"\x7f\x00"), 6, None),
+    # Length before version: a 10-byte handshake with version 2 is BadLength, not version 2.
+    ("handshake_short_with_version_2", raw_frame(bytes([0x01, 2, 0, 0, 0, 0, 0, 0])), 6, None),
+    ("handshake_version_2", raw_frame(with_byte(HS, 1, 2)), 7, 2),
+    # Version before flags, pacing and kind.
+    ("handshake_version_0_bad_flags_unknown_kind",
+     raw_frame(with_byte(with_byte(with_byte(HS, 1, 0), 2, 0x80), 8, 9)), 7, 0),
+    ("handshake_flags_bit_1", raw_frame(with_byte(HS, 2, 0x02)), 8, None),
+    ("handshake_pacing_2", raw_frame(with_byte(HS, 3, 2)), 8, None),
+    # Flags and pacing before the kind.
+    ("handshake_pacing_2_unknown_kind", raw_frame(with_byte(with_byte(HS, 3, 2), 8, 6)), 8, None),
+    ("handshake_unknown_kind_6", raw_frame(with_byte(HS, 8, 6)), 9, 6),
+    # The kind before its body: an unknown kind with no body at all.
+    ("handshake_unknown_kind_0_no_body", raw_frame(HS[:8] + bytes([0])), 9, 0),
+    ("handshake_pid_body_one_byte_short", raw_frame(HS[:-1]), 10, None),
+    ("handshake_pid_trailing_byte", raw_frame(HS + b"\x00"), 10, None),
+    ("handshake_pid_form_2", raw_frame(with_byte(HS, 9 + 24, 2)), 10, None),
+    ("handshake_pid_anti_windup_3", raw_frame(with_byte(HS, 9 + 26, 3)), 10, None),
+    ("handshake_open_loop_source_3", raw_frame(HS[:8] + bytes([2, 3])), 10, None),
+    ("handshake_open_loop_schedule_count_9",
+     raw_frame(HS[:8] + bytes([2, 2, 0, 9]) + f32(0.0) * 18), 10, None),
+    ("handshake_ack_version_2", raw_frame(bytes([0x02, 2, 1])), 7, 2),
+    ("handshake_ack_unknown_kind", raw_frame(bytes([0x02, 1, 6])), 9, 6),
+    ("handshake_ack_long", raw_frame(bytes([0x02, 1, 1, 0])), 6, None),
+    ("error_text_65_bytes", raw_frame(bytes([0x7E, 3, 0, 0, 0, 0]) + b"x" * 65), 6, None),
+    ("error_text_not_utf8", raw_frame(bytes([0x7E, 3, 0, 0, 0, 0, 0xC3])), 6, None),
+    ("error_without_detail", raw_frame(bytes([0x7E, 3, 0, 0, 0])), 6, None),
+]
+
+
+# --- the controller (PROTOCOL.md 4, 5.2, 6.1, 6.2, 6.6), as an independent model ----------------
+
+def r32(x: float) -> float:
+    """Rounds a double to binary32. For +, -, *, / of binary32 operands, the double result
+    rounded to binary32 is the correctly rounded binary32 result (53 >= 2*24 + 2)."""
+    return struct.unpack("<f", struct.pack("<f", x))[0]
+
+
+def mv_from_v(v: float) -> int:
+    x = v * 1000.0
+    if math.isnan(x):
+        return 0
+    if x >= 32767:
+        return 32767
+    if x <= -32767:
+        return -32767
+    t = math.trunc(x)
+    frac = x - t
+    return t + 1 if frac >= 0.5 else t - 1 if frac <= -0.5 else t
+
+
+class ConfigInvalid(Exception):
+    pass
+
+
+def require(ok: bool, text: str) -> None:
+    if not ok:
+        raise ConfigInvalid(text)
+
+
+def finite(x: float) -> bool:
+    return math.isfinite(x)
+
+
+def validate_pid(c: dict) -> None:
+    """PROTOCOL.md 6.6, kind 1, in the order of the rules."""
+    for k in ("kp", "ki", "kd"):
+        require(finite(r32(c[k])), "`%s`: must be a finite number" % k)
+    T = r32(c["period_s"])
+    require(finite(T) and T > 0, "`period_s`: must be a finite period > 0 s")
+    tau = r32(c["derivative_filter_tau_s"])
+    require(finite(tau) and tau >= 0, "`derivative_filter_tau_s`: must be a finite time "
+            "constant >= 0 s (0 disables the filter)")
+    L = r32(c["output_limit_v"])
+    require(finite(L) and L > 0, "`output_limit_v`: must be a finite voltage > 0 V")
+    if isinstance(c["anti_windup"], dict):
+        g = r32(c["anti_windup"]["back_calculation"]["gain"])
+        require(finite(g) and g > 0 and r32(g * T) <= 1.0,
+                "`anti_windup.back_calculation.gain`: must satisfy 0 < gain <= 1/period_s (1/s)")
+
+
+def validate_open_loop(c: dict) -> None:
+    def legs_finite(values, field):
+        values = values if isinstance(values, list) else [values] * 6
+        for leg, v in enumerate(values):
+            require(finite(r32(v)), "`%s` (entry %d): must be a finite voltage" % (field, leg))
+    if c["source"] == "constant":
+        legs_finite(c["voltage_v"], "voltage_v")
+    elif c["source"] == "step":
+        require(finite(r32(c["time_s"])), "`time_s`: must be a finite number")
+        legs_finite(c["before_v"], "before_v")
+        legs_finite(c["after_v"], "after_v")
+    else:
+        for leg, points in enumerate(c["legs"]):
+            require(len(points) > 0, "`legs` (entry %d): needs at least one breakpoint" % leg)
+            require(all(finite(r32(p["t_s"])) and finite(r32(p["voltage_v"])) for p in points),
+                    "`legs` (entry %d): breakpoint times and voltages must be finite" % leg)
+            require(all(r32(b["t_s"]) > r32(a["t_s"]) for a, b in zip(points, points[1:])),
+                    "`legs` (entry %d): breakpoint times must increase strictly" % leg)
+
+
+class PidModel:
+    """PROTOCOL.md 6.1: six legs, binary32, every operation rounded on its own."""
+
+    def __init__(self, c: dict):
+        self.c = c
+        self.legs = [{"e": 0.0, "y": 0.0, "i": 0.0, "d": 0.0} for _ in range(6)]
+        self.started = False
+
+    def update(self, t_s, measured_m, reference_m):
+        c = self.c
+        kp, ki, kd = r32(c["kp"]), r32(c["ki"]), r32(c["kd"])
+        T, L = r32(c["period_s"]), r32(c["output_limit_v"])
+        tau = r32(c["derivative_filter_tau_s"])
+
+        def clamp(x):
+            return -L if x < -L else L if x > L else x
+        out = []
+        for leg, y, r in zip(self.legs, measured_m, reference_m):
+            e = r32(r - y)
+            p = r32(kp * e)
+            integrated = e if c["form"] == "eq21" else leg["e"]
+            candidate = r32(leg["i"] + r32(r32(ki * T) * integrated))
+            if c["derivative"] == "error":
+                change = r32(e - leg["e"])
+            else:
+                change = -r32(y - leg["y"]) if self.started else 0.0
+            rate = r32(r32(r32(tau * leg["d"]) + change) / r32(tau + T))
+            d = r32(kd * rate)
+            u = r32(r32(p + candidate) + d)
+            v = clamp(u)
+            aw = c["anti_windup"]
+            if aw == "off":
+                integral = candidate
+            elif aw == "clamp":
+                increment = r32(candidate - leg["i"])
+                if (u > L and increment > 0) or (u < -L and increment < 0):
+                    v = clamp(r32(r32(p + leg["i"]) + d))
+                    integral = leg["i"]
+                else:
+                    integral = candidate
+            else:
+                g = r32(aw["back_calculation"]["gain"])
+                integral = r32(candidate + r32(r32(g * T) * r32(v - u)))
+            leg.update(e=e, y=y, i=integral, d=rate)
+            out.append(v)
+        self.started = True
+        return out
+
+
+class OpenLoopModel:
+    """PROTOCOL.md 6.2: stateless, a function of the sample time."""
+
+    def __init__(self, c: dict):
+        self.c = c
+
+    def update(self, t, measured_m, reference_m):
+        c = self.c
+        six_values = lambda v: [r32(x) for x in (v if isinstance(v, list) else [v] * 6)]
+        if c["source"] == "constant":
+            return six_values(c["voltage_v"])
+        if c["source"] == "step":
+            return six_values(c["before_v"] if t < r32(c["time_s"]) else c["after_v"])
+        out = []
+        for points in c["legs"]:
+            pts = [(r32(p["t_s"]), r32(p["voltage_v"])) for p in points]
+            if t < pts[0][0]:
+                out.append(pts[0][1])
+                continue
+            j = max(i for i, (tj, _) in enumerate(pts) if tj <= t)
+            tj, vj = pts[j]
+            if c.get("interpolation", "hold") == "linear" and j + 1 < len(pts):
+                tn, vn = pts[j + 1]
+                out.append(r32(vj + r32(r32(r32(vn - vj) * r32(t - tj)) / r32(tn - tj))))
+            else:
+                out.append(vj)
+        return out
+
+
+def build(c: dict):
+    if c["kind"] == "pid":
+        validate_pid(c)
+        return PidModel(c)
+    if c["kind"] == "open_loop":
+        validate_open_loop(c)
+        return OpenLoopModel(c)
+    raise ValueError("the session vectors use kinds pid and open_loop")
+
+
+class SessionModel:
+    """PROTOCOL.md 5.2, the controller state machine: replies as message dicts (a command
+    without its compute time, an error with code and detail, and the text of Error 3)."""
+
+    def __init__(self):
+        self.running = None
+
+    def on_message(self, m: dict) -> list:
+        kind = m["type"]
+        if kind == "handshake":
+            self.running = None
+            try:
+                controller = build(m["controller"])
+            except ConfigInvalid as invalid:
+                return [{"type": "error", "code": 3, "detail": 0, "text": str(invalid)[:64]}]
+            self.running = {"controller": controller, "pose_stream": m["pose_stream"],
+                            "last": None, "command": None}
+            return [{"type": "handshake_ack", "controller_kind": m["controller"]["kind"]}]
+        if kind == "reset":
+            self.running = None
+            return []
+        if kind in ("plant_pose", "error"):
+            return []
+        if kind in ("handshake_ack", "command"):
+            type_byte = HANDSHAKE_ACK if kind == "handshake_ack" else COMMAND
+            return [{"type": "error", "code": 7, "detail": type_byte}]
+        assert kind == "plant_sample"
+        k = m["sequence"]
+        s = self.running
+        if s is None:
+            return [{"type": "error", "code": 4, "detail": k}]
+        if s["last"] is not None:
+            if k == s["last"]:
+                return [s["command"]]
+            if (k - s["last"] - 1) % 65536 >= 32768:
+                return [{"type": "error", "code": 5, "detail": k}]
+        s["last"] = k
+        t = r32(m["time_us"] / 1e6)
+        y = [r32(n / 1e6) for n in m["measured_leg_um"]]
+        r = [r32(n / 1e6) for n in m["reference_leg_um"]]
+        volts = s["controller"].update(t, y, r)
+        s["command"] = {"type": "command", "sequence": k, "voltage_mv": [mv_from_v(v) for v in volts]}
+        return [s["command"]]
+
+    def on_decode_error(self, code: int, received) -> list:
+        if code == 7:
+            return [{"type": "error", "code": 1, "detail": received}]
+        if code == 9:
+            return [{"type": "error", "code": 2, "detail": received}]
+        if self.running is None:
+            return []
+        return [{"type": "error", "code": 6, "detail": code}]
+
+
+def sample(k: int, time_us: int, measured_um, reference_um) -> dict:
+    return {"type": "plant_sample", "sequence": k, "time_us": time_us,
+            "measured_leg_um": list(measured_um), "reference_leg_um": list(reference_um)}
+
+
+def approach(k: int, sequence: int, period_us: int) -> dict:
+    """Sample k of six legs approaching their references at different speeds, some far enough
+    to saturate a 12 V output."""
+    reference = [250000, 251000, 249000, 260000, 240000, 250500]
+    start = [200000, 250000, 252000, 250000, 250000, 250700]
+    measured = [r0 + (s0 - r0) * (40 - k) // 40 + ((k * 37 + leg * 11) % 23 - 11)
+                for leg, (r0, s0) in enumerate(zip(reference, start))]
+    return sample(sequence, k * period_us, measured, reference)
+
+
+def message_step(session: SessionModel, message: dict) -> dict:
+    return {"send_hex": encode(message).hex(), "what": message["type"],
+            "expect": session.on_message(message)}
+
+
+def error_step(session: SessionModel, name: str) -> dict:
+    [(wire, code, received)] = [(w, c, r) for n, w, c, r in DECODE_ERRORS if n == name]
+    return {"send_hex": wire.hex(), "what": "decode error %d (%s)" % (code, name),
+            "expect": session.on_decode_error(code, received)}
+
+
+def pid_session(name: str, controller: dict, first_sequence: int, extra) -> dict:
+    session = SessionModel()
+    period_us = round(controller["period_s"] * 1e6)
+    steps = [message_step(session, {"type": "handshake", "period_us": period_us,
+                                    "pacing": "lockstep", "pose_stream": False,
+                                    "controller": controller})]
+    for k in range(40):
+        steps.append(message_step(session, approach(k, (first_sequence + k) % 65536, period_us)))
+    steps += extra(session, period_us)
+    return {"name": name, "steps": steps}
+
+
+def retransmission_gap_stale(session: SessionModel, period_us: int) -> list:
+    last = approach(39, 39, period_us)
+    return [message_step(session, last),                              # retransmission
+            message_step(session, approach(41, 41, period_us)),       # gap: 40 missing
+            message_step(session, approach(40, 40, period_us)),       # older: Error 5
+            message_step(session, approach(42, 42, period_us)),
+            message_step(session, {"type": "reset"}),
+            message_step(session, approach(43, 43, period_us))]      # Error 4
+
+
+def schedule_session() -> dict:
+    session = SessionModel()
+    legs = [[{"t_s": 0.1, "voltage_v": 1.0}, {"t_s": 0.3, "voltage_v": -2.0},
+             {"t_s": 0.35, "voltage_v": 0.7}],
+            [{"t_s": 0.0, "voltage_v": 0.5}],
+            [{"t_s": 0.05, "voltage_v": 3.3}, {"t_s": 0.4, "voltage_v": 3.0}],
+            [{"t_s": 0.2, "voltage_v": -1.0}, {"t_s": 0.2001, "voltage_v": 1.0}],
+            [{"t_s": -1.0, "voltage_v": 0.1}, {"t_s": 1.0, "voltage_v": 0.2}],
+            [{"t_s": 0.123456, "voltage_v": 11.9}, {"t_s": 0.2, "voltage_v": -11.9},
+             {"t_s": 0.3, "voltage_v": 0.0}]]
+    steps = []
+    times_us = [0, 50000, 99999, 100000, 150001, 200000, 200050, 200100, 299999, 300000, 325000,
+                349999, 350000, 399999, 400000, 1000000, 4294967295]
+    for interpolation in ("linear", "hold"):
+        controller = {"kind": "open_loop", "source": "schedule", "interpolation": interpolation,
+                      "legs": legs}
+        steps.append(message_step(session, {"type": "handshake", "period_us": 1000,
+                                            "pacing": "lockstep", "pose_stream": False,
+                                            "controller": controller}))
+        for k, t in enumerate(times_us):
+            steps.append(message_step(session, sample(k, t, [0] * 6, [0] * 6)))
+    step = {"kind": "open_loop", "source": "step", "time_s": 0.25, "before_v": [0.0] * 6,
+            "after_v": [1.0, -1.0, 2.5, 12.0, -12.0, 40.0]}
+    steps.append(message_step(session, {"type": "handshake", "period_us": 1000,
+                                        "pacing": "lockstep", "pose_stream": False,
+                                        "controller": step}))
+    for k, t in enumerate([249999, 250000, 250001]):
+        steps.append(message_step(session, sample(k, t, [0] * 6, [0] * 6)))
+    return {"name": "open_loop_schedule_and_step", "steps": steps}
+
+
+def state_machine_session() -> dict:
+    """Every cell of the PROTOCOL.md 5.2 table, in both states."""
+    session = SessionModel()
+    valid = dict(HANDSHAKE_PID)
+    invalid = dict(HANDSHAKE_PID, controller=dict(PID, period_s=-1.0))
+    bad_gain = dict(HANDSHAKE_PID, controller=dict(PID, period_s=0.005,
+                                                   anti_windup={"back_calculation": {"gain": 201.0}}))
+    ignored_gain = dict(HANDSHAKE_PID, controller=dict(PID, period_s=0.005, anti_windup="clamp"))
+    bad_leg = dict(HANDSHAKE_PID, controller={
+        "kind": "open_loop", "source": "schedule", "interpolation": "hold",
+        "legs": [[{"t_s": 0.0, "voltage_v": 1.0}]] * 2
+        + [[{"t_s": 0.5, "voltage_v": 1.0}, {"t_s": 0.5, "voltage_v": 2.0}]]
+        + [[{"t_s": 0.0, "voltage_v": 1.0}]] * 3})
+    pose = {"type": "plant_pose", "sequence": 0, "position_um": [0, 0, 250000],
+            "orientation_urad": [0, 0, 0]}
+    command = {"type": "command", "sequence": 0, "voltage_mv": [0] * 6, "compute_time_us": 0}
+    ack = {"type": "handshake_ack", "controller_kind": "pid"}
+    plant_error = {"type": "error", "code": 8, "detail": 3, "text": "timeout"}
+    s = lambda k: approach(k, k, 5000)
+    steps = []
+    # AWAITING_HANDSHAKE
+    for message in (s(0), pose, command, ack, plant_error, {"type": "reset"}):
+        steps.append(message_step(session, message))
+    for name in ("crc_mismatch", "handshake_flags_bit_1", "handshake_pid_form_2",
+                 "handshake_version_2", "handshake_unknown_kind_6", "handshake_ack_version_2"):
+        steps.append(error_step(session, name))
+    steps.append(message_step(session, invalid))
+    steps.append(message_step(session, bad_leg))
+    steps.append(message_step(session, bad_gain))
+    # A gain that would be invalid is ignored when anti_windup is not back_calculation.
+    wire_ignored = bytearray(handshake_payload(ignored_gain))
+    wire_ignored[9 + 27:9 + 31] = f32(float("nan"))
+    steps.append({"send_hex": raw_frame(bytes(wire_ignored)).hex(),
+                  "what": "handshake, clamp with a NaN back_calculation_gain (ignored)",
+                  "expect": session.on_message(ignored_gain)})
+    steps.append(message_step(session, {"type": "reset"}))
+    # RUNNING: the first sample may carry any sequence number.
+    steps.append(message_step(session, valid))
+    steps.append(message_step(session, s(500)))
+    for message in (pose, command, ack, plant_error):
+        steps.append(message_step(session, message))
+    for name in ("crc_mismatch", "unknown_type", "plant_sample_one_byte_short",
+                 "handshake_flags_bit_1", "handshake_pid_form_2", "error_text_65_bytes",
+                 "handshake_version_2", "handshake_unknown_kind_6", "handshake_ack_unknown_kind",
+                 "too_short_two_bytes", "cobs_block_past_the_end", "oversized_406_bytes"):
+        steps.append(error_step(session, name))
+    steps.append(message_step(session, s(501)))       # still running after all of those
+    steps.append(message_step(session, valid))        # a new handshake: fresh controller state
+    steps.append(message_step(session, s(0)))
+    steps.append(message_step(session, invalid))      # refused while running: session dropped
+    steps.append(message_step(session, s(1)))
+    return {"name": "state_machine", "steps": steps}
+
+
+def sessions() -> list:
+    eq21_clamp = dict(PID, period_s=0.005)
+    algorithm1 = dict(PID, period_s=0.005, form="algorithm1", derivative="measurement",
+                      derivative_filter_tau_s=0.002, anti_windup={"back_calculation": {"gain": 50.0}})
+    off = dict(PID, kp=900.0, ki=3000.0, kd=4.0, period_s=0.001, anti_windup="off",
+               output_limit_v=24.0)
+    return [
+        pid_session("pid_eq21_clamp", eq21_clamp, 0, retransmission_gap_stale),
+        pid_session("pid_algorithm1_back_calculation_filtered_measurement_wrap", algorithm1,
+                    65520, lambda session, period_us: []),
+        pid_session("pid_anti_windup_off_error_derivative", off, 0, lambda session, period_us: []),
+        schedule_session(),
+        state_machine_session(),
+    ]
+
+
 if __name__ == "__main__":
     for name, message in VECTORS:
         check(name, encode(message))
@@ -265,4 +705,7 @@ if __name__ == "__main__":
         "crc": {"name": "CRC-16/CCITT-FALSE", "check_123456789": "%04x" % crc16_ccitt_false(b"123456789")},
         "vectors": [{"name": name, "message": message, "frame_hex": encode(message).hex()}
                     for name, message in VECTORS],
+        "decode_errors": [{"name": name, "frame_hex": wire.hex(), "decode_error": code}
+                          for name, wire, code, _ in DECODE_ERRORS],
+        "sessions": sessions(),
     }, indent=1))

@@ -5,8 +5,8 @@
 use serde_json::Value;
 use stewart_control::{ControllerConfig, ControllerKind};
 use stewart_protocol::{
-    encode_frame, Command, ErrorCode, ErrorReport, FrameDecoder, Handshake, HandshakeAck, Message,
-    Pacing, PlantPose, PlantSample, MAX_FRAME_BYTES,
+    encode_frame, Command, ControllerSession, ErrorCode, ErrorReport, FrameDecoder, Handshake,
+    HandshakeAck, Message, Pacing, PlantPose, PlantSample, MAX_FRAME_BYTES,
 };
 
 fn ints<const N: usize, T: TryFrom<i64>>(value: &Value) -> [T; N]
@@ -116,4 +116,103 @@ fn every_vector_encodes_and_decodes_exactly() {
             "{name}: decoded message"
         );
     }
+}
+
+fn vectors_file() -> Value {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/test-vectors/frames.json");
+    serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap()
+}
+
+/// PROTOCOL.md §2.5: each malformed frame is rejected with the decode error code that the order
+/// of the checks gives, at its delimiter and not before.
+#[test]
+fn every_malformed_frame_gives_the_decode_error_of_the_check_order() {
+    let root = vectors_file();
+    let cases = root["decode_errors"].as_array().expect("decode_errors");
+    assert!(cases.len() >= 20);
+    for case in cases {
+        let name = case["name"].as_str().unwrap();
+        let wire = unhex(case["frame_hex"].as_str().unwrap());
+        let (last, body) = wire.split_last().unwrap();
+        assert_eq!(*last, 0, "{name}: ends with the delimiter");
+        let mut decoder = FrameDecoder::new();
+        for &byte in body {
+            assert_eq!(
+                decoder.feed(byte),
+                None,
+                "{name}: nothing before the delimiter"
+            );
+        }
+        match decoder.feed(0) {
+            Some(Err(error)) => assert_eq!(
+                u64::from(error.code()),
+                case["decode_error"].as_u64().unwrap(),
+                "{name}: {error}"
+            ),
+            other => panic!("{name}: expected a decode error, got {other:?}"),
+        }
+    }
+}
+
+/// Whether a reply of the session is the one the vector expects: an ack by kind, a command by
+/// sequence and voltages (the compute time depends on the clock), an error by code and detail
+/// (and by text where the vector gives one: Error 3).
+fn reply_matches(expected: &Value, reply: &Message) -> bool {
+    match (expected["type"].as_str().unwrap(), reply) {
+        ("handshake_ack", Message::HandshakeAck(ack)) => {
+            expected["controller_kind"].as_str() == Some(ack.controller_kind.name())
+        }
+        ("command", Message::Command(command)) => {
+            expected["sequence"].as_u64() == Some(u64::from(command.sequence))
+                && ints::<6, i16>(&expected["voltage_mv"]) == command.voltage_mv
+        }
+        ("error", Message::Error(report)) => {
+            expected["code"].as_u64() == Some(u64::from(report.code.0))
+                && expected["detail"].as_u64() == Some(u64::from(report.detail))
+                && expected["text"]
+                    .as_str()
+                    .is_none_or(|text| text == report.text())
+        }
+        _ => false,
+    }
+}
+
+/// PROTOCOL.md §5.2 and §6: the independent Python model's replies (every state-machine cell,
+/// PID commands computed in emulated binary32, schedule and step evaluation) are the session's.
+#[test]
+fn every_session_vector_gets_the_expected_replies() {
+    let root = vectors_file();
+    let sessions = root["sessions"].as_array().expect("sessions");
+    assert!(sessions.len() >= 5);
+    let mut commands = 0;
+    for vector in sessions {
+        let name = vector["name"].as_str().unwrap();
+        let mut session = ControllerSession::new();
+        let mut decoder = FrameDecoder::new();
+        for (index, step) in vector["steps"].as_array().unwrap().iter().enumerate() {
+            let what = step["what"].as_str().unwrap();
+            let replies: Vec<Message> = unhex(step["send_hex"].as_str().unwrap())
+                .into_iter()
+                .filter_map(|byte| decoder.feed(byte))
+                .filter_map(|decoded| match decoded {
+                    Ok(message) => session.handle(&message, || 0),
+                    Err(error) => session.handle_decode_error(&error),
+                })
+                .collect();
+            let expected = step["expect"].as_array().unwrap();
+            assert!(
+                replies.len() == expected.len()
+                    && expected
+                        .iter()
+                        .zip(&replies)
+                        .all(|(e, r)| reply_matches(e, r)),
+                "{name}, step {index} ({what}): expected {expected:?}, got {replies:?}"
+            );
+            commands += replies
+                .iter()
+                .filter(|reply| matches!(reply, Message::Command(_)))
+                .count();
+        }
+    }
+    assert!(commands >= 150, "{commands} commands compared");
 }
