@@ -508,7 +508,8 @@ class SessionModel:
             try:
                 controller = build(m["controller"])
             except ConfigInvalid as invalid:
-                return [{"type": "error", "code": 3, "detail": 0, "text": str(invalid)[:64]}]
+                text = str(invalid).encode("utf-8")[:64].decode("utf-8", "ignore")
+                return [{"type": "error", "code": 3, "detail": 0, "text": text}]
             self.running = {"controller": controller, "pose_stream": m["pose_stream"],
                             "last": None, "command": None}
             return [{"type": "handshake_ack", "controller_kind": m["controller"]["kind"]}]

@@ -227,8 +227,8 @@ fn start_pacing(
     }
 }
 
-/// The reply to a real-time handshake whose period the tick source cannot count: Error 3 in the
-/// PROTOCOL.md §6.7 text form, detail = the period asked for.
+/// The reply to a real-time handshake whose period the tick source cannot count: Error 3 (a board
+/// limit, PROTOCOL.md §5.2), detail = the period asked for, text in the §6.6 form.
 fn period_refused(out_of_range: PeriodOutOfRange) -> Message {
     Message::Error(ErrorReport::with_text(
         ErrorCode::INVALID_CONFIG,
