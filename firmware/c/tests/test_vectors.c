@@ -1,13 +1,17 @@
 /*
  * Shared test vectors (firmware/protocol/test-vectors/frames.json, written by an independent
- * Python encoder): the C encoder must produce exactly `frame_hex` from `message`, and the C
- * streaming decoder must decode `frame_hex` back to the same fields.
+ * Python implementation, PROTOCOL.md §12): the C encoder must produce exactly `frame_hex` from
+ * `message`, and the C streaming decoder must decode `frame_hex` back to the same fields; every
+ * malformed frame of `decode_errors` must give its decode error (the check order of §2.5); and
+ * the C session fed each `sessions` stream must give the expected replies (§5.2, the PID and
+ * open-loop voltages of §6.1–6.2 to the millivolt, the Error-3 texts of §6.6).
  *
  *   test_vectors <path/to/frames.json>
  */
 #include "check.h"
 #include "json_mini.h"
 #include "stewart_protocol.h"
+#include "stewart_session.h"
 
 #include <stdlib.h>
 
@@ -388,6 +392,194 @@ static void check_refused_as_unknown_controller(const uint8_t *wire, size_t wire
     CHECK_INT(refusals, 1);
 }
 
+/* PROTOCOL.md §2.5: fed byte by byte, each malformed frame yields nothing before its delimiter
+ * and then exactly the listed decode error. */
+static void check_decode_errors(const json_value *root)
+{
+    const json_value *cases = need(root, "decode_errors", JSON_ARRAY);
+    size_t i;
+    if (cases == NULL) {
+        return;
+    }
+    CHECK(cases->count >= 20u);
+    for (i = 0; i < cases->count; i++) {
+        const json_value *c = cases->items[i];
+        uint8_t wire[2 * STEWART_MAX_FRAME_BYTES];
+        stewart_decoder decoder;
+        stewart_message decoded;
+        stewart_decode_error error;
+        size_t wire_len;
+        size_t k;
+        int errors = 0;
+        int early = 0;
+        current_vector = string(c, "name");
+        wire_len = hex_to_bytes(string(c, "frame_hex"), wire, sizeof wire);
+        stewart_decoder_init(&decoder);
+        for (k = 0; k < wire_len; k++) {
+            stewart_feed_result result = stewart_decoder_feed(&decoder, wire[k], &decoded, &error);
+            if (result != STEWART_FEED_PENDING && k + 1 < wire_len) {
+                early++;
+            }
+            if (result == STEWART_FEED_ERROR) {
+                errors++;
+                if ((int)error.status != (int)number(c, "decode_error")) {
+                    check_failures++;
+                    fprintf(stderr, "decode error %s: got %d, expected %d\n", current_vector,
+                            (int)error.status, (int)number(c, "decode_error"));
+                }
+            }
+        }
+        CHECK_INT(early, 0);
+        CHECK_INT(errors, 1);
+        check_count++;
+    }
+    printf("  %zu malformed frames checked\n", cases->count);
+}
+
+static uint32_t clock_zero(void *context)
+{
+    (void)context;
+    return 0u;
+}
+
+/* An expected reply of a session vector against the C session's reply: an ack by kind, a
+ * command by sequence and voltages (not the compute time), an error by code, detail and, where
+ * the vector gives one, text. */
+static int reply_matches(const json_value *expected, const stewart_message *reply)
+{
+    const char *type = string(expected, "type");
+    if (strcmp(type, "handshake_ack") == 0) {
+        static const char *const kinds[] = {"?", "pid", "open_loop"};
+        return reply->type == STEWART_MSG_HANDSHAKE_ACK
+               && reply->body.handshake_ack.controller_kind
+                      == (uint8_t)enum_of(string(expected, "controller_kind"), kinds, 3,
+                                          "controller_kind");
+    }
+    if (strcmp(type, "command") == 0) {
+        int32_t mv[STEWART_LEG_COUNT];
+        size_t leg;
+        if (reply->type != STEWART_MSG_COMMAND
+            || reply->body.command.sequence != (uint16_t)number(expected, "sequence")) {
+            return 0;
+        }
+        int_array(expected, "voltage_mv", mv, STEWART_LEG_COUNT);
+        for (leg = 0; leg < STEWART_LEG_COUNT; leg++) {
+            if (reply->body.command.voltage_mv[leg] != mv[leg]) {
+                return 0;
+            }
+        }
+        return 1;
+    }
+    if (strcmp(type, "error") == 0) {
+        const json_value *text = json_get(expected, "text");
+        if (reply->type != STEWART_MSG_ERROR
+            || reply->body.error.code != (uint8_t)number(expected, "code")
+            || reply->body.error.detail != (uint32_t)number(expected, "detail")) {
+            return 0;
+        }
+        return text == NULL
+               || (text->kind == JSON_STRING && strlen(text->string) == reply->body.error.text_len
+                   && memcmp(text->string, reply->body.error.text, reply->body.error.text_len) == 0);
+    }
+    return 0;
+}
+
+static void print_reply(const stewart_message *reply)
+{
+    size_t leg;
+    switch (reply->type) {
+    case STEWART_MSG_COMMAND:
+        fprintf(stderr, "  got command %u:", (unsigned)reply->body.command.sequence);
+        for (leg = 0; leg < STEWART_LEG_COUNT; leg++) {
+            fprintf(stderr, " %d", (int)reply->body.command.voltage_mv[leg]);
+        }
+        fprintf(stderr, "\n");
+        break;
+    case STEWART_MSG_ERROR:
+        fprintf(stderr, "  got error %u detail %lu text \"%.*s\"\n", (unsigned)reply->body.error.code,
+                (unsigned long)reply->body.error.detail, (int)reply->body.error.text_len,
+                (const char *)reply->body.error.text);
+        break;
+    default:
+        fprintf(stderr, "  got message type 0x%02x\n", (unsigned)reply->type);
+        break;
+    }
+}
+
+/* PROTOCOL.md §5.2, §6.1, §6.2, §6.6: each session vector's frames through the C decoder and
+ * session give exactly the expected replies. */
+static void check_sessions(const json_value *root)
+{
+    const json_value *sessions = need(root, "sessions", JSON_ARRAY);
+    static uint8_t wire[64 * STEWART_MAX_FRAME_BYTES];
+    size_t i;
+    size_t commands = 0;
+    if (sessions == NULL) {
+        return;
+    }
+    CHECK(sessions->count >= 5u);
+    for (i = 0; i < sessions->count; i++) {
+        const json_value *steps = need(sessions->items[i], "steps", JSON_ARRAY);
+        static stewart_session session;
+        stewart_decoder decoder;
+        size_t s;
+        int mismatches = 0;
+        current_vector = string(sessions->items[i], "name");
+        if (steps == NULL) {
+            continue;
+        }
+        stewart_session_init(&session);
+        stewart_decoder_init(&decoder);
+        for (s = 0; s < steps->count; s++) {
+            const json_value *step = steps->items[s];
+            const json_value *expect = need(step, "expect", JSON_ARRAY);
+            size_t wire_len = hex_to_bytes(string(step, "send_hex"), wire, sizeof wire);
+            size_t replies = 0;
+            size_t k;
+            if (expect == NULL) {
+                continue;
+            }
+            for (k = 0; k < wire_len; k++) {
+                stewart_message decoded;
+                stewart_message reply;
+                stewart_decode_error error;
+                bool answered = false;
+                switch (stewart_decoder_feed(&decoder, wire[k], &decoded, &error)) {
+                case STEWART_FEED_MESSAGE:
+                    answered = stewart_session_handle(&session, &decoded, clock_zero, NULL, &reply);
+                    break;
+                case STEWART_FEED_ERROR:
+                    answered = stewart_session_handle_decode_error(&session, &error, &reply);
+                    break;
+                default:
+                    break;
+                }
+                if (!answered) {
+                    continue;
+                }
+                if (replies >= expect->count || !reply_matches(expect->items[replies], &reply)) {
+                    mismatches++;
+                    fprintf(stderr, "session %s, step %zu (%s): unexpected reply %zu\n",
+                            current_vector, s, string(step, "what"), replies);
+                    print_reply(&reply);
+                }
+                commands += reply.type == STEWART_MSG_COMMAND;
+                replies++;
+            }
+            if (replies != expect->count) {
+                mismatches++;
+                fprintf(stderr, "session %s, step %zu (%s): %zu replies, expected %zu\n",
+                        current_vector, s, string(step, "what"), replies, expect->count);
+            }
+            check_count++;
+        }
+        check_failures += mismatches;
+        printf("  session %-40s %s (%zu steps)\n", current_vector, mismatches ? "FAILED" : "ok",
+               steps->count);
+    }
+    CHECK(commands >= 150u);
+}
+
 int main(int argc, char **argv)
 {
     char *text;
@@ -501,6 +693,8 @@ int main(int argc, char **argv)
     CHECK((seen_types & (1u << (STEWART_MSG_ERROR & 0x1F))) != 0u);
     CHECK((seen_types & (1u << (STEWART_MSG_RESET & 0x1F))) != 0u);
     CHECK(vectors->count >= 10u);
+    check_decode_errors(root);
+    check_sessions(root);
     json_free(root);
     free(text);
     return check_report("test_vectors");
