@@ -506,6 +506,23 @@ static void print_reply(const stewart_message *reply)
     }
 }
 
+/* Whether every controller kind a session vector uses is one the C library implements. */
+static int kinds_in_c(const json_value *kinds)
+{
+    size_t i;
+    if (kinds == NULL) {
+        return 0;
+    }
+    for (i = 0; i < kinds->count; i++) {
+        const json_value *kind = kinds->items[i];
+        if (kind->kind != JSON_STRING
+            || (strcmp(kind->string, "pid") != 0 && strcmp(kind->string, "open_loop") != 0)) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
 /* PROTOCOL.md §5.2, §6.1, §6.2, §6.6: each session vector's frames through the C decoder and
  * session give exactly the expected replies. */
 static void check_sessions(const json_value *root)
@@ -526,6 +543,10 @@ static void check_sessions(const json_value *root)
         int mismatches = 0;
         current_vector = string(sessions->items[i], "name");
         if (steps == NULL) {
+            continue;
+        }
+        if (!kinds_in_c(need(sessions->items[i], "controller_kinds", JSON_ARRAY))) {
+            printf("  session %-40s skipped (controller kinds not in C)\n", current_vector);
             continue;
         }
         stewart_session_init(&session);

@@ -365,6 +365,12 @@ def require(ok: bool, text: str) -> None:
         raise ConfigInvalid(text)
 
 
+def entry(text: str, index: int) -> str:
+    """`field`: requirement -> `field` (entry N): requirement (PROTOCOL.md 6.6)."""
+    field, requirement = text.split(": ", 1)
+    return "%s (entry %d): %s" % (field, index, requirement)
+
+
 def finite(x: float) -> bool:
     return math.isfinite(x)
 
@@ -404,6 +410,74 @@ def validate_open_loop(c: dict) -> None:
                     "`legs` (entry %d): breakpoint times and voltages must be finite" % leg)
             require(all(r32(b["t_s"]) > r32(a["t_s"]) for a, b in zip(points, points[1:])),
                     "`legs` (entry %d): breakpoint times must increase strictly" % leg)
+
+
+PI_F32 = r32(math.pi)  # 0x40490FDB
+
+
+def validate_rate_filter(c: dict) -> None:
+    f, T = r32(c["rate_filter_hz"]), r32(c["period_s"])
+    require(finite(f) and f >= 0 and r32(r32(r32(2.0 * PI_F32) * f) * T) <= 0.5,
+            "`rate_filter_hz`: must be >= 0 Hz (0 = raw differences) and at most "
+            "0.5/(2π·period_s)")
+
+
+def validate_geometry(g: dict) -> None:
+    for field in ("base_joints_m", "platform_joints_m"):
+        joints = [[r32(x) for x in joint] for joint in g[field]]
+        for i, joint in enumerate(joints):
+            require(all(finite(x) for x in joint),
+                    "`geometry.%s` (entry %d): coordinates must be finite (m)" % (field, i))
+            require(joint not in joints[:i],
+                    "`geometry.%s` (entry %d): coincides with another joint" % (field, i))
+
+
+def validate_leg_pid_ff(c: dict) -> None:
+    validate_pid(c)
+    b = r32(c["back_emf_v_s_per_m"])
+    require(finite(b) and b >= 0, "`back_emf_v_s_per_m`: must be a finite gain >= 0 "
+            "V·s/m (K_b·2πn/p)")
+    validate_rate_filter(c)
+    hold = c["hold_v"] if isinstance(c["hold_v"], list) else [c["hold_v"]] * 6
+    for leg, v in enumerate(hold):
+        require(finite(r32(v)), "`hold_v` (entry %d): must be a finite voltage" % leg)
+
+
+def validate_pose_pid(c: dict) -> None:
+    def per_axis(v, axis):
+        return v[axis] if isinstance(v, list) else v
+    for axis in range(6):
+        try:
+            validate_pid(dict(c, kp=per_axis(c["kp"], axis), ki=per_axis(c["ki"], axis),
+                              kd=per_axis(c["kd"], axis)))
+        except ConfigInvalid as invalid:
+            raise ConfigInvalid(entry(str(invalid), axis))
+    validate_geometry(c["geometry"])
+
+
+def validate_computed_torque(c: dict) -> None:
+    validate_pid(c)
+    a = c["actuator"]
+    for k in ACTUATOR_FIELDS[:5]:
+        require(finite(r32(a[k])) and r32(a[k]) > 0, "`actuator.%s`: must be a finite number > 0" % k)
+    for k in ACTUATOR_FIELDS[5:]:
+        require(finite(r32(a[k])) and r32(a[k]) >= 0,
+                "`actuator.%s`: must be a finite number >= 0" % k)
+    m = r32(c["payload_mass_kg"])
+    require(finite(m) and m >= 0, "`payload_mass_kg`: must be a finite mass >= 0 kg")
+    for axis, inertia in enumerate(c["platform_inertia_kg_m2"]):
+        require(finite(r32(inertia)) and r32(inertia) >= 0, "`platform_inertia_kg_m2` (entry %d): "
+                "must be a finite inertia >= 0 kg·m²" % axis)
+    require(finite(r32(c["gravity_m_s2"])), "`gravity_m_s2`: must be a finite number")
+    validate_rate_filter(c)
+    validate_geometry(c["geometry"])
+
+
+class NotModelled:
+    """Kinds 3-5: validated here, but their laws are the Rust modules' (PROTOCOL.md 6.3-6.5)."""
+
+    def update(self, t, measured_m, reference_m):
+        raise ValueError("the session vectors send no samples to kinds 3-5")
 
 
 class PidModel:
@@ -491,7 +565,9 @@ def build(c: dict):
     if c["kind"] == "open_loop":
         validate_open_loop(c)
         return OpenLoopModel(c)
-    raise ValueError("the session vectors use kinds pid and open_loop")
+    {"leg_pid_ff": validate_leg_pid_ff, "pose_pid": validate_pose_pid,
+     "computed_torque": validate_computed_torque}[c["kind"]](c)
+    return NotModelled()
 
 
 class SessionModel:
@@ -682,6 +758,57 @@ def state_machine_session() -> dict:
     return {"name": "state_machine", "steps": steps}
 
 
+def validation_session() -> dict:
+    """PROTOCOL.md 6.6 for kinds 3-5 (the C library implements kinds 1-2 only): each invalid
+    configuration gets Error 3 with the text of the first failing rule; each valid one an ack."""
+    session = SessionModel()
+    controllers = {name: message["controller"] for name, message in VECTORS
+                   if name in ("handshake_leg_pid_ff", "handshake_pose_pid",
+                               "handshake_computed_torque")}
+    ff = controllers["handshake_leg_pid_ff"]
+    pose = controllers["handshake_pose_pid"]
+    ct = controllers["handshake_computed_torque"]
+    nan, inf = float("nan"), float("inf")
+
+    def with_joint(plate, index, joint):
+        g = dict(pose["geometry"])
+        g[plate] = [list(j) for j in g[plate]]
+        g[plate][index] = joint
+        return dict(pose, geometry=g)
+    base = pose["geometry"]["base_joints_m"]
+    platform = pose["geometry"]["platform_joints_m"]
+    cases = [
+        ff,
+        dict(ff, kd=nan),
+        dict(ff, back_emf_v_s_per_m=-1.0),
+        dict(ff, rate_filter_hz=79.5774),     # 0.5/(2 pi T) = 79.577 at T = 1 ms: both sides
+        dict(ff, rate_filter_hz=79.5776),
+        dict(ff, hold_v=[0.0, 0.0, 0.0, inf, 0.0, 0.0]),
+        pose,
+        dict(pose, period_s=0.0),
+        dict(pose, ki=[200000.0] * 4 + [nan, 200000.0]),
+        with_joint("platform_joints_m", 5, platform[2]),
+        with_joint("base_joints_m", 1, [base[1][0], nan, 0.0]),
+        with_joint("base_joints_m", 3, [base[0][0], base[0][1], -0.0]),
+        ct,
+        dict(ct, anti_windup={"back_calculation": {"gain": 2000.0}}),
+        dict(ct, actuator=dict(ct["actuator"], gear_ratio=0.0)),
+        dict(ct, actuator=dict(ct["actuator"], screw_inertia_kg_m2=-1e-9)),
+        dict(ct, payload_mass_kg=-1.0),
+        dict(ct, platform_inertia_kg_m2=[0.0225, 0.0225, -0.1]),
+        dict(ct, gravity_m_s2=inf),
+        dict(ct, rate_filter_hz=1e9),
+    ]
+    steps = []
+    for controller in cases:
+        handshake = {"type": "handshake", "period_us": 1000, "pacing": "lockstep",
+                     "pose_stream": False, "controller": controller}
+        steps.append(message_step(session, handshake))
+    # The handshake's own period_us is not validated.
+    steps.append(message_step(session, dict(HANDSHAKE_PID, period_us=0)))
+    return {"name": "validation_kinds_3_to_5", "steps": steps}
+
+
 def sessions() -> list:
     eq21_clamp = dict(PID, period_s=0.005)
     algorithm1 = dict(PID, period_s=0.005, form="algorithm1", derivative="measurement",
@@ -695,7 +822,17 @@ def sessions() -> list:
         pid_session("pid_anti_windup_off_error_derivative", off, 0, lambda session, period_us: []),
         schedule_session(),
         state_machine_session(),
+        validation_session(),
     ]
+
+
+def kinds_used(session: dict) -> list:
+    names = {code: name for name, (code, _) in KINDS.items()}
+    kinds = set()
+    for step in session["steps"]:
+        if step["what"] == "handshake":   # a well-formed handshake (message_step)
+            kinds.add(names[cobs_decode(bytes.fromhex(step["send_hex"])[:-1])[8]])
+    return sorted(kinds)
 
 
 if __name__ == "__main__":
@@ -708,5 +845,5 @@ if __name__ == "__main__":
                     for name, message in VECTORS],
         "decode_errors": [{"name": name, "frame_hex": wire.hex(), "decode_error": code}
                           for name, wire, code, _ in DECODE_ERRORS],
-        "sessions": sessions(),
+        "sessions": [dict(session, controller_kinds=kinds_used(session)) for session in sessions()],
     }, indent=1))
