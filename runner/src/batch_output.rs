@@ -52,6 +52,8 @@ struct Frame {
     scenarios: [(); 0],
     #[serde(skip_serializing_if = "Vec::is_empty")]
     sweeps: Vec<SweepAggregate>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    law_comparison: Vec<crate::report::law_comparison::TaskComparison>,
 }
 
 /// The text before the first scenario entry and after the last one.
@@ -74,6 +76,7 @@ fn summary_frame(reports: &[ScenarioReport]) -> (String, String) {
         },
         scenarios: [],
         sweeps: sweeps_of(reports),
+        law_comparison: crate::report::law_comparison::of_reports(reports),
     };
     let mut text = serde_json::to_string_pretty(&frame).expect("plain data");
     text.push('\n');
@@ -119,7 +122,8 @@ fn summary_entry(report: &ScenarioReport) -> String {
 
 /// The report kept in memory once the run's entry is on disk.
 /// Kept: name, verdict and times (the verdict table), the bounds and error of runs that did
-/// not pass (their table lines), and of a sweep variant the metrics its sweep aggregates.
+/// not pass (their table lines), of a sweep variant the metrics its sweep aggregates, and of a
+/// `compare:` run its metrics (the law comparison).
 fn slim(mut report: ScenarioReport) -> ScenarioReport {
     // junit.xml lists the violated bounds of failures and expected failures.
     if report.verdict == Verdict::Pass {
@@ -138,6 +142,7 @@ fn slim(mut report: ScenarioReport) -> ScenarioReport {
                 metrics.overshoot_percent.clear();
             }
         }
+        _ if report.compare.is_some() => {}
         _ => report.metrics = None,
     }
     report
@@ -257,6 +262,7 @@ mod tests {
                 params: [("controller.kp".to_string(), serde_json::json!(100))].into(),
                 metric: "peak_current_a".to_string(),
             }),
+            compare: None,
             timing: None,
             faults: Some(crate::fault::FaultCounts {
                 retransmissions: 2,

@@ -253,6 +253,7 @@ pub fn run_scenario(
         bounds,
         metrics: Metrics::of(&trace, &context),
         variant: None,
+        compare: crate::report::law_comparison::ComparedLaw::of(scenario),
         faults: (!scenario.faults.is_empty())
             .then(|| plant_faults.counts.merged(&faulty_link.counts)),
         timing: TimingSummary::of(

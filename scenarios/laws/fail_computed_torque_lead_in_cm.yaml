@@ -2,6 +2,7 @@ name: laws_fail_computed_torque_lead_in_cm
 description: >
   Meant to fail: the six-DOF comparison with the screw lead entered as 0.4 m instead of 0.004 m; the feed-forward is a hundredth of what the legs need, so the law tracks no better than the plain PID and misses the bounds of six_dof_computed_torque.yaml.
 expect: fail
+compare: six_dof   # one table per task in the report's law comparison
 duration_s: 4.0
 controller:
   kind: computed_torque

@@ -2,6 +2,7 @@ name: laws_fail_leg_pid_ff_feedforward_10x
 description: >
   Meant to fail: the six-DOF comparison with a feed-forward gain ten times K_b·2πn/p; the legs run ahead of the reference and the PID cannot pull them back within the bounds of six_dof_leg_pid_ff.yaml.
 expect: fail
+compare: six_dof   # one table per task in the report's law comparison
 duration_s: 4.0
 controller:
   kind: leg_pid_ff

@@ -2,6 +2,7 @@ name: laws_fail_pose_pid_yaw_sign
 description: >
   Meant to fail: the six-DOF comparison with the yaw gains' sign flipped; yaw runs away (positive feedback) until a leg leaves its stroke.
 expect: fail
+compare: six_dof   # one table per task in the report's law comparison
 duration_s: 4.0
 controller:
   kind: pose_pid

@@ -1,6 +1,7 @@
 name: laws_heave_step_computed_torque
 description: >
   Law comparison: a 10 mm heave step at t = 0.1 s (large enough to saturate the 12 V supply, so every law slews alike); the inverse-dynamics feed-forward (point-mass platform, reflected actuator inertia and damping, eqs. 8–14) plus the leg PID.
+compare: heave_step   # one table per task in the report's law comparison
 duration_s: 1.0
 controller:
   kind: computed_torque

@@ -1,6 +1,7 @@
 name: laws_heave_step_leg_pid_ff
 description: >
   Law comparison: a 10 mm heave step at t = 0.1 s (large enough to saturate the 12 V supply, so every law slews alike); the leg PID plus the back-EMF feed-forward K_b·(2πn/p)·ṙ (25 Hz rate filter) and the 0.1233 V hold term.
+compare: heave_step   # one table per task in the report's law comparison
 duration_s: 1.0
 controller:
   kind: leg_pid_ff

@@ -1,6 +1,7 @@
 name: laws_heave_step_pid
 description: >
   Law comparison: a 10 mm heave step at t = 0.1 s (large enough to saturate the 12 V supply, so every law slews alike); the paper's per-leg PID (eq. 21) with the suite's gains.
+compare: heave_step   # one table per task in the report's law comparison
 duration_s: 1.0
 controller:
   kind: pid

@@ -1,6 +1,7 @@
 name: laws_heave_step_pose_pid
 description: >
   Law comparison: a 10 mm heave step at t = 0.1 s (large enough to saturate the 12 V supply, so every law slews alike); the pose-space PID on forward kinematics (V = J·u) with doubled rotational gains.
+compare: heave_step   # one table per task in the report's law comparison
 duration_s: 1.0
 controller:
   kind: pose_pid

@@ -1,6 +1,7 @@
 name: laws_roll_step_computed_torque
 description: >
   Law comparison: a 0.05 rad roll step at t = 0.1 s; the height must stay put; the inverse-dynamics feed-forward (point-mass platform, reflected actuator inertia and damping, eqs. 8–14) plus the leg PID.
+compare: roll_step   # one table per task in the report's law comparison
 duration_s: 1.0
 controller:
   kind: computed_torque

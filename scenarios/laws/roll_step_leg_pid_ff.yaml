@@ -1,6 +1,7 @@
 name: laws_roll_step_leg_pid_ff
 description: >
   Law comparison: a 0.05 rad roll step at t = 0.1 s; the height must stay put; the leg PID plus the back-EMF feed-forward K_b·(2πn/p)·ṙ (25 Hz rate filter) and the 0.1233 V hold term.
+compare: roll_step   # one table per task in the report's law comparison
 duration_s: 1.0
 controller:
   kind: leg_pid_ff

@@ -1,6 +1,7 @@
 name: laws_roll_step_pid
 description: >
   Law comparison: a 0.05 rad roll step at t = 0.1 s; the height must stay put; the paper's per-leg PID (eq. 21) with the suite's gains.
+compare: roll_step   # one table per task in the report's law comparison
 duration_s: 1.0
 controller:
   kind: pid

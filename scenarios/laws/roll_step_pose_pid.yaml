@@ -1,6 +1,7 @@
 name: laws_roll_step_pose_pid
 description: >
   Law comparison: a 0.05 rad roll step at t = 0.1 s; the height must stay put; the pose-space PID on forward kinematics (V = J·u) with doubled rotational gains.
+compare: roll_step   # one table per task in the report's law comparison
 duration_s: 1.0
 controller:
   kind: pose_pid

@@ -1,6 +1,7 @@
 name: laws_six_dof_computed_torque
 description: >
   Law comparison: minimum-jerk waypoints on all six axes plus a 2 Hz heave sine (the path of combined_6dof.yaml); the inverse-dynamics feed-forward (point-mass platform, reflected actuator inertia and damping, eqs. 8–14) plus the leg PID.
+compare: six_dof   # one table per task in the report's law comparison
 duration_s: 4.0
 controller:
   kind: computed_torque

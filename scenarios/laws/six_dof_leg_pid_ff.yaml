@@ -1,6 +1,7 @@
 name: laws_six_dof_leg_pid_ff
 description: >
   Law comparison: minimum-jerk waypoints on all six axes plus a 2 Hz heave sine (the path of combined_6dof.yaml); the leg PID plus the back-EMF feed-forward K_b·(2πn/p)·ṙ (25 Hz rate filter) and the 0.1233 V hold term.
+compare: six_dof   # one table per task in the report's law comparison
 duration_s: 4.0
 controller:
   kind: leg_pid_ff

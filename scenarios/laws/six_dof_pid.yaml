@@ -1,6 +1,7 @@
 name: laws_six_dof_pid
 description: >
   Law comparison: minimum-jerk waypoints on all six axes plus a 2 Hz heave sine (the path of combined_6dof.yaml); the paper's per-leg PID (eq. 21) with the suite's gains.
+compare: six_dof   # one table per task in the report's law comparison
 duration_s: 4.0
 controller:
   kind: pid

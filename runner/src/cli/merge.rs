@@ -1,6 +1,6 @@
 //! `stewart-run merge <DIR>... --out <DIR>`: joins the outputs of shards (`--shard K/N`) into
 //! what one unsharded run writes: summary.json (scenario entries byte for byte, sorted by name;
-//! totals and `sweeps` recomputed), junit.xml (test cases sorted by name) and sweeps.md. The
+//! totals, `sweeps` and `law_comparison` recomputed), junit.xml (test cases sorted by name) and sweeps.md. The
 //! exit code is that of the merged verdicts (0 all passed, 1 a failure, 2 an error or bad input).
 
 use super::{EXIT_BAD_INPUT, EXIT_FAILED, EXIT_PASSED};
@@ -44,6 +44,8 @@ struct MergedSummary<'a> {
     scenarios: Vec<&'a RawValue>,
     #[serde(skip_serializing_if = "Vec::is_empty")]
     sweeps: Vec<crate::sweep::aggregate::SweepAggregate>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    law_comparison: Vec<crate::report::law_comparison::TaskComparison>,
 }
 
 /// One scenario entry: its raw text and the fields merging needs.
@@ -206,6 +208,9 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
         totals,
         scenarios: entries.iter().map(|e| e.raw).collect(),
         sweeps: sweeps.clone(),
+        law_comparison: crate::report::law_comparison::from_summary_entries(
+            entries.iter().map(|e| &e.value),
+        ),
     };
     let mut summary = serde_json::to_string_pretty(&merged).map_err(|e| e.to_string())?;
     summary.push('\n');

@@ -152,6 +152,14 @@ pub fn execute(args: &RunArgs) -> u8 {
             .map(|(_, s)| s)
             .collect();
     }
+    if !args.stream_summary {
+        if let Err(errors) = check_compare_tasks(&scenarios) {
+            for e in errors {
+                eprintln!("{e}");
+            }
+            return EXIT_BAD_INPUT;
+        }
+    }
     let report_inputs = match report_batch::load_inputs(
         &args.out,
         &args.target.to_string(),
@@ -391,6 +399,19 @@ fn run_isolated(
     report
 }
 
+/// The `compare:` tasks of the batch are each one task (`law_comparison::check_tasks`). Only
+/// the scenarios with `compare:` are kept while checking.
+pub fn check_compare_tasks(items: &[RunItem]) -> Result<(), Vec<crate::error::InputError>> {
+    let mut compared = Vec::new();
+    for item in items {
+        let scenario = item.materialize().map_err(|e| vec![e])?;
+        if scenario.compare.is_some() {
+            compared.push(scenario);
+        }
+    }
+    crate::report::law_comparison::check_tasks(&compared)
+}
+
 /// The report of a run whose scenario could not even be resolved.
 fn error_report_named(name: &str, options: &RunOptions, error: String) -> ScenarioReport {
     ScenarioReport {
@@ -410,6 +431,7 @@ fn error_report_named(name: &str, options: &RunOptions, error: String) -> Scenar
         bounds: vec![],
         metrics: None,
         variant: None,
+        compare: None,
         faults: None,
         timing: None,
         wall_time_s: 0.0,
@@ -434,6 +456,7 @@ fn error_report(scenario: &Scenario, options: &RunOptions, error: String) -> Sce
         bounds: vec![],
         metrics: None,
         variant: None,
+        compare: crate::report::law_comparison::ComparedLaw::of(scenario),
         faults: None,
         timing: None,
         wall_time_s: 0.0,

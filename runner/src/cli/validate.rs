@@ -37,6 +37,18 @@ pub fn execute(args: &ValidateArgs) -> u8 {
             }
         }
     }
+    // Across files: the scenarios of each `compare:` task run one task.
+    if bad == 0 {
+        if let Err(errors) =
+            crate::sweep::plan(&files).and_then(|items| super::run::check_compare_tasks(&items))
+        {
+            for e in &errors {
+                eprintln!("{e}");
+                println!("error {}", e.file.display());
+            }
+            bad = errors.len().min(files.len());
+        }
+    }
     println!("{} valid, {bad} invalid", files.len() - bad);
     if bad == 0 {
         EXIT_PASSED

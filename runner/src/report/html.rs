@@ -112,6 +112,9 @@ pub fn render(batch: &BatchReport) -> String {
         );
     }
     let _ = writeln!(html, "</tbody>\n</table>");
+    html.push_str(&super::law_comparison::html(
+        &super::law_comparison::of_reports(batch.reports),
+    ));
 
     render_paper(batch, &mut html);
     render_baseline(batch, &mut html);

@@ -249,6 +249,7 @@ mod tests {
             bounds,
             metrics: None,
             variant: None,
+            compare: None,
             faults: None,
             timing: None,
             wall_time_s: 3.0,

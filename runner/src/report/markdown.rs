@@ -1,4 +1,4 @@
-//! `report.md`: the batch summary table, the paper section, the baseline comparison and, per
+//! `report.md`: the batch summary table, the law comparison, the paper section, the baseline comparison and, per
 //! scenario, its bounds (actual vs expected) and plots (`plots/*.svg`). Deterministic: no wall
 //! times, no absolute paths beyond what the command line gave.
 
@@ -103,6 +103,9 @@ pub fn render(batch: &BatchReport) -> String {
         );
     }
     md.push('\n');
+    md.push_str(&super::law_comparison::markdown(
+        &super::law_comparison::of_reports(batch.reports),
+    ));
 
     render_paper(batch, &mut md);
     render_baseline(batch, &mut md);

@@ -8,6 +8,7 @@ pub mod batch;
 pub mod figures;
 pub mod html;
 pub mod junit;
+pub mod law_comparison;
 pub mod markdown;
 pub mod paper;
 pub mod readback;
@@ -89,6 +90,9 @@ pub struct ScenarioReport {
     /// The sweep this run is a variant of, and its values.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub variant: Option<crate::sweep::VariantInfo>,
+    /// The `compare:` task of the scenario and its law (`law_comparison`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub compare: Option<law_comparison::ComparedLaw>,
     /// Faults injected during the run (scenarios with `faults:`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub faults: Option<crate::fault::FaultCounts>,
@@ -136,6 +140,9 @@ struct Summary<'a> {
     scenarios: &'a [ScenarioReport],
     #[serde(skip_serializing_if = "Vec::is_empty")]
     sweeps: Vec<crate::sweep::aggregate::SweepAggregate>,
+    /// Per `compare:` task, the laws' table (`law_comparison`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    law_comparison: Vec<law_comparison::TaskComparison>,
     /// The comparison with `--baseline` (absent without one).
     #[serde(skip_serializing_if = "Option::is_none")]
     baseline: Option<&'a baseline::BaselineComparison>,
@@ -169,6 +176,7 @@ pub fn summary_json(
         },
         scenarios: reports,
         sweeps: crate::batch_output::sweeps_of(reports),
+        law_comparison: law_comparison::of_reports(reports),
         baseline,
         paper: claims.map(|claims| {
             claims

@@ -80,6 +80,8 @@ pub struct Scenario {
     pub yaml_text: String,
     pub description: String,
     pub expect: Expectation,
+    /// `compare:`: the task of the cross-law comparison this run belongs to.
+    pub compare: Option<CompareTask>,
     pub duration_s: f64,
     pub params: Params,
     pub integrator: Integrator,
@@ -96,6 +98,22 @@ pub struct Scenario {
     /// What the reference asks of the hardware (`reference_check`); with
     /// `reference_checks: warn` it may hold a violation.
     pub reference_report: Option<crate::reference_check::ReferenceReport>,
+}
+
+/// A scenario's `compare:` task and where the file declares it (for batch-level errors).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CompareTask {
+    pub task: String,
+    pub line: u64,
+    pub column: u64,
+}
+
+/// Whether `name` is usable as a scenario or task name: letters, digits, `_` and `-`.
+fn is_plain_name(name: &str) -> bool {
+    !name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
 }
 
 impl Scenario {
@@ -216,12 +234,7 @@ impl Resolver<'_> {
     fn resolve(&self, file: ScenarioFile) -> Result<Scenario, InputError> {
         let name = match &file.name {
             Some(name) => {
-                let valid = !name.value.is_empty()
-                    && name
-                        .value
-                        .chars()
-                        .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
-                if !valid {
+                if !is_plain_name(&name.value) {
                     return Err(self
                         .error(
                             name.referenced,
@@ -238,6 +251,22 @@ impl Resolver<'_> {
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "scenario".to_string()),
+        };
+        let compare = match &file.compare {
+            Some(task) if is_plain_name(&task.value) => Some(CompareTask {
+                task: task.value.clone(),
+                line: task.referenced.line(),
+                column: task.referenced.column(),
+            }),
+            Some(task) => {
+                return Err(self
+                    .error(
+                        task.referenced,
+                        format!("`compare: {}` is not a valid task name", task.value),
+                    )
+                    .help("name the task the compared laws share with letters, digits, `_` and `-`, e.g. `compare: heave_step`"))
+            }
+            None => None,
         };
         let duration_s = self.positive(&file.duration_s, "duration_s")?;
         let mut params = self.params(&file.model)?;
@@ -275,6 +304,7 @@ impl Resolver<'_> {
             yaml_text: self.text.to_string(),
             description: file.description.clone(),
             expect: file.expect,
+            compare,
             duration_s,
             params,
             integrator,

@@ -16,6 +16,9 @@ pub struct ScenarioFile {
     /// Whether the scenario is meant to pass its bounds or to fail them.
     #[serde(default)]
     pub expect: Expectation,
+    /// The task this scenario runs for the report's cross-law comparison
+    /// (`report::law_comparison`): scenarios of a batch with the same `compare:` share one table.
+    pub compare: Option<Spanned<String>>,
     /// Simulated time, seconds.
     pub duration_s: Spanned<f64>,
     #[serde(default)]
