@@ -167,3 +167,86 @@ fn refused_scenarios_are_refused_with_the_message_the_readme_quotes() {
     }
     assert!(refused >= 1);
 }
+
+/// Lab 4 part B (the README's "What to expect"): on `--target qemu` in lockstep, every file
+/// gives the verdict its `expect:` promises and exactly sim's step response (the plant waits
+/// for each command, so the link's latency never reaches the physics), while the timing
+/// columns hold what the link measured: a round-trip latency above the firmware's compute
+/// time, both well inside a second, no misses. Reads `$STEWART_QEMU_LAWS_RUNS/lab4/{sim,qemu}`
+/// from ci/qemu-laws.sh, or runs both here (the firmware must be built first).
+#[test]
+#[ignore = "boots the QEMU firmware: run by ci/qemu-laws.sh (or build it and use --ignored)"]
+fn lab4_part_b_on_qemu_gives_the_verdicts_and_step_responses_of_sim() {
+    let lab = repo_root().join("scenarios/labs/04-latency-qemu");
+    let files = yaml_files(&lab);
+    let (sim, qemu) = match std::env::var_os("STEWART_QEMU_LAWS_RUNS") {
+        Some(dir) => {
+            let dir = Path::new(&dir).join("lab4");
+            (dir.join("sim"), dir.join("qemu"))
+        }
+        None => {
+            let dir = scratch_dir("lab4-qemu");
+            for target in ["sim", "qemu"] {
+                let out = dir.join(target).display().to_string();
+                let mut args = vec!["--quiet", "--no-record", "--target", target, "--out", &out];
+                let paths: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+                args.extend(paths.iter().map(String::as_str));
+                let output = run(&args);
+                assert_eq!(
+                    output.status.code(),
+                    Some(0),
+                    "{target}: {}",
+                    stderr(&output)
+                );
+            }
+            (dir.join("sim"), dir.join("qemu"))
+        }
+    };
+    let read = |dir: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+    };
+    let (sim, qemu) = (read(&sim), read(&qemu));
+    let entry = |summary: &serde_json::Value, file: &Path| {
+        let stem = file.file_stem().unwrap().to_string_lossy().into_owned();
+        summary["scenarios"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| {
+                s["file"]
+                    .as_str()
+                    .is_some_and(|f| f.ends_with(&format!("{stem}.yaml")))
+            })
+            .unwrap_or_else(|| panic!("{stem} not in summary.json"))
+            .clone()
+    };
+    for file in &files {
+        let (s, q) = (entry(&sim, file), entry(&qemu, file));
+        let name = file.display();
+        let expected = match expectation(file) {
+            "fail" => "expected_fail",
+            _ => "pass",
+        };
+        assert_eq!(q["target"], "qemu");
+        assert_eq!(q["verdict"].as_str(), Some(expected), "{name}");
+        assert_eq!(
+            q["metrics"], s["metrics"],
+            "{name}: the step response differs from sim"
+        );
+        let timing = &q["timing"];
+        let latency = timing["latency_s"]["median"].as_f64().unwrap();
+        let compute = timing["compute_s"]["median"].as_f64().unwrap();
+        assert!(
+            compute > 0.0 && compute < latency && latency < 1.0,
+            "{name}: {timing}"
+        );
+        assert_eq!(timing["misses"].as_u64(), Some(0), "{name}: {timing}");
+        assert_eq!(timing["pacing"], "lockstep");
+        // sim measures nothing: its controller clock and link are ideal.
+        assert_eq!(
+            s["timing"]["latency_s"]["max"].as_f64(),
+            Some(0.0),
+            "{name}"
+        );
+    }
+}

@@ -21,7 +21,10 @@ fn law_file(name: &str) -> String {
 fn sluggish_pid(dir: &Path) -> PathBuf {
     let text = std::fs::read_to_string(law_file("heave_step_pid.yaml")).unwrap();
     let text = text
-        .replace("name: laws_heave_step_pid", "name: laws_heave_step_pid_sluggish")
+        .replace(
+            "name: laws_heave_step_pid",
+            "name: laws_heave_step_pid_sluggish",
+        )
         .replace("kp: 20000", "kp: 2000")
         .replace("ki: 200000", "ki: 20000")
         .replace("kd: 40", "kd: 4");
@@ -101,8 +104,14 @@ fn the_tables_numbers_are_the_metrics_of_summary_json_and_a_worse_law_ranks_wors
         assert_eq!(row["rms_error_leg_m"].as_f64(), Some(rms));
         assert_eq!(row["max_error_leg_m"].as_f64(), Some(max));
         let pose = metrics["rms_error_pose"].as_array().unwrap();
-        let position = pose[..3].iter().map(|v| v.as_f64().unwrap()).fold(0.0, f64::max);
-        let orientation = pose[3..].iter().map(|v| v.as_f64().unwrap()).fold(0.0, f64::max);
+        let position = pose[..3]
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .fold(0.0, f64::max);
+        let orientation = pose[3..]
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .fold(0.0, f64::max);
         assert_eq!(row["rms_error_position_m"].as_f64(), Some(position));
         assert_eq!(row["rms_error_orientation_rad"].as_f64(), Some(orientation));
         // A heave step: z is the one stepped axis.
@@ -250,7 +259,12 @@ fn a_task_whose_scenarios_differ_beyond_the_controller_is_refused_before_running
         vec!["--quiet", "--out", out.to_str().unwrap(), &pid, &longer],
     ] {
         let output = run(&args);
-        assert_eq!(output.status.code(), Some(2), "{args:?}: {}", stderr(&output));
+        assert_eq!(
+            output.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            stderr(&output)
+        );
         let message = stderr(&output);
         let line = text
             .lines()
@@ -292,4 +306,94 @@ fn a_task_whose_scenarios_differ_beyond_the_controller_is_refused_before_running
         "{}",
         stderr(&output)
     );
+}
+
+/// `<dir>/sim` and `<dir>/qemu` of `ci/qemu-laws.sh` (`STEWART_QEMU_LAWS_RUNS`), or both run
+/// here on `files` (the firmware must be built: `bash ci/build-firmware.sh qemu-an505`).
+fn sim_and_qemu_runs(group: &str, files: &[String]) -> (PathBuf, PathBuf) {
+    if let Some(dir) = std::env::var_os("STEWART_QEMU_LAWS_RUNS") {
+        let dir = Path::new(&dir).join(group);
+        return (dir.join("sim"), dir.join("qemu"));
+    }
+    let dir = scratch_dir(&format!("qemu-{group}"));
+    for target in ["sim", "qemu"] {
+        let out = dir.join(target);
+        let mut args = vec![
+            "--quiet",
+            "--no-record",
+            "--target",
+            target,
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend(files.iter().map(String::as_str));
+        let output = run(&args);
+        // Exit 1 is a failed bound: the tests compare the verdicts themselves.
+        assert!(
+            matches!(output.status.code(), Some(0 | 1)),
+            "{target}: {}",
+            stderr(&output)
+        );
+    }
+    (dir.join("sim"), dir.join("qemu"))
+}
+
+/// On `--target qemu` the compute column holds the firmware's own SysTick measurement. QEMU's
+/// SysTick follows host time (no `-icount`), so the figure is emulation time, not M33 cycles;
+/// it must still order the laws as their instruction counts do (firmware/control/m33-count:
+/// pid 527, leg_pid_ff 636, computed_torque 9 715, pose_pid 13 788 per update): the two
+/// kinematics-free laws at most half of either law that solves forward kinematics. (pid and
+/// leg_pid_ff differ by 109 instructions, about 0.3 µs of emulation: below the 1 µs
+/// resolution of `compute_time_us`, so their order is not checked.) Every other column equals
+/// sim's: in lockstep the firmware computes the very voltages of sim.
+#[test]
+#[ignore = "boots the QEMU firmware: run by ci/qemu-laws.sh (or build it and use --ignored)"]
+fn qemu_law_tables_carry_compute_times_ordered_like_the_instruction_counts() {
+    let files: Vec<String> = ["heave_step", "roll_step"]
+        .iter()
+        .flat_map(|task| {
+            ["pid", "leg_pid_ff", "pose_pid", "computed_torque"]
+                .map(|law| law_file(&format!("{task}_{law}.yaml")))
+        })
+        .collect();
+    let (sim, qemu) = sim_and_qemu_runs("laws", &files);
+    let (sim, qemu) = (summary(&sim), summary(&qemu));
+    let (sim_tasks, qemu_tasks) = (
+        sim["law_comparison"].as_array().unwrap(),
+        qemu["law_comparison"].as_array().unwrap(),
+    );
+    assert_eq!(qemu_tasks.len(), 2, "{qemu_tasks:?}");
+    for (s, q) in sim_tasks.iter().zip(qemu_tasks) {
+        assert_eq!(q["target"], "qemu");
+        let task = q["task"].as_str().unwrap();
+        let median = |law: &str| {
+            let row = q["rows"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|r| r["law"] == law)
+                .unwrap_or_else(|| panic!("{task}: no {law} row"));
+            let compute = &row["compute_time_s"];
+            let (median, max) = (compute["median"].as_f64(), compute["max"].as_f64());
+            assert!(
+                median.is_some_and(|m| m > 0.0) && max >= median,
+                "{task} {law}: {compute}"
+            );
+            median.unwrap()
+        };
+        let light = median("pid").max(median("leg_pid_ff"));
+        let heavy = median("pose_pid").min(median("computed_torque"));
+        assert!(
+            2.0 * light <= heavy,
+            "{task}: pid/leg_pid_ff {light:e} s against pose_pid/computed_torque {heavy:e} s"
+        );
+        let without_timing = |t: &Value| {
+            let mut rows = t["rows"].as_array().unwrap().clone();
+            for r in &mut rows {
+                r.as_object_mut().unwrap().remove("compute_time_s");
+            }
+            rows
+        };
+        assert_eq!(without_timing(s), without_timing(q), "{task}");
+    }
 }
