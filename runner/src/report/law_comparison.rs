@@ -147,10 +147,7 @@ fn row(entry: Entry, law: String) -> LawRow {
             .as_ref()
             .and_then(|m| m.energy_in_j)
             .filter(|v| v.is_finite()),
-        compute_time_s: entry
-            .timing
-            .and_then(|t| t.compute_s)
-            .filter(|_| measured),
+        compute_time_s: entry.timing.and_then(|t| t.compute_s).filter(|_| measured),
     }
 }
 
@@ -367,7 +364,11 @@ pub fn html(tasks: &[TaskComparison]) -> String {
                 .iter()
                 .enumerate()
                 .map(|(i, c)| {
-                    let class = if i == 0 || i >= 4 { " class=\"num\"" } else { "" };
+                    let class = if i == 0 || i >= 4 {
+                        " class=\"num\""
+                    } else {
+                        ""
+                    };
                     format!("<td{class}>{}</td>", esc(c))
                 })
                 .collect();
@@ -424,7 +425,13 @@ mod tests {
         assert_eq!(a.settling_time_s, None);
         assert_eq!(a.stepped_axes, ["roll", "z"]);
         assert_eq!(settling_cell(a), "not settled");
-        assert_eq!(a.compute_time_s, Some(ComputeTime { median: 2e-6, max: 4e-6 }));
+        assert_eq!(
+            a.compute_time_s,
+            Some(ComputeTime {
+                median: 2e-6,
+                max: 4e-6
+            })
+        );
         assert_eq!(tasks[0].rows[2].rms_error_leg_m, None);
         assert_eq!(tasks[0].rows[2].rank, 3);
     }
