@@ -43,7 +43,7 @@ fn connect(port: u16) -> WebSocket<tungstenite::stream::MaybeTlsStream<TcpStream
 }
 
 #[test]
-#[ignore = "hangs: the runner never sees this client's subscription (server waits in wait_for_subscriber); not yet diagnosed"]
+
 fn live_telemetry_equals_the_recorded_telemetry() {
     let dir = scratch_dir("foxglove-live");
     let file = write_file(&dir, "live.yaml", SCENARIO);

@@ -18,6 +18,9 @@ pub const BIND_HOST: &str = "127.0.0.1";
 pub struct FoxgloveServer {
     server: foxglove::WebSocketServerHandle,
     channels: Vec<Arc<RawChannel>>,
+    /// The server and the channels hold only weak references to their context: this is the
+    /// strong one. Dropped, it takes the channels with it and clients are never offered any.
+    _context: Arc<Context>,
 }
 
 impl std::fmt::Debug for FoxgloveServer {
@@ -52,7 +55,11 @@ impl FoxgloveServer {
             .map_err(|e| {
                 format!("cannot serve Foxglove on {BIND_HOST}:{port}: {e}\n  help: give another port, e.g. --foxglove-live=8766")
             })?;
-        Ok(FoxgloveServer { server, channels })
+        Ok(FoxgloveServer {
+            server,
+            channels,
+            _context: context,
+        })
     }
 
     pub fn port(&self) -> u16 {
