@@ -36,3 +36,6 @@ python3 firmware/c/tests/serial_scenarios.py --stewart-run target/release/stewar
 
 step "HIL suite: paper and PID scenarios on the firmware in QEMU against sim, serial-path tests"
 HIL_OUT="$PWD/runs/hil" bash ci/hil-suite.sh   # runs/hil/{sim,qemu}: keeps the suite report in runs/sim
+
+step "viewers: replay, --rerun-live, --foxglove-live (features rerun, foxglove-live; sim and QEMU)"
+bash ci/viz-tests.sh

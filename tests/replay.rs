@@ -10,11 +10,16 @@ use re_log_encoding::DecoderApp;
 use rerun::log::{Chunk, LogMsg};
 use rerun::StoreKind;
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::Path;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
 
 const SCENARIO: &str = "name: replay_check\nduration_s: 0.1\nmodel:\n  integrator: rk4\n  plant_step_s: 0.0001\ncontroller: {kind: open_loop, period_s: 0.002, source: constant, voltage_v: 1.0}\n";
 /// 0.1 s at 2 ms: samples k = 0..=50.
 const SAMPLES: usize = 51;
+const PERIOD_NS: i64 = 2_000_000;
 
 /// What an .rrd holds, per store kind and entity: (static rows, sim_time values of temporal rows).
 #[derive(Default)]
@@ -73,26 +78,11 @@ fn record(dir: &Path) -> std::path::PathBuf {
     record_scenario(dir, "replay_check", SCENARIO)
 }
 
-#[test]
-fn readme_replay_save_writes_an_rrd_with_every_entity_and_sample() {
-    let dir = scratch_dir("replay-save");
-    let mcap = record(&dir);
-    let rrd = dir.join("x.rrd");
-    let output = run(&[
-        "replay",
-        mcap.to_str().unwrap(),
-        "--save",
-        rrd.to_str().unwrap(),
-    ]);
-    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
-    assert!(
-        stdout(&output).contains(&format!("{SAMPLES} samples")),
-        "{}",
-        stdout(&output)
-    );
-
-    let contents = read_rrd(&rrd);
-    let expected_sim_time_ns: Vec<i64> = (0..SAMPLES as i64).map(|k| k * 2_000_000).collect();
+/// Checks that `contents` holds a whole run of `samples` samples `period_ns` apart: every
+/// entity of the 3D view and the plots, one temporal row per sample at its `sim_time`, the
+/// static parts, and the layout.
+fn assert_holds_the_whole_run(contents: &RrdContents, samples: usize, period_ns: i64) {
+    let expected_sim_time_ns: Vec<i64> = (0..samples as i64).map(|k| k * period_ns).collect();
     let temporal = [
         "/world/platform",
         "/world/reference",
@@ -136,9 +126,29 @@ fn readme_replay_save_writes_an_rrd_with_every_entity_and_sample() {
             .blueprint_entities
             .iter()
             .any(|e| e.starts_with("/view/")),
-        "the layout travels in the file: {:?}",
+        "the layout travels with the recording: {:?}",
         contents.blueprint_entities
     );
+}
+
+#[test]
+fn readme_replay_save_writes_an_rrd_with_every_entity_and_sample() {
+    let dir = scratch_dir("replay-save");
+    let mcap = record(&dir);
+    let rrd = dir.join("x.rrd");
+    let output = run(&[
+        "replay",
+        mcap.to_str().unwrap(),
+        "--save",
+        rrd.to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    assert!(
+        stdout(&output).contains(&format!("{SAMPLES} samples")),
+        "{}",
+        stdout(&output)
+    );
+    assert_holds_the_whole_run(&read_rrd(&rrd), SAMPLES, PERIOD_NS);
 }
 
 #[test]
@@ -235,4 +245,148 @@ fn without_a_viewer_on_path_replay_says_which_one_to_install() {
         message.contains("pip install rerun-sdk==0.36.3"),
         "{message}"
     );
+}
+
+/// The Rerun viewer the README installs (`pip install rerun-sdk==0.36.3`), run headless with
+/// `--save`: it listens for SDKs like the interactive viewer and writes what it receives to an
+/// .rrd, which the test then reads back.
+struct Viewer {
+    child: Child,
+    port: u16,
+    rrd: PathBuf,
+}
+
+/// The longest any single step may take (the viewer starting or stopping).
+const STEP_TIMEOUT: Duration = Duration::from_secs(60);
+
+impl Viewer {
+    /// Starts a viewer on 127.0.0.1:`port` (0: a free one) saving to `dir/viewer.rrd`.
+    fn start(dir: &Path, port: u16) -> Viewer {
+        // The viewer logs the port it was given, not the one 0 picked: pick it here.
+        let port = match port {
+            0 => std::net::TcpListener::bind("127.0.0.1:0")
+                .and_then(|listener| listener.local_addr())
+                .unwrap()
+                .port(),
+            port => port,
+        };
+        let rrd = dir.join("viewer.rrd");
+        let version = Command::new("rerun").arg("--version").output();
+        let version = version.map(|o| stdout(&o)).unwrap_or_default();
+        assert!(
+            version.contains(" 0.36.3 "),
+            "these tests need the Rerun viewer 0.36.3 on PATH (pip install rerun-sdk==0.36.3); found: {version:?}"
+        );
+        let mut child = Command::new("rerun")
+            .args(["--bind", "127.0.0.1", "--port", &port.to_string(), "--save"])
+            .arg(&rrd)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // The viewer logs when it listens; the rest of its log is echoed.
+        let log = BufReader::new(child.stderr.take().unwrap());
+        let (listening_tx, listening_rx) = mpsc::channel();
+        std::thread::spawn(move || {
+            for line in log.lines().map_while(Result::ok) {
+                eprintln!("rerun: {line}");
+                if line.contains("Listening for gRPC connections on") {
+                    let _ = listening_tx.send(());
+                }
+            }
+        });
+        listening_rx
+            .recv_timeout(STEP_TIMEOUT)
+            .expect("the viewer logs that it listens");
+        Viewer { child, port, rrd }
+    }
+
+    fn address(&self) -> String {
+        format!("127.0.0.1:{}", self.port)
+    }
+
+    /// Stops the viewer as Ctrl-C does (it finishes the file) and reads what it received.
+    fn stop(mut self) -> RrdContents {
+        // SAFETY: kill(2) on our own child's pid; no memory is involved.
+        let sent = unsafe { libc::kill(self.child.id() as libc::pid_t, libc::SIGINT) };
+        assert_eq!(sent, 0, "SIGINT to the viewer");
+        let deadline = Instant::now() + STEP_TIMEOUT;
+        while self.child.try_wait().unwrap().is_none() {
+            if Instant::now() > deadline {
+                let _ = self.child.kill();
+                panic!("the viewer did not stop on SIGINT");
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        read_rrd(&self.rrd)
+    }
+}
+
+#[test]
+fn readme_replay_connect_streams_the_run_to_a_running_viewer() {
+    let dir = scratch_dir("replay-connect");
+    let mcap = record(&dir);
+    let viewer = Viewer::start(&dir, 0);
+    let output = run(&[
+        "replay",
+        mcap.to_str().unwrap(),
+        "--connect",
+        &viewer.address(),
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    assert!(
+        stdout(&output).contains(&format!("sent {SAMPLES} samples")),
+        "{}",
+        stdout(&output)
+    );
+    assert_holds_the_whole_run(&viewer.stop(), SAMPLES, PERIOD_NS);
+}
+
+/// `--rerun-live=ADDR` on `target`: the viewer receives the whole run while it runs.
+fn check_rerun_live_to_a_viewer(test_name: &str, target: &str) {
+    let dir = scratch_dir(test_name);
+    let file = write_file(&dir, "live.yaml", SCENARIO);
+    let viewer = Viewer::start(&dir, 0);
+    let output = run(&[
+        "--quiet",
+        "--target",
+        target,
+        &format!("--rerun-live={}", viewer.address()),
+        "--out",
+        dir.join("runs").to_str().unwrap(),
+        file.to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    assert_holds_the_whole_run(&viewer.stop(), SAMPLES, PERIOD_NS);
+}
+
+#[test]
+fn rerun_live_streams_the_run_to_a_running_viewer() {
+    check_rerun_live_to_a_viewer("rerun-live-sim", "sim");
+}
+
+/// The board case: the firmware in QEMU (needs `bash ci/build-firmware.sh qemu-an505` and
+/// qemu-system-arm, like tests/hil.rs; `cargo test --test replay -- --include-ignored`).
+#[test]
+#[ignore = "needs the QEMU firmware build (ci/build-firmware.sh qemu-an505)"]
+fn rerun_live_streams_the_firmware_in_qemu_to_a_running_viewer() {
+    check_rerun_live_to_a_viewer("rerun-live-qemu", "qemu");
+}
+
+/// `--rerun-live` without an address (the README's command) spawns `rerun`, or, as here, uses
+/// the viewer already listening on Rerun's default port 9876.
+#[test]
+fn readme_rerun_live_uses_the_viewer_on_the_default_port() {
+    let dir = scratch_dir("rerun-live-spawn");
+    let file = write_file(&dir, "live.yaml", SCENARIO);
+    let viewer = Viewer::start(&dir, 9876);
+    let output = run(&[
+        "--quiet",
+        "--rerun-live",
+        "--out",
+        dir.join("runs").to_str().unwrap(),
+        file.to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    assert_holds_the_whole_run(&viewer.stop(), SAMPLES, PERIOD_NS);
 }

@@ -2,13 +2,15 @@
 //! `foxglove` crate's server, bound to 127.0.0.1 only), on the same topics, schemas and bytes as
 //! the MCAP recording ([`crate::record::sample_messages`]). Scenarios are streamed one after the
 //! other, paced to the wall clock so a simulated run plays at real speed; each scenario starts a
-//! new session so Foxglove clears the previous one.
+//! new session so Foxglove clears the previous one. A client that subscribes to `/scene` in the
+//! middle of a run is sent the run's last scene at once.
 
 use crate::record::sample_messages::{SampleEncoder, Topic, MESSAGE_ENCODING};
 use crate::record::scene::SceneGeometry;
 use crate::signals::SampleRow;
+use foxglove::websocket::{ChannelView, Client, ServerListener};
 use foxglove::{ChannelBuilder, Context, PartialMetadata, RawChannel, Schema, WebSocketServer};
-use std::sync::Arc;
+use std::sync::{Arc, Condvar, Mutex, MutexGuard, PoisonError};
 use std::time::{Duration, Instant};
 
 /// Interface the server binds: this machine only.
@@ -18,6 +20,7 @@ pub const BIND_HOST: &str = "127.0.0.1";
 pub struct FoxgloveServer {
     server: foxglove::WebSocketServerHandle,
     channels: Vec<Arc<RawChannel>>,
+    subscriptions: Arc<Subscriptions>,
     /// The server and the channels hold only weak references to their context: this is the
     /// strong one. Dropped, it takes the channels with it and clients are never offered any.
     _context: Arc<Context>,
@@ -26,6 +29,45 @@ pub struct FoxgloveServer {
 impl std::fmt::Debug for FoxgloveServer {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "FoxgloveServer(ws://{BIND_HOST}:{})", self.server.port())
+    }
+}
+
+/// What the server's listener shares with the runner: whether anyone has subscribed yet, and the
+/// current run's last `/scene` message, which a client subscribing to `/scene` later receives
+/// at once (the scene may be published rarely; a late joiner must not wait for the next one).
+struct Subscriptions {
+    scene_channel: Arc<RawChannel>,
+    /// `(log time ns, bytes)` of the last `/scene` message of the current run.
+    last_scene: Mutex<Option<(u64, Vec<u8>)>>,
+    any_subscribed: Mutex<bool>,
+    subscribed: Condvar,
+}
+
+impl Subscriptions {
+    fn last_scene(&self) -> MutexGuard<'_, Option<(u64, Vec<u8>)>> {
+        self.last_scene
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+    }
+}
+
+impl ServerListener for Subscriptions {
+    fn on_subscribe(&self, client: Client, channel: ChannelView) {
+        if channel.id() == self.scene_channel.id() {
+            // The client is already a sink of the channel when this is called.
+            if let Some((t_ns, data)) = &*self.last_scene() {
+                self.scene_channel.log_with_meta_to_sink(
+                    data,
+                    PartialMetadata::with_log_time(*t_ns),
+                    client.sink_id(),
+                );
+            }
+        }
+        *self
+            .any_subscribed
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner) = true;
+        self.subscribed.notify_all();
     }
 }
 
@@ -47,10 +89,17 @@ impl FoxgloveServer {
                     })
             })
             .collect::<Result<Vec<_>, _>>()?;
+        let subscriptions = Arc::new(Subscriptions {
+            scene_channel: channels[Topic::Scene as usize].clone(),
+            last_scene: Mutex::new(None),
+            any_subscribed: Mutex::new(false),
+            subscribed: Condvar::new(),
+        });
         let server = WebSocketServer::new()
             .name("stewart-run")
             .bind(BIND_HOST, port)
             .context(&context)
+            .listener(subscriptions.clone())
             .start_blocking()
             .map_err(|e| {
                 format!("cannot serve Foxglove on {BIND_HOST}:{port}: {e}\n  help: give another port, e.g. --foxglove-live=8766")
@@ -58,6 +107,7 @@ impl FoxgloveServer {
         Ok(FoxgloveServer {
             server,
             channels,
+            subscriptions,
             _context: context,
         })
     }
@@ -69,9 +119,19 @@ impl FoxgloveServer {
     /// Blocks until a client subscribes to one of the topics, then waits `settle` for its other
     /// subscriptions, so that the first samples are not sent to nobody.
     pub fn wait_for_subscriber(&self, settle: Duration) {
-        while !self.channels.iter().any(|c| c.has_sinks()) {
-            std::thread::sleep(Duration::from_millis(50));
+        let mut any = self
+            .subscriptions
+            .any_subscribed
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner);
+        while !*any {
+            any = self
+                .subscriptions
+                .subscribed
+                .wait(any)
+                .unwrap_or_else(PoisonError::into_inner);
         }
+        drop(any);
         std::thread::sleep(settle);
     }
 
@@ -88,6 +148,7 @@ impl FoxgloveServer {
 
     /// Starts streaming one scenario.
     pub fn start_run(&self, scenario_name: &str, geometry: SceneGeometry) -> FoxgloveRun<'_> {
+        *self.subscriptions.last_scene() = None;
         self.server.clear_session(Some(scenario_name.to_string()));
         FoxgloveRun {
             server: self,
@@ -111,10 +172,22 @@ impl FoxgloveRun<'_> {
         if let Some(wait) = due.checked_duration_since(Instant::now()) {
             std::thread::sleep(wait);
         }
-        let channels = &self.server.channels;
+        let FoxgloveServer {
+            channels,
+            subscriptions,
+            ..
+        } = self.server;
         let published: Result<(), std::convert::Infallible> =
             self.encoder.encode(row, |topic, t_ns, data| {
-                channels[topic as usize].log_with_meta(data, PartialMetadata::with_log_time(t_ns));
+                let channel = &channels[topic as usize];
+                if topic == Topic::Scene {
+                    // Under the lock: a client subscribing meanwhile gets this scene, live or latched.
+                    let mut last_scene = subscriptions.last_scene();
+                    channel.log_with_meta(data, PartialMetadata::with_log_time(t_ns));
+                    *last_scene = Some((t_ns, data.to_vec()));
+                } else {
+                    channel.log_with_meta(data, PartialMetadata::with_log_time(t_ns));
+                }
                 Ok(())
             });
         let Ok(()) = published;

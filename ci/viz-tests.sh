@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# The viewer features (README "Viewing a run"): builds stewart-run with `--features
+# rerun,foxglove-live` in the shared target dir (only the runner and the feature dependencies
+# rebuild), lints it, and runs tests/replay.rs and tests/foxglove_live.rs, including their QEMU
+# cases (the firmware must be built: ci/build-firmware.sh). The Rerun tests talk to the real
+# viewer: `rerun` 0.36.3 from PATH, or else one installed here with pip into
+# target/rerun-viewer (PyPI: rerun-sdk==0.36.3). Prints each part's wall time.
+#
+#   ci/viz-tests.sh
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+RERUN_VERSION=0.36.3   # = the rerun crate in runner/Cargo.toml
+FEATURES=rerun,foxglove-live
+
+timed() {
+  local start=$SECONDS
+  "$@"
+  echo "viz-tests: $(( SECONDS - start )) s: $*"
+}
+
+if ! rerun --version 2>/dev/null | grep -q " $RERUN_VERSION "; then
+  VIEWER="$ROOT/target/rerun-viewer"
+  if ! "$VIEWER/bin/rerun" --version 2>/dev/null | grep -q " $RERUN_VERSION "; then
+    command -v python3 >/dev/null \
+      || { echo "viz-tests: python3 not found (run ci/install-system-packages.sh)" >&2; exit 2; }
+    timed python3 -m venv "$VIEWER"
+    timed "$VIEWER/bin/pip" install --quiet "rerun-sdk==$RERUN_VERSION"
+  fi
+  export PATH="$VIEWER/bin:$PATH"
+fi
+timed cargo clippy -p stewart-runner --all-targets --features "$FEATURES" -- -D warnings
+timed cargo test --release -p stewart-runner --features "$FEATURES" \
+  --test replay --test foxglove_live -- --include-ignored
