@@ -174,14 +174,25 @@ impl Model {
     /// Gravitational potential energy of the platform and the legs (zero at the base plane), J.
     pub fn potential_energy_j(&self, pose: &[f64; 6]) -> f64 {
         let legs = inverse_kinematics(&self.geometry, pose);
+        self.potential_energy_from_legs_j(pose[2], &legs.length_m, &legs.unit)
+    }
+
+    /// [`Model::potential_energy_j`] from the platform height and the legs' lengths and unit
+    /// vectors (eq. 7) when they are already known, J.
+    pub fn potential_energy_from_legs_j(
+        &self,
+        platform_z_m: f64,
+        leg_length_m: &[f64; 6],
+        leg_unit: &[Vec3; 6],
+    ) -> f64 {
         let leg = &self.params.leg;
-        let mut height_mass = self.params.platform.mass_kg * pose[2];
+        let mut height_mass = self.params.platform.mass_kg * platform_z_m;
         for i in 0..6 {
-            let n_z = legs.unit[i][2];
+            let n_z = leg_unit[i][2];
             let base_z = self.geometry.base_joints_m[i][2];
             height_mass += leg.lower_mass_kg * (base_z + leg.lower_com_from_base_joint_m * n_z);
             height_mass += leg.upper_mass_kg
-                * (base_z + (legs.length_m[i] - leg.upper_com_from_platform_joint_m) * n_z);
+                * (base_z + (leg_length_m[i] - leg.upper_com_from_platform_joint_m) * n_z);
         }
         self.params.gravity_m_s2 * height_mass
     }

@@ -351,6 +351,11 @@ pub struct Plant {
     stored_at_start_j: f64,
     envelope_m: (f64, f64),
     current_bound_a: f64,
+    /// `Model::terms` at the current state (a pure function of `(X, Ẋ)`): the next step's first
+    /// plant step starts from it instead of evaluating it again.
+    terms: DynamicsTerms,
+    /// `[kinetic, potential, magnetic]` at the current state, J.
+    stored_now_j: [f64; 3],
 }
 
 impl Plant {
@@ -432,6 +437,7 @@ impl Plant {
             pose_rate: initial_pose_rate,
             current_a: [0.0; 6],
         };
+        let terms = model.terms(&full.pose, &full.rate);
         let mut plant = Plant {
             current_bound_a: CURRENT_BOUND_STALL_MULTIPLE * params.drive.supply_voltage_v
                 / params.motor.resistance_ohm,
@@ -455,9 +461,11 @@ impl Plant {
             applied_voltage_v: [0.0; 6],
             stored_at_start_j: 0.0,
             envelope_m,
+            terms,
+            stored_now_j: [0.0; 3],
         };
-        plant.outputs = plant
-            .evaluate_outputs(&full, 0.0)
+        (plant.outputs, plant.stored_now_j) = plant
+            .evaluate_outputs(&full, &plant.terms, 0.0)
             .map_err(|_| ModelError::SingularPose { pose: initial_pose })?;
         plant.stored_at_start_j = plant.energy().stored_j();
         Ok(plant)
@@ -481,26 +489,31 @@ impl Plant {
         }
         let h = self.plant_step_s;
         let mut full = self.full;
+        let mut terms = self.terms;
         let mut steps = self.steps_taken;
         for _ in 0..substeps {
             let result = match self.integrator {
-                Integrator::Euler => self.euler_step(&full, &applied, h),
-                Integrator::Rk4 => self.rk4_step(&full, &applied, h),
-                Integrator::Exponential => self.exponential_step(&full, &applied, h),
+                Integrator::Euler => self.euler_step(&full, &terms, &applied, h),
+                Integrator::Rk4 => self.rk4_step(&full, &terms, &applied, h),
+                Integrator::Exponential => self.exponential_step(&full, &terms, &applied, h),
             };
             let next = result.map_err(|reason| self.diverged(reason, &full, steps as f64 * h))?;
             steps += 1;
             self.check_state(&next)
                 .map_err(|reason| self.diverged(reason, &next, steps as f64 * h))?;
             full = next;
+            // Needed by the next plant step or, after the last one, by the outputs.
+            terms = self.model.terms(&full.pose, &full.rate);
         }
         let t_s = steps as f64 * h;
-        let outputs = self
-            .evaluate_outputs(&full, t_s)
+        let (outputs, stored_now_j) = self
+            .evaluate_outputs(&full, &terms, t_s)
             .map_err(|reason| self.diverged(reason, &full, t_s))?;
         self.full = full;
+        self.terms = terms;
         self.steps_taken = steps;
         self.outputs = outputs;
+        self.stored_now_j = stored_now_j;
         self.applied_voltage_v = applied;
         self.state = PlantState {
             t_s,
@@ -526,8 +539,13 @@ impl Plant {
         }
         let stored_before_j = self.energy().stored_j();
         let previous = std::mem::replace(&mut self.model, Model::new(params)?);
-        match self.evaluate_outputs(&self.full, self.state.t_s) {
-            Ok(outputs) => self.outputs = outputs,
+        let terms = self.model.terms(&self.full.pose, &self.full.rate);
+        match self.evaluate_outputs(&self.full, &terms, self.state.t_s) {
+            Ok((outputs, stored_now_j)) => {
+                self.outputs = outputs;
+                self.stored_now_j = stored_now_j;
+                self.terms = terms;
+            }
             Err(_) => {
                 self.model = previous;
                 return Err(ModelError::SingularPose {
@@ -551,16 +569,15 @@ impl Plant {
         self.outputs.clone()
     }
 
-    /// The energy ledger at the current state.
+    /// The energy ledger at the current state (stored energies computed at the end of the last
+    /// step, flows integrated since t = 0).
     pub fn energy(&self) -> EnergyLedger {
         let s = &self.full;
-        let terms = self.model.terms(&s.pose, &s.rate);
-        let rigid = 0.5 * crate::linalg::dot6(&s.rate, &mat6_vec(&terms.mass, &s.rate));
-        let inductance = self.model.actuator().inductance_h;
+        let [kinetic_j, potential_j, magnetic_j] = self.stored_now_j;
         EnergyLedger {
-            kinetic_j: rigid + self.model.rotor_kinetic_energy_j(&terms.leg_rate_m_s),
-            potential_j: self.model.potential_energy_j(&s.pose),
-            magnetic_j: 0.5 * inductance * s.current.iter().map(|i| i * i).sum::<f64>(),
+            kinetic_j,
+            potential_j,
+            magnetic_j,
             electrical_in_j: s.energy[0],
             copper_loss_j: s.energy[1],
             friction_loss_j: s.energy[2],
@@ -725,16 +742,17 @@ impl Plant {
 
     /// Time derivative of the full state (eqs. 2, 5, 10, 14, 19) and the power flows.
     /// Returns the derivative and the leg rates `L̇ = JẊ`.
+    /// `terms` must be `Model::terms` at `s`.
     fn derivative(
         &self,
         s: &FullState,
+        terms: &DynamicsTerms,
         voltage_v: &[f64; 6],
     ) -> Result<(FullState, [f64; 6]), DivergenceReason> {
-        let terms = self.model.terms(&s.pose, &s.rate);
-        self.check_envelope(&terms)?;
+        self.check_envelope(terms)?;
         let acceleration = self
             .model
-            .pose_acceleration(&terms, &s.current)
+            .pose_acceleration(terms, &s.current)
             .map_err(|_| DivergenceReason::SingularMassMatrix)?;
         let mut d = FullState {
             pose: s.rate,
@@ -781,10 +799,11 @@ impl Plant {
     fn euler_step(
         &self,
         s: &FullState,
+        terms: &DynamicsTerms,
         voltage_v: &[f64; 6],
         h: f64,
     ) -> Result<FullState, DivergenceReason> {
-        let (d, leg_rate) = self.derivative(s, voltage_v)?;
+        let (d, leg_rate) = self.derivative(s, terms, voltage_v)?;
         // Eqs. (16), (17) and the energy flows: forward Euler.
         let mut next = s.add_scaled(&d, h);
         // Eq. (18): I_{k+1} = (T/L)V_k + ((L − TR)/L)I_k − (T·K_b·2πn/(L p))·L̇_k, L̇_k = J_kẊ_k (20).
@@ -804,13 +823,18 @@ impl Plant {
     fn rk4_step(
         &self,
         s: &FullState,
+        terms: &DynamicsTerms,
         voltage_v: &[f64; 6],
         h: f64,
     ) -> Result<FullState, DivergenceReason> {
-        let (k1, _) = self.derivative(s, voltage_v)?;
-        let (k2, _) = self.derivative(&s.add_scaled(&k1, 0.5 * h), voltage_v)?;
-        let (k3, _) = self.derivative(&s.add_scaled(&k2, 0.5 * h), voltage_v)?;
-        let (k4, _) = self.derivative(&s.add_scaled(&k3, h), voltage_v)?;
+        let stage = |state: &FullState| {
+            let stage_terms = self.model.terms(&state.pose, &state.rate);
+            self.derivative(state, &stage_terms, voltage_v)
+        };
+        let (k1, _) = self.derivative(s, terms, voltage_v)?;
+        let (k2, _) = stage(&s.add_scaled(&k1, 0.5 * h))?;
+        let (k3, _) = stage(&s.add_scaled(&k2, 0.5 * h))?;
+        let (k4, _) = stage(&s.add_scaled(&k3, h))?;
         let mut next = *s;
         next = next.add_scaled(&k1, h / 6.0);
         next = next.add_scaled(&k2, h / 3.0);
@@ -831,12 +855,12 @@ impl Plant {
     fn exponential_step(
         &self,
         s: &FullState,
+        terms: &DynamicsTerms,
         voltage_v: &[f64; 6],
         h: f64,
     ) -> Result<FullState, DivergenceReason> {
         let a = *self.model.actuator();
-        let terms = self.model.terms(&s.pose, &s.rate);
-        self.check_envelope(&terms)?;
+        self.check_envelope(terms)?;
         let decay_exponent = h * a.resistance_ohm / a.inductance_h;
         let decay = (-decay_exponent).exp();
         let phi = -(-decay_exponent).exp_m1() / decay_exponent;
@@ -864,7 +888,7 @@ impl Plant {
             a.reflected_mass_kg + h * (electrical_damping + a.reflected_damping_n_s_per_m);
         let acceleration = self
             .model
-            .solve_acceleration(&terms, &leg_force, leg_mass)
+            .solve_acceleration(terms, &leg_force, leg_mass)
             .map_err(|_| DivergenceReason::SingularMassMatrix)?;
         let mut next = *s;
         for i in 0..6 {
@@ -896,19 +920,25 @@ impl Plant {
         Ok(next)
     }
 
-    fn evaluate_outputs(&self, s: &FullState, t_s: f64) -> Result<PlantOutputs, DivergenceReason> {
-        let terms = self.model.terms(&s.pose, &s.rate);
-        self.check_envelope(&terms)?;
+    /// Outputs and `[kinetic, potential, magnetic]` energies at `s`; `terms` = `Model::terms`
+    /// at `s`.
+    fn evaluate_outputs(
+        &self,
+        s: &FullState,
+        terms: &DynamicsTerms,
+        t_s: f64,
+    ) -> Result<(PlantOutputs, [f64; 3]), DivergenceReason> {
+        self.check_envelope(terms)?;
         lu_solve6(&terms.jacobian, &[1.0; 6]).map_err(|_| DivergenceReason::SingularJacobian)?;
         let acceleration = self
             .model
-            .pose_acceleration(&terms, &s.current)
+            .pose_acceleration(terms, &s.current)
             .map_err(|_| DivergenceReason::SingularMassMatrix)?;
         let mut measured = [0.0; 6];
         for (m, &l) in measured.iter_mut().zip(terms.leg_length_m.iter()) {
             *m = self.model.measured_leg_length_m(l);
         }
-        Ok(PlantOutputs {
+        let outputs = PlantOutputs {
             t_s,
             pose: s.pose,
             pose_rate: s.rate,
@@ -918,8 +948,20 @@ impl Plant {
             current_a: s.current,
             actuator_force_n: self
                 .model
-                .actuator_force_n(&terms, &s.current, &acceleration),
-        })
+                .actuator_force_n(terms, &s.current, &acceleration),
+        };
+        let rigid_j = 0.5 * crate::linalg::dot6(&s.rate, &mat6_vec(&terms.mass, &s.rate));
+        let inductance = self.model.actuator().inductance_h;
+        let stored_j = [
+            rigid_j + self.model.rotor_kinetic_energy_j(&terms.leg_rate_m_s),
+            self.model.potential_energy_from_legs_j(
+                s.pose[2],
+                &terms.leg_length_m,
+                &terms.leg_unit,
+            ),
+            0.5 * inductance * s.current.iter().map(|i| i * i).sum::<f64>(),
+        ];
+        Ok((outputs, stored_j))
     }
 }
 
