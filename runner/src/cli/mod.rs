@@ -1,5 +1,6 @@
 //! Command line (design.md §3). One module per subcommand; the default command runs scenarios.
 
+pub mod bench;
 pub mod inspect;
 pub mod merge;
 pub mod run;
@@ -57,6 +58,9 @@ pub enum Command {
     /// Show a recorded run (<out>/<scenario>.mcap) in the Rerun viewer, or write it to an .rrd
     /// file: the platform in 3D and plots of pose, legs, currents, voltages, error and timing.
     Replay(crate::viz::replay::ReplayArgs),
+    /// Measure the runner: real-time factor per core (1 kHz PID, default plant step), the
+    /// recording overhead and the suite's parallel speed-up, as medians with the load average.
+    Bench(bench::BenchArgs),
 }
 
 /// Runs the selected command and returns the process exit code.
@@ -66,6 +70,7 @@ pub fn dispatch(cli: Cli) -> u8 {
         Some(Command::Inspect(args)) => inspect::execute(&args),
         Some(Command::Merge(args)) => merge::execute(&args),
         Some(Command::Replay(args)) => crate::viz::replay::execute(&args),
+        Some(Command::Bench(args)) => bench::execute(&args),
         None => run::execute(&cli.run),
     }
 }

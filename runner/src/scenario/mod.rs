@@ -43,8 +43,11 @@ const SCHEMA_HELP: &str = "see scenarios/README.md for every scenario key";
 
 /// Integrator used when a scenario names none: exact on the stiff current, stable at large h.
 pub const DEFAULT_INTEGRATOR: Integrator = Integrator::Exponential;
-/// Largest default plant step of the `exponential` integrator, s (mechanics accuracy).
-pub const DEFAULT_EXPONENTIAL_MAX_STEP_S: f64 = 0.25e-3;
+/// Largest default plant step of the `exponential` integrator, s: one plant step per period at
+/// 1 kHz. Its error against rk4 at h = 10 µs on the suite (overshoot, rise, settling, RMS error,
+/// final pose, energy) is tabulated in model/README.md and bounded by
+/// model/tests/default_step_accuracy.rs.
+pub const DEFAULT_EXPONENTIAL_MAX_STEP_S: f64 = 1e-3;
 
 /// The default plant step: the period divided by the smallest whole number that brings the step
 /// to at most half the integrator's stability limit (`euler`, `rk4`: limit·L/R) or to at most

@@ -1,0 +1,272 @@
+//! `stewart-run bench`: the runner's three performance figures (README "Benchmarks", issue #4),
+//! each the median of `--runs` repetitions, with the load average before and after:
+//!
+//! 1. real-time factor per core: a 1 kHz PID heave step (`scenarios/pid_step_heave.yaml`
+//!    stretched to `--duration-s`) with the default plant step, no recording, simulated seconds
+//!    per second of the thread's own CPU time (time preempted by other processes not counted);
+//! 2. recording overhead: the same run recorded to MCAP, and the whole suite run one scenario
+//!    after the other recorded and not (CPU time);
+//! 3. parallel speed-up: the suite's batch wall time (`stewart-run --no-record --jobs N`, as
+//!    printed by the batch) with `--jobs 1` over `--jobs 2`.
+
+use crate::execute::{run_scenario, RunOptions};
+use crate::progress::Progress;
+use crate::scenario::Scenario;
+use crate::target::sim::SimLink;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use stewart_protocol::Pacing;
+
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// Repetitions of every measurement; the figures are their medians.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
+    pub runs: u32,
+
+    /// Simulated duration of the real-time-factor run, s.
+    #[arg(long, default_value_t = 100.0)]
+    pub duration_s: f64,
+
+    /// The scenario of figures 1 and 2 (its duration is replaced by --duration-s).
+    #[arg(long, default_value = "scenarios/pid_step_heave.yaml")]
+    pub scenario: PathBuf,
+
+    /// The suite of figures 2 and 3 (files or globs).
+    #[arg(long, num_args = 1.., default_values = ["scenarios/*.yaml", "scenarios/laws/*.yaml"])]
+    pub suite: Vec<String>,
+
+    /// Directory in which a scratch folder `stewart-run-bench-<pid>` takes the recorded runs
+    /// and the child batches' outputs (removed at the end); default: the system's temp dir.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+/// CPU time consumed by the calling thread, s.
+fn thread_cpu_s() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; the clock id is a constant Linux supports.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    if rc != 0 {
+        return f64::NAN;
+    }
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().map(str::to_string))
+        .unwrap_or_else(|| "?".to_string())
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    }
+}
+
+/// Wall and thread CPU time of one in-process run, s.
+struct Timed {
+    wall_s: f64,
+    cpu_s: f64,
+}
+
+fn run_once(scenario: &Scenario, record: bool, out: &Path) -> Result<Timed, String> {
+    let options = RunOptions {
+        out_dir: out.to_path_buf(),
+        record,
+        target_name: "sim".to_string(),
+        pacing: Pacing::Lockstep,
+        baud: 115_200,
+        live: crate::viz::live::LiveOptions::from_args(None, None)?,
+    };
+    let progress = Progress::new(true, 1);
+    let scenario_progress = progress.start(&scenario.name, scenario.period_count() + 1);
+    let wall = Instant::now();
+    let cpu = thread_cpu_s();
+    let mut link = SimLink::new(scenario.controller_period_s);
+    run_scenario(scenario, &mut link, &options, &scenario_progress)
+        .map_err(|e| format!("{}: {}", scenario.name, e.0))?;
+    Ok(Timed {
+        cpu_s: thread_cpu_s() - cpu,
+        wall_s: wall.elapsed().as_secs_f64(),
+    })
+}
+
+/// The suite's scenarios, resolved (sweeps expanded).
+fn load_suite(patterns: &[String]) -> Result<Vec<Scenario>, String> {
+    let files = super::expand_scenario_args(patterns)?;
+    let items = crate::sweep::plan(&files).map_err(|errors| {
+        errors
+            .iter()
+            .map(ToString::to_string)
+            .collect::<Vec<_>>()
+            .join("\n")
+    })?;
+    items
+        .iter()
+        .map(|item| item.materialize().map_err(|e| e.to_string()))
+        .collect()
+}
+
+/// Batch wall time of `stewart-run --no-record --jobs <jobs>` on the suite, as it prints it.
+fn batch_wall_s(suite: &[String], jobs: u32, out: &Path) -> Result<f64, String> {
+    let exe = std::env::current_exe().map_err(|e| format!("cannot find stewart-run: {e}"))?;
+    let output = std::process::Command::new(exe)
+        .args([
+            "--no-record",
+            "--quiet",
+            "--jobs",
+            &jobs.to_string(),
+            "--out",
+        ])
+        .arg(out)
+        .args(suite)
+        .output()
+        .map_err(|e| format!("cannot start stewart-run: {e}"))?;
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    stdout
+        .lines()
+        .find_map(|line| {
+            line.strip_prefix("batch wall time ")
+                .and_then(|rest| rest.split_whitespace().next())
+                .and_then(|s| s.parse().ok())
+        })
+        .ok_or_else(|| {
+            format!(
+                "the --jobs {jobs} batch printed no batch wall time (exit {:?}): {}",
+                output.status.code(),
+                String::from_utf8_lossy(&output.stderr)
+            )
+        })
+}
+
+pub fn execute(args: &BenchArgs) -> u8 {
+    match bench(args) {
+        Ok(()) => super::EXIT_PASSED,
+        Err(message) => {
+            eprintln!("error: {message}");
+            super::EXIT_BAD_INPUT
+        }
+    }
+}
+
+fn bench(args: &BenchArgs) -> Result<(), String> {
+    if !(args.duration_s.is_finite() && args.duration_s > 0.0) {
+        return Err(format!(
+            "--duration-s {} must be a positive number of seconds",
+            args.duration_s
+        ));
+    }
+    let runs = args.runs as usize;
+    let scratch = args
+        .out
+        .clone()
+        .unwrap_or_else(std::env::temp_dir)
+        .join(format!("stewart-run-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&scratch)
+        .map_err(|e| format!("{}: cannot create: {e}", scratch.display()))?;
+    let result = measure(args, runs, &scratch);
+    let removed = std::fs::remove_dir_all(&scratch)
+        .map_err(|e| format!("{}: cannot remove: {e}", scratch.display()));
+    result.and(removed)
+}
+
+fn measure(args: &BenchArgs, runs: usize, scratch: &Path) -> Result<(), String> {
+    let load_before = load_average();
+    let text = std::fs::read_to_string(&args.scenario)
+        .map_err(|e| format!("{}: cannot read: {e}", args.scenario.display()))?;
+    let mut scenario =
+        crate::scenario::load_text(&args.scenario, &text).map_err(|e| e.to_string())?;
+    scenario.duration_s = args.duration_s;
+    scenario.name = format!("bench_{}", scenario.name);
+    println!(
+        "stewart-run bench: medians of {runs} runs; {} for {} s (integrator {}, plant step {} ms, \
+         period {} ms)",
+        args.scenario.display(),
+        args.duration_s,
+        crate::execute::integrator_name(&scenario),
+        scenario.plant_step_s * 1e3,
+        scenario.controller_period_s * 1e3
+    );
+
+    // 1 and 2 (one run): alternate unrecorded and recorded so both see the same load.
+    let (mut plain_cpu, mut plain_wall, mut rec_cpu, mut rec_wall) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..runs {
+        let plain = run_once(&scenario, false, scratch)?;
+        let recorded = run_once(&scenario, true, scratch)?;
+        plain_cpu.push(plain.cpu_s);
+        plain_wall.push(plain.wall_s);
+        rec_cpu.push(recorded.cpu_s);
+        rec_wall.push(recorded.wall_s);
+    }
+    let (plain_cpu, plain_wall) = (median(&mut plain_cpu), median(&mut plain_wall));
+    let (rec_cpu, rec_wall) = (median(&mut rec_cpu), median(&mut rec_wall));
+    let periods = scenario.period_count() as f64;
+    println!(
+        "1. real-time factor, no recording: {:.0}x per core (CPU {:.3} s, {:.2} us per period); \
+         wall {:.3} s = {:.0}x",
+        args.duration_s / plain_cpu,
+        plain_cpu,
+        plain_cpu / periods * 1e6,
+        plain_wall,
+        args.duration_s / plain_wall
+    );
+    println!(
+        "2. recording overhead, one run: {:+.1} % CPU ({:.3} s recorded, {:.0}x), {:+.1} % wall",
+        (rec_cpu / plain_cpu - 1.0) * 100.0,
+        rec_cpu,
+        args.duration_s / rec_cpu,
+        (rec_wall / plain_wall - 1.0) * 100.0
+    );
+
+    // 2 (suite): every scenario one after the other in this thread.
+    let suite = load_suite(&args.suite)?;
+    let (mut suite_plain, mut suite_rec) = (Vec::new(), Vec::new());
+    for _ in 0..runs {
+        let (mut plain, mut recorded) = (0.0, 0.0);
+        for s in &suite {
+            plain += run_once(s, false, scratch)?.cpu_s;
+            recorded += run_once(s, true, scratch)?.cpu_s;
+        }
+        suite_plain.push(plain);
+        suite_rec.push(recorded);
+    }
+    let (suite_plain, suite_rec) = (median(&mut suite_plain), median(&mut suite_rec));
+    println!(
+        "   recording overhead, suite ({} scenarios, one after the other): {:+.1} % CPU \
+         ({:.3} s vs {:.3} s)",
+        suite.len(),
+        (suite_rec / suite_plain - 1.0) * 100.0,
+        suite_rec,
+        suite_plain
+    );
+
+    // 3: child batches, alternating --jobs 1 and --jobs 2.
+    let batch_out = scratch.join("batch");
+    let (mut one, mut two) = (Vec::new(), Vec::new());
+    for _ in 0..runs {
+        one.push(batch_wall_s(&args.suite, 1, &batch_out)?);
+        two.push(batch_wall_s(&args.suite, 2, &batch_out)?);
+    }
+    let (one, two) = (median(&mut one), median(&mut two));
+    println!(
+        "3. parallel speed-up, suite batch wall time: --jobs 1 {one:.3} s, --jobs 2 {two:.3} s: \
+         {:.2}x",
+        one / two
+    );
+    println!(
+        "load average (1 min) before {load_before}, after {}; {} cores",
+        load_average(),
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    );
+    Ok(())
+}
