@@ -92,6 +92,18 @@ fn plant_step(c: &mut Criterion<BenchTime>) {
         });
     }
     group.finish();
+    // What the runner pays per 1 kHz controller period with the default plant step: one
+    // exponential plant step (h = period = 1 ms) plus the outputs and energies at its end.
+    let mut period_group = c.benchmark_group("controller_period");
+    let fresh = Plant::new(&params, Integrator::Exponential, 1e-3, home, [0.0; 6]).unwrap();
+    period_group.bench_function("exponential_1ms", |b| {
+        b.iter_batched_ref(
+            || fresh.clone(),
+            |plant| plant.step(black_box(&volts), black_box(1e-3)).unwrap(),
+            BatchSize::SmallInput,
+        )
+    });
+    period_group.finish();
 }
 
 fn evaluation(c: &mut Criterion<BenchTime>) {

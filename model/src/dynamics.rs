@@ -91,6 +91,8 @@ pub struct DynamicsTerms {
     pub leg_unit: [Vec3; 6],
     /// `J`, eq. (5).
     pub jacobian: Mat6,
+    /// `JᵀJ` (the reflected actuator inertia and damping act through it in eq. 19).
+    pub jacobian_gram: Mat6,
     /// `L̇ = J·Ẋ`, m/s (eq. 5, 20).
     pub leg_rate_m_s: [f64; 6],
     /// `J̇·Ẋ`, m/s² (eq. 6).
@@ -208,8 +210,26 @@ impl Model {
         0.5 * self.actuator.reflected_mass_kg * leg_rate_m_s.iter().map(|v| v * v).sum::<f64>()
     }
 
-    /// `M`, `V·Ẋ`, `G`, `J`, `J̇·Ẋ`, `L`, `L̇` at one state. Allocates nothing.
+    /// `M`, `V·Ẋ`, `G`, `J`, `JᵀJ`, `J̇·Ẋ`, `L`, `L̇` at one state. Allocates nothing.
     pub fn terms(&self, pose: &[f64; 6], pose_rate: &[f64; 6]) -> DynamicsTerms {
+        let mut out = DynamicsTerms {
+            leg_length_m: [0.0; 6],
+            leg_unit: [[0.0; 3]; 6],
+            jacobian: zero6(),
+            jacobian_gram: zero6(),
+            leg_rate_m_s: [0.0; 6],
+            jacobian_dot_times_rate: [0.0; 6],
+            mass: zero6(),
+            bias: [0.0; 6],
+            gravity: [0.0; 6],
+        };
+        self.terms_into(pose, pose_rate, &mut out);
+        out
+    }
+
+    /// [`Model::terms`] written into `out` (every field), so that a caller that keeps the terms
+    /// of its state does not copy them around.
+    pub fn terms_into(&self, pose: &[f64; 6], pose_rate: &[f64; 6], out: &mut DynamicsTerms) {
         let params = &self.params;
         let leg = &params.leg;
         let g = params.gravity_m_s2;
@@ -255,16 +275,6 @@ impl Model {
         let mut sum_nu: Mat3 = [[0.0; 3]; 3];
         let mut sum_uu: Mat3 = [[0.0; 3]; 3];
 
-        let mut out = DynamicsTerms {
-            leg_length_m: [0.0; 6],
-            leg_unit: [[0.0; 3]; 6],
-            jacobian: zero6(),
-            leg_rate_m_s: [0.0; 6],
-            jacobian_dot_times_rate: [0.0; 6],
-            mass: zero6(),
-            bias: [0.0; 6],
-            gravity: [0.0; 6],
-        };
         let (m1, d1, i1) = (
             leg.lower_mass_kg,
             leg.lower_com_from_base_joint_m,
@@ -383,7 +393,7 @@ impl Model {
         out.bias[3..].copy_from_slice(&bias_ang);
         out.gravity[..3].copy_from_slice(&g_lin);
         out.gravity[3..].copy_from_slice(&grav_ang);
-        out
+        out.jacobian_gram = mat6_t_mat(&out.jacobian);
     }
 
     /// Solve `(M + m_leg·JᵀJ)·Ẍ = Jᵀ·leg_force − V·Ẋ − G` for Ẍ.
@@ -393,9 +403,8 @@ impl Model {
         leg_force_n: &[f64; 6],
         leg_mass_kg: f64,
     ) -> Result<[f64; 6], SingularMatrix> {
-        let jtj = mat6_t_mat(&terms.jacobian);
         let mut a = terms.mass;
-        for (row, jrow) in a.iter_mut().zip(jtj.iter()) {
+        for (row, jrow) in a.iter_mut().zip(terms.jacobian_gram.iter()) {
             for (v, w) in row.iter_mut().zip(jrow.iter()) {
                 *v += leg_mass_kg * w;
             }

@@ -143,10 +143,20 @@ pub fn cholesky_solve6(a: &Mat6, b: &[f64; 6]) -> Result<[f64; 6], SingularMatri
 /// Solve `a·x = b` by LU factorisation with partial pivoting. Fails when a pivot is below
 /// `1e-12` times the largest entry of `a` (numerically singular).
 pub fn lu_solve6(a: &Mat6, b: &[f64; 6]) -> Result<[f64; 6], SingularMatrix> {
-    let scale = a
+    // Largest |entry| (NaN ignored, as f64::max would), as six independent column maxima
+    // rather than one chain of 36 dependent f64::max calls (a fifth of the plant step).
+    let mut column_max = [0.0_f64; 6];
+    for row in a {
+        for (m, v) in column_max.iter_mut().zip(row.iter()) {
+            let magnitude = v.abs();
+            if magnitude > *m {
+                *m = magnitude;
+            }
+        }
+    }
+    let scale = column_max
         .iter()
-        .flat_map(|r| r.iter())
-        .fold(0.0_f64, |m, v| m.max(v.abs()));
+        .fold(0.0_f64, |m, &v| if v > m { v } else { m });
     if !(scale.is_finite() && scale > 0.0) {
         return Err(SingularMatrix);
     }

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::dynamics::{DynamicsTerms, Model};
+use crate::dynamics::{ActuatorConstants, DynamicsTerms, Model};
 use crate::integrator::Integrator;
 use crate::kinematics::{check_stroke, inverse_kinematics, StrokeViolation};
 use crate::linalg::{lu_solve6, lu_solve6_transposed, mat6_vec};
@@ -336,6 +336,24 @@ impl FullState {
     }
 }
 
+/// `e^{−hR/L}` and `φ = (1 − e^{−hR/L})/(hR/L)` of the exponential integrator, fixed for a plant
+/// step and a motor (computed once, not every plant step).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct CurrentDecay {
+    decay: f64,
+    phi: f64,
+}
+
+impl CurrentDecay {
+    fn new(actuator: &ActuatorConstants, h: f64) -> CurrentDecay {
+        let exponent = h * actuator.resistance_ohm / actuator.inductance_h;
+        CurrentDecay {
+            decay: (-exponent).exp(),
+            phi: -(-exponent).exp_m1() / exponent,
+        }
+    }
+}
+
 /// The simulated Stewart platform. Create with [`Plant::new`], advance with [`Plant::step`].
 #[derive(Debug, Clone)]
 pub struct Plant {
@@ -356,6 +374,7 @@ pub struct Plant {
     terms: DynamicsTerms,
     /// `[kinetic, potential, magnetic]` at the current state, J.
     stored_now_j: [f64; 3],
+    current_decay: CurrentDecay,
 }
 
 impl Plant {
@@ -463,6 +482,7 @@ impl Plant {
             envelope_m,
             terms,
             stored_now_j: [0.0; 3],
+            current_decay: CurrentDecay::new(&actuator, plant_step_s),
         };
         (plant.outputs, plant.stored_now_j) = plant
             .evaluate_outputs(&full, &plant.terms, 0.0)
@@ -488,14 +508,32 @@ impl Plant {
             *a = v.clamp(-supply, supply);
         }
         let h = self.plant_step_s;
+        match self.integrate(&applied, substeps, h) {
+            Ok(()) => {
+                self.applied_voltage_v = applied;
+                Ok(())
+            }
+            Err(error) => {
+                // `integrate` advanced the cached terms; the state itself is unchanged.
+                self.model
+                    .terms_into(&self.full.pose, &self.full.rate, &mut self.terms);
+                Err(error)
+            }
+        }
+    }
+
+    /// `substeps` plant steps under `applied` volts, then the outputs; the state, outputs and
+    /// energies are replaced only if every step and the outputs succeed. `self.terms` always
+    /// ends at the last state reached.
+    fn integrate(&mut self, applied: &[f64; 6], substeps: u64, h: f64) -> Result<(), PlantError> {
         let mut full = self.full;
-        let mut terms = self.terms;
         let mut steps = self.steps_taken;
         for _ in 0..substeps {
+            let terms = &self.terms;
             let result = match self.integrator {
-                Integrator::Euler => self.euler_step(&full, &terms, &applied, h),
-                Integrator::Rk4 => self.rk4_step(&full, &terms, &applied, h),
-                Integrator::Exponential => self.exponential_step(&full, &terms, &applied, h),
+                Integrator::Euler => self.euler_step(&full, terms, applied, h),
+                Integrator::Rk4 => self.rk4_step(&full, terms, applied, h),
+                Integrator::Exponential => self.exponential_step(&full, terms, applied, h),
             };
             let next = result.map_err(|reason| self.diverged(reason, &full, steps as f64 * h))?;
             steps += 1;
@@ -503,18 +541,17 @@ impl Plant {
                 .map_err(|reason| self.diverged(reason, &next, steps as f64 * h))?;
             full = next;
             // Needed by the next plant step or, after the last one, by the outputs.
-            terms = self.model.terms(&full.pose, &full.rate);
+            self.model
+                .terms_into(&full.pose, &full.rate, &mut self.terms);
         }
         let t_s = steps as f64 * h;
         let (outputs, stored_now_j) = self
-            .evaluate_outputs(&full, &terms, t_s)
+            .evaluate_outputs(&full, &self.terms, t_s)
             .map_err(|reason| self.diverged(reason, &full, t_s))?;
         self.full = full;
-        self.terms = terms;
         self.steps_taken = steps;
         self.outputs = outputs;
         self.stored_now_j = stored_now_j;
-        self.applied_voltage_v = applied;
         self.state = PlantState {
             t_s,
             pose: full.pose,
@@ -555,6 +592,7 @@ impl Plant {
         }
         self.current_bound_a = CURRENT_BOUND_STALL_MULTIPLE * params.drive.supply_voltage_v
             / params.motor.resistance_ohm;
+        self.current_decay = CurrentDecay::new(self.model.actuator(), self.plant_step_s);
         self.stored_at_start_j += self.energy().stored_j() - stored_before_j;
         Ok(())
     }
@@ -861,9 +899,7 @@ impl Plant {
     ) -> Result<FullState, DivergenceReason> {
         let a = *self.model.actuator();
         self.check_envelope(terms)?;
-        let decay_exponent = h * a.resistance_ohm / a.inductance_h;
-        let decay = (-decay_exponent).exp();
-        let phi = -(-decay_exponent).exp_m1() / decay_exponent;
+        let CurrentDecay { decay, phi } = self.current_decay;
         let k = a.force_per_current_n_per_a;
         let driven = self.driven();
         let mut leg_force = [0.0; 6];

@@ -112,7 +112,7 @@ pub fn run_scenario(
     let mut live = crate::viz::live::LiveRun::start(&options.live, scenario, &options.target_name)
         .map_err(RunError)?;
     let periods = scenario.period_count();
-    let mut trace = Trace::with_capacity((periods as usize + 1).min(1 << 16));
+    let mut trace = Trace::with_capacity(periods as usize + 1);
     let mut divergence = None;
     for k in 0..=periods {
         let t_s = k as f64 * period_s;
