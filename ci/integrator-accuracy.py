@@ -7,6 +7,7 @@ of the metrics the suite judges (overshoot, rise, settling, RMS error, final z, 
 their deviation from the reference. Used for the table in model/README.md.
 
     python3 ci/integrator-accuracy.py [--binary target/release/stewart-run] [--jobs 2]
+        [--variant exponential:0.001 ...]
 """
 import argparse
 import json
@@ -85,9 +86,9 @@ def main():
     reports = {r["name"]: r for r in summary["scenarios"]}
     print(
         "| scenario | integrator, h | overshoot z % | rise s | settling s (axis) | RMS error (axis) | "
-        "final z mm | energy in J | verdict |"
+        "final z mm | peak current A | energy in J | verdict |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for path in SCENARIOS:
         base = pathlib.Path(path).stem
         for integrator, step in [REFERENCE] + variants:
@@ -108,6 +109,7 @@ def main():
                 ", ".join(f"{v:.4f} ({k})" for k, v in settle.items()) or "—",
                 f"{rms[axis]:.4e} ({names[axis]})",
                 f"{final_z * 1e3:.4f}",
+                f"{m.get('peak_current_a', float('nan')):.4f}",
                 f"{m.get('energy_in_j', float('nan')):.5f}",
                 r["verdict"],
             ]

@@ -3,9 +3,10 @@
 //!
 //! 1. real-time factor per core: a 1 kHz PID heave step (`scenarios/pid_step_heave.yaml`
 //!    stretched to `--duration-s`) with the default plant step, no recording, simulated seconds
-//!    per second of the thread's own CPU time (time preempted by other processes not counted);
+//!    per second of the process's own CPU time (time preempted by other processes not counted);
 //! 2. recording overhead: the same run recorded to MCAP, and the whole suite run one scenario
-//!    after the other recorded and not (CPU time);
+//!    after the other recorded and not, in wall time and in CPU time (the CPU time includes the
+//!    MCAP writer thread);
 //! 3. parallel speed-up: the suite's batch wall time (`stewart-run --no-record --jobs N`, as
 //!    printed by the batch) with `--jobs 1` over `--jobs 2`.
 
@@ -41,14 +42,14 @@ pub struct BenchArgs {
     pub out: Option<PathBuf>,
 }
 
-/// CPU time consumed by the calling thread, s.
-fn thread_cpu_s() -> f64 {
+/// CPU time consumed by this process (all its threads), s.
+fn process_cpu_s() -> f64 {
     let mut ts = libc::timespec {
         tv_sec: 0,
         tv_nsec: 0,
     };
     // SAFETY: `ts` is a valid, writable timespec; the clock id is a constant Linux supports.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
     if rc != 0 {
         return f64::NAN;
     }
@@ -72,10 +73,22 @@ fn median(values: &mut [f64]) -> f64 {
     }
 }
 
-/// Wall and thread CPU time of one in-process run, s.
+/// Wall and process CPU time of one in-process run, s.
 struct Timed {
     wall_s: f64,
     cpu_s: f64,
+}
+
+impl Timed {
+    const ZERO: Timed = Timed {
+        wall_s: 0.0,
+        cpu_s: 0.0,
+    };
+
+    fn add(&mut self, other: &Timed) {
+        self.wall_s += other.wall_s;
+        self.cpu_s += other.cpu_s;
+    }
 }
 
 fn run_once(scenario: &Scenario, record: bool, out: &Path) -> Result<Timed, String> {
@@ -90,12 +103,12 @@ fn run_once(scenario: &Scenario, record: bool, out: &Path) -> Result<Timed, Stri
     let progress = Progress::new(true, 1);
     let scenario_progress = progress.start(&scenario.name, scenario.period_count() + 1);
     let wall = Instant::now();
-    let cpu = thread_cpu_s();
+    let cpu = process_cpu_s();
     let mut link = SimLink::new(scenario.controller_period_s);
     run_scenario(scenario, &mut link, &options, &scenario_progress)
         .map_err(|e| format!("{}: {}", scenario.name, e.0))?;
     Ok(Timed {
-        cpu_s: thread_cpu_s() - cpu,
+        cpu_s: process_cpu_s() - cpu,
         wall_s: wall.elapsed().as_secs_f64(),
     })
 }
@@ -221,33 +234,42 @@ fn measure(args: &BenchArgs, runs: usize, scratch: &Path) -> Result<(), String> 
         args.duration_s / plain_wall
     );
     println!(
-        "2. recording overhead, one run: {:+.1} % CPU ({:.3} s recorded, {:.0}x), {:+.1} % wall",
+        "2. recording overhead, one run: {:+.1} % wall ({:.3} s recorded), {:+.1} % CPU \
+         ({:.3} s recorded, {:.0}x)",
+        (rec_wall / plain_wall - 1.0) * 100.0,
+        rec_wall,
         (rec_cpu / plain_cpu - 1.0) * 100.0,
         rec_cpu,
-        args.duration_s / rec_cpu,
-        (rec_wall / plain_wall - 1.0) * 100.0
+        args.duration_s / rec_cpu
     );
 
     // 2 (suite): every scenario one after the other in this thread.
     let suite = load_suite(&args.suite)?;
-    let (mut suite_plain, mut suite_rec) = (Vec::new(), Vec::new());
+    let (mut plain_cpu, mut rec_cpu, mut plain_wall, mut rec_wall) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for _ in 0..runs {
-        let (mut plain, mut recorded) = (0.0, 0.0);
+        let (mut plain, mut recorded) = (Timed::ZERO, Timed::ZERO);
         for s in &suite {
-            plain += run_once(s, false, scratch)?.cpu_s;
-            recorded += run_once(s, true, scratch)?.cpu_s;
+            plain.add(&run_once(s, false, scratch)?);
+            recorded.add(&run_once(s, true, scratch)?);
         }
-        suite_plain.push(plain);
-        suite_rec.push(recorded);
+        plain_cpu.push(plain.cpu_s);
+        rec_cpu.push(recorded.cpu_s);
+        plain_wall.push(plain.wall_s);
+        rec_wall.push(recorded.wall_s);
     }
-    let (suite_plain, suite_rec) = (median(&mut suite_plain), median(&mut suite_rec));
+    let (plain_cpu, rec_cpu) = (median(&mut plain_cpu), median(&mut rec_cpu));
+    let (plain_wall, rec_wall) = (median(&mut plain_wall), median(&mut rec_wall));
     println!(
-        "   recording overhead, suite ({} scenarios, one after the other): {:+.1} % CPU \
-         ({:.3} s vs {:.3} s)",
+        "   recording overhead, suite ({} scenarios, one after the other): {:+.1} % wall \
+         ({:.3} s vs {:.3} s), {:+.1} % CPU ({:.3} s vs {:.3} s)",
         suite.len(),
-        (suite_rec / suite_plain - 1.0) * 100.0,
-        suite_rec,
-        suite_plain
+        (rec_wall / plain_wall - 1.0) * 100.0,
+        rec_wall,
+        plain_wall,
+        (rec_cpu / plain_cpu - 1.0) * 100.0,
+        rec_cpu,
+        plain_cpu
     );
 
     // 3: child batches, alternating --jobs 1 and --jobs 2.

@@ -277,8 +277,12 @@ pub fn execute(args: &RunArgs) -> u8 {
             exit = EXIT_BAD_INPUT;
         }
     } else {
-        // The report writer reads each scenario (plots, paper claims): resolved again here.
-        let resolved: Result<Vec<_>, _> = scenarios.iter().map(RunItem::materialize).collect();
+        // The report writer reads each scenario (plots, paper claims): resolved again here, on
+        // the workers (resolving checks every reference sample, so it is not free).
+        let resolved: Result<Vec<_>, _> = pool.install(|| {
+            use rayon::prelude::*;
+            scenarios.par_iter().map(RunItem::materialize).collect()
+        });
         match resolved
             .map_err(|e| e.to_string())
             .and_then(|resolved| report_batch::report_batch(&reports, &resolved, &report_inputs))

@@ -50,19 +50,40 @@ pub fn schema_descriptor_set() -> Vec<u8> {
     FileDescriptorSet { file: vec![file] }.encode_to_vec()
 }
 
-/// Appends one sample, encoded as `stewart.Telemetry`, to `out`.
-pub fn encode_row(row: &SampleRow, out: &mut Vec<u8>) {
-    out.reserve(encoded_len());
-    for (i, value) in row.iter().enumerate() {
+/// Byte offset of each field's tag in an encoded message, and the tag bytes of every field:
+/// the whole message with all values zero. Built at compile time, so encoding a sample is one
+/// copy of this template and one 8-byte store per field.
+const TEMPLATE: ([u8; encoded_len()], [usize; SIGNAL_COUNT]) = {
+    let mut bytes = [0u8; encoded_len()];
+    let mut value_offsets = [0usize; SIGNAL_COUNT];
+    let mut at = 0;
+    let mut i = 0;
+    while i < SIGNAL_COUNT {
         // Tag: field number << 3 | wire type 1 (64-bit), as a varint (1 or 2 bytes here).
         let tag = ((i as u32 + 1) << 3) | 1;
         if tag < 0x80 {
-            out.push(tag as u8);
+            bytes[at] = tag as u8;
+            at += 1;
         } else {
-            out.push((tag & 0x7f) as u8 | 0x80);
-            out.push((tag >> 7) as u8);
+            bytes[at] = (tag & 0x7f) as u8 | 0x80;
+            bytes[at + 1] = (tag >> 7) as u8;
+            at += 2;
         }
-        out.extend_from_slice(&value.to_le_bytes());
+        value_offsets[i] = at;
+        at += 8;
+        i += 1;
+    }
+    (bytes, value_offsets)
+};
+
+/// Appends one sample, encoded as `stewart.Telemetry`, to `out`.
+pub fn encode_row(row: &SampleRow, out: &mut Vec<u8>) {
+    let (template, value_offsets) = &TEMPLATE;
+    let start = out.len();
+    out.extend_from_slice(template);
+    let message = &mut out[start..];
+    for (value, &at) in row.iter().zip(value_offsets.iter()) {
+        message[at..at + 8].copy_from_slice(&value.to_le_bytes());
     }
 }
 
@@ -90,6 +111,20 @@ mod tests {
         assert_eq!(&out[..expected.len()], &expected[..]);
         let decoded = FirstTwo::decode(&out[..expected.len()]).unwrap();
         assert_eq!(decoded.x, -3.5);
+    }
+
+    /// Every field against a plain tag-by-tag encoder written from the protobuf spec.
+    #[test]
+    fn template_encoding_equals_field_by_field_encoding() {
+        let row: SampleRow = std::array::from_fn(|i| (i as f64 - 40.0) * 0.37 + 1e-9 * i as f64);
+        let mut expected = Vec::new();
+        for (i, value) in row.iter().enumerate() {
+            prost::encoding::double::encode(i as u32 + 1, value, &mut expected);
+        }
+        let mut out = vec![0xAA];
+        encode_row(&row, &mut out);
+        assert_eq!(out[0], 0xAA, "appends, keeps what was there");
+        assert_eq!(&out[1..], &expected[..]);
     }
 
     #[test]

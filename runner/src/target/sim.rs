@@ -129,7 +129,7 @@ mod tests {
         for k in 0..3000u32 {
             let t_s = f64::from(k) * 1e-3;
             let measured_m: [f64; 6] =
-                std::array::from_fn(|i| 0.28 + 1e-3 * (t_s * 7.0 + i as f64).sin());
+                std::array::from_fn(|i| 0.2831 + 2e-4 * (t_s * 7.0 + i as f64).sin());
             let sample = PlantSample::from_si((k + 65000) as u16, t_s, &measured_m, &[0.2831; 6]);
             let expected = match framed.round_trip(&Message::PlantSample(sample)) {
                 Ok(Some(Message::Command(command))) => command,
