@@ -50,7 +50,7 @@ fn read_rrd(path: &Path) -> RrdContents {
                     let (_, sim_time) = chunk
                         .timelines()
                         .iter()
-                        .find(|(name, _)| name.to_string() == "sim_time")
+                        .find(|(name, _)| **name == "sim_time")
                         .expect("temporal data is on the sim_time timeline");
                     entry.1.extend_from_slice(sim_time.times_raw());
                 }
