@@ -62,7 +62,7 @@ impl LiveServer {
     }
 
     /// Waits (bounded) for the run to end and returns its exit code.
-    fn wait(mut self) -> Option<i32> {
+    fn wait(&mut self) -> Option<i32> {
         let deadline = Instant::now() + STEP_TIMEOUT;
         loop {
             if let Some(status) = self.child.try_wait().unwrap() {
@@ -74,6 +74,14 @@ impl LiveServer {
             }
             std::thread::sleep(Duration::from_millis(50));
         }
+    }
+}
+
+/// A failed test does not leave the server waiting for a subscriber.
+impl Drop for LiveServer {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
     }
 }
 
@@ -246,7 +254,7 @@ fn check_live_view(test_name: &str, target: &str) {
     let dir = scratch_dir(test_name);
     let file = write_file(&dir, "live.yaml", SCENARIO);
     let out = dir.join("runs");
-    let server = LiveServer::start(&[
+    let mut server = LiveServer::start(&[
         "--quiet",
         "--target",
         target,

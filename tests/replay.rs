@@ -306,7 +306,7 @@ impl Viewer {
     }
 
     /// Stops the viewer as Ctrl-C does (it finishes the file) and reads what it received.
-    fn stop(mut self) -> RrdContents {
+    fn stop(&mut self) -> RrdContents {
         // SAFETY: kill(2) on our own child's pid; no memory is involved.
         let sent = unsafe { libc::kill(self.child.id() as libc::pid_t, libc::SIGINT) };
         assert_eq!(sent, 0, "SIGINT to the viewer");
@@ -322,11 +322,19 @@ impl Viewer {
     }
 }
 
+/// A failed test does not leave the viewer running.
+impl Drop for Viewer {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
 #[test]
 fn readme_replay_connect_streams_the_run_to_a_running_viewer() {
     let dir = scratch_dir("replay-connect");
     let mcap = record(&dir);
-    let viewer = Viewer::start(&dir, 0);
+    let mut viewer = Viewer::start(&dir, 0);
     let output = run(&[
         "replay",
         mcap.to_str().unwrap(),
@@ -346,7 +354,7 @@ fn readme_replay_connect_streams_the_run_to_a_running_viewer() {
 fn check_rerun_live_to_a_viewer(test_name: &str, target: &str) {
     let dir = scratch_dir(test_name);
     let file = write_file(&dir, "live.yaml", SCENARIO);
-    let viewer = Viewer::start(&dir, 0);
+    let mut viewer = Viewer::start(&dir, 0);
     let output = run(&[
         "--quiet",
         "--target",
@@ -379,7 +387,7 @@ fn rerun_live_streams_the_firmware_in_qemu_to_a_running_viewer() {
 fn readme_rerun_live_uses_the_viewer_on_the_default_port() {
     let dir = scratch_dir("rerun-live-spawn");
     let file = write_file(&dir, "live.yaml", SCENARIO);
-    let viewer = Viewer::start(&dir, 9876);
+    let mut viewer = Viewer::start(&dir, 9876);
     let output = run(&[
         "--quiet",
         "--rerun-live",
