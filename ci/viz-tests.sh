@@ -20,9 +20,9 @@ timed() {
   echo "viz-tests: $(( SECONDS - start )) s: $*"
 }
 
-if ! rerun --version 2>/dev/null | grep -q " $RERUN_VERSION "; then
+if ! rerun --version 2>/dev/null | grep " $RERUN_VERSION " >/dev/null; then
   VIEWER="$ROOT/target/rerun-viewer"
-  if ! "$VIEWER/bin/rerun" --version 2>/dev/null | grep -q " $RERUN_VERSION "; then
+  if ! "$VIEWER/bin/rerun" --version 2>/dev/null | grep " $RERUN_VERSION " >/dev/null; then
     command -v python3 >/dev/null \
       || { echo "viz-tests: python3 not found (run ci/install-system-packages.sh)" >&2; exit 2; }
     timed python3 -m venv "$VIEWER"
