@@ -51,7 +51,10 @@ fn bench_laws(c: &mut Criterion) {
         (
             "pose_pid",
             ControllerConfig::PosePid(PosePidConfig {
-                anti_windup: AntiWindup::Clamp,
+                pid: PidConfig {
+                    anti_windup: AntiWindup::Clamp,
+                    ..PosePidConfig::new(20000.0, 200000.0, 40.0, 0.001).pid
+                },
                 ..PosePidConfig::new(20000.0, 200000.0, 40.0, 0.001)
             }),
         ),

@@ -34,7 +34,10 @@ fn main() {
         "pid" => ControllerConfig::Pid(pid),
         "leg_pid_ff" => ControllerConfig::LegPidFf(LegPidFfConfig::from_pid(&pid)),
         "pose_pid" => ControllerConfig::PosePid(PosePidConfig {
-            anti_windup: AntiWindup::Clamp,
+            pid: PidConfig {
+                anti_windup: AntiWindup::Clamp,
+                ..PosePidConfig::new(20000.0, 200000.0, 40.0, 0.001).pid
+            },
             ..PosePidConfig::new(20000.0, 200000.0, 40.0, 0.001)
         }),
         "computed_torque" => ControllerConfig::ComputedTorque(ComputedTorqueConfig::from_pid(&pid)),

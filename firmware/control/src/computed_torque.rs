@@ -29,9 +29,7 @@
 use crate::actuator::ActuatorModel;
 use crate::codec::{CodecError, ConfigCodec, ConfigReader, ConfigWriter};
 use crate::kinematics::{solve6, transpose6, FkError, ForwardKinematics, Geometry};
-use crate::pid::{
-    decode_options, AntiWindup, ChannelState, DerivativeSource, PidConfig, PidController, PidForm,
-};
+use crate::pid::{decode_options, ChannelState, PidConfig, PidController};
 use crate::reference_rate::ReferenceRate;
 use crate::{require_finite, ConfigError, ControlInput, ControlLaw, Controller, LEG_COUNT};
 
@@ -46,77 +44,52 @@ pub const DEFAULT_PAYLOAD_MASS_KG: f32 = 5.6;
 /// Default bandwidth of the reference rate filter, Hz.
 pub const DEFAULT_RATE_FILTER_HZ: f32 = 25.0;
 
-#[cfg(feature = "serde")]
-fn default_payload_mass_kg() -> f32 {
-    DEFAULT_PAYLOAD_MASS_KG
-}
+/// Default `[I_xx, I_yy, I_zz]` of the platform, kg·m² (the default platform's).
+pub const DEFAULT_PLATFORM_INERTIA_KG_M2: [f32; 3] = [0.0225, 0.0225, 0.045];
 
-#[cfg(feature = "serde")]
-fn default_platform_inertia_kg_m2() -> [f32; 3] {
-    [0.0225, 0.0225, 0.045]
-}
+/// Default gravity, m/s² (standard gravity).
+pub const DEFAULT_GRAVITY_M_S2: f32 = 9.80665;
 
-#[cfg(feature = "serde")]
-fn default_gravity_m_s2() -> f32 {
-    9.80665
-}
+/// The keys of `kind: computed_torque` in YAML: [`crate::pid::PID_KEYS`], then the model's.
+pub const KEYS: [&str; 15] = [
+    "kp",
+    "ki",
+    "kd",
+    "period_s",
+    "form",
+    "anti_windup",
+    "derivative",
+    "derivative_filter_tau_s",
+    "output_limit_v",
+    "actuator",
+    "payload_mass_kg",
+    "platform_inertia_kg_m2",
+    "gravity_m_s2",
+    "rate_filter_hz",
+    "geometry",
+];
 
-#[cfg(feature = "serde")]
-fn default_rate_filter_hz() -> f32 {
-    DEFAULT_RATE_FILTER_HZ
-}
-
-/// Configuration of [`ComputedTorqueController`]: the PID keys of `kind: pid` (the correction on
-/// the leg error) plus the model.
+/// Configuration of [`ComputedTorqueController`]: the PID of `kind: pid` (the correction on the
+/// leg error) plus the model. In YAML the PID's keys sit next to the model's ([`KEYS`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct ComputedTorqueConfig {
-    /// Proportional gain `K_P`, V/m.
-    pub kp: f32,
-    /// Integral gain `K_I`, V/(m·s).
-    pub ki: f32,
-    /// Derivative gain `K_D`, V·s/m.
-    pub kd: f32,
-    /// Sampling period `T`, s.
-    pub period_s: f32,
-    /// Integral form; default eq. (21).
-    #[cfg_attr(feature = "serde", serde(default))]
-    pub form: PidForm,
-    /// Anti-windup; default off.
-    #[cfg_attr(feature = "serde", serde(default))]
-    pub anti_windup: AntiWindup,
-    /// Derivative source; default the error.
-    #[cfg_attr(feature = "serde", serde(default))]
-    pub derivative: DerivativeSource,
-    /// Derivative low-pass time constant, s; 0 (default) disables it.
-    #[cfg_attr(feature = "serde", serde(default))]
-    pub derivative_filter_tau_s: f32,
-    /// Output saturation ±V; default 12 V.
-    #[cfg_attr(
-        feature = "serde",
-        serde(default = "crate::pid::default_output_limit_v")
-    )]
-    pub output_limit_v: f32,
+    /// The feedback on the leg error.
+    #[cfg_attr(feature = "serde", serde(flatten))]
+    pub pid: PidConfig,
     /// Motor, screw and drive constants; default `stewart-model`'s.
-    #[cfg_attr(feature = "serde", serde(default))]
     pub actuator: ActuatorModel,
     /// Translating mass the legs carry, kg; default [`DEFAULT_PAYLOAD_MASS_KG`].
-    #[cfg_attr(feature = "serde", serde(default = "default_payload_mass_kg"))]
     pub payload_mass_kg: f32,
-    /// `[I_xx, I_yy, I_zz]` of the platform about its frame axes, kg·m²; default the default
-    /// platform's.
-    #[cfg_attr(feature = "serde", serde(default = "default_platform_inertia_kg_m2"))]
+    /// `[I_xx, I_yy, I_zz]` of the platform about its frame axes, kg·m²; default
+    /// [`DEFAULT_PLATFORM_INERTIA_KG_M2`].
     pub platform_inertia_kg_m2: [f32; 3],
-    /// Gravity along −z of the base frame, m/s²; default 9.80665.
-    #[cfg_attr(feature = "serde", serde(default = "default_gravity_m_s2"))]
+    /// Gravity along −z of the base frame, m/s²; default [`DEFAULT_GRAVITY_M_S2`].
     pub gravity_m_s2: f32,
     /// Bandwidth of the reference rate and acceleration filter, Hz (0 = raw differences);
     /// default [`DEFAULT_RATE_FILTER_HZ`].
-    #[cfg_attr(feature = "serde", serde(default = "default_rate_filter_hz"))]
     pub rate_filter_hz: f32,
     /// Joint coordinates; default the layout of `stewart-model`'s default parameter set.
-    #[cfg_attr(feature = "serde", serde(default))]
     pub geometry: Geometry,
 }
 
@@ -124,42 +97,19 @@ impl ComputedTorqueConfig {
     /// The feedback of `pid` with the default model (`stewart-model`'s default parameter set).
     pub fn from_pid(pid: &PidConfig) -> Self {
         ComputedTorqueConfig {
-            kp: pid.kp,
-            ki: pid.ki,
-            kd: pid.kd,
-            period_s: pid.period_s,
-            form: pid.form,
-            anti_windup: pid.anti_windup,
-            derivative: pid.derivative,
-            derivative_filter_tau_s: pid.derivative_filter_tau_s,
-            output_limit_v: pid.output_limit_v,
+            pid: *pid,
             actuator: ActuatorModel::default(),
             payload_mass_kg: DEFAULT_PAYLOAD_MASS_KG,
-            platform_inertia_kg_m2: [0.0225, 0.0225, 0.045],
-            gravity_m_s2: 9.80665,
+            platform_inertia_kg_m2: DEFAULT_PLATFORM_INERTIA_KG_M2,
+            gravity_m_s2: DEFAULT_GRAVITY_M_S2,
             rate_filter_hz: DEFAULT_RATE_FILTER_HZ,
             geometry: Geometry::default(),
         }
     }
 
-    /// The feedback part as a plain PID configuration.
-    pub fn feedback(&self) -> PidConfig {
-        PidConfig {
-            kp: self.kp,
-            ki: self.ki,
-            kd: self.kd,
-            period_s: self.period_s,
-            form: self.form,
-            anti_windup: self.anti_windup,
-            derivative: self.derivative,
-            derivative_filter_tau_s: self.derivative_filter_tau_s,
-            output_limit_v: self.output_limit_v,
-        }
-    }
-
     /// Checks every field; the error names the first bad one.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        self.feedback().validate()?;
+        self.pid.validate()?;
         self.actuator.validate()?;
         if !(self.payload_mass_kg.is_finite() && self.payload_mass_kg >= 0.0) {
             return Err(ConfigError::new(
@@ -177,7 +127,7 @@ impl ComputedTorqueConfig {
             }
         }
         require_finite(self.gravity_m_s2, "gravity_m_s2")?;
-        if !ReferenceRate::cutoff_is_valid(self.period_s, self.rate_filter_hz) {
+        if !ReferenceRate::cutoff_is_valid(self.pid.period_s, self.rate_filter_hz) {
             return Err(ConfigError::new(
                 "rate_filter_hz",
                 "must be >= 0 Hz (0 = raw differences) and at most 0.5/(2π·period_s)",
@@ -195,7 +145,7 @@ impl ComputedTorqueConfig {
 /// `platform_joints_m[6][3]` f32).
 impl ConfigCodec for ComputedTorqueConfig {
     fn encode(&self, writer: &mut ConfigWriter<'_>) -> Result<(), CodecError> {
-        self.feedback().encode(writer)?;
+        self.pid.encode(writer)?;
         self.actuator.encode(writer)?;
         writer.f32(self.payload_mass_kg)?;
         self.platform_inertia_kg_m2
@@ -239,7 +189,6 @@ pub struct Feedforward {
 #[derive(Debug, Clone)]
 pub struct ComputedTorqueController {
     config: ComputedTorqueConfig,
-    feedback: PidConfig,
     legs: [ChannelState; LEG_COUNT],
     reference_fk: ForwardKinematics,
     leg_rate: ReferenceRate,
@@ -322,11 +271,10 @@ impl ControlLaw for ComputedTorqueController {
         config.validate()?;
         Ok(ComputedTorqueController {
             config: *config,
-            feedback: config.feedback(),
             legs: [ChannelState::default(); LEG_COUNT],
             reference_fk: ForwardKinematics::new(),
-            leg_rate: ReferenceRate::new(config.period_s, config.rate_filter_hz),
-            pose_rate: ReferenceRate::new(config.period_s, config.rate_filter_hz),
+            leg_rate: ReferenceRate::new(config.pid.period_s, config.rate_filter_hz),
+            pose_rate: ReferenceRate::new(config.pid.period_s, config.rate_filter_hz),
             started: false,
             last_output_v: [0.0; LEG_COUNT],
             last_feedforward: Feedforward::default(),
@@ -359,7 +307,7 @@ impl Controller for ComputedTorqueController {
         let mut voltages_v = [0.0; LEG_COUNT];
         for leg in 0..LEG_COUNT {
             voltages_v[leg] = PidController::update_channel(
-                &self.feedback,
+                &self.config.pid,
                 &mut self.legs[leg],
                 self.started,
                 input.measured_leg_m[leg],

@@ -17,97 +17,52 @@
 use crate::actuator::ActuatorModel;
 use crate::codec::{CodecError, ConfigCodec, ConfigReader, ConfigWriter};
 use crate::open_loop::LegValues;
-use crate::pid::{
-    decode_options, AntiWindup, ChannelState, DerivativeSource, PidConfig, PidController, PidForm,
-};
+use crate::pid::{decode_options, ChannelState, PidConfig, PidController};
 use crate::reference_rate::ReferenceRate;
 use crate::{ConfigError, ControlInput, ControlLaw, Controller, LEG_COUNT};
-
-#[cfg(feature = "serde")]
-fn default_back_emf_v_s_per_m() -> f32 {
-    ActuatorModel::default().back_emf_v_s_per_m()
-}
-
-#[cfg(feature = "serde")]
-fn zero_legs() -> LegValues {
-    LegValues([0.0; LEG_COUNT])
-}
 
 /// Encoded size of [`LegPidFfConfig`] in a handshake, bytes (PROTOCOL.md §6.3).
 pub const ENCODED_BYTES: usize = 31 + 4 + 4 + 6 * 4;
 
-/// Configuration of [`LegPidFfController`]: the PID keys of `kind: pid` plus the feed-forward.
+/// The keys of `kind: leg_pid_ff` in YAML: [`crate::pid::PID_KEYS`], then the feed-forward's.
+pub const KEYS: [&str; 12] = [
+    "kp",
+    "ki",
+    "kd",
+    "period_s",
+    "form",
+    "anti_windup",
+    "derivative",
+    "derivative_filter_tau_s",
+    "output_limit_v",
+    "back_emf_v_s_per_m",
+    "rate_filter_hz",
+    "hold_v",
+];
+
+/// Configuration of [`LegPidFfController`]: the PID of `kind: pid` plus the feed-forward. In
+/// YAML the PID's keys sit next to the feed-forward's ([`KEYS`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct LegPidFfConfig {
-    /// Proportional gain `K_P`, V/m.
-    pub kp: f32,
-    /// Integral gain `K_I`, V/(m·s).
-    pub ki: f32,
-    /// Derivative gain `K_D`, V·s/m.
-    pub kd: f32,
-    /// Sampling period `T`, s.
-    pub period_s: f32,
-    /// Integral form; default eq. (21).
-    #[cfg_attr(feature = "serde", serde(default))]
-    pub form: PidForm,
-    /// Anti-windup; default off.
-    #[cfg_attr(feature = "serde", serde(default))]
-    pub anti_windup: AntiWindup,
-    /// Derivative source; default the error.
-    #[cfg_attr(feature = "serde", serde(default))]
-    pub derivative: DerivativeSource,
-    /// Derivative low-pass time constant, s; 0 (default) disables it.
-    #[cfg_attr(feature = "serde", serde(default))]
-    pub derivative_filter_tau_s: f32,
-    /// Output saturation ±V; default 12 V.
-    #[cfg_attr(
-        feature = "serde",
-        serde(default = "crate::pid::default_output_limit_v")
-    )]
-    pub output_limit_v: f32,
+    /// The feedback on the leg error.
+    #[cfg_attr(feature = "serde", serde(flatten))]
+    pub pid: PidConfig,
     /// Feed-forward gain `K_b·2πn/p`, V·s/m; default that of the default actuator
     /// (0.023463 V·s/rad · 2π·5 / 0.004 m = 184.3 V·s/m).
-    #[cfg_attr(feature = "serde", serde(default = "default_back_emf_v_s_per_m"))]
     pub back_emf_v_s_per_m: f32,
     /// Bandwidth of the reference-rate filter, Hz; 0 (default) uses raw differences.
-    #[cfg_attr(feature = "serde", serde(default))]
     pub rate_filter_hz: f32,
     /// Static voltage added on every leg, V (one number or six); default 0.
-    #[cfg_attr(feature = "serde", serde(default = "zero_legs"))]
     pub hold_v: LegValues,
 }
 
 impl LegPidFfConfig {
-    /// The feedback part as a plain PID configuration.
-    pub fn feedback(&self) -> PidConfig {
-        PidConfig {
-            kp: self.kp,
-            ki: self.ki,
-            kd: self.kd,
-            period_s: self.period_s,
-            form: self.form,
-            anti_windup: self.anti_windup,
-            derivative: self.derivative,
-            derivative_filter_tau_s: self.derivative_filter_tau_s,
-            output_limit_v: self.output_limit_v,
-        }
-    }
-
     /// A configuration with the feedback of `pid`, the default actuator's back-EMF gain, raw
     /// differences and no hold term.
     pub fn from_pid(pid: &PidConfig) -> Self {
         LegPidFfConfig {
-            kp: pid.kp,
-            ki: pid.ki,
-            kd: pid.kd,
-            period_s: pid.period_s,
-            form: pid.form,
-            anti_windup: pid.anti_windup,
-            derivative: pid.derivative,
-            derivative_filter_tau_s: pid.derivative_filter_tau_s,
-            output_limit_v: pid.output_limit_v,
+            pid: *pid,
             back_emf_v_s_per_m: ActuatorModel::default().back_emf_v_s_per_m(),
             rate_filter_hz: 0.0,
             hold_v: LegValues([0.0; LEG_COUNT]),
@@ -116,14 +71,14 @@ impl LegPidFfConfig {
 
     /// Checks every field; the error names the first bad one.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        self.feedback().validate()?;
+        self.pid.validate()?;
         if !(self.back_emf_v_s_per_m.is_finite() && self.back_emf_v_s_per_m >= 0.0) {
             return Err(ConfigError::new(
                 "back_emf_v_s_per_m",
                 "must be a finite gain >= 0 V·s/m (K_b·2πn/p)",
             ));
         }
-        if !ReferenceRate::cutoff_is_valid(self.period_s, self.rate_filter_hz) {
+        if !ReferenceRate::cutoff_is_valid(self.pid.period_s, self.rate_filter_hz) {
             return Err(ConfigError::new(
                 "rate_filter_hz",
                 "must be >= 0 Hz (0 = raw differences) and at most 0.5/(2π·period_s)",
@@ -142,7 +97,7 @@ impl LegPidFfConfig {
 /// `rate_filter_hz` and `hold_v[6]` as f32 LE.
 impl ConfigCodec for LegPidFfConfig {
     fn encode(&self, writer: &mut ConfigWriter<'_>) -> Result<(), CodecError> {
-        self.feedback().encode(writer)?;
+        self.pid.encode(writer)?;
         writer.f32(self.back_emf_v_s_per_m)?;
         writer.f32(self.rate_filter_hz)?;
         writer.f32x6(&self.hold_v.0)
@@ -165,7 +120,6 @@ impl ConfigCodec for LegPidFfConfig {
 #[derive(Debug, Clone)]
 pub struct LegPidFfController {
     config: LegPidFfConfig,
-    feedback: PidConfig,
     legs: [ChannelState; LEG_COUNT],
     reference_rate: ReferenceRate,
     started: bool,
@@ -191,9 +145,8 @@ impl ControlLaw for LegPidFfController {
         config.validate()?;
         Ok(LegPidFfController {
             config: *config,
-            feedback: config.feedback(),
             legs: [ChannelState::default(); LEG_COUNT],
-            reference_rate: ReferenceRate::new(config.period_s, config.rate_filter_hz),
+            reference_rate: ReferenceRate::new(config.pid.period_s, config.rate_filter_hz),
             started: false,
             last_feedforward_v: [0.0; LEG_COUNT],
         })
@@ -209,7 +162,7 @@ impl Controller for LegPidFfController {
                 self.config.back_emf_v_s_per_m * rate_m_s[leg] + self.config.hold_v.0[leg];
             self.last_feedforward_v[leg] = feedforward_v;
             voltages_v[leg] = PidController::update_channel(
-                &self.feedback,
+                &self.config.pid,
                 &mut self.legs[leg],
                 self.started,
                 input.measured_leg_m[leg],

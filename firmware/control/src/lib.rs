@@ -42,7 +42,9 @@
 //! Everything a law needs lives in one module, plus one line in the registry:
 //! 1. Write `src/my_law.rs` with a configuration type `MyLawConfig` (derive `Debug, Clone,
 //!    PartialEq`, and `serde::{Serialize, Deserialize}` behind `cfg_attr(feature = "serde", ..)`; it
-//!    is what the scenario YAML holds next to `kind: my_law`), implement [`codec::ConfigCodec`] for
+//!    is what the scenario YAML holds next to `kind: my_law`; a law that embeds a
+//!    [`pid::PidConfig`] writes its `Deserialize` in `config_yaml.rs` instead, so that the PID's
+//!    keys sit next to its own), implement [`codec::ConfigCodec`] for
 //!    it (its bytes in the protocol's handshake), and a controller `MyLaw` implementing
 //!    [`Controller`] and [`ControlLaw`].
 //! 2. Add `pub mod my_law;` and one line `MyLaw = <kind byte>, "my_law" => my_law::MyLawConfig,
@@ -64,6 +66,8 @@ extern crate std;
 pub mod actuator;
 pub mod codec;
 pub mod computed_torque;
+#[cfg(feature = "serde")]
+mod config_yaml;
 pub mod kinematics;
 pub mod leg_pid_ff;
 pub mod open_loop;

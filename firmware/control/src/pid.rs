@@ -76,40 +76,52 @@ pub(crate) fn default_output_limit_v() -> f32 {
 /// Encoded size of [`PidConfig`] in a handshake, bytes (PROTOCOL.md §6.1).
 pub const ENCODED_BYTES: usize = 6 * 4 + 3 + 4;
 
-/// Configuration of [`PidController`] (same gains for all six legs).
+/// The keys of a PID block in YAML, in declaration order (every law that embeds a [`PidConfig`]
+/// accepts them next to its own keys).
+pub const PID_KEYS: [&str; 9] = [
+    "kp",
+    "ki",
+    "kd",
+    "period_s",
+    "form",
+    "anti_windup",
+    "derivative",
+    "derivative_filter_tau_s",
+    "output_limit_v",
+];
+
+/// Configuration of [`PidController`] (same gains for all six legs). The gain type `G` is `f32`
+/// for one loop per leg; `pose_pid` uses one gain per pose axis (`PidConfig<LegValues>`).
+///
+/// In YAML the keys are [`PID_KEYS`]; `kp`, `ki`, `kd` and `period_s` are required, the others
+/// default to the paper's choices (see [`PidConfig::new`]). The laws that embed a PID take the
+/// same keys at their own level (see `crate::config_yaml`).
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
-pub struct PidConfig {
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct PidConfig<G = f32> {
     /// Proportional gain `K_P`, V/m.
-    pub kp: f32,
+    pub kp: G,
     /// Integral gain `K_I`, V/(m·s).
-    pub ki: f32,
+    pub ki: G,
     /// Derivative gain `K_D`, V·s/m.
-    pub kd: f32,
+    pub kd: G,
     /// Sampling period `T`, s (normally the scenario's controller period).
     pub period_s: f32,
     /// Integral form; default [`PidForm::Eq21`].
-    #[cfg_attr(feature = "serde", serde(default))]
     pub form: PidForm,
     /// Anti-windup; default [`AntiWindup::Off`] (the paper).
-    #[cfg_attr(feature = "serde", serde(default))]
     pub anti_windup: AntiWindup,
     /// Derivative source; default [`DerivativeSource::Error`] (the paper).
-    #[cfg_attr(feature = "serde", serde(default))]
     pub derivative: DerivativeSource,
     /// Derivative low-pass time constant τ, s; 0 (default) disables the filter.
-    #[cfg_attr(feature = "serde", serde(default))]
     pub derivative_filter_tau_s: f32,
     /// Output saturation `±output_limit_v`, V (the supply voltage); default 12 V.
-    #[cfg_attr(feature = "serde", serde(default = "default_output_limit_v"))]
     pub output_limit_v: f32,
 }
 
-impl PidConfig {
-    /// A PID with the paper's defaults (eq. 21, no anti-windup, derivative on error, no filter,
-    /// 12 V supply).
-    pub fn new(kp: f32, ki: f32, kd: f32, period_s: f32) -> Self {
+impl<G> PidConfig<G> {
+    /// The given gains and period with the paper's defaults for everything else.
+    pub(crate) fn with_gains(kp: G, ki: G, kd: G, period_s: f32) -> Self {
         PidConfig {
             kp,
             ki,
@@ -121,6 +133,29 @@ impl PidConfig {
             derivative_filter_tau_s: 0.0,
             output_limit_v: default_output_limit_v(),
         }
+    }
+
+    /// The same options with each gain mapped by `gain` (e.g. one pose axis of per-axis gains).
+    pub fn map_gains<H>(&self, gain: impl Fn(&G) -> H) -> PidConfig<H> {
+        PidConfig {
+            kp: gain(&self.kp),
+            ki: gain(&self.ki),
+            kd: gain(&self.kd),
+            period_s: self.period_s,
+            form: self.form,
+            anti_windup: self.anti_windup,
+            derivative: self.derivative,
+            derivative_filter_tau_s: self.derivative_filter_tau_s,
+            output_limit_v: self.output_limit_v,
+        }
+    }
+}
+
+impl PidConfig {
+    /// A PID with the paper's defaults (eq. 21, no anti-windup, derivative on error, no filter,
+    /// 12 V supply).
+    pub fn new(kp: f32, ki: f32, kd: f32, period_s: f32) -> Self {
+        PidConfig::with_gains(kp, ki, kd, period_s)
     }
 
     /// Checks every field; the error names the first bad one.
@@ -181,8 +216,8 @@ impl ConfigCodec for PidConfig {
 /// Bytes 12–30 of the PID layout (everything but the gains): `period_s, output_limit_v,
 /// derivative_filter_tau_s` f32, `form, derivative, anti_windup` u8, `back_calculation_gain` f32.
 /// Shared by the laws that embed a PID.
-pub(crate) fn encode_options(
-    config: &PidConfig,
+pub(crate) fn encode_options<G>(
+    config: &PidConfig<G>,
     writer: &mut ConfigWriter<'_>,
 ) -> Result<(), CodecError> {
     for value in [
@@ -210,12 +245,12 @@ pub(crate) fn encode_options(
 }
 
 /// Reads what [`encode_options`] wrote and completes a [`PidConfig`] with the given gains.
-pub(crate) fn decode_options(
+pub(crate) fn decode_options<G>(
     reader: &mut ConfigReader<'_>,
-    kp: f32,
-    ki: f32,
-    kd: f32,
-) -> Result<PidConfig, CodecError> {
+    kp: G,
+    ki: G,
+    kd: G,
+) -> Result<PidConfig<G>, CodecError> {
     let period_s = reader.f32()?;
     let output_limit_v = reader.f32()?;
     let derivative_filter_tau_s = reader.f32()?;

@@ -27,52 +27,40 @@
 use crate::codec::{CodecError, ConfigCodec, ConfigReader, ConfigWriter};
 use crate::kinematics::{legs_and_jacobian, mat6_vec, FkError, ForwardKinematics, Geometry};
 use crate::open_loop::LegValues;
-use crate::pid::{
-    decode_options, encode_options, AntiWindup, ChannelState, DerivativeSource, PidConfig,
-    PidController, PidForm,
-};
+use crate::pid::{decode_options, encode_options, ChannelState, PidConfig, PidController};
 use crate::{ConfigError, ControlInput, ControlLaw, Controller, LEG_COUNT};
 
 /// Encoded size of [`PosePidConfig`] in a handshake, bytes (PROTOCOL.md §6.4).
 pub const ENCODED_BYTES: usize = 3 * 6 * 4 + 19 + crate::kinematics::GEOMETRY_BYTES;
 
-/// Configuration of [`PosePidController`]. Gains are one number for all axes or six
-/// (`x, y, z, roll, pitch, yaw`), each in V per metre of leg-equivalent motion (see the module
-/// documentation).
+/// The keys of `kind: pose_pid` in YAML: [`crate::pid::PID_KEYS`], then `geometry`.
+pub const KEYS: [&str; 10] = [
+    "kp",
+    "ki",
+    "kd",
+    "period_s",
+    "form",
+    "anti_windup",
+    "derivative",
+    "derivative_filter_tau_s",
+    "output_limit_v",
+    "geometry",
+];
+
+/// Configuration of [`PosePidController`]: a PID block whose gains are one number for all axes
+/// or six (`x, y, z, roll, pitch, yaw`), each in V per metre of leg-equivalent motion (see the
+/// module documentation), plus the geometry. In YAML the PID's keys sit next to `geometry`
+/// ([`KEYS`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct PosePidConfig {
-    /// Proportional gains, V/m.
-    pub kp: LegValues,
-    /// Integral gains, V/(m·s).
-    pub ki: LegValues,
-    /// Derivative gains, V·s/m.
-    pub kd: LegValues,
-    /// Sampling period `T`, s.
-    pub period_s: f32,
-    /// Integral form; default eq. (21).
-    #[cfg_attr(feature = "serde", serde(default))]
-    pub form: PidForm,
-    /// Anti-windup (per axis, on the axis command `u_a`); default off.
-    #[cfg_attr(feature = "serde", serde(default))]
-    pub anti_windup: AntiWindup,
-    /// Derivative source; default the error.
-    #[cfg_attr(feature = "serde", serde(default))]
-    pub derivative: DerivativeSource,
-    /// Derivative low-pass time constant, s; 0 (default) disables it.
-    #[cfg_attr(feature = "serde", serde(default))]
-    pub derivative_filter_tau_s: f32,
-    /// Saturation ±V of each leg voltage (and, scaled by the Jacobian, of each axis command);
-    /// default 12 V.
-    #[cfg_attr(
-        feature = "serde",
-        serde(default = "crate::pid::default_output_limit_v")
-    )]
-    pub output_limit_v: f32,
+    /// Per-axis gains and the options shared by the six axes. Anti-windup acts per axis, on the
+    /// axis command `u_a`; `output_limit_v` bounds each leg voltage (and, scaled by the
+    /// Jacobian, each axis command).
+    #[cfg_attr(feature = "serde", serde(flatten))]
+    pub pid: PidConfig<LegValues>,
     /// Joint coordinates for forward kinematics and the Jacobian; default the layout of
     /// `stewart-model`'s default parameter set.
-    #[cfg_attr(feature = "serde", serde(default))]
     pub geometry: Geometry,
 }
 
@@ -80,32 +68,19 @@ impl PosePidConfig {
     /// Same gains on every axis, default options and geometry.
     pub fn new(kp: f32, ki: f32, kd: f32, period_s: f32) -> Self {
         PosePidConfig {
-            kp: LegValues([kp; 6]),
-            ki: LegValues([ki; 6]),
-            kd: LegValues([kd; 6]),
-            period_s,
-            form: PidForm::Eq21,
-            anti_windup: AntiWindup::Off,
-            derivative: DerivativeSource::Error,
-            derivative_filter_tau_s: 0.0,
-            output_limit_v: crate::pid::default_output_limit_v(),
+            pid: PidConfig::with_gains(
+                LegValues([kp; 6]),
+                LegValues([ki; 6]),
+                LegValues([kd; 6]),
+                period_s,
+            ),
             geometry: Geometry::default(),
         }
     }
 
     /// The PID of one axis (0 = x … 5 = yaw).
     pub fn axis(&self, axis: usize) -> PidConfig {
-        PidConfig {
-            kp: self.kp.0[axis],
-            ki: self.ki.0[axis],
-            kd: self.kd.0[axis],
-            period_s: self.period_s,
-            form: self.form,
-            anti_windup: self.anti_windup,
-            derivative: self.derivative,
-            derivative_filter_tau_s: self.derivative_filter_tau_s,
-            output_limit_v: self.output_limit_v,
-        }
+        self.pid.map_gains(|gains| gains.0[axis])
     }
 
     /// Checks every field; the error names the first bad one (with the axis for gains).
@@ -125,10 +100,10 @@ impl PosePidConfig {
 /// `base_joints_m[6][3]`, `platform_joints_m[6][3]` f32.
 impl ConfigCodec for PosePidConfig {
     fn encode(&self, writer: &mut ConfigWriter<'_>) -> Result<(), CodecError> {
-        writer.f32x6(&self.kp.0)?;
-        writer.f32x6(&self.ki.0)?;
-        writer.f32x6(&self.kd.0)?;
-        encode_options(&self.axis(0), writer)?;
+        writer.f32x6(&self.pid.kp.0)?;
+        writer.f32x6(&self.pid.ki.0)?;
+        writer.f32x6(&self.pid.kd.0)?;
+        encode_options(&self.pid, writer)?;
         self.geometry.encode(writer)
     }
 
@@ -136,20 +111,9 @@ impl ConfigCodec for PosePidConfig {
         let kp = LegValues(reader.f32x6()?);
         let ki = LegValues(reader.f32x6()?);
         let kd = LegValues(reader.f32x6()?);
-        let options = decode_options(reader, kp.0[0], ki.0[0], kd.0[0])?;
+        let pid = decode_options(reader, kp, ki, kd)?;
         let geometry = Geometry::decode(reader)?;
-        Ok(PosePidConfig {
-            kp,
-            ki,
-            kd,
-            period_s: options.period_s,
-            form: options.form,
-            anti_windup: options.anti_windup,
-            derivative: options.derivative,
-            derivative_filter_tau_s: options.derivative_filter_tau_s,
-            output_limit_v: options.output_limit_v,
-            geometry,
-        })
+        Ok(PosePidConfig { pid, geometry })
     }
 }
 
@@ -234,7 +198,7 @@ impl Controller for PosePidController {
             let largest = jacobian
                 .iter()
                 .fold(0.0f32, |acc, row| acc.max(row[axis].abs()));
-            self.axes[axis].output_limit_v = self.config.output_limit_v / largest.max(1e-3);
+            self.axes[axis].output_limit_v = self.config.pid.output_limit_v / largest.max(1e-3);
             axis_command_v[axis] = PidController::update_channel(
                 &self.axes[axis],
                 &mut self.states[axis],
@@ -245,7 +209,7 @@ impl Controller for PosePidController {
             );
         }
         self.started = true;
-        let limit_v = self.config.output_limit_v;
+        let limit_v = self.config.pid.output_limit_v;
         let voltages_v = mat6_vec(&jacobian, &axis_command_v).map(|v| v.clamp(-limit_v, limit_v));
         self.last_output_v = voltages_v;
         voltages_v

@@ -36,7 +36,10 @@ fn laws() -> [(&'static str, ControllerConfig); 4] {
         (
             "pose_pid",
             ControllerConfig::PosePid(PosePidConfig {
-                anti_windup: AntiWindup::Clamp,
+                pid: PidConfig {
+                    anti_windup: AntiWindup::Clamp,
+                    ..PosePidConfig::new(20000.0, 200000.0, 40.0, PERIOD_S as f32).pid
+                },
                 ..PosePidConfig::new(20000.0, 200000.0, 40.0, PERIOD_S as f32)
             }),
         ),
@@ -124,12 +127,11 @@ fn feedforward_laws_track_a_six_dof_motion_better_than_pid() {
 }
 
 fn pose_pid(kp: [f32; 6], ki: [f32; 6], kd: f32) -> ControllerConfig {
-    ControllerConfig::PosePid(PosePidConfig {
-        anti_windup: AntiWindup::Clamp,
-        kp: LegValues(kp),
-        ki: LegValues(ki),
-        ..PosePidConfig::new(0.0, 0.0, kd, PERIOD_S as f32)
-    })
+    let mut config = PosePidConfig::new(0.0, 0.0, kd, PERIOD_S as f32);
+    config.pid.anti_windup = AntiWindup::Clamp;
+    config.pid.kp = LegValues(kp);
+    config.pid.ki = LegValues(ki);
+    ControllerConfig::PosePid(config)
 }
 
 /// Without an integral, equal axis gains make `J·K·e_pose = K·e_leg`: the pose PID is the leg PID.

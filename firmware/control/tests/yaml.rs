@@ -122,7 +122,7 @@ fn leg_pid_ff_keys_and_defaults() {
     let ControllerConfig::LegPidFf(config) = config else {
         panic!("{config:?}")
     };
-    assert_eq!(config.feedback(), PidConfig::new(1.0, 2.0, 3.0, 0.001));
+    assert_eq!(config.pid, PidConfig::new(1.0, 2.0, 3.0, 0.001));
     // K_b·2πn/p of the default actuator: 0.023462645 · 2π·5 / 0.004.
     assert!((config.back_emf_v_s_per_m - 184.275).abs() < 1e-3);
     assert_eq!(config.rate_filter_hz, 0.0);
@@ -138,8 +138,10 @@ fn leg_pid_ff_keys_and_defaults() {
             back_emf_v_s_per_m: 100.0,
             rate_filter_hz: 20.0,
             hold_v: LegValues([0.1, 0.1, 0.1, 0.2, 0.2, 0.2]),
-            anti_windup: AntiWindup::Clamp,
-            ..config
+            pid: PidConfig {
+                anti_windup: AntiWindup::Clamp,
+                ..config.pid
+            },
         })
     );
     assert!(parse("kind: leg_pid_ff\nkp: 1\nki: 2\nkd: 3\nperiod_s: 0.001\nhold: 1\n").is_err());
@@ -163,7 +165,7 @@ fn pose_pid_takes_one_gain_or_six_and_an_optional_geometry() {
     let ControllerConfig::PosePid(per_axis) = per_axis else {
         panic!()
     };
-    assert_eq!(per_axis.kp, LegValues([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]));
+    assert_eq!(per_axis.pid.kp, LegValues([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]));
     assert_eq!(per_axis.geometry.base_joints_m[1], [0.0, 0.2, 0.0]);
     assert_ne!(per_axis.geometry, Geometry::default());
     // Five joints are an error, not a silently shortened geometry.
@@ -210,4 +212,90 @@ fn computed_torque_keys_and_defaults() {
         "kind: computed_torque\nkp: 1\nki: 2\nkd: 3\nperiod_s: 0.001\nactuator: {ohms: 2}\n"
     )
     .is_err());
+}
+
+/// The laws that embed a PID, each with its required keys and one key of its own.
+const PID_LAWS: [(&str, &str); 3] = [
+    ("leg_pid_ff", "rate_filter_hz: 20"),
+    (
+        "pose_pid",
+        "geometry:\n  base_joints_m: [[0.2, 0, 0], [0, 0.2, 0], [-0.2, 0, 0], [0, -0.2, 0], \
+         [0.1, 0.1, 0], [-0.1, -0.1, 0]]\n  platform_joints_m: [[0.1, 0, 0], [0, 0.1, 0], \
+         [-0.1, 0, 0], [0, -0.1, 0], [0.05, 0.05, 0], [-0.05, -0.05, 0]]",
+    ),
+    ("computed_torque", "payload_mass_kg: 6"),
+];
+
+/// A key that is neither a PID key nor the law's own is refused with serde's message (what the
+/// runner turns into "file:line:column: unknown field …"), listing every key the law takes.
+#[test]
+fn each_pid_law_refuses_an_unknown_key_and_lists_all_its_keys() {
+    for (kind, own) in PID_LAWS {
+        let own_key = own.split(':').next().unwrap();
+        let yaml = format!("kind: {kind}\nkp: 1\nki: 2\nkd: 3\nperiod_s: 0.001\n{own}\nkq: 3\n");
+        let error = parse(&yaml).expect_err(kind).to_string();
+        assert!(
+            error.contains("unknown field `kq`, expected one of"),
+            "{kind}: {error}"
+        );
+        for key in [
+            "`kp`",
+            "`period_s`",
+            "`output_limit_v`",
+            "`derivative_filter_tau_s`",
+        ] {
+            assert!(error.contains(key), "{kind}: {key} missing in {error}");
+        }
+        assert!(error.contains(&format!("`{own_key}`")), "{kind}: {error}");
+        // The key really was the problem: without it the same mapping parses.
+        parse(&yaml.replace("kq: 3\n", "")).unwrap_or_else(|e| panic!("{kind}: {e}"));
+    }
+}
+
+/// Every optional PID key given at a law's level reaches the law's PID block, next to a key of the
+/// law's own; a required PID key that is missing is named.
+#[test]
+fn each_pid_law_sends_the_pid_keys_to_its_pid() {
+    let options = "form: algorithm1\nanti_windup: {back_calculation: {gain: 50}}\n\
+                   derivative: measurement\nderivative_filter_tau_s: 0.002\noutput_limit_v: 24\n";
+    let expected = PidConfig {
+        form: PidForm::Algorithm1,
+        anti_windup: AntiWindup::BackCalculation { gain: 50.0 },
+        derivative: DerivativeSource::Measurement,
+        derivative_filter_tau_s: 0.002,
+        output_limit_v: 24.0,
+        ..PidConfig::new(1.0, 2.0, 3.0, 0.001)
+    };
+    for (kind, own) in PID_LAWS {
+        let yaml = format!("kind: {kind}\nkp: 1\nki: 2\nkd: 3\n{own}\nperiod_s: 0.001\n{options}");
+        let pid = match parse(&yaml).unwrap_or_else(|e| panic!("{kind}: {e}")) {
+            ControllerConfig::LegPidFf(config) => {
+                assert_eq!(config.rate_filter_hz, 20.0);
+                config.pid
+            }
+            ControllerConfig::PosePid(config) => {
+                assert_eq!(config.pid.kp, LegValues([1.0; 6]));
+                assert_eq!(config.pid.kd, LegValues([3.0; 6]));
+                assert_eq!(config.geometry.base_joints_m[1], [0.0, 0.2, 0.0]);
+                config.axis(4)
+            }
+            ControllerConfig::ComputedTorque(config) => {
+                assert_eq!(config.payload_mass_kg, 6.0);
+                config.pid
+            }
+            other => panic!("{kind} parsed as {other:?}"),
+        };
+        assert_eq!(pid, expected, "{kind}");
+
+        let error = parse(&format!("kind: {kind}\nkp: 1\nkd: 3\nperiod_s: 0.001\n"))
+            .expect_err(kind)
+            .to_string();
+        assert!(error.contains("missing field `ki`"), "{kind}: {error}");
+        let error = parse(&format!(
+            "kind: {kind}\nkp: 1\nki: 2\nkd: 3\nperiod_s: 0.001\nform: euler\n"
+        ))
+        .expect_err(kind)
+        .to_string();
+        assert!(error.contains("euler"), "{kind}: {error}");
+    }
 }

@@ -44,16 +44,18 @@ fn laws() -> [(ControllerConfig, usize); 3] {
         ),
         (
             ControllerConfig::PosePid(PosePidConfig {
-                kp: LegValues([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]),
-                ki: LegValues([7.0, 8.0, 9.0, 10.0, 11.0, 12.0]),
-                kd: LegValues([0.1, 0.2, 0.3, 0.4, 0.5, 0.6]),
-                form: PidForm::Algorithm1,
-                anti_windup: AntiWindup::Clamp,
-                derivative: DerivativeSource::Measurement,
-                derivative_filter_tau_s: 0.002,
-                output_limit_v: 10.0,
+                pid: PidConfig {
+                    kp: LegValues([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]),
+                    ki: LegValues([7.0, 8.0, 9.0, 10.0, 11.0, 12.0]),
+                    kd: LegValues([0.1, 0.2, 0.3, 0.4, 0.5, 0.6]),
+                    form: PidForm::Algorithm1,
+                    anti_windup: AntiWindup::Clamp,
+                    derivative: DerivativeSource::Measurement,
+                    derivative_filter_tau_s: 0.002,
+                    output_limit_v: 10.0,
+                    period_s: 0.002,
+                },
                 geometry: tilted_geometry,
-                ..PosePidConfig::new(0.0, 0.0, 0.0, 0.002)
             }),
             235,
         ),

@@ -92,7 +92,10 @@ fn main() -> ! {
         (
             "pose_pid",
             ControllerConfig::PosePid(PosePidConfig {
-                anti_windup: AntiWindup::Clamp,
+                pid: PidConfig {
+                    anti_windup: AntiWindup::Clamp,
+                    ..PosePidConfig::new(20000.0, 200000.0, 40.0, 0.001).pid
+                },
                 ..PosePidConfig::new(20000.0, 200000.0, 40.0, 0.001)
             }),
         ),
