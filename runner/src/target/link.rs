@@ -131,7 +131,13 @@ impl<S: ByteStream> PlantSession<S> {
             .map_err(|e| self.stream_error("cannot send to the controller", e))
     }
 
-    /// The next decoded frame (or decode error), or `None` once `deadline` has passed.
+    /// The next decoded frame (or decode error), or `None` once `deadline` has passed and
+    /// nothing is left in the stream's buffer.
+    ///
+    /// Bytes already buffered when the deadline is checked arrived in time, even when this thread
+    /// looks at them late (descheduled on a loaded host, or a frame split over two reads): they
+    /// are read without waiting before `None` is returned, so a command that was back in time is
+    /// never counted as a real-time miss.
     fn next_frame(
         &mut self,
         deadline: Instant,
@@ -141,18 +147,19 @@ impl<S: ByteStream> PlantSession<S> {
                 return Ok(Some(frame));
             }
             let now = Instant::now();
-            if now >= deadline {
-                return Ok(None);
-            }
+            let wait = deadline.saturating_duration_since(now);
             let mut buffer = self.read_buffer;
             let count = self
                 .stream
-                .receive(&mut buffer, deadline - now)
+                .receive(&mut buffer, wait)
                 .map_err(|e| self.stream_error("lost the connection to the controller", e))?;
             for &byte in &buffer[..count] {
                 if let Some(frame) = self.decoder.feed(byte) {
                     self.received.push_back(frame);
                 }
+            }
+            if count == 0 && wait.is_zero() {
+                return Ok(None);
             }
         }
     }
@@ -405,6 +412,11 @@ mod tests {
         to_controller: Sender<Vec<u8>>,
         from_controller: Receiver<Vec<u8>>,
         pending: Vec<u8>,
+        /// `(n, pause)`: reply n (0 = the first one received) is handed over late and split:
+        /// its first read returns after `pause` with its first two bytes only (the plant thread
+        /// descheduled while the whole reply sits in the buffer).
+        stall_reply: Option<(usize, Duration)>,
+        replies_received: usize,
     }
 
     /// `delay` holds back the reply to one sample (by sequence), and with it every later reply.
@@ -463,6 +475,8 @@ mod tests {
             to_controller,
             from_controller,
             pending: Vec::new(),
+            stall_reply: None,
+            replies_received: 0,
         }
     }
 
@@ -473,6 +487,7 @@ mod tests {
                 .map_err(|_| io::Error::from(io::ErrorKind::BrokenPipe))
         }
         fn receive(&mut self, buffer: &mut [u8], timeout: Duration) -> io::Result<usize> {
+            let mut limit = buffer.len();
             if self.pending.is_empty() {
                 match self.from_controller.recv_timeout(timeout) {
                     Ok(bytes) => self.pending = bytes,
@@ -481,8 +496,15 @@ mod tests {
                         return Err(io::ErrorKind::UnexpectedEof.into())
                     }
                 }
+                if let Some((n, pause)) = self.stall_reply {
+                    if n == self.replies_received {
+                        std::thread::sleep(pause);
+                        limit = 2;
+                    }
+                }
+                self.replies_received += 1;
             }
-            let n = self.pending.len().min(buffer.len());
+            let n = self.pending.len().min(limit);
             buffer[..n].copy_from_slice(&self.pending[..n]);
             self.pending.drain(..n);
             Ok(n)
@@ -614,6 +636,25 @@ mod tests {
         assert!(applied[5].timing.round_trip_s < 0.05);
         // The late commands were received and superseded, not counted as discarded.
         assert_eq!(link.counters().discarded, 0);
+    }
+
+    /// Period 50 ms; the command to sample 3 is back at once but the plant thread reads it only
+    /// 60 ms later, past the deadline, and in two parts: it was in the buffer at the deadline, so
+    /// it arrived in time and is applied, not counted as a miss.
+    #[test]
+    fn real_time_commands_buffered_by_the_deadline_are_not_misses() {
+        let mut link = PlantSession::new(loopback(|_| false, usize::MAX, None));
+        link.handshake(&handshake(Pacing::RealTime, 50_000))
+            .unwrap();
+        // Count from here: reply k answers sample k.
+        link.stream.replies_received = 0;
+        link.stream.stall_reply = Some((3, Duration::from_millis(60)));
+        let expected = reference_commands(5);
+        for (k, expected) in expected.iter().enumerate() {
+            let exchange = link.exchange(&sample(k as u16)).unwrap();
+            assert_eq!(&exchange.command, expected, "sample {k}");
+            assert_eq!(exchange.timing.misses, 0, "sample {k}");
+        }
     }
 
     #[test]
