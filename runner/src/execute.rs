@@ -114,6 +114,8 @@ pub fn run_scenario(
     let periods = scenario.period_count();
     let mut trace = Trace::with_capacity(periods as usize + 1);
     let mut divergence = None;
+    // The reference pose of the previous sample and its leg lengths (eq. 7); NaN never matches.
+    let mut last_reference = ([f64::NAN; 6], [0.0; 6]);
     for k in 0..=periods {
         let t_s = k as f64 * period_s;
         plant_faults
@@ -123,7 +125,14 @@ pub fn run_scenario(
         let mut outputs = plant.outputs();
         outputs.measured_leg_length_m = plant_faults.sense(&outputs.measured_leg_length_m);
         let reference_pose = scenario.reference.pose_at(t_s);
-        let reference_leg_m = inverse_kinematics(&geometry, &reference_pose).length_m;
+        // IK is a pure function of the pose, and most references hold still between steps.
+        if reference_pose != last_reference.0 {
+            last_reference = (
+                reference_pose,
+                inverse_kinematics(&geometry, &reference_pose).length_m,
+            );
+        }
+        let reference_leg_m = last_reference.1;
         let sample = PlantSample::from_si(
             k as u16,
             t_s,
