@@ -158,6 +158,78 @@ fn a_weakened_actuator_lowers_the_reachable_heave() {
 }
 
 #[test]
+fn a_motor_fault_on_some_legs_tilts_the_platform_towards_them() {
+    // Legs 1 and 2 meet the base at ∓10° and the platform at ∓50°: the pair on the +x side,
+    // mirror images about the x axis; leg 1 on the −y side. With R = Rz·Ry·Rx a point at +x
+    // goes down for pitch > 0 and a point at −y for roll > 0.
+    let dir = scratch_dir("perleg");
+    let roll = |e: &Value| metric(e, "final_pose", 3);
+    let pitch = |e: &Value| metric(e, "final_pose", 4);
+    let run = |name: &str, base: &str, fault: Option<&str>| {
+        let text = match fault {
+            Some(fault) => format!("{base}faults: {{actuator: [{{{fault}}}]}}\n"),
+            None => base.to_string(),
+        };
+        let entry = run_one(&dir, name, &text);
+        if fault.is_some() {
+            assert_eq!(entry["faults"]["plant_changes"], 1, "{}", entry["faults"]);
+        }
+        entry
+    };
+    // Held by a PD (ki = 0): a leg's steady error is V/kp, and a motor with K_t·0.5 needs twice
+    // the hold current, so legs 1 and 2 sag twice as far: the +x side drops.
+    let hold =
+        "duration_s: 0.6\ncontroller: {kind: pid, period_s: 0.001, kp: 2000, ki: 0, kd: 20}\n";
+    let nominal = run("hold", hold, None);
+    assert!(pitch(&nominal).abs() < 1e-9 && roll(&nominal).abs() < 1e-9);
+    let weak_pair = run(
+        "hold_pair",
+        hold,
+        Some("legs: [1, 2], torque_constant_scale: 0.5"),
+    );
+    assert!(pitch(&weak_pair) > 1e-4, "pitch {} rad", pitch(&weak_pair));
+    assert!(roll(&weak_pair).abs() < 1e-3 * pitch(&weak_pair));
+    let leg_1 = run(
+        "hold_leg1",
+        hold,
+        Some("legs: [1], torque_constant_scale: 0.5"),
+    );
+    let leg_2 = run(
+        "hold_leg2",
+        hold,
+        Some("legs: [2], torque_constant_scale: 0.5"),
+    );
+    assert!(roll(&leg_1) > 1e-4, "leg 1: roll {} rad", roll(&leg_1));
+    assert!(
+        (roll(&leg_1) + roll(&leg_2)).abs() < 1e-6 * roll(&leg_1),
+        "mirror images: {} vs {}",
+        roll(&leg_1),
+        roll(&leg_2)
+    );
+    // Without `legs` the fault hits all six: no tilt, a deeper sag.
+    let all = run("hold_all", hold, Some("torque_constant_scale: 0.5"));
+    assert!(pitch(&all).abs() < 1e-9 && roll(&all).abs() < 1e-9);
+    assert!(metric(&all, "final_pose", 2) < metric(&nominal, "final_pose", 2));
+
+    // Lifting at 1 V open loop: extra friction slows legs 1 and 2 (+x side lower) …
+    let lift = "duration_s: 0.3\ncontroller: {kind: open_loop, period_s: 0.001, source: constant, voltage_v: 1.0}\n";
+    let stiff = run(
+        "lift_stiff",
+        lift,
+        Some("legs: [1, 2], extra_friction_nm_s_per_rad: 2.0e-5"),
+    );
+    assert!(pitch(&stiff) > 1e-4, "pitch {} rad", pitch(&stiff));
+    // … while a demagnetised motor runs faster at this light load (half the back-EMF per
+    // speed: (1 − 2·0.123)/0.5 > 1 − 0.123), so legs 1 and 2 get ahead: the +x side rises.
+    let weak_lift = run(
+        "lift_weak",
+        lift,
+        Some("legs: [1, 2], torque_constant_scale: 0.5"),
+    );
+    assert!(pitch(&weak_lift) < -1e-4, "pitch {} rad", pitch(&weak_lift));
+}
+
+#[test]
 fn a_payload_moves_the_hold_equilibrium() {
     let dir = scratch_dir("payload");
     // PD only (ki = 0), soft gain: the steady-state error kp·e = V_hold grows with the load.
@@ -360,6 +432,20 @@ fn fault_and_sweep_mistakes_name_the_file_and_line() {
             ),
             ":5:",
             "legs",
+        ),
+        (
+            format!(
+                "duration_s: 0.1\n{PID}faults:\n  actuator:\n    - torque_constant_scale: 0.5\n      legs: [3, 9]\n"
+            ),
+            ":6:",
+            "leg 9 does not exist",
+        ),
+        (
+            format!(
+                "duration_s: 0.1\n{PID}faults:\n  actuator:\n    - extra_friction_nm_s_per_rad: 1.0e-5\n      legs: [2, 2]\n"
+            ),
+            ":6:",
+            "leg 2 is listed twice",
         ),
         (
             format!("duration_s: 0.1\n{PID}sweep:\n  grid: {{controller.kp: []}}\n"),

@@ -42,4 +42,7 @@ drive:
   gear_ratio: 5.0                    # design choice: one 5:1 spur stage (motor turns per screw turn)
   supply_voltage_v: 12.0             # RE 25 nominal voltage; commands are clipped to ±12 V
   encoder_counts_per_motor_rev: 2000 # 500-CPT encoder in quadrature: resolution 0.4 µm of leg
+leg_motors:                          # per-leg motor deviations (faults); optional, neutral here
+  torque_constant_scale: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]                 # K_t and K_b together, legs 1..6
+  extra_viscous_friction_nm_s_per_rad: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]   # added motor friction, legs 1..6
 gravity_m_s2: 9.80665                # standard gravity, along −z of the base frame

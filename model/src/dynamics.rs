@@ -13,8 +13,8 @@
 
 use crate::kinematics::{inverse_kinematics, orientation_terms, Geometry};
 use crate::linalg::{
-    add3, cholesky_solve6, cross3, dot3, mat3_t_vec, mat3_vec, mat6_t_mat, mat6_t_vec, mat6_vec,
-    norm3, scale3, sub3, zero6, Mat3, Mat6, SingularMatrix, Vec3,
+    add3, cholesky_solve6, cross3, dot3, mat3_t_vec, mat3_vec, mat6_t_diag_mat, mat6_t_vec,
+    mat6_vec, norm3, scale3, sub3, zero6, Mat3, Mat6, SingularMatrix, Vec3,
 };
 use crate::params::{ParamError, Params};
 
@@ -37,6 +37,8 @@ pub struct ActuatorConstants {
     pub motor_rad_per_m: f64,
     /// `K_b·2πn/p`: back-EMF per leg speed, V·s/m (eq. 10).
     pub back_emf_v_s_per_m: f64,
+    /// `(K_b − K_t)·2πn/p`, V·s/m: the datasheet mismatch of K_b and K_t (energy ledger).
+    pub emf_mismatch_v_s_per_m: f64,
     /// Terminal resistance R, Ω.
     pub resistance_ohm: f64,
     /// Terminal inductance L, H.
@@ -44,26 +46,50 @@ pub struct ActuatorConstants {
 }
 
 impl ActuatorConstants {
-    /// Derive the constants from a parameter set.
+    /// Derive the constants of the nominal motor (`params.motor`, without the per-leg
+    /// deviations of `params.leg_motors`).
     pub fn from_params(params: &Params) -> ActuatorConstants {
+        ActuatorConstants::derive(params, 1.0, 0.0)
+    }
+
+    /// Derive the constants of leg `leg` (0..6): the nominal motor with that leg's
+    /// `leg_motors` deviations (K_t and K_b scaled together, extra motor friction).
+    pub fn for_leg(params: &Params, leg: usize) -> ActuatorConstants {
+        let deviations = &params.leg_motors;
+        ActuatorConstants::derive(
+            params,
+            deviations.torque_constant_scale[leg],
+            deviations.extra_viscous_friction_nm_s_per_rad[leg],
+        )
+    }
+
+    fn derive(
+        params: &Params,
+        torque_constant_scale: f64,
+        extra_motor_friction_nm_s_per_rad: f64,
+    ) -> ActuatorConstants {
         let two_pi = 2.0 * std::f64::consts::PI;
         let n = params.drive.gear_ratio;
         let p = params.screw.lead_m;
         let k_a = p / (two_pi * n);
         let m_a = two_pi / (n * p)
             * (params.screw.inertia_kg_m2 + n * n * params.motor.rotor_inertia_kg_m2);
+        let motor_friction =
+            params.motor.viscous_friction_nm_s_per_rad + extra_motor_friction_nm_s_per_rad;
         let n_a = two_pi / (n * p)
-            * (params.screw.viscous_friction_nm_s_per_rad
-                + n * n * params.motor.viscous_friction_nm_s_per_rad);
+            * (params.screw.viscous_friction_nm_s_per_rad + n * n * motor_friction);
+        let k_t = torque_constant_scale * params.motor.torque_constant_nm_per_a;
+        let k_b = torque_constant_scale * params.motor.back_emf_constant_v_s_per_rad;
         ActuatorConstants {
             k_a_m_per_rad: k_a,
             m_a_kg_m: m_a,
             n_a_n_s: n_a,
             reflected_mass_kg: m_a / k_a,
             reflected_damping_n_s_per_m: n_a / k_a,
-            force_per_current_n_per_a: params.motor.torque_constant_nm_per_a / k_a,
+            force_per_current_n_per_a: k_t / k_a,
             motor_rad_per_m: two_pi * n / p,
-            back_emf_v_s_per_m: params.motor.back_emf_constant_v_s_per_rad * two_pi * n / p,
+            back_emf_v_s_per_m: k_b * two_pi * n / p,
+            emf_mismatch_v_s_per_m: (k_b - k_t) * (two_pi * n / p),
             resistance_ohm: params.motor.resistance_ohm,
             inductance_h: params.motor.inductance_h,
         }
@@ -104,11 +130,16 @@ pub struct DynamicsTerms {
 }
 
 /// The plant's immutable description: parameters plus derived geometry and constants.
+///
+/// Each leg has its own actuator constants (`params.leg_motors` may weaken one motor); they
+/// differ only in `K_t`, `K_b` and the friction, so the reflected inertia `M_a/K_a`, `R` and
+/// `L` are the same on every leg.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model {
     params: Params,
     geometry: Geometry,
     actuator: ActuatorConstants,
+    leg_actuators: [ActuatorConstants; 6],
 }
 
 impl Model {
@@ -123,6 +154,7 @@ impl Model {
             params: params.clone(),
             geometry: Geometry::from_params(params),
             actuator: ActuatorConstants::from_params(params),
+            leg_actuators: std::array::from_fn(|leg| ActuatorConstants::for_leg(params, leg)),
         }
     }
 
@@ -136,9 +168,15 @@ impl Model {
         &self.geometry
     }
 
-    /// The actuator constants.
+    /// The constants of the nominal actuator (`params.motor`, no per-leg deviations). Its
+    /// `M_a/K_a`, `R`, `L` and `2πn/p` hold for every leg.
     pub fn actuator(&self) -> &ActuatorConstants {
         &self.actuator
+    }
+
+    /// The constants of each leg's actuator, with `params.leg_motors` applied (index 0..6).
+    pub fn leg_actuators(&self) -> &[ActuatorConstants; 6] {
+        &self.leg_actuators
     }
 
     /// Leg-length resolution of the encoders, `lead/(n·counts)`, m.
@@ -375,18 +413,19 @@ impl Model {
         out
     }
 
-    /// Solve `(M + m_leg·JᵀJ)·Ẍ = Jᵀ·leg_force − V·Ẋ − G` for Ẍ.
+    /// Solve `(M + Jᵀ·diag(m_leg)·J)·Ẍ = Jᵀ·leg_force − V·Ẋ − G` for Ẍ (`m_leg`: the mass
+    /// each leg adds along its axis).
     pub(crate) fn solve_acceleration(
         &self,
         terms: &DynamicsTerms,
         leg_force_n: &[f64; 6],
-        leg_mass_kg: f64,
+        leg_mass_kg: &[f64; 6],
     ) -> Result<[f64; 6], SingularMatrix> {
-        let jtj = mat6_t_mat(&terms.jacobian);
+        let jtdj = mat6_t_diag_mat(&terms.jacobian, leg_mass_kg);
         let mut a = terms.mass;
-        for (row, jrow) in a.iter_mut().zip(jtj.iter()) {
+        for (row, jrow) in a.iter_mut().zip(jtdj.iter()) {
             for (v, w) in row.iter_mut().zip(jrow.iter()) {
-                *v += leg_mass_kg * w;
+                *v += w;
             }
         }
         let generalized = mat6_t_vec(&terms.jacobian, leg_force_n);
@@ -408,9 +447,8 @@ impl Model {
         terms: &DynamicsTerms,
         current_a: &[f64; 6],
     ) -> [f64; 6] {
-        let a = &self.actuator;
         let mut phi = [0.0; 6];
-        for i in 0..6 {
+        for (i, a) in self.leg_actuators.iter().enumerate() {
             phi[i] = a.force_per_current_n_per_a * current_a[i]
                 - a.reflected_mass_kg * terms.jacobian_dot_times_rate[i]
                 - a.reflected_damping_n_s_per_m * terms.leg_rate_m_s[i];
@@ -426,7 +464,7 @@ impl Model {
         current_a: &[f64; 6],
     ) -> Result<[f64; 6], SingularMatrix> {
         let phi = self.leg_force_without_acceleration(terms, current_a);
-        self.solve_acceleration(terms, &phi, self.actuator.reflected_mass_kg)
+        self.solve_acceleration(terms, &phi, &[self.actuator.reflected_mass_kg; 6])
     }
 
     /// Eq. (14): `F = (K_t/K_a)·I − (M_a/K_a)·L̈ − (N_a/K_a)·L̇` with `L̈ = J̇Ẋ + JẌ` (eq. 6).
@@ -445,9 +483,15 @@ impl Model {
         force
     }
 
-    /// Eq. (10): `İ = V/L − (R/L)·I − (K_b·2πn/(L p))·L̇`.
-    pub fn current_rate_a_s(&self, voltage_v: f64, current_a: f64, leg_rate_m_s: f64) -> f64 {
-        let a = &self.actuator;
+    /// Eq. (10) for leg `leg` (0..6): `İ = V/L − (R/L)·I − (K_b·2πn/(L p))·L̇`.
+    pub fn current_rate_a_s(
+        &self,
+        leg: usize,
+        voltage_v: f64,
+        current_a: f64,
+        leg_rate_m_s: f64,
+    ) -> f64 {
+        let a = &self.leg_actuators[leg];
         (voltage_v - a.resistance_ohm * current_a - a.back_emf_v_s_per_m * leg_rate_m_s)
             / a.inductance_h
     }

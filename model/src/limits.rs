@@ -369,9 +369,8 @@ pub fn motor_force_needed_n(
     let platform_force =
         lu_solve6_transposed(&terms.jacobian, &wrench).map_err(|_| SingularPose { pose: *pose })?;
     let j_xddot = mat6_vec(&terms.jacobian, pose_acceleration);
-    let a = model.actuator();
     let mut force = [0.0; 6];
-    for i in 0..6 {
+    for (i, a) in model.leg_actuators().iter().enumerate() {
         let leg_acceleration = terms.jacobian_dot_times_rate[i] + j_xddot[i];
         force[i] = platform_force[i]
             + a.reflected_mass_kg * leg_acceleration

@@ -73,12 +73,12 @@ pub(crate) fn mat6_t_vec(m: &Mat6, v: &[f64; 6]) -> [f64; 6] {
     out
 }
 
-/// `mᵀ·m` (symmetric).
-pub(crate) fn mat6_t_mat(m: &Mat6) -> Mat6 {
+/// `mᵀ·diag(d)·m` (symmetric).
+pub(crate) fn mat6_t_diag_mat(m: &Mat6, d: &[f64; 6]) -> Mat6 {
     let mut out = zero6();
     for i in 0..6 {
         for j in i..6 {
-            let s: f64 = (0..6).map(|k| m[k][i] * m[k][j]).sum();
+            let s: f64 = (0..6).map(|k| d[k] * m[k][i] * m[k][j]).sum();
             out[i][j] = s;
             out[j][i] = s;
         }

@@ -147,6 +147,31 @@ pub struct DriveParams {
     pub encoder_counts_per_motor_rev: u32,
 }
 
+/// Per-leg deviations of the motors from [`MotorParams`]: a worn or demagnetised motor on some
+/// legs. Neutral by default (every scale 1, no extra friction); legs are indexed 0..6 here and
+/// numbered 1..6 in dotted paths (`leg_motors.torque_constant_scale.3` is leg 3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LegMotorParams {
+    /// Factor on K_t **and** K_b of each leg's motor. Both are the same constant of a
+    /// permanent-magnet motor (torque per ampere = back-EMF per rad/s, in SI units, both
+    /// proportional to the magnet flux), so a demagnetised motor loses both together: it gives
+    /// less force per ampere and less electrical braking. 1 = the datasheet motor.
+    pub torque_constant_scale: [f64; 6],
+    /// Viscous friction added to each leg's motor shaft (on top of
+    /// `motor.viscous_friction_nm_s_per_rad`), N·m·s/rad. 0 = nominal.
+    pub extra_viscous_friction_nm_s_per_rad: [f64; 6],
+}
+
+impl Default for LegMotorParams {
+    fn default() -> Self {
+        LegMotorParams {
+            torque_constant_scale: [1.0; 6],
+            extra_viscous_friction_nm_s_per_rad: [0.0; 6],
+        }
+    }
+}
+
 /// The complete parameter set. `Default` is the documented default set.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -165,6 +190,9 @@ pub struct Params {
     pub screw: ScrewParams,
     /// Gear, supply, encoder.
     pub drive: DriveParams,
+    /// Per-leg motor deviations (faults); may be left out of a YAML file (neutral).
+    #[serde(default)]
+    pub leg_motors: LegMotorParams,
     /// Gravitational acceleration, m/s², acting along −z of the base frame. Standard gravity.
     pub gravity_m_s2: f64,
 }
@@ -225,6 +253,7 @@ impl Default for Params {
                 supply_voltage_v: 12.0,
                 encoder_counts_per_motor_rev: 2000,
             },
+            leg_motors: LegMotorParams::default(),
             gravity_m_s2: 9.80665,
         }
     }
@@ -288,6 +317,21 @@ pub enum ParamError {
     Negative {
         /// Dotted path of the parameter.
         path: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// A per-leg motor deviation is out of range (`leg_motors.*`).
+    #[error(
+        "parameter `leg_motors.{field}.{}` must be {requirement}, got {value}",
+        .leg + 1
+    )]
+    LegMotorOutOfRange {
+        /// `torque_constant_scale` or `extra_viscous_friction_nm_s_per_rad`.
+        field: &'static str,
+        /// Leg index 0..6.
+        leg: usize,
+        /// `"a finite number > 0"` or `"a finite number >= 0"`.
+        requirement: &'static str,
         /// The value.
         value: f64,
     },
@@ -377,7 +421,8 @@ impl Params {
         serde_saphyr::to_string(self).expect("a Params of plain numbers always serialises")
     }
 
-    /// Every valid dotted path of [`Params::set_path`], e.g. `motor.resistance_ohm`.
+    /// Every valid dotted path of [`Params::set_path`], e.g. `motor.resistance_ohm` or
+    /// `leg_motors.torque_constant_scale.3` (array elements numbered from 1).
     pub fn keys() -> Vec<String> {
         let mut keys = Vec::new();
         collect_leaf_paths(&Params::default().to_json(), String::new(), &mut keys);
@@ -394,7 +439,16 @@ impl Params {
         let mut root = self.to_json();
         let mut node = &mut root;
         for part in path.split('.') {
-            node = node.get_mut(part).ok_or_else(unknown)?;
+            node = match node {
+                // Array elements are numbered 1..=len, like the legs.
+                serde_json::Value::Array(items) => part
+                    .parse::<usize>()
+                    .ok()
+                    .and_then(|n| n.checked_sub(1))
+                    .and_then(|i| items.get_mut(i)),
+                _ => node.get_mut(part),
+            }
+            .ok_or_else(unknown)?;
         }
         let serde_json::Value::Number(old) = node else {
             return Err(unknown());
@@ -430,8 +484,9 @@ impl Params {
     }
 
     /// Check the set: positive masses, inductance, resistance, constants; non-negative frictions
-    /// and transverse inertias; joints distinct; `stroke_min ≤ home length ≤ stroke_max` for every
-    /// leg; a non-singular Jacobian at home.
+    /// and transverse inertias; per-leg torque-constant scales > 0 and extra frictions ≥ 0; joints
+    /// distinct; `stroke_min ≤ home length ≤ stroke_max` for every leg; a non-singular Jacobian
+    /// at home.
     pub fn validate(&self) -> Result<(), ParamError> {
         let positive: [(&'static str, f64); 20] = [
             ("geometry.base_radius_m", self.geometry.base_radius_m),
@@ -528,6 +583,30 @@ impl Params {
                 return Err(ParamError::Negative { path, value });
             }
         }
+        for (leg, (&scale, &friction)) in self
+            .leg_motors
+            .torque_constant_scale
+            .iter()
+            .zip(&self.leg_motors.extra_viscous_friction_nm_s_per_rad)
+            .enumerate()
+        {
+            if !(scale.is_finite() && scale > 0.0) {
+                return Err(ParamError::LegMotorOutOfRange {
+                    field: "torque_constant_scale",
+                    leg,
+                    requirement: "a finite number > 0",
+                    value: scale,
+                });
+            }
+            if !(friction.is_finite() && friction >= 0.0) {
+                return Err(ParamError::LegMotorOutOfRange {
+                    field: "extra_viscous_friction_nm_s_per_rad",
+                    leg,
+                    requirement: "a finite number >= 0",
+                    value: friction,
+                });
+            }
+        }
         let leg = &self.leg;
         if leg.stroke_min_m >= leg.stroke_max_m {
             return Err(ParamError::StrokeOrder {
@@ -612,6 +691,11 @@ fn collect_leaf_paths(value: &serde_json::Value, prefix: String, out: &mut Vec<S
                     format!("{prefix}.{key}")
                 };
                 collect_leaf_paths(child, path, out);
+            }
+        }
+        serde_json::Value::Array(items) => {
+            for (index, child) in items.iter().enumerate() {
+                collect_leaf_paths(child, format!("{prefix}.{}", index + 1), out);
             }
         }
         _ => out.push(prefix),

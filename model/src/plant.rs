@@ -745,32 +745,31 @@ impl Plant {
         d.energy = self.power_flows(voltage_v, &s.current, &terms.leg_rate_m_s);
         if self.driven() {
             for i in 0..6 {
-                d.current[i] =
-                    self.model
-                        .current_rate_a_s(voltage_v[i], s.current[i], terms.leg_rate_m_s[i]);
+                d.current[i] = self.model.current_rate_a_s(
+                    i,
+                    voltage_v[i],
+                    s.current[i],
+                    terms.leg_rate_m_s[i],
+                );
             }
         }
         Ok((d, terms.leg_rate_m_s))
     }
 
-    /// `[ΣV·I, R·ΣI², (N_a/K_a)·ΣL̇², (K_b − K_t)·(2πn/p)·ΣL̇·I]`, W.
+    /// `[ΣV·I, R·ΣI², Σ(N_a/K_a)_i·L̇_i², Σ(K_b − K_t)_i·(2πn/p)·L̇_i·I_i]`, W (each leg with
+    /// its own motor constants).
     fn power_flows(
         &self,
         voltage_v: &[f64; 6],
         current_a: &[f64; 6],
         leg_rate_m_s: &[f64; 6],
     ) -> [f64; 4] {
-        let a = self.model.actuator();
-        let motor = &self.model.params().motor;
-        let mismatch_v_s_per_m = (motor.back_emf_constant_v_s_per_rad
-            - motor.torque_constant_nm_per_a)
-            * a.motor_rad_per_m;
         let mut p = [0.0; 4];
-        for i in 0..6 {
+        for (i, a) in self.model.leg_actuators().iter().enumerate() {
             if self.driven() {
                 p[0] += voltage_v[i] * current_a[i];
                 p[1] += a.resistance_ohm * current_a[i] * current_a[i];
-                p[3] += mismatch_v_s_per_m * leg_rate_m_s[i] * current_a[i];
+                p[3] += a.emf_mismatch_v_s_per_m * leg_rate_m_s[i] * current_a[i];
             }
             p[2] += a.reflected_damping_n_s_per_m * leg_rate_m_s[i] * leg_rate_m_s[i];
         }
@@ -789,9 +788,8 @@ impl Plant {
         let mut next = s.add_scaled(&d, h);
         // Eq. (18): I_{k+1} = (T/L)V_k + ((L − TR)/L)I_k − (T·K_b·2πn/(L p))·L̇_k, L̇_k = J_kẊ_k (20).
         if self.driven() {
-            let a = self.model.actuator();
-            let l = a.inductance_h;
-            for i in 0..6 {
+            for (i, a) in self.model.leg_actuators().iter().enumerate() {
+                let l = a.inductance_h;
                 next.current[i] = h / l * voltage_v[i]
                     + (l - h * a.resistance_ohm) / l * s.current[i]
                     - h * a.back_emf_v_s_per_m / l * leg_rate[i];
@@ -825,25 +823,28 @@ impl Plant {
     /// SPD solve) and the scheme stable for `h ≫ L/R`. With `a = hR/L`, `φ = (1 − e^{−a})/a`,
     /// `I_ss = (V − K_b(2πn/p)L̇⁺)/R`:
     /// `Ī = I_ss + φ(I − I_ss)` (mean current over the step),
-    /// `(M + (M_a/K_a + h·c)JᵀJ)Ẍ = Jᵀ(K_t/K_a·Ī|_{L̇⁺→JẊ} − (M_a/K_a)J̇Ẋ − (N_a/K_a)JẊ) − VẊ − G`
-    /// with `c = (1 − φ)(K_t/K_a)(K_b 2πn/p)/R + N_a/K_a`; then `Ẋ⁺ = Ẋ + hẌ`, `X⁺ = X + hẊ⁺`,
-    /// `I⁺ = I_ss + (I − I_ss)e^{−a}`.
+    /// `(M + Jᵀ·diag(M_a/K_a + h·c_i)·J)Ẍ = Jᵀ(K_t/K_a·Ī|_{L̇⁺→JẊ} − (M_a/K_a)J̇Ẋ − (N_a/K_a)JẊ) − VẊ − G`
+    /// with `c_i = (1 − φ)(K_t/K_a)(K_b 2πn/p)/R + N_a/K_a` of leg i's motor; then
+    /// `Ẋ⁺ = Ẋ + hẌ`, `X⁺ = X + hẊ⁺`, `I⁺ = I_ss + (I − I_ss)e^{−a}`.
     fn exponential_step(
         &self,
         s: &FullState,
         voltage_v: &[f64; 6],
         h: f64,
     ) -> Result<FullState, DivergenceReason> {
-        let a = *self.model.actuator();
+        let legs = self.model.leg_actuators();
+        // R, L and M_a/K_a are the same on every leg.
+        let common = *self.model.actuator();
         let terms = self.model.terms(&s.pose, &s.rate);
         self.check_envelope(&terms)?;
-        let decay_exponent = h * a.resistance_ohm / a.inductance_h;
+        let decay_exponent = h * common.resistance_ohm / common.inductance_h;
         let decay = (-decay_exponent).exp();
         let phi = -(-decay_exponent).exp_m1() / decay_exponent;
-        let k = a.force_per_current_n_per_a;
         let driven = self.driven();
         let mut leg_force = [0.0; 6];
-        for i in 0..6 {
+        let mut leg_mass = [0.0; 6];
+        for (i, a) in legs.iter().enumerate() {
+            let k = a.force_per_current_n_per_a;
             let electrical = if driven {
                 k * ((1.0 - phi) * (voltage_v[i] - a.back_emf_v_s_per_m * terms.leg_rate_m_s[i])
                     / a.resistance_ohm
@@ -854,17 +855,17 @@ impl Plant {
             leg_force[i] = electrical
                 - a.reflected_mass_kg * terms.jacobian_dot_times_rate[i]
                 - a.reflected_damping_n_s_per_m * terms.leg_rate_m_s[i];
+            let electrical_damping = if driven {
+                (1.0 - phi) * k * a.back_emf_v_s_per_m / a.resistance_ohm
+            } else {
+                0.0
+            };
+            leg_mass[i] =
+                a.reflected_mass_kg + h * (electrical_damping + a.reflected_damping_n_s_per_m);
         }
-        let electrical_damping = if driven {
-            (1.0 - phi) * k * a.back_emf_v_s_per_m / a.resistance_ohm
-        } else {
-            0.0
-        };
-        let leg_mass =
-            a.reflected_mass_kg + h * (electrical_damping + a.reflected_damping_n_s_per_m);
         let acceleration = self
             .model
-            .solve_acceleration(&terms, &leg_force, leg_mass)
+            .solve_acceleration(&terms, &leg_force, &leg_mass)
             .map_err(|_| DivergenceReason::SingularMassMatrix)?;
         let mut next = *s;
         for i in 0..6 {
@@ -872,10 +873,10 @@ impl Plant {
             next.pose[i] = s.pose[i] + h * next.rate[i];
         }
         let leg_rate_next = mat6_vec(&terms.jacobian, &next.rate);
-        let tau = a.inductance_h / a.resistance_ohm;
+        let tau = common.inductance_h / common.resistance_ohm;
         let mut mean_current = [0.0; 6];
         let mut copper_integral_a2_s = 0.0;
-        for i in 0..6 {
+        for (i, a) in legs.iter().enumerate() {
             if driven {
                 let steady =
                     (voltage_v[i] - a.back_emf_v_s_per_m * leg_rate_next[i]) / a.resistance_ohm;
@@ -890,7 +891,7 @@ impl Plant {
         }
         let flows = self.power_flows(voltage_v, &mean_current, &leg_rate_next);
         next.energy[0] += h * flows[0];
-        next.energy[1] += a.resistance_ohm * copper_integral_a2_s;
+        next.energy[1] += common.resistance_ohm * copper_integral_a2_s;
         next.energy[2] += h * flows[2];
         next.energy[3] += h * flows[3];
         Ok(next)
@@ -924,15 +925,18 @@ impl Plant {
 }
 
 /// Closed-form statics: the voltages that hold the platform at rest at `pose`:
-/// `JᵀF = G`, `I = (K_a/K_t)·F = (K_a/K_t)·J^{-T}·G`, `V = R·I`.
+/// `JᵀF = G`, `I = (K_a/K_t)·F = (K_a/K_t)·J^{-T}·G`, `V = R·I` (each leg with its own `K_t`).
 pub fn hold_voltages(params: &Params, pose: &[f64; 6]) -> Result<[f64; 6], ModelError> {
     let model = Model::new(params)?;
     let terms = model.terms(pose, &[0.0; 6]);
     let force = lu_solve6_transposed(&terms.jacobian, &terms.gravity)
         .map_err(|_| ModelError::SingularPose { pose: *pose })?;
-    let a = model.actuator();
     let mut volts = [0.0; 6];
-    for (v, f) in volts.iter_mut().zip(force.iter()) {
+    for ((v, f), a) in volts
+        .iter_mut()
+        .zip(force.iter())
+        .zip(model.leg_actuators())
+    {
         *v = a.resistance_ohm * f / a.force_per_current_n_per_a;
     }
     Ok(volts)

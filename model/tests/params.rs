@@ -86,8 +86,9 @@ fn set_path_on_a_bad_path_lists_the_valid_keys() {
     }
     assert_eq!(params, Params::default());
     let keys = Params::keys();
-    // 4 geometry + 6 home + 4 platform + 8 leg + 6 motor + 3 screw + 3 drive + gravity.
-    assert_eq!(keys.len(), 35);
+    // 4 geometry + 6 home + 4 platform + 8 leg + 6 motor + 3 screw + 3 drive + gravity
+    // + 2 × 6 per-leg motor deviations.
+    assert_eq!(keys.len(), 47);
     for key in &keys {
         let mut p = Params::default();
         p.set_path(key, 1.0).unwrap();
@@ -294,7 +295,7 @@ mod never_panics {
         /// Any override either is refused by `set_path`/`validate` or gives a plant that steps
         /// (or reports a typed error) without panicking.
         #[test]
-        fn arbitrary_overrides_validate_or_are_rejected(key in 0usize..35, value in prop::num::f64::ANY) {
+        fn arbitrary_overrides_validate_or_are_rejected(key in 0usize..47, value in prop::num::f64::ANY) {
             let mut params = Params::default();
             let path = Params::keys()[key].clone();
             if params.set_path(&path, value).is_ok() && params.validate().is_ok() {

@@ -63,7 +63,7 @@ pub enum ActuatorEffect {
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct ActuatorFault {
-    /// 0-based legs (voltage faults).
+    /// 0-based legs the fault hits, ascending, each once.
     pub legs: Vec<usize>,
     pub from_s: f64,
     pub effect: ActuatorEffect,
@@ -233,6 +233,56 @@ fn link_fault(
     })
 }
 
+/// The 0-based legs of an actuator fault from its `legs:` (numbered 1..6). Without `legs:`
+/// a motor-model fault hits every leg; a voltage fault must name its legs.
+fn actuator_legs(
+    file: &Path,
+    entry: serde_saphyr::Location,
+    legs: Option<&Spanned<Vec<u8>>>,
+    required: bool,
+) -> Result<Vec<usize>, InputError> {
+    let Some(legs) = legs else {
+        if required {
+            return Err(at(
+                file,
+                entry,
+                "`stuck_v` and `drive_gain` need `legs`: the legs (1 to 6) the fault hits"
+                    .to_string(),
+            )
+            .help("e.g. `legs: [1]`"));
+        }
+        return Ok((0..6).collect());
+    };
+    let loc = legs.referenced;
+    if legs.value.is_empty() {
+        return Err(at(file, loc, "`legs` is empty".to_string())
+            .help("list the legs (1 to 6) the fault hits, e.g. `legs: [3]`, or remove `legs` for a motor fault on every leg"));
+    }
+    let mut out: Vec<usize> = Vec::with_capacity(legs.value.len());
+    for &leg in &legs.value {
+        if !(1..=6).contains(&leg) {
+            return Err(at(
+                file,
+                loc,
+                format!("`legs` = {:?}: leg {leg} does not exist", legs.value),
+            )
+            .help("legs are numbered 1 to 6, e.g. `legs: [3]`"));
+        }
+        let index = usize::from(leg) - 1;
+        if out.contains(&index) {
+            return Err(at(
+                file,
+                loc,
+                format!("`legs` = {:?}: leg {leg} is listed twice", legs.value),
+            )
+            .help("list each leg once"));
+        }
+        out.push(index);
+    }
+    out.sort_unstable();
+    Ok(out)
+}
+
 /// Checks the `faults:` section (`period_s`: the controller period, for `delay_s`).
 pub fn resolve(file: &Path, spec: &FaultsSpec, period_s: f64) -> Result<FaultPlan, InputError> {
     let mut plan = FaultPlan::default();
@@ -315,7 +365,7 @@ pub fn resolve(file: &Path, spec: &FaultsSpec, period_s: f64) -> Result<FaultPla
             return Err(at(file, loc, "an actuator fault needs exactly one of `stuck_v`, `drive_gain`, `torque_constant_scale`, `extra_friction_nm_s_per_rad`".to_string())
                 .help("split it into one entry per effect"));
         };
-        let (valid, per_leg) = match effect {
+        let (valid, legs_required) = match effect {
             ActuatorEffect::StuckV(v) => (v.is_finite(), true),
             ActuatorEffect::DriveGain(g) => (g.is_finite() && g >= 0.0, true),
             ActuatorEffect::TorqueConstantScale(k) => (k.is_finite() && k > 0.0, false),
@@ -325,23 +375,9 @@ pub fn resolve(file: &Path, spec: &FaultsSpec, period_s: f64) -> Result<FaultPla
             return Err(at(file, loc, format!("actuator fault {effect:?} is out of range"))
                 .help("stuck_v: a finite voltage; drive_gain ≥ 0; torque_constant_scale > 0; extra_friction_nm_s_per_rad ≥ 0"));
         }
-        if per_leg && (s.legs.is_empty() || s.legs.iter().any(|&l| !(1..=6).contains(&l))) {
-            return Err(at(
-                file,
-                loc,
-                format!(
-                    "`legs` = {:?}: list the legs (1 to 6) the fault hits",
-                    s.legs
-                ),
-            )
-            .help("e.g. `legs: [1]`"));
-        }
-        if !per_leg && !s.legs.is_empty() {
-            return Err(at(file, loc, "`torque_constant_scale` and `extra_friction_nm_s_per_rad` change the motor model of every leg; remove `legs`".to_string())
-                .help("for one weak leg use `drive_gain`"));
-        }
+        let legs = actuator_legs(file, loc, s.legs.as_ref(), legs_required)?;
         plan.actuator.push(ActuatorFault {
-            legs: s.legs.iter().map(|&l| usize::from(l) - 1).collect(),
+            legs,
             from_s: s.from_s,
             effect,
         });
@@ -383,6 +419,78 @@ pub fn resolve(file: &Path, spec: &FaultsSpec, period_s: f64) -> Result<FaultPla
     Ok(plan)
 }
 
+/// A change of the plant's parameters at a time (supply, payload, a motor on some legs).
+#[derive(Debug, Clone, Copy)]
+enum PlantChange<'a> {
+    Supply {
+        voltage_v: f64,
+    },
+    Payload {
+        added_mass_kg: f64,
+    },
+    /// K_t and K_b of the motors on `legs` scaled together (`Params::leg_motors`).
+    TorqueConstantScale {
+        legs: &'a [usize],
+        scale: f64,
+    },
+    /// Motor viscous friction added on `legs`, N·m·s/rad.
+    ExtraFriction {
+        legs: &'a [usize],
+        added: f64,
+    },
+}
+
+impl PlantChange<'_> {
+    /// `params` with this change applied (payload relative to `nominal`).
+    fn apply(&self, nominal: &Params, params: &mut Params) {
+        let motors = &mut params.leg_motors;
+        match *self {
+            PlantChange::Supply { voltage_v } => params.drive.supply_voltage_v = voltage_v,
+            PlantChange::Payload { added_mass_kg } => {
+                params.platform.mass_kg = nominal.platform.mass_kg + added_mass_kg
+            }
+            PlantChange::TorqueConstantScale { legs, scale } => {
+                for &leg in legs {
+                    motors.torque_constant_scale[leg] *= scale;
+                }
+            }
+            PlantChange::ExtraFriction { legs, added } => {
+                for &leg in legs {
+                    motors.extra_viscous_friction_nm_s_per_rad[leg] += added;
+                }
+            }
+        }
+    }
+
+    /// The `/faults` event kind, the detail text and the value.
+    fn describe(&self) -> (&'static str, String, f64) {
+        let numbered = |legs: &[usize]| legs.iter().map(|l| l + 1).collect::<Vec<_>>();
+        match *self {
+            PlantChange::Supply { voltage_v } => {
+                ("supply", format!("supply = {voltage_v}"), voltage_v)
+            }
+            PlantChange::Payload { added_mass_kg } => (
+                "payload",
+                format!("payload = {added_mass_kg}"),
+                added_mass_kg,
+            ),
+            PlantChange::TorqueConstantScale { legs, scale } => (
+                "actuator",
+                format!(
+                    "torque_constant_scale = {scale} on legs {:?}",
+                    numbered(legs)
+                ),
+                scale,
+            ),
+            PlantChange::ExtraFriction { legs, added } => (
+                "actuator",
+                format!("extra_friction = {added} on legs {:?}", numbered(legs)),
+                added,
+            ),
+        }
+    }
+}
+
 /// The plant-side faults while a run goes: measurement noise and delay, actuator voltage
 /// faults, and the model changes (supply, payload, motor constants) at their times.
 pub struct PlantFaults<'a> {
@@ -390,8 +498,8 @@ pub struct PlantFaults<'a> {
     nominal: Params,
     noise: Rng,
     history: VecDeque<[f64; 6]>,
-    /// Model changes already applied (index into the time-sorted change list).
-    changes: Vec<(f64, &'static str, f64)>,
+    /// Model changes sorted by time; those before `next_change` are applied.
+    changes: Vec<(f64, PlantChange<'a>)>,
     next_change: usize,
     pub counts: FaultCounts,
     pub events: Vec<FaultEvent>,
@@ -399,20 +507,31 @@ pub struct PlantFaults<'a> {
 
 impl<'a> PlantFaults<'a> {
     pub fn new(plan: &'a FaultPlan, nominal: &Params, seed: u64) -> Self {
-        let mut changes: Vec<(f64, &'static str, f64)> = Vec::new();
-        changes.extend(plan.supply.iter().map(|&(t, v)| (t, "supply", v)));
-        changes.extend(plan.payload.iter().map(|&(t, m)| (t, "payload", m)));
+        let mut changes: Vec<(f64, PlantChange<'a>)> = Vec::new();
+        changes.extend(
+            plan.supply
+                .iter()
+                .map(|&(t, voltage_v)| (t, PlantChange::Supply { voltage_v })),
+        );
+        changes.extend(
+            plan.payload
+                .iter()
+                .map(|&(t, added_mass_kg)| (t, PlantChange::Payload { added_mass_kg })),
+        );
         for fault in &plan.actuator {
+            let legs = fault.legs.as_slice();
             match fault.effect {
-                ActuatorEffect::TorqueConstantScale(k) => {
-                    changes.push((fault.from_s, "torque_constant_scale", k))
-                }
-                ActuatorEffect::ExtraFriction(b) => {
-                    changes.push((fault.from_s, "extra_friction", b))
+                ActuatorEffect::TorqueConstantScale(scale) => changes.push((
+                    fault.from_s,
+                    PlantChange::TorqueConstantScale { legs, scale },
+                )),
+                ActuatorEffect::ExtraFriction(added) => {
+                    changes.push((fault.from_s, PlantChange::ExtraFriction { legs, added }))
                 }
                 ActuatorEffect::StuckV(_) | ActuatorEffect::DriveGain(_) => {}
             }
         }
+        // Stable: changes at the same time apply in the order they are written.
         changes.sort_by(|a, b| a.0.total_cmp(&b.0));
         PlantFaults {
             plan,
@@ -438,27 +557,16 @@ impl<'a> PlantFaults<'a> {
         self.next_change += due;
         // The parameters are rebuilt from the nominal set and every change so far.
         let mut params = self.nominal.clone();
-        for &(_, kind, value) in &self.changes[..self.next_change] {
-            match kind {
-                "supply" => params.drive.supply_voltage_v = value,
-                "payload" => params.platform.mass_kg = self.nominal.platform.mass_kg + value,
-                "torque_constant_scale" => {
-                    params.motor.torque_constant_nm_per_a *= value;
-                    params.motor.back_emf_constant_v_s_per_rad *= value;
-                }
-                _ => params.motor.viscous_friction_nm_s_per_rad += value,
-            }
+        for (_, change) in &self.changes[..self.next_change] {
+            change.apply(&self.nominal, &mut params);
         }
-        for &(_, kind, value) in &self.changes[self.next_change - due..self.next_change] {
+        for (_, change) in &self.changes[self.next_change - due..self.next_change] {
+            let (kind, detail, value) = change.describe();
             self.counts.plant_changes += 1;
             self.events.push(FaultEvent {
                 t_s,
-                kind: if kind == "supply" || kind == "payload" {
-                    kind
-                } else {
-                    "actuator"
-                },
-                detail: format!("{kind} = {value}"),
+                kind,
+                detail,
                 value,
             });
         }

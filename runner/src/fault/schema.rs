@@ -95,18 +95,19 @@ pub struct LinkFaultSpec {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ActuatorSpec {
-    /// Legs 1..=6 (`stuck_v`, `drive_gain`); the motor-model faults hit every leg.
-    #[serde(default)]
-    pub legs: Vec<u8>,
+    /// Legs 1..=6 the fault hits: required for `stuck_v` and `drive_gain`; the motor-model
+    /// faults (`torque_constant_scale`, `extra_friction_nm_s_per_rad`) hit every leg without it.
+    pub legs: Option<Spanned<Vec<u8>>>,
     #[serde(default)]
     pub from_s: f64,
     /// The leg's voltage is forced to this value, V.
     pub stuck_v: Option<f64>,
     /// The leg receives this fraction of the commanded voltage (a weak driver).
     pub drive_gain: Option<f64>,
-    /// Every motor's torque and back-EMF constants scaled by this (a demagnetised motor).
+    /// The motor's torque and back-EMF constants scaled by this, together (a demagnetised
+    /// motor), on `legs` or every leg.
     pub torque_constant_scale: Option<f64>,
-    /// Added to every motor's viscous friction, N·m·s/rad.
+    /// Added to the motor's viscous friction on `legs` or every leg, N·m·s/rad.
     pub extra_friction_nm_s_per_rad: Option<f64>,
 }
 
