@@ -298,11 +298,17 @@ fn the_same_seed_gives_byte_identical_sweeps_and_shards_merge_to_the_unsharded_r
         .iter()
         .map(|s| s["name"].as_str().unwrap())
         .collect();
-    assert_eq!(names.len(), 6);
-    assert_eq!(names[0], "sw__kp=20000__0000");
-    assert!(
-        names.windows(2).all(|w| w[0] < w[1]),
-        "sorted by name: {names:?}"
+    // Run order: the grid odometer (kp as listed), the draws fastest.
+    assert_eq!(
+        names,
+        [
+            "sw__kp=5000__0000",
+            "sw__kp=5000__0001",
+            "sw__kp=5000__0002",
+            "sw__kp=20000__0000",
+            "sw__kp=20000__0001",
+            "sw__kp=20000__0002"
+        ]
     );
     assert_eq!(summary["sweeps"][0]["variants"], 6);
 

@@ -1,79 +1,74 @@
-//! `--stream-summary`: streams a batch's summary.json to disk as runs finish, so that a sweep
-//! of 10 000 variants keeps only a slim report per run in memory (verdict, times, the sweep
-//! metric, bound details only for runs that did not pass). Each finished run's summary entry
-//! goes to a spool file in the output directory; [`BatchOutput::finish`] writes summary.json in
-//! name order and junit.xml from the slim reports, byte for byte what `report::summary_json`
-//! and `report::junit::junit_xml` write for the full reports (checked by a test), and removes
-//! the spool.
+//! `--stream-summary`: writes a batch's summary.json and junit.xml as runs finish and keeps
+//! nothing per run, so that memory stays flat over 100 000 sweep variants. Finished runs are
+//! put back into run order (a small buffer holds those that finish before an earlier one);
+//! each entry and test case is appended to a spool file, counted and aggregated
+//! ([`SweepAggregator`]), then dropped. [`BatchOutput::finish`] writes the files' heads (the
+//! totals are known only then), copies the spools after them and removes the spools: byte for
+//! byte what `report::summary_json` and `report::junit::junit_xml` write for the full reports
+//! (checked by a test). The stdout table lists only the runs that did not pass.
 
 use crate::report::junit::junit_xml;
-use crate::report::{summary_json, ScenarioReport, Verdict};
-use crate::sweep::aggregate::{aggregate, metric_value, SweepAggregate, VariantResult};
+use crate::report::{ScenarioReport, Verdict};
+use crate::sweep::aggregate::{
+    aggregate, metric_value, SweepAggregate, SweepAggregator, VariantResult,
+};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::{BufWriter, Read, Seek, SeekFrom, Write};
+use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 const SUMMARY_SPOOL: &str = ".summary.json.spool";
-
-/// Where a run's summary entry is in the spool: (offset, length).
-type Slots = (u64, usize);
-
-struct Spools {
-    summary: File,
-    summary_len: u64,
-    slots: BTreeMap<String, Slots>,
-}
-
-pub struct BatchOutput {
-    out: PathBuf,
-    spools: Mutex<Spools>,
-}
+const JUNIT_SPOOL: &str = ".junit.xml.spool";
 
 /// summary.json's totals (the layout of `report::summary_json`).
-#[derive(Serialize)]
-struct Totals {
-    scenarios: usize,
-    passed: usize,
-    failed: usize,
-    errors: usize,
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct Totals {
+    pub scenarios: usize,
+    pub passed: usize,
+    pub failed: usize,
+    pub errors: usize,
+}
+
+impl Totals {
+    pub fn add(&mut self, verdict: Verdict) {
+        self.scenarios += 1;
+        match verdict {
+            Verdict::Pass | Verdict::ExpectedFail => self.passed += 1,
+            Verdict::Fail | Verdict::UnexpectedPass => self.failed += 1,
+            Verdict::Error => self.errors += 1,
+        }
+    }
 }
 
 /// summary.json without its scenario entries (the layout of `report::summary_json`; a test
 /// checks they agree).
 #[derive(Serialize)]
-struct Frame {
+struct Frame<'a> {
     tool: &'static str,
     tool_version: &'static str,
     git_revision: &'static str,
     totals: Totals,
     scenarios: [(); 0],
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    sweeps: Vec<SweepAggregate>,
+    #[serde(skip_serializing_if = "<[SweepAggregate]>::is_empty")]
+    sweeps: &'a [SweepAggregate],
 }
 
-/// The text before the first scenario entry and after the last one.
-fn summary_frame(reports: &[ScenarioReport]) -> (String, String) {
+/// The text of summary.json before the first scenario entry and after the last one.
+pub fn summary_frame(
+    tool_version: &'static str,
+    git_revision: &'static str,
+    totals: Totals,
+    sweeps: &[SweepAggregate],
+) -> (String, String) {
     let frame = Frame {
         tool: "stewart-run",
-        tool_version: env!("CARGO_PKG_VERSION"),
-        git_revision: env!("STEWART_GIT_REVISION"),
-        totals: Totals {
-            scenarios: reports.len(),
-            passed: reports.iter().filter(|r| r.verdict.is_success()).count(),
-            failed: reports
-                .iter()
-                .filter(|r| matches!(r.verdict, Verdict::Fail | Verdict::UnexpectedPass))
-                .count(),
-            errors: reports
-                .iter()
-                .filter(|r| r.verdict == Verdict::Error)
-                .count(),
-        },
+        tool_version,
+        git_revision,
+        totals,
         scenarios: [],
-        sweeps: sweeps_of(reports),
+        sweeps,
     };
     let mut text = serde_json::to_string_pretty(&frame).expect("plain data");
     text.push('\n');
@@ -85,22 +80,25 @@ fn summary_frame(reports: &[ScenarioReport]) -> (String, String) {
     )
 }
 
-/// The `sweeps` aggregation of `reports` (each report's metrics looked at one at a time).
+/// The sweep result of one report (None when it is not a sweep variant).
+fn variant_result(report: &ScenarioReport) -> Option<VariantResult<'_>> {
+    let variant = report.variant.as_ref()?;
+    let value = report
+        .metrics
+        .as_ref()
+        .and_then(|m| serde_json::to_value(m).ok())
+        .and_then(|m| metric_value(&m, &variant.metric));
+    Some(VariantResult {
+        name: &report.name,
+        passed: report.verdict.is_success(),
+        variant,
+        value,
+    })
+}
+
+/// The `sweeps` aggregation of `reports`.
 pub fn sweeps_of(reports: &[ScenarioReport]) -> Vec<SweepAggregate> {
-    aggregate(reports.iter().filter_map(|r| {
-        let variant = r.variant.as_ref()?;
-        let value = r
-            .metrics
-            .as_ref()
-            .and_then(|m| serde_json::to_value(m).ok())
-            .and_then(|m| metric_value(&m, &variant.metric));
-        Some(VariantResult {
-            name: &r.name,
-            passed: r.verdict.is_success(),
-            variant,
-            value,
-        })
-    }))
+    aggregate(reports.iter().filter_map(variant_result))
 }
 
 /// One report as it appears inside summary.json's scenario list (indented two levels).
@@ -117,121 +115,294 @@ fn summary_entry(report: &ScenarioReport) -> String {
     out
 }
 
-/// The report kept in memory once the run's entry is on disk.
-/// Kept: name, verdict and times (the verdict table), the bounds and error of runs that did
-/// not pass (their table lines), and of a sweep variant the metrics its sweep aggregates.
-fn slim(mut report: ScenarioReport) -> ScenarioReport {
-    // junit.xml lists the violated bounds of failures and expected failures.
-    if report.verdict == Verdict::Pass {
-        report.bounds = Vec::new();
+/// The `<testcase …/>` or `<testcase …>…</testcase>` elements of a junit.xml written by
+/// stewart-run, with their names.
+pub fn testcases(xml: &str) -> Vec<(String, String)> {
+    let mut cases = Vec::new();
+    let mut rest = xml;
+    while let Some(start) = rest.find("    <testcase ") {
+        let line_end = rest[start..]
+            .find('\n')
+            .map_or(rest.len(), |e| start + e + 1);
+        let end = if rest[start..line_end].trim_end().ends_with("/>") {
+            line_end
+        } else {
+            match rest[start..].find("    </testcase>\n") {
+                Some(e) => start + e + "    </testcase>\n".len(),
+                None => break,
+            }
+        };
+        let block = &rest[start..end];
+        let name = block
+            .split(" name=\"")
+            .nth(1)
+            .and_then(|s| s.split('"').next())
+            .unwrap_or_default()
+            .to_string();
+        cases.push((name, block.to_string()));
+        rest = &rest[end..];
     }
-    report.description = String::new();
-    report.file = String::new();
-    report.integrator = String::new();
-    report.faults = None;
-    match (&report.variant, report.metrics.as_mut()) {
-        (Some(variant), Some(metrics)) => {
-            if !variant.metric.starts_with("settling_time_s") {
-                metrics.settling_time_s.clear();
-            }
-            if !variant.metric.starts_with("overshoot_percent") {
-                metrics.overshoot_percent.clear();
-            }
+    cases
+}
+
+/// junit.xml's counts, as `report::junit` counts them: a case with an `<error>` is an error,
+/// one with only `<failure>`s a failure; the time is the simulated time summed in run order.
+#[derive(Debug, Clone, Copy)]
+pub struct JunitCounts {
+    pub tests: usize,
+    pub failures: usize,
+    pub errors: usize,
+    pub time_s: f64,
+}
+
+impl Default for JunitCounts {
+    fn default() -> Self {
+        JunitCounts {
+            tests: 0,
+            failures: 0,
+            errors: 0,
+            // What `Iterator::sum` starts from (so an empty batch writes the same `-0.000000`).
+            time_s: -0.0,
         }
-        _ => report.metrics = None,
     }
-    report
 }
 
-fn append(file: &mut File, len: &mut u64, text: &str) -> std::io::Result<u64> {
-    let offset = *len;
-    file.write_all(text.as_bytes())?;
-    *len += text.len() as u64;
-    Ok(offset)
+impl JunitCounts {
+    pub fn add(&mut self, case: &str, simulated_s: f64) {
+        self.tests += 1;
+        if case.contains("<error ") {
+            self.errors += 1;
+        } else if case.contains("<failure ") {
+            self.failures += 1;
+        }
+        self.time_s += simulated_s;
+    }
+
+    /// The text before the first test case and after the last one.
+    pub fn frame(&self) -> (String, String) {
+        let JunitCounts {
+            tests,
+            failures,
+            errors,
+            time_s,
+        } = *self;
+        (
+            format!(
+                "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"stewart-run\" tests=\"{tests}\" failures=\"{failures}\" errors=\"{errors}\" time=\"{time_s:.6}\">\n  <testsuite name=\"stewart-run\" tests=\"{tests}\" failures=\"{failures}\" errors=\"{errors}\" skipped=\"0\" time=\"{time_s:.6}\">\n"
+            ),
+            "  </testsuite>\n</testsuites>\n".to_string(),
+        )
+    }
 }
 
-fn read_slot(
-    file: &mut File,
-    offset: u64,
-    len: usize,
-    buffer: &mut Vec<u8>,
-) -> std::io::Result<()> {
-    buffer.resize(len, 0);
-    file.seek(SeekFrom::Start(offset))?;
-    file.read_exact(buffer)
+/// What is written for one finished run, waiting for its turn.
+struct Pending {
+    entry: String,
+    case: String,
+    simulated_s: f64,
+    verdict: Verdict,
+    table_lines: String,
+    sweep: Option<(String, crate::sweep::VariantInfo, Option<f64>)>,
+}
+
+struct State {
+    summary: BufWriter<File>,
+    junit: BufWriter<File>,
+    /// Runs finished before an earlier one, by position.
+    waiting: BTreeMap<u64, Pending>,
+    /// Position of the next run to write.
+    next: u64,
+    totals: Totals,
+    junit_counts: JunitCounts,
+    sweeps: SweepAggregator,
+    simulated_s: f64,
+    wall_s: f64,
+    /// The stdout lines of the runs that did not pass, in run order.
+    table: String,
+}
+
+pub struct BatchOutput {
+    out: PathBuf,
+    state: Mutex<State>,
+}
+
+/// What [`BatchOutput::finish`] reports back.
+pub struct Finished {
+    pub totals: Totals,
+    pub sweeps: Vec<SweepAggregate>,
+    /// The closing stdout table: the runs that did not pass, and the totals line.
+    pub table: String,
 }
 
 impl BatchOutput {
     pub fn create(out: &Path) -> std::io::Result<BatchOutput> {
-        let open = |name| {
-            std::fs::OpenOptions::new()
-                .create(true)
-                .truncate(true)
-                .read(true)
-                .write(true)
-                .open(out.join(name))
+        let open = |name| -> std::io::Result<BufWriter<File>> {
+            Ok(BufWriter::new(
+                std::fs::OpenOptions::new()
+                    .create(true)
+                    .truncate(true)
+                    .read(true)
+                    .write(true)
+                    .open(out.join(name))?,
+            ))
         };
         Ok(BatchOutput {
             out: out.to_path_buf(),
-            spools: Mutex::new(Spools {
+            state: Mutex::new(State {
                 summary: open(SUMMARY_SPOOL)?,
-                summary_len: 0,
-                slots: BTreeMap::new(),
+                junit: open(JUNIT_SPOOL)?,
+                waiting: BTreeMap::new(),
+                next: 0,
+                totals: Totals::default(),
+                junit_counts: JunitCounts::default(),
+                sweeps: SweepAggregator::default(),
+                simulated_s: 0.0,
+                wall_s: 0.0,
+                table: String::new(),
             }),
         })
     }
 
-    /// Puts a finished run's entry on disk and returns the slim report to keep.
-    pub fn add(&self, report: ScenarioReport) -> std::io::Result<ScenarioReport> {
-        let entry = summary_entry(&report);
-        let mut spools = self.spools.lock().unwrap_or_else(|e| e.into_inner());
-        let s = &mut *spools;
-        let summary_at = append(&mut s.summary, &mut s.summary_len, &entry)?;
-        s.slots
-            .insert(report.name.clone(), (summary_at, entry.len()));
-        Ok(slim(report))
-    }
-
-    /// Writes summary.json and junit.xml for `reports` (the slim reports of every run) and
-    /// removes the spools.
-    pub fn finish(self, reports: &[ScenarioReport]) -> std::io::Result<()> {
-        let mut spools = self.spools.into_inner().unwrap_or_else(|e| e.into_inner());
-        let mut names: Vec<&String> = spools.slots.keys().collect();
-        names.sort();
-        let mut buffer = Vec::new();
-
-        if names.is_empty() {
-            std::fs::write(
-                self.out.join("summary.json"),
-                summary_json(reports, None, None),
-            )?;
-        } else {
-            let (head, tail) = summary_frame(reports);
-            let mut summary = BufWriter::new(File::create(self.out.join("summary.json"))?);
-            summary.write_all(head.as_bytes())?;
-            for (i, name) in names.iter().enumerate() {
-                let (offset, len) = spools.slots[*name];
-                read_slot(&mut spools.summary, offset, len, &mut buffer)?;
-                if i > 0 {
-                    summary.write_all(b",\n")?;
-                }
-                summary.write_all(&buffer)?;
+    /// Takes the finished run at `position` (0-based, in run order) and writes it and every
+    /// run after it that is waiting.
+    pub fn add(&self, position: u64, report: ScenarioReport) -> std::io::Result<()> {
+        let xml = junit_xml(std::slice::from_ref(&report), None);
+        let case = testcases(&xml)
+            .pop()
+            .map(|(_, block)| block)
+            .unwrap_or_default();
+        let mut table_lines = String::new();
+        if !report.verdict.is_success() {
+            let table = crate::report::verdict_table(std::slice::from_ref(&report));
+            // The per-run lines, without the header and the totals line.
+            let lines: Vec<&str> = table.lines().collect();
+            for line in &lines[1..lines.len().saturating_sub(1)] {
+                table_lines.push_str(line);
+                table_lines.push('\n');
             }
-            summary.write_all(tail.as_bytes())?;
-            summary.flush()?;
         }
-
-        // The slim reports keep everything junit.xml shows.
-        std::fs::write(self.out.join("junit.xml"), junit_xml(reports, None))?;
-        drop(spools);
-        std::fs::remove_file(self.out.join(SUMMARY_SPOOL))?;
+        let pending = Pending {
+            entry: summary_entry(&report),
+            case,
+            simulated_s: report.simulated_s,
+            verdict: report.verdict,
+            table_lines,
+            sweep: variant_result(&report)
+                .map(|r| (r.name.to_string(), r.variant.clone(), r.value)),
+        };
+        let mut state = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        state.wall_s += report.wall_time_s;
+        state.waiting.insert(position, pending);
+        while let Some(run) = {
+            let next = state.next;
+            state.waiting.remove(&next)
+        } {
+            state.write(run)?;
+        }
         Ok(())
     }
+
+    /// Writes summary.json and junit.xml and removes the spools.
+    pub fn finish(self) -> std::io::Result<Finished> {
+        let state = self.state.into_inner().unwrap_or_else(|e| e.into_inner());
+        if !state.waiting.is_empty() {
+            return Err(std::io::Error::other(format!(
+                "run {} of the batch never finished",
+                state.next + 1
+            )));
+        }
+        let State {
+            summary,
+            junit,
+            totals,
+            junit_counts,
+            sweeps,
+            simulated_s,
+            wall_s,
+            table,
+            ..
+        } = state;
+        let sweeps = sweeps.finish();
+        let (head, tail) = if totals.scenarios == 0 {
+            let (head, tail) = summary_frame(
+                env!("CARGO_PKG_VERSION"),
+                env!("STEWART_GIT_REVISION"),
+                totals,
+                &sweeps,
+            );
+            // An empty list is written `[]`, as serde_json writes it.
+            (
+                head.replace("\"scenarios\": [\n", "\"scenarios\": ["),
+                tail.replacen("\n  ]", "]", 1),
+            )
+        } else {
+            summary_frame(
+                env!("CARGO_PKG_VERSION"),
+                env!("STEWART_GIT_REVISION"),
+                totals,
+                &sweeps,
+            )
+        };
+        copy_after(&self.out.join("summary.json"), &head, summary, &tail)?;
+        let (head, tail) = junit_counts.frame();
+        copy_after(&self.out.join("junit.xml"), &head, junit, &tail)?;
+        std::fs::remove_file(self.out.join(SUMMARY_SPOOL))?;
+        std::fs::remove_file(self.out.join(JUNIT_SPOOL))?;
+        let mut text = table;
+        let failed = totals.scenarios - totals.passed;
+        text.push_str(&format!(
+            "{} passed, {failed} failed ({} errors); simulated {simulated_s:.3} s in {wall_s:.3} s of run time (real-time factor {:.0}×)\n",
+            totals.passed,
+            totals.errors,
+            if wall_s > 0.0 { simulated_s / wall_s } else { f64::INFINITY }
+        ));
+        Ok(Finished {
+            totals,
+            sweeps,
+            table: text,
+        })
+    }
+}
+
+impl State {
+    fn write(&mut self, run: Pending) -> std::io::Result<()> {
+        if self.next > 0 {
+            self.summary.write_all(b",\n")?;
+        }
+        self.summary.write_all(run.entry.as_bytes())?;
+        self.junit.write_all(run.case.as_bytes())?;
+        self.totals.add(run.verdict);
+        self.junit_counts.add(&run.case, run.simulated_s);
+        self.simulated_s += run.simulated_s;
+        self.table.push_str(&run.table_lines);
+        if let Some((name, variant, value)) = &run.sweep {
+            self.sweeps.add(VariantResult {
+                name,
+                passed: run.verdict.is_success(),
+                variant,
+                value: *value,
+            });
+        }
+        self.next += 1;
+        Ok(())
+    }
+}
+
+/// Writes `head`, the spool's contents and `tail` to `path`.
+fn copy_after(path: &Path, head: &str, spool: BufWriter<File>, tail: &str) -> std::io::Result<()> {
+    let mut spool = spool.into_inner().map_err(|e| e.into_error())?;
+    spool.seek(SeekFrom::Start(0))?;
+    let mut file = BufWriter::new(File::create(path)?);
+    file.write_all(head.as_bytes())?;
+    std::io::copy(&mut spool, &mut file)?;
+    file.write_all(tail.as_bytes())?;
+    file.flush()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::report::summary_json;
     use crate::scenario::schema::Expectation;
 
     fn report(name: &str, verdict: Verdict, sweep: bool) -> ScenarioReport {
@@ -277,17 +448,31 @@ mod tests {
         ];
         let output = BatchOutput::create(&dir).unwrap();
         // Finished out of order, as on a worker pool.
-        let mut slim: Vec<ScenarioReport> = [2, 0, 1]
-            .iter()
-            .map(|&i| output.add(all[i].clone()).unwrap())
-            .collect();
-        slim.sort_by(|x, y| x.name.cmp(&y.name));
-        output.finish(&slim).unwrap();
+        for i in [2, 0, 1] {
+            output.add(i as u64, all[i].clone()).unwrap();
+        }
+        let finished = output.finish().unwrap();
         let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap();
         assert_eq!(read("summary.json"), summary_json(&all, None, None));
         assert_eq!(read("junit.xml"), junit_xml(&all, None));
-        assert!(!dir.join(SUMMARY_SPOOL).exists());
-        assert!(slim[0].description.is_empty() && slim[0].bounds.is_empty());
+        assert!(!dir.join(SUMMARY_SPOOL).exists() && !dir.join(JUNIT_SPOOL).exists());
+        assert_eq!(finished.totals.scenarios, 3);
+        assert_eq!((finished.totals.passed, finished.totals.errors), (1, 1));
+        assert_eq!(finished.sweeps[0].variants, 2);
+        // Only the runs that did not pass are listed on stdout.
+        assert!(finished.table.contains("b ") && finished.table.contains("c "));
+        assert!(!finished.table.lines().any(|l| l.starts_with("a ")));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_empty_batch_streams_the_empty_summary() {
+        let dir = std::env::temp_dir().join(format!("stewart-batch-empty-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        BatchOutput::create(&dir).unwrap().finish().unwrap();
+        let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap();
+        assert_eq!(read("summary.json"), summary_json(&[], None, None));
+        assert_eq!(read("junit.xml"), junit_xml(&[], None));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -1,5 +1,6 @@
 //! `--shard K/N` and `--shard auto`: which part of the sorted run list this process runs.
-//! Run i (0-based, after sorting the expanded runs by name) belongs to shard `i mod N + 1`, so
+//! Run i (0-based, in run order: files by scenario name, a sweep's variants in expansion
+//! order) belongs to shard `i mod N + 1`, so
 //! shards are balanced and stable. `auto` reads the index from the scheduler's environment:
 //!
 //! | scheduler | index | count |
@@ -86,9 +87,42 @@ pub fn resolve(
     Err("--shard auto: no shard index in the environment; set STEWART_SHARD=K/N (e.g. in a GitHub Actions matrix), or run as a Slurm job array (SLURM_ARRAY_TASK_ID) or a Kubernetes Indexed Job (JOB_COMPLETION_INDEX with --shard-count N); or give --shard K/N".to_string())
 }
 
-/// Whether run `index` (0-based, in name order) belongs to shard `k` of `n`.
-pub fn owns(index: usize, k: usize, n: usize) -> bool {
-    index % n == k - 1
+/// Whether run `index` (0-based, in run order) belongs to shard `k` of `n`.
+pub fn owns(index: u64, k: usize, n: usize) -> bool {
+    index % n as u64 == k as u64 - 1
+}
+
+/// The runs of shard `k` of `n` of a plan, made on demand: position `j` is run `k − 1 + j·n`.
+pub struct ShardRuns<'a> {
+    plan: &'a crate::sweep::Plan,
+    first: u64,
+    step: u64,
+    len: u64,
+}
+
+impl<'a> ShardRuns<'a> {
+    pub fn new(plan: &'a crate::sweep::Plan, k: usize, n: usize) -> ShardRuns<'a> {
+        let (first, step) = (k as u64 - 1, n as u64);
+        let len = plan.len().saturating_sub(first).div_ceil(step);
+        ShardRuns {
+            plan,
+            first,
+            step,
+            len,
+        }
+    }
+
+    /// Number of runs in the shard.
+    pub fn len(&self) -> u64 {
+        self.len
+    }
+
+    /// The shard's run at `position` (`< len()`).
+    pub fn item(&self, position: u64) -> crate::sweep::RunItem {
+        let index = self.first + position * self.step;
+        debug_assert!(owns(index, self.first as usize + 1, self.step as usize));
+        self.plan.item(index)
+    }
 }
 
 #[cfg(test)]

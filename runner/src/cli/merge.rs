@@ -1,9 +1,10 @@
 //! `stewart-run merge <DIR>... --out <DIR>`: joins the outputs of shards (`--shard K/N`) into
-//! what one unsharded run writes: summary.json (scenario entries byte for byte, sorted by name;
-//! totals and `sweeps` recomputed), junit.xml (test cases sorted by name) and sweeps.md. The
+//! what one unsharded run writes: summary.json (scenario entries byte for byte, in run order;
+//! totals and `sweeps` recomputed), junit.xml (test cases in run order) and sweeps.md. The
 //! exit code is that of the merged verdicts (0 all passed, 1 a failure, 2 an error or bad input).
 
 use super::{EXIT_BAD_INPUT, EXIT_FAILED, EXIT_PASSED};
+use crate::batch_output::{testcases, JunitCounts};
 use serde::{Deserialize, Serialize};
 use serde_json::value::RawValue;
 use std::path::{Path, PathBuf};
@@ -49,6 +50,8 @@ struct MergedSummary<'a> {
 /// One scenario entry: its raw text and the fields merging needs.
 struct Entry<'a> {
     raw: &'a RawValue,
+    /// Position in the run order (`sweep::run_order_key`).
+    order: (String, u64),
     value: serde_json::Value,
     name: String,
     verdict: String,
@@ -61,36 +64,6 @@ fn read(path: &Path) -> Result<String, String> {
             path.display()
         )
     })
-}
-
-/// The `<testcase …/>` or `<testcase …>…</testcase>` elements of a junit.xml written by
-/// stewart-run, with their names.
-fn testcases(xml: &str) -> Vec<(String, String)> {
-    let mut cases = Vec::new();
-    let mut rest = xml;
-    while let Some(start) = rest.find("    <testcase ") {
-        let line_end = rest[start..]
-            .find('\n')
-            .map_or(rest.len(), |e| start + e + 1);
-        let end = if rest[start..line_end].trim_end().ends_with("/>") {
-            line_end
-        } else {
-            match rest[start..].find("    </testcase>\n") {
-                Some(e) => start + e + "    </testcase>\n".len(),
-                None => break,
-            }
-        };
-        let block = &rest[start..end];
-        let name = block
-            .split(" name=\"")
-            .nth(1)
-            .and_then(|s| s.split('"').next())
-            .unwrap_or_default()
-            .to_string();
-        cases.push((name, block.to_string()));
-        rest = &rest[end..];
-    }
-    cases
 }
 
 /// XML-escaped like report.rs writes names, to match test cases to scenario names.
@@ -142,14 +115,23 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
             };
             entries.push(Entry {
                 raw,
+                order: (String::new(), 0),
                 name: field("name"),
                 verdict: field("verdict"),
                 value,
             });
         }
     }
-    entries.sort_by(|a, b| a.name.cmp(&b.name));
-    if let Some(pair) = entries.windows(2).find(|p| p[0].name == p[1].name) {
+    // Run order: by scenario (or sweep) name, a sweep's variants by index.
+    for e in &mut entries {
+        let variant = e
+            .value
+            .get("variant")
+            .and_then(|v| serde_json::from_value::<crate::sweep::VariantInfo>(v.clone()).ok());
+        e.order = crate::sweep::run_order_key(&e.name, variant.as_ref());
+    }
+    entries.sort_by(|a, b| a.order.cmp(&b.order));
+    if let Some(pair) = entries.windows(2).find(|p| p[0].order == p[1].order) {
         return Err(format!(
             "error: scenario `{}` is in more than one shard\n  help: merge the outputs of one sharded batch (--shard 1/N … N/N), each once",
             pair[0].name
@@ -210,41 +192,31 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
     let mut summary = serde_json::to_string_pretty(&merged).map_err(|e| e.to_string())?;
     summary.push('\n');
 
-    let mut cases: Vec<(String, String)> = junits.iter().flat_map(|x| testcases(x)).collect();
-    cases.sort_by(|a, b| a.0.cmp(&b.0));
-    let expected: Vec<String> = entries.iter().map(|e| xml_name(&e.name)).collect();
-    let found: Vec<&String> = cases.iter().map(|c| &c.0).collect();
-    if found
-        .iter()
-        .map(|s| s.as_str())
-        .ne(expected.iter().map(|s| s.as_str()))
-    {
-        return Err("error: the junit.xml files do not list the same scenarios as the summary.json files\n  help: merge complete shard output directories".to_string());
+    let mut cases: std::collections::BTreeMap<String, String> = std::collections::BTreeMap::new();
+    for (name, block) in junits.iter().flat_map(|x| testcases(x)) {
+        cases.insert(name, block);
     }
-    // Counted as report::junit counts them: a case with an <error> is an error, one with only
-    // <failure>s a failure; the time is the simulated time summed in name order.
-    let tests = cases.len();
-    let errors = cases.iter().filter(|(_, c)| c.contains("<error ")).count();
-    let failures = cases
-        .iter()
-        .filter(|(_, c)| c.contains("<failure ") && !c.contains("<error "))
-        .count();
-    let time_s: f64 = entries
-        .iter()
-        .map(|e| {
-            e.value
-                .get("simulated_s")
-                .and_then(|t| t.as_f64())
-                .unwrap_or(0.0)
-        })
-        .sum();
-    let mut junit = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    junit.push_str(&format!("<testsuites name=\"stewart-run\" tests=\"{tests}\" failures=\"{failures}\" errors=\"{errors}\" time=\"{time_s:.6}\">\n"));
-    junit.push_str(&format!("  <testsuite name=\"stewart-run\" tests=\"{tests}\" failures=\"{failures}\" errors=\"{errors}\" skipped=\"0\" time=\"{time_s:.6}\">\n"));
-    for (_, block) in &cases {
-        junit.push_str(block);
+    let unmatched = || {
+        "error: the junit.xml files do not list the same scenarios as the summary.json files\n  help: merge complete shard output directories".to_string()
+    };
+    if cases.len() != entries.len() {
+        return Err(unmatched());
     }
-    junit.push_str("  </testsuite>\n</testsuites>\n");
+    // Counted as report::junit counts them, in run order.
+    let mut counts = JunitCounts::default();
+    let mut body = String::new();
+    for e in &entries {
+        let block = cases.get(&xml_name(&e.name)).ok_or_else(unmatched)?;
+        let simulated_s = e
+            .value
+            .get("simulated_s")
+            .and_then(|t| t.as_f64())
+            .unwrap_or(0.0);
+        counts.add(block, simulated_s);
+        body.push_str(block);
+    }
+    let (head, tail) = counts.frame();
+    let junit = format!("{head}{body}{tail}");
 
     std::fs::create_dir_all(&args.out)
         .map_err(|e| format!("{}: error: cannot create: {e}", args.out.display()))?;

@@ -127,8 +127,8 @@ pub fn execute(args: &RunArgs) -> u8 {
         }
     };
     // Check everything (every sweep variant too) before running anything.
-    let mut scenarios = match crate::sweep::plan(&files) {
-        Ok(items) => items,
+    let plan = match crate::sweep::plan(&files) {
+        Ok(plan) => plan,
         Err(errors) => {
             for e in errors {
                 eprintln!("{e}");
@@ -136,22 +136,20 @@ pub fn execute(args: &RunArgs) -> u8 {
             return EXIT_BAD_INPUT;
         }
     };
-    if let Some(shard) = args.shard {
-        let count = args.shard_count.map(|n| n as usize);
-        let (k, n) = match crate::shard::resolve(shard, count, |name| std::env::var(name).ok()) {
-            Ok(kn) => kn,
-            Err(e) => {
-                eprintln!("error: {e}");
-                return EXIT_BAD_INPUT;
+    let (k, n) = match args.shard {
+        None => (1, 1),
+        Some(shard) => {
+            let count = args.shard_count.map(|n| n as usize);
+            match crate::shard::resolve(shard, count, |name| std::env::var(name).ok()) {
+                Ok(kn) => kn,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return EXIT_BAD_INPUT;
+                }
             }
-        };
-        scenarios = scenarios
-            .into_iter()
-            .enumerate()
-            .filter(|(i, _)| crate::shard::owns(*i, k, n))
-            .map(|(_, s)| s)
-            .collect();
-    }
+        }
+    };
+    let runs = crate::shard::ShardRuns::new(&plan, k, n);
     let report_inputs = match report_batch::load_inputs(
         &args.out,
         &args.target.to_string(),
@@ -229,56 +227,54 @@ pub fn execute(args: &RunArgs) -> u8 {
         baud: args.baud,
         live,
     };
-    let progress = Progress::new(args.quiet, scenarios.len());
+    let progress = Progress::new(
+        args.quiet,
+        usize::try_from(runs.len()).unwrap_or(usize::MAX),
+    );
     let started = Instant::now();
-    // --stream-summary: each run's summary entry and test case go to disk as it ends and only a
-    // slim report stays; otherwise the full reports go to the report writer at the end.
-    let batch_output = if args.stream_summary {
-        match BatchOutput::create(&args.out) {
-            Ok(output) => Some(output),
+    let mut exit = EXIT_PASSED;
+    let mut baseline_failed = false;
+    // --stream-summary: runs go in run order, each run's summary entry and test case go to
+    // disk as it ends and nothing of it stays; otherwise the full reports go to the report
+    // writer at the end.
+    let (totals, sweeps, table) = if args.stream_summary {
+        let output = match BatchOutput::create(&args.out) {
+            Ok(output) => output,
             Err(e) => {
                 eprintln!("{}: error: cannot write: {e}", args.out.display());
                 return EXIT_BAD_INPUT;
             }
-        }
-    } else {
-        None
-    };
-    let spool_error = Mutex::new(None);
-    let reports = run_longest_first(&pool, jobs, &scenarios, |s| {
-        let report = run_isolated(s, &target_options, &options, &progress);
-        let Some(output) = &batch_output else {
-            return report;
         };
-        output.add(report).unwrap_or_else(|e| {
-            *spool_error.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
-            error_report_named(
-                &s.name,
-                &options,
-                "cannot write the run's summary entry".to_string(),
-            )
-        })
-    });
-    progress.close();
-    let batch_wall_s = started.elapsed().as_secs_f64();
-
-    let mut exit = EXIT_PASSED;
-    let mut baseline_failed = false;
-    if let Some(output) = batch_output {
-        let write_result = match spool_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        let spool_error = Mutex::new(None);
+        run_in_order(&pool, jobs, &runs, |position, item| {
+            let report = run_isolated(item, &target_options, &options, &progress);
+            if let Err(e) = output.add(position, report) {
+                *spool_error.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+            }
+        });
+        progress.close();
+        let finished = match spool_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
             Some(e) => Err(e),
-            None => output.finish(&reports),
+            None => output.finish(),
         };
-        if let Err(e) = write_result {
-            eprintln!(
-                "{}: error: cannot write summary.json / junit.xml: {e}",
-                args.out.display()
-            );
-            exit = EXIT_BAD_INPUT;
+        match finished {
+            Ok(finished) => (finished.totals, finished.sweeps, finished.table),
+            Err(e) => {
+                eprintln!(
+                    "{}: error: cannot write summary.json / junit.xml: {e}",
+                    args.out.display()
+                );
+                return EXIT_BAD_INPUT;
+            }
         }
     } else {
+        let items: Vec<RunItem> = (0..runs.len()).map(|j| runs.item(j)).collect();
+        let reports = run_longest_first(&pool, jobs, &items, |item| {
+            run_isolated(item, &target_options, &options, &progress)
+        });
+        progress.close();
         // The report writer reads each scenario (plots, paper claims): resolved again here.
-        let resolved: Result<Vec<_>, _> = scenarios.iter().map(RunItem::materialize).collect();
+        let resolved: Result<Vec<_>, _> = items.iter().map(RunItem::materialize).collect();
         match resolved
             .map_err(|e| e.to_string())
             .and_then(|resolved| report_batch::report_batch(&reports, &resolved, &report_inputs))
@@ -289,30 +285,59 @@ pub fn execute(args: &RunArgs) -> u8 {
                 exit = EXIT_BAD_INPUT;
             }
         }
-    }
-    if let Err(e) = crate::sweep::aggregate::write_report_section(
-        &args.out,
-        &crate::batch_output::sweeps_of(&reports),
-    ) {
+        let mut totals = crate::batch_output::Totals::default();
+        for r in &reports {
+            totals.add(r.verdict);
+        }
+        (
+            totals,
+            crate::batch_output::sweeps_of(&reports),
+            verdict_table(&reports),
+        )
+    };
+    let batch_wall_s = started.elapsed().as_secs_f64();
+    if let Err(e) = crate::sweep::aggregate::write_report_section(&args.out, &sweeps) {
         eprintln!(
             "{}: error: cannot write the sweep section: {e}",
             args.out.display()
         );
         exit = EXIT_BAD_INPUT;
     }
-    print!("{}", verdict_table(&reports));
+    print!("{table}");
     options.live.finish_batch();
     println!(
         "batch wall time {batch_wall_s:.3} s with {jobs} job(s); outputs in {}",
         args.out.display()
     );
-    if exit != EXIT_PASSED || reports.iter().any(|r| r.verdict == Verdict::Error) {
+    if exit != EXIT_PASSED || totals.errors > 0 {
         EXIT_BAD_INPUT
-    } else if reports.iter().all(|r| r.verdict.is_success()) && !baseline_failed {
+    } else if totals.passed == totals.scenarios && !baseline_failed {
         EXIT_PASSED
     } else {
         EXIT_FAILED
     }
+}
+
+/// Runs this process's runs on `jobs` workers of `pool` in run order (each worker takes the
+/// next one), calling `run` with the run's position among them.
+fn run_in_order(
+    pool: &rayon::ThreadPool,
+    jobs: usize,
+    runs: &crate::shard::ShardRuns,
+    run: impl Fn(u64, &RunItem) + Sync,
+) {
+    let next = std::sync::atomic::AtomicU64::new(0);
+    pool.scope(|scope| {
+        for _ in 0..(jobs as u64).min(runs.len()) {
+            scope.spawn(|_| loop {
+                let position = next.fetch_add(1, Ordering::Relaxed);
+                if position >= runs.len() {
+                    break;
+                }
+                run(position, &runs.item(position));
+            });
+        }
+    });
 }
 
 /// Runs every scenario on `jobs` workers of `pool`, longest first (so that the batch is not

@@ -21,13 +21,14 @@ pub fn execute(args: &ValidateArgs) -> u8 {
     for file in &files {
         // A sweep is checked variant by variant.
         match crate::sweep::plan(std::slice::from_ref(file)) {
-            Ok(items) if items.len() == 1 => {
-                println!("ok    {} ({})", file.display(), items[0].name);
-                if let Ok(scenario) = items[0].materialize() {
+            Ok(plan) if plan.len() == 1 && plan.item(0).variant.is_none() => {
+                let item = plan.item(0);
+                println!("ok    {} ({})", file.display(), item.name);
+                if let Ok(scenario) = item.materialize() {
                     crate::reference_check::print_report(&scenario);
                 }
             }
-            Ok(items) => println!("ok    {} ({} sweep variants)", file.display(), items.len()),
+            Ok(plan) => println!("ok    {} ({} sweep variants)", file.display(), plan.len()),
             Err(errors) => {
                 bad += 1;
                 for e in errors {

@@ -96,25 +96,32 @@ pub struct VariantResult<'a> {
     pub value: Option<f64>,
 }
 
-/// Aggregates variant results (given in name order) into one entry per sweep.
-pub fn aggregate<'a>(results: impl IntoIterator<Item = VariantResult<'a>>) -> Vec<SweepAggregate> {
-    let mut sweeps: BTreeMap<String, SweepAggregate> = BTreeMap::new();
-    let mut series: BTreeMap<(String, String), Series> = BTreeMap::new();
-    for result in results {
+/// Aggregates variant results, added one at a time in run order, into one entry per sweep.
+/// Holds per sweep its counts and worst variant, and per swept numeric parameter the
+/// `[value, metric]` points of its plot (16 bytes per variant and parameter).
+#[derive(Debug, Default)]
+pub struct SweepAggregator {
+    sweeps: BTreeMap<String, SweepAggregate>,
+    series: BTreeMap<(String, String), Series>,
+}
+
+impl SweepAggregator {
+    pub fn add(&mut self, result: VariantResult<'_>) {
         let variant = result.variant;
-        let aggregate = sweeps
-            .entry(variant.sweep.clone())
-            .or_insert_with(|| SweepAggregate {
-                name: variant.sweep.clone(),
-                variants: 0,
-                passed: 0,
-                worst: None,
-                series: vec![],
-            });
+        let aggregate =
+            self.sweeps
+                .entry(variant.sweep.clone())
+                .or_insert_with(|| SweepAggregate {
+                    name: variant.sweep.clone(),
+                    variants: 0,
+                    passed: 0,
+                    worst: None,
+                    series: vec![],
+                });
         aggregate.variants += 1;
         aggregate.passed += usize::from(result.passed);
-        let Some(value) = result.value else { continue };
-        // Ties keep the first variant by name.
+        let Some(value) = result.value else { return };
+        // Ties keep the first variant in run order.
         if aggregate.worst.as_ref().is_none_or(|w| value > w.value) {
             aggregate.worst = Some(Worst {
                 variant: result.name.to_string(),
@@ -126,7 +133,7 @@ pub fn aggregate<'a>(results: impl IntoIterator<Item = VariantResult<'a>>) -> Ve
             let Some(x) = x.as_f64().filter(|_| param != "seed") else {
                 continue;
             };
-            series
+            self.series
                 .entry((variant.sweep.clone(), param.clone()))
                 .or_insert_with(|| Series {
                     param: param.clone(),
@@ -137,14 +144,28 @@ pub fn aggregate<'a>(results: impl IntoIterator<Item = VariantResult<'a>>) -> Ve
                 .push([x, value]);
         }
     }
-    for ((sweep, _), mut s) in series {
-        s.points
-            .sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-        if let Some(aggregate) = sweeps.get_mut(&sweep) {
-            aggregate.series.push(s);
+
+    /// One entry per sweep (by name), each series sorted by parameter value, then metric.
+    pub fn finish(self) -> Vec<SweepAggregate> {
+        let mut sweeps = self.sweeps;
+        for ((sweep, _), mut s) in self.series {
+            s.points
+                .sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+            if let Some(aggregate) = sweeps.get_mut(&sweep) {
+                aggregate.series.push(s);
+            }
         }
+        sweeps.into_values().collect()
     }
-    sweeps.into_values().collect()
+}
+
+/// Aggregates variant results (given in run order) into one entry per sweep.
+pub fn aggregate<'a>(results: impl IntoIterator<Item = VariantResult<'a>>) -> Vec<SweepAggregate> {
+    let mut aggregator = SweepAggregator::default();
+    for result in results {
+        aggregator.add(result);
+    }
+    aggregator.finish()
 }
 
 fn file_safe(text: &str) -> String {

@@ -2,9 +2,9 @@
 //! random draws of any scenario value by dotted path (`controller.kp`, `model.integrator`,
 //! `model.plant_step_s`, `model.params.motor.resistance_ohm`, `seed`, …). Variants are named
 //! deterministically (`<name>__kp=400,ki=0` for grid points, `<name>__0007` for draws) and
-//! resolved one at a time when they run, so a sweep of 10 000 variants holds 10 000 small
-//! [`RunItem`]s, not 10 000 scenarios. [`aggregate`] turns their reports into the
-//! `sweeps` section of summary.json.
+//! made from their index when they run ([`Plan::item`]), so the plan of a sweep of 100 000
+//! variants is the size of its file. [`aggregate`] turns their results into the `sweeps`
+//! section of summary.json.
 
 pub mod aggregate;
 pub mod schema;
@@ -164,7 +164,7 @@ fn short_names(paths: &[&String]) -> Vec<String> {
         .collect()
 }
 
-fn draw(rng: &mut Rng, distribution: Distribution) -> f64 {
+fn draw_value(rng: &mut Rng, distribution: Distribution) -> f64 {
     match distribution {
         Distribution::Uniform([lo, hi]) => lo + (hi - lo) * rng.uniform(),
         Distribution::Normal([mu, sigma]) => mu + sigma * rng.standard_normal(),
@@ -175,16 +175,90 @@ fn number(value: f64) -> Value {
     serde_json::Number::from_f64(value).map_or(Value::Null, Value::Number)
 }
 
-/// One random draw: the drawn values by path, and the fault seed of the variant.
-type Draw = (Vec<(String, Value)>, u64);
+/// A sweep's variants, generated from their index on demand: the plan of a sweep of 100 000
+/// variants is the size of its YAML file.
+#[derive(Debug)]
+struct SweepPlan {
+    source: Arc<Source>,
+    base_name: String,
+    metric: String,
+    /// `(path, short name, values)` per grid path, paths sorted; the last varies fastest.
+    grid: Vec<(String, String, Vec<Value>)>,
+    /// `(count, seed, [(path, distribution)])` of the random draws.
+    random: Option<(u64, u64, Vec<(String, Distribution)>)>,
+    /// Whether `seed` is swept itself (then draws get no derived fault seed).
+    seed_swept: bool,
+    /// Digits of the draw index in names.
+    width: usize,
+    /// The largest cost of a variant (they are scheduled with it).
+    cost: f64,
+}
 
-/// Expands one sweep into its variants (checking each one).
+impl SweepPlan {
+    fn draws(&self) -> u64 {
+        self.random.as_ref().map_or(1, |r| r.0)
+    }
+
+    fn len(&self) -> u64 {
+        let points: u64 = self.grid.iter().map(|g| g.2.len() as u64).product();
+        points * self.draws()
+    }
+
+    /// Variant `index` (grid point `index / draws`, draw `index % draws`).
+    fn item(&self, index: u64) -> RunItem {
+        let (mut point, draw) = (index / self.draws(), index % self.draws());
+        let mut chosen: Vec<(&String, &String, &Value)> = Vec::with_capacity(self.grid.len());
+        for (path, short, values) in self.grid.iter().rev() {
+            let n = values.len() as u64;
+            chosen.push((path, short, &values[(point % n) as usize]));
+            point /= n;
+        }
+        chosen.reverse();
+        let mut name = self.base_name.clone();
+        if !chosen.is_empty() {
+            let parts: Vec<String> = chosen
+                .iter()
+                .map(|(_, short, v)| format!("{short}={}", name_part(v)))
+                .collect();
+            name = format!("{name}__{}", parts.join(","));
+        }
+        let mut params: BTreeMap<String, Value> = chosen
+            .iter()
+            .map(|(path, _, v)| ((*path).clone(), (*v).clone()))
+            .collect();
+        if let Some((_, seed, distributions)) = &self.random {
+            name = format!("{name}__{draw:0width$}", width = self.width);
+            // Each draw has its own generator, so any draw can be made without the others.
+            let mut rng = Rng::new(derived_seed(*seed, draw), Stream::SweepDraws);
+            for (path, d) in distributions {
+                params.insert(path.clone(), number(draw_value(&mut rng, *d)));
+            }
+            // Each draw is its own Monte Carlo sample of the random faults too.
+            if !self.seed_swept {
+                params.insert("seed".to_string(), Value::from(derived_seed(*seed, draw)));
+            }
+        }
+        RunItem {
+            name,
+            source: Arc::clone(&self.source),
+            variant: Some(VariantInfo {
+                sweep: self.base_name.clone(),
+                index,
+                params,
+                metric: self.metric.clone(),
+            }),
+            cost: self.cost,
+        }
+    }
+}
+
+/// Checks one sweep and returns its plan (every variant is resolved once and dropped).
 fn expand(
     file: &Path,
     text: &str,
     sweep_spec: &serde_saphyr::Spanned<SweepSpec>,
     base_name: &str,
-) -> Result<Vec<RunItem>, InputError> {
+) -> Result<SweepPlan, InputError> {
     let at = (sweep_spec.referenced.line(), sweep_spec.referenced.column());
     let spec = &sweep_spec.value;
     let sweep_error = |message: String| InputError::new(file, message).at(at.0, at.1);
@@ -209,33 +283,36 @@ fn expand(
         );
     }
     for (path, values) in &spec.grid {
+        let loc = (values.referenced.line(), values.referenced.column());
         if values.value.is_empty() {
             return Err(
                 InputError::new(file, format!("`sweep.grid.{path}` has no values"))
-                    .at(values.referenced.line(), values.referenced.column())
+                    .at(loc.0, loc.1)
                     .help("list the values, e.g. `controller.kp: [200, 400, 800]`"),
             );
         }
+        let mut parts: Vec<String> = values.value.iter().map(name_part).collect();
+        parts.sort();
+        if let Some(pair) = parts.windows(2).find(|p| p[0] == p[1]) {
+            return Err(InputError::new(
+                file,
+                format!(
+                    "`sweep.grid.{path}` lists `{}` twice (variant names would clash)",
+                    pair[0]
+                ),
+            )
+            .at(loc.0, loc.1)
+            .help("list each value once"));
+        }
     }
-    // Grid points in odometer order over the sorted paths (the last path varies fastest).
     let grid_paths: Vec<&String> = spec.grid.keys().collect();
-    let grid_short = short_names(&grid_paths);
-    let mut points: Vec<Vec<(String, Value)>> = vec![vec![]];
-    for path in &grid_paths {
-        let values = &spec.grid[*path].value;
-        points = points
-            .into_iter()
-            .flat_map(|p| {
-                values.iter().map(move |v| {
-                    let mut q = p.clone();
-                    q.push(((*path).clone(), v.clone()));
-                    q
-                })
-            })
-            .collect();
-    }
-    let draws: Vec<Draw> = match &spec.random {
-        None => vec![],
+    let grid: Vec<(String, String, Vec<Value>)> = grid_paths
+        .iter()
+        .zip(short_names(&grid_paths))
+        .map(|(path, short)| ((*path).clone(), short, spec.grid[*path].value.clone()))
+        .collect();
+    let random = match &spec.random {
+        None => None,
         Some(random) => {
             let r = &random.value;
             if r.count == 0 || r.params.is_empty() {
@@ -263,106 +340,160 @@ fn expand(
                     .help("uniform: [lo, hi] with lo ≤ hi; normal: [mu, sigma] with sigma ≥ 0"));
                 }
             }
-            let mut rng = Rng::new(r.seed, Stream::SweepDraws);
-            (0..u64::from(r.count))
-                .map(|i| {
-                    let values = r
-                        .params
-                        .iter()
-                        .map(|(p, d)| (p.clone(), number(draw(&mut rng, d.value))))
-                        .collect();
-                    (values, derived_seed(r.seed, i))
-                })
-                .collect()
+            let distributions = r.params.iter().map(|(p, d)| (p.clone(), d.value)).collect();
+            Some((u64::from(r.count), r.seed, distributions))
         }
     };
-    let width = draws.len().saturating_sub(1).to_string().len().max(4);
-    let source = Arc::new(Source {
-        file: file.to_path_buf(),
-        text: text.to_string(),
-        tree: Some(tree),
-        sweep_at: at,
-    });
-    let mut items = Vec::new();
-    let draw_list: Vec<Option<&Draw>> = if draws.is_empty() {
-        vec![None]
-    } else {
-        draws.iter().map(Some).collect()
+    let seed_swept = spec.grid.contains_key("seed")
+        || spec
+            .random
+            .as_ref()
+            .is_some_and(|r| r.value.params.contains_key("seed"));
+    let width = random
+        .as_ref()
+        .map_or(0, |r: &(u64, u64, Vec<_>)| {
+            r.0.saturating_sub(1).to_string().len()
+        })
+        .max(4);
+    let mut plan = SweepPlan {
+        source: Arc::new(Source {
+            file: file.to_path_buf(),
+            text: text.to_string(),
+            tree: Some(tree),
+            sweep_at: at,
+        }),
+        base_name: base_name.to_string(),
+        metric,
+        grid,
+        random,
+        seed_swept,
+        width,
+        cost: 0.0,
     };
-    for point in &points {
-        for (d, draw) in draw_list.iter().enumerate() {
-            let mut name = base_name.to_string();
-            if !point.is_empty() {
-                let parts: Vec<String> = point
-                    .iter()
-                    .zip(&grid_short)
-                    .map(|((_, v), short)| format!("{short}={}", name_part(v)))
-                    .collect();
-                name = format!("{name}__{}", parts.join(","));
-            }
-            let mut assignments = point.clone();
-            if let Some((values, seed)) = draw {
-                name = format!("{name}__{d:0width$}");
-                assignments.extend(values.iter().cloned());
-                // Each draw is its own Monte Carlo sample of the random faults too.
-                if !spec.grid.contains_key("seed") && !values.iter().any(|(p, _)| p == "seed") {
-                    assignments.push(("seed".to_string(), Value::from(*seed)));
-                }
-            }
-            let index = items.len() as u64;
-            let mut item = RunItem {
-                name,
-                source: Arc::clone(&source),
-                variant: Some(VariantInfo {
-                    sweep: base_name.to_string(),
-                    index,
-                    params: assignments.into_iter().collect(),
-                    metric: metric.clone(),
-                }),
-                cost: 0.0,
-            };
-            item.cost = cost_of(&item.materialize()?);
-            items.push(item);
-        }
+    for index in 0..plan.len() {
+        let cost = cost_of(&plan.item(index).materialize()?);
+        plan.cost = plan.cost.max(cost);
     }
-    Ok(items)
+    Ok(plan)
 }
 
-/// Reads every scenario file and expands sweeps; returns the runs sorted by name (the order of
-/// `--shard` and of summary.json), or every error found.
-pub fn plan(files: &[PathBuf]) -> Result<Vec<RunItem>, Vec<InputError>> {
-    let mut items = Vec::new();
+/// One file of a batch: a scenario, or a sweep.
+#[derive(Debug)]
+enum PlanEntry {
+    Single(RunItem),
+    Sweep(SweepPlan),
+}
+
+impl PlanEntry {
+    fn name(&self) -> &str {
+        match self {
+            PlanEntry::Single(item) => &item.name,
+            PlanEntry::Sweep(sweep) => &sweep.base_name,
+        }
+    }
+
+    fn file(&self) -> &Path {
+        match self {
+            PlanEntry::Single(item) => &item.source.file,
+            PlanEntry::Sweep(sweep) => &sweep.source.file,
+        }
+    }
+
+    fn len(&self) -> u64 {
+        match self {
+            PlanEntry::Single(_) => 1,
+            PlanEntry::Sweep(sweep) => sweep.len(),
+        }
+    }
+}
+
+/// The runs of a batch in their order: files by scenario name, a sweep's variants in the
+/// order of its expansion (grid odometer, then draws). Run `i` is made on demand by
+/// [`Plan::item`], so a plan holds one entry per file, however many variants it has.
+#[derive(Debug)]
+pub struct Plan {
+    entries: Vec<PlanEntry>,
+    /// Index of each entry's first run.
+    starts: Vec<u64>,
+    len: u64,
+}
+
+impl Plan {
+    /// Number of runs.
+    pub fn len(&self) -> u64 {
+        self.len
+    }
+
+    /// Run `index` (0-based, `< len()`).
+    pub fn item(&self, index: u64) -> RunItem {
+        let entry = self.starts.partition_point(|&s| s <= index) - 1;
+        match &self.entries[entry] {
+            PlanEntry::Single(item) => item.clone(),
+            PlanEntry::Sweep(sweep) => sweep.item(index - self.starts[entry]),
+        }
+    }
+}
+
+/// The order of runs in summary.json and for `--shard`: by scenario (or sweep) name, then
+/// by variant index (what [`Plan`] gives, recovered from a summary entry).
+pub fn run_order_key(name: &str, variant: Option<&VariantInfo>) -> (String, u64) {
+    match variant {
+        Some(v) => (v.sweep.clone(), v.index),
+        None => (name.to_string(), 0),
+    }
+}
+
+/// Reads every scenario file and plans its runs (every sweep variant is checked), or returns
+/// every error found.
+pub fn plan(files: &[PathBuf]) -> Result<Plan, Vec<InputError>> {
+    let mut entries = Vec::new();
     let mut errors = Vec::new();
     for file in files {
         match plan_file(file) {
-            Ok(mut more) => items.append(&mut more),
+            Ok(entry) => entries.push(entry),
             Err(e) => errors.push(e),
         }
     }
-    items.sort_by(|a, b| a.name.cmp(&b.name));
-    for pair in items.windows(2) {
-        if pair[0].name == pair[1].name {
+    entries.sort_by(|a, b| a.name().cmp(b.name()));
+    for (i, entry) in entries.iter().enumerate() {
+        let clash = entries.iter().enumerate().find(|(j, other)| {
+            let variant_prefix = || match entry {
+                PlanEntry::Sweep(s) => other.name().starts_with(&format!("{}__", s.base_name)),
+                PlanEntry::Single(_) => false,
+            };
+            *j != i && ((other.name() == entry.name() && *j < i) || variant_prefix())
+        });
+        if let Some((_, other)) = clash {
             errors.push(
                 InputError::new(
-                    &pair[1].source.file,
+                    other.file(),
                     format!(
-                        "scenario name `{}` is also used by {}",
-                        pair[1].name,
-                        pair[0].source.file.display()
+                        "scenario name `{}` is also used by {} (or by one of its sweep variants)",
+                        other.name(),
+                        entry.file().display()
                     ),
                 )
                 .help("give one of them another `name:` (it names <out>/<name>.mcap)"),
             );
         }
     }
-    if errors.is_empty() {
-        Ok(items)
-    } else {
-        Err(errors)
+    if !errors.is_empty() {
+        return Err(errors);
     }
+    let mut starts = Vec::with_capacity(entries.len());
+    let mut len = 0;
+    for entry in &entries {
+        starts.push(len);
+        len += entry.len();
+    }
+    Ok(Plan {
+        entries,
+        starts,
+        len,
+    })
 }
 
-fn plan_file(file: &Path) -> Result<Vec<RunItem>, InputError> {
+fn plan_file(file: &Path) -> Result<PlanEntry, InputError> {
     let text = std::fs::read_to_string(file).map_err(|e| {
         InputError::new(file, format!("cannot read the scenario: {e}"))
             .help("check the path; scenarios are YAML files such as scenarios/fig4.yaml")
@@ -382,11 +513,11 @@ fn plan_file(file: &Path) -> Result<Vec<RunItem>, InputError> {
             // Check the scenario itself (everything but the sweep) first, for its own errors.
             let base = scenario_without_sweep(file, &text)?;
             let base_name = name.unwrap_or(base.name);
-            expand(file, &text, &sweep, &base_name)
+            expand(file, &text, &sweep, &base_name).map(PlanEntry::Sweep)
         }
         _ => {
             let scenario = scenario::load_text(file, &text)?;
-            Ok(vec![RunItem {
+            Ok(PlanEntry::Single(RunItem {
                 name: scenario.name.clone(),
                 cost: cost_of(&scenario),
                 source: Arc::new(Source {
@@ -396,7 +527,7 @@ fn plan_file(file: &Path) -> Result<Vec<RunItem>, InputError> {
                     sweep_at: (1, 1),
                 }),
                 variant: None,
-            }])
+            }))
         }
     }
 }
