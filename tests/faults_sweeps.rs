@@ -625,3 +625,92 @@ fn the_shard_examples_use_shard_auto_with_matching_counts() {
         .collect();
     assert_eq!(seen, thrice);
 }
+
+#[test]
+fn three_shards_merged_give_the_reports_of_the_unsharded_run() {
+    // The paper's scenarios (for the paper section), a PID step and a sweep, recorded, against
+    // the committed baseline; run from the repository root as CI does.
+    let root = common::repo_root();
+    let dir = scratch_dir("merge-reports");
+    let out = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let scenarios = [
+        "scenarios/fig4_constant_voltage.yaml",
+        "scenarios/fig5_zero_voltage_continuous.yaml",
+        "scenarios/fig6_zero_voltage_discrete.yaml",
+        "scenarios/pid_step_heave.yaml",
+        "scenarios/sweeps/kp_grid_with_noise.yaml",
+    ];
+    let run = |extra: &[&str]| {
+        let mut args = vec!["-q", "--baseline", "reports/baseline.json"];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&scenarios);
+        run_in(&root, &args, &[])
+    };
+    let whole = run(&["--out", &out("whole")]);
+    assert!(
+        whole.status.code().is_some_and(|c| c < 2),
+        "{}",
+        stderr(&whole)
+    );
+    for k in 1..=3 {
+        let shard = format!("{k}/3");
+        let output = run(&["--shard", &shard, "--out", &out(&format!("s{k}"))]);
+        assert!(
+            output.status.code().is_some_and(|c| c < 2),
+            "{}",
+            stderr(&output)
+        );
+    }
+    let merged = run_in(
+        &root,
+        &[
+            "merge",
+            &out("s3"),
+            &out("s1"),
+            &out("s2"),
+            "--baseline",
+            "reports/baseline.json",
+            "--out",
+            &out("merged"),
+        ],
+        &[],
+    );
+    assert_eq!(
+        merged.status.code(),
+        whole.status.code(),
+        "{}",
+        stderr(&merged)
+    );
+    let read = |d: &str, f: &str| std::fs::read_to_string(dir.join(d).join(f)).unwrap();
+    for file in [
+        "summary.json",
+        "junit.xml",
+        "report.md",
+        "report.html",
+        "sweeps.md",
+    ] {
+        assert!(
+            read("merged", file) == read("whole", file),
+            "{file} differs between the merged shards and the unsharded run"
+        );
+    }
+    // The sections that need every shard's runs are there.
+    let report = read("merged", "report.md");
+    for section in [
+        "Fig. 4",
+        "Baseline",
+        "pid_step_heave",
+        "kp_grid_noise__kp=40000__0002",
+    ] {
+        assert!(report.contains(section), "report.md lacks {section}");
+    }
+    let plots = |d: &str| {
+        let mut names: Vec<String> = std::fs::read_dir(dir.join(d).join("plots"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    };
+    assert_eq!(plots("merged"), plots("whole"));
+}

@@ -42,42 +42,68 @@ impl Totals {
     }
 }
 
-/// summary.json without its scenario entries (the layout of `report::summary_json`; a test
-/// checks they agree).
+/// summary.json's head (the layout of `report::summary_json`; a test checks they agree).
 #[derive(Serialize)]
-struct Frame<'a> {
+struct Frame {
     tool: &'static str,
     tool_version: &'static str,
     git_revision: &'static str,
     totals: Totals,
     scenarios: [(); 0],
-    #[serde(skip_serializing_if = "<[SweepAggregate]>::is_empty")]
-    sweeps: &'a [SweepAggregate],
 }
 
-/// The text of summary.json before the first scenario entry and after the last one.
-pub fn summary_frame(
+/// The text of summary.json up to its first scenario entry.
+pub fn summary_head(
     tool_version: &'static str,
     git_revision: &'static str,
     totals: Totals,
-    sweeps: &[SweepAggregate],
-) -> (String, String) {
+) -> String {
     let frame = Frame {
         tool: "stewart-run",
         tool_version,
         git_revision,
         totals,
         scenarios: [],
-        sweeps,
     };
-    let mut text = serde_json::to_string_pretty(&frame).expect("plain data");
-    text.push('\n');
+    let text = serde_json::to_string_pretty(&frame).expect("plain data");
     let marker = "\"scenarios\": []";
     let at = text.find(marker).expect("the frame has a scenario list");
-    (
-        format!("{}\"scenarios\": [\n", &text[..at]),
-        format!("\n  ]{}", &text[at + marker.len()..]),
-    )
+    let open = if totals.scenarios == 0 { "[" } else { "[\n" };
+    format!("{}\"scenarios\": {open}", &text[..at])
+}
+
+/// Indents every line after the first by two spaces (a value nested one level deep).
+struct Nested<W: Write>(W);
+
+impl<W: Write> Write for Nested<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        for (i, line) in buf.split(|&b| b == b'\n').enumerate() {
+            if i > 0 {
+                self.0.write_all(b"\n  ")?;
+            }
+            self.0.write_all(line)?;
+        }
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.0.flush()
+    }
+}
+
+/// Writes the text of summary.json after its last scenario entry: the `sweeps` (streamed, not
+/// built as one string: a sweep of 100 000 variants has 100 000 points per series).
+pub fn write_summary_tail(
+    out: &mut impl Write,
+    scenarios: usize,
+    sweeps: &[SweepAggregate],
+) -> std::io::Result<()> {
+    out.write_all(if scenarios == 0 { b"]" } else { b"\n  ]" })?;
+    if !sweeps.is_empty() {
+        out.write_all(b",\n  \"sweeps\": ")?;
+        serde_json::to_writer_pretty(Nested(&mut *out), sweeps)?;
+    }
+    out.write_all(b"\n}\n")
 }
 
 /// The sweep result of one report (None when it is not a sweep variant).
@@ -323,29 +349,18 @@ impl BatchOutput {
             ..
         } = state;
         let sweeps = sweeps.finish();
-        let (head, tail) = if totals.scenarios == 0 {
-            let (head, tail) = summary_frame(
-                env!("CARGO_PKG_VERSION"),
-                env!("STEWART_GIT_REVISION"),
-                totals,
-                &sweeps,
-            );
-            // An empty list is written `[]`, as serde_json writes it.
-            (
-                head.replace("\"scenarios\": [\n", "\"scenarios\": ["),
-                tail.replacen("\n  ]", "]", 1),
-            )
-        } else {
-            summary_frame(
-                env!("CARGO_PKG_VERSION"),
-                env!("STEWART_GIT_REVISION"),
-                totals,
-                &sweeps,
-            )
-        };
-        copy_after(&self.out.join("summary.json"), &head, summary, &tail)?;
+        let head = summary_head(
+            env!("CARGO_PKG_VERSION"),
+            env!("STEWART_GIT_REVISION"),
+            totals,
+        );
+        copy_after(&self.out.join("summary.json"), &head, summary, |file| {
+            write_summary_tail(file, totals.scenarios, &sweeps)
+        })?;
         let (head, tail) = junit_counts.frame();
-        copy_after(&self.out.join("junit.xml"), &head, junit, &tail)?;
+        copy_after(&self.out.join("junit.xml"), &head, junit, |file| {
+            file.write_all(tail.as_bytes())
+        })?;
         std::fs::remove_file(self.out.join(SUMMARY_SPOOL))?;
         std::fs::remove_file(self.out.join(JUNIT_SPOOL))?;
         let mut text = table;
@@ -388,14 +403,19 @@ impl State {
     }
 }
 
-/// Writes `head`, the spool's contents and `tail` to `path`.
-fn copy_after(path: &Path, head: &str, spool: BufWriter<File>, tail: &str) -> std::io::Result<()> {
+/// Writes `head`, the spool's contents and what `tail` writes to `path`.
+fn copy_after(
+    path: &Path,
+    head: &str,
+    spool: BufWriter<File>,
+    tail: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
+) -> std::io::Result<()> {
     let mut spool = spool.into_inner().map_err(|e| e.into_error())?;
     spool.seek(SeekFrom::Start(0))?;
     let mut file = BufWriter::new(File::create(path)?);
     file.write_all(head.as_bytes())?;
     std::io::copy(&mut spool, &mut file)?;
-    file.write_all(tail.as_bytes())?;
+    tail(&mut file)?;
     file.flush()
 }
 

@@ -4,7 +4,7 @@
 use crate::format::{sig4, with_unit};
 use crate::scenario::schema::Direction;
 use crate::signals::{SignalGroup, SignalId, Trace};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Time window `[from_s, to_s]`, inclusive; `None` ends are open.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -114,7 +114,7 @@ pub struct BoundContext {
 }
 
 /// The verdict of one bound, as written to `summary.json` and `junit.xml`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BoundOutcome {
     pub name: String,
     /// The measured value (`null` when it could not be measured, e.g. never settled).

@@ -3,10 +3,10 @@
 
 use crate::bounds::{Bound, BoundContext, SettlingBand};
 use crate::signals::{SignalGroup, SignalId, Trace, POSE_AXES};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Metrics {
     /// `[x, y, z, roll, pitch, yaw]` at the last sample, m and rad.
     pub final_pose: [f64; 6],

@@ -1,7 +1,9 @@
 //! `stewart-run merge <DIR>... --out <DIR>`: joins the outputs of shards (`--shard K/N`) into
 //! what one unsharded run writes: summary.json (scenario entries byte for byte, in run order;
-//! totals and `sweeps` recomputed), junit.xml (test cases in run order) and sweeps.md. The
-//! exit code is that of the merged verdicts (0 all passed, 1 a failure, 2 an error or bad input).
+//! totals and `sweeps` recomputed), junit.xml (test cases in run order), sweeps.md, and
+//! report.md / report.html with the paper and baseline sections (from the entries read back,
+//! the shards' recordings and the scenario files). The exit code is that of the merged
+//! verdicts and the baseline (0 all passed, 1 a failure, 2 an error or bad input).
 
 use super::{EXIT_BAD_INPUT, EXIT_FAILED, EXIT_PASSED};
 use crate::batch_output::{testcases, JunitCounts};
@@ -14,9 +16,16 @@ pub struct MergeArgs {
     /// Output directories of the shards (each with summary.json and junit.xml).
     #[arg(required = true, value_name = "DIR")]
     pub dirs: Vec<PathBuf>,
-    /// Where to write the merged summary.json, junit.xml and sweeps.md.
+    /// Where to write the merged summary.json, junit.xml, report.md, report.html, plots and
+    /// sweeps.md (the shards' recordings are linked in, as one unsharded run has them).
     #[arg(long, default_value = "runs", value_name = "DIR")]
     pub out: PathBuf,
+    /// Compare the merged batch with a regression baseline, as `stewart-run --baseline` does.
+    #[arg(long, value_name = "FILE")]
+    pub baseline: Option<PathBuf>,
+    /// Paper claims to check (default: reports/paper_claims.yaml when it exists).
+    #[arg(long, value_name = "FILE")]
+    pub paper_claims: Option<PathBuf>,
 }
 
 #[derive(Deserialize)]
@@ -225,6 +234,7 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
         std::fs::write(&path, text)
             .map_err(|e| format!("{}: error: cannot write: {e}", path.display()))?;
     }
+    let baseline_failed = write_reports(args, &entries)?;
     crate::sweep::aggregate::write_report_section(&args.out, &sweeps).map_err(|e| {
         format!(
             "{}: error: cannot write the sweep section: {e}",
@@ -242,9 +252,99 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
     );
     Ok(if merged.totals.errors > 0 {
         EXIT_BAD_INPUT
-    } else if merged.totals.failed > 0 {
+    } else if merged.totals.failed > 0 || baseline_failed {
         EXIT_FAILED
     } else {
         EXIT_PASSED
     })
+}
+
+/// Puts each shard's recording of `name` into `out` (a hard link, or a copy across file
+/// systems); returns whether one was found.
+fn link_recording(dirs: &[PathBuf], out: &Path, name: &str) -> Result<bool, String> {
+    let file = format!("{name}.mcap");
+    let Some(source) = dirs.iter().map(|d| d.join(&file)).find(|p| p.exists()) else {
+        return Ok(false);
+    };
+    let target = out.join(&file);
+    if target.exists() && std::fs::canonicalize(&target).ok() == std::fs::canonicalize(&source).ok()
+    {
+        return Ok(true);
+    }
+    let _ = std::fs::remove_file(&target);
+    std::fs::hard_link(&source, &target)
+        .or_else(|_| std::fs::copy(&source, &target).map(|_| ()))
+        .map_err(|e| {
+            format!(
+                "{}: error: cannot copy to {}: {e}",
+                source.display(),
+                target.display()
+            )
+        })?;
+    Ok(true)
+}
+
+/// Builds report.md, report.html and the plots (and rewrites summary.json and junit.xml with
+/// the paper and baseline sections) from the merged entries, exactly as the unsharded run
+/// would: the reports are read back from the entries, the recordings linked from the shards,
+/// the scenarios planned again from their files. Returns whether the baseline comparison
+/// failed. Without the scenario files (merge run elsewhere) the reports are skipped with a
+/// warning.
+fn write_reports(args: &MergeArgs, entries: &[Entry]) -> Result<bool, String> {
+    let mut reports = Vec::with_capacity(entries.len());
+    for e in entries {
+        let report: crate::report::ScenarioReport =
+            serde_json::from_str(e.raw.get()).map_err(|err| {
+                format!(
+                    "error: scenario `{}`: unreadable summary entry: {err}",
+                    e.name
+                )
+            })?;
+        reports.push(report);
+    }
+    let mut files: Vec<PathBuf> = reports.iter().map(|r| PathBuf::from(&r.file)).collect();
+    files.sort();
+    files.dedup();
+    let skip = |why: String| {
+        eprintln!("warning: no report.md / report.html: {why}");
+        Ok(false)
+    };
+    if files.iter().any(|f| !f.is_file()) {
+        return skip(
+            "the scenario files are not here; run merge from the directory the shards ran in"
+                .to_string(),
+        );
+    }
+    let plan = match crate::sweep::plan(&files) {
+        Ok(plan) => plan,
+        Err(errors) => return skip(errors[0].to_string()),
+    };
+    let items: Vec<crate::sweep::RunItem> = (0..plan.len()).map(|i| plan.item(i)).collect();
+    if items.len() != reports.len() || items.iter().zip(&reports).any(|(i, r)| i.name != r.name) {
+        return skip(
+            "the shards merged are not the whole batch of their scenario files".to_string(),
+        );
+    }
+    let scenarios: Result<Vec<_>, _> = items
+        .iter()
+        .map(crate::sweep::RunItem::materialize)
+        .collect();
+    let scenarios = match scenarios {
+        Ok(s) => s,
+        Err(e) => return skip(e.to_string()),
+    };
+    for r in &reports {
+        link_recording(&args.dirs, &args.out, &r.name)?;
+    }
+    let target = reports
+        .first()
+        .map_or("sim".to_string(), |r| r.target.clone());
+    let inputs = crate::report::batch::load_inputs(
+        &args.out,
+        &target,
+        args.baseline.as_deref(),
+        false,
+        args.paper_claims.as_deref(),
+    )?;
+    crate::report::batch::report_batch(&reports, &scenarios, &inputs)
 }

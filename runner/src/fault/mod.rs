@@ -97,7 +97,7 @@ impl FaultPlan {
 }
 
 /// Counts of the faults that fired during a run (summary.json `faults`).
-#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, serde::Deserialize)]
 pub struct FaultCounts {
     pub noisy_samples: u64,
     pub delayed_measurements: u64,

@@ -18,12 +18,12 @@ pub mod trace_compare;
 use crate::bounds::BoundOutcome;
 use crate::metrics::Metrics;
 use crate::scenario::schema::Expectation;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 /// The verdict of one scenario.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Verdict {
     /// Expected to pass and every bound held.
@@ -65,8 +65,9 @@ impl Verdict {
     }
 }
 
-/// Everything known about one scenario's run.
-#[derive(Debug, Clone, Serialize)]
+/// Everything known about one scenario's run (read back from summary.json by
+/// `stewart-run merge`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ScenarioReport {
     pub name: String,
     /// The scenario file as given on the command line.

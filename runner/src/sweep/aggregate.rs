@@ -181,7 +181,16 @@ fn file_safe(text: &str) -> String {
 }
 
 /// An SVG scatter plot of one series (metric over the swept parameter).
-pub fn series_svg(series: &Series) -> String {
+#[cfg(test)]
+fn series_svg(series: &Series) -> String {
+    let mut svg = Vec::new();
+    write_series_svg(&mut svg, series).expect("writing to memory");
+    String::from_utf8(svg).expect("the plot is text")
+}
+
+/// Writes the SVG scatter plot of one series, point by point (a series has a point per
+/// variant).
+pub fn write_series_svg(out: &mut impl std::io::Write, series: &Series) -> std::io::Result<()> {
     let (w, h, margin) = (480.0, 300.0, 50.0);
     let xs = series.points.iter().map(|p| p[0]);
     let ys = series.points.iter().map(|p| p[1]);
@@ -201,56 +210,54 @@ pub fn series_svg(series: &Series) -> String {
     let (y0, y1) = range(&mut ys.into_iter());
     let px = |x: f64| margin + (x - x0) / (x1 - x0) * (w - 2.0 * margin);
     let py = |y: f64| h - margin - (y - y0) / (y1 - y0) * (h - 2.0 * margin);
-    let mut svg = String::new();
-    let _ = write!(
-        svg,
+    write!(
+        out,
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="11">"#
-    );
-    let _ = write!(
-        svg,
+    )?;
+    write!(
+        out,
         r#"<rect width="{w}" height="{h}" fill="white"/><rect x="{margin}" y="{margin}" width="{}" height="{}" fill="none" stroke="gray"/>"#,
         w - 2.0 * margin,
         h - 2.0 * margin
-    );
+    )?;
     for p in &series.points {
-        let _ = write!(
-            svg,
+        write!(
+            out,
             r#"<circle cx="{:.2}" cy="{:.2}" r="3" fill="steelblue"/>"#,
             px(p[0]),
             py(p[1])
-        );
+        )?;
     }
-    let _ = write!(
-        svg,
+    write!(
+        out,
         r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
         w / 2.0,
         h - 12.0,
         xml(&series.param)
-    );
-    let _ = write!(
-        svg,
+    )?;
+    write!(
+        out,
         r#"<text x="12" y="{}" transform="rotate(-90 12 {})" text-anchor="middle">{}</text>"#,
         h / 2.0,
         h / 2.0,
         xml(&series.metric)
-    );
-    let _ = write!(
-        svg,
+    )?;
+    write!(
+        out,
         r#"<text x="{margin}" y="{}">{x0:.4}</text><text x="{}" y="{}" text-anchor="end">{x1:.4}</text>"#,
         h - margin + 14.0,
         w - margin,
         h - margin + 14.0
-    );
-    let _ = write!(
-        svg,
+    )?;
+    write!(
+        out,
         r#"<text x="{}" y="{}" text-anchor="end">{y0:.4e}</text><text x="{}" y="{}" text-anchor="end">{y1:.4e}</text>"#,
         margin - 4.0,
         h - margin,
         margin - 4.0,
         margin + 4.0
-    );
-    svg.push_str("</svg>\n");
-    svg
+    )?;
+    out.write_all(b"</svg>\n")
 }
 
 fn xml(text: &str) -> String {
@@ -261,8 +268,8 @@ fn xml(text: &str) -> String {
 
 /// The report's sweep section: a markdown table per sweep (variants, pass rate, worst
 /// variant) and one SVG plot per swept parameter. Returns the markdown and the SVG files as
-/// `(file name, contents)`; the markdown links the files by name (write them next to it).
-pub fn sweep_section_markdown(sweeps: &[SweepAggregate]) -> (String, Vec<(String, String)>) {
+/// `(file name, series)`; the markdown links the files by name (write them next to it).
+pub fn sweep_section_markdown(sweeps: &[SweepAggregate]) -> (String, Vec<(String, &Series)>) {
     let mut md = String::new();
     let mut files = Vec::new();
     if sweeps.is_empty() {
@@ -302,7 +309,7 @@ pub fn sweep_section_markdown(sweeps: &[SweepAggregate]) -> (String, Vec<(String
                 "![{} over {} ({})]({file})\n",
                 series.metric, series.param, s.name
             );
-            files.push((file, series_svg(series)));
+            files.push((file, series));
         }
     }
     (md, files)
@@ -318,8 +325,10 @@ pub fn write_report_section(
     }
     let (markdown, files) = sweep_section_markdown(sweeps);
     std::fs::write(out.join("sweeps.md"), markdown)?;
-    for (name, svg) in files {
-        std::fs::write(out.join(name), svg)?;
+    for (name, series) in files {
+        let mut file = std::io::BufWriter::new(std::fs::File::create(out.join(name))?);
+        write_series_svg(&mut file, series)?;
+        std::io::Write::flush(&mut file)?;
     }
     Ok(())
 }
@@ -379,7 +388,7 @@ mod tests {
         let (md, files) = sweep_section_markdown(&sweeps);
         assert!(md.contains("| s | 3 | 2 | 66.7 % | s__kp=100 |"), "{md}");
         assert_eq!(files.len(), 1);
-        assert_eq!(files[0].1.matches("<circle").count(), 3);
+        assert_eq!(series_svg(files[0].1).matches("<circle").count(), 3);
     }
 
     #[test]

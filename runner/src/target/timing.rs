@@ -3,7 +3,7 @@
 //! and the achieved loop rate beside the one the wire allows at the chosen baud rate.
 
 use crate::signals::{SignalGroup, SignalId, Trace};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use stewart_protocol::{encode_frame, Command, Message, Pacing, PlantSample, MAX_FRAME_BYTES};
 
 /// Bit times per byte on an 8N1 UART (start bit, 8 data bits, stop bit).
@@ -18,7 +18,7 @@ pub fn pacing_name(pacing: Pacing) -> &'static str {
 }
 
 /// Median, 95th percentile and maximum of a measured quantity.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 pub struct Distribution {
     pub median: f64,
     pub p95: f64,
@@ -58,10 +58,10 @@ pub fn wire_limited_rate_hz(baud: u32) -> f64 {
     f64::from(baud) / f64::from(BITS_PER_BYTE_8N1) / wire_bytes_per_round_trip() as f64
 }
 
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct TimingSummary {
     /// `lockstep` or `realtime`.
-    pub pacing: &'static str,
+    pub pacing: String,
     pub baud: u32,
     /// Samples exchanged with the controller.
     pub round_trips: usize,
@@ -100,7 +100,7 @@ impl TimingSummary {
         let achieved_rate_hz =
             (measured && wall_s > 0.0).then(|| (trace.len() - 1) as f64 / wall_s);
         Some(TimingSummary {
-            pacing: pacing_name(pacing),
+            pacing: pacing_name(pacing).to_string(),
             baud,
             round_trips: trace.len(),
             latency_s: Distribution::of(column(2)),
