@@ -175,6 +175,15 @@ fn number(value: f64) -> Value {
     serde_json::Number::from_f64(value).map_or(Value::Null, Value::Number)
 }
 
+/// `sweep.random`, checked.
+#[derive(Debug)]
+struct RandomPlan {
+    count: u64,
+    seed: u64,
+    /// `(path, distribution)`, paths sorted.
+    distributions: Vec<(String, Distribution)>,
+}
+
 /// A sweep's variants, generated from their index on demand: the plan of a sweep of 100 000
 /// variants is the size of its YAML file.
 #[derive(Debug)]
@@ -184,8 +193,8 @@ struct SweepPlan {
     metric: String,
     /// `(path, short name, values)` per grid path, paths sorted; the last varies fastest.
     grid: Vec<(String, String, Vec<Value>)>,
-    /// `(count, seed, [(path, distribution)])` of the random draws.
-    random: Option<(u64, u64, Vec<(String, Distribution)>)>,
+    /// The random draws.
+    random: Option<RandomPlan>,
     /// Whether `seed` is swept itself (then draws get no derived fault seed).
     seed_swept: bool,
     /// Digits of the draw index in names.
@@ -196,7 +205,7 @@ struct SweepPlan {
 
 impl SweepPlan {
     fn draws(&self) -> u64 {
-        self.random.as_ref().map_or(1, |r| r.0)
+        self.random.as_ref().map_or(1, |r| r.count)
     }
 
     fn len(&self) -> u64 {
@@ -226,16 +235,17 @@ impl SweepPlan {
             .iter()
             .map(|(path, _, v)| ((*path).clone(), (*v).clone()))
             .collect();
-        if let Some((_, seed, distributions)) = &self.random {
+        if let Some(random) = &self.random {
+            let seed = random.seed;
             name = format!("{name}__{draw:0width$}", width = self.width);
             // Each draw has its own generator, so any draw can be made without the others.
-            let mut rng = Rng::new(derived_seed(*seed, draw), Stream::SweepDraws);
-            for (path, d) in distributions {
+            let mut rng = Rng::new(derived_seed(seed, draw), Stream::SweepDraws);
+            for (path, d) in &random.distributions {
                 params.insert(path.clone(), number(draw_value(&mut rng, *d)));
             }
             // Each draw is its own Monte Carlo sample of the random faults too.
             if !self.seed_swept {
-                params.insert("seed".to_string(), Value::from(derived_seed(*seed, draw)));
+                params.insert("seed".to_string(), Value::from(derived_seed(seed, draw)));
             }
         }
         RunItem {
@@ -340,8 +350,11 @@ fn expand(
                     .help("uniform: [lo, hi] with lo ≤ hi; normal: [mu, sigma] with sigma ≥ 0"));
                 }
             }
-            let distributions = r.params.iter().map(|(p, d)| (p.clone(), d.value)).collect();
-            Some((u64::from(r.count), r.seed, distributions))
+            Some(RandomPlan {
+                count: u64::from(r.count),
+                seed: r.seed,
+                distributions: r.params.iter().map(|(p, d)| (p.clone(), d.value)).collect(),
+            })
         }
     };
     let seed_swept = spec.grid.contains_key("seed")
@@ -351,9 +364,7 @@ fn expand(
             .is_some_and(|r| r.value.params.contains_key("seed"));
     let width = random
         .as_ref()
-        .map_or(0, |r: &(u64, u64, Vec<_>)| {
-            r.0.saturating_sub(1).to_string().len()
-        })
+        .map_or(0, |r| r.count.saturating_sub(1).to_string().len())
         .max(4);
     let mut plan = SweepPlan {
         source: Arc::new(Source {
