@@ -158,6 +158,78 @@ fn a_weakened_actuator_lowers_the_reachable_heave() {
 }
 
 #[test]
+fn a_motor_fault_on_some_legs_tilts_the_platform_towards_them() {
+    // Legs 1 and 2 meet the base at ∓10° and the platform at ∓50°: the pair on the +x side,
+    // mirror images about the x axis; leg 1 on the −y side. With R = Rz·Ry·Rx a point at +x
+    // goes down for pitch > 0 and a point at −y for roll > 0.
+    let dir = scratch_dir("perleg");
+    let roll = |e: &Value| metric(e, "final_pose", 3);
+    let pitch = |e: &Value| metric(e, "final_pose", 4);
+    let run = |name: &str, base: &str, fault: Option<&str>| {
+        let text = match fault {
+            Some(fault) => format!("{base}faults: {{actuator: [{{{fault}}}]}}\n"),
+            None => base.to_string(),
+        };
+        let entry = run_one(&dir, name, &text);
+        if fault.is_some() {
+            assert_eq!(entry["faults"]["plant_changes"], 1, "{}", entry["faults"]);
+        }
+        entry
+    };
+    // Held by a PD (ki = 0): a leg's steady error is V/kp, and a motor with K_t·0.5 needs twice
+    // the hold current, so legs 1 and 2 sag twice as far: the +x side drops.
+    let hold =
+        "duration_s: 0.6\ncontroller: {kind: pid, period_s: 0.001, kp: 2000, ki: 0, kd: 20}\n";
+    let nominal = run("hold", hold, None);
+    assert!(pitch(&nominal).abs() < 1e-9 && roll(&nominal).abs() < 1e-9);
+    let weak_pair = run(
+        "hold_pair",
+        hold,
+        Some("legs: [1, 2], torque_constant_scale: 0.5"),
+    );
+    assert!(pitch(&weak_pair) > 1e-4, "pitch {} rad", pitch(&weak_pair));
+    assert!(roll(&weak_pair).abs() < 1e-3 * pitch(&weak_pair));
+    let leg_1 = run(
+        "hold_leg1",
+        hold,
+        Some("legs: [1], torque_constant_scale: 0.5"),
+    );
+    let leg_2 = run(
+        "hold_leg2",
+        hold,
+        Some("legs: [2], torque_constant_scale: 0.5"),
+    );
+    assert!(roll(&leg_1) > 1e-4, "leg 1: roll {} rad", roll(&leg_1));
+    assert!(
+        (roll(&leg_1) + roll(&leg_2)).abs() < 1e-6 * roll(&leg_1),
+        "mirror images: {} vs {}",
+        roll(&leg_1),
+        roll(&leg_2)
+    );
+    // Without `legs` the fault hits all six: no tilt, a deeper sag.
+    let all = run("hold_all", hold, Some("torque_constant_scale: 0.5"));
+    assert!(pitch(&all).abs() < 1e-9 && roll(&all).abs() < 1e-9);
+    assert!(metric(&all, "final_pose", 2) < metric(&nominal, "final_pose", 2));
+
+    // Lifting at 1 V open loop: extra friction slows legs 1 and 2 (+x side lower) …
+    let lift = "duration_s: 0.3\ncontroller: {kind: open_loop, period_s: 0.001, source: constant, voltage_v: 1.0}\n";
+    let stiff = run(
+        "lift_stiff",
+        lift,
+        Some("legs: [1, 2], extra_friction_nm_s_per_rad: 2.0e-5"),
+    );
+    assert!(pitch(&stiff) > 1e-4, "pitch {} rad", pitch(&stiff));
+    // … while a demagnetised motor runs faster at this light load (half the back-EMF per
+    // speed: (1 − 2·0.123)/0.5 > 1 − 0.123), so legs 1 and 2 get ahead: the +x side rises.
+    let weak_lift = run(
+        "lift_weak",
+        lift,
+        Some("legs: [1, 2], torque_constant_scale: 0.5"),
+    );
+    assert!(pitch(&weak_lift) < -1e-4, "pitch {} rad", pitch(&weak_lift));
+}
+
+#[test]
 fn a_payload_moves_the_hold_equilibrium() {
     let dir = scratch_dir("payload");
     // PD only (ki = 0), soft gain: the steady-state error kp·e = V_hold grows with the load.
@@ -226,11 +298,17 @@ fn the_same_seed_gives_byte_identical_sweeps_and_shards_merge_to_the_unsharded_r
         .iter()
         .map(|s| s["name"].as_str().unwrap())
         .collect();
-    assert_eq!(names.len(), 6);
-    assert_eq!(names[0], "sw__kp=20000__0000");
-    assert!(
-        names.windows(2).all(|w| w[0] < w[1]),
-        "sorted by name: {names:?}"
+    // Run order: the grid odometer (kp as listed), the draws fastest.
+    assert_eq!(
+        names,
+        [
+            "sw__kp=5000__0000",
+            "sw__kp=5000__0001",
+            "sw__kp=5000__0002",
+            "sw__kp=20000__0000",
+            "sw__kp=20000__0001",
+            "sw__kp=20000__0002"
+        ]
     );
     assert_eq!(summary["sweeps"][0]["variants"], 6);
 
@@ -360,6 +438,20 @@ fn fault_and_sweep_mistakes_name_the_file_and_line() {
             ),
             ":5:",
             "legs",
+        ),
+        (
+            format!(
+                "duration_s: 0.1\n{PID}faults:\n  actuator:\n    - torque_constant_scale: 0.5\n      legs: [3, 9]\n"
+            ),
+            ":6:",
+            "leg 9 does not exist",
+        ),
+        (
+            format!(
+                "duration_s: 0.1\n{PID}faults:\n  actuator:\n    - extra_friction_nm_s_per_rad: 1.0e-5\n      legs: [2, 2]\n"
+            ),
+            ":6:",
+            "leg 2 is listed twice",
         ),
         (
             format!("duration_s: 0.1\n{PID}sweep:\n  grid: {{controller.kp: []}}\n"),
@@ -532,4 +624,93 @@ fn the_shard_examples_use_shard_auto_with_matching_counts() {
         .flat_map(|n| [n.clone(), n.clone(), n.clone()])
         .collect();
     assert_eq!(seen, thrice);
+}
+
+#[test]
+fn three_shards_merged_give_the_reports_of_the_unsharded_run() {
+    // The paper's scenarios (for the paper section), a PID step and a sweep, recorded, against
+    // the committed baseline; run from the repository root as CI does.
+    let root = common::repo_root();
+    let dir = scratch_dir("merge-reports");
+    let out = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let scenarios = [
+        "scenarios/fig4_constant_voltage.yaml",
+        "scenarios/fig5_zero_voltage_continuous.yaml",
+        "scenarios/fig6_zero_voltage_discrete.yaml",
+        "scenarios/pid_step_heave.yaml",
+        "scenarios/sweeps/kp_grid_with_noise.yaml",
+    ];
+    let run = |extra: &[&str]| {
+        let mut args = vec!["-q", "--baseline", "reports/baseline.json"];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&scenarios);
+        run_in(&root, &args, &[])
+    };
+    let whole = run(&["--out", &out("whole")]);
+    assert!(
+        whole.status.code().is_some_and(|c| c < 2),
+        "{}",
+        stderr(&whole)
+    );
+    for k in 1..=3 {
+        let shard = format!("{k}/3");
+        let output = run(&["--shard", &shard, "--out", &out(&format!("s{k}"))]);
+        assert!(
+            output.status.code().is_some_and(|c| c < 2),
+            "{}",
+            stderr(&output)
+        );
+    }
+    let merged = run_in(
+        &root,
+        &[
+            "merge",
+            &out("s3"),
+            &out("s1"),
+            &out("s2"),
+            "--baseline",
+            "reports/baseline.json",
+            "--out",
+            &out("merged"),
+        ],
+        &[],
+    );
+    assert_eq!(
+        merged.status.code(),
+        whole.status.code(),
+        "{}",
+        stderr(&merged)
+    );
+    let read = |d: &str, f: &str| std::fs::read_to_string(dir.join(d).join(f)).unwrap();
+    for file in [
+        "summary.json",
+        "junit.xml",
+        "report.md",
+        "report.html",
+        "sweeps.md",
+    ] {
+        assert!(
+            read("merged", file) == read("whole", file),
+            "{file} differs between the merged shards and the unsharded run"
+        );
+    }
+    // The sections that need every shard's runs are there.
+    let report = read("merged", "report.md");
+    for section in [
+        "Fig. 4",
+        "Baseline",
+        "pid_step_heave",
+        "kp_grid_noise__kp=40000__0002",
+    ] {
+        assert!(report.contains(section), "report.md lacks {section}");
+    }
+    let plots = |d: &str| {
+        let mut names: Vec<String> = std::fs::read_dir(dir.join(d).join("plots"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    };
+    assert_eq!(plots("merged"), plots("whole"));
 }

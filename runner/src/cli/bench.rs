@@ -123,9 +123,8 @@ fn load_suite(patterns: &[String]) -> Result<Vec<Scenario>, String> {
             .collect::<Vec<_>>()
             .join("\n")
     })?;
-    items
-        .iter()
-        .map(|item| item.materialize().map_err(|e| e.to_string()))
+    (0..items.len())
+        .map(|index| items.item(index).materialize().map_err(|e| e.to_string()))
         .collect()
 }
 

@@ -1,9 +1,12 @@
 //! `stewart-run merge <DIR>... --out <DIR>`: joins the outputs of shards (`--shard K/N`) into
-//! what one unsharded run writes: summary.json (scenario entries byte for byte, sorted by name;
-//! totals, `sweeps` and `law_comparison` recomputed), junit.xml (test cases sorted by name) and sweeps.md. The
-//! exit code is that of the merged verdicts (0 all passed, 1 a failure, 2 an error or bad input).
+//! what one unsharded run writes: summary.json (scenario entries byte for byte, in run order;
+//! totals, `sweeps` and `law_comparison` recomputed), junit.xml (test cases in run order), sweeps.md, and
+//! report.md / report.html with the paper and baseline sections (from the entries read back,
+//! the shards' recordings and the scenario files). The exit code is that of the merged
+//! verdicts and the baseline (0 all passed, 1 a failure, 2 an error or bad input).
 
 use super::{EXIT_BAD_INPUT, EXIT_FAILED, EXIT_PASSED};
+use crate::batch_output::{testcases, JunitCounts};
 use serde::{Deserialize, Serialize};
 use serde_json::value::RawValue;
 use std::path::{Path, PathBuf};
@@ -13,9 +16,16 @@ pub struct MergeArgs {
     /// Output directories of the shards (each with summary.json and junit.xml).
     #[arg(required = true, value_name = "DIR")]
     pub dirs: Vec<PathBuf>,
-    /// Where to write the merged summary.json, junit.xml and sweeps.md.
+    /// Where to write the merged summary.json, junit.xml, report.md, report.html, plots and
+    /// sweeps.md (the shards' recordings are linked in, as one unsharded run has them).
     #[arg(long, default_value = "runs", value_name = "DIR")]
     pub out: PathBuf,
+    /// Compare the merged batch with a regression baseline, as `stewart-run --baseline` does.
+    #[arg(long, value_name = "FILE")]
+    pub baseline: Option<PathBuf>,
+    /// Paper claims to check (default: reports/paper_claims.yaml when it exists).
+    #[arg(long, value_name = "FILE")]
+    pub paper_claims: Option<PathBuf>,
 }
 
 #[derive(Deserialize)]
@@ -51,6 +61,8 @@ struct MergedSummary<'a> {
 /// One scenario entry: its raw text and the fields merging needs.
 struct Entry<'a> {
     raw: &'a RawValue,
+    /// Position in the run order (`sweep::run_order_key`).
+    order: (String, u64),
     value: serde_json::Value,
     name: String,
     verdict: String,
@@ -63,36 +75,6 @@ fn read(path: &Path) -> Result<String, String> {
             path.display()
         )
     })
-}
-
-/// The `<testcase …/>` or `<testcase …>…</testcase>` elements of a junit.xml written by
-/// stewart-run, with their names.
-fn testcases(xml: &str) -> Vec<(String, String)> {
-    let mut cases = Vec::new();
-    let mut rest = xml;
-    while let Some(start) = rest.find("    <testcase ") {
-        let line_end = rest[start..]
-            .find('\n')
-            .map_or(rest.len(), |e| start + e + 1);
-        let end = if rest[start..line_end].trim_end().ends_with("/>") {
-            line_end
-        } else {
-            match rest[start..].find("    </testcase>\n") {
-                Some(e) => start + e + "    </testcase>\n".len(),
-                None => break,
-            }
-        };
-        let block = &rest[start..end];
-        let name = block
-            .split(" name=\"")
-            .nth(1)
-            .and_then(|s| s.split('"').next())
-            .unwrap_or_default()
-            .to_string();
-        cases.push((name, block.to_string()));
-        rest = &rest[end..];
-    }
-    cases
 }
 
 /// XML-escaped like report.rs writes names, to match test cases to scenario names.
@@ -144,14 +126,23 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
             };
             entries.push(Entry {
                 raw,
+                order: (String::new(), 0),
                 name: field("name"),
                 verdict: field("verdict"),
                 value,
             });
         }
     }
-    entries.sort_by(|a, b| a.name.cmp(&b.name));
-    if let Some(pair) = entries.windows(2).find(|p| p[0].name == p[1].name) {
+    // Run order: by scenario (or sweep) name, a sweep's variants by index.
+    for e in &mut entries {
+        let variant = e
+            .value
+            .get("variant")
+            .and_then(|v| serde_json::from_value::<crate::sweep::VariantInfo>(v.clone()).ok());
+        e.order = crate::sweep::run_order_key(&e.name, variant.as_ref());
+    }
+    entries.sort_by(|a, b| a.order.cmp(&b.order));
+    if let Some(pair) = entries.windows(2).find(|p| p[0].order == p[1].order) {
         return Err(format!(
             "error: scenario `{}` is in more than one shard\n  help: merge the outputs of one sharded batch (--shard 1/N … N/N), each once",
             pair[0].name
@@ -215,41 +206,31 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
     let mut summary = serde_json::to_string_pretty(&merged).map_err(|e| e.to_string())?;
     summary.push('\n');
 
-    let mut cases: Vec<(String, String)> = junits.iter().flat_map(|x| testcases(x)).collect();
-    cases.sort_by(|a, b| a.0.cmp(&b.0));
-    let expected: Vec<String> = entries.iter().map(|e| xml_name(&e.name)).collect();
-    let found: Vec<&String> = cases.iter().map(|c| &c.0).collect();
-    if found
-        .iter()
-        .map(|s| s.as_str())
-        .ne(expected.iter().map(|s| s.as_str()))
-    {
-        return Err("error: the junit.xml files do not list the same scenarios as the summary.json files\n  help: merge complete shard output directories".to_string());
+    let mut cases: std::collections::BTreeMap<String, String> = std::collections::BTreeMap::new();
+    for (name, block) in junits.iter().flat_map(|x| testcases(x)) {
+        cases.insert(name, block);
     }
-    // Counted as report::junit counts them: a case with an <error> is an error, one with only
-    // <failure>s a failure; the time is the simulated time summed in name order.
-    let tests = cases.len();
-    let errors = cases.iter().filter(|(_, c)| c.contains("<error ")).count();
-    let failures = cases
-        .iter()
-        .filter(|(_, c)| c.contains("<failure ") && !c.contains("<error "))
-        .count();
-    let time_s: f64 = entries
-        .iter()
-        .map(|e| {
-            e.value
-                .get("simulated_s")
-                .and_then(|t| t.as_f64())
-                .unwrap_or(0.0)
-        })
-        .sum();
-    let mut junit = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    junit.push_str(&format!("<testsuites name=\"stewart-run\" tests=\"{tests}\" failures=\"{failures}\" errors=\"{errors}\" time=\"{time_s:.6}\">\n"));
-    junit.push_str(&format!("  <testsuite name=\"stewart-run\" tests=\"{tests}\" failures=\"{failures}\" errors=\"{errors}\" skipped=\"0\" time=\"{time_s:.6}\">\n"));
-    for (_, block) in &cases {
-        junit.push_str(block);
+    let unmatched = || {
+        "error: the junit.xml files do not list the same scenarios as the summary.json files\n  help: merge complete shard output directories".to_string()
+    };
+    if cases.len() != entries.len() {
+        return Err(unmatched());
     }
-    junit.push_str("  </testsuite>\n</testsuites>\n");
+    // Counted as report::junit counts them, in run order.
+    let mut counts = JunitCounts::default();
+    let mut body = String::new();
+    for e in &entries {
+        let block = cases.get(&xml_name(&e.name)).ok_or_else(unmatched)?;
+        let simulated_s = e
+            .value
+            .get("simulated_s")
+            .and_then(|t| t.as_f64())
+            .unwrap_or(0.0);
+        counts.add(block, simulated_s);
+        body.push_str(block);
+    }
+    let (head, tail) = counts.frame();
+    let junit = format!("{head}{body}{tail}");
 
     std::fs::create_dir_all(&args.out)
         .map_err(|e| format!("{}: error: cannot create: {e}", args.out.display()))?;
@@ -258,6 +239,7 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
         std::fs::write(&path, text)
             .map_err(|e| format!("{}: error: cannot write: {e}", path.display()))?;
     }
+    let baseline_failed = write_reports(args, &entries)?;
     crate::sweep::aggregate::write_report_section(&args.out, &sweeps).map_err(|e| {
         format!(
             "{}: error: cannot write the sweep section: {e}",
@@ -275,9 +257,99 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
     );
     Ok(if merged.totals.errors > 0 {
         EXIT_BAD_INPUT
-    } else if merged.totals.failed > 0 {
+    } else if merged.totals.failed > 0 || baseline_failed {
         EXIT_FAILED
     } else {
         EXIT_PASSED
     })
+}
+
+/// Puts each shard's recording of `name` into `out` (a hard link, or a copy across file
+/// systems); returns whether one was found.
+fn link_recording(dirs: &[PathBuf], out: &Path, name: &str) -> Result<bool, String> {
+    let file = format!("{name}.mcap");
+    let Some(source) = dirs.iter().map(|d| d.join(&file)).find(|p| p.exists()) else {
+        return Ok(false);
+    };
+    let target = out.join(&file);
+    if target.exists() && std::fs::canonicalize(&target).ok() == std::fs::canonicalize(&source).ok()
+    {
+        return Ok(true);
+    }
+    let _ = std::fs::remove_file(&target);
+    std::fs::hard_link(&source, &target)
+        .or_else(|_| std::fs::copy(&source, &target).map(|_| ()))
+        .map_err(|e| {
+            format!(
+                "{}: error: cannot copy to {}: {e}",
+                source.display(),
+                target.display()
+            )
+        })?;
+    Ok(true)
+}
+
+/// Builds report.md, report.html and the plots (and rewrites summary.json and junit.xml with
+/// the paper and baseline sections) from the merged entries, exactly as the unsharded run
+/// would: the reports are read back from the entries, the recordings linked from the shards,
+/// the scenarios planned again from their files. Returns whether the baseline comparison
+/// failed. Without the scenario files (merge run elsewhere) the reports are skipped with a
+/// warning.
+fn write_reports(args: &MergeArgs, entries: &[Entry]) -> Result<bool, String> {
+    let mut reports = Vec::with_capacity(entries.len());
+    for e in entries {
+        let report: crate::report::ScenarioReport =
+            serde_json::from_str(e.raw.get()).map_err(|err| {
+                format!(
+                    "error: scenario `{}`: unreadable summary entry: {err}",
+                    e.name
+                )
+            })?;
+        reports.push(report);
+    }
+    let mut files: Vec<PathBuf> = reports.iter().map(|r| PathBuf::from(&r.file)).collect();
+    files.sort();
+    files.dedup();
+    let skip = |why: String| {
+        eprintln!("warning: no report.md / report.html: {why}");
+        Ok(false)
+    };
+    if files.iter().any(|f| !f.is_file()) {
+        return skip(
+            "the scenario files are not here; run merge from the directory the shards ran in"
+                .to_string(),
+        );
+    }
+    let plan = match crate::sweep::plan(&files) {
+        Ok(plan) => plan,
+        Err(errors) => return skip(errors[0].to_string()),
+    };
+    let items: Vec<crate::sweep::RunItem> = (0..plan.len()).map(|i| plan.item(i)).collect();
+    if items.len() != reports.len() || items.iter().zip(&reports).any(|(i, r)| i.name != r.name) {
+        return skip(
+            "the shards merged are not the whole batch of their scenario files".to_string(),
+        );
+    }
+    let scenarios: Result<Vec<_>, _> = items
+        .iter()
+        .map(crate::sweep::RunItem::materialize)
+        .collect();
+    let scenarios = match scenarios {
+        Ok(s) => s,
+        Err(e) => return skip(e.to_string()),
+    };
+    for r in &reports {
+        link_recording(&args.dirs, &args.out, &r.name)?;
+    }
+    let target = reports
+        .first()
+        .map_or("sim".to_string(), |r| r.target.clone());
+    let inputs = crate::report::batch::load_inputs(
+        &args.out,
+        &target,
+        args.baseline.as_deref(),
+        false,
+        args.paper_claims.as_deref(),
+    )?;
+    crate::report::batch::report_batch(&reports, &scenarios, &inputs)
 }
