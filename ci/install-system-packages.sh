@@ -15,4 +15,4 @@ export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update
 $SUDO apt-get install -y --no-install-recommends \
   rustc-web cargo-web rust-web-src rust-web-clippy lld-22 \
-  qemu-system-arm socat chromium gcc-arm-none-eabi pkg-config libudev-dev python3 python3-venv python3-yaml
+  qemu-system-arm socat chromium gcc-arm-none-eabi pkg-config libudev-dev python3 python3-venv python3-yaml time bc
