@@ -51,23 +51,14 @@ pub const DEFAULT_PLATFORM_INERTIA_KG_M2: [f32; 3] = [0.0225, 0.0225, 0.045];
 pub const DEFAULT_GRAVITY_M_S2: f32 = 9.80665;
 
 /// The keys of `kind: computed_torque` in YAML: [`crate::pid::PID_KEYS`], then the model's.
-pub const KEYS: [&str; 15] = [
-    "kp",
-    "ki",
-    "kd",
-    "period_s",
-    "form",
-    "anti_windup",
-    "derivative",
-    "derivative_filter_tau_s",
-    "output_limit_v",
+pub const KEYS: [&str; 15] = crate::pid::pid_keys_then([
     "actuator",
     "payload_mass_kg",
     "platform_inertia_kg_m2",
     "gravity_m_s2",
     "rate_filter_hz",
     "geometry",
-];
+]);
 
 /// Configuration of [`ComputedTorqueController`]: the PID of `kind: pid` (the correction on the
 /// leg error) plus the model. In YAML the PID's keys sit next to the model's ([`KEYS`]).

@@ -25,20 +25,8 @@ use crate::{ConfigError, ControlInput, ControlLaw, Controller, LEG_COUNT};
 pub const ENCODED_BYTES: usize = 31 + 4 + 4 + 6 * 4;
 
 /// The keys of `kind: leg_pid_ff` in YAML: [`crate::pid::PID_KEYS`], then the feed-forward's.
-pub const KEYS: [&str; 12] = [
-    "kp",
-    "ki",
-    "kd",
-    "period_s",
-    "form",
-    "anti_windup",
-    "derivative",
-    "derivative_filter_tau_s",
-    "output_limit_v",
-    "back_emf_v_s_per_m",
-    "rate_filter_hz",
-    "hold_v",
-];
+pub const KEYS: [&str; 12] =
+    crate::pid::pid_keys_then(["back_emf_v_s_per_m", "rate_filter_hz", "hold_v"]);
 
 /// Configuration of [`LegPidFfController`]: the PID of `kind: pid` plus the feed-forward. In
 /// YAML the PID's keys sit next to the feed-forward's ([`KEYS`]).

@@ -90,6 +90,26 @@ pub const PID_KEYS: [&str; 9] = [
     "output_limit_v",
 ];
 
+/// [`PID_KEYS`] followed by a law's own keys: the key list of a law that embeds a PID block.
+/// `N` must be `PID_KEYS.len() + M` (checked when the constant is evaluated).
+pub const fn pid_keys_then<const M: usize, const N: usize>(
+    own: [&'static str; M],
+) -> [&'static str; N] {
+    assert!(N == PID_KEYS.len() + M, "N must be PID_KEYS.len() + M");
+    let mut keys = [""; N];
+    let mut i = 0;
+    while i < PID_KEYS.len() {
+        keys[i] = PID_KEYS[i];
+        i += 1;
+    }
+    let mut j = 0;
+    while j < M {
+        keys[PID_KEYS.len() + j] = own[j];
+        j += 1;
+    }
+    keys
+}
+
 /// Configuration of [`PidController`] (same gains for all six legs). The gain type `G` is `f32`
 /// for one loop per leg; `pose_pid` uses one gain per pose axis (`PidConfig<LegValues>`).
 ///

@@ -34,18 +34,7 @@ use crate::{ConfigError, ControlInput, ControlLaw, Controller, LEG_COUNT};
 pub const ENCODED_BYTES: usize = 3 * 6 * 4 + 19 + crate::kinematics::GEOMETRY_BYTES;
 
 /// The keys of `kind: pose_pid` in YAML: [`crate::pid::PID_KEYS`], then `geometry`.
-pub const KEYS: [&str; 10] = [
-    "kp",
-    "ki",
-    "kd",
-    "period_s",
-    "form",
-    "anti_windup",
-    "derivative",
-    "derivative_filter_tau_s",
-    "output_limit_v",
-    "geometry",
-];
+pub const KEYS: [&str; 10] = crate::pid::pid_keys_then(["geometry"]);
 
 /// Configuration of [`PosePidController`]: a PID block whose gains are one number for all axes
 /// or six (`x, y, z, roll, pitch, yaw`), each in V per metre of leg-equivalent motion (see the
