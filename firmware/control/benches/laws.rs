@@ -3,12 +3,8 @@
 //! `cargo bench -p stewart-control --bench laws`.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use stewart_control::computed_torque::ComputedTorqueConfig;
 use stewart_control::kinematics::{legs_and_jacobian, Geometry};
-use stewart_control::leg_pid_ff::LegPidFfConfig;
-use stewart_control::pid::{AntiWindup, PidConfig};
-use stewart_control::pose_pid::PosePidConfig;
-use stewart_control::{AnyController, ControlInput, Controller, ControllerConfig};
+use stewart_control::{AnyController, ControlInput, Controller};
 
 /// 2000 samples of a 1 kHz loop: a 1 Hz heave-and-roll sine with the measurement 50 µm behind.
 fn inputs() -> Vec<ControlInput> {
@@ -38,31 +34,7 @@ fn inputs() -> Vec<ControlInput> {
 }
 
 fn bench_laws(c: &mut Criterion) {
-    let pid = PidConfig {
-        anti_windup: AntiWindup::Clamp,
-        ..PidConfig::new(20000.0, 200000.0, 40.0, 0.001)
-    };
-    let laws = [
-        ("pid", ControllerConfig::Pid(pid)),
-        (
-            "leg_pid_ff",
-            ControllerConfig::LegPidFf(LegPidFfConfig::from_pid(&pid)),
-        ),
-        (
-            "pose_pid",
-            ControllerConfig::PosePid(PosePidConfig {
-                pid: PidConfig {
-                    anti_windup: AntiWindup::Clamp,
-                    ..PosePidConfig::new(20000.0, 200000.0, 40.0, 0.001).pid
-                },
-                ..PosePidConfig::new(20000.0, 200000.0, 40.0, 0.001)
-            }),
-        ),
-        (
-            "computed_torque",
-            ControllerConfig::ComputedTorque(ComputedTorqueConfig::from_pid(&pid)),
-        ),
-    ];
+    let laws = stewart_control::benchmark_laws::benchmark_laws();
     let inputs = inputs();
     let mut group = c.benchmark_group("update");
     for (name, config) in laws {

@@ -7,12 +7,8 @@
 //! ```
 //! (instructions per update = difference of the two totals / 10000).
 
-use stewart_control::computed_torque::ComputedTorqueConfig;
 use stewart_control::kinematics::{legs_and_jacobian, Geometry};
-use stewart_control::leg_pid_ff::LegPidFfConfig;
-use stewart_control::pid::{AntiWindup, PidConfig};
-use stewart_control::pose_pid::PosePidConfig;
-use stewart_control::{AnyController, ControlInput, Controller, ControllerConfig};
+use stewart_control::{AnyController, ControlInput, Controller};
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -26,25 +22,13 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let pid = PidConfig {
-        anti_windup: AntiWindup::Clamp,
-        ..PidConfig::new(20000.0, 200000.0, 40.0, 0.001)
-    };
-    let config = match law.as_str() {
-        "pid" => ControllerConfig::Pid(pid),
-        "leg_pid_ff" => ControllerConfig::LegPidFf(LegPidFfConfig::from_pid(&pid)),
-        "pose_pid" => ControllerConfig::PosePid(PosePidConfig {
-            pid: PidConfig {
-                anti_windup: AntiWindup::Clamp,
-                ..PosePidConfig::new(20000.0, 200000.0, 40.0, 0.001).pid
-            },
-            ..PosePidConfig::new(20000.0, 200000.0, 40.0, 0.001)
-        }),
-        "computed_torque" => ControllerConfig::ComputedTorque(ComputedTorqueConfig::from_pid(&pid)),
-        other => {
-            eprintln!("unknown law `{other}`: use pid, leg_pid_ff, pose_pid or computed_torque");
-            std::process::exit(2);
-        }
+    let Some((_, config)) = stewart_control::benchmark_laws::benchmark_laws()
+        .into_iter()
+        .find(|(name, _)| *name == law.as_str())
+    else {
+        let other = law.as_str();
+        eprintln!("unknown law `{other}`: use pid, leg_pid_ff, pose_pid or computed_torque");
+        std::process::exit(2);
     };
     let geometry = Geometry::default();
     // The inputs are computed before the timed loop in both runs (count 0 and count N).

@@ -64,6 +64,7 @@
 extern crate std;
 
 pub mod actuator;
+pub mod benchmark_laws;
 pub mod codec;
 pub mod computed_torque;
 #[cfg(feature = "serde")]

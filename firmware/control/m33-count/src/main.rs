@@ -13,12 +13,8 @@
 use cortex_m::peripheral::{syst::SystClkSource, SYST};
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
-use stewart_control::computed_torque::ComputedTorqueConfig;
 use stewart_control::kinematics::{legs_and_jacobian, Geometry};
-use stewart_control::leg_pid_ff::LegPidFfConfig;
-use stewart_control::pid::{AntiWindup, PidConfig};
-use stewart_control::pose_pid::PosePidConfig;
-use stewart_control::{AnyController, ControlInput, Controller, ControllerConfig};
+use stewart_control::{AnyController, ControlInput, Controller};
 
 /// Updates timed per law.
 const UPDATES: usize = 200;
@@ -79,31 +75,7 @@ fn main() -> ! {
             measured_pose: None,
         }
     });
-    let pid = PidConfig {
-        anti_windup: AntiWindup::Clamp,
-        ..PidConfig::new(20000.0, 200000.0, 40.0, 0.001)
-    };
-    let laws = [
-        ("pid", ControllerConfig::Pid(pid)),
-        (
-            "leg_pid_ff",
-            ControllerConfig::LegPidFf(LegPidFfConfig::from_pid(&pid)),
-        ),
-        (
-            "pose_pid",
-            ControllerConfig::PosePid(PosePidConfig {
-                pid: PidConfig {
-                    anti_windup: AntiWindup::Clamp,
-                    ..PosePidConfig::new(20000.0, 200000.0, 40.0, 0.001).pid
-                },
-                ..PosePidConfig::new(20000.0, 200000.0, 40.0, 0.001)
-            }),
-        ),
-        (
-            "computed_torque",
-            ControllerConfig::ComputedTorque(ComputedTorqueConfig::from_pid(&pid)),
-        ),
-    ];
+    let laws = stewart_control::benchmark_laws::benchmark_laws();
     hprintln!("instructions per SysTick tick: {}", instructions_per_tick);
     for (name, config) in laws.iter() {
         let mut controller = AnyController::new(config).expect("valid configuration");
