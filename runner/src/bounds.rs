@@ -125,6 +125,27 @@ pub struct BoundOutcome {
 }
 
 impl Bound {
+    /// The signals [`Bound::evaluate`] reads besides `t` (what a run must keep for it).
+    pub fn signals(&self) -> Vec<SignalId> {
+        match self {
+            Bound::Max { signal, .. }
+            | Bound::Min { signal, .. }
+            | Bound::MaxAbs { signal, .. }
+            | Bound::Final { signal, .. }
+            | Bound::Rms { signal, .. }
+            | Bound::Monotonic { signal, .. } => vec![*signal],
+            // Without a `target`, a step response aims at the reference's final value.
+            Bound::Overshoot { signal, .. }
+            | Bound::RiseTime { signal, .. }
+            | Bound::SettlingTime { signal, .. } => std::iter::once(*signal)
+                .chain(reference_of(*signal))
+                .collect(),
+            Bound::LegStroke => SignalId::of_group(SignalGroup::LegLength).collect(),
+            Bound::VoltageSaturation { .. } => SignalId::of_group(SignalGroup::Voltage).collect(),
+            Bound::NoDivergence => vec![],
+        }
+    }
+
     /// A short, stable name such as `final pose.z` or `settling_time error.z`.
     pub fn name(&self) -> String {
         match self {
@@ -804,5 +825,116 @@ mod tests {
         ctx.divergence = Some("current not finite at t = 0.1 s".into());
         assert!(!Bound::NoDivergence.evaluate(&trace, &ctx).pass);
         assert!(!Bound::LegStroke.evaluate(&trace, &ctx).pass);
+    }
+
+    /// Every column a different function of time, pose.z a first-order step to reference.z = 1.
+    fn distinct_columns(rows: usize, keep: Option<Vec<SignalId>>) -> Trace {
+        let mut trace = match keep {
+            Some(signals) => Trace::keeping(rows, signals),
+            None => Trace::with_capacity(rows),
+        };
+        for k in 0..rows {
+            let t = k as f64 * 1e-3;
+            let row: [f64; SIGNAL_COUNT] = std::array::from_fn(|c| match c {
+                0 => t,
+                _ if c == Z.column() => 1.0 - (-t / 0.05).exp() + 0.02 * (40.0 * t).sin(),
+                _ if c == SignalId::new(SignalGroup::Reference, 2).column() => 1.0,
+                _ => (c as f64 * 0.37 + t * (1.0 + c as f64)).sin() * (c as f64 + 1.0),
+            });
+            trace.push(&row);
+        }
+        trace
+    }
+
+    #[test]
+    fn a_trace_of_the_signals_a_bound_names_judges_it_as_the_whole_trace() {
+        let whole = Window::default();
+        let window = Window {
+            from_s: Some(0.1),
+            to_s: Some(0.4),
+        };
+        let leg3 = SignalId::new(SignalGroup::LegLength, 2);
+        let bounds = [
+            Bound::Max {
+                signal: Z,
+                value: 0.9,
+                window,
+                at_end: false,
+            },
+            Bound::Min {
+                signal: leg3,
+                value: -1.0,
+                window: whole,
+                at_end: true,
+            },
+            Bound::MaxAbs {
+                signal: leg3,
+                value: 2.0,
+                window,
+            },
+            Bound::Final {
+                signal: Z,
+                value: 1.0,
+                tolerance: 0.01,
+            },
+            Bound::Rms {
+                signal: leg3,
+                max: 1.0,
+                window: whole,
+            },
+            Bound::Overshoot {
+                signal: Z,
+                max_percent: 1.0,
+                target: None,
+                start_s: 0.0,
+            },
+            Bound::RiseTime {
+                signal: Z,
+                max_s: 0.2,
+                target: None,
+                start_s: 0.0,
+                low_percent: 10.0,
+                high_percent: 90.0,
+            },
+            Bound::SettlingTime {
+                signal: Z,
+                max_s: 0.3,
+                target: None,
+                band: SettlingBand::PercentOfStep(5.0),
+                hold_s: Some(0.05),
+                start_s: 0.0,
+            },
+            Bound::Monotonic {
+                signal: Z,
+                direction: Direction::Increasing,
+                tolerance: 0.001,
+                window: whole,
+            },
+            Bound::LegStroke,
+            Bound::VoltageSaturation { max_fraction: 0.5 },
+            Bound::NoDivergence,
+        ];
+        let full = distinct_columns(500, None);
+        for bound in &bounds {
+            let kept = distinct_columns(500, Some(bound.signals()));
+            assert_eq!(
+                bound.evaluate(&kept, &context()),
+                bound.evaluate(&full, &context()),
+                "{}",
+                bound.name()
+            );
+        }
+        let kept = distinct_columns(500, Some(crate::metrics::Metrics::signals().collect()));
+        assert_eq!(
+            crate::metrics::Metrics::of(&kept, &context()),
+            crate::metrics::Metrics::of(&full, &context())
+        );
+    }
+
+    #[test]
+    #[should_panic(expected = "signal pose.z was not kept")]
+    fn reading_a_signal_the_trace_did_not_keep_is_a_loud_bug() {
+        let trace = distinct_columns(10, Some(vec![SignalId::new(SignalGroup::Voltage, 0)]));
+        let _ = final_value(&trace, Z);
     }
 }

@@ -3,7 +3,7 @@
 //! and reference leg lengths, receive six voltages, record the row, then hold the voltages for
 //! one period (zero-order hold) while the plant integrates with its own step h.
 
-use crate::bounds::BoundContext;
+use crate::bounds::{Bound, BoundContext};
 use crate::fault::link::FaultyLink;
 use crate::fault::PlantFaults;
 use crate::metrics::Metrics;
@@ -112,7 +112,7 @@ pub fn run_scenario(
     let mut live = crate::viz::live::LiveRun::start(&options.live, scenario, &options.target_name)
         .map_err(RunError)?;
     let periods = scenario.period_count();
-    let mut trace = Trace::with_capacity(periods as usize + 1);
+    let mut trace = Trace::keeping(periods as usize + 1, judged_signals(scenario));
     let mut divergence = None;
     // The reference pose of the previous sample and its leg lengths (eq. 7); NaN never matches.
     let mut last_reference = ([f64::NAN; 6], [0.0; 6]);
@@ -273,6 +273,17 @@ pub fn run_scenario(
         ),
         wall_time_s: 0.0,
     })
+}
+
+/// The signals the judgement of a run reads: its bounds, the metrics and the timing summary
+/// (the recording and the live views get every signal).
+fn judged_signals(scenario: &Scenario) -> impl Iterator<Item = SignalId> + '_ {
+    scenario
+        .bounds
+        .iter()
+        .flat_map(Bound::signals)
+        .chain(Metrics::signals())
+        .chain(TimingSummary::signals())
 }
 
 fn describe_divergence(error: &PlantError) -> String {

@@ -40,6 +40,20 @@ fn max_abs(values: impl Iterator<Item = f64>) -> f64 {
 }
 
 impl Metrics {
+    /// The signals [`Metrics::of`] reads besides `t`.
+    pub fn signals() -> impl Iterator<Item = SignalId> {
+        [
+            SignalGroup::Pose,
+            SignalGroup::Reference,
+            SignalGroup::Error,
+            SignalGroup::LegError,
+            SignalGroup::Current,
+        ]
+        .into_iter()
+        .flat_map(SignalId::of_group)
+        .chain([SignalId::new(SignalGroup::Energy, 3)])
+    }
+
     pub fn of(trace: &Trace, context: &BoundContext) -> Option<Metrics> {
         if trace.is_empty() {
             return None;

@@ -195,46 +195,70 @@ pub fn check_reference(scenario: &Scenario, settings: &ReferenceCheckSettings) -
             .any(|&j| j > t_s - half_width_s - 1e-12 && j <= t_s + half_width_s + 1e-12)
     };
     let pose_at = |t_s: f64| scenario.reference.pose_at(t_s);
-    let legs_at = |t_s: f64| inverse_kinematics(&geometry, &pose_at(t_s)).length_m;
+    let legs_at = |pose: &[f64; 6]| inverse_kinematics(&geometry, pose).length_m;
+    let fail = |mut report: ReferenceReport, t_s, kind| {
+        report.violation = Some(ReferenceViolation { t_s, kind });
+        report
+    };
+    // The poses and legs at t − T and t, slid along one sample at a time (each pose at its
+    // sample's time k·T, as the run evaluates it).
+    let (mut behind, mut pose) = (pose_at(-period_s), pose_at(0.0));
+    let (mut legs_behind, mut legs) = (legs_at(&behind), legs_at(&pose));
+    // A sample is judged on its five poses (t − w, t − T, t, t + T, t + w) and on whether it
+    // straddles a jump, nothing else: a sample with the same as the one before it (a reference
+    // holding still) is judged the same, and is not evaluated again.
+    let mut judged: Option<([[f64; 6]; 5], bool)> = None;
     for k in 0..report.samples {
         let t_s = k as f64 * period_s;
-        let pose = pose_at(t_s);
-        let violation = |kind| Some(ReferenceViolation { t_s, kind });
-        match check_pose(params, &geometry, &settings.limits, &pose) {
-            Ok(c) => {
-                report.min_leg_distance_m = report.min_leg_distance_m.min(c.closest_leg_distance_m)
+        let ahead = pose_at((k + 1) as f64 * period_s);
+        let legs_ahead = legs_at(&ahead);
+        let key = (
+            [
+                pose_at(t_s - window_s),
+                behind,
+                pose,
+                ahead,
+                pose_at(t_s + window_s),
+            ],
+            straddles(t_s, window_s),
+        );
+        if judged.as_ref() == Some(&key) {
+            report.samples_across_jumps += u64::from(key.1);
+        } else {
+            let ([w_behind, x_behind, _, x_ahead, w_ahead], across_jump) = key;
+            match check_pose(params, &geometry, &settings.limits, &pose) {
+                Ok(c) => {
+                    report.min_leg_distance_m =
+                        report.min_leg_distance_m.min(c.closest_leg_distance_m)
+                }
+                Err(v) => return fail(report, t_s, ViolationKind::Pose(v)),
             }
-            Err(v) => {
-                report.violation = violation(ViolationKind::Pose(v));
-                return report;
+            if across_jump {
+                report.samples_across_jumps += 1;
+            } else {
+                let leg_speed: [f64; 6] =
+                    std::array::from_fn(|i| (legs_ahead[i] - legs_behind[i]) / (2.0 * period_s));
+                let pose_rate: [f64; 6] =
+                    std::array::from_fn(|i| (x_ahead[i] - x_behind[i]) / (2.0 * period_s));
+                let pose_acceleration: [f64; 6] = std::array::from_fn(|i| {
+                    (w_ahead[i] - 2.0 * pose[i] + w_behind[i]) / (window_s * window_s)
+                });
+                let Ok(force) = motor_force_needed_n(&model, &pose, &pose_rate, &pose_acceleration)
+                else {
+                    return fail(report, t_s, ViolationKind::Singular);
+                };
+                for i in 0..6 {
+                    report.peak_leg_speed_m_s = report.peak_leg_speed_m_s.max(leg_speed[i].abs());
+                    report.peak_motor_force_n = report.peak_motor_force_n.max(force[i].abs());
+                }
+                if let Err(v) = check_motion(&capability, &leg_speed, &force) {
+                    return fail(report, t_s, ViolationKind::Motion(v));
+                }
             }
+            judged = Some(key);
         }
-        if straddles(t_s, window_s) {
-            report.samples_across_jumps += 1;
-            continue;
-        }
-        let (ahead, behind) = (legs_at(t_s + period_s), legs_at(t_s - period_s));
-        let leg_speed: [f64; 6] =
-            std::array::from_fn(|i| (ahead[i] - behind[i]) / (2.0 * period_s));
-        let (x_ahead, x_behind) = (pose_at(t_s + period_s), pose_at(t_s - period_s));
-        let pose_rate: [f64; 6] =
-            std::array::from_fn(|i| (x_ahead[i] - x_behind[i]) / (2.0 * period_s));
-        let (w_ahead, w_behind) = (pose_at(t_s + window_s), pose_at(t_s - window_s));
-        let pose_acceleration: [f64; 6] = std::array::from_fn(|i| {
-            (w_ahead[i] - 2.0 * pose[i] + w_behind[i]) / (window_s * window_s)
-        });
-        let Ok(force) = motor_force_needed_n(&model, &pose, &pose_rate, &pose_acceleration) else {
-            report.violation = violation(ViolationKind::Singular);
-            return report;
-        };
-        for i in 0..6 {
-            report.peak_leg_speed_m_s = report.peak_leg_speed_m_s.max(leg_speed[i].abs());
-            report.peak_motor_force_n = report.peak_motor_force_n.max(force[i].abs());
-        }
-        if let Err(v) = check_motion(&capability, &leg_speed, &force) {
-            report.violation = violation(ViolationKind::Motion(v));
-            return report;
-        }
+        (behind, pose) = (pose, ahead);
+        (legs_behind, legs) = (legs, legs_ahead);
     }
     report
 }

@@ -198,6 +198,11 @@ impl SignalId {
             .flat_map(|g| (0..g.width()).map(move |c| SignalId::new(g, c)))
     }
 
+    /// Every signal of `group`.
+    pub fn of_group(group: SignalGroup) -> impl Iterator<Item = SignalId> {
+        (0..group.width()).map(move |c| SignalId::new(group, c))
+    }
+
     /// Parses `group.component` (or `t`). `group.*` is a pattern for every component of a
     /// group; see [`parse_signal_pattern`].
     pub fn parse(name: &str) -> Option<SignalId> {
@@ -256,11 +261,15 @@ pub fn telemetry_field_name(id: SignalId) -> String {
     id.to_string().replace('.', "_")
 }
 
-/// All recorded samples of one run, in time order, stored by column so that a bound reads one
-/// contiguous array per signal.
+/// Recorded samples of one run, in time order, stored by column so that a bound reads one
+/// contiguous array per signal. A run keeps only the signals its bounds, metrics and timing
+/// summary read ([`Trace::keeping`]): reading another one is a bug in the runner and panics
+/// (the run becomes an `error` with the message), it never reads as data.
 #[derive(Debug, Clone)]
 pub struct Trace {
     columns: Vec<Vec<f64>>,
+    /// The columns kept, ascending (always `t`).
+    kept: Vec<usize>,
 }
 
 impl Default for Trace {
@@ -270,20 +279,40 @@ impl Default for Trace {
 }
 
 impl Trace {
-    /// An empty trace with room for `samples` rows.
+    /// An empty trace of every signal with room for `samples` rows.
     pub fn with_capacity(samples: usize) -> Self {
-        Trace {
-            columns: (0..SIGNAL_COUNT)
-                .map(|_| Vec::with_capacity(samples))
-                .collect(),
+        Trace::keeping(samples, SignalId::all())
+    }
+
+    /// An empty trace of `t` and `signals` only, with room for `samples` rows.
+    pub fn keeping(samples: usize, signals: impl IntoIterator<Item = SignalId>) -> Self {
+        let mut kept: Vec<usize> = std::iter::once(0)
+            .chain(signals.into_iter().map(SignalId::column))
+            .collect();
+        kept.sort_unstable();
+        kept.dedup();
+        let mut columns = vec![Vec::new(); SIGNAL_COUNT];
+        for &c in &kept {
+            columns[c].reserve_exact(samples);
+        }
+        Trace { columns, kept }
+    }
+
+    /// Appends one sample (its kept signals).
+    pub fn push(&mut self, row: &SampleRow) {
+        for &c in &self.kept {
+            self.columns[c].push(row[c]);
         }
     }
 
-    /// Appends one sample.
-    pub fn push(&mut self, row: &SampleRow) {
-        for (column, value) in self.columns.iter_mut().zip(row) {
-            column.push(*value);
-        }
+    fn stored(&self, id: SignalId) -> &[f64] {
+        let c = id.column();
+        assert!(
+            self.kept.binary_search(&c).is_ok(),
+            "signal {id} was not kept in this run's trace (runner bug: add it where the run \
+             chooses its signals)"
+        );
+        &self.columns[c]
     }
 
     /// Number of samples.
@@ -297,7 +326,7 @@ impl Trace {
 
     /// The values of one signal over the whole run.
     pub fn column(&self, id: SignalId) -> impl Iterator<Item = f64> + '_ {
-        self.columns[id.column()].iter().copied()
+        self.stored(id).iter().copied()
     }
 
     /// `(t_s, value)` pairs of one signal.
@@ -305,16 +334,16 @@ impl Trace {
         self.columns[0]
             .iter()
             .copied()
-            .zip(self.columns[id.column()].iter().copied())
+            .zip(self.stored(id).iter().copied())
     }
 
     /// The first and the last value of a signal.
     pub fn first(&self, id: SignalId) -> Option<f64> {
-        self.columns[id.column()].first().copied()
+        self.stored(id).first().copied()
     }
 
     pub fn last(&self, id: SignalId) -> Option<f64> {
-        self.columns[id.column()].last().copied()
+        self.stored(id).last().copied()
     }
 
     /// Time of the last sample.

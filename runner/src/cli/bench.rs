@@ -3,7 +3,8 @@
 //!
 //! 1. real-time factor per core: a 1 kHz PID heave step (`scenarios/pid_step_heave.yaml`
 //!    stretched to `--duration-s`) with the default plant step, no recording, simulated seconds
-//!    per second of the process's own CPU time (time preempted by other processes not counted);
+//!    per second of CPU time (time preempted by other processes not counted): of the run loop
+//!    in this process, and of a whole `stewart-run --jobs 1` process given that file;
 //! 2. recording overhead: the same run recorded to MCAP, and the whole suite run one scenario
 //!    after the other recorded and not, in wall time and in CPU time (the CPU time includes the
 //!    MCAP writer thread);
@@ -54,6 +55,63 @@ fn process_cpu_s() -> f64 {
         return f64::NAN;
     }
     ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
+/// CPU time consumed by this process's finished children (user + system), s.
+fn children_cpu_s() -> f64 {
+    // SAFETY: an all-zero rusage is a valid value of the plain-data struct.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: `usage` is a valid, writable rusage; RUSAGE_CHILDREN is a constant Linux supports.
+    if unsafe { libc::getrusage(libc::RUSAGE_CHILDREN, &mut usage) } != 0 {
+        return f64::NAN;
+    }
+    let seconds = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    seconds(usage.ru_utime) + seconds(usage.ru_stime)
+}
+
+/// `text` with its top-level `duration_s:` set to `duration_s`.
+fn with_duration(text: &str, duration_s: f64, file: &Path) -> Result<String, String> {
+    let mut found = false;
+    let lines: Vec<String> = text
+        .lines()
+        .map(|line| {
+            if line.starts_with("duration_s:") {
+                found = true;
+                format!("duration_s: {duration_s}")
+            } else {
+                line.to_string()
+            }
+        })
+        .collect();
+    if !found {
+        return Err(format!(
+            "{}: no top-level `duration_s:` line to stretch",
+            file.display()
+        ));
+    }
+    Ok(lines.join("\n") + "\n")
+}
+
+/// CPU time of a whole `stewart-run --no-record --quiet --jobs 1 <file>` process (reading and
+/// checking the scenario, the run, the report), s.
+fn process_run_cpu_s(file: &Path, out: &Path) -> Result<f64, String> {
+    let exe = std::env::current_exe().map_err(|e| format!("cannot find stewart-run: {e}"))?;
+    let before = children_cpu_s();
+    let output = std::process::Command::new(exe)
+        .args(["--no-record", "--quiet", "--jobs", "1", "--out"])
+        .arg(out)
+        .arg(file)
+        .output()
+        .map_err(|e| format!("cannot start stewart-run: {e}"))?;
+    if !output.status.success() {
+        return Err(format!(
+            "{} did not pass (exit {:?}): {}",
+            file.display(),
+            output.status.code(),
+            String::from_utf8_lossy(&output.stderr)
+        ));
+    }
+    Ok(children_cpu_s() - before)
 }
 
 fn load_average() -> String {
@@ -124,7 +182,13 @@ fn load_suite(patterns: &[String]) -> Result<Vec<Scenario>, String> {
             .join("\n")
     })?;
     (0..items.len())
-        .map(|index| items.item(index).materialize().map_err(|e| e.to_string()))
+        .map(|index| {
+            items
+                .item(index)
+                .materialize()
+                .map(|s| (*s).clone())
+                .map_err(|e| e.to_string())
+        })
         .collect()
 }
 
@@ -240,6 +304,25 @@ fn measure(args: &BenchArgs, runs: usize, scratch: &Path) -> Result<(), String> 
         (rec_cpu / plain_cpu - 1.0) * 100.0,
         rec_cpu,
         args.duration_s / rec_cpu
+    );
+
+    // 1 (whole process): the same run as a user starts it.
+    let stretched = scratch.join("bench_scenario.yaml");
+    std::fs::write(
+        &stretched,
+        with_duration(&text, args.duration_s, &args.scenario)?,
+    )
+    .map_err(|e| format!("{}: cannot write: {e}", stretched.display()))?;
+    let mut whole = (0..runs)
+        .map(|_| process_run_cpu_s(&stretched, &scratch.join("process")))
+        .collect::<Result<Vec<_>, _>>()?;
+    let whole = median(&mut whole);
+    println!(
+        "   the whole process (`stewart-run --no-record --jobs 1`: read, check, run, report): \
+         {:.0}x per core (CPU {:.3} s, {:.2} us per period)",
+        args.duration_s / whole,
+        whole,
+        whole / periods * 1e6
     );
 
     // 2 (suite): every scenario one after the other in this thread.

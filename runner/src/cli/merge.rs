@@ -332,7 +332,7 @@ fn write_reports(args: &MergeArgs, entries: &[Entry]) -> Result<bool, String> {
     }
     let scenarios: Result<Vec<_>, _> = items
         .iter()
-        .map(crate::sweep::RunItem::materialize)
+        .map(|item| item.materialize().map(|s| (*s).clone()))
         .collect();
     let scenarios = match scenarios {
         Ok(s) => s,

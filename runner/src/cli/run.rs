@@ -119,6 +119,9 @@ fn parse_pacing(text: &str) -> Result<Pacing, String> {
 }
 
 pub fn execute(args: &RunArgs) -> u8 {
+    // The batch wall time covers everything from here: reading and checking the scenarios,
+    // the runs and the reports.
+    let started = Instant::now();
     let files = match expand_scenario_args(&args.scenarios) {
         Ok(files) => files,
         Err(message) => {
@@ -126,8 +129,23 @@ pub fn execute(args: &RunArgs) -> u8 {
             return EXIT_BAD_INPUT;
         }
     };
-    // Check everything (every sweep variant too) before running anything.
-    let plan = match crate::sweep::plan(&files) {
+    // Check everything (every sweep variant too) before running anything, on --jobs threads
+    // (checking is pure computation, whatever the target).
+    let check_jobs = args.jobs.map_or_else(
+        || std::thread::available_parallelism().map_or(1, |n| n.get()),
+        usize::from,
+    );
+    let check_pool = match rayon::ThreadPoolBuilder::new()
+        .num_threads(check_jobs)
+        .build()
+    {
+        Ok(pool) => pool,
+        Err(e) => {
+            eprintln!("error: cannot start {check_jobs} worker threads: {e}");
+            return EXIT_BAD_INPUT;
+        }
+    };
+    let plan = match check_pool.install(|| crate::sweep::plan(&files)) {
         Ok(plan) => plan,
         Err(errors) => {
             for e in errors {
@@ -151,7 +169,7 @@ pub fn execute(args: &RunArgs) -> u8 {
     };
     let runs = crate::shard::ShardRuns::new(&plan, k, n);
     if !args.stream_summary {
-        if let Err(errors) = check_compare_tasks(&plan) {
+        if let Err(errors) = check_pool.install(|| check_compare_tasks(&plan)) {
             for e in errors {
                 eprintln!("{e}");
             }
@@ -239,7 +257,6 @@ pub fn execute(args: &RunArgs) -> u8 {
         args.quiet,
         usize::try_from(runs.len()).unwrap_or(usize::MAX),
     );
-    let started = Instant::now();
     let mut exit = EXIT_PASSED;
     let mut baseline_failed = false;
     // --stream-summary: runs go in run order, each run's summary entry and test case go to
@@ -285,7 +302,10 @@ pub fn execute(args: &RunArgs) -> u8 {
         // the workers (resolving checks every reference sample, so it is not free).
         let resolved: Result<Vec<_>, _> = pool.install(|| {
             use rayon::prelude::*;
-            items.par_iter().map(RunItem::materialize).collect()
+            items
+                .par_iter()
+                .map(|item| item.materialize().map(|s| (*s).clone()))
+                .collect()
         });
         match resolved
             .map_err(|e| e.to_string())
@@ -431,13 +451,17 @@ fn run_isolated(
 /// The `compare:` tasks of the batch are each one task (`law_comparison::check_tasks`). Only
 /// the scenarios with `compare:` are kept while checking.
 pub fn check_compare_tasks(plan: &crate::sweep::Plan) -> Result<(), Vec<crate::error::InputError>> {
-    let mut compared = Vec::new();
-    for index in 0..plan.len() {
-        let scenario = plan.item(index).materialize().map_err(|e| vec![e])?;
-        if scenario.compare.is_some() {
-            compared.push(scenario);
-        }
-    }
+    use rayon::prelude::*;
+    // A scenario file's scenario was resolved when planned; sweep variants are resolved here,
+    // in parallel on the current pool.
+    let compared: Vec<Scenario> = (0..plan.len())
+        .into_par_iter()
+        .filter_map(|index| match plan.item(index).materialize() {
+            Ok(scenario) if scenario.compare.is_none() => None,
+            Ok(scenario) => Some(Ok((*scenario).clone())),
+            Err(e) => Some(Err(vec![e])),
+        })
+        .collect::<Result<_, _>>()?;
     crate::report::law_comparison::check_tasks(&compared)
 }
 

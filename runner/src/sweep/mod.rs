@@ -48,6 +48,9 @@ struct Source {
 pub struct RunItem {
     pub name: String,
     source: Arc<Source>,
+    /// A scenario file's scenario, resolved (and its reference checked) once when planned;
+    /// `None` for a sweep variant, which is resolved from its index each time it is needed.
+    resolved: Option<Arc<Scenario>>,
     /// The values of a sweep variant are in `variant.params`.
     pub variant: Option<VariantInfo>,
     /// Relative cost (plant-step evaluations), for longest-first scheduling.
@@ -67,10 +70,13 @@ fn cost_of(scenario: &Scenario) -> f64 {
 
 impl RunItem {
     /// The scenario of this run, checked (a variant is resolved from its file plus its values).
-    pub fn materialize(&self) -> Result<Scenario, InputError> {
+    pub fn materialize(&self) -> Result<Arc<Scenario>, InputError> {
+        if let Some(resolved) = &self.resolved {
+            return Ok(Arc::clone(resolved));
+        }
         let source = &self.source;
         let Some(tree) = &source.tree else {
-            return scenario::load_text(&source.file, &source.text);
+            return scenario::load_text(&source.file, &source.text).map(Arc::new);
         };
         let mut tree = tree.clone();
         let params = self.variant.as_ref().map(|v| &v.params);
@@ -101,7 +107,7 @@ impl RunItem {
                 resolved.seed = seed;
             }
         }
-        Ok(resolved)
+        Ok(Arc::new(resolved))
     }
 }
 
@@ -251,6 +257,7 @@ impl SweepPlan {
         RunItem {
             name,
             source: Arc::clone(&self.source),
+            resolved: None,
             variant: Some(VariantInfo {
                 sweep: self.base_name.clone(),
                 index,
@@ -381,10 +388,26 @@ fn expand(
         width,
         cost: 0.0,
     };
-    for index in 0..plan.len() {
-        let cost = cost_of(&plan.item(index).materialize()?);
-        plan.cost = plan.cost.max(cost);
-    }
+    // Every variant, on the current rayon pool; the error of the first variant that fails
+    // (in variant order) is the one reported, as if they were checked one after the other.
+    use rayon::prelude::*;
+    plan.cost = (0..plan.len())
+        .into_par_iter()
+        .map(|index| {
+            let item = plan.item(index);
+            item.materialize()
+                .map(|s| cost_of(&s))
+                .map_err(|e| (index, e))
+        })
+        .reduce(
+            || Ok(0.0),
+            |a, b| match (a, b) {
+                (Ok(a), Ok(b)) => Ok(f64::max(a, b)),
+                (Err(e), Ok(_)) | (Ok(_), Err(e)) => Err(e),
+                (Err(a), Err(b)) => Err(if a.0 <= b.0 { a } else { b }),
+            },
+        )
+        .map_err(|(_, e)| e)?;
     Ok(plan)
 }
 
@@ -455,12 +478,16 @@ pub fn run_order_key(name: &str, variant: Option<&VariantInfo>) -> (String, u64)
 }
 
 /// Reads every scenario file and plans its runs (every sweep variant is checked), or returns
-/// every error found.
+/// every error found. The files (and a sweep's variants) are checked in parallel on the
+/// current rayon pool: checking a reference visits every one of its samples.
 pub fn plan(files: &[PathBuf]) -> Result<Plan, Vec<InputError>> {
+    use rayon::prelude::*;
+    let planned: Vec<Result<PlanEntry, InputError>> =
+        files.par_iter().map(|file| plan_file(file)).collect();
     let mut entries = Vec::new();
     let mut errors = Vec::new();
-    for file in files {
-        match plan_file(file) {
+    for entry in planned {
+        match entry {
             Ok(entry) => entries.push(entry),
             Err(e) => errors.push(e),
         }
@@ -537,6 +564,7 @@ fn plan_file(file: &Path) -> Result<PlanEntry, InputError> {
                     tree: None,
                     sweep_at: (1, 1),
                 }),
+                resolved: Some(Arc::new(scenario)),
                 variant: None,
             }))
         }

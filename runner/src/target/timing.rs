@@ -84,6 +84,11 @@ pub struct TimingSummary {
 }
 
 impl TimingSummary {
+    /// The signals [`TimingSummary::of`] reads besides `t`.
+    pub fn signals() -> impl Iterator<Item = SignalId> {
+        SignalId::of_group(SignalGroup::Timing)
+    }
+
     /// From the `timing.*` columns of the recorded trace. `measured` is false for `sim`.
     pub fn of(trace: &Trace, pacing: Pacing, baud: u32, measured: bool) -> Option<TimingSummary> {
         if trace.is_empty() {
