@@ -265,10 +265,16 @@ pub fn telemetry_field_name(id: SignalId) -> String {
 /// contiguous array per signal. A run keeps only the signals its bounds, metrics and timing
 /// summary read ([`Trace::keeping`]): reading another one is a bug in the runner and panics
 /// (the run becomes an `error` with the message), it never reads as data.
+///
+/// The kept columns share one allocation, `capacity` values each, so that a long run's trace
+/// is one large block of memory (which the kernel can back with huge pages: a 100 s run at
+/// 1 kHz keeps about 40 columns, 32 MB).
 #[derive(Debug, Clone)]
 pub struct Trace {
-    columns: Vec<Vec<f64>>,
-    /// The columns kept, ascending (always `t`).
+    values: Vec<f64>,
+    capacity: usize,
+    len: usize,
+    /// The columns kept, ascending (always `t`); column `kept[i]` is slot `i` of `values`.
     kept: Vec<usize>,
 }
 
@@ -291,37 +297,63 @@ impl Trace {
             .collect();
         kept.sort_unstable();
         kept.dedup();
-        let mut columns = vec![Vec::new(); SIGNAL_COUNT];
-        for &c in &kept {
-            columns[c].reserve_exact(samples);
+        let mut trace = Trace {
+            values: Vec::new(),
+            capacity: 0,
+            len: 0,
+            kept,
+        };
+        trace.reserve(samples);
+        trace
+    }
+
+    /// Room for `samples` rows in all.
+    fn reserve(&mut self, samples: usize) {
+        if samples <= self.capacity {
+            return;
         }
-        Trace { columns, kept }
+        let mut values = vec![0.0; samples * self.kept.len()];
+        advise_huge_pages(&mut values);
+        for slot in 0..self.kept.len() {
+            values[slot * samples..][..self.len].copy_from_slice(self.slot_values(slot));
+        }
+        self.values = values;
+        self.capacity = samples;
+    }
+
+    fn slot_values(&self, slot: usize) -> &[f64] {
+        &self.values[slot * self.capacity..][..self.len]
     }
 
     /// Appends one sample (its kept signals).
     pub fn push(&mut self, row: &SampleRow) {
-        for &c in &self.kept {
-            self.columns[c].push(row[c]);
+        if self.len == self.capacity {
+            self.reserve((2 * self.capacity).max(64));
         }
+        for (slot, &c) in self.kept.iter().enumerate() {
+            self.values[slot * self.capacity + self.len] = row[c];
+        }
+        self.len += 1;
     }
 
     fn stored(&self, id: SignalId) -> &[f64] {
         let c = id.column();
-        assert!(
-            self.kept.binary_search(&c).is_ok(),
-            "signal {id} was not kept in this run's trace (runner bug: add it where the run \
-             chooses its signals)"
-        );
-        &self.columns[c]
+        let Ok(slot) = self.kept.binary_search(&c) else {
+            panic!(
+                "signal {id} was not kept in this run's trace (runner bug: add it where the run \
+                 chooses its signals)"
+            );
+        };
+        self.slot_values(slot)
     }
 
     /// Number of samples.
     pub fn len(&self) -> usize {
-        self.columns[0].len()
+        self.len
     }
 
     pub fn is_empty(&self) -> bool {
-        self.len() == 0
+        self.len == 0
     }
 
     /// The values of one signal over the whole run.
@@ -331,7 +363,7 @@ impl Trace {
 
     /// `(t_s, value)` pairs of one signal.
     pub fn series(&self, id: SignalId) -> impl Iterator<Item = (f64, f64)> + '_ {
-        self.columns[0]
+        self.slot_values(0)
             .iter()
             .copied()
             .zip(self.stored(id).iter().copied())
@@ -348,7 +380,32 @@ impl Trace {
 
     /// Time of the last sample.
     pub fn end_s(&self) -> Option<f64> {
-        self.columns[0].last().copied()
+        self.slot_values(0).last().copied()
+    }
+}
+
+/// Asks the kernel to back a large block with transparent huge pages (Linux `madvise`; a
+/// hint, ignored where unsupported): filling a 32 MB trace then takes 16 page faults instead
+/// of 8 000.
+fn advise_huge_pages(values: &mut [f64]) {
+    #[cfg(target_os = "linux")]
+    {
+        const HUGE_PAGE_BYTES: usize = 2 << 20;
+        let start = values.as_mut_ptr() as usize;
+        let end = start + std::mem::size_of_val(values);
+        let aligned_start = start.next_multiple_of(HUGE_PAGE_BYTES);
+        let aligned_end = end / HUGE_PAGE_BYTES * HUGE_PAGE_BYTES;
+        if aligned_end > aligned_start {
+            // SAFETY: the range lies inside `values`, which this function borrows mutably;
+            // MADV_HUGEPAGE changes how the pages are backed, never their contents.
+            unsafe {
+                libc::madvise(
+                    aligned_start as *mut libc::c_void,
+                    aligned_end - aligned_start,
+                    libc::MADV_HUGEPAGE,
+                );
+            }
+        }
     }
 }
 
