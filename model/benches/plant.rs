@@ -1,4 +1,5 @@
-//! Time per plant step for each integrator, and per evaluation of M/V/G/J.
+//! Time per plant step for each integrator, per evaluation of M/V/G/J, and per reference-check
+//! sample (`check_pose`, `motor_force_needed_n`).
 //! `cargo bench -p stewart-model`. Each `plant_step` iteration runs 100 plant steps (one
 //! `Plant::step` over a period of 100·h), so the time per plant step is the median / 100.
 //!
@@ -11,7 +12,10 @@ use std::time::Duration;
 
 use criterion::measurement::{Measurement, ValueFormatter, WallTime};
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
-use stewart_model::{hold_voltages, jacobian, Integrator, Model, Params, Plant};
+use stewart_model::{
+    check_pose, hold_voltages, jacobian, motor_force_needed_n, pose_clearances, Integrator,
+    MechanismLimits, Model, Params, Plant,
+};
 
 const SUBSTEPS: u64 = 100;
 
@@ -130,6 +134,36 @@ fn evaluation(c: &mut Criterion<BenchTime>) {
     group.finish();
 }
 
+/// What the runner's reference check pays per controller sample: `check_pose` and
+/// `motor_force_needed_n` at a pose off home that passes every limit.
+fn reference_check(c: &mut Criterion<BenchTime>) {
+    let params = Params::default();
+    let model = Model::new(&params).unwrap();
+    let limits = MechanismLimits::default();
+    let pose = [0.01, -0.02, 0.26, 0.05, -0.04, 0.1];
+    let rate = [0.1, 0.05, -0.02, 0.3, -0.2, 0.1];
+    let acceleration = [0.5, -0.3, 1.0, 2.0, -1.0, 0.5];
+    assert!(check_pose(&params, model.geometry(), &limits, &pose).is_ok());
+    let mut group = c.benchmark_group("reference_check");
+    group.bench_function("check_pose", |b| {
+        b.iter(|| check_pose(&params, model.geometry(), &limits, black_box(&pose)))
+    });
+    group.bench_function("pose_clearances", |b| {
+        b.iter(|| pose_clearances(model.geometry(), black_box(&pose)))
+    });
+    group.bench_function("motor_force_needed_n", |b| {
+        b.iter(|| {
+            motor_force_needed_n(
+                &model,
+                black_box(&pose),
+                black_box(&rate),
+                black_box(&acceleration),
+            )
+        })
+    });
+    group.finish();
+}
+
 fn short() -> Criterion<BenchTime> {
     Criterion::default()
         .with_measurement(BenchTime {
@@ -145,6 +179,6 @@ fn short() -> Criterion<BenchTime> {
 criterion_group! {
     name = benches;
     config = short();
-    targets = plant_step, evaluation
+    targets = plant_step, evaluation, reference_check
 }
 criterion_main!(benches);
