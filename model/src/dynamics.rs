@@ -13,8 +13,8 @@
 
 use crate::kinematics::{inverse_kinematics, orientation_terms, Geometry};
 use crate::linalg::{
-    add3, cholesky_solve6, cross3, dot3, mat3_t_vec, mat3_vec, mat6_t_diag_mat, mat6_t_mat,
-    mat6_t_vec, mat6_vec, norm3, scale3, sub3, zero6, Mat3, Mat6, SingularMatrix, Vec3,
+    add3, cholesky_solve6, cross3, dot3, mat3_vec, mat6_t_vec, mat6_vec, norm3, scale3, sub3,
+    zero6, Mat3, Mat6, SingularMatrix, Vec3,
 };
 use crate::params::{ParamError, Params};
 
@@ -129,6 +129,175 @@ pub struct DynamicsTerms {
     pub bias: [f64; 6],
     /// `G(X)`, eq. (1).
     pub gravity: [f64; 6],
+}
+
+/// [`Model`]'s inverse dynamics at one `(X, Ẋ, Ẍ)` (eqs. 1, 5, 6).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct InverseDynamics {
+    /// `M·Ẍ + V·Ẋ + G`, eq. (1).
+    pub generalized_force: [f64; 6],
+    /// `J`, eq. (5).
+    pub jacobian: Mat6,
+    /// `L̇ = J·Ẋ`, m/s.
+    pub leg_rate_m_s: [f64; 6],
+    /// `L̈ = J̇·Ẋ + J·Ẍ`, m/s² (eq. 6).
+    pub leg_acceleration_m_s2: [f64; 6],
+}
+
+/// The leg constants [`LegTerms::new`] needs.
+struct LegInertia {
+    upper_mass_kg: f64,
+    upper_com_from_platform_joint_m: f64,
+    /// `m₁d₁² + I₁ + I₂`, the part of `K_i` that does not depend on the length, kg·m².
+    fixed_inertia_kg_m2: f64,
+    /// `m₁d₁`, kg·m.
+    lower_moment_kg_m: f64,
+    gravity_m_s2: f64,
+}
+
+/// Eq. (7) for all six legs: `r_i = R·p_i`, `L_i = r_i + P − b_i`, `l_i`, `1/l_i`. The six
+/// square roots and divisions are done together so that they overlap instead of each
+/// leg waiting for its own (they are the longest latencies of a leg's terms).
+struct LegVectors {
+    arm: [Vec3; 6],
+    leg_vector: [Vec3; 6],
+    length: [f64; 6],
+    inverse_length: [f64; 6],
+}
+
+impl LegVectors {
+    #[inline(always)]
+    fn new(geometry: &Geometry, rotation: &Mat3, position: Vec3) -> LegVectors {
+        let mut out = LegVectors {
+            arm: [[0.0; 3]; 6],
+            leg_vector: [[0.0; 3]; 6],
+            length: [0.0; 6],
+            inverse_length: [0.0; 6],
+        };
+        for leg in 0..6 {
+            let arm = mat3_vec(rotation, geometry.platform_joints_m[leg]);
+            out.arm[leg] = arm;
+            out.leg_vector[leg] = sub3(add3(arm, position), geometry.base_joints_m[leg]);
+        }
+        for leg in 0..6 {
+            out.length[leg] = norm3(out.leg_vector[leg]);
+        }
+        for leg in 0..6 {
+            out.inverse_length[leg] = 1.0 / out.length[leg];
+        }
+        out
+    }
+}
+
+/// One leg at one `(X, Ẋ)`: eq. (7), its rates (eq. 5), and the forces it puts on its platform
+/// joint at zero twist acceleration (see the module docs).
+struct LegTerms {
+    /// `r_i = R·p_i`, m.
+    arm: Vec3,
+    /// `l_i`, m.
+    length_m: f64,
+    /// `n_i`.
+    unit: Vec3,
+    /// `u_i = r_i × n_i`, m.
+    moment_arm: Vec3,
+    /// `l̇_i = n_i·v_i`, m/s.
+    length_rate_m_s: f64,
+    /// `l̈_i` at `ν̇ = 0`, m/s².
+    velocity_acceleration_m_s2: f64,
+    /// `β_i = K_i/l_i²`, kg.
+    beta: f64,
+    /// Velocity-product force at the joint, N.
+    velocity_force_n: Vec3,
+    /// `∂U_leg/∂q_i`, N.
+    gravity_force_n: Vec3,
+}
+
+impl LegTerms {
+    #[inline(always)]
+    fn new(
+        inertia: &LegInertia,
+        vectors: &LegVectors,
+        leg: usize,
+        velocity: Vec3,
+        omega: Vec3,
+    ) -> LegTerms {
+        let (m2, d2) = (
+            inertia.upper_mass_kg,
+            inertia.upper_com_from_platform_joint_m,
+        );
+        let (arm, l, inv_l) = (
+            vectors.arm[leg],
+            vectors.length[leg],
+            vectors.inverse_length[leg],
+        );
+        let n = scale3(inv_l, vectors.leg_vector[leg]);
+        // Velocity of the platform joint and the leg's length rate, axis rate (eq. 5).
+        let arm_rate = cross3(omega, arm);
+        let v = add3(velocity, arm_rate);
+        let l_dot = dot3(n, v);
+        let n_dot = scale3(inv_l, sub3(v, scale3(l_dot, n)));
+        // Accelerations at ν̇ = 0 (the velocity-product part).
+        let a_joint = cross3(omega, arm_rate);
+        let l_ddot = (dot3(v, v) - l_dot * l_dot) * inv_l + dot3(n, a_joint);
+        let n_ddot = scale3(
+            inv_l,
+            sub3(sub3(a_joint, scale3(2.0 * l_dot, n_dot)), scale3(l_ddot, n)),
+        );
+        let upper_arm = l - d2;
+        let k = inertia.fixed_inertia_kg_m2 + m2 * upper_arm * upper_arm;
+        let k_over_l = k * inv_l;
+        let beta = k_over_l * inv_l;
+        // f = (K/l)(n̈ − (n·n̈)n) + m₂((l̈ + (l − d₂)(n·n̈))n + 2(l − d₂)(l̇/l)ṅ).
+        let n_dot_n_ddot = dot3(n, n_ddot);
+        let velocity_force_n = add3(
+            scale3(k_over_l, n_ddot),
+            add3(
+                scale3(
+                    m2 * (l_ddot + upper_arm * n_dot_n_ddot) - k_over_l * n_dot_n_ddot,
+                    n,
+                ),
+                scale3(2.0 * m2 * upper_arm * l_dot * inv_l, n_dot),
+            ),
+        );
+        // Gravity: g·((m₁d₁ + m₂(l − d₂))/l·(e_z − n_z n) + m₂n_z n).
+        let g = inertia.gravity_m_s2;
+        let lever = (inertia.lower_moment_kg_m + m2 * upper_arm) * inv_l;
+        let gravity_force_n = add3([0.0, 0.0, g * lever], scale3(g * n[2] * (m2 - lever), n));
+        LegTerms {
+            arm,
+            length_m: l,
+            unit: n,
+            moment_arm: cross3(arm, n),
+            length_rate_m_s: l_dot,
+            velocity_acceleration_m_s2: l_ddot,
+            beta,
+            velocity_force_n,
+            gravity_force_n,
+        }
+    }
+}
+
+/// `Eᵀ·v` for `E = [[e00, e01, 0], [e10, e11, 0], [e20, 0, 1]]` ([`euler_rate_matrix`]'s
+/// structure; the zeros are skipped).
+///
+/// [`euler_rate_matrix`]: crate::kinematics::euler_rate_matrix
+fn euler_rate_t_vec(e: &Mat3, v: Vec3) -> Vec3 {
+    [
+        e[0][0] * v[0] + e[1][0] * v[1] + e[2][0] * v[2],
+        e[0][1] * v[0] + e[1][1] * v[1],
+        v[2],
+    ]
+}
+
+/// `m·E` for `E` of [`euler_rate_t_vec`]'s structure.
+fn mat3_euler_rate(m: &Mat3, e: &Mat3) -> Mat3 {
+    m.map(|row| {
+        [
+            row[0] * e[0][0] + row[1] * e[1][0] + row[2] * e[2][0],
+            row[0] * e[0][1] + row[1] * e[1][1],
+            row[2],
+        ]
+    })
 }
 
 /// The plant's immutable description: parameters plus derived geometry and constants.
@@ -265,12 +434,26 @@ impl Model {
         out
     }
 
+    /// The leg masses and inertias as [`LegTerms::new`] uses them.
+    fn leg_inertia(&self) -> LegInertia {
+        let leg = &self.params.leg;
+        let (m1, d1) = (leg.lower_mass_kg, leg.lower_com_from_base_joint_m);
+        LegInertia {
+            upper_mass_kg: leg.upper_mass_kg,
+            upper_com_from_platform_joint_m: leg.upper_com_from_platform_joint_m,
+            fixed_inertia_kg_m2: m1 * d1 * d1
+                + leg.lower_transverse_inertia_kg_m2
+                + leg.upper_transverse_inertia_kg_m2,
+            lower_moment_kg_m: m1 * d1,
+            gravity_m_s2: self.params.gravity_m_s2,
+        }
+    }
+
     /// [`Model::terms`] written into `out` (every field), so that a caller that keeps the terms
     /// of its state does not copy them around.
     pub fn terms_into(&self, pose: &[f64; 6], pose_rate: &[f64; 6], out: &mut DynamicsTerms) {
         let params = &self.params;
-        let leg = &params.leg;
-        let g = params.gravity_m_s2;
+        let inertia_params = self.leg_inertia();
         // Ṫ·Ẋ = [0; Ė·Θ̇]: angular acceleration at zero Euler-angle acceleration.
         let (rotation, e, e_dot_rate) = orientation_terms(pose, pose_rate);
         let omega = mat3_vec(&e, [pose_rate[3], pose_rate[4], pose_rate[5]]);
@@ -280,31 +463,17 @@ impl Model {
         // Twist-space blocks: m_tw = [[tl, tr], [trᵀ, br]], b_tw = [b_lin; b_ang], g_tw likewise.
         let mut tl: Mat3 = [[0.0; 3]; 3];
         let mut tr: Mat3 = [[0.0; 3]; 3];
-        // Starts as the platform's world inertia; the legs' share is added after their loop.
-        let mut br: Mat3 = [[0.0; 3]; 3];
+        // Platform: mass at the origin, inertia I_w = R·diag(I)·Rᵀ, gyroscopic term ω × I_w ω.
+        // `br` starts as I_w; the legs' share is added after their loop.
+        let m_p = params.platform.mass_kg;
+        let mut br = self.platform_world_inertia(&rotation);
         let mut b_lin = [0.0; 3];
-        let mut b_ang = [0.0; 3];
-        let mut g_lin = [0.0; 3];
+        let mut b_ang = cross3(omega, mat3_vec(&br, omega));
+        let mut g_lin = [0.0, 0.0, m_p * inertia_params.gravity_m_s2];
         let mut g_ang = [0.0; 3];
 
-        // Platform: mass at the origin, inertia R·diag(I)·Rᵀ, gyroscopic term ω × I_w ω.
-        let m_p = params.platform.mass_kg;
-        let inertia = [
-            params.platform.inertia_xx_kg_m2,
-            params.platform.inertia_yy_kg_m2,
-            params.platform.inertia_zz_kg_m2,
-        ];
-        for i in 0..3 {
-            for j in 0..3 {
-                br[i][j] = (0..3)
-                    .map(|k| rotation[i][k] * inertia[k] * rotation[j][k])
-                    .sum();
-            }
-        }
-        b_ang = add3(b_ang, cross3(omega, mat3_vec(&br, omega)));
-        g_lin[2] += m_p * g;
-
-        // Leg contributions to the mass blocks (upper triangles of the symmetric sums).
+        // Leg contributions to the mass blocks (upper triangles of the symmetric sums), and
+        // JᵀJ as the sum of the rows' outer products (upper triangle).
         let mut sum_beta = 0.0;
         let mut sum_beta_arm = [0.0; 3];
         let mut sum_beta_arm_sq = 0.0;
@@ -312,40 +481,15 @@ impl Model {
         let mut sum_nn: Mat3 = [[0.0; 3]; 3];
         let mut sum_nu: Mat3 = [[0.0; 3]; 3];
         let mut sum_uu: Mat3 = [[0.0; 3]; 3];
+        let mut gram = zero6();
 
-        let (m1, d1, i1) = (
-            leg.lower_mass_kg,
-            leg.lower_com_from_base_joint_m,
-            leg.lower_transverse_inertia_kg_m2,
-        );
-        let (m2, d2, i2) = (
-            leg.upper_mass_kg,
-            leg.upper_com_from_platform_joint_m,
-            leg.upper_transverse_inertia_kg_m2,
-        );
+        let vectors = LegVectors::new(&self.geometry, &rotation, position);
         for idx in 0..6 {
-            let arm = mat3_vec(&rotation, self.geometry.platform_joints_m[idx]);
-            let leg_vector = sub3(add3(arm, position), self.geometry.base_joints_m[idx]);
-            let l = norm3(leg_vector);
-            let n = scale3(1.0 / l, leg_vector);
-            // Velocity of the platform joint and the leg's length rate, axis rate (eq. 5).
-            let v = add3(velocity, cross3(omega, arm));
-            let l_dot = dot3(n, v);
-            let n_dot = scale3(1.0 / l, sub3(v, scale3(l_dot, n)));
-            // Accelerations at ν̇ = 0 (the velocity-product part).
-            let a_joint = cross3(omega, cross3(omega, arm));
-            let l_ddot = (dot3(v, v) - l_dot * l_dot) / l + dot3(n, a_joint);
-            let n_ddot = scale3(
-                1.0 / l,
-                sub3(sub3(a_joint, scale3(2.0 * l_dot, n_dot)), scale3(l_ddot, n)),
-            );
-            let upper_arm = l - d2;
-            let k = m1 * d1 * d1 + i1 + i2 + m2 * upper_arm * upper_arm;
-            let beta = k / (l * l);
-            let along = m2 - beta;
-            let u = cross3(arm, n);
+            let leg = LegTerms::new(&inertia_params, &vectors, idx, velocity, omega);
+            let (arm, n, u, beta) = (leg.arm, leg.unit, leg.moment_arm, leg.beta);
             // M_ν += β·AᵀA + (m₂ − β)·j jᵀ with j = [n; r × n],
             // AᵀA = [[I, −[r]×], [[r]×, |r|²I − r rᵀ]]; accumulated as sums, assembled below.
+            let along = inertia_params.upper_mass_kg - beta;
             let along_n = scale3(along, n);
             let along_u = scale3(along, u);
             let beta_arm = scale3(beta, arm);
@@ -362,40 +506,24 @@ impl Model {
                     sum_nu[i][j] += along_n[i] * u[j];
                 }
             }
-            // Velocity-product force at the joint (see module docs).
-            let n_dot_n_ddot = dot3(n, n_ddot);
-            let perp_n_ddot = sub3(n_ddot, scale3(n_dot_n_ddot, n));
-            let f = add3(
-                scale3(k / l, perp_n_ddot),
-                scale3(
-                    m2,
-                    add3(
-                        scale3(l_ddot + upper_arm * n_dot_n_ddot, n),
-                        scale3(2.0 * upper_arm * l_dot / l, n_dot),
-                    ),
-                ),
-            );
-            b_lin = add3(b_lin, f);
-            b_ang = add3(b_ang, cross3(arm, f));
-            // Gravity force at the joint: ∂U_leg/∂q.
-            let perp_z = sub3([0.0, 0.0, 1.0], scale3(n[2], n));
-            let gf = scale3(
-                g,
-                add3(
-                    scale3((m1 * d1 + m2 * upper_arm) / l, perp_z),
-                    scale3(m2 * n[2], n),
-                ),
-            );
-            g_lin = add3(g_lin, gf);
-            g_ang = add3(g_ang, cross3(arm, gf));
+            b_lin = add3(b_lin, leg.velocity_force_n);
+            b_ang = add3(b_ang, cross3(arm, leg.velocity_force_n));
+            g_lin = add3(g_lin, leg.gravity_force_n);
+            g_ang = add3(g_ang, cross3(arm, leg.gravity_force_n));
 
-            let u_e = mat3_t_vec(&e, u);
-            out.leg_length_m[idx] = l;
+            let u_e = euler_rate_t_vec(&e, u);
+            let row = [n[0], n[1], n[2], u_e[0], u_e[1], u_e[2]];
+            for i in 0..6 {
+                for j in i..6 {
+                    gram[i][j] += row[i] * row[j];
+                }
+            }
+            out.leg_length_m[idx] = leg.length_m;
             out.leg_unit[idx] = n;
-            out.jacobian[idx] = [n[0], n[1], n[2], u_e[0], u_e[1], u_e[2]];
-            out.leg_rate_m_s[idx] = l_dot;
+            out.jacobian[idx] = row;
+            out.leg_rate_m_s[idx] = leg.length_rate_m_s;
             // J̇Ẋ = J̇_ν ν + J_ν ṪẊ, and J_ν ṪẊ = u·(Ė Θ̇).
-            out.jacobian_dot_times_rate[idx] = l_ddot + dot3(u, e_dot_rate);
+            out.jacobian_dot_times_rate[idx] = leg.velocity_acceleration_m_s2 + dot3(u, e_dot_rate);
         }
 
         // Twist-space mass blocks: tl = (m_p + Σβ)I + Σ(m₂−β)nnᵀ,
@@ -413,25 +541,122 @@ impl Model {
         }
 
         // Pose coordinates: M = TᵀM_νT, V·Ẋ = Tᵀ(M_ν ṪẊ + b_ν), G = TᵀG_ν.
+        let tr_e = mat3_euler_rate(&tr, &e);
+        let br_e = mat3_euler_rate(&br, &e);
         for i in 0..3 {
             for j in 0..3 {
-                let tr_e: f64 = (0..3).map(|k| tr[i][k] * e[k][j]).sum();
                 out.mass[i][j] = tl[i][j];
-                out.mass[i][3 + j] = tr_e;
-                out.mass[3 + j][i] = tr_e;
-                out.mass[3 + i][3 + j] = (0..3)
-                    .map(|a| e[a][i] * (0..3).map(|b| br[a][b] * e[b][j]).sum::<f64>())
-                    .sum();
+                out.mass[i][3 + j] = tr_e[i][j];
+                out.mass[3 + j][i] = tr_e[i][j];
+            }
+            // Eᵀ·(br·E), lower triangle mirrored (M is symmetric).
+            let column = euler_rate_t_vec(&e, [br_e[0][i], br_e[1][i], br_e[2][i]]);
+            for j in i..3 {
+                out.mass[3 + j][3 + i] = column[j];
+                out.mass[3 + i][3 + j] = column[j];
             }
         }
         let bias_lin = add3(b_lin, mat3_vec(&tr, e_dot_rate));
-        let bias_ang = mat3_t_vec(&e, add3(b_ang, mat3_vec(&br, e_dot_rate)));
-        let grav_ang = mat3_t_vec(&e, g_ang);
+        let bias_ang = euler_rate_t_vec(&e, add3(b_ang, mat3_vec(&br, e_dot_rate)));
+        let grav_ang = euler_rate_t_vec(&e, g_ang);
         out.bias[..3].copy_from_slice(&bias_lin);
         out.bias[3..].copy_from_slice(&bias_ang);
         out.gravity[..3].copy_from_slice(&g_lin);
         out.gravity[3..].copy_from_slice(&grav_ang);
-        out.jacobian_gram = mat6_t_mat(&out.jacobian);
+        for i in 0..6 {
+            for j in i..6 {
+                out.jacobian_gram[i][j] = gram[i][j];
+                out.jacobian_gram[j][i] = gram[i][j];
+            }
+        }
+    }
+
+    /// The platform's inertia in the base frame, `R·diag(I)·Rᵀ`, kg·m².
+    fn platform_world_inertia(&self, rotation: &Mat3) -> Mat3 {
+        let p = &self.params.platform;
+        let inertia = [p.inertia_xx_kg_m2, p.inertia_yy_kg_m2, p.inertia_zz_kg_m2];
+        let mut world = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                world[i][j] = (0..3)
+                    .map(|k| rotation[i][k] * inertia[k] * rotation[j][k])
+                    .sum();
+            }
+        }
+        world
+    }
+
+    /// Inverse dynamics, eqs. (1), (5), (6): the generalized force `M·Ẍ + V·Ẋ + G` that makes
+    /// the platform follow `(X, Ẋ, Ẍ)`, with `J`, `L̇ = J·Ẋ` and `L̈ = J̇·Ẋ + J·Ẍ` — without
+    /// assembling M: with the twist acceleration `ν̇ = T·Ẍ + Ṫ·Ẋ` (`α = E·Θ̈ + Ė·Θ̇`), each
+    /// leg's joint force is `S_i·(P̈ + α × r_i)` plus its velocity-product and gravity forces,
+    /// and `M·Ẍ + V·Ẋ + G = Tᵀ·(M_ν·ν̇ + b_ν + G_ν)`.
+    pub(crate) fn inverse_dynamics(
+        &self,
+        pose: &[f64; 6],
+        pose_rate: &[f64; 6],
+        pose_acceleration: &[f64; 6],
+    ) -> InverseDynamics {
+        let inertia_params = self.leg_inertia();
+        let (rotation, e, e_dot_rate) = orientation_terms(pose, pose_rate);
+        let omega = mat3_vec(&e, [pose_rate[3], pose_rate[4], pose_rate[5]]);
+        let position = [pose[0], pose[1], pose[2]];
+        let velocity = [pose_rate[0], pose_rate[1], pose_rate[2]];
+        let linear_acceleration = [
+            pose_acceleration[0],
+            pose_acceleration[1],
+            pose_acceleration[2],
+        ];
+        let angular_acceleration = add3(
+            mat3_vec(
+                &e,
+                [
+                    pose_acceleration[3],
+                    pose_acceleration[4],
+                    pose_acceleration[5],
+                ],
+            ),
+            e_dot_rate,
+        );
+        let m_p = self.params.platform.mass_kg;
+        let platform_inertia = self.platform_world_inertia(&rotation);
+        let mut force = scale3(m_p, linear_acceleration);
+        force[2] += m_p * inertia_params.gravity_m_s2;
+        let mut torque = add3(
+            mat3_vec(&platform_inertia, angular_acceleration),
+            cross3(omega, mat3_vec(&platform_inertia, omega)),
+        );
+        let mut out = InverseDynamics {
+            generalized_force: [0.0; 6],
+            jacobian: zero6(),
+            leg_rate_m_s: [0.0; 6],
+            leg_acceleration_m_s2: [0.0; 6],
+        };
+        let vectors = LegVectors::new(&self.geometry, &rotation, position);
+        for idx in 0..6 {
+            let leg = LegTerms::new(&inertia_params, &vectors, idx, velocity, omega);
+            let (n, beta) = (leg.unit, leg.beta);
+            // Joint acceleration at zero velocity, and S_i times it: S = βI + (m₂ − β)nnᵀ.
+            let joint_acceleration =
+                add3(linear_acceleration, cross3(angular_acceleration, leg.arm));
+            let axial = dot3(n, joint_acceleration);
+            let inertial = add3(
+                scale3(beta, joint_acceleration),
+                scale3((inertia_params.upper_mass_kg - beta) * axial, n),
+            );
+            let joint_force = add3(add3(inertial, leg.velocity_force_n), leg.gravity_force_n);
+            force = add3(force, joint_force);
+            torque = add3(torque, cross3(leg.arm, joint_force));
+            let u_e = euler_rate_t_vec(&e, leg.moment_arm);
+            out.jacobian[idx] = [n[0], n[1], n[2], u_e[0], u_e[1], u_e[2]];
+            out.leg_rate_m_s[idx] = leg.length_rate_m_s;
+            // L̈ = J̇_ν ν + J_ν ν̇, and J_ν ν̇ = n·(P̈ + α × r).
+            out.leg_acceleration_m_s2[idx] = leg.velocity_acceleration_m_s2 + axial;
+        }
+        let torque_pose = euler_rate_t_vec(&e, torque);
+        out.generalized_force[..3].copy_from_slice(&force);
+        out.generalized_force[3..].copy_from_slice(&torque_pose);
+        out
     }
 
     /// Solve `(M + Jᵀ·diag(m_leg)·J)·Ẍ = Jᵀ·leg_force − V·Ẋ − G` for Ẍ (`m_leg`: the mass
@@ -442,22 +667,28 @@ impl Model {
         leg_force_n: &[f64; 6],
         leg_mass_kg: &[f64; 6],
     ) -> Result<[f64; 6], SingularMatrix> {
-        let mut a = terms.mass;
-        // Equal legs (the usual case): the JᵀJ the terms already hold, scaled.
-        let uniform = leg_mass_kg.iter().all(|&m| m == leg_mass_kg[0]);
-        let jtdj = if uniform {
-            terms
-                .jacobian_gram
-                .map(|row| row.map(|v| leg_mass_kg[0] * v))
+        // Only the lower triangle: the Cholesky solve reads nothing else.
+        let mut a = zero6();
+        let (mass, jacobian) = (&terms.mass, &terms.jacobian);
+        if leg_mass_kg.iter().all(|&m| m == leg_mass_kg[0]) {
+            // Equal legs (the usual case): the JᵀJ the terms already hold, scaled.
+            let m = leg_mass_kg[0];
+            for i in 0..6 {
+                for j in 0..=i {
+                    a[i][j] = mass[i][j] + m * terms.jacobian_gram[i][j];
+                }
+            }
         } else {
-            mat6_t_diag_mat(&terms.jacobian, leg_mass_kg)
-        };
-        for (row, jrow) in a.iter_mut().zip(jtdj.iter()) {
-            for (v, w) in row.iter_mut().zip(jrow.iter()) {
-                *v += w;
+            for i in 0..6 {
+                for j in 0..=i {
+                    let jtdj: f64 = (0..6)
+                        .map(|k| leg_mass_kg[k] * jacobian[k][i] * jacobian[k][j])
+                        .sum();
+                    a[i][j] = mass[i][j] + jtdj;
+                }
             }
         }
-        let generalized = mat6_t_vec(&terms.jacobian, leg_force_n);
+        let generalized = mat6_t_vec(jacobian, leg_force_n);
         let mut rhs = [0.0; 6];
         for i in 0..6 {
             rhs[i] = generalized[i] - terms.bias[i] - terms.gravity[i];

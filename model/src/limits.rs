@@ -7,8 +7,8 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use crate::dynamics::{ActuatorConstants, Model};
-use crate::kinematics::{inverse_kinematics, rotation_matrix, Geometry};
-use crate::linalg::{dot3, lu_solve6_transposed, mat6_vec, sub3, Vec3};
+use crate::kinematics::{rotation_matrix, Geometry};
+use crate::linalg::{add3, dot3, lu_solve6, mat3_vec, scale3, sub3, Vec3};
 use crate::params::Params;
 
 /// Limits of the mechanism that the parameter set does not hold (they belong to the joints and
@@ -82,12 +82,17 @@ pub enum PoseViolation {
 /// quadratic, clamped to an edge when it lies outside, with the other parameter re-solved
 /// on that edge (degenerate segments and parallel segments handled separately).
 pub fn segment_distance_m(a0: Vec3, a1: Vec3, b0: Vec3, b1: Vec3) -> (f64, f64, f64) {
-    const TINY: f64 = 1e-18;
     let da = sub3(a1, a0);
     let db = sub3(b1, b0);
-    let r = sub3(a0, b0);
-    let aa = dot3(da, da);
-    let bb = dot3(db, db);
+    let (squared, s, t) =
+        segment_distance_squared(da, dot3(da, da), db, dot3(db, db), sub3(a0, b0));
+    (squared.sqrt(), s, t)
+}
+
+/// [`segment_distance_m`]'s minimisation for segments `a0 + s·da`, `b0 + t·db` given
+/// `aa = |da|²`, `bb = |db|²` and `r = a0 − b0`: the squared distance, `s`, `t`.
+fn segment_distance_squared(da: Vec3, aa: f64, db: Vec3, bb: f64, r: Vec3) -> (f64, f64, f64) {
+    const TINY: f64 = 1e-18;
     let rb = dot3(db, r);
     let (s, t) = if aa <= TINY && bb <= TINY {
         (0.0, 0.0)
@@ -117,21 +122,28 @@ pub fn segment_distance_m(a0: Vec3, a1: Vec3, b0: Vec3, b1: Vec3) -> (f64, f64, 
             (s, t)
         }
     };
-    let closest_a = [a0[0] + s * da[0], a0[1] + s * da[1], a0[2] + s * da[2]];
-    let closest_b = [b0[0] + t * db[0], b0[1] + t * db[1], b0[2] + t * db[2]];
-    let d = sub3(closest_a, closest_b);
-    (dot3(d, d).sqrt(), s, t)
+    // a(s) − b(t) = r + s·da − t·db.
+    let d = [
+        r[0] + s * da[0] - t * db[0],
+        r[1] + s * da[1] - t * db[1],
+        r[2] + s * da[2] - t * db[2],
+    ];
+    (dot3(d, d), s, t)
 }
 
 /// Geometric quantities of a pose that the mechanism limits apply to.
+///
+/// The joint angles are kept as their cosines (what the limits are compared with); the
+/// angles themselves are [`PoseClearances::base_joint_angle_rad`] and
+/// [`PoseClearances::platform_joint_angle_rad`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PoseClearances {
     /// Leg lengths (eq. 7), m.
     pub leg_length_m: [f64; 6],
-    /// Angle between each leg and the base normal, rad.
-    pub base_joint_angle_rad: [f64; 6],
-    /// Angle between each leg and the platform normal `R·e_z`, rad.
-    pub platform_joint_angle_rad: [f64; 6],
+    /// Cosine of the angle between each leg and the base normal, `n_i·e_z`.
+    pub base_joint_angle_cos: [f64; 6],
+    /// Cosine of the angle between each leg and the platform normal, `n_i·(R·e_z)`.
+    pub platform_joint_angle_cos: [f64; 6],
     /// The closest pair of leg axes and their distance, m.
     pub closest_legs: (usize, usize),
     pub closest_leg_distance_m: f64,
@@ -139,55 +151,134 @@ pub struct PoseClearances {
     pub lowest_platform_joint: (usize, f64),
 }
 
-/// Leg lengths, joint angles and the closest pair of leg axes at `pose`.
+/// `acos` of a cosine that rounding may have pushed just beyond ±1, rad.
+fn angle_from_cos_rad(cos: f64) -> f64 {
+    cos.clamp(-1.0, 1.0).acos()
+}
+
+impl PoseClearances {
+    /// Angle between each leg and the base normal, rad.
+    pub fn base_joint_angle_rad(&self) -> [f64; 6] {
+        self.base_joint_angle_cos.map(angle_from_cos_rad)
+    }
+
+    /// Angle between each leg and the platform normal `R·e_z`, rad.
+    pub fn platform_joint_angle_rad(&self) -> [f64; 6] {
+        self.platform_joint_angle_cos.map(angle_from_cos_rad)
+    }
+}
+
+/// The 15 pairs of legs, neighbours (sharing a base or a platform joint pair) first.
+const LEG_PAIRS_NEIGHBOURS_FIRST: [(usize, usize); 15] = [
+    (0, 1),
+    (1, 2),
+    (2, 3),
+    (3, 4),
+    (4, 5),
+    (0, 5),
+    (0, 2),
+    (0, 3),
+    (0, 4),
+    (1, 3),
+    (1, 4),
+    (1, 5),
+    (2, 4),
+    (2, 5),
+    (3, 5),
+];
+
+/// Leg lengths, joint angles (as cosines) and the closest pair of leg axes at `pose`.
 pub fn pose_clearances(geometry: &Geometry, pose: &[f64; 6]) -> PoseClearances {
-    let legs = inverse_kinematics(geometry, pose);
     let r = rotation_matrix(pose[3], pose[4], pose[5]);
+    let position = [pose[0], pose[1], pose[2]];
     let platform_normal = [r[0][2], r[1][2], r[2][2]];
-    let mut base_angle = [0.0; 6];
-    let mut platform_angle = [0.0; 6];
-    let mut top = [[0.0; 3]; 6];
+    let mut leg_length_m = [0.0; 6];
+    let mut leg_vector = [[0.0; 3]; 6];
+    let mut length_squared = [0.0; 6];
+    let mut base_cos = [0.0; 6];
+    let mut platform_cos = [0.0; 6];
     let mut lowest = (0, f64::INFINITY);
     for leg in 0..6 {
-        let n = legs.unit[leg];
-        base_angle[leg] = n[2].clamp(-1.0, 1.0).acos();
-        platform_angle[leg] = dot3(n, platform_normal).clamp(-1.0, 1.0).acos();
+        // Eq. (7), as `inverse_kinematics` computes it; the platform joint is `b + L`.
         let b = geometry.base_joints_m[leg];
-        top[leg] = [
-            b[0] + legs.vector_m[leg][0],
-            b[1] + legs.vector_m[leg][1],
-            b[2] + legs.vector_m[leg][2],
-        ];
-        if top[leg][2] < lowest.1 {
-            lowest = (leg, top[leg][2]);
+        let arm = mat3_vec(&r, geometry.platform_joints_m[leg]);
+        let v = sub3(add3(arm, position), b);
+        let squared = dot3(v, v);
+        let l = squared.sqrt();
+        let n = scale3(1.0 / l, v);
+        leg_vector[leg] = v;
+        length_squared[leg] = squared;
+        leg_length_m[leg] = l;
+        base_cos[leg] = n[2];
+        platform_cos[leg] = dot3(n, platform_normal);
+        let top_z = b[2] + v[2];
+        if top_z < lowest.1 {
+            lowest = (leg, top_z);
+        }
+    }
+    // The closest pair of leg axes, by squared distance (one square root, for the closest).
+    // Neighbouring legs (the likely closest) come first; a pair whose bounding boxes are
+    // already farther apart than the closest pair so far cannot be closer and is skipped
+    // (the box distance is a lower bound of the segment distance). Equal distances keep the
+    // first pair in (i, j) order, as a scan in that order would.
+    let mut box_low = [[0.0; 3]; 6];
+    let mut box_high = [[0.0; 3]; 6];
+    for leg in 0..6 {
+        let b = geometry.base_joints_m[leg];
+        for c in 0..3 {
+            let top = b[c] + leg_vector[leg][c];
+            box_low[leg][c] = b[c].min(top);
+            box_high[leg][c] = b[c].max(top);
         }
     }
     let mut closest = ((0, 1), f64::INFINITY);
-    for i in 0..6 {
-        for j in i + 1..6 {
-            let (d, _, _) = segment_distance_m(
-                geometry.base_joints_m[i],
-                top[i],
-                geometry.base_joints_m[j],
-                top[j],
-            );
-            if d < closest.1 {
-                closest = ((i, j), d);
+    for (i, j) in LEG_PAIRS_NEIGHBOURS_FIRST {
+        let mut box_gap_squared = 0.0;
+        for c in 0..3 {
+            let gap = (box_low[j][c] - box_high[i][c]).max(box_low[i][c] - box_high[j][c]);
+            if gap > 0.0 {
+                box_gap_squared += gap * gap;
             }
+        }
+        if box_gap_squared > closest.1 {
+            continue;
+        }
+        let (squared, _, _) = segment_distance_squared(
+            leg_vector[i],
+            length_squared[i],
+            leg_vector[j],
+            length_squared[j],
+            sub3(geometry.base_joints_m[i], geometry.base_joints_m[j]),
+        );
+        if squared < closest.1 || (squared == closest.1 && (i, j) < closest.0) {
+            closest = ((i, j), squared);
         }
     }
     PoseClearances {
-        leg_length_m: legs.length_m,
-        base_joint_angle_rad: base_angle,
-        platform_joint_angle_rad: platform_angle,
+        leg_length_m,
+        base_joint_angle_cos: base_cos,
+        platform_joint_angle_cos: platform_cos,
         closest_legs: closest.0,
-        closest_leg_distance_m: closest.1,
+        closest_leg_distance_m: closest.1.sqrt(),
         lowest_platform_joint: lowest,
     }
 }
 
+/// The smallest cosine of a joint angle within `max_rad`: `angle ≤ max` ⇔ `cos ≥ this` for
+/// angles in `[0, π]`. A NaN limit rejects every angle, as `angle <= NaN` would.
+fn min_cos_for_max_angle(max_rad: f64) -> f64 {
+    if max_rad >= std::f64::consts::PI {
+        f64::NEG_INFINITY
+    } else if max_rad < 0.0 {
+        f64::INFINITY
+    } else {
+        max_rad.cos()
+    }
+}
+
 /// Checks a pose against the stroke (`params.leg`), the joint angles and the leg clearance.
-/// Returns the first limit broken, in that order.
+/// Returns the first limit broken, in that order. Joint angles are compared as cosines
+/// (`cos θ ≥ cos θ_max`); the angle is taken only for the violation reported.
 pub fn check_pose(
     params: &Params,
     geometry: &Geometry,
@@ -210,18 +301,21 @@ pub fn check_pose(
             });
         }
     }
+    let base_min_cos = min_cos_for_max_angle(limits.max_base_joint_angle_rad);
+    let platform_min_cos = min_cos_for_max_angle(limits.max_platform_joint_angle_rad);
     for leg in 0..6 {
-        if !(c.base_joint_angle_rad[leg] <= limits.max_base_joint_angle_rad) {
+        // A NaN cosine or a NaN limit (NaN threshold) fails `>=`, so it is a violation.
+        if !(c.base_joint_angle_cos[leg] >= base_min_cos) {
             return Err(PoseViolation::BaseJointAngle {
                 leg,
-                angle_rad: c.base_joint_angle_rad[leg],
+                angle_rad: angle_from_cos_rad(c.base_joint_angle_cos[leg]),
                 max_rad: limits.max_base_joint_angle_rad,
             });
         }
-        if !(c.platform_joint_angle_rad[leg] <= limits.max_platform_joint_angle_rad) {
+        if !(c.platform_joint_angle_cos[leg] >= platform_min_cos) {
             return Err(PoseViolation::PlatformJointAngle {
                 leg,
-                angle_rad: c.platform_joint_angle_rad[leg],
+                angle_rad: angle_from_cos_rad(c.platform_joint_angle_cos[leg]),
                 max_rad: limits.max_platform_joint_angle_rad,
             });
         }
@@ -360,21 +454,21 @@ pub fn motor_force_needed_n(
     pose_rate: &[f64; 6],
     pose_acceleration: &[f64; 6],
 ) -> Result<[f64; 6], SingularPose> {
-    let terms = model.terms(pose, pose_rate);
-    let m_xddot = mat6_vec(&terms.mass, pose_acceleration);
-    let mut wrench = [0.0; 6];
-    for k in 0..6 {
-        wrench[k] = m_xddot[k] + terms.bias[k] + terms.gravity[k];
+    let dynamics = model.inverse_dynamics(pose, pose_rate, pose_acceleration);
+    // Jᵀ·F = M·Ẍ + V·Ẋ + G, with Jᵀ written directly (no copy-transpose).
+    let mut jacobian_t = [[0.0; 6]; 6];
+    for (leg, row) in dynamics.jacobian.iter().enumerate() {
+        for (column, &v) in row.iter().enumerate() {
+            jacobian_t[column][leg] = v;
+        }
     }
-    let platform_force =
-        lu_solve6_transposed(&terms.jacobian, &wrench).map_err(|_| SingularPose { pose: *pose })?;
-    let j_xddot = mat6_vec(&terms.jacobian, pose_acceleration);
+    let platform_force = lu_solve6(&jacobian_t, &dynamics.generalized_force)
+        .map_err(|_| SingularPose { pose: *pose })?;
     let mut force = [0.0; 6];
     for (i, a) in model.leg_actuators().iter().enumerate() {
-        let leg_acceleration = terms.jacobian_dot_times_rate[i] + j_xddot[i];
         force[i] = platform_force[i]
-            + a.reflected_mass_kg * leg_acceleration
-            + a.reflected_damping_n_s_per_m * terms.leg_rate_m_s[i];
+            + a.reflected_mass_kg * dynamics.leg_acceleration_m_s2[i]
+            + a.reflected_damping_n_s_per_m * dynamics.leg_rate_m_s[i];
     }
     Ok(force)
 }

@@ -73,32 +73,6 @@ pub(crate) fn mat6_t_vec(m: &Mat6, v: &[f64; 6]) -> [f64; 6] {
     out
 }
 
-/// `mᵀ·m` (symmetric).
-pub(crate) fn mat6_t_mat(m: &Mat6) -> Mat6 {
-    let mut out = zero6();
-    for i in 0..6 {
-        for j in i..6 {
-            let s: f64 = (0..6).map(|k| m[k][i] * m[k][j]).sum();
-            out[i][j] = s;
-            out[j][i] = s;
-        }
-    }
-    out
-}
-
-/// `mᵀ·diag(d)·m` (symmetric).
-pub(crate) fn mat6_t_diag_mat(m: &Mat6, d: &[f64; 6]) -> Mat6 {
-    let mut out = zero6();
-    for i in 0..6 {
-        for j in i..6 {
-            let s: f64 = (0..6).map(|k| d[k] * m[k][i] * m[k][j]).sum();
-            out[i][j] = s;
-            out[j][i] = s;
-        }
-    }
-    out
-}
-
 pub(crate) fn dot6(a: &[f64; 6], b: &[f64; 6]) -> f64 {
     a.iter().zip(b.iter()).map(|(x, y)| x * y).sum()
 }
@@ -107,74 +81,80 @@ pub(crate) fn dot6(a: &[f64; 6], b: &[f64; 6]) -> f64 {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SingularMatrix;
 
-/// Solve `a·x = b` for a symmetric positive-definite `a` by Cholesky factorisation.
-/// Fails when a pivot is not positive relative to the largest diagonal entry.
+/// Solve `a·x = b` for a symmetric positive-definite `a` by the square-root-free Cholesky
+/// factorisation `a = L·D·Lᵀ` (L unit lower triangular, D diagonal: D's entries are the squares
+/// of the Cholesky pivots, so no square roots are taken). Reads only the lower triangle and
+/// the diagonal of `a`. Fails when a pivot of D is not positive relative to the largest diagonal
+/// entry of `a` (not positive definite).
 pub fn cholesky_solve6(a: &Mat6, b: &[f64; 6]) -> Result<[f64; 6], SingularMatrix> {
     let scale = (0..6).map(|i| a[i][i].abs()).fold(0.0, f64::max);
     if !(scale.is_finite() && scale > 0.0) {
         return Err(SingularMatrix);
     }
-    let mut l = zero6();
+    let threshold = 1e-13 * scale;
+    // Below the diagonal: `l` holds L, `w` holds L·D (`w[i][j] = l[i][j]·d[j]`).
+    let mut l = [[0.0; 6]; 6];
+    let mut w = [[0.0; 6]; 6];
+    let mut inverse_d = [0.0; 6];
     for j in 0..6 {
         let mut d = a[j][j];
         for k in 0..j {
-            d -= l[j][k] * l[j][k];
+            d -= w[j][k] * l[j][k];
         }
-        if d.is_nan() || d <= 1e-13 * scale {
+        if d.is_nan() || d <= threshold {
             return Err(SingularMatrix);
         }
-        let ljj = d.sqrt();
-        l[j][j] = ljj;
+        let inverse = 1.0 / d;
+        inverse_d[j] = inverse;
         for i in (j + 1)..6 {
             let mut s = a[i][j];
             for k in 0..j {
-                s -= l[i][k] * l[j][k];
+                s -= l[i][k] * w[j][k];
             }
-            l[i][j] = s / ljj;
+            w[i][j] = s;
+            l[i][j] = s * inverse;
         }
     }
-    // Forward substitution L·y = b, then back substitution Lᵀ·x = y.
-    let mut y = [0.0; 6];
-    for i in 0..6 {
-        let mut s = b[i];
+    // L·y = b, then Lᵀ·x = D⁻¹·y.
+    let mut y = *b;
+    for i in 1..6 {
         for k in 0..i {
-            s -= l[i][k] * y[k];
+            y[i] -= l[i][k] * y[k];
         }
-        y[i] = s / l[i][i];
     }
     let mut x = [0.0; 6];
     for i in (0..6).rev() {
-        let mut s = y[i];
+        let mut s = y[i] * inverse_d[i];
         for k in (i + 1)..6 {
             s -= l[k][i] * x[k];
         }
-        x[i] = s / l[i][i];
+        x[i] = s;
     }
     Ok(x)
 }
 
-/// Solve `a·x = b` by LU factorisation with partial pivoting. Fails when a pivot is below
-/// `1e-12` times the largest entry of `a` (numerically singular).
-pub fn lu_solve6(a: &Mat6, b: &[f64; 6]) -> Result<[f64; 6], SingularMatrix> {
+/// Gaussian elimination with partial pivoting of `m` (to upper triangular, in place), applied
+/// to `x` alongside. Fails when a pivot is below `1e-12` times the largest entry of `m`
+/// (numerically singular).
+fn eliminate6(m: &mut Mat6, x: &mut [f64; 6]) -> Result<(), SingularMatrix> {
     // Largest |entry| (NaN ignored, as f64::max would), as six independent column maxima
-    // rather than one chain of 36 dependent f64::max calls (a fifth of the plant step).
+    // rather than one chain of 36 dependent f64::max calls.
     let mut column_max = [0.0_f64; 6];
-    for row in a {
-        for (m, v) in column_max.iter_mut().zip(row.iter()) {
+    for row in m.iter() {
+        for (c, v) in column_max.iter_mut().zip(row.iter()) {
             let magnitude = v.abs();
-            if magnitude > *m {
-                *m = magnitude;
+            if magnitude > *c {
+                *c = magnitude;
             }
         }
     }
     let scale = column_max
         .iter()
-        .fold(0.0_f64, |m, &v| if v > m { v } else { m });
+        .fold(0.0_f64, |c, &v| if v > c { v } else { c });
     if !(scale.is_finite() && scale > 0.0) {
         return Err(SingularMatrix);
     }
-    let mut m = *a;
-    let mut x = *b;
+    let threshold = 1e-12 * scale;
     for col in 0..6 {
         let mut pivot_row = col;
         for row in (col + 1)..6 {
@@ -182,19 +162,30 @@ pub fn lu_solve6(a: &Mat6, b: &[f64; 6]) -> Result<[f64; 6], SingularMatrix> {
                 pivot_row = row;
             }
         }
-        if m[pivot_row][col].is_nan() || m[pivot_row][col].abs() <= 1e-12 * scale {
+        let pivot = m[pivot_row][col];
+        if pivot.is_nan() || pivot.abs() <= threshold {
             return Err(SingularMatrix);
         }
         m.swap(col, pivot_row);
         x.swap(col, pivot_row);
+        let inverse_pivot = 1.0 / pivot;
         for row in (col + 1)..6 {
-            let f = m[row][col] / m[col][col];
-            for k in col..6 {
+            let f = m[row][col] * inverse_pivot;
+            for k in (col + 1)..6 {
                 m[row][k] -= f * m[col][k];
             }
             x[row] -= f * x[col];
         }
     }
+    Ok(())
+}
+
+/// Solve `a·x = b` by LU factorisation with partial pivoting. Fails when a pivot is below
+/// `1e-12` times the largest entry of `a` (numerically singular).
+pub fn lu_solve6(a: &Mat6, b: &[f64; 6]) -> Result<[f64; 6], SingularMatrix> {
+    let mut m = *a;
+    let mut x = *b;
+    eliminate6(&mut m, &mut x)?;
     for row in (0..6).rev() {
         let mut s = x[row];
         for k in (row + 1)..6 {
@@ -203,6 +194,13 @@ pub fn lu_solve6(a: &Mat6, b: &[f64; 6]) -> Result<[f64; 6], SingularMatrix> {
         x[row] = s / m[row][row];
     }
     Ok(x)
+}
+
+/// Whether `a` is numerically singular by the test of [`lu_solve6`] (a pivot below `1e-12`
+/// times its largest entry), without solving anything.
+pub fn lu_singular6(a: &Mat6) -> bool {
+    let mut m = *a;
+    eliminate6(&mut m, &mut [0.0; 6]).is_err()
 }
 
 /// Solve `aᵀ·x = b`.
@@ -252,6 +250,8 @@ mod tests {
         let mut a = test_matrix();
         a[3] = a[2];
         assert_eq!(lu_solve6(&a, &[1.0; 6]), Err(SingularMatrix));
+        assert!(lu_singular6(&a));
+        assert!(!lu_singular6(&test_matrix()));
         let mut indefinite = test_matrix();
         indefinite[4][4] = -1.0;
         assert_eq!(cholesky_solve6(&indefinite, &[1.0; 6]), Err(SingularMatrix));

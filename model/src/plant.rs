@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::dynamics::{ActuatorConstants, DynamicsTerms, Model};
 use crate::integrator::Integrator;
 use crate::kinematics::{check_stroke, inverse_kinematics, StrokeViolation};
-use crate::linalg::{lu_solve6, lu_solve6_transposed, mat6_vec};
+use crate::linalg::{lu_singular6, lu_solve6_transposed, mat6_vec};
 use crate::params::{ParamError, Params};
 
 /// The integrated state of the plant.
@@ -966,7 +966,9 @@ impl Plant {
         t_s: f64,
     ) -> Result<(PlantOutputs, [f64; 3]), DivergenceReason> {
         self.check_envelope(terms)?;
-        lu_solve6(&terms.jacobian, &[1.0; 6]).map_err(|_| DivergenceReason::SingularJacobian)?;
+        if lu_singular6(&terms.jacobian) {
+            return Err(DivergenceReason::SingularJacobian);
+        }
         let acceleration = self
             .model
             .pose_acceleration(terms, &s.current)

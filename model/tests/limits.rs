@@ -196,8 +196,8 @@ fn joint_angles_at_home_are_the_closed_form_lean() {
     let lean = horizontal_offset_m(&params).atan2(params.home.z_m);
     assert!((lean.to_degrees() - 27.97).abs() < 0.01);
     for leg in 0..6 {
-        assert!((c.base_joint_angle_rad[leg] - lean).abs() < 1e-12);
-        assert!((c.platform_joint_angle_rad[leg] - lean).abs() < 1e-12);
+        assert!((c.base_joint_angle_rad()[leg] - lean).abs() < 1e-12);
+        assert!((c.platform_joint_angle_rad()[leg] - lean).abs() < 1e-12);
     }
     // Tighter joints than the home lean refuse the home pose at the first leg.
     let limits = MechanismLimits {
@@ -212,9 +212,9 @@ fn joint_angles_at_home_are_the_closed_form_lean() {
     // follow the legs only.
     let rolled = pose_clearances(&geometry, &[0.0, 0.0, 0.25, 0.2, 0.0, 0.0]);
     assert!(rolled
-        .platform_joint_angle_rad
+        .platform_joint_angle_rad()
         .iter()
-        .zip(rolled.base_joint_angle_rad.iter())
+        .zip(rolled.base_joint_angle_rad().iter())
         .any(|(p, b)| (p - b).abs() > 0.05));
 }
 
