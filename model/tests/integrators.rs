@@ -304,3 +304,72 @@ mod never_panics {
         }
     }
 }
+
+/// `det J` by elimination with partial pivoting (the sign tells the two sides of a
+/// singularity apart).
+fn jacobian_determinant(geometry: &stewart_model::Geometry, pose: &[f64; 6]) -> f64 {
+    let mut m = stewart_model::jacobian(geometry, pose);
+    let mut det = 1.0;
+    for c in 0..6 {
+        let p = (c..6)
+            .max_by(|&i, &j| m[i][c].abs().total_cmp(&m[j][c].abs()))
+            .unwrap();
+        if p != c {
+            m.swap(c, p);
+            det = -det;
+        }
+        det *= m[c][c];
+        for r in c + 1..6 {
+            let f = m[r][c] / m[c][c];
+            for k in c..6 {
+                m[r][k] -= f * m[c][k];
+            }
+        }
+    }
+    det
+}
+
+#[test]
+fn a_singular_jacobian_is_refused_by_the_plant() {
+    // A level pose turned in yaw until det J changes sign (the rotational singularity of a
+    // 6-6 platform), bisected to the last bit: the legs cannot hold the platform there, though
+    // M + (M_a/K_a)JᵀJ stays positive definite, so only the Jacobian check can see it.
+    let mut params = Params::default();
+    params.leg.stroke_min_m = 0.15;
+    params.leg.stroke_max_m = 0.45;
+    let geometry = stewart_model::Geometry::from_params(&params);
+    let pose_at = |yaw: f64| [0.0, 0.0, 0.25, 0.0, 0.0, yaw];
+    let det_at = |yaw: f64| jacobian_determinant(&geometry, &pose_at(yaw));
+    let steps = 200;
+    let (mut low, mut high) = (1..=steps)
+        .map(|k| (f64::from(k - 1) * 0.01, f64::from(k) * 0.01))
+        .find(|&(a, b)| det_at(a).signum() != det_at(b).signum())
+        .expect("det J changes sign for a yaw below 2 rad");
+    while high - low > f64::EPSILON * high {
+        let mid = 0.5 * (low + high);
+        if det_at(mid).signum() == det_at(low).signum() {
+            low = mid;
+        } else {
+            high = mid;
+        }
+    }
+    let singular = pose_at(low);
+    let result = Plant::new(&params, Integrator::Exponential, 1e-3, singular, [0.0; 6]);
+    assert!(
+        matches!(result, Err(ModelError::SingularPose { .. })),
+        "yaw {low}: {result:?}"
+    );
+    assert!(matches!(
+        hold_voltages(&params, &singular),
+        Err(ModelError::SingularPose { .. })
+    ));
+    // 0.05 rad before it the plant is fine.
+    assert!(Plant::new(
+        &params,
+        Integrator::Exponential,
+        1e-3,
+        pose_at(low - 0.05),
+        [0.0; 6]
+    )
+    .is_ok());
+}
