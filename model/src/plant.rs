@@ -545,13 +545,20 @@ impl Plant {
                 .terms_into(&full.pose, &full.rate, &mut self.terms);
         }
         let t_s = steps as f64 * h;
-        let (outputs, stored_now_j) = self
-            .evaluate_outputs(&full, &self.terms, t_s)
+        let acceleration = self
+            .output_acceleration(&full, &self.terms)
             .map_err(|reason| self.diverged(reason, &full, t_s))?;
+        write_outputs(
+            &self.model,
+            &full,
+            &self.terms,
+            &acceleration,
+            t_s,
+            &mut self.outputs,
+            &mut self.stored_now_j,
+        );
         self.full = full;
         self.steps_taken = steps;
-        self.outputs = outputs;
-        self.stored_now_j = stored_now_j;
         self.state = PlantState {
             t_s,
             pose: full.pose,
@@ -965,43 +972,70 @@ impl Plant {
         terms: &DynamicsTerms,
         t_s: f64,
     ) -> Result<(PlantOutputs, [f64; 3]), DivergenceReason> {
+        let acceleration = self.output_acceleration(s, terms)?;
+        let mut outputs = self.outputs.clone();
+        let mut stored_j = [0.0; 3];
+        write_outputs(
+            &self.model,
+            s,
+            terms,
+            &acceleration,
+            t_s,
+            &mut outputs,
+            &mut stored_j,
+        );
+        Ok((outputs, stored_j))
+    }
+
+    /// The checks of a state the outputs are shown for (envelope, singular J, singular M),
+    /// and its pose acceleration (eq. 19), which the actuator force of eq. 14 needs.
+    fn output_acceleration(
+        &self,
+        s: &FullState,
+        terms: &DynamicsTerms,
+    ) -> Result<[f64; 6], DivergenceReason> {
         self.check_envelope(terms)?;
         if lu_singular6(&terms.jacobian) {
             return Err(DivergenceReason::SingularJacobian);
         }
-        let acceleration = self
-            .model
+        self.model
             .pose_acceleration(terms, &s.current)
-            .map_err(|_| DivergenceReason::SingularMassMatrix)?;
-        let mut measured = [0.0; 6];
-        for (m, &l) in measured.iter_mut().zip(terms.leg_length_m.iter()) {
-            *m = self.model.measured_leg_length_m(l);
-        }
-        let outputs = PlantOutputs {
-            t_s,
-            pose: s.pose,
-            pose_rate: s.rate,
-            leg_length_m: terms.leg_length_m,
-            leg_rate_m_s: terms.leg_rate_m_s,
-            measured_leg_length_m: measured,
-            current_a: s.current,
-            actuator_force_n: self
-                .model
-                .actuator_force_n(terms, &s.current, &acceleration),
-        };
-        let rigid_j = 0.5 * crate::linalg::dot6(&s.rate, &mat6_vec(&terms.mass, &s.rate));
-        let inductance = self.model.actuator().inductance_h;
-        let stored_j = [
-            rigid_j + self.model.rotor_kinetic_energy_j(&terms.leg_rate_m_s),
-            self.model.potential_energy_from_legs_j(
-                s.pose[2],
-                &terms.leg_length_m,
-                &terms.leg_unit,
-            ),
-            0.5 * inductance * s.current.iter().map(|i| i * i).sum::<f64>(),
-        ];
-        Ok((outputs, stored_j))
+            .map_err(|_| DivergenceReason::SingularMassMatrix)
     }
+}
+
+/// Writes the outputs and `[kinetic, potential, magnetic]` energies at `s` in place (`terms` =
+/// `Model::terms` at `s`, `acceleration` its eq. 19 acceleration), J.
+fn write_outputs(
+    model: &Model,
+    s: &FullState,
+    terms: &DynamicsTerms,
+    acceleration: &[f64; 6],
+    t_s: f64,
+    outputs: &mut PlantOutputs,
+    stored_j: &mut [f64; 3],
+) {
+    outputs.t_s = t_s;
+    outputs.pose = s.pose;
+    outputs.pose_rate = s.rate;
+    outputs.leg_length_m = terms.leg_length_m;
+    outputs.leg_rate_m_s = terms.leg_rate_m_s;
+    for (m, &l) in outputs
+        .measured_leg_length_m
+        .iter_mut()
+        .zip(terms.leg_length_m.iter())
+    {
+        *m = model.measured_leg_length_m(l);
+    }
+    outputs.current_a = s.current;
+    outputs.actuator_force_n = model.actuator_force_n(terms, &s.current, acceleration);
+    let rigid_j = 0.5 * crate::linalg::dot6(&s.rate, &mat6_vec(&terms.mass, &s.rate));
+    let inductance = model.actuator().inductance_h;
+    *stored_j = [
+        rigid_j + model.rotor_kinetic_energy_j(&terms.leg_rate_m_s),
+        model.potential_energy_from_legs_j(s.pose[2], &terms.leg_length_m, &terms.leg_unit),
+        0.5 * inductance * s.current.iter().map(|i| i * i).sum::<f64>(),
+    ];
 }
 
 /// Closed-form statics: the voltages that hold the platform at rest at `pose`:
