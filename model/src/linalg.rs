@@ -134,9 +134,9 @@ pub fn cholesky_solve6(a: &Mat6, b: &[f64; 6]) -> Result<[f64; 6], SingularMatri
 }
 
 /// Gaussian elimination with partial pivoting of `m` (to upper triangular, in place), applied
-/// to `x` alongside. Fails when a pivot is below `1e-12` times the largest entry of `m`
-/// (numerically singular).
-fn eliminate6(m: &mut Mat6, x: &mut [f64; 6]) -> Result<(), SingularMatrix> {
+/// to `x` alongside; returns the reciprocals of the pivots (the diagonal of the result). Fails
+/// when a pivot is below `1e-12` times the largest entry of `m` (numerically singular).
+fn eliminate6(m: &mut Mat6, x: &mut [f64; 6]) -> Result<[f64; 6], SingularMatrix> {
     // Largest |entry| (NaN ignored, as f64::max would), as six independent column maxima
     // rather than one chain of 36 dependent f64::max calls.
     let mut column_max = [0.0_f64; 6];
@@ -155,6 +155,7 @@ fn eliminate6(m: &mut Mat6, x: &mut [f64; 6]) -> Result<(), SingularMatrix> {
         return Err(SingularMatrix);
     }
     let threshold = 1e-12 * scale;
+    let mut inverse_pivots = [0.0; 6];
     for col in 0..6 {
         let mut pivot_row = col;
         for row in (col + 1)..6 {
@@ -169,6 +170,7 @@ fn eliminate6(m: &mut Mat6, x: &mut [f64; 6]) -> Result<(), SingularMatrix> {
         m.swap(col, pivot_row);
         x.swap(col, pivot_row);
         let inverse_pivot = 1.0 / pivot;
+        inverse_pivots[col] = inverse_pivot;
         for row in (col + 1)..6 {
             let f = m[row][col] * inverse_pivot;
             for k in (col + 1)..6 {
@@ -177,7 +179,7 @@ fn eliminate6(m: &mut Mat6, x: &mut [f64; 6]) -> Result<(), SingularMatrix> {
             x[row] -= f * x[col];
         }
     }
-    Ok(())
+    Ok(inverse_pivots)
 }
 
 /// Solve `a·x = b` by LU factorisation with partial pivoting. Fails when a pivot is below
@@ -185,13 +187,13 @@ fn eliminate6(m: &mut Mat6, x: &mut [f64; 6]) -> Result<(), SingularMatrix> {
 pub fn lu_solve6(a: &Mat6, b: &[f64; 6]) -> Result<[f64; 6], SingularMatrix> {
     let mut m = *a;
     let mut x = *b;
-    eliminate6(&mut m, &mut x)?;
+    let inverse_pivots = eliminate6(&mut m, &mut x)?;
     for row in (0..6).rev() {
         let mut s = x[row];
         for k in (row + 1)..6 {
             s -= m[row][k] * x[k];
         }
-        x[row] = s / m[row][row];
+        x[row] = s * inverse_pivots[row];
     }
     Ok(x)
 }
