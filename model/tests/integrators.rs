@@ -319,10 +319,11 @@ fn jacobian_determinant(geometry: &stewart_model::Geometry, pose: &[f64; 6]) -> 
             det = -det;
         }
         det *= m[c][c];
-        for r in c + 1..6 {
-            let f = m[r][c] / m[c][c];
-            for k in c..6 {
-                m[r][k] -= f * m[c][k];
+        let pivot_row = m[c];
+        for row in m.iter_mut().skip(c + 1) {
+            let f = row[c] / pivot_row[c];
+            for (v, p) in row.iter_mut().zip(pivot_row.iter()).skip(c) {
+                *v -= f * p;
             }
         }
     }
