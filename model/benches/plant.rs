@@ -107,6 +107,20 @@ fn plant_step(c: &mut Criterion<BenchTime>) {
             BatchSize::SmallInput,
         )
     });
+    // The same period as the runner's loop sees it: one plant that keeps running (its state
+    // and terms stay in cache), a proportional leg-length controller holding it at home, and
+    // the outputs read every period.
+    let mut plant = Plant::new(&params, Integrator::Exponential, 1e-3, home, [0.0; 6]).unwrap();
+    let home_legs = plant.outputs().leg_length_m;
+    let gain_v_per_m = 200.0;
+    period_group.bench_function("exponential_1ms_closed_loop", |b| {
+        b.iter(|| {
+            let legs = plant.outputs().measured_leg_length_m;
+            let command: [f64; 6] =
+                std::array::from_fn(|i| volts[i] + gain_v_per_m * (home_legs[i] - legs[i]));
+            plant.step(black_box(&command), black_box(1e-3)).unwrap();
+        })
+    });
     period_group.finish();
 }
 
