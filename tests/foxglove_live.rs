@@ -23,6 +23,8 @@ use tungstenite::{Message, WebSocket};
 /// 1 s at 5 ms, played at real speed: samples k = 0..=200.
 const SCENARIO: &str = "name: live_check\nduration_s: 1.0\ncontroller: {kind: open_loop, period_s: 0.005, source: constant, voltage_v: 1.0}\n";
 const SAMPLES: usize = 201;
+/// `/tf` and `/scene` come every 20 ms of simulation time: t = 0, 0.02, ..., 1.0 s.
+const DISPLAY_SAMPLES: usize = 51;
 const VOLTAGE_V: f64 = 1.0;
 /// The longest any single step may take (a read, the server starting, the run ending).
 const STEP_TIMEOUT: Duration = Duration::from_secs(60);
@@ -276,7 +278,7 @@ fn check_live_view(test_name: &str, target: &str) {
     let mut live = ByTopic::new();
     let mut late = None;
     let mut late_scene = None;
-    while count(&live, "/telemetry") < SAMPLES || count(&live, "/tf") < SAMPLES {
+    while count(&live, "/telemetry") < SAMPLES || count(&live, "/tf") < DISPLAY_SAMPLES {
         let (topic, log_time, payload) = early.next_message("all telemetry of the run");
         if topic == "/telemetry" {
             check_telemetry(&early.channels["/telemetry"], log_time, &payload);
@@ -310,6 +312,7 @@ fn check_live_view(test_name: &str, target: &str) {
     let recorded_telemetry = recorded(&mcap_path, "/telemetry");
     assert_eq!(recorded_telemetry.len(), SAMPLES);
     assert_eq!(live["/telemetry"], recorded_telemetry);
+    assert_eq!(live["/tf"].len(), DISPLAY_SAMPLES);
     assert_eq!(live["/tf"], recorded(&mcap_path, "/tf"));
     let late_scene = late_scene.unwrap();
     assert!(

@@ -93,7 +93,12 @@ fn every_channel_schema_parses_and_every_message_decodes() {
     let telemetry = &decoded.by_topic["/telemetry"];
     // 0.1 s at 2 ms: samples k = 0..=50.
     assert_eq!(telemetry.len(), 51);
-    assert_eq!(decoded.by_topic["/tf"].len(), telemetry.len());
+    // The 3D view at 50 Hz of simulation time: t = 0, 0.02, ..., 0.1 s.
+    let display_times: Vec<u64> = (0..=5).map(|i| i * 20_000_000).collect();
+    for topic in ["/tf", "/scene"] {
+        let times: Vec<u64> = decoded.by_topic[topic].iter().map(|(t, _)| *t).collect();
+        assert_eq!(times, display_times, "{topic}");
+    }
     for (log_time, message) in telemetry {
         let t_s = f64_of(message, "t");
         assert_eq!(*log_time, (t_s * 1e9).round() as u64);

@@ -152,9 +152,12 @@ fn transforms_follow_the_pose() {
         Some(0)
     );
     let bytes = read_mcap(&out.join("open_loop_rk4.mcap"));
-    let samples = telemetry(&bytes, enumset::EnumSet::empty());
-    let mut transforms = 0;
-    let mut scenes = 0;
+    let pose_z: BTreeMap<u64, f64> = telemetry(&bytes, enumset::EnumSet::empty())
+        .into_iter()
+        .map(|(log_time, fields)| (log_time, fields["pose_z"]))
+        .collect();
+    let mut transform_times = Vec::new();
+    let mut scene_times = Vec::new();
     for message in mcap::MessageStream::new(&bytes).unwrap() {
         let message = message.unwrap();
         assert_eq!(message.log_time, message.publish_time);
@@ -167,21 +170,23 @@ fn transforms_follow_the_pose() {
                     ("base", "platform")
                 );
                 let z = tf.translation.unwrap().z;
-                assert_eq!(z, samples[transforms].1["pose_z"]);
-                transforms += 1;
+                assert_eq!(z, pose_z[&message.log_time], "at {} ns", message.log_time);
+                transform_times.push(message.log_time);
             }
             "/scene" => {
                 use prost::Message as _;
                 let scene = foxglove::messages::SceneUpdate::decode(&message.data[..]).unwrap();
                 let legs = scene.entities.iter().find(|e| e.id == "legs").unwrap();
                 assert_eq!(legs.lines[0].points.len(), 12, "six legs, two ends each");
-                scenes += 1;
+                scene_times.push(message.log_time);
             }
             _ => {}
         }
     }
-    assert_eq!(transforms, samples.len());
-    assert!(scenes >= 15, "the scene is published every 20 ms: {scenes}");
+    // The 3D view at 50 Hz of simulation time: t = 0, 0.02, ..., 0.3 s, both topics together.
+    let display_times: Vec<u64> = (0..=15).map(|i| i * 20_000_000).collect();
+    assert_eq!(transform_times, display_times);
+    assert_eq!(scene_times, display_times);
 }
 
 #[test]
@@ -235,10 +240,11 @@ fn a_killed_run_leaves_a_readable_recording() {
         .unwrap();
     let path = out.join("long.mcap");
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
-    while std::fs::metadata(&path).map_or(0, |m| m.len()) < 512 * 1024 {
+    // 1 MiB holds at least three complete 256 KiB chunks (≈ 280 samples each).
+    while std::fs::metadata(&path).map_or(0, |m| m.len()) < 1024 * 1024 {
         assert!(
             std::time::Instant::now() < deadline,
-            "the run never wrote 512 KiB"
+            "the run never wrote 1 MiB"
         );
         assert!(child.try_wait().unwrap().is_none(), "the run ended early");
         std::thread::sleep(std::time::Duration::from_millis(20));
@@ -249,7 +255,7 @@ fn a_killed_run_leaves_a_readable_recording() {
     assert!(mcap::Summary::read(&bytes).is_err() || mcap::Summary::read(&bytes).unwrap().is_none());
     let samples = telemetry(&bytes, mcap::read::Options::IgnoreEndMagic.into());
     assert!(
-        samples.len() > 300,
+        samples.len() > 800,
         "complete chunks are readable: {} samples",
         samples.len()
     );

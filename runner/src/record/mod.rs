@@ -1,7 +1,10 @@
 //! MCAP recording of a run (design.md §3): `/telemetry`, `/tf`, `/scene` and one metadata
-//! record. Log and publish times are simulation time in nanoseconds. Chunks are small and
-//! uncompressed and are written as they fill, so a killed run leaves a file that is readable
-//! up to its last complete chunk. Nothing from the wall clock goes into the file on `sim`; the
+//! record. Log and publish times are simulation time in nanoseconds. Chunks are uncompressed,
+//! carry message indexes (Foxglove's indexed reader seeks with them) and are written as they
+//! fill, so a killed run leaves a file that is readable up to its last complete chunk. No CRCs:
+//! chunk and data-section CRCs are 0, which the MCAP spec defines as "not computed" (readers
+//! skip the check); hashing and the copies it needs cost more than the rest of the writer. The
+//! summary section keeps its CRC. Nothing from the wall clock goes into the file on `sim`; the
 //! `timing.*` telemetry of the `qemu` and `serial` targets is measured on the host's wall clock.
 
 pub mod faults;
@@ -18,8 +21,9 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
 
-/// Target uncompressed chunk size, bytes.
-pub const CHUNK_SIZE_BYTES: u64 = 64 * 1024;
+/// Target uncompressed chunk size, bytes (≈ 280 samples at 1 kHz: what a killed run may lose).
+/// Also the write buffer's size, so each chunk reaches the kernel in about one `write`.
+pub const CHUNK_SIZE_BYTES: u64 = 256 * 1024;
 
 /// Topics of a run recording.
 pub const TELEMETRY_TOPIC: &str = "/telemetry";
@@ -64,11 +68,14 @@ impl Recorder {
         metadata: &RunMetadata,
         geometry: SceneGeometry,
     ) -> Result<Self, String> {
+        remove_earlier_recording(path)?;
         let file =
             File::create(path).map_err(|e| format!("{}: cannot create: {e}", path.display()))?;
         let options = mcap::WriteOptions::new()
             .compression(None)
             .chunk_size(Some(CHUNK_SIZE_BYTES))
+            .calculate_chunk_crcs(false)
+            .calculate_data_section_crc(false)
             .profile("");
         let mut writer = options
             .create(BufWriter::with_capacity(CHUNK_SIZE_BYTES as usize, file))
@@ -125,6 +132,20 @@ impl Recorder {
     pub fn finish(mut self) -> Result<(), mcap::McapError> {
         self.writer.finish()?;
         Ok(())
+    }
+}
+
+/// Removes the recording of an earlier run at `path`, so the new one is a new file rather than
+/// that one truncated: ext4 writes a file that was truncated to zero and rewritten back to disk
+/// when it is closed (`auto_da_alloc`), in the closing process, which cost each 100 s recording
+/// ≈ 5 ms of CPU; the kernel's flusher threads write a new file back on their own.
+fn remove_earlier_recording(path: &Path) -> Result<(), String> {
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(format!(
+            "{}: cannot replace the earlier recording: {e}",
+            path.display()
+        )),
+        _ => Ok(()),
     }
 }
 

@@ -1,5 +1,8 @@
-//! The one place that turns a controller sample into the messages of a run: `/telemetry` and
-//! `/tf` for every sample, `/scene` every [`SCENE_PERIOD_S`] of simulation time. The MCAP
+//! The one place that turns a controller sample into the messages of a run: `/telemetry` for
+//! every sample (lossless: the report, the replay and the trace checks are built from it), and
+//! the 3D view, `/tf` and `/scene`, once every [`DISPLAY_PERIOD_S`] of simulation time (a 3D
+//! panel shows the latest transform; publishing both at the same instants keeps the platform
+//! plate, drawn in the `/tf` frame, and the legs, drawn in `/scene`, in step). The MCAP
 //! recorder and the live Foxglove server both publish what this produces, so a live view and a
 //! recording of the same run carry the same bytes.
 
@@ -8,8 +11,9 @@ use super::telemetry;
 use crate::signals::{SampleRow, SignalGroup, SignalId};
 use foxglove::Encode;
 
-/// `/scene` is published at most this often (simulation time), to keep files small.
-pub const SCENE_PERIOD_S: f64 = 0.02;
+/// `/tf` and `/scene` are published at most this often (simulation time): 50 Hz, a display
+/// rate. At 1 kHz a `/tf` per sample was 13 % of the file and of the recording's CPU time.
+pub const DISPLAY_PERIOD_S: f64 = 0.02;
 
 /// The topics of a run, with their schemas.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -51,12 +55,12 @@ impl Topic {
 /// The message encoding of every topic.
 pub const MESSAGE_ENCODING: &str = "protobuf";
 
-/// Encodes samples into messages; keeps the scene throttle and a reusable buffer.
+/// Encodes samples into messages; keeps the display throttle and a reusable buffer.
 pub struct SampleEncoder {
     geometry: SceneGeometry,
     /// Reused `/tf` message (its frame ids never change).
     transform: foxglove::messages::FrameTransform,
-    next_scene_t_s: f64,
+    next_display_t_s: f64,
     buffer: Vec<u8>,
 }
 
@@ -65,13 +69,14 @@ impl SampleEncoder {
         SampleEncoder {
             geometry,
             transform: scene::platform_transform(0, &[0.0; 6]),
-            next_scene_t_s: 0.0,
+            next_display_t_s: 0.0,
             buffer: Vec::with_capacity(telemetry::encoded_len().max(4096)),
         }
     }
 
     /// Calls `publish(topic, log_time_ns, bytes)` for each message of one sample, in the order
-    /// telemetry, transform, scene (when due). Stops at the first error.
+    /// telemetry, then transform and scene when a display instant is due. Stops at the first
+    /// error.
     pub fn encode<E>(
         &mut self,
         row: &SampleRow,
@@ -82,6 +87,10 @@ impl SampleEncoder {
         self.buffer.clear();
         telemetry::encode_row(row, &mut self.buffer);
         publish(Topic::Telemetry, t_ns, &self.buffer)?;
+        if t_s < self.next_display_t_s - 1e-12 {
+            return Ok(());
+        }
+        self.next_display_t_s = t_s + DISPLAY_PERIOD_S;
         let pose: [f64; 6] =
             std::array::from_fn(|i| row[SignalId::new(SignalGroup::Pose, i).column()]);
         self.buffer.clear();
@@ -90,14 +99,11 @@ impl SampleEncoder {
             .encode(&mut self.buffer)
             .expect("a Vec grows as needed");
         publish(Topic::Tf, t_ns, &self.buffer)?;
-        if t_s >= self.next_scene_t_s - 1e-12 {
-            self.next_scene_t_s = t_s + SCENE_PERIOD_S;
-            self.buffer.clear();
-            scene::scene_update(t_ns, &self.geometry, &pose)
-                .encode(&mut self.buffer)
-                .expect("a Vec grows as needed");
-            publish(Topic::Scene, t_ns, &self.buffer)?;
-        }
+        self.buffer.clear();
+        scene::scene_update(t_ns, &self.geometry, &pose)
+            .encode(&mut self.buffer)
+            .expect("a Vec grows as needed");
+        publish(Topic::Scene, t_ns, &self.buffer)?;
         Ok(())
     }
 }
