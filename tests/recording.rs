@@ -283,3 +283,70 @@ fn no_record_writes_the_summary_but_no_recording() {
         "{table}"
     );
 }
+
+/// What Foxglove's indexed reader does: the summary's chunk indexes, then each chunk's message
+/// indexes, then a seek to each message. Every message is found, on its channel at its time, and
+/// the indexes hold exactly the messages a linear read finds. No CRCs are written (0 is "not
+/// computed" in the MCAP spec), so readers that check them skip the check.
+#[test]
+fn an_indexed_reader_finds_every_message() {
+    let dir = scratch_dir("indexed");
+    let file = write_file(
+        &dir,
+        "indexed.yaml",
+        "name: indexed\nduration_s: 2.0\ncontroller: {kind: open_loop, period_s: 0.001, source: constant, voltage_v: 0.6}\n",
+    );
+    let out = dir.join("runs");
+    let output = run(&[
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        file.to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let bytes = read_mcap(&out.join("indexed.mcap"));
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    assert!(summary.chunk_indexes.len() > 2, "a 2 s run spans chunks");
+
+    let mut indexed: Vec<(String, u64)> = Vec::new();
+    for chunk in &summary.chunk_indexes {
+        for (channel, entries) in summary.read_message_indexes(&bytes, chunk).unwrap() {
+            for entry in entries {
+                let message = summary.seek_message(&bytes, chunk, &entry).unwrap();
+                assert_eq!(message.channel.topic, channel.topic);
+                assert_eq!(message.log_time, entry.log_time);
+                indexed.push((channel.topic.clone(), entry.log_time));
+            }
+        }
+    }
+    let mut linear: Vec<(String, u64)> = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(|m| {
+            let m = m.unwrap();
+            (m.channel.topic.clone(), m.log_time)
+        })
+        .collect();
+    indexed.sort();
+    linear.sort();
+    assert_eq!(indexed, linear);
+    assert_eq!(
+        linear
+            .iter()
+            .filter(|(topic, _)| topic == "/telemetry")
+            .count(),
+        2001
+    );
+    assert_eq!(
+        summary.stats.unwrap().message_count,
+        linear.len() as u64,
+        "the statistics count every message"
+    );
+
+    for record in mcap::read::LinearReader::new(&bytes).unwrap() {
+        match record.unwrap() {
+            mcap::records::Record::Chunk { header, .. } => assert_eq!(header.uncompressed_crc, 0),
+            mcap::records::Record::DataEnd(end) => assert_eq!(end.data_section_crc, 0),
+            _ => {}
+        }
+    }
+}
