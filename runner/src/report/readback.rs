@@ -1,12 +1,21 @@
 //! Reads a run back from its MCAP recording: the `stewart-run` metadata record and every
 //! `/telemetry` message as a [`Trace`] row. The report is built from what was recorded (the
-//! contract every target writes), not from the runner's memory.
+//! contract every target writes), not from the runner's memory. The file is streamed through
+//! one reused buffer of about a chunk, not read whole, and the trace is sized from the file's
+//! length, so reading back a 100 s run allocates no 100 MB copy and regrows no column.
 
-use crate::record::{METADATA_NAME, TELEMETRY_TOPIC};
+use crate::record::telemetry::encoded_len;
+use crate::record::{CHUNK_SIZE_BYTES, METADATA_NAME, TELEMETRY_TOPIC};
 use crate::signals::{SampleRow, Trace, SIGNAL_COUNT};
-use mcap::records::Record;
+use mcap::records::{op, Record};
+use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader};
 use std::collections::{BTreeMap, HashSet};
+use std::io::Read;
 use std::path::Path;
+
+/// Bytes of an MCAP message record around its data: opcode and length (9), channel id,
+/// sequence, log and publish time (22).
+const MESSAGE_RECORD_OVERHEAD_BYTES: u64 = 31;
 
 /// A recorded run.
 #[derive(Debug, Clone, Default)]
@@ -53,14 +62,40 @@ fn decode_row(bytes: &[u8]) -> Result<SampleRow, String> {
     Ok(row)
 }
 
+/// At most this many `/telemetry` messages fit in a file of `file_len` bytes written by this
+/// runner (each is a record of [`encoded_len`] bytes of data).
+fn max_samples(file_len: u64) -> usize {
+    let per_sample = encoded_len() as u64 + MESSAGE_RECORD_OVERHEAD_BYTES;
+    usize::try_from(file_len / per_sample).unwrap_or(usize::MAX)
+}
+
 /// Reads `path`. Errors name the file and what is wrong with it.
 pub fn read(path: &Path) -> Result<Recording, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let cannot_read = |e: std::io::Error| format!("{}: cannot read: {e}", path.display());
+    let mut file = std::fs::File::open(path).map_err(cannot_read)?;
+    let file_len = file.metadata().map_err(cannot_read)?.len();
     let bad = |e: mcap::McapError| format!("{}: not a readable MCAP file: {e}", path.display());
-    let mut recording = Recording::default();
+    let mut recording = Recording {
+        metadata: BTreeMap::new(),
+        trace: Trace::with_capacity(max_samples(file_len)),
+    };
     let mut telemetry_channels = HashSet::new();
-    for record in mcap::read::ChunkFlattener::new(&bytes).map_err(bad)? {
-        match record.map_err(bad)? {
+    let mut reader = LinearReader::new();
+    while let Some(event) = reader.next_event() {
+        let (opcode, data) = match event.map_err(bad)? {
+            LinearReadEvent::ReadRequest(need) => {
+                // `need` is a hint, often a record header's 9 bytes: read a chunk's worth.
+                let want = need.max(CHUNK_SIZE_BYTES as usize);
+                let read = file.read(reader.insert(want)).map_err(cannot_read)?;
+                reader.notify_read(read);
+                continue;
+            }
+            LinearReadEvent::Record { opcode, data } => (opcode, data),
+        };
+        if !matches!(opcode, op::METADATA | op::CHANNEL | op::MESSAGE) {
+            continue;
+        }
+        match mcap::parse_record(opcode, data).map_err(bad)? {
             Record::Metadata(metadata) if metadata.name == METADATA_NAME => {
                 recording.metadata = metadata.metadata;
             }
@@ -86,7 +121,81 @@ pub fn read(path: &Path) -> Result<Recording, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::record::scene::SceneGeometry;
     use crate::record::telemetry::encode_row;
+    use crate::record::{Recorder, RunMetadata};
+    use crate::signals::SignalId;
+
+    /// Rows that differ in every column and from sample to sample, with negative zeros,
+    /// subnormals and infinities among them.
+    fn rows(count: usize) -> Vec<SampleRow> {
+        (0..count)
+            .map(|k| {
+                std::array::from_fn(|i| match (k + i) % 7 {
+                    0 => -0.0,
+                    1 => f64::MIN_POSITIVE / 3.0,
+                    2 => f64::INFINITY,
+                    _ => (k as f64 * 0.001).sin() * (i as f64 + 1.0) + k as f64,
+                })
+            })
+            .collect()
+    }
+
+    fn record(path: &Path, rows: &[SampleRow]) {
+        let metadata = RunMetadata {
+            scenario_name: "readback".to_string(),
+            scenario_yaml: String::new(),
+            params_json: String::new(),
+            integrator: "rk4".to_string(),
+            plant_step_s: 0.001,
+            controller_period_s: 0.001,
+            target: "sim".to_string(),
+            pacing: "lockstep".to_string(),
+        };
+        let geometry = SceneGeometry {
+            base_joints_m: [[0.1, 0.0, 0.0]; 6],
+            platform_joints_m: [[0.05, 0.0, 0.0]; 6],
+        };
+        let mut recorder = Recorder::create(path, &metadata, geometry).unwrap();
+        for (k, row) in rows.iter().enumerate() {
+            let mut row = *row;
+            row[0] = k as f64 * 0.001;
+            recorder.record(&row).unwrap();
+        }
+        recorder.finish().unwrap();
+    }
+
+    #[test]
+    fn a_recording_of_many_chunks_reads_back_bit_for_bit() {
+        let dir = std::env::temp_dir().join(format!("stewart-readback-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("readback.mcap");
+        let mut written = rows(2000);
+        record(&path, &written);
+        for (k, row) in written.iter_mut().enumerate() {
+            row[0] = k as f64 * 0.001;
+        }
+        assert!(std::fs::metadata(&path).unwrap().len() > 4 * crate::record::CHUNK_SIZE_BYTES);
+        let recording = read(&path).unwrap();
+        assert_eq!(recording.metadata["scenario"], "readback");
+        assert_eq!(recording.trace.len(), written.len());
+        for id in SignalId::all() {
+            let read_back: Vec<u64> = recording.trace.column(id).map(f64::to_bits).collect();
+            let expected: Vec<u64> = written.iter().map(|r| r[id.column()].to_bits()).collect();
+            assert_eq!(read_back, expected, "{id:?}");
+        }
+
+        // Cut inside the last chunk: an error that names the file.
+        let bytes = std::fs::read(&path).unwrap();
+        let cut = dir.join("cut.mcap");
+        std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+        let error = read(&cut).unwrap_err();
+        assert!(
+            error.contains("cut.mcap") && error.contains("not a readable MCAP"),
+            "{error}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn rows_round_trip_through_the_telemetry_encoding() {
