@@ -75,10 +75,7 @@ pub fn read(path: &Path) -> Result<Recording, String> {
     let mut file = std::fs::File::open(path).map_err(cannot_read)?;
     let file_len = file.metadata().map_err(cannot_read)?.len();
     let bad = |e: mcap::McapError| format!("{}: not a readable MCAP file: {e}", path.display());
-    let mut recording = Recording {
-        metadata: BTreeMap::new(),
-        trace: Trace::with_capacity(max_samples(file_len)),
-    };
+    let mut recording = Recording::default();
     let mut telemetry_channels = HashSet::new();
     let mut reader = LinearReader::new();
     while let Some(event) = reader.next_event() {
@@ -100,6 +97,10 @@ pub fn read(path: &Path) -> Result<Recording, String> {
                 recording.metadata = metadata.metadata;
             }
             Record::Channel(channel) if channel.topic == TELEMETRY_TOPIC => {
+                // Sized once the file has shown itself to be a recording.
+                if recording.trace.is_empty() {
+                    recording.trace = Trace::with_capacity(max_samples(file_len));
+                }
                 telemetry_channels.insert(channel.id);
             }
             Record::Message { header, data } if telemetry_channels.contains(&header.channel_id) => {
