@@ -152,9 +152,12 @@ fn transforms_follow_the_pose() {
         Some(0)
     );
     let bytes = read_mcap(&out.join("open_loop_rk4.mcap"));
-    let samples = telemetry(&bytes, enumset::EnumSet::empty());
-    let mut transforms = 0;
-    let mut scenes = 0;
+    let pose_z: BTreeMap<u64, f64> = telemetry(&bytes, enumset::EnumSet::empty())
+        .into_iter()
+        .map(|(log_time, fields)| (log_time, fields["pose_z"]))
+        .collect();
+    let mut transform_times = Vec::new();
+    let mut scene_times = Vec::new();
     for message in mcap::MessageStream::new(&bytes).unwrap() {
         let message = message.unwrap();
         assert_eq!(message.log_time, message.publish_time);
@@ -167,21 +170,23 @@ fn transforms_follow_the_pose() {
                     ("base", "platform")
                 );
                 let z = tf.translation.unwrap().z;
-                assert_eq!(z, samples[transforms].1["pose_z"]);
-                transforms += 1;
+                assert_eq!(z, pose_z[&message.log_time], "at {} ns", message.log_time);
+                transform_times.push(message.log_time);
             }
             "/scene" => {
                 use prost::Message as _;
                 let scene = foxglove::messages::SceneUpdate::decode(&message.data[..]).unwrap();
                 let legs = scene.entities.iter().find(|e| e.id == "legs").unwrap();
                 assert_eq!(legs.lines[0].points.len(), 12, "six legs, two ends each");
-                scenes += 1;
+                scene_times.push(message.log_time);
             }
             _ => {}
         }
     }
-    assert_eq!(transforms, samples.len());
-    assert!(scenes >= 15, "the scene is published every 20 ms: {scenes}");
+    // The 3D view at 50 Hz of simulation time: t = 0, 0.02, ..., 0.3 s, both topics together.
+    let display_times: Vec<u64> = (0..=15).map(|i| i * 20_000_000).collect();
+    assert_eq!(transform_times, display_times);
+    assert_eq!(scene_times, display_times);
 }
 
 #[test]
@@ -235,10 +240,11 @@ fn a_killed_run_leaves_a_readable_recording() {
         .unwrap();
     let path = out.join("long.mcap");
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
-    while std::fs::metadata(&path).map_or(0, |m| m.len()) < 512 * 1024 {
+    // 1 MiB holds at least three complete 256 KiB chunks (≈ 280 samples each).
+    while std::fs::metadata(&path).map_or(0, |m| m.len()) < 1024 * 1024 {
         assert!(
             std::time::Instant::now() < deadline,
-            "the run never wrote 512 KiB"
+            "the run never wrote 1 MiB"
         );
         assert!(child.try_wait().unwrap().is_none(), "the run ended early");
         std::thread::sleep(std::time::Duration::from_millis(20));
@@ -249,7 +255,7 @@ fn a_killed_run_leaves_a_readable_recording() {
     assert!(mcap::Summary::read(&bytes).is_err() || mcap::Summary::read(&bytes).unwrap().is_none());
     let samples = telemetry(&bytes, mcap::read::Options::IgnoreEndMagic.into());
     assert!(
-        samples.len() > 300,
+        samples.len() > 800,
         "complete chunks are readable: {} samples",
         samples.len()
     );
@@ -276,4 +282,71 @@ fn no_record_writes_the_summary_but_no_recording() {
         table.contains("hold_voltage") && table.contains("real-time factor"),
         "{table}"
     );
+}
+
+/// What Foxglove's indexed reader does: the summary's chunk indexes, then each chunk's message
+/// indexes, then a seek to each message. Every message is found, on its channel at its time, and
+/// the indexes hold exactly the messages a linear read finds. No CRCs are written (0 is "not
+/// computed" in the MCAP spec), so readers that check them skip the check.
+#[test]
+fn an_indexed_reader_finds_every_message() {
+    let dir = scratch_dir("indexed");
+    let file = write_file(
+        &dir,
+        "indexed.yaml",
+        "name: indexed\nduration_s: 2.0\ncontroller: {kind: open_loop, period_s: 0.001, source: constant, voltage_v: 0.6}\n",
+    );
+    let out = dir.join("runs");
+    let output = run(&[
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        file.to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let bytes = read_mcap(&out.join("indexed.mcap"));
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    assert!(summary.chunk_indexes.len() > 2, "a 2 s run spans chunks");
+
+    let mut indexed: Vec<(String, u64)> = Vec::new();
+    for chunk in &summary.chunk_indexes {
+        for (channel, entries) in summary.read_message_indexes(&bytes, chunk).unwrap() {
+            for entry in entries {
+                let message = summary.seek_message(&bytes, chunk, &entry).unwrap();
+                assert_eq!(message.channel.topic, channel.topic);
+                assert_eq!(message.log_time, entry.log_time);
+                indexed.push((channel.topic.clone(), entry.log_time));
+            }
+        }
+    }
+    let mut linear: Vec<(String, u64)> = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(|m| {
+            let m = m.unwrap();
+            (m.channel.topic.clone(), m.log_time)
+        })
+        .collect();
+    indexed.sort();
+    linear.sort();
+    assert_eq!(indexed, linear);
+    assert_eq!(
+        linear
+            .iter()
+            .filter(|(topic, _)| topic == "/telemetry")
+            .count(),
+        2001
+    );
+    assert_eq!(
+        summary.stats.unwrap().message_count,
+        linear.len() as u64,
+        "the statistics count every message"
+    );
+
+    for record in mcap::read::LinearReader::new(&bytes).unwrap() {
+        match record.unwrap() {
+            mcap::records::Record::Chunk { header, .. } => assert_eq!(header.uncompressed_crc, 0),
+            mcap::records::Record::DataEnd(end) => assert_eq!(end.data_section_crc, 0),
+            _ => {}
+        }
+    }
 }
