@@ -211,7 +211,8 @@ pub fn check_reference(scenario: &Scenario, settings: &ReferenceCheckSettings) -
     for k in 0..report.samples {
         let t_s = k as f64 * period_s;
         let ahead = pose_at((k + 1) as f64 * period_s);
-        let legs_ahead = legs_at(&ahead);
+        // IK is a pure function of the pose: a reference holding still needs it once.
+        let legs_ahead = if ahead == pose { legs } else { legs_at(&ahead) };
         let key = (
             [
                 pose_at(t_s - window_s),
