@@ -7,6 +7,7 @@
 
 use super::{EXIT_BAD_INPUT, EXIT_FAILED, EXIT_PASSED};
 use crate::batch_output::{testcases, JunitCounts};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use serde_json::value::RawValue;
 use std::path::{Path, PathBuf};
@@ -330,10 +331,12 @@ fn write_reports(args: &MergeArgs, entries: &[Entry]) -> Result<bool, String> {
             "the shards merged are not the whole batch of their scenario files".to_string(),
         );
     }
-    let scenarios: Result<Vec<_>, _> = items
-        .iter()
+    // Resolved in parallel; the first failure in run order is the one named.
+    let scenarios: Vec<_> = items
+        .par_iter()
         .map(crate::sweep::RunItem::materialize)
         .collect();
+    let scenarios: Result<Vec<_>, _> = scenarios.into_iter().collect();
     let scenarios = match scenarios {
         Ok(s) => s,
         Err(e) => return skip(e.to_string()),
@@ -351,5 +354,13 @@ fn write_reports(args: &MergeArgs, entries: &[Entry]) -> Result<bool, String> {
         false,
         args.paper_claims.as_deref(),
     )?;
-    crate::report::batch::report_batch(&reports, &scenarios, &inputs)
+    // Each run's share of the report (readback, plots, trace checks, claim data) in parallel.
+    let shares: Vec<_> = scenarios
+        .par_iter()
+        .zip(&reports)
+        .map(|(scenario, report)| {
+            crate::report::batch::RunShare::of(report, Some(scenario), &inputs)
+        })
+        .collect();
+    crate::report::batch::report_batch(&reports, shares, &inputs)
 }

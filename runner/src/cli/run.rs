@@ -255,7 +255,7 @@ pub fn execute(args: &RunArgs) -> u8 {
         };
         let spool_error = Mutex::new(None);
         run_in_order(&pool, jobs, &runs, |position, item| {
-            let report = run_isolated(item, &target_options, &options, &progress);
+            let (report, _) = run_isolated(item, &target_options, &options, &progress);
             if let Err(e) = output.add(position, report) {
                 *spool_error.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
             }
@@ -277,20 +277,17 @@ pub fn execute(args: &RunArgs) -> u8 {
         }
     } else {
         let items: Vec<RunItem> = (0..runs.len()).map(|j| runs.item(j)).collect();
-        let reports = run_longest_first(&pool, jobs, &items, |item| {
-            run_isolated(item, &target_options, &options, &progress)
-        });
+        // Each run's share of the report (readback, plots, trace checks, claim data) is built
+        // on its worker right after it; only the cross-run part is left for the end.
+        let (reports, shares): (Vec<_>, Vec<_>) = run_longest_first(&pool, jobs, &items, |item| {
+            let (report, scenario) = run_isolated(item, &target_options, &options, &progress);
+            let share = report_batch::RunShare::of(&report, scenario.as_ref(), &report_inputs);
+            (report, share)
+        })
+        .into_iter()
+        .unzip();
         progress.close();
-        // The report writer reads each scenario (plots, paper claims): resolved again here, on
-        // the workers (resolving checks every reference sample, so it is not free).
-        let resolved: Result<Vec<_>, _> = pool.install(|| {
-            use rayon::prelude::*;
-            items.par_iter().map(RunItem::materialize).collect()
-        });
-        match resolved
-            .map_err(|e| e.to_string())
-            .and_then(|resolved| report_batch::report_batch(&reports, &resolved, &report_inputs))
-        {
+        match report_batch::report_batch(&reports, shares, &report_inputs) {
             Ok(failed) => baseline_failed = failed,
             Err(e) => {
                 eprintln!("error: {e}");
@@ -353,17 +350,17 @@ fn run_in_order(
 }
 
 /// Runs every scenario on `jobs` workers of `pool`, longest first (so that the batch is not
-/// left waiting on one long run at the end), and returns the reports in input order.
-fn run_longest_first(
+/// left waiting on one long run at the end), and returns what `run` returned in input order.
+fn run_longest_first<T: Send>(
     pool: &rayon::ThreadPool,
     jobs: usize,
     scenarios: &[RunItem],
-    run: impl Fn(&RunItem) -> ScenarioReport + Sync,
-) -> Vec<ScenarioReport> {
+    run: impl Fn(&RunItem) -> T + Sync,
+) -> Vec<T> {
     let mut order: Vec<usize> = (0..scenarios.len()).collect();
     order.sort_by(|&a, &b| scenarios[b].cost.total_cmp(&scenarios[a].cost));
     let next = AtomicUsize::new(0);
-    let reports: Mutex<Vec<Option<ScenarioReport>>> = Mutex::new(vec![None; scenarios.len()]);
+    let reports: Mutex<Vec<Option<T>>> = Mutex::new((0..scenarios.len()).map(|_| None).collect());
     pool.scope(|scope| {
         for _ in 0..jobs.min(scenarios.len()) {
             scope.spawn(|_| {
@@ -383,14 +380,16 @@ fn run_longest_first(
 }
 
 /// Runs one scenario so that an error or a panic becomes that scenario's `error` verdict and
-/// never touches the others.
+/// never touches the others. Returns its report and its resolved scenario (`None` when it
+/// could not be resolved), for the run's share of the batch report.
 fn run_isolated(
     item: &RunItem,
     target: &TargetOptions,
     options: &RunOptions,
     progress: &Progress,
-) -> ScenarioReport {
-    // Resolved here and dropped with the run: a sweep holds its variants as small items.
+) -> (ScenarioReport, Option<Scenario>) {
+    // Resolved here and dropped after the run's report share: a sweep holds its variants as
+    // small items.
     let scenario = match item.materialize() {
         Ok(scenario) => scenario,
         Err(e) => {
@@ -398,34 +397,37 @@ fn run_isolated(
             let mut report = error_report_named(&item.name, options, e.to_string());
             report.variant = item.variant.clone();
             progress.finish(progress_bar, &report);
-            return report;
+            return (report, None);
         }
     };
-    let scenario = &scenario;
-    crate::reference_check::print_warning(scenario);
+    crate::reference_check::print_warning(&scenario);
     let scenario_progress = progress.start(&scenario.name, scenario.period_count() + 1);
     let started = Instant::now();
     let result = catch_unwind(AssertUnwindSafe(|| {
         let mut link = target::connect(target, scenario.controller_period_s, &scenario.name)
             .map_err(|e| crate::execute::RunError(e.to_string()))?;
-        run_scenario(scenario, link.as_mut(), options, &scenario_progress)
+        run_scenario(&scenario, link.as_mut(), options, &scenario_progress)
     }));
     let mut report = match result {
         Ok(Ok(report)) => report,
-        Ok(Err(error)) => error_report(scenario, options, error.0),
+        Ok(Err(error)) => error_report(&scenario, options, error.0),
         Err(panic) => {
             let what = panic
                 .downcast_ref::<String>()
                 .cloned()
                 .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
                 .unwrap_or_else(|| "unknown panic".to_string());
-            error_report(scenario, options, format!("internal error (panic): {what}"))
+            error_report(
+                &scenario,
+                options,
+                format!("internal error (panic): {what}"),
+            )
         }
     };
     report.wall_time_s = started.elapsed().as_secs_f64();
     report.variant = item.variant.clone();
     progress.finish(scenario_progress, &report);
-    report
+    (report, Some(scenario))
 }
 
 /// The `compare:` tasks of the batch are each one task (`law_comparison::check_tasks`). Only

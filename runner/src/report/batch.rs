@@ -1,13 +1,16 @@
-//! Builds everything the batch reports show, after the runs: reads each recording back (one at
-//! a time, so memory stays that of one run), draws its plots (decimated), checks its reference
-//! traces and gathers what the paper claims need; then compares the metrics with the baseline
-//! and checks the claims. Writing the files is [`write_outputs`].
+//! Builds everything the batch reports show, in two parts. Each run's share
+//! ([`RunShare::of`]) is built on the worker right after that run: its recording is read back,
+//! its plots drawn (decimated), its reference traces checked and what the paper claims need of
+//! it taken; then the trace is dropped. At the end, [`build`] joins the shares in run order,
+//! compares the metrics with the baseline and checks the claims. Writing the files is
+//! [`write_outputs`].
 
-use super::baseline::{self, BaselineComparison, BaselineFile};
+use super::baseline::{self, BaselineComparison, BaselineFile, TraceCheck};
 use super::figures::{scenario_plots, NamedPlot};
 use super::paper::{self, ClaimData, ClaimOutcome, ClaimsFile};
 use super::{html, junit, markdown, readback, replay, summary_json, ScenarioReport};
 use crate::scenario::Scenario;
+use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 
 /// What the report needs to know besides the runs.
@@ -23,10 +26,129 @@ pub struct ReportInputs {
 }
 
 /// Per scenario: its plots, or why it has none.
-#[derive(Debug)]
+#[derive(Debug, Default)]
 pub struct ScenarioFigures {
     pub plots: Vec<NamedPlot>,
     pub note: Option<String>,
+}
+
+/// One run's share of the report: only its small products (decimated plots, trace check
+/// results, the few full signals the paper claims name), never the trace itself.
+#[derive(Debug, Default)]
+pub struct RunShare {
+    pub figures: ScenarioFigures,
+    /// Its reference-trace checks against the baseline (none when the baseline is rewritten).
+    pub traces: Vec<TraceCheck>,
+    /// What the paper claims need of this run.
+    pub claim_data: ClaimData,
+    /// Why its reference traces could not be rewritten (`--update-baseline`).
+    pub error: Option<String>,
+}
+
+impl RunShare {
+    /// Reads the run's recording `<out>/<name>.mcap` back and builds its share of the report.
+    /// `scenario` is the run's resolved scenario (the HIL claim replays its voltages through
+    /// a fresh plant of it); `None` when it could not be resolved. An unreadable recording, or
+    /// a panic while building, becomes the run's note and never reaches the other runs.
+    pub fn of(
+        report: &ScenarioReport,
+        scenario: Option<&Scenario>,
+        inputs: &ReportInputs,
+    ) -> RunShare {
+        RunShare::isolated(report, inputs, || match scenario {
+            Some(scenario) => RunShare::from_recording(report, scenario, inputs),
+            None => RunShare::without_recording(
+                report,
+                "no recording: the scenario could not be resolved",
+                inputs,
+            ),
+        })
+    }
+
+    /// Runs `build`; a panic in it becomes the run's note, as if it had no recording.
+    fn isolated(
+        report: &ScenarioReport,
+        inputs: &ReportInputs,
+        build: impl FnOnce() -> RunShare,
+    ) -> RunShare {
+        catch_unwind(AssertUnwindSafe(build)).unwrap_or_else(|panic| {
+            let what = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "unknown panic".to_string());
+            RunShare::without_recording(
+                report,
+                &format!("no report of this run: internal error (panic): {what}"),
+                inputs,
+            )
+        })
+    }
+
+    fn from_recording(
+        report: &ScenarioReport,
+        scenario: &Scenario,
+        inputs: &ReportInputs,
+    ) -> RunShare {
+        let path = inputs.out_dir.join(format!("{}.mcap", report.name));
+        if !path.exists() {
+            return RunShare::without_recording(
+                report,
+                "no recording (run without --no-record to get plots and trace checks)",
+                inputs,
+            );
+        }
+        let recording = match readback::read(&path) {
+            Ok(r) => r,
+            Err(why) => return RunShare::without_recording(report, &why, inputs),
+        };
+        let mut share = RunShare::default();
+        if let Some((baseline_path, file)) = &inputs.baseline {
+            if inputs.update_baseline {
+                share.error =
+                    baseline::write_traces(file, baseline_path, &report.name, &recording.trace)
+                        .err();
+            } else {
+                share.traces =
+                    baseline::check_traces(file, baseline_path, &report.name, &recording.trace);
+            }
+        }
+        if let Ok((_, claims)) = &inputs.claims {
+            let target = recording
+                .metadata
+                .get("target")
+                .map_or(report.target.as_str(), String::as_str);
+            paper::gather(
+                claims,
+                &mut share.claim_data,
+                &report.name,
+                target,
+                &recording.trace,
+                || replay::replay(scenario, &recording.trace),
+            );
+        }
+        share.figures.plots = scenario_plots(&report.name, &recording.trace);
+        share
+    }
+
+    /// The share of a run without a readable recording (`why`): no plots, and its reference
+    /// traces (if the baseline has any) failed as not compared.
+    fn without_recording(report: &ScenarioReport, why: &str, inputs: &ReportInputs) -> RunShare {
+        let traces = match (&inputs.baseline, inputs.update_baseline) {
+            (Some((baseline_path, file)), false) => {
+                baseline::unchecked_traces(file, baseline_path, &report.name, why)
+            }
+            _ => vec![],
+        };
+        RunShare {
+            figures: ScenarioFigures {
+                plots: vec![],
+                note: Some(why.to_string()),
+            },
+            traces,
+            ..RunShare::default()
+        }
+    }
 }
 
 /// Everything the markdown and HTML reports show.
@@ -50,73 +172,23 @@ impl BatchReport<'_> {
     }
 }
 
-/// Reads the recordings back and builds the report. `scenarios` is aligned with `reports`.
+/// The cross-run part of the report: joins the runs' shares (aligned with `reports`), compares
+/// the metrics with the baseline and checks the paper claims. Returns the report and the
+/// shares' errors.
 pub fn build<'a>(
     reports: &'a [ScenarioReport],
-    scenarios: &[Scenario],
+    shares: Vec<RunShare>,
     inputs: &ReportInputs,
-) -> Result<BatchReport<'a>, String> {
+) -> (BatchReport<'a>, Vec<String>) {
     let mut figures = Vec::with_capacity(reports.len());
     let mut claim_data = ClaimData::default();
     let mut traces = Vec::new();
-    for (report, scenario) in reports.iter().zip(scenarios) {
-        let path = inputs.out_dir.join(format!("{}.mcap", report.name));
-        let recording = if path.exists() {
-            readback::read(&path)
-        } else {
-            Err("no recording (run without --no-record to get plots and trace checks)".to_string())
-        };
-        let recording = match recording {
-            Ok(r) => r,
-            Err(why) => {
-                if let (Some((baseline_path, file)), false) =
-                    (&inputs.baseline, inputs.update_baseline)
-                {
-                    traces.extend(baseline::unchecked_traces(
-                        file,
-                        baseline_path,
-                        &report.name,
-                        &why,
-                    ));
-                }
-                figures.push(ScenarioFigures {
-                    plots: vec![],
-                    note: Some(why),
-                });
-                continue;
-            }
-        };
-        let target = recording
-            .metadata
-            .get("target")
-            .cloned()
-            .unwrap_or_else(|| report.target.clone());
-        if let Some((baseline_path, file)) = &inputs.baseline {
-            if inputs.update_baseline {
-                baseline::write_traces(file, baseline_path, &report.name, &recording.trace)?;
-            } else {
-                traces.extend(baseline::check_traces(
-                    file,
-                    baseline_path,
-                    &report.name,
-                    &recording.trace,
-                ));
-            }
-        }
-        if let Ok((_, claims)) = &inputs.claims {
-            paper::gather(
-                claims,
-                &mut claim_data,
-                &report.name,
-                &target,
-                &recording.trace,
-                || replay::replay(scenario, &recording.trace),
-            );
-        }
-        figures.push(ScenarioFigures {
-            plots: scenario_plots(&report.name, &recording.trace),
-            note: None,
-        });
+    let mut errors = Vec::new();
+    for share in shares {
+        figures.push(share.figures);
+        traces.extend(share.traces);
+        claim_data.absorb(share.claim_data);
+        errors.extend(share.error);
     }
     let baseline = inputs.baseline.as_ref().map(|(path, file)| {
         let (compared_metrics, findings) = baseline::compare_metrics(file, path, reports);
@@ -135,13 +207,14 @@ pub fn build<'a>(
         )),
         Err(why) => Err(why.clone()),
     };
-    Ok(BatchReport {
+    let batch = BatchReport {
         reports,
         target: inputs.target.clone(),
         figures,
         paper,
         baseline,
-    })
+    };
+    (batch, errors)
 }
 
 fn write(path: &Path, text: &str) -> Result<(), String> {
@@ -231,15 +304,18 @@ pub fn load_inputs(
     })
 }
 
-/// Builds and writes every report of the batch. Returns whether the baseline comparison
-/// failed.
+/// Builds and writes every report of the batch from the runs' shares (aligned with
+/// `reports`). Returns whether the baseline comparison failed; an error when a file could not
+/// be written (the other files are written all the same when a share failed).
 pub fn report_batch(
     reports: &[ScenarioReport],
-    scenarios: &[Scenario],
+    shares: Vec<RunShare>,
     inputs: &ReportInputs,
 ) -> Result<bool, String> {
-    let batch = build(reports, scenarios, inputs)?;
-    write_outputs(&batch, inputs)?;
+    let (batch, mut errors) = build(reports, shares, inputs);
+    if let Err(e) = write_outputs(&batch, inputs) {
+        errors.push(e);
+    }
     if let Some(b) = &batch.baseline {
         for line in b.failures().map(|f| f.message.as_str()).chain(
             b.traces
@@ -261,5 +337,9 @@ pub fn report_batch(
             );
         }
     }
-    Ok(batch.baseline_failed())
+    if errors.is_empty() {
+        Ok(batch.baseline_failed())
+    } else {
+        Err(errors.join("\n"))
+    }
 }

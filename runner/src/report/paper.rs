@@ -174,6 +174,16 @@ pub struct ClaimData {
     pub targets: BTreeMap<String, String>,
 }
 
+impl ClaimData {
+    /// Adds what was gathered from other runs (keyed by scenario name, so runs never collide;
+    /// a name gathered twice keeps `other`'s data, as gathering it again would).
+    pub fn absorb(&mut self, other: ClaimData) {
+        self.series.extend(other.series);
+        self.replays.extend(other.replays);
+        self.targets.extend(other.targets);
+    }
+}
+
 impl ClaimsFile {
     /// Reads and checks the claims file; errors name the file, the position and what to do.
     pub fn load(path: &Path) -> Result<ClaimsFile, String> {
