@@ -343,3 +343,198 @@ pub fn report_batch(
         Err(errors.join("\n"))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::execute::{run_scenario, RunOptions};
+    use crate::progress::Progress;
+    use crate::signals::{SignalGroup, SignalId};
+    use crate::target::sim::SimLink;
+
+    /// A fresh scratch directory for one test.
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("stewart-share-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    /// Runs Fig. 4 (open loop, constant 1 V) on the sim target, recorded into `out`.
+    fn recorded_fig4(out: &Path) -> (Scenario, ScenarioReport) {
+        let file =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/fig4_constant_voltage.yaml");
+        let scenario = crate::scenario::load(&file).unwrap();
+        let options = RunOptions {
+            out_dir: out.to_path_buf(),
+            record: true,
+            target_name: "sim".to_string(),
+            pacing: stewart_protocol::Pacing::Lockstep,
+            baud: 115_200,
+            live: crate::viz::live::LiveOptions::from_args(None, None).unwrap(),
+        };
+        let progress = Progress::new(true, 1);
+        let bar = progress.start(&scenario.name, scenario.period_count() + 1);
+        let mut link = SimLink::new(scenario.controller_period_s);
+        let report = run_scenario(&scenario, &mut link, &options, &bar).unwrap();
+        (scenario, report)
+    }
+
+    /// Claims on Fig. 4: it rises by ≥ 5 mm, and the open-loop replay of its recorded voltages
+    /// gives its poses (an open-loop run is its own replay).
+    const CLAIMS: &str = "claims:\n  - id: rises\n    title: t\n    paper: p\n    checks:\n      - criterion: rises\n        change: {scenario: fig4_constant_voltage, signal: pose.z, min: 0.005}\n      - criterion: replays\n        replay: {scenario: fig4_constant_voltage, max_abs_position_m: 1.0e-12, max_abs_angle_rad: 1.0e-12}\n";
+
+    /// A baseline whose scenario `name` has one reference trace of pose.z at `csv`.
+    fn baseline_with_trace(name: &str, csv: &str) -> BaselineFile {
+        let mut file = BaselineFile::default();
+        file.scenarios.insert(
+            name.to_string(),
+            baseline::BaselineScenario {
+                file: "x.yaml".into(),
+                metrics: Default::default(),
+                target: "sim".into(),
+                tolerances: Default::default(),
+                traces: vec![baseline::TraceSpec {
+                    file: csv.into(),
+                    max_lag_s: 0.0,
+                    signal: "pose.z".into(),
+                    tolerance: 1e-9,
+                }],
+            },
+        );
+        file
+    }
+
+    #[test]
+    fn an_unreadable_recording_is_that_run_s_note_and_the_other_run_keeps_its_report() {
+        let out = scratch("unreadable");
+        let (scenario, report) = recorded_fig4(&out);
+        let mut broken = report.clone();
+        broken.name = "broken".into();
+        std::fs::write(out.join("broken.mcap"), b"not an mcap file").unwrap();
+        let inputs = ReportInputs {
+            out_dir: out.clone(),
+            target: "sim".into(),
+            baseline: Some((
+                out.join("baseline.json"),
+                baseline_with_trace("broken", "traces/broken_z.csv"),
+            )),
+            update_baseline: false,
+            claims: Ok((
+                out.join("claims.yaml"),
+                serde_saphyr::from_str(CLAIMS).unwrap(),
+            )),
+        };
+        let shares = vec![
+            RunShare::of(&report, Some(&scenario), &inputs),
+            RunShare::of(&broken, Some(&scenario), &inputs),
+        ];
+        let good = &shares[0];
+        assert_eq!(good.figures.note, None);
+        // Pose z (the only moving axis), leg lengths, currents, voltages, position error.
+        let stems: Vec<&str> = good
+            .figures
+            .plots
+            .iter()
+            .map(|p| p.file_stem.as_str())
+            .collect();
+        assert_eq!(
+            stems,
+            [
+                "fig4_constant_voltage_pose_z",
+                "fig4_constant_voltage_leg_lengths",
+                "fig4_constant_voltage_currents",
+                "fig4_constant_voltage_voltages",
+                "fig4_constant_voltage_error_position"
+            ]
+        );
+        // The claims keep the full pose.z series: one point per recorded sample.
+        let z = &good.claim_data.series[&("fig4_constant_voltage".into(), "pose.z".into())];
+        assert_eq!(z.len(), report.samples);
+        assert_eq!(good.claim_data.targets["fig4_constant_voltage"], "sim");
+        let bad = &shares[1];
+        let note = bad.figures.note.as_deref().unwrap();
+        assert!(
+            note.contains("broken.mcap") && note.contains("not a readable MCAP"),
+            "{note}"
+        );
+        assert!(bad.figures.plots.is_empty() && bad.claim_data.series.is_empty());
+        assert_eq!(bad.traces.len(), 1);
+        assert!(!bad.traces[0].pass && bad.traces[0].detail.starts_with("not compared"));
+
+        let reports = [report, broken];
+        let (batch, errors) = build(&reports, shares, &inputs);
+        assert!(errors.is_empty(), "{errors:?}");
+        assert_eq!(batch.figures.len(), 2);
+        assert_eq!(batch.figures[0].plots.len(), 5);
+        assert!(batch.figures[1].note.is_some());
+        assert!(
+            batch.baseline_failed(),
+            "the unchecked trace fails the baseline"
+        );
+        let (_, claims) = batch.paper.as_ref().unwrap();
+        assert_eq!(claims[0].verdict, paper::ClaimVerdict::Holds, "{claims:?}");
+        let _ = std::fs::remove_dir_all(&out);
+    }
+
+    #[test]
+    fn a_panic_while_building_a_share_becomes_that_run_s_note() {
+        let out = scratch("panic");
+        let (_, report) = recorded_fig4(&out);
+        let inputs = ReportInputs {
+            out_dir: out.clone(),
+            target: "sim".into(),
+            baseline: Some((
+                out.join("baseline.json"),
+                baseline_with_trace(&report.name, "z.csv"),
+            )),
+            update_baseline: false,
+            claims: Err("none".into()),
+        };
+        let share = RunShare::isolated(&report, &inputs, || panic!("plot of nothing"));
+        let note = share.figures.note.as_deref().unwrap();
+        assert!(
+            note.contains("internal error (panic): plot of nothing"),
+            "{note}"
+        );
+        assert_eq!(share.traces.len(), 1);
+        assert!(!share.traces[0].pass);
+        let _ = std::fs::remove_dir_all(&out);
+    }
+
+    #[test]
+    fn a_reference_trace_that_cannot_be_written_is_an_error_and_the_plots_stay() {
+        let out = scratch("update");
+        let (scenario, report) = recorded_fig4(&out);
+        // `blocked` is a file, so `blocked/z.csv` cannot be created.
+        std::fs::write(out.join("blocked"), "").unwrap();
+        let good_csv = "traces/z.csv";
+        let mut file = baseline_with_trace(&report.name, "blocked/z.csv");
+        let inputs = |file: BaselineFile| ReportInputs {
+            out_dir: out.clone(),
+            target: "sim".into(),
+            baseline: Some((out.join("baseline.json"), file)),
+            update_baseline: true,
+            claims: Err("none".into()),
+        };
+        let share = RunShare::of(&report, Some(&scenario), &inputs(file.clone()));
+        assert!(
+            share.error.as_deref().unwrap().contains("blocked"),
+            "{share:?}"
+        );
+        assert_eq!(share.figures.plots.len(), 5);
+        // Written where it can be: the CSV has the recorded pose.z, one row per sample.
+        file.scenarios.get_mut(&report.name).unwrap().traces[0].file = good_csv.into();
+        let share = RunShare::of(&report, Some(&scenario), &inputs(file));
+        assert_eq!(share.error, None);
+        let reference = super::super::trace_compare::read_csv(&out.join(good_csv)).unwrap();
+        let recorded = readback::read(&out.join("fig4_constant_voltage.mcap")).unwrap();
+        let z: Vec<(f64, f64)> = recorded
+            .trace
+            .series(SignalId::new(SignalGroup::Pose, 2))
+            .collect();
+        assert_eq!(reference.len(), report.samples);
+        assert_eq!(reference, z);
+        let _ = std::fs::remove_dir_all(&out);
+    }
+}
