@@ -6,7 +6,7 @@
 //! [`write_outputs`].
 
 use super::baseline::{self, BaselineComparison, BaselineFile, TraceCheck};
-use super::figures::{scenario_plots, NamedPlot};
+use super::figures::{scenario_plots, DrawnPlot};
 use super::paper::{self, ClaimData, ClaimOutcome, ClaimsFile};
 use super::{html, junit, markdown, readback, replay, summary_json, ScenarioReport};
 use crate::scenario::Scenario;
@@ -25,15 +25,15 @@ pub struct ReportInputs {
     pub claims: Result<(PathBuf, ClaimsFile), String>,
 }
 
-/// Per scenario: its plots, or why it has none.
+/// Per scenario: its plots (their files written), or why it has none.
 #[derive(Debug, Default)]
 pub struct ScenarioFigures {
-    pub plots: Vec<NamedPlot>,
+    pub plots: Vec<DrawnPlot>,
     pub note: Option<String>,
 }
 
-/// One run's share of the report: only its small products (decimated plots, trace check
-/// results, the few full signals the paper claims name), never the trace itself.
+/// One run's share of the report: only its small products (drawn plots, whose files are
+/// written, trace check results, the few full signals the paper claims name), never the trace.
 #[derive(Debug, Default)]
 pub struct RunShare {
     pub figures: ScenarioFigures,
@@ -41,8 +41,8 @@ pub struct RunShare {
     pub traces: Vec<TraceCheck>,
     /// What the paper claims need of this run.
     pub claim_data: ClaimData,
-    /// Why its reference traces could not be rewritten (`--update-baseline`).
-    pub error: Option<String>,
+    /// Files that could not be written: its plots, its reference traces (`--update-baseline`).
+    pub errors: Vec<String>,
 }
 
 impl RunShare {
@@ -105,9 +105,10 @@ impl RunShare {
         let mut share = RunShare::default();
         if let Some((baseline_path, file)) = &inputs.baseline {
             if inputs.update_baseline {
-                share.error =
+                share.errors.extend(
                     baseline::write_traces(file, baseline_path, &report.name, &recording.trace)
-                        .err();
+                        .err(),
+                );
             } else {
                 share.traces =
                     baseline::check_traces(file, baseline_path, &report.name, &recording.trace);
@@ -127,7 +128,19 @@ impl RunShare {
                 || replay::replay(scenario, &recording.trace),
             );
         }
-        share.figures.plots = scenario_plots(&report.name, &recording.trace);
+        let plots_dir = inputs.out_dir.join("plots");
+        let drawn = std::fs::create_dir_all(&plots_dir)
+            .map_err(|e| format!("{}: cannot create: {e}", plots_dir.display()))
+            .and_then(|()| {
+                scenario_plots(&report.name, &recording.trace)
+                    .iter()
+                    .map(|plot| plot.draw(&plots_dir))
+                    .collect()
+            });
+        match drawn {
+            Ok(plots) => share.figures.plots = plots,
+            Err(e) => share.errors.push(e),
+        }
         share
     }
 
@@ -188,7 +201,7 @@ pub fn build<'a>(
         figures.push(share.figures);
         traces.extend(share.traces);
         claim_data.absorb(share.claim_data);
-        errors.extend(share.error);
+        errors.extend(share.errors);
     }
     let baseline = inputs.baseline.as_ref().map(|(path, file)| {
         let (compared_metrics, findings) = baseline::compare_metrics(file, path, reports);
@@ -221,8 +234,8 @@ fn write(path: &Path, text: &str) -> Result<(), String> {
     std::fs::write(path, text).map_err(|e| format!("{}: cannot write: {e}", path.display()))
 }
 
-/// Writes `summary.json`, `junit.xml`, `report.md`, `report.html` and `plots/*.svg` to the
-/// output directory, and the baseline file when it is being updated.
+/// Writes `summary.json`, `junit.xml`, `report.md`, `report.html` and the claims' plots to
+/// the output directory, and the baseline file when it is being updated.
 pub fn write_outputs(batch: &BatchReport, inputs: &ReportInputs) -> Result<(), String> {
     let out = &inputs.out_dir;
     write(
@@ -237,21 +250,14 @@ pub fn write_outputs(batch: &BatchReport, inputs: &ReportInputs) -> Result<(), S
         &out.join("junit.xml"),
         &junit::junit_xml(batch.reports, batch.baseline.as_ref()),
     )?;
+    // The scenarios' plots were written with their shares; the claims' plots span runs.
     let plots_dir = out.join("plots");
     std::fs::create_dir_all(&plots_dir)
         .map_err(|e| format!("{}: cannot create: {e}", plots_dir.display()))?;
-    let all_plots = batch.figures.iter().flat_map(|f| f.plots.iter()).chain(
-        batch
-            .paper
-            .as_ref()
-            .into_iter()
-            .flat_map(|(_, claims)| claims.iter().flat_map(|c| c.plots.iter())),
-    );
-    for plot in all_plots {
-        write(
-            &plots_dir.join(format!("{}.svg", plot.file_stem)),
-            &plot.plot.to_svg(),
-        )?;
+    if let Ok((_, claims)) = &batch.paper {
+        for plot in claims.iter().flat_map(|c| c.plots.iter()) {
+            plot.write_svg(&plots_dir)?;
+        }
     }
     write(&out.join("report.md"), &markdown::render(batch))?;
     write(&out.join("report.html"), &html::render(batch))?;
@@ -526,7 +532,7 @@ mod tests {
         // Written where it can be: the CSV has the recorded pose.z, one row per sample.
         file.scenarios.get_mut(&report.name).unwrap().traces[0].file = good_csv.into();
         let share = RunShare::of(&report, Some(&scenario), &inputs(file));
-        assert_eq!(share.error, None);
+        assert!(share.errors.is_empty(), "{share:?}");
         let reference = super::super::trace_compare::read_csv(&out.join(good_csv)).unwrap();
         let recorded = readback::read(&out.join("fig4_constant_voltage.mcap")).unwrap();
         let z: Vec<(f64, f64)> = recorded

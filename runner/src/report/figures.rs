@@ -3,12 +3,48 @@
 
 use super::svg_plot::{decimate_min_max, LinePlot, LineStyle, Series};
 use crate::signals::{SignalGroup, SignalId, Trace, POSE_AXES};
+use std::path::Path;
 
 /// A plot and the file stem it is written under (`<out>/plots/<stem>.svg`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct NamedPlot {
     pub file_stem: String,
     pub plot: LinePlot,
+}
+
+/// A plot once drawn: its file `<out>/plots/<stem>.svg` is written and only what the reports
+/// show of it is kept (its points are not).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DrawnPlot {
+    pub file_stem: String,
+    pub title: String,
+    /// The `<svg>` element report.html inlines ([`NamedPlot::html_svg_element`]).
+    pub svg_element: String,
+}
+
+impl NamedPlot {
+    /// The `<svg>` element report.html inlines; its clip id `clip-<stem>` is unique there.
+    pub fn html_svg_element(&self) -> String {
+        self.plot
+            .to_svg_element(&format!("clip-{}", self.file_stem))
+    }
+
+    /// Writes the plot to `<plots_dir>/<stem>.svg`.
+    pub fn write_svg(&self, plots_dir: &Path) -> Result<(), String> {
+        let path = plots_dir.join(format!("{}.svg", self.file_stem));
+        std::fs::write(&path, self.plot.to_svg())
+            .map_err(|e| format!("{}: cannot write: {e}", path.display()))
+    }
+
+    /// Writes the plot's file and keeps what the reports show of it.
+    pub fn draw(&self, plots_dir: &Path) -> Result<DrawnPlot, String> {
+        self.write_svg(plots_dir)?;
+        Ok(DrawnPlot {
+            file_stem: self.file_stem.clone(),
+            title: self.plot.title.clone(),
+            svg_element: self.html_svg_element(),
+        })
+    }
 }
 
 /// Movement below this (m or rad) counts as "not moving" when choosing what to plot.

@@ -4,7 +4,6 @@
 
 use super::baseline::Severity;
 use super::batch::BatchReport;
-use super::figures::NamedPlot;
 use super::markdown::{baseline_label, expected_label, failed_bounds, totals};
 use super::paper::ClaimVerdict;
 use super::svg_plot::xml_escape as esc;
@@ -54,13 +53,12 @@ fn claim_class(v: ClaimVerdict) -> &'static str {
     }
 }
 
-fn figure(html: &mut String, plot: &NamedPlot) {
+/// A plot inlined: its `<svg>` element in a figure named after its file stem.
+fn figure(html: &mut String, file_stem: &str, svg_element: &str) {
     let _ = writeln!(
         html,
-        "<figure id=\"plot-{}\">{}</figure>",
-        esc(&plot.file_stem),
-        plot.plot
-            .to_svg_element(&format!("clip-{}", plot.file_stem))
+        "<figure id=\"plot-{}\">{svg_element}</figure>",
+        esc(file_stem)
     );
 }
 
@@ -166,7 +164,7 @@ pub fn render(batch: &BatchReport) -> String {
             let _ = writeln!(html, "<p class=\"note\">{}</p>", esc(note));
         }
         for plot in &figures.plots {
-            figure(&mut html, plot);
+            figure(&mut html, &plot.file_stem, &plot.svg_element);
         }
     }
     let _ = writeln!(html, "</body>\n</html>");
@@ -236,7 +234,7 @@ fn render_paper(batch: &BatchReport, html: &mut String) {
             let _ = writeln!(html, "</tbody>\n</table>");
         }
         for plot in &c.plots {
-            figure(html, plot);
+            figure(html, &plot.file_stem, &plot.html_svg_element());
         }
     }
 }

@@ -154,7 +154,7 @@ pub fn render(batch: &BatchReport) -> String {
             let _ = writeln!(md, "_{}_\n", cell(note));
         }
         for plot in &figures.plots {
-            let _ = writeln!(md, "![{}](plots/{}.svg)\n", plot.plot.title, plot.file_stem);
+            let _ = writeln!(md, "![{}](plots/{}.svg)\n", plot.title, plot.file_stem);
         }
     }
     md
