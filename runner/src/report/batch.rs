@@ -454,6 +454,14 @@ mod tests {
                 "fig4_constant_voltage_error_position"
             ]
         );
+        // Each plot's file is written; report.html gets its element with a unique clip id.
+        for plot in &good.figures.plots {
+            let file = out.join("plots").join(format!("{}.svg", plot.file_stem));
+            let svg = std::fs::read_to_string(&file).unwrap();
+            assert!(svg.starts_with("<?xml") && svg.contains("clip-path=\"url(#plot-area)\""));
+            let clip = format!("clip-path=\"url(#clip-{})\"", plot.file_stem);
+            assert!(plot.svg_element.contains(&clip), "{}", plot.file_stem);
+        }
         // The claims keep the full pose.z series: one point per recorded sample.
         let z = &good.claim_data.series[&("fig4_constant_voltage".into(), "pose.z".into())];
         assert_eq!(z.len(), report.samples);
@@ -524,10 +532,8 @@ mod tests {
             claims: Err("none".into()),
         };
         let share = RunShare::of(&report, Some(&scenario), &inputs(file.clone()));
-        assert!(
-            share.error.as_deref().unwrap().contains("blocked"),
-            "{share:?}"
-        );
+        assert_eq!(share.errors.len(), 1, "{share:?}");
+        assert!(share.errors[0].contains("blocked"), "{share:?}");
         assert_eq!(share.figures.plots.len(), 5);
         // Written where it can be: the CSV has the recorded pose.z, one row per sample.
         file.scenarios.get_mut(&report.name).unwrap().traces[0].file = good_csv.into();
