@@ -466,3 +466,33 @@ fn outputs_are_byte_identical_across_runs() {
     }
     assert!(compared > 8, "{compared}");
 }
+
+#[test]
+fn a_run_without_recording_never_reports_an_earlier_batch_s_recording() {
+    let out = scratch_dir("report-stale-recording");
+    let out_arg = out.to_str().unwrap();
+    let fig4 = "scenarios/fig4_constant_voltage.yaml";
+    let recorded = run(&["--quiet", "--out", out_arg, fig4]);
+    assert_eq!(recorded.status.code(), Some(0), "{}", stdout(&recorded));
+    assert!(read(&out.join("report.md")).contains("](plots/fig4_constant_voltage_pose_z.svg)"));
+    // The recording of the first batch stays in the directory; this batch does not record.
+    let unrecorded = run(&["--quiet", "--no-record", "--out", out_arg, fig4]);
+    assert_eq!(unrecorded.status.code(), Some(0), "{}", stdout(&unrecorded));
+    assert!(out.join("fig4_constant_voltage.mcap").exists());
+    let md = read(&out.join("report.md"));
+    assert!(!md.contains("](plots/fig4_constant_voltage_"), "{md}");
+    assert!(
+        md.contains("_no recording (run without --no-record"),
+        "{md}"
+    );
+    // The paper's Fig. 4 claim needs this batch's recording: not run.
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(&out.join("summary.json"))).unwrap();
+    let fig4_claim = summary["paper"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["id"] == "fig4")
+        .expect("the fig4 claim");
+    assert_eq!(fig4_claim["verdict"], "not_run", "{fig4_claim}");
+}

@@ -281,7 +281,11 @@ pub fn execute(args: &RunArgs) -> u8 {
         // on its worker right after it; only the cross-run part is left for the end.
         let (reports, shares): (Vec<_>, Vec<_>) = run_longest_first(&pool, jobs, &items, |item| {
             let (report, scenario) = run_isolated(item, &target_options, &options, &progress);
-            let share = report_batch::RunShare::of(&report, scenario.as_ref(), &report_inputs);
+            let share = if options.record {
+                report_batch::RunShare::of(&report, scenario.as_ref(), &report_inputs)
+            } else {
+                report_batch::RunShare::unrecorded(&report, &report_inputs)
+            };
             (report, share)
         })
         .into_iter()

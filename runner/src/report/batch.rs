@@ -92,11 +92,7 @@ impl RunShare {
     ) -> RunShare {
         let path = inputs.out_dir.join(format!("{}.mcap", report.name));
         if !path.exists() {
-            return RunShare::without_recording(
-                report,
-                "no recording (run without --no-record to get plots and trace checks)",
-                inputs,
-            );
+            return RunShare::unrecorded(report, inputs);
         }
         let recording = match readback::read(&path) {
             Ok(r) => r,
@@ -142,6 +138,16 @@ impl RunShare {
             Err(e) => share.errors.push(e),
         }
         share
+    }
+
+    /// The share of a run that was not recorded (`--no-record`): a recording of an earlier
+    /// batch in the output directory is not this run's.
+    pub fn unrecorded(report: &ScenarioReport, inputs: &ReportInputs) -> RunShare {
+        RunShare::without_recording(
+            report,
+            "no recording (run without --no-record to get plots and trace checks)",
+            inputs,
+        )
     }
 
     /// The share of a run without a readable recording (`why`): no plots, and its reference
