@@ -422,6 +422,11 @@ fn run_isolated(
         }
     };
     crate::reference_check::print_warning(&scenario);
+    if options.record {
+        // A run that fails before it records must not leave an earlier batch's recording
+        // under its name for the report to read (not there: nothing to remove).
+        let _ = std::fs::remove_file(options.out_dir.join(format!("{}.mcap", scenario.name)));
+    }
     let scenario_progress = progress.start(&scenario.name, scenario.period_count() + 1);
     let started = Instant::now();
     let result = catch_unwind(AssertUnwindSafe(|| {
