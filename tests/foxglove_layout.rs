@@ -38,13 +38,7 @@ fn telemetry_fields() -> BTreeSet<String> {
         "name: layout_fields\nduration_s: 0.01\ncontroller: {kind: open_loop, period_s: 0.005, source: constant, voltage_v: 0.5}\n",
     );
     let out = dir.join("runs");
-    let output = run(&[
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-        file.to_str().unwrap(),
-    ]);
-    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    run_passing(&out, &file);
     let bytes = std::fs::read(out.join("layout_fields.mcap")).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
     let channel = summary

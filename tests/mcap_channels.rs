@@ -46,13 +46,7 @@ fn record_and_decode(test_name: &str) -> Decoded {
     let dir = scratch_dir(test_name);
     let file = write_file(&dir, "channels.yaml", SCENARIO);
     let out = dir.join("runs");
-    let output = run(&[
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-        file.to_str().unwrap(),
-    ]);
-    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    run_passing(&out, &file);
     let bytes = std::fs::read(out.join("channels_check.mcap")).unwrap();
 
     let mut descriptors: BTreeMap<String, MessageDescriptor> = BTreeMap::new();

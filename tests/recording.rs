@@ -51,13 +51,7 @@ fn telemetry_equals_an_independent_simulation_of_the_plant() {
     let dir = scratch_dir("telemetry");
     let file = write_file(&dir, "open_loop.yaml", OPEN_LOOP_RK4);
     let out = dir.join("runs");
-    let output = run(&[
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-        file.to_str().unwrap(),
-    ]);
-    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    run_passing(&out, &file);
     let bytes = read_mcap(&out.join("open_loop_rk4.mcap"));
 
     // Channels and metadata.
@@ -297,13 +291,7 @@ fn an_indexed_reader_finds_every_message() {
         "name: indexed\nduration_s: 2.0\ncontroller: {kind: open_loop, period_s: 0.001, source: constant, voltage_v: 0.6}\n",
     );
     let out = dir.join("runs");
-    let output = run(&[
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-        file.to_str().unwrap(),
-    ]);
-    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    run_passing(&out, &file);
     let bytes = read_mcap(&out.join("indexed.mcap"));
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
     assert!(summary.chunk_indexes.len() > 2, "a 2 s run spans chunks");

@@ -64,13 +64,7 @@ fn read_rrd(path: &Path) -> RrdContents {
 fn record_scenario(dir: &Path, name: &str, scenario_yaml: &str) -> std::path::PathBuf {
     let file = write_file(dir, "replay.yaml", scenario_yaml);
     let out = dir.join("runs");
-    let output = run(&[
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-        file.to_str().unwrap(),
-    ]);
-    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    run_passing(&out, &file);
     out.join(format!("{name}.mcap"))
 }
 

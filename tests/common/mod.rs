@@ -41,6 +41,18 @@ pub fn run(args: &[&str]) -> Output {
         .expect("run stewart-run")
 }
 
+/// Runs `stewart-run --quiet --out <out> <file>` (recording) and checks that it passed.
+pub fn run_passing(out: &Path, file: &Path) -> Output {
+    let output = run(&[
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        file.to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    output
+}
+
 pub fn stdout(output: &Output) -> String {
     String::from_utf8_lossy(&output.stdout).into_owned()
 }
