@@ -7,8 +7,8 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use crate::dynamics::{ActuatorConstants, Model};
-use crate::kinematics::{rotation_matrix, Geometry};
-use crate::linalg::{add3, dot3, lu_solve6, mat3_vec, scale3, sub3, Vec3};
+use crate::kinematics::{inverse_kinematics, rotation_matrix, Geometry};
+use crate::linalg::{dot3, lu_solve6, sub3, Vec3};
 use crate::params::Params;
 
 /// Limits of the mechanism that the parameter set does not hold (they belong to the joints and
@@ -189,28 +189,16 @@ const LEG_PAIRS_NEIGHBOURS_FIRST: [(usize, usize); 15] = [
 
 /// Leg lengths, joint angles (as cosines) and the closest pair of leg axes at `pose`.
 pub fn pose_clearances(geometry: &Geometry, pose: &[f64; 6]) -> PoseClearances {
+    let legs = inverse_kinematics(geometry, pose);
     let r = rotation_matrix(pose[3], pose[4], pose[5]);
-    let position = [pose[0], pose[1], pose[2]];
     let platform_normal = [r[0][2], r[1][2], r[2][2]];
-    let mut leg_length_m = [0.0; 6];
-    let mut leg_vector = [[0.0; 3]; 6];
-    let mut length_squared = [0.0; 6];
-    let mut base_cos = [0.0; 6];
-    let mut platform_cos = [0.0; 6];
+    let leg_vector = legs.vector_m;
+    let length_squared = leg_vector.map(|v| dot3(v, v));
+    let base_cos = legs.unit.map(|n| n[2]);
+    let platform_cos = legs.unit.map(|n| dot3(n, platform_normal));
+    // The platform joint is `b + L`.
     let mut lowest = (0, f64::INFINITY);
-    for leg in 0..6 {
-        // Eq. (7), as `inverse_kinematics` computes it; the platform joint is `b + L`.
-        let b = geometry.base_joints_m[leg];
-        let arm = mat3_vec(&r, geometry.platform_joints_m[leg]);
-        let v = sub3(add3(arm, position), b);
-        let squared = dot3(v, v);
-        let l = squared.sqrt();
-        let n = scale3(1.0 / l, v);
-        leg_vector[leg] = v;
-        length_squared[leg] = squared;
-        leg_length_m[leg] = l;
-        base_cos[leg] = n[2];
-        platform_cos[leg] = dot3(n, platform_normal);
+    for (leg, (b, v)) in geometry.base_joints_m.iter().zip(&leg_vector).enumerate() {
         let top_z = b[2] + v[2];
         if top_z < lowest.1 {
             lowest = (leg, top_z);
@@ -255,7 +243,7 @@ pub fn pose_clearances(geometry: &Geometry, pose: &[f64; 6]) -> PoseClearances {
         }
     }
     PoseClearances {
-        leg_length_m,
+        leg_length_m: legs.length_m,
         base_joint_angle_cos: base_cos,
         platform_joint_angle_cos: platform_cos,
         closest_legs: closest.0,
