@@ -172,7 +172,7 @@ fn run_once(scenario: &Scenario, record: bool, out: &Path) -> Result<Timed, Stri
 }
 
 /// The suite's scenarios, resolved (sweeps expanded).
-fn load_suite(patterns: &[String]) -> Result<Vec<Scenario>, String> {
+fn load_suite(patterns: &[String]) -> Result<Vec<std::sync::Arc<Scenario>>, String> {
     let files = super::expand_scenario_args(patterns)?;
     let items = crate::sweep::plan(&files).map_err(|errors| {
         errors
@@ -182,13 +182,7 @@ fn load_suite(patterns: &[String]) -> Result<Vec<Scenario>, String> {
             .join("\n")
     })?;
     (0..items.len())
-        .map(|index| {
-            items
-                .item(index)
-                .materialize()
-                .map(|s| (*s).clone())
-                .map_err(|e| e.to_string())
-        })
+        .map(|index| items.item(index).materialize().map_err(|e| e.to_string()))
         .collect()
 }
 

@@ -462,11 +462,11 @@ pub fn check_compare_tasks(plan: &crate::sweep::Plan) -> Result<(), Vec<crate::e
     use rayon::prelude::*;
     // A scenario file's scenario was resolved when planned; sweep variants are resolved here,
     // in parallel on the current pool.
-    let compared: Vec<Scenario> = (0..plan.len())
+    let compared: Vec<std::sync::Arc<Scenario>> = (0..plan.len())
         .into_par_iter()
         .filter_map(|index| match plan.item(index).materialize() {
             Ok(scenario) if scenario.compare.is_none() => None,
-            Ok(scenario) => Some(Ok((*scenario).clone())),
+            Ok(scenario) => Some(Ok(scenario)),
             Err(e) => Some(Err(vec![e])),
         })
         .collect::<Result<_, _>>()?;

@@ -201,7 +201,7 @@ pub fn of_reports(reports: &[ScenarioReport]) -> Vec<TaskComparison> {
 /// Checks, before anything runs, that the scenarios of each `compare:` task share what makes
 /// them one task: duration, initial pose and rate, the parameter set and the reference at
 /// every millisecond. Each mismatch names both files and the field.
-pub fn check_tasks(scenarios: &[Scenario]) -> Result<(), Vec<InputError>> {
+pub fn check_tasks(scenarios: &[std::sync::Arc<Scenario>]) -> Result<(), Vec<InputError>> {
     let mut first_of: BTreeMap<&str, &Scenario> = BTreeMap::new();
     let mut errors = Vec::new();
     for scenario in scenarios {
@@ -209,7 +209,7 @@ pub fn check_tasks(scenarios: &[Scenario]) -> Result<(), Vec<InputError>> {
             continue;
         };
         let Some(first) = first_of.get(compare.task.as_str()) else {
-            first_of.insert(&compare.task, scenario);
+            first_of.insert(&compare.task, &**scenario);
             continue;
         };
         if let Some(what) = task_difference(first, scenario) {
