@@ -338,3 +338,28 @@ fn an_indexed_reader_finds_every_message() {
         }
     }
 }
+
+/// A run that fails before it records (here: a serial port that is not a tty) must not leave
+/// the recording of an earlier batch under its name, for the report to read as this run's.
+#[test]
+fn a_run_failing_before_it_records_removes_an_earlier_recording() {
+    let out = scratch_dir("stale-recording");
+    let out_arg = out.to_str().unwrap();
+    let first = run(&["--quiet", "--out", out_arg, "scenarios/hold_voltage.yaml"]);
+    assert_eq!(first.status.code(), Some(0), "{}", stderr(&first));
+    assert!(out.join("hold_voltage.mcap").exists());
+    let failed = run(&[
+        "--quiet",
+        "--target",
+        "serial:/dev/null",
+        "--out",
+        out_arg,
+        "scenarios/hold_voltage.yaml",
+    ]);
+    assert_eq!(failed.status.code(), Some(2), "{}", stdout(&failed));
+    assert!(stdout(&failed).contains("cannot open the serial port"));
+    assert!(
+        !out.join("hold_voltage.mcap").exists(),
+        "the earlier batch's recording is still there"
+    );
+}
