@@ -7,7 +7,8 @@
 //!    in this process, and of a whole `stewart-run --jobs 1` process given that file;
 //! 2. recording overhead: the same run recorded to MCAP, and the whole suite run one scenario
 //!    after the other recorded and not, in wall time and in CPU time (the CPU time includes the
-//!    MCAP writer thread);
+//!    MCAP writer thread), and, as a user sees it, the suite's batch wall time (`stewart-run --jobs 2`) with the
+//!    recordings, plots and report figures against `--no-record`;
 //! 3. parallel speed-up: the suite's batch wall time (`stewart-run --no-record --jobs N`, as
 //!    printed by the batch) with `--jobs 1` over `--jobs 2`.
 
@@ -186,17 +187,12 @@ fn load_suite(patterns: &[String]) -> Result<Vec<std::sync::Arc<Scenario>>, Stri
         .collect()
 }
 
-/// Batch wall time of `stewart-run --no-record --jobs <jobs>` on the suite, as it prints it.
-fn batch_wall_s(suite: &[String], jobs: u32, out: &Path) -> Result<f64, String> {
+/// Batch wall time of `stewart-run [--no-record] --jobs <jobs>` on the suite, as it prints it.
+fn batch_wall_s(suite: &[String], jobs: u32, record: bool, out: &Path) -> Result<f64, String> {
     let exe = std::env::current_exe().map_err(|e| format!("cannot find stewart-run: {e}"))?;
     let output = std::process::Command::new(exe)
-        .args([
-            "--no-record",
-            "--quiet",
-            "--jobs",
-            &jobs.to_string(),
-            "--out",
-        ])
+        .args((!record).then_some("--no-record"))
+        .args(["--quiet", "--jobs", &jobs.to_string(), "--out"])
         .arg(out)
         .args(suite)
         .output()
@@ -348,14 +344,24 @@ fn measure(args: &BenchArgs, runs: usize, scratch: &Path) -> Result<(), String> 
         plain_cpu
     );
 
-    // 3: child batches, alternating --jobs 1 and --jobs 2.
+    // 2 (batch) and 3: child batches, alternating.
     let batch_out = scratch.join("batch");
-    let (mut one, mut two) = (Vec::new(), Vec::new());
+    let (mut one, mut two, mut two_recorded) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..runs {
-        one.push(batch_wall_s(&args.suite, 1, &batch_out)?);
-        two.push(batch_wall_s(&args.suite, 2, &batch_out)?);
+        one.push(batch_wall_s(&args.suite, 1, false, &batch_out)?);
+        two.push(batch_wall_s(&args.suite, 2, false, &batch_out)?);
+        two_recorded.push(batch_wall_s(&args.suite, 2, true, &batch_out)?);
     }
-    let (one, two) = (median(&mut one), median(&mut two));
+    let (one, two, two_recorded) = (
+        median(&mut one),
+        median(&mut two),
+        median(&mut two_recorded),
+    );
+    println!(
+        "   recording and report figures, suite batch wall time (`stewart-run --jobs 2`, with \
+         and without --no-record): {:+.1} % ({two_recorded:.3} s vs {two:.3} s)",
+        (two_recorded / two - 1.0) * 100.0
+    );
     println!(
         "3. parallel speed-up, suite batch wall time: --jobs 1 {one:.3} s, --jobs 2 {two:.3} s: \
          {:.2}x",
