@@ -3,17 +3,16 @@
 //! and reference leg lengths, receive six voltages, record the row, then hold the voltages for
 //! one period (zero-order hold) while the plant integrates with its own step h.
 
-use crate::bounds::{Bound, BoundContext};
+use crate::bounds::{BoundContext, FinalReference};
 use crate::fault::link::FaultyLink;
 use crate::fault::PlantFaults;
-use crate::metrics::Metrics;
+use crate::judge::Judge;
 use crate::progress::ScenarioProgress;
 use crate::record::scene::SceneGeometry;
 use crate::record::{Recorder, RunMetadata};
 use crate::report::{ScenarioReport, Verdict};
 use crate::scenario::Scenario;
-use crate::signals::{SampleRow, SignalGroup, SignalId, Trace, SIGNAL_COUNT};
-use crate::target::timing::TimingSummary;
+use crate::signals::{SampleRow, SignalGroup, SignalId, SIGNAL_COUNT};
 use crate::target::{ControllerLink, Exchange};
 use std::path::PathBuf;
 use stewart_model::{inverse_kinematics, Geometry, Plant, PlantError};
@@ -112,12 +111,15 @@ pub fn run_scenario(
     let mut live = crate::viz::live::LiveRun::start(&options.live, scenario, &options.target_name)
         .map_err(RunError)?;
     let periods = scenario.period_count();
-    let mut trace = Trace::keeping(periods as usize + 1, judged_signals(scenario));
+    let mut judge = Judge::new(
+        &scenario.bounds,
+        final_reference(scenario, &geometry, periods),
+    );
     let mut divergence = None;
-    // The reference pose of the previous sample and its leg lengths (eq. 7); NaN never matches.
-    let mut last_reference = ([f64::NAN; 6], [0.0; 6]);
+    // The reference pose of the previous sample and its leg lengths (eq. 7).
+    let mut last_reference: Option<([f64; 6], [f64; 6])> = None;
     for k in 0..=periods {
-        let t_s = k as f64 * period_s;
+        let t_s = sample_time_s(k, period_s);
         plant_faults
             .change_plant(t_s, &mut plant)
             .map_err(RunError)?;
@@ -125,14 +127,17 @@ pub fn run_scenario(
         let mut outputs = plant.outputs();
         outputs.measured_leg_length_m = plant_faults.sense(&outputs.measured_leg_length_m);
         let reference_pose = scenario.reference.pose_at(t_s);
-        // IK is a pure function of the pose, and most references hold still between steps.
-        if reference_pose != last_reference.0 {
-            last_reference = (
-                reference_pose,
-                inverse_kinematics(&geometry, &reference_pose).length_m,
-            );
-        }
-        let reference_leg_m = last_reference.1;
+        // IK is a pure function of the pose, and most references hold still between steps;
+        // reused only for the same pose bit for bit, so that every row's reference legs are
+        // those of its own pose (as the judge's final reference is).
+        let reference_leg_m = match last_reference {
+            Some((pose, legs_m)) if same_bits(&pose, &reference_pose) => legs_m,
+            _ => {
+                let legs_m = inverse_kinematics(&geometry, &reference_pose).length_m;
+                last_reference = Some((reference_pose, legs_m));
+                legs_m
+            }
+        };
         let sample = PlantSample::from_si(
             k as u16,
             t_s,
@@ -146,7 +151,7 @@ pub fn run_scenario(
                 let kept = match recorder.map(|r| r.finish()) {
                     Some(Ok(())) => format!(
                         "; recording kept up to t = {} s",
-                        trace.end_s().unwrap_or(0.0)
+                        judge.end_s().unwrap_or(0.0)
                     ),
                     Some(Err(m)) => format!("; the recording could not be finished: {m}"),
                     None => String::new(),
@@ -215,7 +220,7 @@ pub fn run_scenario(
         plant_faults.events.clear();
         link.events.clear();
         live.record(&row).map_err(RunError)?;
-        trace.push(&row);
+        judge.push(&row);
         progress.sample(k);
         if k == periods {
             break;
@@ -239,12 +244,13 @@ pub fn run_scenario(
         supply_v: scenario.params.drive.supply_voltage_v,
         divergence,
     };
-    let bounds: Vec<_> = scenario
-        .bounds
-        .iter()
-        .map(|b| b.evaluate(&trace, &context))
-        .collect();
-    let all_held = bounds.iter().all(|b| b.pass);
+    let judgement = judge.finish(
+        &context,
+        options.pacing,
+        options.baud,
+        options.target_name != "sim",
+    );
+    let all_held = judgement.bounds.iter().all(|b| b.pass);
     Ok(ScenarioReport {
         name: scenario.name.clone(),
         file: scenario.file.display().to_string(),
@@ -257,33 +263,38 @@ pub fn run_scenario(
         plant_step_s: scenario.plant_step_s,
         controller_period_s: period_s,
         duration_s: scenario.duration_s,
-        simulated_s: trace.end_s().unwrap_or(0.0),
-        samples: trace.len(),
-        bounds,
-        metrics: Metrics::of(&trace, &context),
+        simulated_s: judgement.simulated_s,
+        samples: judgement.samples,
+        bounds: judgement.bounds,
+        metrics: judgement.metrics,
         variant: None,
         compare: crate::report::law_comparison::ComparedLaw::of(scenario),
         faults: (!scenario.faults.is_empty())
             .then(|| plant_faults.counts.merged(&faulty_link.counts)),
-        timing: TimingSummary::of(
-            &trace,
-            options.pacing,
-            options.baud,
-            options.target_name != "sim",
-        ),
+        timing: judgement.timing,
         wall_time_s: 0.0,
     })
 }
 
-/// The signals the judgement of a run reads: its bounds, the metrics and the timing summary
-/// (the recording and the live views get every signal).
-fn judged_signals(scenario: &Scenario) -> impl Iterator<Item = SignalId> + '_ {
-    scenario
-        .bounds
-        .iter()
-        .flat_map(Bound::signals)
-        .chain(Metrics::signals())
-        .chain(TimingSummary::signals())
+/// Time of sample `k`, s.
+fn sample_time_s(k: u64, period_s: f64) -> f64 {
+    k as f64 * period_s
+}
+
+/// The reference at the run's last sample (t = periods × period), computed as the row computes
+/// it: the pose, then its leg lengths (eq. 7).
+fn final_reference(scenario: &Scenario, geometry: &Geometry, periods: u64) -> FinalReference {
+    let pose = scenario
+        .reference
+        .pose_at(sample_time_s(periods, scenario.controller_period_s));
+    FinalReference {
+        pose,
+        leg_m: inverse_kinematics(geometry, &pose).length_m,
+    }
+}
+
+fn same_bits(a: &[f64; 6], b: &[f64; 6]) -> bool {
+    a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 fn describe_divergence(error: &PlantError) -> String {

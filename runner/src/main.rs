@@ -11,6 +11,7 @@ mod error;
 mod execute;
 mod fault;
 mod format;
+mod judge;
 mod metrics;
 mod progress;
 mod record;

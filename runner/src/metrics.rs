@@ -1,8 +1,9 @@
 //! Summary metrics of a run (in `summary.json`): final pose, tracking errors, step-response
-//! figures per pose axis that has a step in its reference, peak current and energy drawn.
+//! figures per pose axis that has a step in its reference, peak current and energy drawn —
+//! accumulated sample by sample as the run goes ([`MetricsCheck`]).
 
-use crate::bounds::{Bound, BoundContext, SettlingBand};
-use crate::signals::{SignalGroup, SignalId, Trace, POSE_AXES};
+use crate::bounds::{Bound, BoundCheck, BoundContext, FinalReference, SettlingBand};
+use crate::signals::{SampleRow, SignalGroup, SignalId, POSE_AXES};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -26,65 +27,36 @@ pub struct Metrics {
     pub energy_in_j: f64,
 }
 
-fn rms(values: impl Iterator<Item = f64>) -> f64 {
-    let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v * v, n + 1));
-    if n == 0 {
-        0.0
-    } else {
-        (sum / n as f64).sqrt()
+/// Σ value² and max |value| of one error signal.
+#[derive(Debug, Clone, Copy, Default)]
+struct ErrorFigures {
+    sum_of_squares: f64,
+    max_abs: f64,
+}
+
+impl ErrorFigures {
+    fn push(&mut self, value: f64) {
+        self.sum_of_squares += value * value;
+        self.max_abs = self.max_abs.max(value.abs());
+    }
+
+    fn rms(&self, samples: usize) -> f64 {
+        (self.sum_of_squares / samples as f64).sqrt()
     }
 }
 
-fn max_abs(values: impl Iterator<Item = f64>) -> f64 {
-    values.fold(0.0, |m: f64, v| m.max(v.abs()))
+/// The step of one pose axis, judged from where its reference first leaves its first value.
+#[derive(Debug, Clone)]
+struct AxisStep {
+    settling: BoundCheck,
+    overshoot: BoundCheck,
 }
 
-impl Metrics {
-    /// The signals [`Metrics::of`] reads besides `t`.
-    pub fn signals() -> impl Iterator<Item = SignalId> {
-        [
-            SignalGroup::Pose,
-            SignalGroup::Reference,
-            SignalGroup::Error,
-            SignalGroup::LegError,
-            SignalGroup::Current,
-        ]
-        .into_iter()
-        .flat_map(SignalId::of_group)
-        .chain([SignalId::new(SignalGroup::Energy, 3)])
-    }
-
-    pub fn of(trace: &Trace, context: &BoundContext) -> Option<Metrics> {
-        if trace.is_empty() {
-            return None;
-        }
-        let column = |g, c| SignalId::new(g, c);
-        let last = |id: SignalId| trace.last(id).unwrap_or(f64::NAN);
-        let first = |id: SignalId| trace.first(id).unwrap_or(f64::NAN);
-        let final_pose = std::array::from_fn(|i| last(column(SignalGroup::Pose, i)));
-        let rms_error_pose =
-            std::array::from_fn(|i| rms(trace.column(column(SignalGroup::Error, i))));
-        let max_error_pose =
-            std::array::from_fn(|i| max_abs(trace.column(column(SignalGroup::Error, i))));
-        let rms_error_leg_m =
-            std::array::from_fn(|i| rms(trace.column(column(SignalGroup::LegError, i))));
-        let max_error_leg_m =
-            std::array::from_fn(|i| max_abs(trace.column(column(SignalGroup::LegError, i))));
-        let mut settling_time_s = BTreeMap::new();
-        let mut overshoot_percent = BTreeMap::new();
-        for (axis, name) in POSE_AXES.iter().enumerate() {
-            let reference = column(SignalGroup::Reference, axis);
-            let moved = (last(reference) - first(reference)).abs();
-            if moved <= 1e-6 {
-                continue;
-            }
-            let pose = column(SignalGroup::Pose, axis);
-            // The step starts when the reference first leaves its initial value.
-            let start_s = trace
-                .series(reference)
-                .find(|(_, r)| (r - first(reference)).abs() > 1e-9)
-                .map_or(0.0, |(t, _)| t);
-            let settle = Bound::SettlingTime {
+impl AxisStep {
+    fn starting(axis: usize, start_s: f64, final_reference: &FinalReference) -> AxisStep {
+        let pose = SignalId::new(SignalGroup::Pose, axis);
+        AxisStep {
+            settling: Bound::SettlingTime {
                 signal: pose,
                 max_s: f64::INFINITY,
                 target: None,
@@ -92,31 +64,124 @@ impl Metrics {
                 hold_s: None,
                 start_s,
             }
-            .evaluate(trace, context);
-            let overshoot = Bound::Overshoot {
+            .check(final_reference),
+            overshoot: Bound::Overshoot {
                 signal: pose,
                 max_percent: f64::INFINITY,
                 target: None,
                 start_s,
             }
-            .evaluate(trace, context);
-            settling_time_s.insert(name.to_string(), settle.actual);
-            overshoot_percent.insert(name.to_string(), overshoot.actual);
+            .check(final_reference),
         }
-        let peak_current_a = (0..6)
-            .map(|leg| max_abs(trace.column(column(SignalGroup::Current, leg))))
-            .fold(0.0, f64::max);
-        let energy_in_j = last(column(SignalGroup::Energy, 3));
+    }
+}
+
+/// The metrics of a run as it goes: fed every sample row ([`MetricsCheck::push`]), then
+/// [`MetricsCheck::finish`]ed. Samples are more than 1e-12 s apart (periods are whole µs), so
+/// an axis's step starts at the sample where its reference leaves its first value.
+#[derive(Debug, Clone)]
+pub struct MetricsCheck {
+    final_reference: FinalReference,
+    samples: usize,
+    pose_error: [ErrorFigures; 6],
+    leg_error: [ErrorFigures; 6],
+    peak_current_a: [f64; 6],
+    /// The reference pose at the first sample.
+    first_reference: [f64; 6],
+    steps: [Option<AxisStep>; 6],
+}
+
+impl MetricsCheck {
+    pub fn new(final_reference: &FinalReference) -> MetricsCheck {
+        MetricsCheck {
+            final_reference: *final_reference,
+            samples: 0,
+            pose_error: Default::default(),
+            leg_error: Default::default(),
+            peak_current_a: [0.0; 6],
+            first_reference: [f64::NAN; 6],
+            steps: Default::default(),
+        }
+    }
+
+    /// Takes the run's next sample row.
+    pub fn push(&mut self, row: &SampleRow) {
+        let group = |g: SignalGroup| &row[g.offset()..g.offset() + 6];
+        let reference = group(SignalGroup::Reference);
+        if self.samples == 0 {
+            self.first_reference.copy_from_slice(reference);
+        }
+        for (axis, &r) in reference.iter().enumerate() {
+            let first = self.first_reference[axis];
+            // A NaN first or final reference starts at 0 s: `moved` is then NaN, which the
+            // axis counts, and the step is measured from 0 s (its figures do not depend on
+            // where it starts when the target is NaN).
+            let start_s = if self.samples == 0
+                && (first.is_nan() || self.final_reference.pose[axis].is_nan())
+            {
+                Some(0.0)
+            } else {
+                ((r - first).abs() > 1e-9).then_some(row[0])
+            };
+            if let (None, Some(start_s)) = (&self.steps[axis], start_s) {
+                self.steps[axis] = Some(AxisStep::starting(axis, start_s, &self.final_reference));
+            }
+            if let Some(step) = &mut self.steps[axis] {
+                step.settling.push(row);
+                step.overshoot.push(row);
+            }
+        }
+        for (figures, &e) in self.pose_error.iter_mut().zip(group(SignalGroup::Error)) {
+            figures.push(e);
+        }
+        for (figures, &e) in self.leg_error.iter_mut().zip(group(SignalGroup::LegError)) {
+            figures.push(e);
+        }
+        for (peak_a, &current_a) in self
+            .peak_current_a
+            .iter_mut()
+            .zip(group(SignalGroup::Current))
+        {
+            *peak_a = peak_a.max(current_a.abs());
+        }
+        self.samples += 1;
+    }
+
+    /// The metrics, given the run's last row (`None`: no samples, no metrics) and how it
+    /// ended (a diverged run's step figures are null).
+    pub fn finish(self, last_row: Option<&SampleRow>, context: &BoundContext) -> Option<Metrics> {
+        let last_row = last_row?;
+        let last = |g: SignalGroup, c: usize| last_row[SignalId::new(g, c).column()];
+        let mut settling_time_s = BTreeMap::new();
+        let mut overshoot_percent = BTreeMap::new();
+        for (axis, (name, step)) in POSE_AXES.iter().zip(self.steps).enumerate() {
+            let moved = (last(SignalGroup::Reference, axis) - self.first_reference[axis]).abs();
+            if moved <= 1e-6 {
+                continue;
+            }
+            // A reference that moved has left its first value by the last sample (or started
+            // at 0 s for being NaN), unless the run diverged with a NaN reference: then, as on
+            // every diverged run, there are no step figures.
+            let (settle, overshoot) = match step {
+                Some(step) => (
+                    step.settling.finish(Some(last_row), context).actual,
+                    step.overshoot.finish(Some(last_row), context).actual,
+                ),
+                None => (None, None),
+            };
+            settling_time_s.insert(name.to_string(), settle);
+            overshoot_percent.insert(name.to_string(), overshoot);
+        }
         Some(Metrics {
-            final_pose,
-            rms_error_pose,
-            max_error_pose,
-            rms_error_leg_m,
-            max_error_leg_m,
+            final_pose: std::array::from_fn(|i| last(SignalGroup::Pose, i)),
+            rms_error_pose: self.pose_error.map(|e| e.rms(self.samples)),
+            max_error_pose: self.pose_error.map(|e| e.max_abs),
+            rms_error_leg_m: self.leg_error.map(|e| e.rms(self.samples)),
+            max_error_leg_m: self.leg_error.map(|e| e.max_abs),
             settling_time_s,
             overshoot_percent,
-            peak_current_a,
-            energy_in_j,
+            peak_current_a: self.peak_current_a.into_iter().fold(0.0, f64::max),
+            energy_in_j: last(SignalGroup::Energy, 3),
         })
     }
 }

@@ -261,21 +261,16 @@ pub fn telemetry_field_name(id: SignalId) -> String {
     id.to_string().replace('.', "_")
 }
 
-/// Recorded samples of one run, in time order, stored by column so that a bound reads one
-/// contiguous array per signal. A run keeps only the signals its bounds, metrics and timing
-/// summary read ([`Trace::keeping`]): reading another one is a bug in the runner and panics
-/// (the run becomes an `error` with the message), it never reads as data.
+/// Recorded samples of one run (a recording read back for the report), in time order, stored
+/// by column so that a figure reads one contiguous array per signal.
 ///
-/// The kept columns share one allocation, `capacity` values each, so that a long run's trace
-/// is one large block of memory (which the kernel can back with huge pages: a 100 s run at
-/// 1 kHz keeps about 40 columns, 32 MB).
+/// The columns share one allocation, `capacity` values each, so that a long run's trace is one
+/// large block of memory (which the kernel can back with huge pages).
 #[derive(Debug, Clone)]
 pub struct Trace {
     values: Vec<f64>,
     capacity: usize,
     len: usize,
-    /// The columns kept, ascending (always `t`); column `kept[i]` is slot `i` of `values`.
-    kept: Vec<usize>,
 }
 
 impl Default for Trace {
@@ -285,23 +280,12 @@ impl Default for Trace {
 }
 
 impl Trace {
-    /// An empty trace of every signal with room for `samples` rows.
+    /// An empty trace with room for `samples` rows.
     pub fn with_capacity(samples: usize) -> Self {
-        Trace::keeping(samples, SignalId::all())
-    }
-
-    /// An empty trace of `t` and `signals` only, with room for `samples` rows.
-    pub fn keeping(samples: usize, signals: impl IntoIterator<Item = SignalId>) -> Self {
-        let mut kept: Vec<usize> = std::iter::once(0)
-            .chain(signals.into_iter().map(SignalId::column))
-            .collect();
-        kept.sort_unstable();
-        kept.dedup();
         let mut trace = Trace {
             values: Vec::new(),
             capacity: 0,
             len: 0,
-            kept,
         };
         trace.reserve(samples);
         trace
@@ -312,42 +296,32 @@ impl Trace {
         if samples <= self.capacity {
             return;
         }
-        let mut values = vec![0.0; samples * self.kept.len()];
+        let mut values = vec![0.0; samples * SIGNAL_COUNT];
         advise_huge_pages(&mut values);
-        for slot in 0..self.kept.len() {
-            values[slot * samples..][..self.len].copy_from_slice(self.slot_values(slot));
+        for column in 0..SIGNAL_COUNT {
+            values[column * samples..][..self.len].copy_from_slice(self.column_values(column));
         }
         self.values = values;
         self.capacity = samples;
     }
 
-    fn slot_values(&self, slot: usize) -> &[f64] {
-        &self.values[slot * self.capacity..][..self.len]
+    fn column_values(&self, column: usize) -> &[f64] {
+        &self.values[column * self.capacity..][..self.len]
     }
 
-    /// Appends one sample (its kept signals).
+    /// Appends one sample.
     pub fn push(&mut self, row: &SampleRow) {
         if self.len == self.capacity {
             self.reserve((2 * self.capacity).max(64));
         }
-        for (slot, &c) in self.kept.iter().enumerate() {
-            self.values[slot * self.capacity + self.len] = row[c];
+        for (column, &value) in row.iter().enumerate() {
+            self.values[column * self.capacity + self.len] = value;
         }
         self.len += 1;
     }
 
-    fn stored(&self, id: SignalId) -> &[f64] {
-        let c = id.column();
-        let Ok(slot) = self.kept.binary_search(&c) else {
-            panic!(
-                "signal {id} was not kept in this run's trace (runner bug: add it where the run \
-                 chooses its signals)"
-            );
-        };
-        self.slot_values(slot)
-    }
-
-    /// Number of samples.
+    /// Number of samples (the tests compare it).
+    #[cfg(test)]
     pub fn len(&self) -> usize {
         self.len
     }
@@ -358,35 +332,18 @@ impl Trace {
 
     /// The values of one signal over the whole run.
     pub fn column(&self, id: SignalId) -> impl Iterator<Item = f64> + '_ {
-        self.stored(id).iter().copied()
+        self.column_values(id.column()).iter().copied()
     }
 
     /// `(t_s, value)` pairs of one signal.
     pub fn series(&self, id: SignalId) -> impl Iterator<Item = (f64, f64)> + '_ {
-        self.slot_values(0)
-            .iter()
-            .copied()
-            .zip(self.stored(id).iter().copied())
-    }
-
-    /// The first and the last value of a signal.
-    pub fn first(&self, id: SignalId) -> Option<f64> {
-        self.stored(id).first().copied()
-    }
-
-    pub fn last(&self, id: SignalId) -> Option<f64> {
-        self.stored(id).last().copied()
-    }
-
-    /// Time of the last sample.
-    pub fn end_s(&self) -> Option<f64> {
-        self.slot_values(0).last().copied()
+        self.column_values(0).iter().copied().zip(self.column(id))
     }
 }
 
 /// Asks the kernel to back a large block with transparent huge pages (Linux `madvise`; a
-/// hint, ignored where unsupported): filling a 32 MB trace then takes 16 page faults instead
-/// of 8 000.
+/// hint, ignored where unsupported): filling a 73 MB trace (100 s at 1 kHz) then takes 35
+/// page faults instead of 18 000.
 fn advise_huge_pages(values: &mut [f64]) {
     #[cfg(target_os = "linux")]
     {

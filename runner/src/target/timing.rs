@@ -1,8 +1,9 @@
 //! The link-timing summary of a run (in `summary.json`): distributions of the recorded round-trip
 //! latency, controller compute time and real-time jitter, the retransmission and miss counts,
-//! and the achieved loop rate beside the one the wire allows at the chosen baud rate.
+//! and the achieved loop rate beside the one the wire allows at the chosen baud rate —
+//! accumulated sample by sample as the run goes ([`TimingCheck`]).
 
-use crate::signals::{SignalGroup, SignalId, Trace};
+use crate::signals::{SampleRow, SignalGroup, SignalId};
 use serde::{Deserialize, Serialize};
 use stewart_protocol::{encode_frame, Command, Message, Pacing, PlantSample, MAX_FRAME_BYTES};
 
@@ -26,10 +27,9 @@ pub struct Distribution {
 }
 
 impl Distribution {
-    /// Of the finite values (real-time misses are NaN); `None` when there are none.
-    /// Percentiles are the nearest-rank values of the sorted samples.
-    pub fn of(values: impl Iterator<Item = f64>) -> Option<Distribution> {
-        let mut sorted: Vec<f64> = values.filter(|v| v.is_finite()).collect();
+    /// Of finite values; `None` when there are none. Percentiles are the nearest-rank values
+    /// of the sorted samples.
+    fn of_finite(mut sorted: Vec<f64>) -> Option<Distribution> {
         if sorted.is_empty() {
             return None;
         }
@@ -41,6 +41,57 @@ impl Distribution {
             p95: rank(0.95),
             max: sorted[sorted.len() - 1],
         })
+    }
+}
+
+/// The finite values of a measured column (real-time misses are NaN), in O(1) memory while
+/// they are all the same (bit for bit, as `sim`'s zeros are): the values are stored only once
+/// one differs.
+#[derive(Debug, Clone, Default)]
+enum FiniteValues {
+    #[default]
+    None,
+    Repeated {
+        value: f64,
+        count: usize,
+    },
+    Stored(Vec<f64>),
+}
+
+impl FiniteValues {
+    fn push(&mut self, value: f64) {
+        if !value.is_finite() {
+            return;
+        }
+        match self {
+            FiniteValues::None => *self = FiniteValues::Repeated { value, count: 1 },
+            FiniteValues::Repeated {
+                value: repeated,
+                count,
+            } if repeated.to_bits() == value.to_bits() => *count += 1,
+            FiniteValues::Repeated {
+                value: repeated,
+                count,
+            } => {
+                let mut stored = vec![*repeated; *count];
+                stored.push(value);
+                *self = FiniteValues::Stored(stored);
+            }
+            FiniteValues::Stored(stored) => stored.push(value),
+        }
+    }
+
+    fn distribution(self) -> Option<Distribution> {
+        match self {
+            FiniteValues::None => None,
+            // Every rank of n equal values is that value.
+            FiniteValues::Repeated { value, .. } => Some(Distribution {
+                median: value,
+                p95: value,
+                max: value,
+            }),
+            FiniteValues::Stored(values) => Distribution::of_finite(values),
+        }
     }
 }
 
@@ -83,34 +134,49 @@ pub struct TimingSummary {
     pub achieved_rate_hz: Option<f64>,
 }
 
-impl TimingSummary {
-    /// The signals [`TimingSummary::of`] reads besides `t`.
-    pub fn signals() -> impl Iterator<Item = SignalId> {
-        SignalId::of_group(SignalGroup::Timing)
+/// The timing summary of a run as it goes: fed every sample row ([`TimingCheck::push`]),
+/// then [`TimingCheck::finish`]ed.
+#[derive(Debug, Clone, Default)]
+pub struct TimingCheck {
+    samples: usize,
+    /// Σ of the wall-clock periods (the first sample has no predecessor: its period is 0).
+    wall_s: f64,
+    jitter_s: FiniteValues,
+    latency_s: FiniteValues,
+    compute_s: FiniteValues,
+}
+
+impl TimingCheck {
+    /// Takes the run's next sample row.
+    pub fn push(&mut self, row: &SampleRow) {
+        let timing = |c| row[SignalId::new(SignalGroup::Timing, c).column()];
+        self.samples += 1;
+        self.wall_s += timing(0);
+        self.jitter_s.push(timing(1));
+        self.latency_s.push(timing(2));
+        self.compute_s.push(timing(3));
     }
 
-    /// From the `timing.*` columns of the recorded trace. `measured` is false for `sim`.
-    pub fn of(trace: &Trace, pacing: Pacing, baud: u32, measured: bool) -> Option<TimingSummary> {
-        if trace.is_empty() {
-            return None;
-        }
-        let column = |c| trace.column(SignalId::new(SignalGroup::Timing, c));
-        let last = |c| {
-            trace
-                .last(SignalId::new(SignalGroup::Timing, c))
-                .unwrap_or(0.0)
-        };
-        // The first sample has no predecessor: its period is 0.
-        let wall_s: f64 = column(0).sum();
+    /// The summary, given the run's last row (`None`: no samples, no summary). `measured` is
+    /// false for `sim`.
+    pub fn finish(
+        self,
+        last_row: Option<&SampleRow>,
+        pacing: Pacing,
+        baud: u32,
+        measured: bool,
+    ) -> Option<TimingSummary> {
+        let last_row = last_row?;
+        let last = |c| last_row[SignalId::new(SignalGroup::Timing, c).column()];
         let achieved_rate_hz =
-            (measured && wall_s > 0.0).then(|| (trace.len() - 1) as f64 / wall_s);
+            (measured && self.wall_s > 0.0).then(|| (self.samples - 1) as f64 / self.wall_s);
         Some(TimingSummary {
             pacing: pacing_name(pacing).to_string(),
             baud,
-            round_trips: trace.len(),
-            latency_s: Distribution::of(column(2)),
-            compute_s: Distribution::of(column(3)),
-            jitter_s: Distribution::of(column(1)),
+            round_trips: self.samples,
+            latency_s: self.latency_s.distribution(),
+            compute_s: self.compute_s.distribution(),
+            jitter_s: self.jitter_s.distribution(),
             retransmissions: last(4) as u32,
             misses: last(5) as u32,
             wire_bytes_per_round_trip: wire_bytes_per_round_trip(),
@@ -132,13 +198,47 @@ mod tests {
         assert!((wire_limited_rate_hz(115_200) - 169.41).abs() < 0.01);
     }
 
+    fn distribution(values: impl IntoIterator<Item = f64>) -> Option<Distribution> {
+        let mut column = FiniteValues::default();
+        values.into_iter().for_each(|v| column.push(v));
+        column.distribution()
+    }
+
     #[test]
     fn nearest_rank_percentiles_skip_misses() {
-        let values = (1..=100).map(f64::from).chain([f64::NAN]);
-        let d = Distribution::of(values).unwrap();
+        let values = (1..=100).rev().map(f64::from).chain([f64::NAN]);
+        let d = distribution(values).unwrap();
         assert_eq!((d.median, d.p95, d.max), (50.0, 95.0, 100.0));
-        assert_eq!(Distribution::of([f64::NAN].into_iter()), None);
-        let one = Distribution::of([3.0].into_iter()).unwrap();
+        assert_eq!(distribution([f64::NAN]), None);
+        let one = distribution([3.0]).unwrap();
         assert_eq!((one.median, one.p95, one.max), (3.0, 3.0, 3.0));
+    }
+
+    #[test]
+    fn equal_values_are_stored_once_until_one_differs() {
+        let mut column = FiniteValues::default();
+        for v in [0.0, f64::NAN, 0.0, 0.0] {
+            column.push(v);
+        }
+        assert!(matches!(
+            column,
+            FiniteValues::Repeated {
+                value: 0.0,
+                count: 3
+            }
+        ));
+        // −0 is not the same value: the column is stored, and −0 sorts below +0.
+        column.push(-0.0);
+        let FiniteValues::Stored(stored) = &column else {
+            panic!("{column:?}");
+        };
+        assert_eq!(stored.len(), 4);
+        let d = column.distribution().unwrap();
+        assert_eq!(d.median.to_bits(), 0.0f64.to_bits());
+        let mut column = FiniteValues::default();
+        (0..10).for_each(|_| column.push(2.5));
+        column.push(1.0);
+        let d = column.distribution().unwrap();
+        assert_eq!((d.median, d.p95, d.max), (2.5, 2.5, 2.5));
     }
 }
