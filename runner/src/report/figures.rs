@@ -1,7 +1,7 @@
 //! The plots of one scenario, built from its recorded trace and decimated for drawing:
 //! pose vs reference per moving axis, leg lengths, currents, voltages and tracking error.
 
-use super::svg_plot::{decimate_min_max, LinePlot, LineStyle, Series};
+use super::svg_plot::{decimate_min_max, DrawnSvg, LinePlot, LineStyle, Series};
 use crate::signals::{SignalGroup, SignalId, Trace, POSE_AXES};
 use std::path::Path;
 
@@ -25,24 +25,32 @@ pub struct DrawnPlot {
 impl NamedPlot {
     /// The `<svg>` element report.html inlines; its clip id `clip-<stem>` is unique there.
     pub fn html_svg_element(&self) -> String {
-        self.plot
-            .to_svg_element(&format!("clip-{}", self.file_stem))
+        self.plot.to_svg_element(&self.clip_id())
+    }
+
+    fn clip_id(&self) -> String {
+        format!("clip-{}", self.file_stem)
     }
 
     /// Writes the plot to `<plots_dir>/<stem>.svg`.
     pub fn write_svg(&self, plots_dir: &Path) -> Result<(), String> {
+        self.write_drawn(plots_dir, &self.plot.draw())
+    }
+
+    fn write_drawn(&self, plots_dir: &Path, drawn: &DrawnSvg) -> Result<(), String> {
         let path = plots_dir.join(format!("{}.svg", self.file_stem));
-        std::fs::write(&path, self.plot.to_svg())
+        std::fs::write(&path, drawn.document())
             .map_err(|e| format!("{}: cannot write: {e}", path.display()))
     }
 
-    /// Writes the plot's file and keeps what the reports show of it.
+    /// Writes the plot's file and keeps what the reports show of it (drawn once for both).
     pub fn draw(&self, plots_dir: &Path) -> Result<DrawnPlot, String> {
-        self.write_svg(plots_dir)?;
+        let drawn = self.plot.draw();
+        self.write_drawn(plots_dir, &drawn)?;
         Ok(DrawnPlot {
             file_stem: self.file_stem.clone(),
             title: self.plot.title.clone(),
-            svg_element: self.html_svg_element(),
+            svg_element: drawn.element(&self.clip_id()),
         })
     }
 }

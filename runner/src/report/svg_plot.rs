@@ -134,6 +134,67 @@ pub fn xml_escape(text: &str) -> String {
     out
 }
 
+/// A drawn plot's `<svg>` element, waiting for its clip path's id: the only part that differs
+/// between the standalone file and the element report.html inlines.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DrawnSvg {
+    /// The element's text, cut where the clip id goes (twice, or never for a plot of no data).
+    pieces: Vec<String>,
+}
+
+impl DrawnSvg {
+    /// The `<svg>` element with its clip path named `clip_id` (unique in the document).
+    pub fn element(&self, clip_id: &str) -> String {
+        self.pieces.join(clip_id)
+    }
+
+    /// The standalone SVG document.
+    pub fn document(&self) -> String {
+        let mut svg = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+        svg.push_str(&self.element("plot-area"));
+        svg
+    }
+}
+
+/// Beyond this magnitude, ×10 of a coordinate is no longer an exact-enough integer count of
+/// tenths for [`push_tenths`] (2^52).
+const FAST_TENTHS_LIMIT: f64 = 4_503_599_627_370_496.0;
+
+/// Appends `value` as `format!("{value:.1}")` does, byte for byte, without the float
+/// formatting machinery. Rust rounds the exact binary value to tenths, ties to even. The
+/// product `10 · |value|` is the double nearest the exact one, and rounding is monotonic while
+/// every `k + 0.5` below 2^52 is a double: so the product lies on the same side of each tie
+/// as the exact value, or exactly on it. Only those (exact ties such as 0.25 and decimal
+/// near-ties such as 0.05, whose product rounds onto the tie) go to `format!`, with the
+/// non-finite and huge values.
+pub fn push_tenths(out: &mut Vec<u8>, value: f64) {
+    let tenths = value.abs() * 10.0;
+    let whole = tenths.floor();
+    let fraction = tenths - whole; // exact below 2^52
+    if !tenths.is_finite() || tenths >= FAST_TENTHS_LIMIT || fraction == 0.5 {
+        out.extend_from_slice(format!("{value:.1}").as_bytes());
+        return;
+    }
+    let rounded = whole as u64 + u64::from(fraction > 0.5);
+    if value.is_sign_negative() {
+        out.push(b'-');
+    }
+    let mut digits = [0u8; 20];
+    let mut at = digits.len();
+    let mut units = rounded / 10;
+    loop {
+        at -= 1;
+        digits[at] = b'0' + (units % 10) as u8;
+        units /= 10;
+        if units == 0 {
+            break;
+        }
+    }
+    out.extend_from_slice(&digits[at..]);
+    out.push(b'.');
+    out.push(b'0' + (rounded % 10) as u8);
+}
+
 /// Data range of every finite point, widened when flat so that the axis has a span.
 fn range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     let (lo, hi) = values
@@ -155,17 +216,14 @@ fn range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
 }
 
 impl LinePlot {
-    /// The plot as a standalone SVG document.
-    pub fn to_svg(&self) -> String {
-        let mut svg = String::new();
-        let _ = writeln!(svg, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
-        svg.push_str(&self.to_svg_element("plot-area"));
-        svg
-    }
-
     /// The `<svg>` element alone, for inlining into HTML; `clip_id` must be unique in the
     /// document.
     pub fn to_svg_element(&self, clip_id: &str) -> String {
+        self.draw().element(clip_id)
+    }
+
+    /// Draws the plot once, for as many documents as need it ([`DrawnSvg`]).
+    pub fn draw(&self) -> DrawnSvg {
         // The legend sits right of the plot area and is as wide as its longest label.
         let longest = self
             .series
@@ -209,7 +267,7 @@ impl LinePlot {
                 (TOP + BOTTOM) / 2.0
             );
             svg.push_str("</svg>\n");
-            return svg;
+            return DrawnSvg { pieces: vec![svg] };
         };
         // Time axes start where the data starts (no padding on the left/right).
         let (x_min, x_max) = {
@@ -298,40 +356,51 @@ impl LinePlot {
             xml_escape(&self.y_label)
         );
 
-        // Series, clipped to the plot area.
-        let _ = writeln!(
+        // Series, clipped to the plot area; the clip id goes between the pieces.
+        let _ = write!(svg, r#"<clipPath id=""#);
+        let mut pieces = vec![std::mem::take(&mut svg)];
+        let _ = write!(
             svg,
-            r#"<clipPath id="{clip_id}"><rect x="{LEFT}" y="{TOP}" width="{}" height="{}"/></clipPath>"#,
+            r#""><rect x="{LEFT}" y="{TOP}" width="{}" height="{}"/></clipPath>
+<g clip-path="url(#"#,
             right - LEFT,
             BOTTOM - TOP
         );
-        let _ = writeln!(
-            svg,
-            r#"<g clip-path="url(#{clip_id})" fill="none" stroke-width="1.6">"#
-        );
+        pieces.push(std::mem::take(&mut svg));
+        svg.push_str(")\" fill=\"none\" stroke-width=\"1.6\">\n");
+        // One buffer for every series' points, reused.
+        let mut points = Vec::new();
         for series in &self.series {
+            points.clear();
             // A point on the same tenth of a pixel as the one before adds nothing.
-            let mut points = String::new();
-            let mut previous = String::new();
+            let mut previous = 0..0;
             for &(x, y) in series
                 .points
                 .iter()
                 .filter(|p| p.0.is_finite() && p.1.is_finite())
             {
-                let point = format!("{:.1},{:.1}", px(x), py(y));
-                if point != previous {
-                    points.push_str(&point);
-                    points.push(' ');
-                    previous = point;
+                let start = points.len();
+                if start > 0 {
+                    points.push(b' ');
+                }
+                let text_start = points.len();
+                push_tenths(&mut points, px(x));
+                points.push(b',');
+                push_tenths(&mut points, py(y));
+                if points[previous.clone()] == points[text_start..] {
+                    points.truncate(start);
+                } else {
+                    previous = text_start..points.len();
                 }
             }
-            let _ = writeln!(
+            let _ = write!(
                 svg,
-                r#"<polyline stroke="{}"{} points="{}"/>"#,
+                r#"<polyline stroke="{}"{} points=""#,
                 PALETTE[series.colour % PALETTE.len()],
                 dash(series.style),
-                points.trim_end()
             );
+            svg.push_str(std::str::from_utf8(&points).expect("coordinates are ASCII"));
+            svg.push_str("\"/>\n");
         }
         svg.push_str("</g>\n");
 
@@ -350,7 +419,8 @@ impl LinePlot {
             );
         }
         svg.push_str("</svg>\n");
-        svg
+        pieces.push(svg);
+        DrawnSvg { pieces }
     }
 }
 
@@ -364,6 +434,141 @@ fn dash(style: LineStyle) -> &'static str {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// SplitMix64: a seeded sequence of 64-bit values, the same on every run.
+    fn splitmix(state: &mut u64) -> u64 {
+        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    fn assert_tenths_like_format(value: f64) {
+        let mut fast = Vec::new();
+        push_tenths(&mut fast, value);
+        let expected = format!("{value:.1}");
+        assert_eq!(
+            std::str::from_utf8(&fast).unwrap(),
+            expected,
+            "{value:e} (bits {:#x})",
+            value.to_bits()
+        );
+    }
+
+    #[test]
+    fn tenths_are_written_exactly_as_format_writes_them() {
+        let mut special = vec![
+            0.0,
+            -0.0,
+            0.25,
+            0.35,
+            2.45,
+            0.05,
+            0.15,
+            0.75,
+            1.25,
+            -0.25,
+            -0.04,
+            -0.05,
+            -0.06,
+            9.95,
+            99.95,
+            999.95,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            5e-324,
+            -5e-324,
+            f64::MAX,
+            f64::MIN,
+            f64::NAN,
+            -f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            FAST_TENTHS_LIMIT / 10.0,
+            1e15,
+            1e16,
+            1e300,
+        ];
+        // Every tie and near-tie of tenths over and beyond the plot (-200 … 1000 px): the
+        // exact binary ties (k/4 with odd k: 0.25, 0.75, …), the decimal ones that are not
+        // exact in binary (0.35, 2.45, …) and their neighbouring doubles.
+        for k in -4_000..=20_000 {
+            for tie in [k as f64 / 20.0, k as f64 / 4.0, k as f64 * 0.05] {
+                let mut v = tie;
+                for _ in 0..3 {
+                    v = v.next_down();
+                }
+                for _ in 0..7 {
+                    special.push(v);
+                    v = v.next_up();
+                }
+            }
+        }
+        special.iter().copied().for_each(assert_tenths_like_format);
+        // Seeded sweep: uniform over the plot's pixel range and beyond, and log-uniform
+        // magnitudes of both signs from 1e-12 to 1e18 (past the fast path's limit).
+        let mut state = 0x5EED_0F_7E47;
+        for _ in 0..100_000 {
+            let unit = (splitmix(&mut state) >> 11) as f64 / (1u64 << 53) as f64;
+            assert_tenths_like_format(-300.0 + 1400.0 * unit);
+            let exponent = -12.0 + 30.0 * unit;
+            let sign = if splitmix(&mut state) & 1 == 0 {
+                1.0
+            } else {
+                -1.0
+            };
+            assert_tenths_like_format(sign * 10f64.powf(exponent));
+            assert_tenths_like_format(f64::from_bits(splitmix(&mut state)));
+        }
+    }
+
+    #[test]
+    fn the_file_and_the_inlined_element_differ_only_in_the_clip_id() {
+        let plot = LinePlot {
+            title: "t".into(),
+            x_label: "t [s]".into(),
+            y_label: "z [m]".into(),
+            series: vec![Series {
+                label: "z".into(),
+                // The second point lands on the first one's tenth of a pixel: dropped.
+                points: vec![
+                    (0.0, 0.0),
+                    (1e-6, 0.0),
+                    (1.0, 1.0),
+                    (2.0, f64::NAN),
+                    (3.0, 0.5),
+                ],
+                style: LineStyle::Solid,
+                colour: 0,
+            }],
+        };
+        let drawn = plot.draw();
+        let element = drawn.element("clip-z");
+        assert_eq!(element.matches("clip-z").count(), 2, "{element}");
+        assert!(element.contains(r#"<clipPath id="clip-z">"#));
+        assert!(element.contains(r#"<g clip-path="url(#clip-z)" fill="none""#));
+        assert_eq!(
+            drawn.document(),
+            format!(
+                "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{}",
+                element.replace("clip-z", "plot-area")
+            )
+        );
+        let points = element
+            .split(r#"points=""#)
+            .nth(1)
+            .and_then(|rest| rest.split('"').next())
+            .unwrap();
+        assert_eq!(points.split(' ').count(), 3, "{points}");
+        let empty = LinePlot {
+            series: vec![],
+            ..plot
+        };
+        let drawn = empty.draw();
+        assert!(drawn.element("unused").contains(">no data</text>"));
+        assert!(!drawn.element("unused").contains("unused"));
+    }
 
     #[test]
     fn ticks_are_round_and_cover_the_range() {
@@ -401,7 +606,7 @@ mod tests {
                 colour: 0,
             }],
         };
-        let svg = plot.to_svg();
+        let svg = plot.draw().document();
         assert!(svg.contains("z &lt;rise&gt; &amp; fall"));
         assert!(svg.contains(">t [s]</text>") && svg.contains(">z [m]</text>"));
         assert!(svg.contains(">pose.z</text>"));
