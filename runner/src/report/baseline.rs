@@ -487,6 +487,17 @@ pub fn trace_path(baseline_path: &Path, spec: &TraceSpec) -> PathBuf {
         .join(&spec.file)
 }
 
+/// Every signal [`check_traces`] and [`write_traces`] read of `scenario` besides `t`.
+pub fn signals_read(baseline: &BaselineFile, scenario: &str) -> Vec<SignalId> {
+    baseline.scenarios.get(scenario).map_or(vec![], |expected| {
+        expected
+            .traces
+            .iter()
+            .map(|spec| SignalId::parse(&spec.signal).expect("checked when loading"))
+            .collect()
+    })
+}
+
 /// Compares the scenario's recorded signals with the baseline's reference traces.
 pub fn check_traces(
     baseline: &BaselineFile,
@@ -680,6 +691,44 @@ mod tests {
         assert_eq!(file.tolerance("b", "energy_in_j"), file.tolerances.default);
         // abs + rel·|baseline|
         assert!((Tolerance { abs: 1.0, rel: 0.1 }.allowed(-20.0) - 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn trace_checks_read_only_the_signals_they_state() {
+        let dir = std::env::temp_dir().join(format!("stewart-baseline-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let spec = |signal: &str| TraceSpec {
+            file: format!("traces/{signal}.csv"),
+            max_lag_s: 0.0,
+            signal: signal.into(),
+            tolerance: 1e-12,
+        };
+        let mut file = BaselineFile::default();
+        file.scenarios.insert(
+            "a".into(),
+            BaselineScenario {
+                file: "a.yaml".into(),
+                metrics: BTreeMap::new(),
+                target: "sim".into(),
+                tolerances: BTreeMap::new(),
+                traces: vec![spec("force.4"), spec("leg_rate.2")],
+            },
+        );
+        let stated = signals_read(&file, "a");
+        assert_eq!(stated.len(), 2);
+        assert!(signals_read(&file, "b").is_empty());
+        // Only what the checks state is kept: reading anything else panics.
+        let mut trace = Trace::keeping(40, stated);
+        for k in 0..40 {
+            // Column 0 is t: every column rises with k.
+            trace.push(&std::array::from_fn(|c| (k * (c + 1)) as f64 * 1e-3));
+        }
+        let path = dir.join("baseline.json");
+        write_traces(&file, &path, "a", &trace).unwrap();
+        let checks = check_traces(&file, &path, "a", &trace);
+        assert_eq!(checks.len(), 2);
+        assert!(checks.iter().all(|c| c.pass), "{checks:?}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

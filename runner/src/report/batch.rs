@@ -6,10 +6,11 @@
 //! [`write_outputs`].
 
 use super::baseline::{self, BaselineComparison, BaselineFile, TraceCheck};
-use super::figures::{scenario_plots, DrawnPlot};
+use super::figures::{self, scenario_plots, DrawnPlot};
 use super::paper::{self, ClaimData, ClaimOutcome, ClaimsFile};
 use super::{html, junit, markdown, readback, replay, summary_json, ScenarioReport};
 use crate::scenario::Scenario;
+use crate::signals::SignalId;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 
@@ -43,6 +44,23 @@ pub struct RunShare {
     pub claim_data: ClaimData,
     /// Files that could not be written: its plots, its reference traces (`--update-baseline`).
     pub errors: Vec<String>,
+}
+
+/// Every signal the share of run `scenario` reads from its recording besides `t` — the
+/// plots', the baseline trace checks' (or the reference traces rewritten), the paper claims'
+/// and the replay's, each as its reader states — and so all that the read-back keeps.
+pub fn signals_read(scenario: &str, inputs: &ReportInputs) -> Vec<SignalId> {
+    let mut signals: Vec<SignalId> = figures::signals_read().collect();
+    if let Some((_, file)) = &inputs.baseline {
+        signals.extend(baseline::signals_read(file, scenario));
+    }
+    if let Ok((_, claims)) = &inputs.claims {
+        signals.extend(claims.signals_read(scenario));
+        if claims.replayed_scenarios().contains(scenario) {
+            signals.extend(replay::signals_read());
+        }
+    }
+    signals
 }
 
 impl RunShare {
@@ -94,7 +112,8 @@ impl RunShare {
         if !path.exists() {
             return RunShare::unrecorded(report, inputs);
         }
-        let recording = match readback::read(&path) {
+        let signals = signals_read(&report.name, inputs);
+        let recording = match readback::read(&path, signals) {
             Ok(r) => r,
             Err(why) => return RunShare::without_recording(report, &why, inputs),
         };
@@ -498,6 +517,68 @@ mod tests {
     }
 
     #[test]
+    fn a_share_reads_only_the_signals_its_readers_state() {
+        let out = scratch("stated");
+        let (scenario, report) = recorded_fig4(&out);
+        // Every kind of claim and a reference trace of signals no plot draws: a signal read
+        // but not stated would panic, and the panic would become the run's note.
+        let claims = concat!(
+            "claims:\n  - id: all\n    title: t\n    paper: p\n",
+            "    plot: {signal: pose_rate.z, scenarios: [fig4_constant_voltage], difference: true}\n",
+            "    checks:\n",
+            "      - {criterion: m, monotonic: {scenario: fig4_constant_voltage, signal: leg_rate.1, direction: increasing}}\n",
+            "      - {criterion: c, change: {scenario: fig4_constant_voltage, signal: energy.electrical_in}}\n",
+            "      - {criterion: d, difference: {a: fig4_constant_voltage, b: fig4_constant_voltage, signal: force.2, max_abs: 0.0}}\n",
+            "      - {criterion: r, terminal_rate: {scenario: fig4_constant_voltage, signal: measured_leg.3, last_fraction: 0.5}}\n",
+            "      - {criterion: h, replay: {scenario: fig4_constant_voltage, max_abs_position_m: 1.0e-12, max_abs_angle_rad: 1.0e-12}}\n",
+        );
+        let mut file = baseline_with_trace(&report.name, "traces/z.csv");
+        let traces = &mut file.scenarios.get_mut(&report.name).unwrap().traces;
+        let mut rate = traces[0].clone();
+        rate.signal = "leg_error.5".into();
+        rate.file = "traces/leg_error.csv".into();
+        traces.push(rate);
+        let inputs = |update_baseline| ReportInputs {
+            out_dir: out.clone(),
+            target: "sim".into(),
+            baseline: Some((out.join("baseline.json"), file.clone())),
+            update_baseline,
+            claims: Ok((
+                out.join("claims.yaml"),
+                serde_saphyr::from_str(claims).unwrap(),
+            )),
+        };
+        let written = RunShare::of(&report, Some(&scenario), &inputs(true));
+        assert_eq!(written.figures.note, None);
+        assert!(written.errors.is_empty(), "{:?}", written.errors);
+        let inputs = inputs(false);
+        let checked = RunShare::of(&report, Some(&scenario), &inputs);
+        assert_eq!(checked.figures.note, None);
+        assert_eq!(checked.figures.plots.len(), 5);
+        assert_eq!(checked.traces.len(), 2);
+        assert!(
+            checked.traces.iter().all(|t| t.pass),
+            "{:?}",
+            checked.traces
+        );
+        assert_eq!(checked.claim_data.series.len(), 6);
+        assert!(matches!(
+            checked.claim_data.replays["fig4_constant_voltage"],
+            Ok(_)
+        ));
+        // And no more than they state: well below the recording's 85 columns.
+        let mut columns: Vec<usize> = signals_read(&report.name, &inputs)
+            .iter()
+            .map(|s| s.column())
+            .collect();
+        columns.sort_unstable();
+        columns.dedup();
+        // The plots: 6 groups of 6; the claims: 5 more; the reference traces: 1 more.
+        assert_eq!(columns.len(), 36 + 5 + 1);
+        let _ = std::fs::remove_dir_all(&out);
+    }
+
+    #[test]
     fn a_panic_while_building_a_share_becomes_that_run_s_note() {
         let out = scratch("panic");
         let (_, report) = recorded_fig4(&out);
@@ -546,7 +627,8 @@ mod tests {
         let share = RunShare::of(&report, Some(&scenario), &inputs(file));
         assert!(share.errors.is_empty(), "{share:?}");
         let reference = super::super::trace_compare::read_csv(&out.join(good_csv)).unwrap();
-        let recorded = readback::read(&out.join("fig4_constant_voltage.mcap")).unwrap();
+        let recorded =
+            readback::read(&out.join("fig4_constant_voltage.mcap"), SignalId::all()).unwrap();
         let z: Vec<(f64, f64)> = recorded
             .trace
             .series(SignalId::new(SignalGroup::Pose, 2))

@@ -58,6 +58,22 @@ impl NamedPlot {
 /// Movement below this (m or rad) counts as "not moving" when choosing what to plot.
 const STILL: f64 = 1e-6;
 
+/// The signal groups [`scenario_plots`] reads (which of their signals it draws depends on which
+/// axes move).
+const GROUPS_READ: [SignalGroup; 6] = [
+    SignalGroup::Pose,
+    SignalGroup::Reference,
+    SignalGroup::Error,
+    SignalGroup::LegLength,
+    SignalGroup::Current,
+    SignalGroup::Voltage,
+];
+
+/// Every signal [`scenario_plots`] may read besides `t`.
+pub fn signals_read() -> impl Iterator<Item = SignalId> {
+    GROUPS_READ.into_iter().flat_map(SignalId::of_group)
+}
+
 /// `(t, value)` of one signal, decimated for drawing.
 pub fn decimated(trace: &Trace, signal: SignalId) -> Vec<(f64, f64)> {
     let full: Vec<(f64, f64)> = trace.series(signal).collect();
@@ -192,4 +208,40 @@ pub fn scenario_plots(scenario: &str, trace: &Trace) -> Vec<NamedPlot> {
         });
     }
     plots
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::signals::SIGNAL_COUNT;
+
+    #[test]
+    fn the_plots_read_only_the_signals_they_state() {
+        // Every axis moves, so every plot is drawn: any signal read but not stated panics.
+        let mut trace = Trace::keeping(300, signals_read());
+        for k in 0..300 {
+            let mut row: [f64; SIGNAL_COUNT] =
+                std::array::from_fn(|c| (k as f64 * 0.01 + c as f64).sin() * 1e-3);
+            row[0] = k as f64 * 0.001;
+            trace.push(&row);
+        }
+        let plots = scenario_plots("s", &trace);
+        let stems: Vec<&str> = plots.iter().map(|p| p.file_stem.as_str()).collect();
+        assert_eq!(
+            stems,
+            [
+                "s_pose_x",
+                "s_pose_y",
+                "s_pose_z",
+                "s_pose_roll",
+                "s_pose_pitch",
+                "s_pose_yaw",
+                "s_leg_lengths",
+                "s_currents",
+                "s_voltages",
+                "s_error_position",
+                "s_error_orientation"
+            ]
+        );
+    }
 }

@@ -253,6 +253,16 @@ impl ClaimsFile {
         needed
     }
 
+    /// Every signal [`gather`] reads of `scenario` besides `t` (the replay it calls states its
+    /// own: [`super::replay::signals_read`]).
+    pub fn signals_read(&self, scenario: &str) -> Vec<SignalId> {
+        self.needed_series()
+            .into_iter()
+            .filter(|(s, _)| s == scenario)
+            .map(|(_, signal)| SignalId::parse(&signal).expect("checked when loading"))
+            .collect()
+    }
+
     /// Scenarios whose recorded voltages are replayed open loop.
     pub fn replayed_scenarios(&self) -> BTreeSet<String> {
         self.claims
@@ -723,6 +733,56 @@ mod tests {
         let d = difference(&shifted, &line);
         assert_eq!(d.len(), line.len());
         assert!(d.iter().all(|p| (p.1 - 0.001).abs() < 1e-12));
+    }
+
+    #[test]
+    fn gathering_reads_only_the_signals_the_claims_state() {
+        let claims: ClaimsFile = serde_saphyr::from_str(concat!(
+            "claims:\n  - id: all\n    title: t\n    paper: p\n",
+            "    plot: {signal: error.roll, scenarios: [a, b], difference: true}\n    checks:\n",
+            "      - {criterion: m, monotonic: {scenario: a, signal: current.2, direction: increasing}}\n",
+            "      - {criterion: c, change: {scenario: b, signal: leg_length.4}}\n",
+            "      - {criterion: d, difference: {a: a, b: b, signal: pose.x, max_abs: 1.0}}\n",
+            "      - {criterion: r, terminal_rate: {scenario: a, signal: voltage.3, last_fraction: 0.5}}\n",
+            "      - {criterion: h, replay: {scenario: b, max_abs_position_m: 1.0, max_abs_angle_rad: 1.0}}\n",
+        ))
+        .unwrap();
+        let mut data = ClaimData::default();
+        for scenario in ["a", "b", "c"] {
+            // Only what the claims state is kept: reading anything else panics.
+            let mut trace = Trace::keeping(50, claims.signals_read(scenario));
+            for k in 0..50 {
+                trace.push(&std::array::from_fn(|c| k as f64 * (c + 1) as f64));
+            }
+            gather(&claims, &mut data, scenario, "sim", &trace, || {
+                Err("not replayed here".into())
+            });
+        }
+        let mut gathered: Vec<(&str, &str)> = data
+            .series
+            .keys()
+            .map(|(s, signal)| (s.as_str(), signal.as_str()))
+            .collect();
+        gathered.sort_unstable();
+        assert_eq!(
+            gathered,
+            [
+                ("a", "current.2"),
+                ("a", "error.roll"),
+                ("a", "pose.x"),
+                ("a", "voltage.3"),
+                ("b", "error.roll"),
+                ("b", "leg_length.4"),
+                ("b", "pose.x"),
+                ("b", "pose.z")
+            ]
+        );
+        assert!(data.series.values().all(|s| s.len() == 50));
+        assert_eq!(data.replays.keys().collect::<Vec<_>>(), ["b"]);
+        assert!(claims.signals_read("c").is_empty());
+        let outcome = evaluate(&claims, &data, "sim");
+        assert_eq!(outcome[0].checks.len(), 5);
+        assert_eq!(outcome[0].plots.len(), 2);
     }
 
     #[test]

@@ -1,12 +1,13 @@
 //! Reads a run back from its MCAP recording: the `stewart-run` metadata record and every
-//! `/telemetry` message as a [`Trace`] row. The report is built from what was recorded (the
-//! contract every target writes), not from the runner's memory. The file is streamed through
-//! one reused buffer of about a chunk, not read whole, and the trace is sized from the file's
-//! length, so reading back a 100 s run allocates no 100 MB copy and regrows no column.
+//! `/telemetry` message as a [`Trace`] row of the signals the caller reads. The report is built
+//! from what was recorded (the contract every target writes), not from the runner's memory.
+//! The file is streamed through one reused buffer of about a chunk, not read whole, and the
+//! trace is sized from the file's length and keeps only the signals asked for, so reading back
+//! a 100 s run allocates no 100 MB copy, regrows no column and stores no column nobody reads.
 
 use crate::record::telemetry::encoded_len;
 use crate::record::{CHUNK_SIZE_BYTES, METADATA_NAME, TELEMETRY_TOPIC};
-use crate::signals::{SampleRow, Trace, SIGNAL_COUNT};
+use crate::signals::{SampleRow, SignalId, Trace, SIGNAL_COUNT};
 use mcap::records::{op, Record};
 use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader};
 use std::collections::{BTreeMap, HashSet};
@@ -18,10 +19,11 @@ use std::path::Path;
 const MESSAGE_RECORD_OVERHEAD_BYTES: u64 = 31;
 
 /// A recorded run.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct Recording {
     /// The `stewart-run` metadata record (scenario, target, integrator, ...).
     pub metadata: BTreeMap<String, String>,
+    /// `t` and the signals asked for; reading another one panics ([`Trace::keeping`]).
     pub trace: Trace,
 }
 
@@ -69,13 +71,18 @@ fn max_samples(file_len: u64) -> usize {
     usize::try_from(file_len / per_sample).unwrap_or(usize::MAX)
 }
 
-/// Reads `path`. Errors name the file and what is wrong with it.
-pub fn read(path: &Path) -> Result<Recording, String> {
+/// Reads `path`, keeping `t` and `signals` of its samples. Errors name the file and what is
+/// wrong with it.
+pub fn read(path: &Path, signals: impl IntoIterator<Item = SignalId>) -> Result<Recording, String> {
+    let signals: Vec<SignalId> = signals.into_iter().collect();
     let cannot_read = |e: std::io::Error| format!("{}: cannot read: {e}", path.display());
     let mut file = std::fs::File::open(path).map_err(cannot_read)?;
     let file_len = file.metadata().map_err(cannot_read)?.len();
     let bad = |e: mcap::McapError| format!("{}: not a readable MCAP file: {e}", path.display());
-    let mut recording = Recording::default();
+    let mut recording = Recording {
+        metadata: BTreeMap::new(),
+        trace: Trace::keeping(0, signals.iter().copied()),
+    };
     let mut telemetry_channels = HashSet::new();
     let mut reader = LinearReader::new();
     while let Some(event) = reader.next_event() {
@@ -99,7 +106,8 @@ pub fn read(path: &Path) -> Result<Recording, String> {
             Record::Channel(channel) if channel.topic == TELEMETRY_TOPIC => {
                 // Sized once the file has shown itself to be a recording.
                 if recording.trace.is_empty() {
-                    recording.trace = Trace::with_capacity(max_samples(file_len));
+                    recording.trace =
+                        Trace::keeping(max_samples(file_len), signals.iter().copied());
                 }
                 telemetry_channels.insert(channel.id);
             }
@@ -125,7 +133,6 @@ mod tests {
     use crate::record::scene::SceneGeometry;
     use crate::record::telemetry::encode_row;
     use crate::record::{Recorder, RunMetadata};
-    use crate::signals::SignalId;
 
     /// Rows that differ in every column and from sample to sample, with negative zeros,
     /// subnormals and infinities among them.
@@ -177,7 +184,7 @@ mod tests {
             row[0] = k as f64 * 0.001;
         }
         assert!(std::fs::metadata(&path).unwrap().len() > 4 * crate::record::CHUNK_SIZE_BYTES);
-        let recording = read(&path).unwrap();
+        let recording = read(&path, SignalId::all()).unwrap();
         assert_eq!(recording.metadata["scenario"], "readback");
         assert_eq!(recording.trace.len(), written.len());
         for id in SignalId::all() {
@@ -190,7 +197,7 @@ mod tests {
         let bytes = std::fs::read(&path).unwrap();
         let cut = dir.join("cut.mcap");
         std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
-        let error = read(&cut).unwrap_err();
+        let error = read(&cut, SignalId::all()).unwrap_err();
         assert!(
             error.contains("cut.mcap") && error.contains("not a readable MCAP"),
             "{error}"

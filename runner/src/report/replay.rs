@@ -21,6 +21,14 @@ pub struct ReplayDifference {
     pub replay_pose: Vec<(f64, [f64; 6])>,
 }
 
+/// Every signal [`replay`] reads besides `t`: the voltages it applies and the poses it
+/// compares.
+pub fn signals_read() -> impl Iterator<Item = SignalId> {
+    [SignalGroup::Voltage, SignalGroup::Pose]
+        .into_iter()
+        .flat_map(SignalId::of_group)
+}
+
 /// Replays the recorded voltages of `trace` through a new plant of `scenario`.
 pub fn replay(scenario: &Scenario, trace: &Trace) -> Result<ReplayDifference, String> {
     let mut plant = build_plant(scenario)?;
@@ -87,7 +95,8 @@ mod tests {
     }
 
     fn trace(rows: &[SampleRow]) -> Trace {
-        let mut trace = Trace::with_capacity(rows.len());
+        // Only what the replay states it reads: reading anything else panics.
+        let mut trace = Trace::keeping(rows.len(), signals_read());
         rows.iter().for_each(|r| trace.push(r));
         trace
     }
