@@ -1,7 +1,7 @@
 //! The plots of one scenario, built from its recorded trace and decimated for drawing:
 //! pose vs reference per moving axis, leg lengths, currents, voltages and tracking error.
 
-use super::svg_plot::{decimate_min_max, LinePlot, LineStyle, Series};
+use super::svg_plot::{decimate_min_max, DrawnSvg, LinePlot, LineStyle, Series};
 use crate::signals::{SignalGroup, SignalId, Trace, POSE_AXES};
 use std::path::Path;
 
@@ -25,30 +25,54 @@ pub struct DrawnPlot {
 impl NamedPlot {
     /// The `<svg>` element report.html inlines; its clip id `clip-<stem>` is unique there.
     pub fn html_svg_element(&self) -> String {
-        self.plot
-            .to_svg_element(&format!("clip-{}", self.file_stem))
+        self.plot.to_svg_element(&self.clip_id())
+    }
+
+    fn clip_id(&self) -> String {
+        format!("clip-{}", self.file_stem)
     }
 
     /// Writes the plot to `<plots_dir>/<stem>.svg`.
     pub fn write_svg(&self, plots_dir: &Path) -> Result<(), String> {
+        self.write_drawn(plots_dir, &self.plot.draw())
+    }
+
+    fn write_drawn(&self, plots_dir: &Path, drawn: &DrawnSvg) -> Result<(), String> {
         let path = plots_dir.join(format!("{}.svg", self.file_stem));
-        std::fs::write(&path, self.plot.to_svg())
+        std::fs::write(&path, drawn.document())
             .map_err(|e| format!("{}: cannot write: {e}", path.display()))
     }
 
-    /// Writes the plot's file and keeps what the reports show of it.
+    /// Writes the plot's file and keeps what the reports show of it (drawn once for both).
     pub fn draw(&self, plots_dir: &Path) -> Result<DrawnPlot, String> {
-        self.write_svg(plots_dir)?;
+        let drawn = self.plot.draw();
+        self.write_drawn(plots_dir, &drawn)?;
         Ok(DrawnPlot {
             file_stem: self.file_stem.clone(),
             title: self.plot.title.clone(),
-            svg_element: self.html_svg_element(),
+            svg_element: drawn.element(&self.clip_id()),
         })
     }
 }
 
 /// Movement below this (m or rad) counts as "not moving" when choosing what to plot.
 const STILL: f64 = 1e-6;
+
+/// The signal groups [`scenario_plots`] reads (which of their signals it draws depends on which
+/// axes move).
+const GROUPS_READ: [SignalGroup; 6] = [
+    SignalGroup::Pose,
+    SignalGroup::Reference,
+    SignalGroup::Error,
+    SignalGroup::LegLength,
+    SignalGroup::Current,
+    SignalGroup::Voltage,
+];
+
+/// Every signal [`scenario_plots`] may read besides `t`.
+pub fn signals_read() -> impl Iterator<Item = SignalId> {
+    GROUPS_READ.into_iter().flat_map(SignalId::of_group)
+}
 
 /// `(t, value)` of one signal, decimated for drawing.
 pub fn decimated(trace: &Trace, signal: SignalId) -> Vec<(f64, f64)> {
@@ -184,4 +208,40 @@ pub fn scenario_plots(scenario: &str, trace: &Trace) -> Vec<NamedPlot> {
         });
     }
     plots
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::signals::SIGNAL_COUNT;
+
+    #[test]
+    fn the_plots_read_only_the_signals_they_state() {
+        // Every axis moves, so every plot is drawn: any signal read but not stated panics.
+        let mut trace = Trace::keeping(300, signals_read());
+        for k in 0..300 {
+            let mut row: [f64; SIGNAL_COUNT] =
+                std::array::from_fn(|c| (k as f64 * 0.01 + c as f64).sin() * 1e-3);
+            row[0] = k as f64 * 0.001;
+            trace.push(&row);
+        }
+        let plots = scenario_plots("s", &trace);
+        let stems: Vec<&str> = plots.iter().map(|p| p.file_stem.as_str()).collect();
+        assert_eq!(
+            stems,
+            [
+                "s_pose_x",
+                "s_pose_y",
+                "s_pose_z",
+                "s_pose_roll",
+                "s_pose_pitch",
+                "s_pose_yaw",
+                "s_leg_lengths",
+                "s_currents",
+                "s_voltages",
+                "s_error_position",
+                "s_error_orientation"
+            ]
+        );
+    }
 }
