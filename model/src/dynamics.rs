@@ -13,8 +13,8 @@
 
 use crate::kinematics::{inverse_kinematics, orientation_terms, Geometry};
 use crate::linalg::{
-    add3, cholesky_solve6, cross3, dot3, mat3_vec, mat6_t_vec, mat6_vec, norm3, scale3, sub3,
-    zero6, Mat3, Mat6, SingularMatrix, Vec3,
+    add3, cross3, dot3, mat3_vec, mat6_t_vec, mat6_vec, norm3, scale3, sub3, zero6, Ldlt6, Mat3,
+    Mat6, SingularMatrix, Vec3,
 };
 use crate::params::{ParamError, Params};
 
@@ -277,6 +277,69 @@ impl LegTerms {
     }
 }
 
+/// `M + Jᵀ·diag(m_leg)·J`, the matrix of eq. (19) and of the exponential integrator (`m_leg`:
+/// the mass each leg adds along its axis), entry by entry.
+struct LoadedMass<'a> {
+    terms: &'a DynamicsTerms,
+    leg_mass_kg: &'a [f64; 6],
+    equal_legs: bool,
+}
+
+impl<'a> LoadedMass<'a> {
+    #[inline(always)]
+    fn new(terms: &'a DynamicsTerms, leg_mass_kg: &'a [f64; 6]) -> Self {
+        LoadedMass {
+            terms,
+            leg_mass_kg,
+            equal_legs: leg_mass_kg.iter().all(|&m| m == leg_mass_kg[0]),
+        }
+    }
+
+    #[inline(always)]
+    fn entry(&self, i: usize, j: usize) -> f64 {
+        let (terms, leg_mass_kg) = (self.terms, self.leg_mass_kg);
+        if self.equal_legs {
+            // Equal legs (the usual case): the JᵀJ the terms already hold, scaled.
+            terms.mass[i][j] + leg_mass_kg[0] * terms.jacobian_gram[i][j]
+        } else {
+            let jacobian = &terms.jacobian;
+            let jtdj: f64 = (0..6)
+                .map(|k| leg_mass_kg[k] * jacobian[k][i] * jacobian[k][j])
+                .sum();
+            terms.mass[i][j] + jtdj
+        }
+    }
+}
+
+/// `Jᵀ·leg_force − V·Ẋ − G`, the right-hand side of [`Model::solve_acceleration`].
+#[inline(always)]
+fn acceleration_rhs(terms: &DynamicsTerms, leg_force_n: &[f64; 6]) -> [f64; 6] {
+    let generalized = mat6_t_vec(&terms.jacobian, leg_force_n);
+    let mut rhs = [0.0; 6];
+    for i in 0..6 {
+        rhs[i] = generalized[i] - terms.bias[i] - terms.gravity[i];
+    }
+    rhs
+}
+
+/// `x.floor()`, bit for bit (signed zeros included), without the libm call baseline x86-64
+/// makes for it: below 2⁵² in magnitude, truncation through `i64` is exact.
+#[inline]
+fn floor(x: f64) -> f64 {
+    const EXACT_BELOW: f64 = 4_503_599_627_370_496.0; // 2^52
+    if x.abs() < EXACT_BELOW {
+        let truncated = (x as i64 as f64).copysign(x);
+        if truncated > x {
+            truncated - 1.0
+        } else {
+            truncated
+        }
+    } else {
+        // Whole already, infinite or NaN.
+        x.floor()
+    }
+}
+
 /// `Eᵀ·v` for `E = [[e00, e01, 0], [e10, e11, 0], [e20, 0, 1]]` ([`euler_rate_matrix`]'s
 /// structure; the zeros are skipped).
 ///
@@ -311,6 +374,8 @@ pub struct Model {
     geometry: Geometry,
     actuator: ActuatorConstants,
     leg_actuators: [ActuatorConstants; 6],
+    /// [`Model::encoder_resolution_m`], computed once (the encoders are read every period).
+    encoder_resolution_m: f64,
 }
 
 impl Model {
@@ -326,6 +391,8 @@ impl Model {
             geometry: Geometry::from_params(params),
             actuator: ActuatorConstants::from_params(params),
             leg_actuators: std::array::from_fn(|leg| ActuatorConstants::for_leg(params, leg)),
+            encoder_resolution_m: params.screw.lead_m
+                / (params.drive.gear_ratio * f64::from(params.drive.encoder_counts_per_motor_rev)),
         }
     }
 
@@ -352,9 +419,7 @@ impl Model {
 
     /// Leg-length resolution of the encoders, `lead/(n·counts)`, m.
     pub fn encoder_resolution_m(&self) -> f64 {
-        self.params.screw.lead_m
-            / (self.params.drive.gear_ratio
-                * f64::from(self.params.drive.encoder_counts_per_motor_rev))
+        self.encoder_resolution_m
     }
 
     /// What an incremental encoder homed at the retracted end (`stroke_min_m`) reports: the
@@ -362,7 +427,7 @@ impl Model {
     pub fn measured_leg_length_m(&self, length_m: f64) -> f64 {
         let resolution = self.encoder_resolution_m();
         let zero = self.params.leg.stroke_min_m;
-        zero + ((length_m - zero) / resolution).floor() * resolution
+        zero + floor((length_m - zero) / resolution) * resolution
     }
 
     /// `M(X)`, eq. (1): platform and two-part legs, without the reflected rotor inertia.
@@ -667,33 +732,36 @@ impl Model {
         leg_force_n: &[f64; 6],
         leg_mass_kg: &[f64; 6],
     ) -> Result<[f64; 6], SingularMatrix> {
-        // Only the lower triangle: the Cholesky solve reads nothing else.
-        let mut a = zero6();
-        let (mass, jacobian) = (&terms.mass, &terms.jacobian);
-        if leg_mass_kg.iter().all(|&m| m == leg_mass_kg[0]) {
-            // Equal legs (the usual case): the JᵀJ the terms already hold, scaled.
-            let m = leg_mass_kg[0];
-            for i in 0..6 {
-                for j in 0..=i {
-                    a[i][j] = mass[i][j] + m * terms.jacobian_gram[i][j];
-                }
-            }
-        } else {
-            for i in 0..6 {
-                for j in 0..=i {
-                    let jtdj: f64 = (0..6)
-                        .map(|k| leg_mass_kg[k] * jacobian[k][i] * jacobian[k][j])
-                        .sum();
-                    a[i][j] = mass[i][j] + jtdj;
-                }
-            }
+        let mut factor = Ldlt6::ZERO;
+        let [positive_definite] = self.factor_loaded_mass(terms, [leg_mass_kg], [&mut factor]);
+        if !positive_definite {
+            return Err(SingularMatrix);
         }
-        let generalized = mat6_t_vec(jacobian, leg_force_n);
-        let mut rhs = [0.0; 6];
-        for i in 0..6 {
-            rhs[i] = generalized[i] - terms.bias[i] - terms.gravity[i];
-        }
-        cholesky_solve6(&a, &rhs)
+        Ok(factor.solve(&acceleration_rhs(terms, leg_force_n)))
+    }
+
+    /// `M + Jᵀ·diag(m_leg)·J` factorised for `N` sets of leg masses at once (see
+    /// [`Ldlt6::factor_n`]) into `out`, for [`Model::solve_factored`]; whether each matrix is
+    /// positive definite.
+    pub(crate) fn factor_loaded_mass<const N: usize>(
+        &self,
+        terms: &DynamicsTerms,
+        leg_mass_kg: [&[f64; 6]; N],
+        out: [&mut Ldlt6; N],
+    ) -> [bool; N] {
+        let matrices = leg_mass_kg.map(|m| LoadedMass::new(terms, m));
+        Ldlt6::factor_n(|m, i, j| matrices[m].entry(i, j), out)
+    }
+
+    /// [`Model::solve_acceleration`] with the matrix factorised already (by
+    /// [`Model::factor_loaded_mass`] for the same terms and leg masses): the same result.
+    pub(crate) fn solve_factored(
+        &self,
+        terms: &DynamicsTerms,
+        factor: &Ldlt6,
+        leg_force_n: &[f64; 6],
+    ) -> [f64; 6] {
+        factor.solve(&acceleration_rhs(terms, leg_force_n))
     }
 
     /// The part of the leg force that does not depend on Ẍ (Φ of eq. 19):
@@ -723,8 +791,21 @@ impl Model {
         terms: &DynamicsTerms,
         current_a: &[f64; 6],
     ) -> Result<[f64; 6], SingularMatrix> {
+        self.pose_acceleration_and_phi(terms, current_a)
+            .map(|(acceleration, _)| acceleration)
+    }
+
+    /// [`Model::pose_acceleration`] and the Φ of eq. (19) it was solved with (which eq. 14's
+    /// force at the same state needs again).
+    pub(crate) fn pose_acceleration_and_phi(
+        &self,
+        terms: &DynamicsTerms,
+        current_a: &[f64; 6],
+    ) -> Result<([f64; 6], [f64; 6]), SingularMatrix> {
         let phi = self.leg_force_without_acceleration(terms, current_a);
-        self.solve_acceleration(terms, &phi, &[self.actuator.reflected_mass_kg; 6])
+        let acceleration =
+            self.solve_acceleration(terms, &phi, &[self.actuator.reflected_mass_kg; 6])?;
+        Ok((acceleration, phi))
     }
 
     /// Eq. (14): `F = (K_t/K_a)·I − (M_a/K_a)·L̈ − (N_a/K_a)·L̇` with `L̈ = J̇Ẋ + JẌ` (eq. 6).
@@ -735,6 +816,16 @@ impl Model {
         pose_acceleration: &[f64; 6],
     ) -> [f64; 6] {
         let phi = self.leg_force_without_acceleration(terms, current_a);
+        self.actuator_force_from_phi_n(terms, &phi, pose_acceleration)
+    }
+
+    /// Eq. (14) as `F = Φ − (M_a/K_a)·J·Ẍ`, with Φ of [`Model::leg_force_without_acceleration`].
+    pub(crate) fn actuator_force_from_phi_n(
+        &self,
+        terms: &DynamicsTerms,
+        phi: &[f64; 6],
+        pose_acceleration: &[f64; 6],
+    ) -> [f64; 6] {
         let j_xddot = mat6_vec(&terms.jacobian, pose_acceleration);
         let mut force = [0.0; 6];
         for i in 0..6 {

@@ -54,6 +54,7 @@ pub(crate) fn zero6() -> Mat6 {
     [[0.0; 6]; 6]
 }
 
+#[inline]
 pub(crate) fn mat6_vec(m: &Mat6, v: &[f64; 6]) -> [f64; 6] {
     let mut out = [0.0; 6];
     for (o, row) in out.iter_mut().zip(m.iter()) {
@@ -63,6 +64,7 @@ pub(crate) fn mat6_vec(m: &Mat6, v: &[f64; 6]) -> [f64; 6] {
 }
 
 /// `mᵀ·v`.
+#[inline]
 pub(crate) fn mat6_t_vec(m: &Mat6, v: &[f64; 6]) -> [f64; 6] {
     let mut out = [0.0; 6];
     for (row, &vi) in m.iter().zip(v.iter()) {
@@ -87,58 +89,108 @@ pub struct SingularMatrix;
 /// the diagonal of `a`. Fails when a pivot of D is not positive relative to the largest diagonal
 /// entry of `a` (not positive definite).
 pub fn cholesky_solve6(a: &Mat6, b: &[f64; 6]) -> Result<[f64; 6], SingularMatrix> {
-    let scale = (0..6).map(|i| a[i][i].abs()).fold(0.0, f64::max);
-    if !(scale.is_finite() && scale > 0.0) {
+    let mut factor = Ldlt6::ZERO;
+    let [positive_definite] = Ldlt6::factor_n(|_, i, j| a[i][j], [&mut factor]);
+    if !positive_definite {
         return Err(SingularMatrix);
     }
-    let threshold = 1e-13 * scale;
-    // Below the diagonal: `l` holds L, `w` holds L·D (`w[i][j] = l[i][j]·d[j]`).
-    let mut l = [[0.0; 6]; 6];
-    let mut w = [[0.0; 6]; 6];
-    let mut inverse_d = [0.0; 6];
-    for j in 0..6 {
-        let mut d = a[j][j];
-        for k in 0..j {
-            d -= w[j][k] * l[j][k];
-        }
-        if d.is_nan() || d <= threshold {
-            return Err(SingularMatrix);
-        }
-        let inverse = 1.0 / d;
-        inverse_d[j] = inverse;
-        for i in (j + 1)..6 {
-            let mut s = a[i][j];
-            for k in 0..j {
-                s -= l[i][k] * w[j][k];
-            }
-            w[i][j] = s;
-            l[i][j] = s * inverse;
-        }
-    }
-    // L·y = b, then Lᵀ·x = D⁻¹·y.
-    let mut y = *b;
-    for i in 1..6 {
-        for k in 0..i {
-            y[i] -= l[i][k] * y[k];
-        }
-    }
-    let mut x = [0.0; 6];
-    for i in (0..6).rev() {
-        let mut s = y[i] * inverse_d[i];
-        for k in (i + 1)..6 {
-            s -= l[k][i] * x[k];
-        }
-        x[i] = s;
-    }
-    Ok(x)
+    Ok(factor.solve(b))
 }
 
-/// Gaussian elimination with partial pivoting of `m` (to upper triangular, in place), applied
-/// to `x` alongside; returns the reciprocals of the pivots (the diagonal of the result). Fails
-/// when a pivot is below `1e-12` times the largest entry of `m` (numerically singular).
-fn eliminate6(m: &mut Mat6, x: &mut [f64; 6]) -> Result<[f64; 6], SingularMatrix> {
-    // Largest |entry| (NaN ignored, as f64::max would), as six independent column maxima
-    // rather than one chain of 36 dependent f64::max calls.
+/// `a = L·D·Lᵀ` of a 6×6 symmetric positive-definite matrix, ready to solve with
+/// ([`Ldlt6::solve`]): the part of [`cholesky_solve6`] that does not depend on the right-hand
+/// side, so that it can be done ahead of time or for two matrices at once ([`Ldlt6::factor_n`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Ldlt6 {
+    /// L below the diagonal (the rest is unused).
+    l: Mat6,
+    /// `1/D`.
+    inverse_d: [f64; 6],
+}
+
+impl Ldlt6 {
+    /// A placeholder to factorise into.
+    pub(crate) const ZERO: Ldlt6 = Ldlt6 {
+        l: [[0.0; 6]; 6],
+        inverse_d: [0.0; 6],
+    };
+
+    /// Factorises `N` matrices into `out`, the lower-triangle entry `(i, j)` (`i ≥ j`) of matrix
+    /// `m` being `entry(m, i, j)` (callers that form a matrix as a sum, `M + Jᵀ·diag·J`, pass the
+    /// sum instead of writing the matrix out; each entry is evaluated exactly once). Each
+    /// matrix gets exactly the operations [`cholesky_solve6`] does; the `N` factorisations are
+    /// interleaved column by column, so that their chains of dependent operations (a division
+    /// per column) overlap. A matrix fails as in [`cholesky_solve6`] (a pivot of D not positive
+    /// relative to its largest diagonal entry), without stopping the others; the result says
+    /// which succeeded (its factor is then exactly [`cholesky_solve6`]'s).
+    #[inline(always)]
+    pub(crate) fn factor_n<const N: usize>(
+        entry: impl Fn(usize, usize, usize) -> f64,
+        out: [&mut Ldlt6; N],
+    ) -> [bool; N] {
+        let diagonal: [[f64; 6]; N] =
+            std::array::from_fn(|m| std::array::from_fn(|i| entry(m, i, i)));
+        let mut ok = [true; N];
+        let mut threshold = [0.0; N];
+        for m in 0..N {
+            let scale = diagonal[m].iter().map(|d| d.abs()).fold(0.0, f64::max);
+            ok[m] = scale.is_finite() && scale > 0.0;
+            threshold[m] = 1e-13 * scale;
+        }
+        // Below the diagonal: `w` holds L·D (`w[i][j] = l[i][j]·d[j]`).
+        let mut w = [[[0.0; 6]; 6]; N];
+        for j in 0..6 {
+            for m in 0..N {
+                let (f, w) = (&mut *out[m], &mut w[m]);
+                let mut d = diagonal[m][j];
+                for k in 0..j {
+                    d -= w[j][k] * f.l[j][k];
+                }
+                if d.is_nan() || d <= threshold[m] {
+                    ok[m] = false;
+                }
+                let inverse = 1.0 / d;
+                f.inverse_d[j] = inverse;
+                for i in (j + 1)..6 {
+                    let mut s = entry(m, i, j);
+                    for k in 0..j {
+                        s -= f.l[i][k] * w[j][k];
+                    }
+                    w[i][j] = s;
+                    f.l[i][j] = s * inverse;
+                }
+            }
+        }
+        ok
+    }
+
+    /// `x` with `L·D·Lᵀ·x = b`: `L·y = b`, then `Lᵀ·x = D⁻¹·y`.
+    #[inline(always)]
+    pub(crate) fn solve(&self, b: &[f64; 6]) -> [f64; 6] {
+        let l = &self.l;
+        let mut y = *b;
+        for i in 1..6 {
+            for k in 0..i {
+                y[i] -= l[i][k] * y[k];
+            }
+        }
+        let mut x = [0.0; 6];
+        for i in (0..6).rev() {
+            let mut s = y[i] * self.inverse_d[i];
+            for k in (i + 1)..6 {
+                s -= l[k][i] * x[k];
+            }
+            x[i] = s;
+        }
+        x
+    }
+}
+
+/// `1e-12` times the largest |entry| of `m` (NaN ignored, as f64::max would): the pivot
+/// threshold of the LU functions, or `None` when that entry is zero or not finite. Six
+/// independent column maxima rather than one chain of 36 dependent f64::max calls.
+#[inline(always)]
+fn pivot_threshold(m: &Mat6) -> Option<f64> {
     let mut column_max = [0.0_f64; 6];
     for row in m.iter() {
         for (c, v) in column_max.iter_mut().zip(row.iter()) {
@@ -151,18 +203,29 @@ fn eliminate6(m: &mut Mat6, x: &mut [f64; 6]) -> Result<[f64; 6], SingularMatrix
     let scale = column_max
         .iter()
         .fold(0.0_f64, |c, &v| if v > c { v } else { c });
-    if !(scale.is_finite() && scale > 0.0) {
-        return Err(SingularMatrix);
+    (scale.is_finite() && scale > 0.0).then_some(1e-12 * scale)
+}
+
+/// The row with the largest |entry| in column `col` at or below row `col` (the first such row).
+#[inline(always)]
+fn pivot_row(m: &Mat6, col: usize) -> usize {
+    let mut pivot_row = col;
+    for row in (col + 1)..6 {
+        if m[row][col].abs() > m[pivot_row][col].abs() {
+            pivot_row = row;
+        }
     }
-    let threshold = 1e-12 * scale;
+    pivot_row
+}
+
+/// Gaussian elimination with partial pivoting of `m` (to upper triangular, in place), applied
+/// to `x` alongside; returns the reciprocals of the pivots (the diagonal of the result). Fails
+/// when a pivot is below `1e-12` times the largest entry of `m` (numerically singular).
+fn eliminate6(m: &mut Mat6, x: &mut [f64; 6]) -> Result<[f64; 6], SingularMatrix> {
+    let threshold = pivot_threshold(m).ok_or(SingularMatrix)?;
     let mut inverse_pivots = [0.0; 6];
     for col in 0..6 {
-        let mut pivot_row = col;
-        for row in (col + 1)..6 {
-            if m[row][col].abs() > m[pivot_row][col].abs() {
-                pivot_row = row;
-            }
-        }
+        let pivot_row = pivot_row(m, col);
         let pivot = m[pivot_row][col];
         if pivot.is_nan() || pivot.abs() <= threshold {
             return Err(SingularMatrix);
@@ -199,10 +262,33 @@ pub fn lu_solve6(a: &Mat6, b: &[f64; 6]) -> Result<[f64; 6], SingularMatrix> {
 }
 
 /// Whether `a` is numerically singular by the test of [`lu_solve6`] (a pivot below `1e-12`
-/// times its largest entry), without solving anything.
+/// times its largest entry), without solving anything: the same elimination on `a` alone, so
+/// the pivots, and with them the verdict, are those of [`lu_solve6`] bit for bit. It skips
+/// what only a solve needs: the right-hand side and the last pivot's reciprocal.
 pub fn lu_singular6(a: &Mat6) -> bool {
+    let Some(threshold) = pivot_threshold(a) else {
+        return true;
+    };
     let mut m = *a;
-    eliminate6(&mut m, &mut [0.0; 6]).is_err()
+    for col in 0..6 {
+        let pivot_row = pivot_row(&m, col);
+        let pivot = m[pivot_row][col];
+        if pivot.is_nan() || pivot.abs() <= threshold {
+            return true;
+        }
+        if col == 5 {
+            break;
+        }
+        m.swap(col, pivot_row);
+        let inverse_pivot = 1.0 / pivot;
+        for row in (col + 1)..6 {
+            let f = m[row][col] * inverse_pivot;
+            for k in (col + 1)..6 {
+                m[row][k] -= f * m[col][k];
+            }
+        }
+    }
+    false
 }
 
 /// Solve `aᵀ·x = b`.

@@ -3,10 +3,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::dynamics::{ActuatorConstants, DynamicsTerms, Model};
+use crate::dynamics::{DynamicsTerms, Model};
 use crate::integrator::Integrator;
 use crate::kinematics::{check_stroke, inverse_kinematics, StrokeViolation};
-use crate::linalg::{lu_singular6, lu_solve6_transposed, mat6_vec};
+use crate::linalg::{lu_singular6, lu_solve6_transposed, mat6_vec, Ldlt6, SingularMatrix};
 use crate::params::{ParamError, Params};
 
 /// The integrated state of the plant.
@@ -336,20 +336,38 @@ impl FullState {
     }
 }
 
-/// `e^{−hR/L}` and `φ = (1 − e^{−hR/L})/(hR/L)` of the exponential integrator, fixed for a plant
-/// step and a motor (computed once, not every plant step).
+/// What the exponential integrator's step keeps constant for a plant step, a model and a motor
+/// circuit (computed once, not every plant step): `e^{−hR/L}`, `φ = (1 − e^{−hR/L})/(hR/L)`,
+/// `τ = L/R`, and the mass each leg adds along its axis, `M_a/K_a + h·c_i`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct CurrentDecay {
     decay: f64,
     phi: f64,
+    time_constant_s: f64,
+    leg_mass_kg: [f64; 6],
 }
 
 impl CurrentDecay {
-    fn new(actuator: &ActuatorConstants, h: f64) -> CurrentDecay {
+    fn new(model: &Model, driven: bool, h: f64) -> CurrentDecay {
+        // R, L and M_a/K_a are the same on every leg.
+        let actuator = model.actuator();
         let exponent = h * actuator.resistance_ohm / actuator.inductance_h;
+        let phi = -(-exponent).exp_m1() / exponent;
+        let mut leg_mass_kg = [0.0; 6];
+        for (m, a) in leg_mass_kg.iter_mut().zip(model.leg_actuators()) {
+            // c_i = (1 − φ)(K_t/K_a)(K_b 2πn/p)/R + N_a/K_a (see `Plant::exponential_step`).
+            let electrical_damping = if driven {
+                (1.0 - phi) * a.force_per_current_n_per_a * a.back_emf_v_s_per_m / a.resistance_ohm
+            } else {
+                0.0
+            };
+            *m = a.reflected_mass_kg + h * (electrical_damping + a.reflected_damping_n_s_per_m);
+        }
         CurrentDecay {
             decay: (-exponent).exp(),
-            phi: -(-exponent).exp_m1() / exponent,
+            phi,
+            time_constant_s: actuator.inductance_h / actuator.resistance_ohm,
+            leg_mass_kg,
         }
     }
 }
@@ -375,6 +393,29 @@ pub struct Plant {
     /// `[kinetic, potential, magnetic]` at the current state, J.
     stored_now_j: [f64; 3],
     current_decay: CurrentDecay,
+    /// The last controller period `step` was given and its number of plant steps.
+    last_period: (f64, u64),
+    /// `exponential` only: its step's matrix `M + Jᵀ·diag(leg_mass)·J` factorised at `terms`.
+    /// The matrix does not depend on the voltages, so it is factorised together with eq. 19's
+    /// at the outputs, and the next step only solves with it.
+    step_factor: StepFactor,
+}
+
+/// [`Plant`]'s `step_factor`: the factorisation, valid if the matrix is positive definite.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct StepFactor {
+    factor: Ldlt6,
+    positive_definite: bool,
+}
+
+impl StepFactor {
+    fn result(&self) -> Result<&Ldlt6, SingularMatrix> {
+        if self.positive_definite {
+            Ok(&self.factor)
+        } else {
+            Err(SingularMatrix)
+        }
+    }
 }
 
 impl Plant {
@@ -457,6 +498,7 @@ impl Plant {
             current_a: [0.0; 6],
         };
         let terms = model.terms(&full.pose, &full.rate);
+        let current_decay = CurrentDecay::new(&model, electrical_pole, plant_step_s);
         let mut plant = Plant {
             current_bound_a: CURRENT_BOUND_STALL_MULTIPLE * params.drive.supply_voltage_v
                 / params.motor.resistance_ohm,
@@ -482,9 +524,14 @@ impl Plant {
             envelope_m,
             terms,
             stored_now_j: [0.0; 3],
-            current_decay: CurrentDecay::new(&actuator, plant_step_s),
+            current_decay,
+            last_period: (f64::NAN, 0),
+            step_factor: StepFactor {
+                factor: Ldlt6::ZERO,
+                positive_definite: false,
+            },
         };
-        (plant.outputs, plant.stored_now_j) = plant
+        (plant.outputs, plant.stored_now_j, plant.step_factor) = plant
             .evaluate_outputs(&full, &plant.terms, 0.0)
             .map_err(|_| ModelError::SingularPose { pose: initial_pose })?;
         plant.stored_at_start_j = plant.energy().stored_j();
@@ -514,9 +561,18 @@ impl Plant {
                 Ok(())
             }
             Err(error) => {
-                // `integrate` advanced the cached terms; the state itself is unchanged.
+                // `integrate` advanced the cached terms (and may have factorised the next step's
+                // matrix); the state itself is unchanged.
                 self.model
                     .terms_into(&self.full.pose, &self.full.rate, &mut self.terms);
+                if self.integrator == Integrator::Exponential {
+                    let [positive_definite] = self.model.factor_loaded_mass(
+                        &self.terms,
+                        [&self.current_decay.leg_mass_kg],
+                        [&mut self.step_factor.factor],
+                    );
+                    self.step_factor.positive_definite = positive_definite;
+                }
                 Err(error)
             }
         }
@@ -528,12 +584,17 @@ impl Plant {
     fn integrate(&mut self, applied: &[f64; 6], substeps: u64, h: f64) -> Result<(), PlantError> {
         let mut full = self.full;
         let mut steps = self.steps_taken;
-        for _ in 0..substeps {
+        for substep in 0..substeps {
             let terms = &self.terms;
             let result = match self.integrator {
                 Integrator::Euler => self.euler_step(&full, terms, applied, h),
                 Integrator::Rk4 => self.rk4_step(&full, terms, applied, h),
-                Integrator::Exponential => self.exponential_step(&full, terms, applied, h),
+                // The first plant step starts from the state the outputs were shown for: its
+                // envelope is checked and its matrix factorised (`output_dynamics`).
+                Integrator::Exponential => {
+                    let start = (substep == 0).then_some(&self.step_factor);
+                    self.exponential_step(&full, terms, applied, h, start)
+                }
             };
             let next = result.map_err(|reason| self.diverged(reason, &full, steps as f64 * h))?;
             steps += 1;
@@ -545,14 +606,21 @@ impl Plant {
                 .terms_into(&full.pose, &full.rate, &mut self.terms);
         }
         let t_s = steps as f64 * h;
-        let acceleration = self
-            .output_acceleration(&full, &self.terms)
+        // Written in place; `step` factorises it again at the old state if this fails.
+        let context = OutputContext {
+            model: &self.model,
+            integrator: self.integrator,
+            envelope_m: self.envelope_m,
+            step_leg_mass_kg: &self.current_decay.leg_mass_kg,
+        };
+        let dynamics = context
+            .output_dynamics(&full, &self.terms, &mut self.step_factor)
             .map_err(|reason| self.diverged(reason, &full, t_s))?;
         write_outputs(
             &self.model,
             &full,
             &self.terms,
-            &acceleration,
+            (&dynamics.0, &dynamics.1),
             t_s,
             &mut self.outputs,
             &mut self.stored_now_j,
@@ -583,15 +651,19 @@ impl Plant {
         }
         let stored_before_j = self.energy().stored_j();
         let previous = std::mem::replace(&mut self.model, Model::new(params)?);
+        let decay = CurrentDecay::new(&self.model, self.driven(), self.plant_step_s);
+        let previous_decay = std::mem::replace(&mut self.current_decay, decay);
         let terms = self.model.terms(&self.full.pose, &self.full.rate);
         match self.evaluate_outputs(&self.full, &terms, self.state.t_s) {
-            Ok((outputs, stored_now_j)) => {
+            Ok((outputs, stored_now_j, step_factor)) => {
                 self.outputs = outputs;
                 self.stored_now_j = stored_now_j;
                 self.terms = terms;
+                self.step_factor = step_factor;
             }
             Err(_) => {
                 self.model = previous;
+                self.current_decay = previous_decay;
                 return Err(ModelError::SingularPose {
                     pose: self.full.pose,
                 });
@@ -599,7 +671,6 @@ impl Plant {
         }
         self.current_bound_a = CURRENT_BOUND_STALL_MULTIPLE * params.drive.supply_voltage_v
             / params.motor.resistance_ohm;
-        self.current_decay = CurrentDecay::new(self.model.actuator(), self.plant_step_s);
         self.stored_at_start_j += self.energy().stored_j() - stored_before_j;
         Ok(())
     }
@@ -656,7 +727,17 @@ impl Plant {
         self.applied_voltage_v
     }
 
-    fn substeps(&self, period_s: f64) -> Result<u64, PlantError> {
+    /// [`Plant::substeps_of`], remembered for the last period (a run keeps one period).
+    fn substeps(&mut self, period_s: f64) -> Result<u64, PlantError> {
+        if period_s == self.last_period.0 {
+            return Ok(self.last_period.1);
+        }
+        let count = self.substeps_of(period_s)?;
+        self.last_period = (period_s, count);
+        Ok(count)
+    }
+
+    fn substeps_of(&self, period_s: f64) -> Result<u64, PlantError> {
         let err = PlantError::PeriodNotMultipleOfStep {
             period_s,
             plant_step_s: self.plant_step_s,
@@ -677,38 +758,9 @@ impl Plant {
         self.options.motor_circuit == MotorCircuit::Driven
     }
 
-    /// Legs within one stroke span of their stroke, platform joints above the base joints.
-    fn check_envelope(&self, terms: &DynamicsTerms) -> Result<(), DivergenceReason> {
-        let (min_m, max_m) = self.envelope_m;
-        for (leg, (&length_m, unit)) in terms
-            .leg_length_m
-            .iter()
-            .zip(terms.leg_unit.iter())
-            .enumerate()
-        {
-            if !(length_m >= min_m && length_m <= max_m) {
-                return Err(DivergenceReason::LegOutsideEnvelope {
-                    leg,
-                    length_m,
-                    min_m,
-                    max_m,
-                });
-            }
-            if unit[2].is_nan() || unit[2] <= 0.0 {
-                return Err(DivergenceReason::JointBelowBase { leg });
-            }
-        }
-        Ok(())
-    }
-
     fn check_state(&self, s: &FullState) -> Result<(), DivergenceReason> {
-        let all = s
-            .pose
-            .iter()
-            .chain(s.rate.iter())
-            .chain(s.current.iter())
-            .chain(s.energy.iter());
-        if all.into_iter().any(|v| !v.is_finite()) {
+        let finite = |values: &[f64]| values.iter().all(|v| v.is_finite());
+        if !(finite(&s.pose) && finite(&s.rate) && finite(&s.current) && finite(&s.energy)) {
             return Err(DivergenceReason::NonFiniteState);
         }
         for (leg, &current_a) in s.current.iter().enumerate() {
@@ -794,7 +846,7 @@ impl Plant {
         terms: &DynamicsTerms,
         voltage_v: &[f64; 6],
     ) -> Result<(FullState, [f64; 6]), DivergenceReason> {
-        self.check_envelope(terms)?;
+        check_envelope(self.envelope_m, terms)?;
         let acceleration = self
             .model
             .pose_acceleration(terms, &s.current)
@@ -895,21 +947,30 @@ impl Plant {
     /// `(M + Jᵀ·diag(M_a/K_a + h·c_i)·J)Ẍ = Jᵀ(K_t/K_a·Ī|_{L̇⁺→JẊ} − (M_a/K_a)J̇Ẋ − (N_a/K_a)JẊ) − VẊ − G`
     /// with `c_i = (1 − φ)(K_t/K_a)(K_b 2πn/p)/R + N_a/K_a` of leg i's motor; then
     /// `Ẋ⁺ = Ẋ + hẌ`, `X⁺ = X + hẊ⁺`, `I⁺ = I_ss + (I − I_ss)e^{−a}`.
+    /// `start`: `s` is the state the outputs were shown for, whose envelope is checked, with
+    /// the step's matrix factorised there ([`Plant::output_dynamics`]).
     fn exponential_step(
         &self,
         s: &FullState,
         terms: &DynamicsTerms,
         voltage_v: &[f64; 6],
         h: f64,
+        start: Option<&StepFactor>,
     ) -> Result<FullState, DivergenceReason> {
         let legs = self.model.leg_actuators();
-        // R, L and M_a/K_a are the same on every leg.
-        let common = *self.model.actuator();
-        self.check_envelope(terms)?;
-        let CurrentDecay { decay, phi } = self.current_decay;
+        // R is the same on every leg.
+        let resistance_ohm = self.model.actuator().resistance_ohm;
+        if start.is_none() {
+            check_envelope(self.envelope_m, terms)?;
+        }
+        let CurrentDecay {
+            decay,
+            phi,
+            time_constant_s: tau,
+            leg_mass_kg: leg_mass,
+        } = self.current_decay;
         let driven = self.driven();
         let mut leg_force = [0.0; 6];
-        let mut leg_mass = [0.0; 6];
         for (i, a) in legs.iter().enumerate() {
             let k = a.force_per_current_n_per_a;
             let electrical = if driven {
@@ -922,25 +983,20 @@ impl Plant {
             leg_force[i] = electrical
                 - a.reflected_mass_kg * terms.jacobian_dot_times_rate[i]
                 - a.reflected_damping_n_s_per_m * terms.leg_rate_m_s[i];
-            let electrical_damping = if driven {
-                (1.0 - phi) * k * a.back_emf_v_s_per_m / a.resistance_ohm
-            } else {
-                0.0
-            };
-            leg_mass[i] =
-                a.reflected_mass_kg + h * (electrical_damping + a.reflected_damping_n_s_per_m);
         }
-        let acceleration = self
-            .model
-            .solve_acceleration(terms, &leg_force, &leg_mass)
-            .map_err(|_| DivergenceReason::SingularMassMatrix)?;
+        let acceleration = match start {
+            Some(factor) => factor
+                .result()
+                .map(|factor| self.model.solve_factored(terms, factor, &leg_force)),
+            None => self.model.solve_acceleration(terms, &leg_force, &leg_mass),
+        }
+        .map_err(|_| DivergenceReason::SingularMassMatrix)?;
         let mut next = *s;
         for i in 0..6 {
             next.rate[i] = s.rate[i] + h * acceleration[i];
             next.pose[i] = s.pose[i] + h * next.rate[i];
         }
         let leg_rate_next = mat6_vec(&terms.jacobian, &next.rate);
-        let tau = common.inductance_h / common.resistance_ohm;
         let mut mean_current = [0.0; 6];
         let mut copper_integral_a2_s = 0.0;
         for (i, a) in legs.iter().enumerate() {
@@ -958,59 +1014,124 @@ impl Plant {
         }
         let flows = self.power_flows(voltage_v, &mean_current, &leg_rate_next);
         next.energy[0] += h * flows[0];
-        next.energy[1] += common.resistance_ohm * copper_integral_a2_s;
+        next.energy[1] += resistance_ohm * copper_integral_a2_s;
         next.energy[2] += h * flows[2];
         next.energy[3] += h * flows[3];
         Ok(next)
     }
 
-    /// Outputs and `[kinetic, potential, magnetic]` energies at `s`; `terms` = `Model::terms`
-    /// at `s`.
+    /// Outputs and `[kinetic, potential, magnetic]` energies at `s`, and the next step's
+    /// factorised matrix; `terms` = `Model::terms` at `s`.
     fn evaluate_outputs(
         &self,
         s: &FullState,
         terms: &DynamicsTerms,
         t_s: f64,
-    ) -> Result<(PlantOutputs, [f64; 3]), DivergenceReason> {
-        let acceleration = self.output_acceleration(s, terms)?;
+    ) -> Result<(PlantOutputs, [f64; 3], StepFactor), DivergenceReason> {
+        let mut step_factor = self.step_factor;
+        let context = OutputContext {
+            model: &self.model,
+            integrator: self.integrator,
+            envelope_m: self.envelope_m,
+            step_leg_mass_kg: &self.current_decay.leg_mass_kg,
+        };
+        let (acceleration, phi) = context.output_dynamics(s, terms, &mut step_factor)?;
         let mut outputs = self.outputs.clone();
         let mut stored_j = [0.0; 3];
         write_outputs(
             &self.model,
             s,
             terms,
-            &acceleration,
+            (&acceleration, &phi),
             t_s,
             &mut outputs,
             &mut stored_j,
         );
-        Ok((outputs, stored_j))
-    }
-
-    /// The checks of a state the outputs are shown for (envelope, singular J, singular M),
-    /// and its pose acceleration (eq. 19), which the actuator force of eq. 14 needs.
-    fn output_acceleration(
-        &self,
-        s: &FullState,
-        terms: &DynamicsTerms,
-    ) -> Result<[f64; 6], DivergenceReason> {
-        self.check_envelope(terms)?;
-        if lu_singular6(&terms.jacobian) {
-            return Err(DivergenceReason::SingularJacobian);
-        }
-        self.model
-            .pose_acceleration(terms, &s.current)
-            .map_err(|_| DivergenceReason::SingularMassMatrix)
+        Ok((outputs, stored_j, step_factor))
     }
 }
 
+/// What the outputs of a state are computed from (the parts of [`Plant`] they read, so that
+/// the next step's factorisation can be written into the plant in place).
+struct OutputContext<'a> {
+    model: &'a Model,
+    integrator: Integrator,
+    envelope_m: (f64, f64),
+    /// The leg masses of the exponential step's matrix.
+    step_leg_mass_kg: &'a [f64; 6],
+}
+
+impl OutputContext<'_> {
+    /// The checks of a state the outputs are shown for (envelope, singular J, singular M) and
+    /// its pose acceleration (eq. 19) with the Φ it was solved with, which the actuator force
+    /// of eq. 14 needs. For `exponential`, the next step's matrix is factorised into
+    /// `step_factor` together with eq. 19's (the same operations as one after the other, but
+    /// their chains of dependent operations overlap).
+    fn output_dynamics(
+        &self,
+        s: &FullState,
+        terms: &DynamicsTerms,
+        step_factor: &mut StepFactor,
+    ) -> Result<([f64; 6], [f64; 6]), DivergenceReason> {
+        check_envelope(self.envelope_m, terms)?;
+        if lu_singular6(&terms.jacobian) {
+            return Err(DivergenceReason::SingularJacobian);
+        }
+        let singular_mass = |_| DivergenceReason::SingularMassMatrix;
+        if self.integrator != Integrator::Exponential {
+            return self
+                .model
+                .pose_acceleration_and_phi(terms, &s.current)
+                .map_err(singular_mass);
+        }
+        let eq19_leg_mass = [self.model.actuator().reflected_mass_kg; 6];
+        let mut eq19 = Ldlt6::ZERO;
+        let [eq19_positive_definite, step_positive_definite] = self.model.factor_loaded_mass(
+            terms,
+            [&eq19_leg_mass, self.step_leg_mass_kg],
+            [&mut eq19, &mut step_factor.factor],
+        );
+        step_factor.positive_definite = step_positive_definite;
+        if !eq19_positive_definite {
+            return Err(DivergenceReason::SingularMassMatrix);
+        }
+        let phi = self.model.leg_force_without_acceleration(terms, &s.current);
+        Ok((self.model.solve_factored(terms, &eq19, &phi), phi))
+    }
+}
+
+/// Legs within one stroke span of their stroke (`envelope_m`), platform joints above the base
+/// joints.
+fn check_envelope(envelope_m: (f64, f64), terms: &DynamicsTerms) -> Result<(), DivergenceReason> {
+    let (min_m, max_m) = envelope_m;
+    for (leg, (&length_m, unit)) in terms
+        .leg_length_m
+        .iter()
+        .zip(terms.leg_unit.iter())
+        .enumerate()
+    {
+        if !(length_m >= min_m && length_m <= max_m) {
+            return Err(DivergenceReason::LegOutsideEnvelope {
+                leg,
+                length_m,
+                min_m,
+                max_m,
+            });
+        }
+        if unit[2].is_nan() || unit[2] <= 0.0 {
+            return Err(DivergenceReason::JointBelowBase { leg });
+        }
+    }
+    Ok(())
+}
+
 /// Writes the outputs and `[kinetic, potential, magnetic]` energies at `s` in place (`terms` =
-/// `Model::terms` at `s`, `acceleration` its eq. 19 acceleration), J.
+/// `Model::terms` at `s`, `(acceleration, phi)` its eq. 19 acceleration and Φ), J.
 fn write_outputs(
     model: &Model,
     s: &FullState,
     terms: &DynamicsTerms,
-    acceleration: &[f64; 6],
+    (acceleration, phi): (&[f64; 6], &[f64; 6]),
     t_s: f64,
     outputs: &mut PlantOutputs,
     stored_j: &mut [f64; 3],
@@ -1028,7 +1149,7 @@ fn write_outputs(
         *m = model.measured_leg_length_m(l);
     }
     outputs.current_a = s.current;
-    outputs.actuator_force_n = model.actuator_force_n(terms, &s.current, acceleration);
+    outputs.actuator_force_n = model.actuator_force_from_phi_n(terms, phi, acceleration);
     let rigid_j = 0.5 * crate::linalg::dot6(&s.rate, &mat6_vec(&terms.mass, &s.rate));
     let inductance = model.actuator().inductance_h;
     *stored_j = [
