@@ -847,3 +847,50 @@ impl Model {
             / a.inductance_h
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::floor;
+
+    /// The libm-free floor is `f64::floor` bit for bit: signed zeros, halves, values next to
+    /// whole numbers, the 2⁵² boundary, subnormals, infinities and NaN.
+    #[test]
+    fn floor_is_the_floor_of_std() {
+        let two_52 = 4_503_599_627_370_496.0_f64;
+        let mut values = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            5e-324,
+            -5e-324,
+            two_52,
+            -two_52,
+            two_52 - 0.5,
+            -(two_52 - 0.5),
+            two_52 * 2.0 + 2.0,
+            f64::MAX,
+            f64::MIN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for k in -3000..3000 {
+            let x = f64::from(k) * 0.25;
+            let bits = x.to_bits();
+            values.extend([
+                x,
+                f64::from_bits(bits.wrapping_add(1)),
+                f64::from_bits(bits.wrapping_sub(1)),
+            ]);
+            values.push(1e6 * f64::from(k) + 0.123_456_789);
+        }
+        for x in values {
+            assert_eq!(floor(x).to_bits(), x.floor().to_bits(), "floor({x:e})");
+        }
+    }
+}

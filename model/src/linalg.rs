@@ -344,4 +344,108 @@ mod tests {
         indefinite[4][4] = -1.0;
         assert_eq!(cholesky_solve6(&indefinite, &[1.0; 6]), Err(SingularMatrix));
     }
+    /// A deterministic stream of numbers in [−1, 1).
+    struct Stream(u64);
+
+    impl Stream {
+        fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        }
+
+        fn matrix(&mut self) -> Mat6 {
+            let mut m = zero6();
+            for v in m.iter_mut().flatten() {
+                *v = self.next();
+            }
+            m
+        }
+    }
+
+    /// `lu_singular6` skips the right-hand side and the last reciprocal of the elimination
+    /// `lu_solve6` does; its verdict must be `lu_solve6`'s on every matrix, in particular at
+    /// the pivot threshold: rank-deficient matrices moved off singularity by 1e-16…1e-8 of
+    /// their scale (either side of the 1e-12 threshold), and NaN, infinite and zero entries.
+    #[test]
+    fn the_singularity_test_gives_the_verdict_of_the_solve() {
+        let mut stream = Stream(7);
+        let (mut singular, mut regular) = (0, 0);
+        for case in 0..20_000 {
+            let mut a = stream.matrix();
+            if case % 2 == 1 {
+                // Row 5 a combination of two others, then nudged.
+                let (p, q) = (case % 5, (case / 5) % 5);
+                let (s, t) = (stream.next(), stream.next());
+                let nudge = 10f64.powf(-16.0 + 8.0 * (stream.next() + 1.0) / 2.0);
+                for k in 0..6 {
+                    a[5][k] = s * a[p][k] + t * a[q][k] + nudge * stream.next();
+                }
+            }
+            if case % 997 == 0 {
+                a[case % 6][(case / 6) % 6] = [f64::NAN, f64::INFINITY, 0.0][case % 3];
+            }
+            let verdict = lu_singular6(&a);
+            assert_eq!(
+                verdict,
+                lu_solve6(&a, &[1.0; 6]).is_err(),
+                "case {case}: {a:?}"
+            );
+            if verdict {
+                singular += 1;
+            } else {
+                regular += 1;
+            }
+        }
+        assert!(
+            singular > 1000 && regular > 1000,
+            "{singular} singular, {regular} regular"
+        );
+        assert!(lu_singular6(&zero6()));
+    }
+
+    /// Two factorisations interleaved give each matrix exactly what `cholesky_solve6` gives it
+    /// alone (bit for bit), also when the other one fails.
+    #[test]
+    fn paired_factorisations_solve_as_single_ones() {
+        let mut stream = Stream(11);
+        let mut failures = 0;
+        for case in 0..5_000 {
+            let matrices: [Mat6; 2] = std::array::from_fn(|_| {
+                let b = stream.matrix();
+                let mut a = zero6();
+                for i in 0..6 {
+                    for j in 0..6 {
+                        a[i][j] = (0..6).map(|k| b[k][i] * b[k][j]).sum::<f64>();
+                    }
+                    a[i][i] += 1e-3;
+                }
+                a
+            });
+            let mut matrices = matrices;
+            if case % 3 == 0 {
+                matrices[case % 2][2][2] = -1.0;
+            }
+            let rhs = [stream.next(), 1.0, -2.0, stream.next(), 0.5, 3.0];
+            let (mut first, mut second) = (Ldlt6::ZERO, Ldlt6::ZERO);
+            let ok = Ldlt6::factor_n(|m, i, j| matrices[m][i][j], [&mut first, &mut second]);
+            for (m, (factor, ok)) in [first, second].iter().zip(ok).enumerate() {
+                let alone = cholesky_solve6(&matrices[m], &rhs);
+                match alone {
+                    Ok(x) => {
+                        assert!(ok, "case {case}, matrix {m}");
+                        let paired = factor.solve(&rhs);
+                        assert_eq!(paired.map(f64::to_bits), x.map(f64::to_bits), "case {case}");
+                    }
+                    Err(_) => {
+                        assert!(!ok, "case {case}, matrix {m}");
+                        failures += 1;
+                    }
+                }
+            }
+        }
+        assert!(failures > 1000, "{failures}");
+    }
 }

@@ -4,6 +4,20 @@ use crate::quant;
 use stewart_control::codec::{CodecError, ConfigWriter};
 use stewart_control::{ControlInput, ControllerConfig, ControllerKind, LEG_COUNT};
 
+/// `values.map(convert)` as a plain loop over the six legs, which the compiler unrolls or
+/// vectorises (`array::map` goes through a generic `try_map` that it did not inline here).
+#[inline(always)]
+fn each<T: Copy, U: Copy + Default, const N: usize>(
+    values: &[T; N],
+    convert: impl Fn(T) -> U,
+) -> [U; N] {
+    let mut out = [U::default(); N];
+    for (o, &v) in out.iter_mut().zip(values.iter()) {
+        *o = convert(v);
+    }
+    out
+}
+
 /// Protocol version carried in `Handshake` and `HandshakeAck`.
 pub const PROTOCOL_VERSION: u8 = 1;
 
@@ -80,8 +94,8 @@ impl PlantSample {
         PlantSample {
             sequence,
             time_us: quant::us_from_s(time_s),
-            measured_leg_um: measured_leg_m.map(quant::um_from_m),
-            reference_leg_um: reference_leg_m.map(quant::um_from_m),
+            measured_leg_um: each(measured_leg_m, quant::um_from_m),
+            reference_leg_um: each(reference_leg_m, quant::um_from_m),
         }
     }
 
@@ -89,8 +103,8 @@ impl PlantSample {
     pub fn to_control_input(&self, pose: Option<&PlantPose>) -> ControlInput {
         ControlInput {
             t_s: quant::s_f32_from_us(self.time_us),
-            measured_leg_m: self.measured_leg_um.map(quant::m_f32_from_um),
-            reference_leg_m: self.reference_leg_um.map(quant::m_f32_from_um),
+            measured_leg_m: each(&self.measured_leg_um, quant::m_f32_from_um),
+            reference_leg_m: each(&self.reference_leg_um, quant::m_f32_from_um),
             measured_pose: pose.map(PlantPose::to_si_f32),
         }
     }
@@ -145,14 +159,14 @@ impl Command {
     ) -> Self {
         Command {
             sequence,
-            voltage_mv: voltage_v.map(quant::mv_from_v_f32),
+            voltage_mv: each(voltage_v, quant::mv_from_v_f32),
             compute_time_us: u16::try_from(compute_time_us).unwrap_or(u16::MAX),
         }
     }
 
     /// The voltages the plant applies, V.
     pub fn voltages_v(&self) -> [f64; LEG_COUNT] {
-        self.voltage_mv.map(quant::v_from_mv)
+        each(&self.voltage_mv, quant::v_from_mv)
     }
 }
 

@@ -82,7 +82,7 @@ impl Offset {
                 at_s,
             } => {
                 if t_s >= at_s {
-                    pose[axis.index()] += amplitude;
+                    add_on_axis(pose, axis.index(), amplitude);
                 }
             }
             Offset::Ramp {
@@ -91,7 +91,11 @@ impl Offset {
                 start_s,
                 end_s,
             } => {
-                pose[axis.index()] += rate * (t_s.min(end_s) - start_s).max(0.0);
+                add_on_axis(
+                    pose,
+                    axis.index(),
+                    rate * (t_s.min(end_s) - start_s).max(0.0),
+                );
             }
             Offset::Sine {
                 axis,
@@ -101,8 +105,9 @@ impl Offset {
                 start_s,
             } => {
                 if t_s >= start_s {
-                    pose[axis.index()] +=
+                    let value =
                         amplitude * (TAU * frequency_hz * (t_s - start_s) + phase_rad).sin();
+                    add_on_axis(pose, axis.index(), value);
                 }
             }
             Offset::Circle {
@@ -117,6 +122,17 @@ impl Offset {
                 }
             }
         }
+    }
+}
+
+/// `pose[axis] += value`, written as a choice on each of the six axes so that the pose stays
+/// in registers: a store to one computed index of it, read back whole, stalls the CPU's store
+/// forwarding (most of what `pose_at` cost).
+#[inline(always)]
+fn add_on_axis(pose: &mut Pose, axis: usize, value: f64) {
+    for (i, coordinate) in pose.iter_mut().enumerate() {
+        let sum = *coordinate + value;
+        *coordinate = if i == axis { sum } else { *coordinate };
     }
 }
 
