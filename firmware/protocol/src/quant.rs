@@ -33,16 +33,12 @@ pub fn round_saturating(value: f64, min: i64, max: i64) -> i64 {
     if value <= min as f64 {
         return min;
     }
-    // |value| < 2^53 here, so truncation and the fraction are exact.
+    // |value| < 2^53 here, so truncation and the fraction are exact. The rounding is added as
+    // 0 or ±1 rather than branched on: which way a measured length rounds is a coin toss, and
+    // the mispredicted branches were most of what quantising a sample cost.
     let truncated = value as i64;
     let fraction = value - truncated as f64;
-    let rounded = if fraction >= 0.5 {
-        truncated + 1
-    } else if fraction <= -0.5 {
-        truncated - 1
-    } else {
-        truncated
-    };
+    let rounded = truncated + i64::from(fraction >= 0.5) - i64::from(fraction <= -0.5);
     rounded.clamp(min, max)
 }
 
