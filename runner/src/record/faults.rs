@@ -9,7 +9,6 @@ use foxglove::prost_types::{
     DescriptorProto, FieldDescriptorProto, FileDescriptorProto, FileDescriptorSet,
 };
 use prost::Message;
-use std::collections::BTreeMap;
 
 pub const FAULTS_TOPIC: &str = "/faults";
 pub const FAULT_SCHEMA_NAME: &str = "stewart.FaultEvent";
@@ -57,39 +56,29 @@ fn schema_descriptor_set() -> Vec<u8> {
 
 impl Recorder {
     /// Records one injected fault on `/faults`.
-    pub fn record_fault(&mut self, event: &FaultEvent) -> Result<(), mcap::McapError> {
+    pub fn record_fault(&mut self, event: &FaultEvent) -> std::io::Result<()> {
         let channel = match self.faults_channel {
             Some(channel) => channel,
             None => {
-                let schema = self.writer.add_schema(
-                    FAULT_SCHEMA_NAME,
-                    "protobuf",
-                    &schema_descriptor_set(),
-                )?;
-                let channel =
+                let schema =
                     self.writer
-                        .add_channel(schema, FAULTS_TOPIC, "protobuf", &BTreeMap::new())?;
+                        .add_schema(FAULT_SCHEMA_NAME, "protobuf", &schema_descriptor_set());
+                let channel = self.writer.add_channel(schema, FAULTS_TOPIC, "protobuf");
                 self.faults_channel = Some(channel);
                 channel
             }
         };
-        let data = FaultEventMessage {
+        let message = FaultEventMessage {
             t_s: event.t_s,
             kind: event.kind.to_string(),
             detail: event.detail.clone(),
             value: event.value,
-        }
-        .encode_to_vec();
+        };
         let t_ns = (event.t_s * 1e9).round() as u64;
         self.sequence += 1;
-        self.writer.write_to_known_channel(
-            &mcap::records::MessageHeader {
-                channel_id: channel,
-                sequence: self.sequence,
-                log_time: t_ns,
-                publish_time: t_ns,
-            },
-            &data,
-        )
+        self.writer
+            .write_message(channel, self.sequence, t_ns, |out| {
+                message.encode(out).expect("a Vec grows as needed")
+            })
     }
 }

@@ -1,29 +1,33 @@
 //! MCAP recording of a run (design.md §3): `/telemetry`, `/tf`, `/scene` and one metadata
 //! record. Log and publish times are simulation time in nanoseconds. Chunks are uncompressed,
 //! carry message indexes (Foxglove's indexed reader seeks with them) and are written as they
-//! fill, so a killed run leaves a file that is readable up to its last complete chunk. No CRCs:
-//! chunk and data-section CRCs are 0, which the MCAP spec defines as "not computed" (readers
-//! skip the check); hashing and the copies it needs cost more than the rest of the writer. The
-//! summary section keeps its CRC. Nothing from the wall clock goes into the file on `sim`; the
+//! fill, whole, so a killed run leaves a file that is readable up to its last complete chunk.
+//! No CRCs: chunk and data-section CRCs are 0, which the MCAP spec defines as "not computed"
+//! (readers skip the check); hashing and the copies it needs cost more than the rest of the
+//! writer. The summary section keeps its CRC. [`mcap_file`] writes the file: messages are
+//! encoded straight into the open chunk. Nothing from the wall clock goes into the file on `sim`; the
 //! `timing.*` telemetry of the `qemu` and `serial` targets is measured on the host's wall clock.
 
 pub mod faults;
+pub mod mcap_file;
 pub mod sample_messages;
 pub mod scene;
 pub mod telemetry;
 
 use crate::signals::SampleRow;
-use mcap::records::{MessageHeader, Metadata};
-use sample_messages::{SampleEncoder, Topic, MESSAGE_ENCODING};
+use mcap_file::McapFile;
+use sample_messages::{MessageSink, SampleEncoder, Topic, MESSAGE_ENCODING};
 use scene::SceneGeometry;
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::BufWriter;
 use std::path::Path;
 
 /// Target uncompressed chunk size, bytes (≈ 280 samples at 1 kHz: what a killed run may lose).
-/// Also the write buffer's size, so each chunk reaches the kernel in about one `write`.
+/// Each chunk reaches the kernel in one `write`.
 pub const CHUNK_SIZE_BYTES: u64 = 256 * 1024;
+
+/// The MCAP header's `library`: what wrote the file.
+pub const LIBRARY: &str = "mcap-rust/0.26.0";
 
 /// Topics of a run recording.
 pub const TELEMETRY_TOPIC: &str = "/telemetry";
@@ -48,7 +52,7 @@ pub struct RunMetadata {
 
 /// Writes one run to `<out>/<scenario>.mcap`.
 pub struct Recorder {
-    writer: mcap::Writer<BufWriter<File>>,
+    writer: McapFile<File>,
     /// MCAP channel id of each [`Topic`], in `Topic::ALL` order.
     channels: [u16; 3],
     /// `/faults`, added with the first fault event.
@@ -57,8 +61,29 @@ pub struct Recorder {
     encoder: SampleEncoder,
 }
 
-fn mcap_error(path: &Path, e: mcap::McapError) -> String {
-    format!("{}: cannot write MCAP: {e}", path.display())
+/// The recorder's side of [`SampleEncoder::encode_into`]: each message straight into the chunk.
+struct ChunkSink<'a> {
+    writer: &'a mut McapFile<File>,
+    channels: &'a [u16; 3],
+    sequence: &'a mut u32,
+}
+
+impl MessageSink for ChunkSink<'_> {
+    type Error = std::io::Error;
+    fn message(
+        &mut self,
+        topic: Topic,
+        log_time_ns: u64,
+        encode: impl FnOnce(&mut Vec<u8>),
+    ) -> std::io::Result<()> {
+        *self.sequence += 1;
+        self.writer.write_message(
+            self.channels[topic as usize],
+            *self.sequence,
+            log_time_ns,
+            encode,
+        )
+    }
 }
 
 impl Recorder {
@@ -71,30 +96,17 @@ impl Recorder {
         remove_earlier_recording(path)?;
         let file =
             File::create(path).map_err(|e| format!("{}: cannot create: {e}", path.display()))?;
-        let options = mcap::WriteOptions::new()
-            .compression(None)
-            .chunk_size(Some(CHUNK_SIZE_BYTES))
-            .calculate_chunk_crcs(false)
-            .calculate_data_section_crc(false)
-            .profile("");
-        let mut writer = options
-            .create(BufWriter::with_capacity(CHUNK_SIZE_BYTES as usize, file))
-            .map_err(|e| mcap_error(path, e))?;
+        let write_error = |e: std::io::Error| format!("{}: cannot write MCAP: {e}", path.display());
+        let mut writer =
+            McapFile::create(file, "", LIBRARY, CHUNK_SIZE_BYTES as usize).map_err(write_error)?;
         writer
-            .write_metadata(&Metadata {
-                name: METADATA_NAME.to_string(),
-                metadata: metadata_map(metadata),
-            })
-            .map_err(|e| mcap_error(path, e))?;
+            .write_metadata(METADATA_NAME, &metadata_map(metadata))
+            .map_err(write_error)?;
         let mut channels = [0; 3];
         for (channel, topic) in channels.iter_mut().zip(Topic::ALL) {
             let (name, encoding, data) = topic.schema();
-            let schema_id = writer
-                .add_schema(&name, &encoding, &data)
-                .map_err(|e| mcap_error(path, e))?;
-            *channel = writer
-                .add_channel(schema_id, topic.name(), MESSAGE_ENCODING, &BTreeMap::new())
-                .map_err(|e| mcap_error(path, e))?;
+            let schema_id = writer.add_schema(&name, &encoding, &data);
+            *channel = writer.add_channel(schema_id, topic.name(), MESSAGE_ENCODING);
         }
         Ok(Recorder {
             writer,
@@ -105,31 +117,18 @@ impl Recorder {
         })
     }
 
-    /// Records one controller sample (see [`SampleEncoder::encode`]).
-    pub fn record(&mut self, row: &SampleRow) -> Result<(), mcap::McapError> {
-        let Recorder {
-            writer,
-            channels,
-            sequence,
-            encoder,
-            ..
-        } = self;
-        encoder.encode(row, |topic, t_ns, data| {
-            *sequence += 1;
-            writer.write_to_known_channel(
-                &MessageHeader {
-                    channel_id: channels[topic as usize],
-                    sequence: *sequence,
-                    log_time: t_ns,
-                    publish_time: t_ns,
-                },
-                data,
-            )
-        })
+    /// Records one controller sample (see [`SampleEncoder::encode_into`]).
+    pub fn record(&mut self, row: &SampleRow) -> std::io::Result<()> {
+        let mut sink = ChunkSink {
+            writer: &mut self.writer,
+            channels: &self.channels,
+            sequence: &mut self.sequence,
+        };
+        self.encoder.encode_into(row, &mut sink)
     }
 
     /// Writes the summary section and closes the file.
-    pub fn finish(mut self) -> Result<(), mcap::McapError> {
+    pub fn finish(self) -> std::io::Result<()> {
         self.writer.finish()?;
         Ok(())
     }

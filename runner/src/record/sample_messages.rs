@@ -55,13 +55,50 @@ impl Topic {
 /// The message encoding of every topic.
 pub const MESSAGE_ENCODING: &str = "protobuf";
 
+/// Where [`SampleEncoder::encode_into`] puts the messages of a sample.
+pub trait MessageSink {
+    type Error;
+    /// Takes one message on `topic` at `log_time_ns`, whose bytes `encode` appends to the
+    /// buffer it is given.
+    fn message(
+        &mut self,
+        topic: Topic,
+        log_time_ns: u64,
+        encode: impl FnOnce(&mut Vec<u8>),
+    ) -> Result<(), Self::Error>;
+}
+
 /// Encodes samples into messages; keeps the display throttle and a reusable buffer.
 pub struct SampleEncoder {
     geometry: SceneGeometry,
     /// Reused `/tf` message (its frame ids never change).
     transform: foxglove::messages::FrameTransform,
     next_display_t_s: f64,
+    /// The buffer [`SampleEncoder::encode`] encodes into.
+    #[cfg(feature = "foxglove-live")]
     buffer: Vec<u8>,
+}
+
+/// A [`MessageSink`] that encodes into a buffer and hands the bytes to a closure.
+#[cfg(feature = "foxglove-live")]
+struct Publisher<'a, F> {
+    buffer: &'a mut Vec<u8>,
+    publish: F,
+}
+
+#[cfg(feature = "foxglove-live")]
+impl<E, F: FnMut(Topic, u64, &[u8]) -> Result<(), E>> MessageSink for Publisher<'_, F> {
+    type Error = E;
+    fn message(
+        &mut self,
+        topic: Topic,
+        log_time_ns: u64,
+        encode: impl FnOnce(&mut Vec<u8>),
+    ) -> Result<(), E> {
+        self.buffer.clear();
+        encode(self.buffer);
+        (self.publish)(topic, log_time_ns, self.buffer)
+    }
 }
 
 impl SampleEncoder {
@@ -70,40 +107,58 @@ impl SampleEncoder {
             geometry,
             transform: scene::platform_transform(0, &[0.0; 6]),
             next_display_t_s: 0.0,
+            #[cfg(feature = "foxglove-live")]
             buffer: Vec::with_capacity(telemetry::encoded_len().max(4096)),
         }
     }
 
-    /// Calls `publish(topic, log_time_ns, bytes)` for each message of one sample, in the order
-    /// telemetry, then transform and scene when a display instant is due. Stops at the first
-    /// error.
+    /// Calls `publish(topic, log_time_ns, bytes)` for each message of one sample (see
+    /// [`SampleEncoder::encode_into`]); the live Foxglove server's way in.
+    #[cfg(feature = "foxglove-live")]
     pub fn encode<E>(
         &mut self,
         row: &SampleRow,
-        mut publish: impl FnMut(Topic, u64, &[u8]) -> Result<(), E>,
+        publish: impl FnMut(Topic, u64, &[u8]) -> Result<(), E>,
     ) -> Result<(), E> {
+        let mut buffer = std::mem::take(&mut self.buffer);
+        let mut publisher = Publisher {
+            buffer: &mut buffer,
+            publish,
+        };
+        let result = self.encode_into(row, &mut publisher);
+        self.buffer = buffer;
+        result
+    }
+
+    /// Puts the messages of one sample into `sink`, in the order telemetry, then transform and
+    /// scene when a display instant is due. Stops at the first error.
+    pub fn encode_into<S: MessageSink>(
+        &mut self,
+        row: &SampleRow,
+        sink: &mut S,
+    ) -> Result<(), S::Error> {
         let t_s = row[0];
         let t_ns = (t_s * 1e9).round() as u64;
-        self.buffer.clear();
-        telemetry::encode_row(row, &mut self.buffer);
-        publish(Topic::Telemetry, t_ns, &self.buffer)?;
+        sink.message(Topic::Telemetry, t_ns, |out| {
+            telemetry::encode_row(row, out)
+        })?;
         if t_s < self.next_display_t_s - 1e-12 {
             return Ok(());
         }
         self.next_display_t_s = t_s + DISPLAY_PERIOD_S;
         let pose: [f64; 6] =
             std::array::from_fn(|i| row[SignalId::new(SignalGroup::Pose, i).column()]);
-        self.buffer.clear();
         scene::update_platform_transform(&mut self.transform, t_ns, &pose);
-        self.transform
-            .encode(&mut self.buffer)
-            .expect("a Vec grows as needed");
-        publish(Topic::Tf, t_ns, &self.buffer)?;
-        self.buffer.clear();
-        scene::scene_update(t_ns, &self.geometry, &pose)
-            .encode(&mut self.buffer)
-            .expect("a Vec grows as needed");
-        publish(Topic::Scene, t_ns, &self.buffer)?;
+        let transform = &self.transform;
+        sink.message(Topic::Tf, t_ns, |out| {
+            transform.encode(out).expect("a Vec grows as needed")
+        })?;
+        let geometry = &self.geometry;
+        sink.message(Topic::Scene, t_ns, |out| {
+            scene::scene_update(t_ns, geometry, &pose)
+                .encode(out)
+                .expect("a Vec grows as needed")
+        })?;
         Ok(())
     }
 }
