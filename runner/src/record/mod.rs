@@ -27,7 +27,7 @@ use std::path::Path;
 pub const CHUNK_SIZE_BYTES: u64 = 256 * 1024;
 
 /// The MCAP header's `library`: what wrote the file.
-pub const LIBRARY: &str = "mcap-rust/0.26.0";
+pub const LIBRARY: &str = concat!("stewart-run/", env!("CARGO_PKG_VERSION"));
 
 /// Topics of a run recording.
 pub const TELEMETRY_TOPIC: &str = "/telemetry";
