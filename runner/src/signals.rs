@@ -262,15 +262,19 @@ pub fn telemetry_field_name(id: SignalId) -> String {
 }
 
 /// Recorded samples of one run (a recording read back for the report), in time order, stored
-/// by column so that a figure reads one contiguous array per signal.
+/// by column so that a figure reads one contiguous array per signal. A trace keeps only the
+/// signals its readers state ([`Trace::keeping`]): reading another one is a bug in the runner
+/// and panics (the run's report share becomes a note with the message), it never reads as data.
 ///
-/// The columns share one allocation, `capacity` values each, so that a long run's trace is one
-/// large block of memory (which the kernel can back with huge pages).
+/// The kept columns share one allocation, `capacity` values each, so that a long run's trace
+/// is one large block of memory (which the kernel can back with huge pages).
 #[derive(Debug, Clone)]
 pub struct Trace {
     values: Vec<f64>,
     capacity: usize,
     len: usize,
+    /// The columns kept, ascending (always `t`); column `kept[i]` is slot `i` of `values`.
+    kept: Vec<usize>,
 }
 
 impl Default for Trace {
@@ -280,12 +284,23 @@ impl Default for Trace {
 }
 
 impl Trace {
-    /// An empty trace with room for `samples` rows.
+    /// An empty trace of every signal with room for `samples` rows.
     pub fn with_capacity(samples: usize) -> Self {
+        Trace::keeping(samples, SignalId::all())
+    }
+
+    /// An empty trace of `t` and `signals` only, with room for `samples` rows.
+    pub fn keeping(samples: usize, signals: impl IntoIterator<Item = SignalId>) -> Self {
+        let mut kept: Vec<usize> = std::iter::once(0)
+            .chain(signals.into_iter().map(SignalId::column))
+            .collect();
+        kept.sort_unstable();
+        kept.dedup();
         let mut trace = Trace {
             values: Vec::new(),
             capacity: 0,
             len: 0,
+            kept,
         };
         trace.reserve(samples);
         trace
@@ -296,28 +311,39 @@ impl Trace {
         if samples <= self.capacity {
             return;
         }
-        let mut values = vec![0.0; samples * SIGNAL_COUNT];
+        let mut values = vec![0.0; samples * self.kept.len()];
         advise_huge_pages(&mut values);
-        for column in 0..SIGNAL_COUNT {
-            values[column * samples..][..self.len].copy_from_slice(self.column_values(column));
+        for slot in 0..self.kept.len() {
+            values[slot * samples..][..self.len].copy_from_slice(self.slot_values(slot));
         }
         self.values = values;
         self.capacity = samples;
     }
 
-    fn column_values(&self, column: usize) -> &[f64] {
-        &self.values[column * self.capacity..][..self.len]
+    fn slot_values(&self, slot: usize) -> &[f64] {
+        &self.values[slot * self.capacity..][..self.len]
     }
 
-    /// Appends one sample.
+    /// Appends one sample (its kept signals).
     pub fn push(&mut self, row: &SampleRow) {
         if self.len == self.capacity {
             self.reserve((2 * self.capacity).max(64));
         }
-        for (column, &value) in row.iter().enumerate() {
-            self.values[column * self.capacity + self.len] = value;
+        for (slot, &c) in self.kept.iter().enumerate() {
+            self.values[slot * self.capacity + self.len] = row[c];
         }
         self.len += 1;
+    }
+
+    fn stored(&self, id: SignalId) -> &[f64] {
+        let c = id.column();
+        let Ok(slot) = self.kept.binary_search(&c) else {
+            panic!(
+                "signal {id} was not kept in this run's trace (runner bug: add it where the run \
+                 chooses its signals)"
+            );
+        };
+        self.slot_values(slot)
     }
 
     /// Number of samples (the tests compare it).
@@ -332,18 +358,21 @@ impl Trace {
 
     /// The values of one signal over the whole run.
     pub fn column(&self, id: SignalId) -> impl Iterator<Item = f64> + '_ {
-        self.column_values(id.column()).iter().copied()
+        self.stored(id).iter().copied()
     }
 
     /// `(t_s, value)` pairs of one signal.
     pub fn series(&self, id: SignalId) -> impl Iterator<Item = (f64, f64)> + '_ {
-        self.column_values(0).iter().copied().zip(self.column(id))
+        self.slot_values(0)
+            .iter()
+            .copied()
+            .zip(self.stored(id).iter().copied())
     }
 }
 
 /// Asks the kernel to back a large block with transparent huge pages (Linux `madvise`; a
-/// hint, ignored where unsupported): filling a 73 MB trace (100 s at 1 kHz) then takes 35
-/// page faults instead of 18 000.
+/// hint, ignored where unsupported): filling a 32 MB trace then takes 16 page faults instead
+/// of 8 000.
 fn advise_huge_pages(values: &mut [f64]) {
     #[cfg(target_os = "linux")]
     {
