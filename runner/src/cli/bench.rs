@@ -6,9 +6,9 @@
 //!    per second of CPU time (time preempted by other processes not counted): of the run loop
 //!    in this process, and of a whole `stewart-run --jobs 1` process given that file;
 //! 2. recording overhead: the same run recorded to MCAP, and the whole suite run one scenario
-//!    after the other recorded and not, in wall time and in CPU time (the CPU time includes the
-//!    MCAP writer thread), and, as a user sees it, the suite's batch wall time (`stewart-run --jobs 2`) with the
-//!    recordings, plots and report figures against `--no-record`;
+//!    after the other recorded and not, in wall time and in process CPU time; and, as a user
+//!    sees it, the suite's batch wall time (`stewart-run --jobs 2`) with the recordings, plots
+//!    and report figures against `--no-record`;
 //! 3. parallel speed-up: the suite's batch wall time (`stewart-run --no-record --jobs N`, as
 //!    printed by the batch) with `--jobs 1` over `--jobs 2`.
 
