@@ -16,11 +16,12 @@ pub const TELEMETRY_SCHEMA_NAME: &str = "stewart.Telemetry";
 // Two-byte tags cover field numbers up to 2047.
 const _: () = assert!(SIGNAL_COUNT < 2048);
 
+/// Fields with a one-byte tag (field numbers 1..=15); the rest have two-byte tags.
+const ONE_BYTE_TAG_FIELDS: usize = if SIGNAL_COUNT < 15 { SIGNAL_COUNT } else { 15 };
+
 /// Bytes of one encoded telemetry message: per field a one- or two-byte tag and 8 bytes.
 pub const fn encoded_len() -> usize {
-    // Field numbers 1..=15 have one-byte tags, 16..=2047 two-byte tags.
-    let one_byte = if SIGNAL_COUNT < 15 { SIGNAL_COUNT } else { 15 };
-    one_byte * 9 + (SIGNAL_COUNT - one_byte) * 10
+    ONE_BYTE_TAG_FIELDS * 9 + (SIGNAL_COUNT - ONE_BYTE_TAG_FIELDS) * 10
 }
 
 /// The schema: a serialized `google.protobuf.FileDescriptorSet` describing `stewart.Telemetry`.
@@ -50,12 +51,10 @@ pub fn schema_descriptor_set() -> Vec<u8> {
     FileDescriptorSet { file: vec![file] }.encode_to_vec()
 }
 
-/// Byte offset of each field's tag in an encoded message, and the tag bytes of every field:
-/// the whole message with all values zero. Built at compile time, so encoding a sample is one
-/// copy of this template and one 8-byte store per field.
-const TEMPLATE: ([u8; encoded_len()], [usize; SIGNAL_COUNT]) = {
+/// The whole message with all values zero: the tag bytes of every field, built at compile
+/// time, so encoding a sample is one copy of this and one 8-byte store per field.
+const TEMPLATE: [u8; encoded_len()] = {
     let mut bytes = [0u8; encoded_len()];
-    let mut value_offsets = [0usize; SIGNAL_COUNT];
     let mut at = 0;
     let mut i = 0;
     while i < SIGNAL_COUNT {
@@ -69,21 +68,24 @@ const TEMPLATE: ([u8; encoded_len()], [usize; SIGNAL_COUNT]) = {
             bytes[at + 1] = (tag >> 7) as u8;
             at += 2;
         }
-        value_offsets[i] = at;
         at += 8;
         i += 1;
     }
-    (bytes, value_offsets)
+    bytes
 };
 
 /// Appends one sample, encoded as `stewart.Telemetry`, to `out`.
 pub fn encode_row(row: &SampleRow, out: &mut Vec<u8>) {
-    let (template, value_offsets) = &TEMPLATE;
     let start = out.len();
-    out.extend_from_slice(template);
-    let message = &mut out[start..];
-    for (value, &at) in row.iter().zip(value_offsets.iter()) {
-        message[at..at + 8].copy_from_slice(&value.to_le_bytes());
+    out.extend_from_slice(&TEMPLATE);
+    // Fixed-size fields at fixed strides: no offset table, no bounds checks in the loops.
+    let (short, long) = out[start..].split_at_mut(ONE_BYTE_TAG_FIELDS * 9);
+    let (first, rest) = row.split_at(ONE_BYTE_TAG_FIELDS);
+    for (field, value) in short.chunks_exact_mut(9).zip(first) {
+        field[1..].copy_from_slice(&value.to_le_bytes());
+    }
+    for (field, value) in long.chunks_exact_mut(10).zip(rest) {
+        field[2..].copy_from_slice(&value.to_le_bytes());
     }
 }
 
