@@ -156,62 +156,148 @@ impl DrawnSvg {
     }
 }
 
-/// Beyond this magnitude, ×10 of a coordinate is no longer an exact-enough integer count of
-/// tenths for [`push_tenths`] (2^52).
+/// From this magnitude of 10 · value on, [`Tenths::of`] leaves the rounding to `format!`
+/// (2^52: the fraction of a product is exact below it).
 const FAST_TENTHS_LIMIT: f64 = 4_503_599_627_370_496.0;
 
-/// Appends `value` as `format!("{value:.1}")` does, byte for byte, without the float
-/// formatting machinery. Rust rounds the exact binary value to tenths, ties to even. The
-/// product `10 · |value|` is the double nearest the exact one, and rounding is monotonic while
-/// every `k + 0.5` below 2^52 is a double: so the product lies on the same side of each tie
-/// as the exact value, or exactly on it. Only those (exact ties such as 0.25 and decimal
-/// near-ties such as 0.05, whose product rounds onto the tie) go to `format!`, with the
-/// non-finite and huge values.
-pub fn push_tenths(out: &mut Vec<u8>, value: f64) {
-    let tenths = value.abs() * 10.0;
-    let whole = tenths.floor();
-    let fraction = tenths - whole; // exact below 2^52
-    if !tenths.is_finite() || tenths >= FAST_TENTHS_LIMIT || fraction == 0.5 {
-        out.extend_from_slice(format!("{value:.1}").as_bytes());
-        return;
-    }
-    let rounded = whole as u64 + u64::from(fraction > 0.5);
-    if value.is_sign_negative() {
-        out.push(b'-');
-    }
-    let mut digits = [0u8; 20];
-    let mut at = digits.len();
-    let mut units = rounded / 10;
-    loop {
-        at -= 1;
-        digits[at] = b'0' + (units % 10) as u8;
-        units /= 10;
-        if units == 0 {
-            break;
-        }
-    }
-    out.extend_from_slice(&digits[at..]);
-    out.push(b'.');
-    out.push(b'0' + (rounded % 10) as u8);
+/// A value rounded to tenths as `format!("{:.1}")` rounds it: its sign and the count of
+/// tenths of its magnitude.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Tenths {
+    negative: bool,
+    count: u64,
 }
 
-/// Data range of every finite point, widened when flat so that the axis has a span.
-fn range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+impl Tenths {
+    /// `value` in tenths, or `None` when only `format!` can round it. Rust rounds the exact
+    /// binary value to tenths, ties to even. The product `10 · |value|` is the double nearest
+    /// the exact one, and rounding is monotonic while every `k + 0.5` below 2^52 is a double:
+    /// so the product lies on the same side of each tie as the exact value, or exactly on it.
+    /// Only those (exact ties such as 0.25, and decimal near-ties such as 0.05 whose product
+    /// rounds onto the tie) are left to `format!`, with the non-finite and huge values.
+    fn of(value: f64) -> Option<Tenths> {
+        let tenths = value.abs() * 10.0;
+        let whole = tenths.floor();
+        let fraction = tenths - whole; // exact below 2^52
+        if !tenths.is_finite() || tenths >= FAST_TENTHS_LIMIT || fraction == 0.5 {
+            return None;
+        }
+        Some(Tenths {
+            negative: value.is_sign_negative(),
+            count: whole as u64 + u64::from(fraction > 0.5),
+        })
+    }
+
+    /// Appends the text `format!("{:.1}")` gives (`-0.0` for a negative value that rounds to
+    /// zero, as Rust writes it).
+    fn write(self, out: &mut Vec<u8>) {
+        let mut digits = [0u8; 20];
+        let mut at = digits.len();
+        let mut units = self.count / 10;
+        loop {
+            at -= 1;
+            digits[at] = b'0' + (units % 10) as u8;
+            units /= 10;
+            if units == 0 {
+                break;
+            }
+        }
+        out.reserve(digits.len() + 3);
+        if self.negative {
+            out.push(b'-');
+        }
+        // Byte by byte: a call to memcpy costs more than these few digits.
+        for &digit in &digits[at..] {
+            out.push(digit);
+        }
+        out.push(b'.');
+        out.push(b'0' + (self.count % 10) as u8);
+    }
+}
+
+/// Appends `value` as `format!("{value:.1}")` does, byte for byte: through [`Tenths`] where
+/// it can, through `format!` where only it can tell.
+fn push_tenths(out: &mut Vec<u8>, value: f64) {
+    match Tenths::of(value) {
+        Some(tenths) => tenths.write(out),
+        None => out.extend_from_slice(format!("{value:.1}").as_bytes()),
+    }
+}
+
+/// The `points` attribute of a polyline, `x,y` in pixels to a tenth, separated by spaces, as
+/// `format!("{:.1},{:.1}")` writes them; a point on the same tenth of a pixel as the one before
+/// adds nothing and is dropped.
+#[derive(Debug, Default)]
+struct PolylinePoints {
+    text: Vec<u8>,
+    /// The last point kept, when written through [`Tenths`] (its text follows from them).
+    previous_tenths: Option<(Tenths, Tenths)>,
+    /// Where the last point kept is in `text`.
+    previous_text: std::ops::Range<usize>,
+}
+
+impl PolylinePoints {
+    /// Empties it for the next polyline, keeping its buffer.
+    fn clear(&mut self) {
+        self.text.clear();
+        self.previous_tenths = None;
+        self.previous_text = 0..0;
+    }
+
+    fn push(&mut self, x_px: f64, y_px: f64) {
+        let tenths = Tenths::of(x_px).zip(Tenths::of(y_px));
+        // Two points written through `Tenths` compare by them, any other pair by its text.
+        let both_tenths = tenths.is_some() && self.previous_tenths.is_some();
+        if both_tenths && tenths == self.previous_tenths {
+            return;
+        }
+        let start = self.text.len();
+        if start > 0 {
+            self.text.push(b' ');
+        }
+        let text_start = self.text.len();
+        if let Some((x, y)) = tenths {
+            x.write(&mut self.text);
+            self.text.push(b',');
+            y.write(&mut self.text);
+        } else {
+            push_tenths(&mut self.text, x_px);
+            self.text.push(b',');
+            push_tenths(&mut self.text, y_px);
+        }
+        if !both_tenths && self.text[self.previous_text.clone()] == self.text[text_start..] {
+            self.text.truncate(start);
+        } else {
+            self.previous_text = text_start..self.text.len();
+            self.previous_tenths = tenths;
+        }
+    }
+
+    fn as_str(&self) -> &str {
+        std::str::from_utf8(&self.text).expect("coordinates are ASCII")
+    }
+}
+
+/// The smallest and the largest finite value, if there is one.
+fn finite_bounds(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
             (lo.min(v), hi.max(v))
         });
-    if lo > hi {
-        return None;
-    }
+    (lo <= hi).then_some((lo, hi))
+}
+
+/// The axis range of data in `[lo, hi]`: padded by 4 %, or widened when flat so that the
+/// axis has a span.
+fn padded_range((lo, hi): (f64, f64)) -> (f64, f64) {
     let span = hi - lo;
     let scale = lo.abs().max(hi.abs());
     if span <= scale * 1e-9 || span < 1e-15 {
         let pad = if scale > 0.0 { scale * 0.01 } else { 1.0 };
-        Some((lo - pad, hi + pad))
+        (lo - pad, hi + pad)
     } else {
-        Some((lo - span * 0.04, hi + span * 0.04))
+        (lo - span * 0.04, hi + span * 0.04)
     }
 }
 
@@ -249,17 +335,17 @@ impl LinePlot {
             WIDTH / 2.0,
             xml_escape(&self.title)
         );
-        let x_range = range(
+        let x_bounds = finite_bounds(
             self.series
                 .iter()
                 .flat_map(|s| s.points.iter().map(|p| p.0)),
         );
-        let y_range = range(
+        let y_bounds = finite_bounds(
             self.series
                 .iter()
                 .flat_map(|s| s.points.iter().map(|p| p.1)),
         );
-        let (Some((x_min, x_max)), Some((y_min, y_max))) = (x_range, y_range) else {
+        let (Some(x_bounds), Some(y_bounds)) = (x_bounds, y_bounds) else {
             let _ = writeln!(
                 svg,
                 r#"<text x="{}" y="{}" text-anchor="middle">no data</text>"#,
@@ -270,25 +356,12 @@ impl LinePlot {
             return DrawnSvg { pieces: vec![svg] };
         };
         // Time axes start where the data starts (no padding on the left/right).
-        let (x_min, x_max) = {
-            let lo = self
-                .series
-                .iter()
-                .flat_map(|s| s.points.iter().map(|p| p.0))
-                .filter(|v| v.is_finite())
-                .fold(f64::INFINITY, f64::min);
-            let hi = self
-                .series
-                .iter()
-                .flat_map(|s| s.points.iter().map(|p| p.0))
-                .filter(|v| v.is_finite())
-                .fold(f64::NEG_INFINITY, f64::max);
-            if hi > lo {
-                (lo, hi)
-            } else {
-                (x_min, x_max)
-            }
+        let (x_min, x_max) = if x_bounds.1 > x_bounds.0 {
+            x_bounds
+        } else {
+            padded_range(x_bounds)
         };
+        let (y_min, y_max) = padded_range(y_bounds);
         let px = |x: f64| LEFT + (x - x_min) / (x_max - x_min) * (right - LEFT);
         let py = |y: f64| BOTTOM - (y - y_min) / (y_max - y_min) * (BOTTOM - TOP);
 
@@ -369,29 +442,15 @@ impl LinePlot {
         pieces.push(std::mem::take(&mut svg));
         svg.push_str(")\" fill=\"none\" stroke-width=\"1.6\">\n");
         // One buffer for every series' points, reused.
-        let mut points = Vec::new();
+        let mut points = PolylinePoints::default();
         for series in &self.series {
             points.clear();
-            // A point on the same tenth of a pixel as the one before adds nothing.
-            let mut previous = 0..0;
             for &(x, y) in series
                 .points
                 .iter()
                 .filter(|p| p.0.is_finite() && p.1.is_finite())
             {
-                let start = points.len();
-                if start > 0 {
-                    points.push(b' ');
-                }
-                let text_start = points.len();
-                push_tenths(&mut points, px(x));
-                points.push(b',');
-                push_tenths(&mut points, py(y));
-                if points[previous.clone()] == points[text_start..] {
-                    points.truncate(start);
-                } else {
-                    previous = text_start..points.len();
-                }
+                points.push(px(x), py(y));
             }
             let _ = write!(
                 svg,
@@ -399,7 +458,7 @@ impl LinePlot {
                 PALETTE[series.colour % PALETTE.len()],
                 dash(series.style),
             );
-            svg.push_str(std::str::from_utf8(&points).expect("coordinates are ASCII"));
+            svg.push_str(points.as_str());
             svg.push_str("\"/>\n");
         }
         svg.push_str("</g>\n");
@@ -520,6 +579,59 @@ mod tests {
             };
             assert_tenths_like_format(sign * 10f64.powf(exponent));
             assert_tenths_like_format(f64::from_bits(splitmix(&mut state)));
+        }
+    }
+
+    #[test]
+    fn polyline_points_are_the_formatted_points_without_repeats() {
+        // Pixel values that format alike through both paths: 100.05 goes to `format!` (its
+        // product rounds onto the tie 1000.5) and writes "100.0", like 100.0 and 99.96 do.
+        let values = [
+            100.0,
+            100.05,
+            99.96,
+            100.04,
+            100.25,
+            100.2,
+            100.15,
+            0.05,
+            0.0,
+            -0.0,
+            -0.04,
+            0.25,
+            0.2,
+            1e17,
+            1e17 + 16.0,
+            2.45,
+            2.5,
+        ];
+        let mut state = 7;
+        for _ in 0..2000 {
+            let count = (splitmix(&mut state) % 12) as usize;
+            let pairs: Vec<(f64, f64)> = (0..count)
+                .map(|_| {
+                    let mut pick = || values[(splitmix(&mut state) % values.len() as u64) as usize];
+                    (pick(), pick())
+                })
+                .collect();
+            // What the plot wrote before: `format!` per point, a repeat of the last one dropped.
+            let mut expected = String::new();
+            let mut previous = String::new();
+            for (x, y) in &pairs {
+                let point = format!("{x:.1},{y:.1}");
+                if point != previous {
+                    expected.push_str(&point);
+                    expected.push(' ');
+                    previous = point;
+                }
+            }
+            let mut points = PolylinePoints::default();
+            points.push(1.0, 1.0);
+            points.clear();
+            for &(x, y) in &pairs {
+                points.push(x, y);
+            }
+            assert_eq!(points.as_str(), expected.trim_end(), "{pairs:?}");
         }
     }
 
