@@ -562,10 +562,7 @@ mod tests {
             checked.traces
         );
         assert_eq!(checked.claim_data.series.len(), 6);
-        assert!(matches!(
-            checked.claim_data.replays["fig4_constant_voltage"],
-            Ok(_)
-        ));
+        assert!(checked.claim_data.replays["fig4_constant_voltage"].is_ok());
         // And no more than they state: well below the recording's 85 columns.
         let mut columns: Vec<usize> = signals_read(&report.name, &inputs)
             .iter()

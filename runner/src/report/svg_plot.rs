@@ -567,7 +567,7 @@ mod tests {
         special.iter().copied().for_each(assert_tenths_like_format);
         // Seeded sweep: uniform over the plot's pixel range and beyond, and log-uniform
         // magnitudes of both signs from 1e-12 to 1e18 (past the fast path's limit).
-        let mut state = 0x5EED_0F_7E47;
+        let mut state = 0x005E_ED0F_7E47;
         for _ in 0..100_000 {
             let unit = (splitmix(&mut state) >> 11) as f64 / (1u64 << 53) as f64;
             assert_tenths_like_format(-300.0 + 1400.0 * unit);
