@@ -130,7 +130,8 @@ mod tests {
 
     /// A synthetic run of `samples` rows, one per ms: the reference steps z 0 → 1 at 0.1 s and
     /// roll 0 → −0.3 at 0.2 s and holds x at 0.2; the pose follows with damped oscillation,
-    /// rounded so that extremes repeat; every other column is a different function of time.
+    /// rounded so that extremes repeat (z knocked out of its band and back at 0.3 s); every
+    /// other column is a different function of time.
     fn synthetic_rows(samples: usize, timing: Timing) -> Vec<SampleRow> {
         let mut noise = 0x2545_f491_4f6c_dd1d_u64;
         (0..samples)
@@ -159,7 +160,8 @@ mod tests {
                 let pose = [
                     0.2 + 1e-7 * (jitter - 0.5),
                     0.01 * (7.0 * t).sin(),
-                    follow(0.1, 1.0, 0.03),
+                    // A knock at 0.3 s leaves the settling band for 20 ms.
+                    follow(0.1, 1.0, 0.03) + if (0.3..0.32).contains(&t) { 0.05 } else { 0.0 },
                     follow(0.2, -0.3, 0.05),
                     0.0,
                     1e-3 * t,
