@@ -118,6 +118,8 @@ pub fn run_scenario(
     let mut divergence = None;
     // The reference pose of the previous sample and its leg lengths (eq. 7).
     let mut last_reference: Option<([f64; 6], [f64; 6])> = None;
+    // Every column is written each period; after the loop it holds the last sample.
+    let mut row: SampleRow = [0.0; SIGNAL_COUNT];
     for k in 0..=periods {
         let t_s = sample_time_s(k, period_s);
         plant_faults
@@ -162,7 +164,6 @@ pub fn run_scenario(
         let voltages_v = command.voltages_v();
         let energy = plant.energy();
 
-        let mut row = [0.0; SIGNAL_COUNT];
         row[0] = t_s;
         set_group(&mut row, SignalGroup::Pose, &outputs.pose);
         set_group(&mut row, SignalGroup::PoseRate, &outputs.pose_rate);
@@ -245,6 +246,7 @@ pub fn run_scenario(
         divergence,
     };
     let judgement = judge.finish(
+        &row,
         &context,
         options.pacing,
         options.baud,

@@ -24,7 +24,8 @@ pub struct Judge {
     timing: TimingCheck,
     final_reference: FinalReference,
     samples: usize,
-    last_row: Option<SampleRow>,
+    /// Time of the last row pushed.
+    end_s: Option<f64>,
 }
 
 /// The verdict of a run: what its report shows.
@@ -47,7 +48,7 @@ impl Judge {
             timing: TimingCheck::default(),
             final_reference,
             samples: 0,
-            last_row: None,
+            end_s: None,
         }
     }
 
@@ -59,30 +60,40 @@ impl Judge {
         self.metrics.push(row);
         self.timing.push(row);
         self.samples += 1;
-        self.last_row = Some(*row);
+        self.end_s = Some(row[0]);
     }
 
     /// Time of the last sample so far.
     pub fn end_s(&self) -> Option<f64> {
-        self.last_row.map(|row| row[0])
+        self.end_s
     }
 
-    /// The verdict once the run has ended as `context` says (diverged or completed).
-    /// `pacing`, `baud` and `measured` (false for `sim`) go to the timing summary.
+    /// The verdict once the run has ended as `context` says (diverged or completed), given the
+    /// last row pushed (the run's own buffer: the judge does not copy every row to keep it;
+    /// ignored when no row was pushed). `pacing`, `baud` and `measured` (false for `sim`) go to
+    /// the timing summary.
     ///
     /// # Panics
-    /// If a completed run's last row does not hold the final reference the judge was given: the
-    /// runner then judged steps against a wrong target (a bug, which the run reports as its
-    /// error).
+    /// If `last_row` is not the last row pushed, or a completed run's last row does not hold the
+    /// final reference the judge was given: the runner then judged against a wrong row or
+    /// target (a bug, which the run reports as its error).
     pub fn finish(
         self,
+        last_row: &SampleRow,
         context: &BoundContext,
         pacing: Pacing,
         baud: u32,
         measured: bool,
     ) -> Judgement {
-        let last_row = self.last_row.as_ref();
-        let simulated_s = last_row.map_or(0.0, |row| row[0]);
+        let last_row = self.end_s.map(|end_s| {
+            assert_eq!(
+                last_row[0].to_bits(),
+                end_s.to_bits(),
+                "the row the run was finished with is not its last one (runner bug)"
+            );
+            last_row
+        });
+        let simulated_s = self.end_s.unwrap_or(0.0);
         if let (None, Some(row)) = (&context.divergence, last_row) {
             assert!(
                 self.final_reference.is_in(row),
@@ -113,7 +124,7 @@ mod tests {
     use super::*;
     use crate::bounds::{SettlingBand, Window};
     use crate::scenario::schema::Direction;
-    use crate::signals::{SignalGroup, SignalId, Trace};
+    use crate::signals::{SignalGroup, SignalId, Trace, SIGNAL_COUNT};
 
     fn signal(group: SignalGroup, component: usize) -> SignalId {
         SignalId::new(group, component)
@@ -390,7 +401,9 @@ mod tests {
             judge.push(row);
             trace.push(row);
         }
-        let judgement = judge.finish(context, pacing, 115_200, measured);
+        // An empty run hands over the row buffer as it was made: any row, ignored.
+        let last_row = rows.last().copied().unwrap_or([0.0; SIGNAL_COUNT]);
+        let judgement = judge.finish(&last_row, context, pacing, 115_200, measured);
         for (bound, online) in bounds.iter().zip(&judgement.bounds) {
             let oracle = trace_oracle::evaluate(bound, &trace, context);
             assert_eq!(exactly(online), exactly(&oracle), "{bound:?}");
@@ -517,6 +530,12 @@ mod tests {
         let rows = synthetic_rows(300, Timing::Lockstep);
         let mut judge = Judge::new(&[], final_reference_of(&rows[100]));
         rows.iter().for_each(|row| judge.push(row));
-        let _ = judge.finish(&context(None), Pacing::Lockstep, 115_200, false);
+        let _ = judge.finish(
+            rows.last().unwrap(),
+            &context(None),
+            Pacing::Lockstep,
+            115_200,
+            false,
+        );
     }
 }
