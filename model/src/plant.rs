@@ -366,7 +366,7 @@ impl CurrentDecay {
         CurrentDecay {
             decay: (-exponent).exp(),
             phi,
-            time_constant_s: actuator.inductance_h / actuator.resistance_ohm,
+            time_constant_s: actuator.electrical_time_constant_s(),
             leg_mass_kg,
         }
     }

@@ -438,11 +438,7 @@ fn run_isolated(
         Ok(Ok(report)) => report,
         Ok(Err(error)) => error_report(&scenario, options, error.0),
         Err(panic) => {
-            let what = panic
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_else(|| "unknown panic".to_string());
+            let what = crate::error::panic_message(&*panic);
             error_report(
                 &scenario,
                 options,

@@ -99,33 +99,6 @@ fn put_id_map(out: &mut Vec<u8>, entries: impl ExactSizeIterator<Item = (u16, u6
     }
 }
 
-/// CRC-32 (IEEE 802.3, reflected, polynomial 0xEDB88320), the MCAP spec's CRC; only the small
-/// summary section is hashed.
-fn crc32(bytes: &[u8]) -> u32 {
-    const TABLE: [u32; 256] = {
-        let mut table = [0u32; 256];
-        let mut i = 0;
-        while i < 256 {
-            let mut c = i as u32;
-            let mut bit = 0;
-            while bit < 8 {
-                c = if c & 1 != 0 {
-                    0xEDB8_8320 ^ (c >> 1)
-                } else {
-                    c >> 1
-                };
-                bit += 1;
-            }
-            table[i] = c;
-            i += 1;
-        }
-        table
-    };
-    !bytes.iter().fold(!0u32, |c, &b| {
-        TABLE[((c ^ u32::from(b)) & 0xff) as usize] ^ (c >> 8)
-    })
-}
-
 /// A channel as the summary repeats it.
 struct ChannelEntry {
     schema_id: u16,
@@ -454,7 +427,7 @@ impl<W: Write> McapFile<W> {
         bytes.u64(8 + 8 + 4);
         bytes.u64(summary_start);
         bytes.u64(summary_offset_start);
-        let crc = crc32(&bytes[summary_at..]);
+        let crc = crc32fast::hash(&bytes[summary_at..]);
         bytes.u32(crc);
         bytes.extend_from_slice(MAGIC);
         self.out.write_all(&bytes)?;
@@ -467,13 +440,6 @@ impl<W: Write> McapFile<W> {
 mod tests {
     use super::*;
     use mcap::records::MessageHeader;
-
-    #[test]
-    fn crc32_matches_the_standard_check_value() {
-        // The CRC-32/ISO-HDLC check value of the ASCII digits 1..9.
-        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
-        assert_eq!(crc32(b""), 0);
-    }
 
     /// What the file holds: metadata, then schemas, channels and messages interleaved.
     enum Step {

@@ -90,11 +90,7 @@ impl RunShare {
         build: impl FnOnce() -> RunShare,
     ) -> RunShare {
         catch_unwind(AssertUnwindSafe(build)).unwrap_or_else(|panic| {
-            let what = panic
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_else(|| "unknown panic".to_string());
+            let what = crate::error::panic_message(&*panic);
             RunShare::without_recording(
                 report,
                 &format!("no report of this run: internal error (panic): {what}"),
