@@ -718,16 +718,27 @@ mod tests {
         assert_eq!(stated.len(), 2);
         assert!(signals_read(&file, "b").is_empty());
         // Only what the checks state is kept: reading anything else panics.
-        let mut trace = Trace::keeping(40, stated);
-        for k in 0..40 {
-            // Column 0 is t: every column rises with k.
-            trace.push(&std::array::from_fn(|c| (k * (c + 1)) as f64 * 1e-3));
-        }
+        // Column 0 is t: every column rises with k; `moved` shifts force.4 alone.
+        let trace_with = |moved: f64| {
+            let force4 = SignalId::parse("force.4").unwrap().column();
+            let mut trace = Trace::keeping(40, stated.iter().copied());
+            for k in 0..40 {
+                trace.push(&std::array::from_fn(|c| {
+                    (k * (c + 1)) as f64 * 1e-3 + if c == force4 { moved } else { 0.0 }
+                }));
+            }
+            trace
+        };
         let path = dir.join("baseline.json");
-        write_traces(&file, &path, "a", &trace).unwrap();
-        let checks = check_traces(&file, &path, "a", &trace);
+        write_traces(&file, &path, "a", &trace_with(0.0)).unwrap();
+        let checks = check_traces(&file, &path, "a", &trace_with(0.0));
         assert_eq!(checks.len(), 2);
         assert!(checks.iter().all(|c| c.pass), "{checks:?}");
+        // Each check compares its own signal: moving force.4 fails that check only.
+        let checks = check_traces(&file, &path, "a", &trace_with(1.0));
+        let verdicts: Vec<(&str, bool)> =
+            checks.iter().map(|c| (c.signal.as_str(), c.pass)).collect();
+        assert_eq!(verdicts, [("force.4", false), ("leg_rate.2", true)]);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -193,7 +193,7 @@ mod tests {
             assert_eq!(read_back, expected, "{id:?}");
         }
 
-        // Cut inside the last chunk: an error that names the file.
+        // Cut in the middle (no summary, no footer): an error that names the file.
         let bytes = std::fs::read(&path).unwrap();
         let cut = dir.join("cut.mcap");
         std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
