@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs every system package stewart-hil needs on a fresh Debian machine (run as root).
-# Called first by .ci/run; run it by hand once on a new machine.
+# Called first by ci/test.sh (the test command) and by .ci/run; a second call installs nothing.
 #   rustc-web cargo-web rust-web-src rust-web-clippy lld-22 : Debian's Rust toolchain with core sources, used to
 #                                             build the firmware for thumbv8m.main-none-eabihf when
 #                                             rustup's target cannot be installed (see ci/build-firmware.sh)
@@ -12,7 +12,15 @@ set -euo pipefail
 SUDO=""
 if [ "$(id -u)" != 0 ]; then SUDO="sudo"; fi
 export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update
-$SUDO apt-get install -y --no-install-recommends \
-  rustc-web cargo-web rust-web-src rust-web-clippy lld-22 \
+PACKAGES=(
+  rustc-web cargo-web rust-web-src rust-web-clippy lld-22
   qemu-system-arm socat chromium gcc-arm-none-eabi pkg-config libudev-dev python3 python3-venv python3-yaml time bc
+)
+# Already installed (a second call, e.g. from ci/test.sh after .ci/run): nothing to do, no network.
+if dpkg-query -W -f='${Status}\n' "${PACKAGES[@]}" 2>/dev/null | grep -vq '^install ok installed$' ||
+  [ "$(dpkg-query -W -f='${Status}\n' "${PACKAGES[@]}" 2>/dev/null | wc -l)" != "${#PACKAGES[@]}" ]; then
+  $SUDO apt-get update
+  $SUDO apt-get install -y --no-install-recommends "${PACKAGES[@]}"
+else
+  echo "install-system-packages: all ${#PACKAGES[@]} packages already installed"
+fi

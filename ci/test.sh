@@ -1,10 +1,14 @@
 #!/usr/bin/env bash
 # The project's test command (README "Test"): formatting, lints, every crate's tests, the firmware
-# builds, and the scenario suite. Run from anywhere; needs ci/install-system-packages.sh once.
+# builds, and the scenario suite. Run from anywhere; it installs the system packages it needs first
+# (as root, or with sudo).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 step() { printf '\n==> %s\n' "$*"; }
+
+step "system packages (ci/install-system-packages.sh; nothing to do when they are installed)"
+bash ci/install-system-packages.sh
 
 step "cargo fmt --check"
 cargo fmt --all -- --check
