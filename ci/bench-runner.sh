@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The runner's performance figures of README "Benchmarks" (issue #4), reproducibly:
+# The runner's performance figures of README "Benchmarks", reproducibly:
 #   1. real-time factor per core of a 1 kHz PID run (100 s, default plant step, no recording),
 #   2. the recording overhead (that run and the whole suite, recorded vs not),
 #   3. the suite's parallel speed-up (batch wall time --jobs 1 over --jobs 2),

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Runs scenarios against the C controller through the runner's serial target and compares them
-with the in-process `sim` target (issue 9, test d).
+with the in-process `sim` target.
 
 A socat pty pair stands in for the USB-serial cable: the C controller opens one end, `stewart-run
 --target serial:<other end>` the other. The same scenarios then run with `--target sim` (the Rust

@@ -1,4 +1,4 @@
-//! `stewart-run bench`: the runner's three performance figures (README "Benchmarks", issue #4),
+//! `stewart-run bench`: the runner's three performance figures (README "Benchmarks"),
 //! each the median of `--runs` repetitions, with the load average before and after:
 //!
 //! 1. real-time factor per core: a 1 kHz PID heave step (`scenarios/pid_step_heave.yaml`

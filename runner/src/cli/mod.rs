@@ -1,4 +1,4 @@
-//! Command line (design.md §3). One module per subcommand; the default command runs scenarios.
+//! Command line (ARCHITECTURE.md, "Command line"). One module per subcommand; the default command runs scenarios.
 
 pub mod bench;
 pub mod inspect;

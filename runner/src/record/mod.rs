@@ -1,5 +1,5 @@
-//! MCAP recording of a run (design.md §3): `/telemetry`, `/tf`, `/scene` and one metadata
-//! record. Log and publish times are simulation time in nanoseconds. Chunks are uncompressed,
+//! MCAP recording of a run (ARCHITECTURE.md, "MCAP channels"): `/telemetry`, `/tf`, `/scene`
+//! and one metadata record. Log and publish times are simulation time in nanoseconds. Chunks are uncompressed,
 //! carry message indexes (Foxglove's indexed reader seeks with them) and are written as they
 //! fill, whole, so a killed run leaves a file that is readable up to its last complete chunk.
 //! No CRCs: chunk and data-section CRCs are 0, which the MCAP spec defines as "not computed"

@@ -1,6 +1,6 @@
-//! Looking at runs (issue 7): `stewart-run replay` into Rerun, and live views of running
+//! Looking at runs: `stewart-run replay` into Rerun, and live views of running
 //! scenarios in Rerun (`--rerun-live`) and Foxglove (`--foxglove-live`). Rerun sits behind the
-//! default-on cargo feature `rerun`, the Foxglove server behind `foxglove-live`; without them
+//! cargo feature `rerun` (off by default), the Foxglove server behind `foxglove-live`; without them
 //! the commands exist and say how to enable them.
 
 pub mod live;

@@ -1,4 +1,4 @@
-//! Reads a run recording back (design.md §3): checks that an MCAP file is one of ours (the
+//! Reads a run recording back (ARCHITECTURE.md, "MCAP channels"): checks that an MCAP file is one of ours (the
 //! `stewart-run` metadata record and the `stewart.Telemetry` schema), and decodes every
 //! `/telemetry` message into a [`SampleRow`] by field name, so a recording made by an older or
 //! newer runner with other columns still replays what both know.
