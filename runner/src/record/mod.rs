@@ -1,7 +1,7 @@
 //! MCAP recording of a run (ARCHITECTURE.md, "MCAP channels"): `/telemetry`, `/tf`, `/scene`
-//! and one metadata record. Log and publish times are simulation time in nanoseconds. Chunks are uncompressed,
-//! carry message indexes (Foxglove's indexed reader seeks with them) and are written as they
-//! fill, whole, so a killed run leaves a file that is readable up to its last complete chunk.
+//! and one metadata record. Log and publish times are simulation time in nanoseconds. Chunks
+//! are uncompressed, carry message indexes (Foxglove's indexed reader seeks with them) and are
+//! written as they fill, whole, so a killed run leaves a file that is readable up to its last complete chunk.
 //! No CRCs: chunk and data-section CRCs are 0, which the MCAP spec defines as "not computed"
 //! (readers skip the check); hashing and the copies it needs cost more than the rest of the
 //! writer. The summary section keeps its CRC. [`mcap_file`] writes the file: messages are
