@@ -273,14 +273,20 @@ pub struct Finished {
 
 impl BatchOutput {
     pub fn create(out: &Path) -> std::io::Result<BatchOutput> {
+        // A new file each time: a spool (or a link planted in its place) is replaced, never
+        // written through.
         let open = |name| -> std::io::Result<BufWriter<File>> {
+            let path = out.join(name);
+            match std::fs::remove_file(&path) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(e),
+                _ => {}
+            }
             Ok(BufWriter::new(
                 std::fs::OpenOptions::new()
-                    .create(true)
-                    .truncate(true)
+                    .create_new(true)
                     .read(true)
                     .write(true)
-                    .open(out.join(name))?,
+                    .open(path)?,
             ))
         };
         Ok(BatchOutput {
@@ -425,7 +431,7 @@ impl State {
     }
 }
 
-/// Writes `head`, the spool's contents and what `tail` writes to `path`.
+/// Replaces `path` with `head`, the spool's contents and what `tail` writes.
 fn copy_after(
     path: &Path,
     head: &str,
@@ -434,11 +440,11 @@ fn copy_after(
 ) -> std::io::Result<()> {
     let mut spool = spool.into_inner().map_err(|e| e.into_error())?;
     spool.seek(SeekFrom::Start(0))?;
-    let mut file = BufWriter::new(File::create(path)?);
-    file.write_all(head.as_bytes())?;
-    std::io::copy(&mut spool, &mut file)?;
-    tail(&mut file)?;
-    file.flush()
+    crate::atomic_file::write_with(path, |file| {
+        file.write_all(head.as_bytes())?;
+        std::io::copy(&mut spool, file)?;
+        tail(file)
+    })
 }
 
 #[cfg(test)]

@@ -226,6 +226,21 @@ pub fn run_scenario(
         if k == periods {
             break;
         }
+        if let Some(signal) = crate::interrupt::requested() {
+            // Stopped by SIGINT/SIGTERM: the recording ends at this sample, finished.
+            let kept = match recorder.map(|r| r.finish_interrupted(signal.name(), t_s)) {
+                Some(Ok(())) => format!("; recording kept up to t = {t_s} s"),
+                Some(Err(e)) => format!("; the recording could not be finished: {e}"),
+                None => String::new(),
+            };
+            crate::interrupt::note_stopped();
+            live.finish().map_err(RunError)?;
+            return Err(RunError(format!(
+                "interrupted by {} at t = {t_s} s of {} s{kept}",
+                signal.name(),
+                scenario.duration_s
+            )));
+        }
         let applied_v = plant_faults.actuate(t_s, &voltages_v);
         if let Err(error) = plant.step(&applied_v, period_s) {
             divergence = Some(describe_divergence(&error));

@@ -2,8 +2,11 @@
 //! the firmware in QEMU, or a board on a serial port), records MCAP and writes a summary.
 //!
 //! Exit codes: 0 all scenarios passed, 1 a scenario failed its bounds (or an expected failure
-//! passed), 2 bad input or a target error.
+//! passed), 2 bad input or a target error, 130/143 interrupted by SIGINT/SIGTERM.
 
+#[macro_use]
+mod stdout;
+mod atomic_file;
 mod batch_output;
 mod bounds;
 mod cli;
@@ -11,8 +14,11 @@ mod error;
 mod execute;
 mod fault;
 mod format;
+mod input_file;
+mod interrupt;
 mod judge;
 mod metrics;
+mod out_lock;
 mod progress;
 mod record;
 mod reference_check;

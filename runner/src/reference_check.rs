@@ -267,7 +267,7 @@ pub fn check_reference(scenario: &Scenario, settings: &ReferenceCheckSettings) -
 /// `validate`'s line about the reference (and its warning, if any).
 pub fn print_report(scenario: &Scenario) {
     if let Some(report) = &scenario.reference_report {
-        println!("      reference: {report}");
+        outln!("      reference: {report}");
     }
     print_warning(scenario);
 }

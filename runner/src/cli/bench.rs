@@ -253,7 +253,7 @@ fn measure(args: &BenchArgs, runs: usize, scratch: &Path) -> Result<(), String> 
         crate::scenario::load_text(&args.scenario, &text).map_err(|e| e.to_string())?;
     scenario.duration_s = args.duration_s;
     scenario.name = format!("bench_{}", scenario.name);
-    println!(
+    outln!(
         "stewart-run bench: medians of {runs} runs; {} for {} s (integrator {}, plant step {} ms, \
          period {} ms)",
         args.scenario.display(),
@@ -277,7 +277,7 @@ fn measure(args: &BenchArgs, runs: usize, scratch: &Path) -> Result<(), String> 
     let (plain_cpu, plain_wall) = (median(&mut plain_cpu), median(&mut plain_wall));
     let (rec_cpu, rec_wall) = (median(&mut rec_cpu), median(&mut rec_wall));
     let periods = scenario.period_count() as f64;
-    println!(
+    outln!(
         "1. real-time factor, no recording: {:.0}x per core (CPU {:.3} s, {:.2} us per period); \
          wall {:.3} s = {:.0}x",
         args.duration_s / plain_cpu,
@@ -286,7 +286,7 @@ fn measure(args: &BenchArgs, runs: usize, scratch: &Path) -> Result<(), String> 
         plain_wall,
         args.duration_s / plain_wall
     );
-    println!(
+    outln!(
         "2. recording overhead, one run: {:+.1} % wall ({:.3} s recorded), {:+.1} % CPU \
          ({:.3} s recorded, {:.0}x)",
         (rec_wall / plain_wall - 1.0) * 100.0,
@@ -307,7 +307,7 @@ fn measure(args: &BenchArgs, runs: usize, scratch: &Path) -> Result<(), String> 
         .map(|_| process_run_cpu_s(&stretched, &scratch.join("process")))
         .collect::<Result<Vec<_>, _>>()?;
     let whole = median(&mut whole);
-    println!(
+    outln!(
         "   the whole process (`stewart-run --no-record --jobs 1`: read, check, run, report): \
          {:.0}x per core (CPU {:.3} s, {:.2} us per period)",
         args.duration_s / whole,
@@ -332,7 +332,7 @@ fn measure(args: &BenchArgs, runs: usize, scratch: &Path) -> Result<(), String> 
     }
     let (plain_cpu, rec_cpu) = (median(&mut plain_cpu), median(&mut rec_cpu));
     let (plain_wall, rec_wall) = (median(&mut plain_wall), median(&mut rec_wall));
-    println!(
+    outln!(
         "   recording overhead, suite ({} scenarios, one after the other): {:+.1} % wall \
          ({:.3} s vs {:.3} s), {:+.1} % CPU ({:.3} s vs {:.3} s)",
         suite.len(),
@@ -357,17 +357,17 @@ fn measure(args: &BenchArgs, runs: usize, scratch: &Path) -> Result<(), String> 
         median(&mut two),
         median(&mut two_recorded),
     );
-    println!(
+    outln!(
         "   recording and report figures, suite batch wall time (`stewart-run --jobs 2`, with \
          and without --no-record): {:+.1} % ({two_recorded:.3} s vs {two:.3} s)",
         (two_recorded / two - 1.0) * 100.0
     );
-    println!(
+    outln!(
         "3. parallel speed-up, suite batch wall time: --jobs 1 {one:.3} s, --jobs 2 {two:.3} s: \
          {:.2}x",
         one / two
     );
-    println!(
+    outln!(
         "load average (1 min) before {load_before}, after {}; {} cores",
         load_average(),
         std::thread::available_parallelism().map_or(1, |n| n.get())

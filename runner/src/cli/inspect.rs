@@ -86,7 +86,7 @@ struct Inspection {
 pub fn execute(args: &InspectArgs) -> u8 {
     match inspect(args) {
         Ok(text) => {
-            print!("{text}");
+            out!("{text}");
             EXIT_PASSED
         }
         Err(message) => {
@@ -168,7 +168,7 @@ fn workspace(args: &InspectArgs, params: &Params) -> Result<String, String> {
         usize::from(args.cells),
     );
     if let Some(path) = &args.svg {
-        std::fs::write(path, render_svg(&map)).map_err(|e| {
+        crate::atomic_file::write(path, render_svg(&map)).map_err(|e| {
             format!(
                 "{}: error: cannot write the SVG: {e}\n  help: check that the directory exists",
                 path.display()

@@ -235,9 +235,10 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
 
     std::fs::create_dir_all(&args.out)
         .map_err(|e| format!("{}: error: cannot create: {e}", args.out.display()))?;
+    let _lock = crate::out_lock::lock(&args.out)?;
     for (name, text) in [("summary.json", &summary), ("junit.xml", &junit)] {
         let path = args.out.join(name);
-        std::fs::write(&path, text)
+        crate::atomic_file::write(&path, text)
             .map_err(|e| format!("{}: error: cannot write: {e}", path.display()))?;
     }
     let baseline_failed = write_reports(args, &entries)?;
@@ -247,7 +248,7 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
             args.out.display()
         )
     })?;
-    println!(
+    outln!(
         "merged {} shard(s): {} scenarios, {} passed, {} failed, {} errors → {}",
         args.dirs.len(),
         merged.totals.scenarios,

@@ -28,7 +28,8 @@ pub const EXIT_BAD_INPUT: u8 = 2;
         plots/*.svg (with the paper comparison of reports/paper_claims.yaml) are written to <out>.\n\n\
         Exit codes: 0 all passed (expected failures that fail count as passed), 1 a scenario \
         failed its bounds, an `expect: fail` scenario passed or --baseline found a drift, 2 bad \
-        input or a target error.",
+        input or a target error, 130/143 interrupted by SIGINT/SIGTERM (the batch's files are \
+        written with the stopped runs marked; a second signal exits at once).",
     after_help = "Examples:\n  stewart-run scenarios/*.yaml\n  stewart-run --jobs 2 --out runs 'scenarios/pid_*.yaml'\n  \
         stewart-run scenarios/*.yaml --baseline reports/baseline.json --out runs/sim\n  \
         stewart-run scenarios/*.yaml --baseline reports/baseline.json --update-baseline\n  \

@@ -46,9 +46,9 @@ pub struct RunArgs {
     #[arg(long, default_value = "runs", value_name = "DIR")]
     pub out: PathBuf,
 
-    /// Scenarios run at once (default: the number of cores; qemu starts one QEMU per running
-    /// scenario; a serial port runs one at a time).
-    #[arg(long, short = 'j', value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    /// Scenarios run at once (default: the number of cores; at most the number of runs; qemu
+    /// starts one QEMU per running scenario; a serial port runs one at a time); 1 to 1024.
+    #[arg(long, short = 'j', value_name = "N", value_parser = clap::value_parser!(u16).range(1..=MAX_JOBS))]
     pub jobs: Option<u16>,
 
     /// Run only shard K of N (1-based) of the runs sorted by name (sweep variants included),
@@ -104,6 +104,10 @@ pub struct RunArgs {
     pub foxglove_live: Option<u16>,
 }
 
+/// The largest `--jobs`: more threads than this only contend (the pool is also capped at the
+/// number of runs).
+const MAX_JOBS: i64 = 1024;
+
 fn parse_target(text: &str) -> Result<TargetSpec, String> {
     text.parse()
 }
@@ -122,6 +126,7 @@ pub fn execute(args: &RunArgs) -> u8 {
     // The batch wall time covers everything from here: reading and checking the scenarios,
     // the runs and the reports.
     let started = Instant::now();
+    crate::interrupt::install();
     let files = match expand_scenario_args(&args.scenarios) {
         Ok(files) => files,
         Err(message) => {
@@ -130,11 +135,9 @@ pub fn execute(args: &RunArgs) -> u8 {
         }
     };
     // Check everything (every sweep variant too) before running anything, on --jobs threads
-    // (checking is pure computation, whatever the target).
-    let check_jobs = args.jobs.map_or_else(
-        || std::thread::available_parallelism().map_or(1, |n| n.get()),
-        usize::from,
-    );
+    // (checking is pure computation, whatever the target: no more threads than cores).
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let check_jobs = args.jobs.map_or(cores, |n| usize::from(n).min(cores));
     let check_pool = match rayon::ThreadPoolBuilder::new()
         .num_threads(check_jobs)
         .build()
@@ -213,6 +216,13 @@ pub fn execute(args: &RunArgs) -> u8 {
         );
         return EXIT_BAD_INPUT;
     }
+    let _lock = match crate::out_lock::lock(&args.out) {
+        Ok(lock) => lock,
+        Err(message) => {
+            eprintln!("{message}");
+            return EXIT_BAD_INPUT;
+        }
+    };
 
     let live = match crate::viz::live::LiveOptions::from_args(
         args.rerun_live.as_deref(),
@@ -225,10 +235,9 @@ pub fn execute(args: &RunArgs) -> u8 {
         }
     };
     let jobs = if args.target.is_parallel() && !live.needs_sequential_runs() {
-        args.jobs.map_or_else(
-            || std::thread::available_parallelism().map_or(1, |n| n.get()),
-            usize::from,
-        )
+        // No more workers than runs.
+        let work = usize::try_from(runs.len()).unwrap_or(usize::MAX).max(1);
+        args.jobs.map_or(cores, usize::from).min(work)
     } else {
         if args.jobs.is_some_and(|n| n > 1) && !args.quiet {
             eprintln!(
@@ -245,6 +254,14 @@ pub fn execute(args: &RunArgs) -> u8 {
             return EXIT_BAD_INPUT;
         }
     };
+    if let Some(signal) = crate::interrupt::requested() {
+        eprintln!(
+            "interrupted by {} before any run started; nothing was written to {}",
+            signal.name(),
+            args.out.display()
+        );
+        return signal.exit_code();
+    }
     let options = RunOptions {
         out_dir: args.out.clone(),
         record: !args.no_record,
@@ -333,12 +350,27 @@ pub fn execute(args: &RunArgs) -> u8 {
         );
         exit = EXIT_BAD_INPUT;
     }
-    print!("{table}");
+    out!("{table}");
     options.live.finish_batch();
-    println!(
+    outln!(
         "batch wall time {batch_wall_s:.3} s with {jobs} job(s); outputs in {}",
         args.out.display()
     );
+    if let Some(signal) = crate::interrupt::requested() {
+        let (stopped, not_started) = crate::interrupt::counts();
+        eprintln!(
+            "interrupted by {}: {} run(s) finished, {stopped} stopped early (their recordings end, finished, at their last sample), {not_started} not started; {} in {} list them as errors",
+            signal.name(),
+            totals.scenarios.saturating_sub(stopped + not_started),
+            if args.stream_summary {
+                "summary.json and junit.xml"
+            } else {
+                "summary.json, junit.xml, report.md and report.html"
+            },
+            args.out.display()
+        );
+        return signal.exit_code();
+    }
     if exit != EXIT_PASSED || totals.errors > 0 {
         EXIT_BAD_INPUT
     } else if totals.passed == totals.scenarios && !baseline_failed {
@@ -409,6 +441,16 @@ fn run_isolated(
     options: &RunOptions,
     progress: &Progress,
 ) -> (ScenarioReport, Option<std::sync::Arc<Scenario>>) {
+    if let Some(signal) = crate::interrupt::requested() {
+        crate::interrupt::note_not_started();
+        let mut report = error_report_named(
+            &item.name,
+            options,
+            format!("not run: the batch was interrupted by {}", signal.name()),
+        );
+        report.variant = item.variant.clone();
+        return (report, None);
+    }
     // Resolved here and dropped after the run's report share: a sweep holds its variants as
     // small items.
     let scenario = match item.materialize() {

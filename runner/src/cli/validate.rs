@@ -23,18 +23,18 @@ pub fn execute(args: &ValidateArgs) -> u8 {
         match crate::sweep::plan(std::slice::from_ref(file)) {
             Ok(plan) if plan.len() == 1 && plan.item(0).variant.is_none() => {
                 let item = plan.item(0);
-                println!("ok    {} ({})", file.display(), item.name);
+                outln!("ok    {} ({})", file.display(), item.name);
                 if let Ok(scenario) = item.materialize() {
                     crate::reference_check::print_report(&scenario);
                 }
             }
-            Ok(plan) => println!("ok    {} ({} sweep variants)", file.display(), plan.len()),
+            Ok(plan) => outln!("ok    {} ({} sweep variants)", file.display(), plan.len()),
             Err(errors) => {
                 bad += 1;
                 for e in errors {
                     eprintln!("{e}");
                 }
-                println!("error {}", file.display());
+                outln!("error {}", file.display());
             }
         }
     }
@@ -45,12 +45,12 @@ pub fn execute(args: &ValidateArgs) -> u8 {
         {
             for e in &errors {
                 eprintln!("{e}");
-                println!("error {}", e.file.display());
+                outln!("error {}", e.file.display());
             }
             bad = errors.len().min(files.len());
         }
     }
-    println!("{} valid, {bad} invalid", files.len() - bad);
+    outln!("{} valid, {bad} invalid", files.len() - bad);
     if bad == 0 {
         EXIT_PASSED
     } else {

@@ -283,8 +283,14 @@ fn actuator_legs(
     Ok(out)
 }
 
-/// Checks the `faults:` section (`period_s`: the controller period, for `delay_s`).
-pub fn resolve(file: &Path, spec: &FaultsSpec, period_s: f64) -> Result<FaultPlan, InputError> {
+/// Checks the `faults:` section (`period_s`: the controller period, for `delay_s`; `periods`:
+/// the run's controller periods, the longest sensor delay that can show in it).
+pub fn resolve(
+    file: &Path,
+    spec: &FaultsSpec,
+    period_s: f64,
+    periods: u64,
+) -> Result<FaultPlan, InputError> {
     let mut plan = FaultPlan::default();
     if let Some(noise) = &spec.sensor.noise_leg_length_m {
         let values = noise.value.values();
@@ -318,15 +324,26 @@ pub fn resolve(file: &Path, spec: &FaultsSpec, period_s: f64) -> Result<FaultPla
             )
             .help("remove one of them"))
         }
-        (Some(n), None) => plan.delay_samples = n.value,
+        (Some(n), None) => {
+            if u64::from(n.value) > periods {
+                return Err(at(file, n.referenced, format!("`faults.sensor.delay_samples` = {} is longer than the run ({periods} controller periods)", n.value))
+                    .help(format!("give at most {periods} (the delay is held in memory, one reading per sample)")));
+            }
+            plan.delay_samples = n.value;
+        }
         (None, Some(d)) => {
-            let periods = d.value / period_s;
-            if !(d.value.is_finite() && d.value >= 0.0) || (periods - periods.round()).abs() > 1e-6
+            let delay_periods = d.value / period_s;
+            if !(d.value.is_finite() && d.value >= 0.0)
+                || (delay_periods - delay_periods.round()).abs() > 1e-6
             {
                 return Err(at(file, d.referenced, format!("`faults.sensor.delay_s` = {} s is not a whole number of controller periods ({period_s} s)", d.value))
                     .help("give a multiple of controller.period_s, or use `delay_samples`"));
             }
-            plan.delay_samples = periods.round() as u32;
+            if delay_periods.round() > periods as f64 {
+                return Err(at(file, d.referenced, format!("`faults.sensor.delay_s` = {} s is longer than the run ({periods} controller periods of {period_s} s)", d.value))
+                    .help("give at most `duration_s` (the delay is held in memory, one reading per sample)"));
+            }
+            plan.delay_samples = delay_periods.round() as u32;
         }
         (None, None) => {}
     }

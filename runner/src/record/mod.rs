@@ -35,6 +35,8 @@ pub const TF_TOPIC: &str = "/tf";
 pub const SCENE_TOPIC: &str = "/scene";
 /// Name of the metadata record.
 pub const METADATA_NAME: &str = "stewart-run";
+/// Name of the metadata record of a run stopped by a signal (`signal`, `last_sample_t_s`).
+pub const INTERRUPTED_METADATA_NAME: &str = "stewart-run.interrupted";
 
 /// What the metadata record holds.
 #[derive(Debug, Clone)]
@@ -94,8 +96,12 @@ impl Recorder {
         geometry: SceneGeometry,
     ) -> Result<Self, String> {
         remove_earlier_recording(path)?;
-        let file =
-            File::create(path).map_err(|e| format!("{}: cannot create: {e}", path.display()))?;
+        // A new file: never through a link planted at the path after it was removed.
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(path)
+            .map_err(|e| format!("{}: cannot create: {e}", path.display()))?;
         let write_error = |e: std::io::Error| format!("{}: cannot write MCAP: {e}", path.display());
         let mut writer =
             McapFile::create(file, "", LIBRARY, CHUNK_SIZE_BYTES as usize).map_err(write_error)?;
@@ -131,6 +137,18 @@ impl Recorder {
     pub fn finish(self) -> std::io::Result<()> {
         self.writer.finish()?;
         Ok(())
+    }
+
+    /// Marks the recording as stopped by `signal` at its last sample (`last_sample_t_s`), then
+    /// finishes it.
+    pub fn finish_interrupted(mut self, signal: &str, last_sample_t_s: f64) -> std::io::Result<()> {
+        let marker = BTreeMap::from([
+            ("signal".to_string(), signal.to_string()),
+            ("last_sample_t_s".to_string(), format!("{last_sample_t_s}")),
+        ]);
+        self.writer
+            .write_metadata(INTERRUPTED_METADATA_NAME, &marker)?;
+        self.finish()
     }
 }
 

@@ -597,7 +597,7 @@ pub fn write_traces(
             std::fs::create_dir_all(dir)
                 .map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
         }
-        std::fs::write(&path, trace_compare::csv_text(&spec.signal, &series))
+        crate::atomic_file::write(&path, trace_compare::csv_text(&spec.signal, &series))
             .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
     }
     Ok(())

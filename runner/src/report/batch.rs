@@ -140,7 +140,7 @@ impl RunShare {
             );
         }
         let plots_dir = inputs.out_dir.join("plots");
-        let drawn = std::fs::create_dir_all(&plots_dir)
+        let drawn = crate::atomic_file::create_dir(&plots_dir)
             .map_err(|e| format!("{}: cannot create: {e}", plots_dir.display()))
             .and_then(|()| {
                 scenario_plots(&report.name, &recording.trace)
@@ -252,7 +252,8 @@ pub fn build<'a>(
 }
 
 fn write(path: &Path, text: &str) -> Result<(), String> {
-    std::fs::write(path, text).map_err(|e| format!("{}: cannot write: {e}", path.display()))
+    crate::atomic_file::write(path, text)
+        .map_err(|e| format!("{}: cannot write: {e}", path.display()))
 }
 
 /// Writes `summary.json`, `junit.xml`, `report.md`, `report.html` and the claims' plots to
@@ -273,7 +274,7 @@ pub fn write_outputs(batch: &BatchReport, inputs: &ReportInputs) -> Result<(), S
     )?;
     // The scenarios' plots were written with their shares; the claims' plots span runs.
     let plots_dir = out.join("plots");
-    std::fs::create_dir_all(&plots_dir)
+    crate::atomic_file::create_dir(&plots_dir)
         .map_err(|e| format!("{}: cannot create: {e}", plots_dir.display()))?;
     if let Ok((_, claims)) = &batch.paper {
         for plot in claims.iter().flat_map(|c| c.plots.iter()) {
@@ -350,13 +351,13 @@ pub fn report_batch(
                 .filter(|t| !t.pass)
                 .map(|t| t.message.as_str()),
         ) {
-            println!("baseline ✗ {line}");
+            outln!("baseline ✗ {line}");
         }
         if b.updated {
-            println!("baseline {} updated from this run", b.file);
+            outln!("baseline {} updated from this run", b.file);
         } else {
             let failures = b.failures().count() + b.traces.iter().filter(|t| !t.pass).count();
-            println!(
+            outln!(
                 "baseline {}: {} metric(s) and {} trace(s) compared, {failures} failure(s)",
                 b.file,
                 b.compared_metrics,

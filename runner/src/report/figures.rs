@@ -39,7 +39,7 @@ impl NamedPlot {
 
     fn write_drawn(&self, plots_dir: &Path, drawn: &DrawnSvg) -> Result<(), String> {
         let path = plots_dir.join(format!("{}.svg", self.file_stem));
-        std::fs::write(&path, drawn.document())
+        crate::atomic_file::write(&path, drawn.document())
             .map_err(|e| format!("{}: cannot write: {e}", path.display()))
     }
 

@@ -63,6 +63,10 @@ pub fn default_plant_step_s(params: &Params, integrator: Integrator, period_s: f
     period_s / (period_s / max_step_s).ceil().max(1.0)
 }
 
+/// The most controller periods a run may have: one hour at 1 kHz. A sample costs about 925
+/// bytes of MCAP, so the longest run records about 3.3 GB.
+pub const MAX_PERIODS: u64 = 3_600_000;
+
 /// Shortest and longest controller period accepted, s.
 const MIN_PERIOD_S: f64 = 1e-5;
 const MAX_PERIOD_S: f64 = 1.0;
@@ -109,6 +113,25 @@ pub struct CompareTask {
     pub task: String,
     pub line: u64,
     pub column: u64,
+}
+
+/// The longest scenario name (a sweep variant's name included), bytes: the files named after
+/// a run must fit the 255-byte file-name limit, and the longest of them,
+/// `plots/<name>_error_orientation.svg`, adds 22 bytes (`<name>.firmware.defmt` 15,
+/// `<name>.mcap` 5).
+pub const MAX_NAME_BYTES: usize = 233;
+
+/// Checks that the files named after the run `name` have valid names (≤ 255 bytes).
+pub fn check_name_length(name: &str) -> Result<(), String> {
+    if name.len() > MAX_NAME_BYTES {
+        Err(format!(
+            "the scenario name is {} bytes long, more than the limit of {MAX_NAME_BYTES} (files named after it, such as plots/<name>_error_orientation.svg, must fit 255 bytes): `{}…`",
+            name.len(),
+            name.chars().take(40).collect::<String>()
+        ))
+    } else {
+        Ok(())
+    }
 }
 
 /// Whether `name` is usable as a scenario or task name: letters, digits, `_` and `-`.
@@ -177,6 +200,47 @@ fn yaml_error(file: &Path, error: &serde_saphyr::Error) -> InputError {
         Some(location) => err.at_location(&location),
         None => err.at(1, 1),
     }
+}
+
+/// The columns of a reference CSV file, named in its header line (in any order).
+const CSV_COLUMNS: [&str; 7] = ["t_s", "x", "y", "z", "roll", "pitch", "yaw"];
+
+/// Maps each of [`CSV_COLUMNS`] to its position in the CSV `header` (line `line` of `path`);
+/// an unknown, repeated or missing column name is an error, and so is a first line of numbers.
+fn csv_columns(path: &Path, line: u64, header: &str) -> Result<[usize; 7], InputError> {
+    let error = |message: String| {
+        InputError::new(path, message).at(line, 1).help(
+            "start the file with the header line `t_s,x,y,z,roll,pitch,yaw` (columns in any order, each once)",
+        )
+    };
+    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    if names.iter().any(|n| n.parse::<f64>().is_ok()) {
+        return Err(error(
+            "the first line holds numbers, not the column names: the file has no header line"
+                .to_string(),
+        ));
+    }
+    let mut columns = [usize::MAX; 7];
+    for (position, name) in names.iter().enumerate() {
+        let Some(k) = CSV_COLUMNS.iter().position(|c| c == name) else {
+            return Err(error(format!(
+                "unknown column `{name}` (the columns are {})",
+                CSV_COLUMNS.join(", ")
+            )));
+        };
+        if columns[k] != usize::MAX {
+            return Err(error(format!("column `{name}` is named twice")));
+        }
+        columns[k] = position;
+    }
+    let missing: Vec<&str> = (0..7)
+        .filter(|&k| columns[k] == usize::MAX)
+        .map(|k| CSV_COLUMNS[k])
+        .collect();
+    if !missing.is_empty() {
+        return Err(error(format!("missing column(s) {}", missing.join(", "))));
+    }
+    Ok(columns)
 }
 
 struct Resolver<'a> {
@@ -255,6 +319,15 @@ impl Resolver<'_> {
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "scenario".to_string()),
         };
+        if let Err(message) = check_name_length(&name) {
+            let at = file
+                .name
+                .as_ref()
+                .map_or(Pos { line: 1, column: 1 }, |n| n.referenced.into());
+            return Err(self.error(at, message).help(format!(
+                "give the scenario a shorter `name:` (at most {MAX_NAME_BYTES} bytes)"
+            )));
+        }
         let compare = match &file.compare {
             Some(task) if is_plain_name(&task.value) => Some(CompareTask {
                 task: task.value.clone(),
@@ -274,7 +347,8 @@ impl Resolver<'_> {
         let duration_s = self.positive(&file.duration_s, "duration_s")?;
         let mut params = self.params(&file.model)?;
         let (controller, controller_period_s) = self.controller(&file.controller)?;
-        let faults = crate::fault::resolve(self.file, &file.faults, controller_period_s)?;
+        let periods = self.periods(&file.duration_s, controller_period_s)?;
+        let faults = crate::fault::resolve(self.file, &file.faults, controller_period_s, periods)?;
         faults.adjust_params(&mut params);
         let integrator = self.integrator(&file.model)?;
         let plant_step_s =
@@ -326,12 +400,43 @@ impl Resolver<'_> {
         self.reference_followable(scenario, &file)
     }
 
+    /// The run's controller periods: `duration_s` must be a whole number of them, and at most
+    /// [`MAX_PERIODS`].
+    fn periods(&self, duration: &Spanned<f64>, period_s: f64) -> Result<u64, InputError> {
+        let d = duration.value;
+        let periods = d / period_s;
+        if periods > MAX_PERIODS as f64 + 0.5 {
+            return Err(self
+                .error(
+                    duration.referenced,
+                    format!("`duration_s` = {d} s is {} controller periods of {period_s} s, more than the limit of {MAX_PERIODS}", crate::format::sig4(periods)),
+                )
+                .help(format!("shorten the run to at most {} s at this period (scenarios/README.md, \"Limits\")", (MAX_PERIODS as f64 * period_s * 1e6).round() / 1e6)));
+        }
+        if (periods - periods.round()).abs() > 1e-6 {
+            // The next whole number of periods, in whole microseconds like the period.
+            let next_s = (periods.ceil().max(1.0) * period_s * 1e6).round() / 1e6;
+            return Err(self
+                .error(
+                    duration.referenced,
+                    format!("`duration_s` = {d} s is not a whole number of controller periods ({period_s} s)"),
+                )
+                .help(format!("give a multiple of controller.period_s, e.g. `duration_s: {next_s}`")));
+        }
+        Ok(periods.round() as u64)
+    }
+
     fn params(&self, model: &schema::ModelSpec) -> Result<Params, InputError> {
         let mut params = match &model.params_file {
             None => Params::default(),
             Some(path) => {
                 let full = self.relative(&path.value);
-                let text = std::fs::read_to_string(&full).map_err(|e| {
+                let text = crate::input_file::read_text(
+                    &full,
+                    crate::input_file::MAX_PARAMS_BYTES,
+                    "a parameter file",
+                )
+                .map_err(|e| {
                     self.error(
                         path.referenced,
                         format!("cannot read parameter file {}: {e}", full.display()),
@@ -645,7 +750,12 @@ impl Resolver<'_> {
 
     fn read_csv(&self, csv: &Spanned<String>) -> Result<Vec<(f64, Pose)>, InputError> {
         let path = self.relative(&csv.value);
-        let text = std::fs::read_to_string(&path).map_err(|e| {
+        let text = crate::input_file::read_text(
+            &path,
+            crate::input_file::MAX_CSV_BYTES,
+            "a reference CSV file",
+        )
+        .map_err(|e| {
             self.error(
                 csv.referenced,
                 format!("cannot read reference CSV {}: {e}", path.display()),
@@ -653,34 +763,40 @@ impl Resolver<'_> {
             .help("the path is relative to the scenario file")
         })?;
         let mut points = Vec::new();
-        for (i, line) in text.lines().enumerate().skip(1) {
-            if line.trim().is_empty() || line.trim_start().starts_with('#') {
-                continue;
-            }
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .filter(|(_, line)| !line.trim().is_empty() && !line.trim_start().starts_with('#'));
+        let columns = match lines.next() {
+            Some((i, header)) => csv_columns(&path, i as u64 + 1, header)?,
+            None => [0; 7],
+        };
+        for (i, line) in lines {
             let values: Result<Vec<f64>, _> =
                 line.split(',').map(|v| v.trim().parse::<f64>()).collect();
             let row_error = |what: &str| {
                 InputError::new(&path, what.to_string())
                     .at(i as u64 + 1, 1)
-                    .help("each row is `t_s,x,y,z,roll,pitch,yaw` (m, rad) after one header line")
+                    .help("each row has a number for every column of the header line (`t_s,x,y,z,roll,pitch,yaw`: s, m, rad)")
             };
             let values = values.map_err(|e| row_error(&format!("not a number: {e}")))?;
-            if values.len() != 7 {
+            if values.len() != CSV_COLUMNS.len() {
                 return Err(row_error(&format!(
-                    "expected 7 columns, found {}",
+                    "expected {} columns (as in the header), found {}",
+                    CSV_COLUMNS.len(),
                     values.len()
                 )));
             }
             if values.iter().any(|v| !v.is_finite()) {
                 return Err(row_error("a value is not a finite number"));
             }
-            let t = values[0];
+            let t = values[columns[0]];
             if let Some((last_t, _)) = points.last() {
                 if t <= *last_t {
                     return Err(row_error(&format!("time {t} s does not increase")));
                 }
             }
-            points.push((t, std::array::from_fn(|k| values[k + 1])));
+            points.push((t, std::array::from_fn(|k| values[columns[k + 1]])));
         }
         if points.is_empty() {
             return Err(InputError::new(&path, "the CSV has no data rows")

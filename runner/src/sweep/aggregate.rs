@@ -324,11 +324,9 @@ pub fn write_report_section(
         return Ok(());
     }
     let (markdown, files) = sweep_section_markdown(sweeps);
-    std::fs::write(out.join("sweeps.md"), markdown)?;
+    crate::atomic_file::write(&out.join("sweeps.md"), markdown)?;
     for (name, series) in files {
-        let mut file = std::io::BufWriter::new(std::fs::File::create(out.join(name))?);
-        write_series_svg(&mut file, series)?;
-        std::io::Write::flush(&mut file)?;
+        crate::atomic_file::write_with(&out.join(name), |file| write_series_svg(file, series))?;
     }
     Ok(())
 }

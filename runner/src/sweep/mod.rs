@@ -364,6 +364,37 @@ fn expand(
             })
         }
     };
+    // Each swept path names a plot, sweep-<name>-<path>.svg (one '_' per unsafe character).
+    let random_paths = spec.random.iter().flat_map(|r| r.value.params.keys());
+    for path in spec.grid.keys().chain(random_paths) {
+        let file_name_bytes =
+            "sweep-".len() + base_name.len() + 1 + path.chars().count() + ".svg".len();
+        if file_name_bytes > 255 {
+            return Err(sweep_error(format!(
+                "the plot of `{path}` would be named with {file_name_bytes} bytes, more than the 255-byte file-name limit"
+            ))
+            .help("give the scenario a shorter `name:`"));
+        }
+    }
+    // The variant count, before any variant is made (a grid of 2^64 would wrap).
+    let variants = grid
+        .iter()
+        .try_fold(random.as_ref().map_or(1, |r| r.count), |n, g| {
+            n.checked_mul(g.2.len() as u64)
+        })
+        .filter(|&n| n <= MAX_RUNS);
+    if variants.is_none() {
+        let sizes: Vec<String> = grid
+            .iter()
+            .map(|g| g.2.len().to_string())
+            .chain(random.as_ref().map(|r| r.count.to_string()))
+            .collect();
+        return Err(sweep_error(format!(
+            "the sweep has {} variants, more than the limit of {MAX_RUNS}",
+            sizes.join(" × ")
+        ))
+        .help("list fewer grid values or fewer random draws, or split the sweep over several files (scenarios/README.md, \"Limits\")"));
+    }
     let seed_swept = spec.grid.contains_key("seed")
         || spec
             .random
@@ -395,6 +426,15 @@ fn expand(
         .into_par_iter()
         .map(|index| {
             let item = plan.item(index);
+            if let Err(message) = scenario::check_name_length(&item.name) {
+                return Err((
+                    index,
+                    sweep_error(format!("variant {}: {message}", index + 1)).help(format!(
+                        "give the scenario a shorter `name:` or sweep fewer or shorter values (variant names join them; at most {} bytes)",
+                        scenario::MAX_NAME_BYTES
+                    )),
+                ));
+            }
             item.materialize()
                 .map(|s| cost_of(&s))
                 .map_err(|e| (index, e))
@@ -410,6 +450,9 @@ fn expand(
         .map_err(|(_, e)| e)?;
     Ok(plan)
 }
+
+/// The most runs a batch (and so a sweep) may have (scenarios/README.md, "Limits").
+pub const MAX_RUNS: u64 = 1_000_000;
 
 /// One file of a batch: a scenario, or a sweep.
 #[derive(Debug)]
@@ -519,10 +562,19 @@ pub fn plan(files: &[PathBuf]) -> Result<Plan, Vec<InputError>> {
         return Err(errors);
     }
     let mut starts = Vec::with_capacity(entries.len());
-    let mut len = 0;
+    let mut len: u64 = 0;
     for entry in &entries {
         starts.push(len);
-        len += entry.len();
+        len = match len.checked_add(entry.len()).filter(|&n| n <= MAX_RUNS) {
+            Some(len) => len,
+            None => {
+                return Err(vec![InputError::new(
+                    entry.file(),
+                    format!("the batch has more than {MAX_RUNS} runs with this file"),
+                )
+                .help("run the files in several batches (each with its own --out)")]);
+            }
+        };
     }
     Ok(Plan {
         entries,
@@ -532,7 +584,12 @@ pub fn plan(files: &[PathBuf]) -> Result<Plan, Vec<InputError>> {
 }
 
 fn plan_file(file: &Path) -> Result<PlanEntry, InputError> {
-    let text = std::fs::read_to_string(file).map_err(|e| {
+    let text = crate::input_file::read_text(
+        file,
+        crate::input_file::MAX_SCENARIO_BYTES,
+        "a scenario file",
+    )
+    .map_err(|e| {
         InputError::new(file, format!("cannot read the scenario: {e}"))
             .help("check the path; scenarios are YAML files such as scenarios/fig4.yaml")
     })?;

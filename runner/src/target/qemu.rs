@@ -115,12 +115,18 @@ pub fn connect(firmware: &Path, log: &Path) -> Result<QemuLink, LinkError> {
         ))
     })?;
     let socket_path = work_dir.join("uart.sock");
-    let stdout = File::create(log).map_err(|e| {
-        LinkError(format!(
-            "{}: cannot create the firmware log: {e}",
-            log.display()
-        ))
-    })?;
+    // A new file, never written through a link planted in the output directory.
+    let _ = std::fs::remove_file(log);
+    let stdout = File::options()
+        .write(true)
+        .create_new(true)
+        .open(log)
+        .map_err(|e| {
+            LinkError(format!(
+                "{}: cannot create the firmware log: {e}",
+                log.display()
+            ))
+        })?;
     let stderr = File::create(work_dir.join("qemu-stderr.txt"))
         .map_err(|e| LinkError(format!("cannot create QEMU's stderr file: {e}")))?;
     let mut command = Command::new(QEMU_PROGRAM);

@@ -75,14 +75,14 @@ pub fn execute(args: &ReplayArgs) -> u8 {
         return EXIT_BAD_INPUT;
     }
     match &sink {
-        RerunSink::Save(path) => println!(
+        RerunSink::Save(path) => outln!(
             "wrote {} ({} samples of `{}`); open it with `rerun {}`",
             path.display(),
             run.rows.len(),
             run.scenario_name(),
             path.display()
         ),
-        _ => println!(
+        _ => outln!(
             "sent {} samples of `{}` to the Rerun viewer",
             run.rows.len(),
             run.scenario_name()
