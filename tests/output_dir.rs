@@ -162,9 +162,8 @@ fn batch_files_are_replaced_not_rewritten_in_place() {
     run_passing(&out, &file);
     let mut changed = 0;
     for (path, link, bytes) in &first {
-        assert_eq!(
-            &std::fs::read(link).unwrap(),
-            bytes,
+        assert!(
+            &std::fs::read(link).unwrap() == bytes,
             "{} was rewritten in place",
             path.display()
         );
@@ -190,10 +189,10 @@ fn links_planted_in_the_output_directory_are_replaced_not_followed() {
     std::fs::create_dir_all(&outside).unwrap();
     std::fs::create_dir_all(&outside_plots).unwrap();
     let common = [
-        ".lock",
         "summary.json",
         "junit.xml",
         "swept__voltage_v=0.mcap",
+        ".lock",
     ];
     let reports = ["report.md", "report.html", "sweeps.md"];
     let spools = [".summary.json.spool", ".junit.xml.spool"];
@@ -222,6 +221,8 @@ fn links_planted_in_the_output_directory_are_replaced_not_followed() {
                 "precious",
                 "{name} was written through its link"
             );
+        }
+        for name in &planted {
             let kept = std::fs::symlink_metadata(out.join(name));
             assert!(
                 kept.is_err() || !kept.unwrap().is_symlink(),
