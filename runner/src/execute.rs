@@ -69,7 +69,8 @@ pub fn run_scenario(
     progress: &ScenarioProgress,
 ) -> Result<ScenarioReport, RunError> {
     let mut plant = build_plant(scenario).map_err(RunError)?;
-    let mut plant_faults = PlantFaults::new(&scenario.faults, &scenario.params, scenario.seed);
+    let mut plant_faults =
+        PlantFaults::new(&scenario.faults, &scenario.params, scenario.seed).map_err(RunError)?;
     let mut faulty_link = FaultyLink::new(
         link,
         &scenario.faults.link,

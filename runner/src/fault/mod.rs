@@ -523,7 +523,17 @@ pub struct PlantFaults<'a> {
 }
 
 impl<'a> PlantFaults<'a> {
-    pub fn new(plan: &'a FaultPlan, nominal: &Params, seed: u64) -> Self {
+    /// Fails (that run's error) when the delayed readings cannot be allocated.
+    pub fn new(plan: &'a FaultPlan, nominal: &Params, seed: u64) -> Result<Self, String> {
+        let mut history = VecDeque::new();
+        history
+            .try_reserve(plan.delay_samples as usize + 1)
+            .map_err(|e| {
+                format!(
+                    "cannot hold {} delayed sensor readings: {e}",
+                    plan.delay_samples
+                )
+            })?;
         let mut changes: Vec<(f64, PlantChange<'a>)> = Vec::new();
         changes.extend(
             plan.supply
@@ -550,16 +560,16 @@ impl<'a> PlantFaults<'a> {
         }
         // Stable: changes at the same time apply in the order they are written.
         changes.sort_by(|a, b| a.0.total_cmp(&b.0));
-        PlantFaults {
+        Ok(PlantFaults {
             plan,
             nominal: nominal.clone(),
             noise: Rng::new(seed, Stream::SensorNoise),
-            history: VecDeque::with_capacity(plan.delay_samples as usize + 1),
+            history,
             changes,
             next_change: 0,
             counts: FaultCounts::default(),
             events: Vec::new(),
-        }
+        })
     }
 
     /// Applies the model changes due at `t_s` (supply, payload, motor constants).

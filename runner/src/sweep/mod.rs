@@ -525,8 +525,22 @@ pub fn run_order_key(name: &str, variant: Option<&VariantInfo>) -> (String, u64)
 /// current rayon pool: checking a reference visits every one of its samples.
 pub fn plan(files: &[PathBuf]) -> Result<Plan, Vec<InputError>> {
     use rayon::prelude::*;
-    let planned: Vec<Result<PlanEntry, InputError>> =
-        files.par_iter().map(|file| plan_file(file)).collect();
+    // A panic while checking one file is that file's error, not the process's.
+    let planned: Vec<Result<PlanEntry, InputError>> = files
+        .par_iter()
+        .map(|file| {
+            std::panic::catch_unwind(|| plan_file(file)).unwrap_or_else(|panic| {
+                Err(InputError::new(
+                    file,
+                    format!(
+                        "internal error (panic) while checking the scenario: {}",
+                        crate::error::panic_message(&*panic)
+                    ),
+                )
+                .help("this is a bug in stewart-run: please report it with the file"))
+            })
+        })
+        .collect();
     let mut entries = Vec::new();
     let mut errors = Vec::new();
     for entry in planned {
