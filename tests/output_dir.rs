@@ -318,13 +318,17 @@ fn a_second_signal_exits_at_once_leaving_only_whole_records() {
     let mut child = spawn_run(&out, &[&file], &[]);
     let recording = out.join("a.mcap");
     wait_for_file(&recording, 3_000_000);
-    // SIGINT asks the batch to stop; SIGTERM right after it (while the batch writes its
-    // files) ends the process at once: 143, where the clean stop after SIGINT exits 130.
+    // SIGINT asks the batch to stop; SIGTERM right after it ends the process at once (exit
+    // 128 + the number of whichever of the two its handler saw second), before the clean stop
+    // (which takes a second or more here to read the recording back) writes the summary.
     signal(&child, libc::SIGINT);
-    std::thread::sleep(Duration::from_millis(2));
     signal(&child, libc::SIGTERM);
     let status = child.wait().unwrap();
-    assert_eq!(status.code(), Some(143), "{status:?}");
+    assert!(matches!(status.code(), Some(130 | 143)), "{status:?}");
+    assert!(
+        !out.join("summary.json").exists(),
+        "the clean stop ran to its end"
+    );
     // Whatever was written is whole records (whole chunks) that a reader can stream.
     whole_records(&std::fs::read(&recording).unwrap());
 }
