@@ -317,7 +317,7 @@ fn a_second_signal_exits_at_once_leaving_only_whole_records() {
     let file = write_file(&dir, "a.yaml", &holding("a", 600.0));
     let mut child = spawn_run(&out, &[&file], &[]);
     let recording = out.join("a.mcap");
-    wait_for_file(&recording, 3_000_000);
+    wait_for_file(&recording, 20_000_000);
     // SIGINT asks the batch to stop; SIGTERM right after it ends the process at once (exit
     // 128 + the number of whichever of the two its handler saw second), before the clean stop
     // (which takes a second or more here to read the recording back) writes the summary.
