@@ -43,7 +43,8 @@ pub fn lock(out: &Path) -> Result<OutLock, String> {
             return Err(format!("{}: error: cannot lock: {error}", path.display()));
         }
         let mut holder = String::new();
-        let _ = file.read_to_string(&mut holder);
+        // A PID is a few digits; nothing more is read from a planted file.
+        let _ = (&mut file).take(32).read_to_string(&mut holder);
         let holder = match holder.trim() {
             "" => "another process".to_string(),
             pid => format!("another stewart-run (PID {pid})"),
