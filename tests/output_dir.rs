@@ -352,3 +352,66 @@ fn stdout_closed_early_ends_the_output_quietly() {
         "{err}"
     );
 }
+
+#[test]
+fn a_full_disk_keeps_the_previous_batch_files_and_names_the_one_it_could_not_write() {
+    use std::os::unix::process::CommandExt;
+    let dir = scratch_dir("full-disk");
+    let out = dir.join("runs");
+    let file = write_file(&dir, "swept.yaml", &small_sweep(0.05));
+    let first = run(&[
+        "--quiet",
+        "--no-record",
+        "--out",
+        out.to_str().unwrap(),
+        file.to_str().unwrap(),
+    ]);
+    assert_eq!(first.status.code(), Some(0), "{}", stderr(&first));
+    let summary = out.join("summary.json");
+    let kept = std::fs::read(&summary).unwrap();
+    assert!(
+        kept.len() > 4096,
+        "the summary is larger than the limit below"
+    );
+    // The second batch may write files of at most 4 KiB (EFBIG past that, as on a full disk).
+    let file = write_file(&dir, "swept.yaml", &small_sweep(0.06));
+    let mut command = stewart_run();
+    command
+        .args([
+            "--quiet",
+            "--no-record",
+            "--out",
+            out.to_str().unwrap(),
+            file.to_str().unwrap(),
+        ])
+        .current_dir(repo_root());
+    // SAFETY: setrlimit and signal are async-signal-safe; the child runs nothing else first.
+    unsafe {
+        command.pre_exec(|| {
+            let limit = libc::rlimit {
+                rlim_cur: 4096,
+                rlim_max: 4096,
+            };
+            libc::setrlimit(libc::RLIMIT_FSIZE, &limit);
+            libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+            Ok(())
+        });
+    }
+    let second = command.output().unwrap();
+    let err = stderr(&second);
+    assert_eq!(second.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!("{}: cannot write", summary.display())),
+        "{err}"
+    );
+    assert!(
+        std::fs::read(&summary).unwrap() == kept,
+        "summary.json was cut"
+    );
+    let leftovers: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
