@@ -19,6 +19,7 @@ mod reference_check;
 mod report;
 mod scenario;
 mod shard;
+mod shard_manifest;
 mod signals;
 mod sweep;
 mod target;

@@ -31,8 +31,15 @@ fn parse_fixed(text: &str) -> Result<(usize, usize), String> {
     let (k, n) = text.split_once('/').ok_or_else(usage)?;
     let k: usize = k.trim().parse().map_err(|_| usage())?;
     let n: usize = n.trim().parse().map_err(|_| usage())?;
-    if k == 0 || n == 0 || k > n {
-        return Err(usage());
+    if n == 0 {
+        return Err(format!(
+            "`{text}`: the shard count N is at least 1 (e.g. 1/4)"
+        ));
+    }
+    if k == 0 || k > n {
+        return Err(format!(
+            "`{text}`: there is no shard {k} of {n}; K runs from 1 to N: --shard 1/{n} … {n}/{n}"
+        ));
     }
     Ok((k, n))
 }

@@ -3,7 +3,10 @@
 //! totals, `sweeps` and `law_comparison` recomputed), junit.xml (test cases in run order), sweeps.md, and
 //! report.md / report.html with the paper and baseline sections (from the entries read back,
 //! the shards' recordings and the scenario files). The exit code is that of the merged
-//! verdicts and the baseline (0 all passed, 1 a failure, 2 an error or bad input).
+//! verdicts and the baseline (0 all passed, 1 a failure, 2 an error or bad input). Before
+//! reading anything it checks the shards' shard.json files (`shard_manifest`): one batch, every
+//! shard 1..N once, each finished and holding the runs it says; otherwise it names the missing,
+//! unfinished or foreign shard and exits 2.
 
 use super::{EXIT_BAD_INPUT, EXIT_FAILED, EXIT_PASSED};
 use crate::batch_output::{testcases, JunitCounts};
@@ -97,6 +100,14 @@ pub fn execute(args: &MergeArgs) -> u8 {
 }
 
 fn merge(args: &MergeArgs) -> Result<u8, String> {
+    // Every shard of one batch, each once and finished (shard.json), before any file is read.
+    let mut manifests = Vec::new();
+    for dir in &args.dirs {
+        manifests.push((dir.clone(), crate::shard_manifest::read(dir)?));
+    }
+    for note in crate::shard_manifest::check_batch(&manifests)? {
+        eprintln!("{note}");
+    }
     let mut texts = Vec::new();
     let mut junits = Vec::new();
     for dir in &args.dirs {
@@ -111,6 +122,17 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
                 path.display()
             )
         })?;
+        let manifest = &manifests[summaries.len()].1;
+        if summary.scenarios.len() as u64 != manifest.runs {
+            return Err(format!(
+                "{}: error: {} scenarios, but its shard.json says shard {}/{} has {}\n  help: the directory was changed after its shard finished; rerun that shard",
+                path.display(),
+                summary.scenarios.len(),
+                manifest.k,
+                manifest.n,
+                manifest.runs
+            ));
+        }
         summaries.push(summary);
     }
     let mut entries = Vec::new();

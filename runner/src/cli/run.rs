@@ -213,6 +213,21 @@ pub fn execute(args: &RunArgs) -> u8 {
         );
         return EXIT_BAD_INPUT;
     }
+    // A shard says which batch and shard it is, and when it has finished, for `merge`.
+    let manifest = match args
+        .shard
+        .map(|_| start_manifest(args, &files, &plan, (k, n), &runs))
+    {
+        None => None,
+        Some(Ok(manifest)) => Some(manifest),
+        Some(Err(e)) => {
+            eprintln!(
+                "{}: error: cannot write: {e}",
+                args.out.join(crate::shard_manifest::FILE).display()
+            );
+            return EXIT_BAD_INPUT;
+        }
+    };
 
     let live = match crate::viz::live::LiveOptions::from_args(
         args.rerun_live.as_deref(),
@@ -333,6 +348,15 @@ pub fn execute(args: &RunArgs) -> u8 {
         );
         exit = EXIT_BAD_INPUT;
     }
+    if let Some(manifest) = manifest.filter(|_| exit == EXIT_PASSED) {
+        if let Err(e) = manifest.finish() {
+            eprintln!(
+                "{}: error: cannot write: {e}",
+                args.out.join(crate::shard_manifest::FILE).display()
+            );
+            exit = EXIT_BAD_INPUT;
+        }
+    }
     print!("{table}");
     options.live.finish_batch();
     println!(
@@ -346,6 +370,20 @@ pub fn execute(args: &RunArgs) -> u8 {
     } else {
         EXIT_FAILED
     }
+}
+
+/// Writes the shard's manifest (`running`) into the output directory.
+fn start_manifest(
+    args: &RunArgs,
+    files: &[PathBuf],
+    plan: &crate::sweep::Plan,
+    shard: (usize, usize),
+    runs: &crate::shard::ShardRuns,
+) -> std::io::Result<crate::shard_manifest::ShardManifest> {
+    let batch = crate::shard_manifest::BatchId::of(files, &args.target.to_string(), plan.len())?;
+    crate::shard_manifest::ShardManifest::start(&args.out, batch, shard, runs.len(), |name| {
+        std::env::var(name).ok()
+    })
 }
 
 /// Runs this process's runs on `jobs` workers of `pool` in run order (each worker takes the

@@ -1,0 +1,365 @@
+//! shard.json: what a `--shard K/N` run leaves next to its summary.json so that `merge` can tell
+//! a whole batch from a partial or mixed one. It names the batch (the scenario files, each with
+//! its length and CRC-32, the target and the number of runs), the shard (K of N), the attempt
+//! (a Slurm requeue or a GitHub re-run counts up) and whether the shard finished. The shard
+//! writes it when it starts (`running`) and again once summary.json, junit.xml and sweeps.md are
+//! written (`complete`); an attempt that finds another attempt's manifest at its end marks the
+//! shard `overlapped` (two attempts wrote the directory at once). [`check_batch`] is merge's
+//! test of the manifests it is given.
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+pub const FILE: &str = "shard.json";
+
+/// One scenario file of the batch.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FileId {
+    pub path: String,
+    pub bytes: u64,
+    pub crc32: String,
+}
+
+/// What makes two shards parts of the same batch.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct BatchId {
+    pub target: String,
+    pub runs: u64,
+    pub files: Vec<FileId>,
+}
+
+impl BatchId {
+    /// Reads and checksums `files` (the expanded scenario arguments).
+    pub fn of(files: &[PathBuf], target: &str, runs: u64) -> std::io::Result<BatchId> {
+        let files = files
+            .iter()
+            .map(|path| {
+                let bytes = std::fs::read(path)?;
+                Ok(FileId {
+                    path: path.display().to_string(),
+                    bytes: bytes.len() as u64,
+                    crc32: format!("{:08x}", crc32fast::hash(&bytes)),
+                })
+            })
+            .collect::<std::io::Result<_>>()?;
+        Ok(BatchId {
+            target: target.to_string(),
+            runs,
+            files,
+        })
+    }
+
+    /// A short name of the batch for messages: the CRC-32 of its description.
+    pub fn fingerprint(&self) -> String {
+        let text = serde_json::to_string(self).expect("plain data");
+        format!("{:08x}", crc32fast::hash(text.as_bytes()))
+    }
+
+    /// How `other` differs from this batch, in words.
+    fn difference(&self, other: &BatchId) -> String {
+        let mut parts = Vec::new();
+        if self.target != other.target {
+            parts.push(format!("target {} vs {}", self.target, other.target));
+        }
+        let paths = |b: &BatchId| -> BTreeMap<String, String> {
+            b.files
+                .iter()
+                .map(|f| (f.path.clone(), f.crc32.clone()))
+                .collect()
+        };
+        let (mine, theirs) = (paths(self), paths(other));
+        let only = |a: &BTreeMap<String, String>, b: &BTreeMap<String, String>| {
+            a.keys()
+                .filter(|p| !b.contains_key(*p))
+                .cloned()
+                .collect::<Vec<_>>()
+        };
+        let changed: Vec<String> = mine
+            .iter()
+            .filter(|(p, crc)| theirs.get(*p).is_some_and(|c| c != *crc))
+            .map(|(p, _)| p.clone())
+            .collect();
+        for (what, list) in [
+            ("files only in the first", only(&mine, &theirs)),
+            ("files only in the second", only(&theirs, &mine)),
+            ("files changed", changed),
+        ] {
+            if !list.is_empty() {
+                parts.push(format!("{what}: {}", list.join(", ")));
+            }
+        }
+        if parts.is_empty() {
+            parts.push(format!("{} vs {} runs", self.runs, other.runs));
+        }
+        parts.join("; ")
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum State {
+    Running,
+    Complete,
+    Overlapped,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Manifest {
+    pub tool_version: String,
+    pub git_revision: String,
+    /// Shard K of N, 1-based.
+    pub k: usize,
+    pub n: usize,
+    /// 1 for the first run of the shard, 2 after one Slurm requeue or GitHub re-run, …
+    pub attempt: u32,
+    /// The scheduler's name of the job (Slurm `JOBID_TASKID`, GitHub run id), when there is one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub job: Option<String>,
+    /// Unique to one process: tells two attempts with the same number apart.
+    pub attempt_id: String,
+    pub state: State,
+    /// The attempts that wrote the directory at once (state `overlapped`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub overlapping: Vec<u32>,
+    /// Runs in this shard.
+    pub runs: u64,
+    pub batch: BatchId,
+}
+
+/// The attempt number and job name from the scheduler's environment.
+fn attempt_of(env: &impl Fn(&str) -> Option<String>) -> (u32, Option<String>) {
+    let number = |name: &str| env(name).and_then(|v| v.trim().parse::<u32>().ok());
+    if let Some(task) = env("SLURM_ARRAY_TASK_ID").or_else(|| env("SLURM_JOB_ID")) {
+        let job = match env("SLURM_ARRAY_JOB_ID") {
+            Some(array) => format!("{array}_{task}"),
+            None => task,
+        };
+        let restarts = number("SLURM_RESTART_COUNT").unwrap_or(0);
+        return (restarts.saturating_add(1), Some(job));
+    }
+    if let Some(run) = env("GITHUB_RUN_ID") {
+        return (number("GITHUB_RUN_ATTEMPT").unwrap_or(1), Some(run));
+    }
+    (1, None)
+}
+
+fn write(dir: &Path, manifest: &Manifest) -> std::io::Result<()> {
+    let mut text = serde_json::to_string_pretty(manifest).expect("plain data");
+    text.push('\n');
+    let temporary = dir.join(format!(".{FILE}.{}", std::process::id()));
+    std::fs::write(&temporary, text)?;
+    std::fs::rename(&temporary, dir.join(FILE))
+}
+
+pub fn read(dir: &Path) -> Result<Manifest, String> {
+    let path = dir.join(FILE);
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        format!(
+            "{}: error: cannot read: {e}\n  help: {} is not the output of a `stewart-run --shard` run, or its shard never started; rerun that shard",
+            path.display(),
+            dir.display()
+        )
+    })?;
+    serde_json::from_str(&text).map_err(|e| {
+        format!(
+            "{}: error: not a stewart-run shard.json: {e}",
+            path.display()
+        )
+    })
+}
+
+/// The manifest of the shard this process runs.
+pub struct ShardManifest {
+    dir: PathBuf,
+    manifest: Manifest,
+}
+
+impl ShardManifest {
+    /// Writes `dir/shard.json` as `running` (before anything else in `dir` is written).
+    pub fn start(
+        dir: &Path,
+        batch: BatchId,
+        (k, n): (usize, usize),
+        runs: u64,
+        env: impl Fn(&str) -> Option<String>,
+    ) -> std::io::Result<ShardManifest> {
+        let (attempt, job) = attempt_of(&env);
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos());
+        let manifest = Manifest {
+            tool_version: env!("CARGO_PKG_VERSION").to_string(),
+            git_revision: env!("STEWART_GIT_REVISION").to_string(),
+            k,
+            n,
+            attempt,
+            job,
+            attempt_id: format!("{}-{nanos}", std::process::id()),
+            state: State::Running,
+            overlapping: Vec::new(),
+            runs,
+            batch,
+        };
+        write(dir, &manifest)?;
+        Ok(ShardManifest {
+            dir: dir.to_path_buf(),
+            manifest,
+        })
+    }
+
+    /// Marks the shard `complete`, or `overlapped` when another attempt has written the
+    /// manifest since this one started.
+    pub fn finish(mut self) -> std::io::Result<()> {
+        match read(&self.dir) {
+            Ok(on_disk) if on_disk.attempt_id == self.manifest.attempt_id => {
+                self.manifest.state = State::Complete;
+            }
+            Ok(on_disk) => {
+                let mut attempts = on_disk.overlapping;
+                attempts.extend([on_disk.attempt, self.manifest.attempt]);
+                attempts.sort_unstable();
+                attempts.dedup();
+                self.manifest.state = State::Overlapped;
+                self.manifest.overlapping = attempts;
+            }
+            Err(e) => return Err(std::io::Error::other(e)),
+        }
+        write(&self.dir, &self.manifest)
+    }
+}
+
+/// Checks that `shards` (directory, manifest) are every shard of one batch, each once and
+/// finished. Returns notes (shards that ran more than once) or the first problem, naming the
+/// shard and what to do.
+pub fn check_batch(shards: &[(PathBuf, Manifest)]) -> Result<Vec<String>, String> {
+    let Some(_) = shards.first() else {
+        return Err("error: no shard directories given".to_string());
+    };
+    let describe = |(dir, m): &(PathBuf, Manifest)| {
+        format!(
+            "{} (shard {}/{} of batch {})",
+            dir.display(),
+            m.k,
+            m.n,
+            m.batch.fingerprint()
+        )
+    };
+    // The batch most directories belong to; the others are foreign.
+    let mut batches: Vec<(&BatchId, Vec<&(PathBuf, Manifest)>)> = Vec::new();
+    for shard in shards {
+        match batches.iter_mut().find(|(b, _)| **b == shard.1.batch) {
+            Some((_, members)) => members.push(shard),
+            None => batches.push((&shard.1.batch, vec![shard])),
+        }
+    }
+    batches.sort_by_key(|(_, members)| std::cmp::Reverse(members.len()));
+    if batches.len() > 1 {
+        let (batch, members) = &batches[0];
+        let (other, foreign) = &batches[1];
+        let which = if members.len() > foreign.len() {
+            format!(
+                "{} is from another batch than {}",
+                foreign
+                    .iter()
+                    .map(|s| describe(s))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                describe(members[0])
+            )
+        } else {
+            format!(
+                "the shards are from {} batches: {} and {}",
+                batches.len(),
+                describe(members[0]),
+                describe(foreign[0])
+            )
+        };
+        return Err(format!(
+            "error: {which} ({})\n  help: merge the shards of one batch only: run every shard on the same scenario files and target",
+            batch.difference(other)
+        ));
+    }
+    let n = shards[0].1.n;
+    if let Some(other) = shards.iter().find(|s| s.1.n != n) {
+        return Err(format!(
+            "error: the shards disagree on the count: {} and {}\n  help: run every shard of a batch with the same N: --shard K/N, the Slurm --array size (SLURM_ARRAY_TASK_COUNT), the matrix size in STEWART_SHARD=K/N, or --shard-count N; then merge the N directories",
+            describe(&shards[0]),
+            describe(other)
+        ));
+    }
+    let mut by_k: BTreeMap<usize, &(PathBuf, Manifest)> = BTreeMap::new();
+    for shard in shards {
+        if let Some(first) = by_k.insert(shard.1.k, shard) {
+            return Err(format!(
+                "error: shard {}/{n} is in more than one directory: {} and {}\n  help: merge each shard once",
+                shard.1.k,
+                first.0.display(),
+                shard.0.display()
+            ));
+        }
+    }
+    let mut notes = Vec::new();
+    for (dir, m) in shards {
+        let job = m
+            .job
+            .as_ref()
+            .map_or(String::new(), |j| format!(", job {j}"));
+        let rerun = format!(
+            "rerun shard {k}/{n} alone into {dir} (--shard {k}/{n}; a Slurm array task: sbatch --array={task} …), then merge again",
+            k = m.k,
+            task = m.k - 1,
+            dir = dir.display()
+        );
+        match m.state {
+            State::Running => {
+                return Err(format!(
+                    "{}: error: shard {}/{n} (attempt {}{job}) did not finish: it failed, was cancelled or requeued and stopped, or is still running\n  help: {rerun}",
+                    dir.display(),
+                    m.k,
+                    m.attempt
+                ))
+            }
+            State::Overlapped => {
+                return Err(format!(
+                    "{}: error: shard {}/{n} was written by two attempts at once (attempts {}{job}); its files may mix them\n  help: {rerun}",
+                    dir.display(),
+                    m.k,
+                    m.overlapping
+                        .iter()
+                        .map(u32::to_string)
+                        .collect::<Vec<_>>()
+                        .join(" and ")
+                ))
+            }
+            State::Complete if m.attempt > 1 => notes.push(format!(
+                "note: {}: shard {}/{n} ran {} times (requeued or re-run{job}); its last attempt finished and is merged",
+                dir.display(),
+                m.k,
+                m.attempt
+            )),
+            State::Complete => {}
+        }
+    }
+    let missing: Vec<String> = (1..=n)
+        .filter(|k| !by_k.contains_key(k))
+        .map(|k| format!("{k}/{n}"))
+        .collect();
+    if !missing.is_empty() {
+        let tasks: Vec<String> = (1..=n)
+            .filter(|k| !by_k.contains_key(k))
+            .map(|k| (k - 1).to_string())
+            .collect();
+        return Err(format!(
+            "error: shard {} missing: the {} directories given hold {} of the {n} shards of batch {}\n  help: run the missing shard(s) (--shard {}; Slurm array task(s) {}: sbatch --array={} …) and merge all {n} directories",
+            missing.join(", "),
+            shards.len(),
+            shards.len(),
+            shards[0].1.batch.fingerprint(),
+            missing[0],
+            tasks.join(","),
+            tasks.join(",")
+        ));
+    }
+    Ok(notes)
+}
