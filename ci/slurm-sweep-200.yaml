@@ -3,7 +3,7 @@ description: >
   The job-array batch of ci/slurm-test.sh: a heave step under encoder noise, a delayed
   measurement and link faults, over 4 proportional gains (grid) × 50 seeded draws of the
   derivative gain (random): 200 variants.
-duration_s: 1.0
+duration_s: 3.0
 seed: 18
 controller: {kind: pid, period_s: 0.001, kp: 20000, ki: 200000, kd: 40, anti_windup: clamp}
 reference:

@@ -61,15 +61,14 @@ wait_for() {
 # job_field JOB FIELD: a field of `scontrol show job` (e.g. JobState, ExitCode).
 job_field() { scontrol show job "$1" | tr ' ' '\n' | sed -n "s/^$2=//p" | head -n 1; }
 
-# submit_array ARRAY-OPTIONS... -- SCENARIO...: the shipped script at CI size; prints the job id.
+# submit_array SCENARIO...: the shipped script at CI size, held; prints the job id. Job ids
+# start again at 1 on every new cluster: the output directory of an earlier cluster's job with
+# the same id is removed before the caller releases the job (scontrol release).
 submit_array() {
-  local options=()
-  while [ "$1" != -- ]; do
-    options+=("$1")
-    shift
-  done
-  shift
-  sbatch --parsable --array=0-3 --cpus-per-task=1 "${options[@]}" "$array" "$@"
+  local job
+  job=$(sbatch --parsable --hold --array=0-3 --cpus-per-task=1 "$array" "$@")
+  rm -rf "runs/$job" runs/slurm-"${job}"_*.log
+  echo "$job"
 }
 
 # submit_merge JOB: the merge of JOB's shards as a dependent job; prints its job id.
@@ -113,9 +112,10 @@ runs=$(grep -m1 '"scenarios":' "$work/one/summary.json" | tr -dc 0-9)
 echo "$runs runs in ${one_s} s (exit $one_code)"
 
 step "Slurm: the job array (4 tasks of 1 CPU on 2 CPUs) and the merge after it"
-started=$(now)
-job=$(submit_array -- "${batch[@]}")
+job=$(submit_array "${batch[@]}")
 merge_job=$(submit_merge "$job")
+started=$(now)
+scontrol release "$job"
 wait_gone "$merge_job"
 array_s=$(seconds_since "$started")
 for task in 0 1 2 3; do
@@ -129,7 +129,8 @@ first_start=$(for t in 0 1 2 3; do job_field "${job}_$t" StartTime; done | sort 
 last_end=$(for t in 0 1 2 3; do job_field "${job}_$t" EndTime; done | sort | tail -n 1)
 span_s=$(($(date -d "$last_end" +%s) - $(date -d "$first_start" +%s)))
 echo "merged output equals the unsharded run's (summary.json junit.xml sweeps.md report.md report.html)"
-echo "wall time: one machine ${one_s} s; job array from sbatch to the merged result ${array_s} s (the tasks ran from $first_start to $last_end: ${span_s} s at Slurm's 1 s resolution)"
+echo "wall time: one machine ${one_s} s; the job array from its release to the merged result ${array_s} s"
+echo "  (Slurm's clock, 1 s resolution: tasks ran $first_start to $last_end, ${span_s} s; merge job $(job_field "$merge_job" StartTime) to $(job_field "$merge_job" EndTime))"
 
 # A slower batch for the failure cases: each task runs long enough to be caught running.
 cat >"$work/long.yaml" <<'EOF'
@@ -159,8 +160,9 @@ set +e
 "$bin" --jobs 2 --no-record --quiet --out "$work/long-one" "${long[@]}" >"$work/long-one.log"
 long_code=$?
 set -e
-job=$(submit_array -- "${long[@]}")
+job=$(submit_array "${long[@]}")
 merge_job=$(submit_merge "$job")
+scontrol release "$job"
 wait_for manifest_says "$job/shard-1" '"state": "running"'
 requeue "${job}_1"
 wait_gone "$merge_job"
@@ -172,7 +174,7 @@ requeued_job=$job
 echo "requeued task ran twice (attempt 2 in runs/$job/shard-1/shard.json); merged output equals the unsharded run's"
 
 step "Slurm: tasks cancelled pending, cancelled running, requeued and cancelled: merge exits 2"
-job=$(submit_array --hold -- "${long[@]}")
+job=$(submit_array "${long[@]}")
 merge_job=$(submit_merge "$job")
 scancel "${job}_3" # pending: never runs
 scontrol release "$job"

@@ -27,6 +27,12 @@ bash ci/qemu-smoke.sh
 step "scenario suite against the committed baseline (report in runs/sim)"
 bash ci/suite.sh
 
+step "Slurm: the shipped job array on a single-node cluster equals one machine; lost, requeued, foreign shards refused"
+bash ci/slurm-test.sh
+
+step "shard examples: the GitHub matrix with actionlint, the Kubernetes Indexed Job with its schema"
+bash ci/validate-shard-examples.sh
+
 step "C99 protocol + PID library: host and Cortex-M33 builds, vectors, sanitizers, pty tests"
 bash ci/build-c.sh
 
