@@ -197,7 +197,9 @@ check_merge() { # expected text, then merge's directories
   expect_log "$work/refused.log" "$says"
 }
 check_merge "shard 3/4 (attempt 2, job ${job}_2) did not finish" "runs/$job/shard-0" "runs/$job/shard-2"
-check_merge "shard 2/4, 4/4 missing" "runs/$job/shard-0" "runs/$requeued_job/shard-2"
+[ ! -e "runs/$job/shard-3" ] || die "runs/$job/shard-3 exists, but its task was cancelled before it ran"
+check_merge "shard 4/4 missing" \
+  "runs/$job/shard-0" "runs/$requeued_job/shard-1" "runs/$requeued_job/shard-2"
 check_merge "runs/$requeued_job/shard-3 (shard 4/4 of batch" \
   "runs/$main_job/shard-0" "runs/$main_job/shard-1" "runs/$main_job/shard-2" "runs/$requeued_job/shard-3"
 echo "each refused with exit 2, naming the shard"

@@ -139,7 +139,10 @@ fn a_missing_shard_a_foreign_one_and_a_different_count_are_named() {
 
     // A shard left out (a task that never ran): named, with what to run.
     let missing = merge(&dir, &[&out("a1"), &out("a3")], &out("m-missing"));
-    refused(&missing, &["shard 2/3 missing", "--shard 2/3", "--array=1"]);
+    refused(
+        &missing,
+        &["shard 2/3 missing", "--shard 2/3 --out DIR FILES"],
+    );
     assert!(!out("m-missing").join("summary.json").exists());
 
     // The same files sharded in two, mixed with the three-way shards.
@@ -220,8 +223,7 @@ fn an_interrupted_shard_is_refused_and_its_requeued_rerun_merges() {
         &interrupted,
         &[
             "shard 2/2 (attempt 1, job 41_1) did not finish",
-            "--shard 2/2",
-            "--array=1",
+            &format!("stewart-run --shard 2/2 --out {s2} FILES"),
         ],
     );
     assert!(!out("m1").join("summary.json").exists());

@@ -292,7 +292,7 @@ pub fn check_batch(shards: &[(PathBuf, Manifest)]) -> Result<Vec<String>, String
     for shard in shards {
         if let Some(first) = by_k.insert(shard.1.k, shard) {
             return Err(format!(
-                "error: shard {}/{n} is in more than one directory: {} and {}\n  help: merge each shard once",
+                "error: more than one shard directory holds shard {}/{n}: {} and {}\n  help: merge each shard once",
                 shard.1.k,
                 first.0.display(),
                 shard.0.display()
@@ -306,9 +306,9 @@ pub fn check_batch(shards: &[(PathBuf, Manifest)]) -> Result<Vec<String>, String
             .as_ref()
             .map_or(String::new(), |j| format!(", job {j}"));
         let rerun = format!(
-            "rerun shard {k}/{n} alone into {dir} (--shard {k}/{n}; a Slurm array task: sbatch --array={task} …), then merge again",
+            "rerun it with the other shards' options, e.g. `stewart-run --shard {k}/{n} --out {dir} FILES` (FILES: the {files} scenario file(s) in its shard.json; on Slurm inside `sbatch --wrap`), then merge again",
             k = m.k,
-            task = m.k - 1,
+            files = m.batch.files.len(),
             dir = dir.display()
         );
         match m.state {
@@ -346,19 +346,14 @@ pub fn check_batch(shards: &[(PathBuf, Manifest)]) -> Result<Vec<String>, String
         .map(|k| format!("{k}/{n}"))
         .collect();
     if !missing.is_empty() {
-        let tasks: Vec<String> = (1..=n)
-            .filter(|k| !by_k.contains_key(k))
-            .map(|k| (k - 1).to_string())
-            .collect();
         return Err(format!(
-            "error: shard {} missing: the {} directories given hold {} of the {n} shards of batch {}\n  help: run the missing shard(s) (--shard {}; Slurm array task(s) {}: sbatch --array={} …) and merge all {n} directories",
+            "error: shard {} missing: the {} directories given hold {} of the {n} shards of batch {}\n  help: a task that never ran leaves no directory; run each missing shard with the other shards' options, e.g. `stewart-run --shard {} --out DIR FILES` (FILES: the {} scenario file(s) in any shard.json; on Slurm inside `sbatch --wrap`), and merge all {n} directories",
             missing.join(", "),
             shards.len(),
             shards.len(),
             shards[0].1.batch.fingerprint(),
             missing[0],
-            tasks.join(","),
-            tasks.join(",")
+            shards[0].1.batch.files.len()
         ));
     }
     Ok(notes)
