@@ -56,8 +56,8 @@ impl BatchId {
         format!("{:08x}", crc32fast::hash(text.as_bytes()))
     }
 
-    /// How `other` differs from this batch, in words.
-    fn difference(&self, other: &BatchId) -> String {
+    /// How `other` differs from this batch, in words (`mine` and `theirs` name the two).
+    fn difference(&self, other: &BatchId, mine_name: &str, theirs_name: &str) -> String {
         let mut parts = Vec::new();
         if self.target != other.target {
             parts.push(format!("target {} vs {}", self.target, other.target));
@@ -81,12 +81,17 @@ impl BatchId {
             .map(|(p, _)| p.clone())
             .collect();
         for (what, list) in [
-            ("files only in the first", only(&mine, &theirs)),
-            ("files only in the second", only(&theirs, &mine)),
-            ("files changed", changed),
+            (format!("files only in {mine_name}"), only(&mine, &theirs)),
+            (format!("files only in {theirs_name}"), only(&theirs, &mine)),
+            ("files changed".to_string(), changed),
         ] {
             if !list.is_empty() {
-                parts.push(format!("{what}: {}", list.join(", ")));
+                let shown = list.len().min(5);
+                let more = match list.len() - shown {
+                    0 => String::new(),
+                    rest => format!(" and {rest} more"),
+                };
+                parts.push(format!("{what}: {}{more}", list[..shown].join(", ")));
             }
         }
         if parts.is_empty() {
@@ -277,7 +282,11 @@ pub fn check_batch(shards: &[(PathBuf, Manifest)]) -> Result<Vec<String>, String
         };
         return Err(format!(
             "error: {which} ({})\n  help: merge the shards of one batch only: run every shard on the same scenario files and target",
-            batch.difference(other)
+            batch.difference(
+                other,
+                &members[0].0.display().to_string(),
+                &foreign[0].0.display().to_string()
+            )
         ));
     }
     let n = shards[0].1.n;
