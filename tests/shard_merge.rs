@@ -276,7 +276,7 @@ fn an_interrupted_shard_is_refused_and_its_requeued_rerun_merges() {
 #[test]
 fn two_attempts_of_one_shard_at_once_are_refused() {
     let dir = scratch_dir("shard-merge-overlap");
-    let file = sweep(&dir, "long", 8, 20.0, 5);
+    let file = sweep(&dir, "long", 8, 60.0, 5);
     let f = file.to_str().unwrap();
     let out = |name: &str| dir.join(name);
     let (s1, s2) = (

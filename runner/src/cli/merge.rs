@@ -17,7 +17,9 @@ use std::path::{Path, PathBuf};
 
 #[derive(Debug, clap::Args)]
 pub struct MergeArgs {
-    /// Output directories of the shards (each with summary.json and junit.xml).
+    /// Output directories of the shards (each with shard.json, summary.json and junit.xml):
+    /// every shard 1..N of one batch, each once and finished, or merge names the one that is
+    /// missing, unfinished or foreign and exits 2.
     #[arg(required = true, value_name = "DIR")]
     pub dirs: Vec<PathBuf>,
     /// Where to write the merged summary.json, junit.xml, report.md, report.html, plots and

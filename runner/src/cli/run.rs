@@ -53,7 +53,8 @@ pub struct RunArgs {
 
     /// Run only shard K of N (1-based) of the runs sorted by name (sweep variants included),
     /// e.g. `--shard 2/4`; `auto` reads it from STEWART_SHARD=K/N, a Slurm job array
-    /// (SLURM_ARRAY_TASK_ID) or a Kubernetes Indexed Job (JOB_COMPLETION_INDEX). Join the
+    /// (SLURM_ARRAY_TASK_ID) or a Kubernetes Indexed Job (JOB_COMPLETION_INDEX). The shard
+    /// writes shard.json (which batch, which shard, which attempt, finished or not); join the
     /// shards' outputs with `stewart-run merge`.
     #[arg(long, value_name = "K/N|auto", value_parser = crate::shard::parse_shard_arg)]
     pub shard: Option<crate::shard::ShardArg>,
