@@ -183,6 +183,17 @@ fn a_missing_shard_a_foreign_one_and_a_different_count_are_named() {
             &format!("files changed: {f}"),
         ],
     );
+    // A shard's summary.json that lost an entry after the shard finished.
+    let cut = out("a3").join("summary.json");
+    let mut summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&cut).unwrap()).unwrap();
+    summary["scenarios"].as_array_mut().unwrap().pop();
+    std::fs::write(&cut, summary.to_string()).unwrap();
+    let changed = merge(&dir, &[&out("a1"), &out("a2"), &out("a3")], &out("m-cut"));
+    refused(
+        &changed,
+        &["1 scenarios, but its shard.json says shard 3/3 has 2"],
+    );
     // Old output without a shard.json is not taken for a shard.
     let unsharded = merge(&dir, &[&out("a1"), &out("whole")], &out("m-unsharded"));
     refused(&unsharded, &["shard.json", "--shard"]);
