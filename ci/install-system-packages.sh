@@ -10,6 +10,7 @@
 #   gcc-arm-none-eabi                      : cross-build of the C protocol library
 #   slurm-wlm munge                        : a single-node Slurm cluster for the job-array test
 #                                             (ci/slurm-cluster.sh, ci/slurm-test.sh)
+#   shellcheck                             : lint of the shipped Slurm script (ci/validate-shard-examples.sh)
 set -euo pipefail
 SUDO=""
 if [ "$(id -u)" != 0 ]; then SUDO="sudo"; fi
@@ -18,4 +19,4 @@ $SUDO apt-get update
 $SUDO apt-get install -y --no-install-recommends \
   rustc-web cargo-web rust-web-src rust-web-clippy lld-22 \
   qemu-system-arm socat chromium gcc-arm-none-eabi pkg-config libudev-dev python3 python3-venv python3-yaml time bc \
-  slurm-wlm munge
+  slurm-wlm munge shellcheck

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Checks the two shard examples that CI cannot run on their engines with those engines' own
-# validators (the Slurm one runs on a real cluster: ci/slurm-test.sh):
+# validators (the Slurm one runs on a real cluster, ci/slurm-test.sh; here it gets shellcheck,
+# Debian's package, as the shell script a user copies):
 #   ci/shard-examples/github-matrix.yml   actionlint (the npm package `actionlint`: actionlint
 #                                          compiled to WebAssembly, run with Node.js)
 #   ci/shard-examples/k8s-indexed-job.yaml kubernetes-validate --strict (PyPI; the Kubernetes
@@ -18,9 +19,9 @@ examples=ci/shard-examples
 scratch=$(mktemp -d)
 trap 'rm -rf "$scratch"' EXIT
 
-for tool in node npm python3; do
+for tool in node npm python3 shellcheck; do
   command -v "$tool" >/dev/null ||
-    { echo "error: $tool not found (Node.js and npm come with the machine; python3: ci/install-system-packages.sh)" >&2; exit 2; }
+    { echo "error: $tool not found (Node.js and npm come with the machine; python3, shellcheck: ci/install-system-packages.sh)" >&2; exit 2; }
 done
 if [ ! -f "$tools/node_modules/actionlint/package.json" ] ||
   ! grep -q "\"version\": \"$ACTIONLINT_NPM\"" "$tools/node_modules/actionlint/package.json"; then
@@ -56,7 +57,7 @@ must_reject() {
     echo "error: $1 accepted $2, which has a mistake in it: the check checks nothing" >&2
     exit 1
   fi
-  echo "$1 rejects a broken copy: $(head -n 1 "$scratch/out")"
+  echo "$1 rejects a broken copy: $(grep -m 1 . "$scratch/out")"
 }
 
 actionlint "$examples/github-matrix.yml"
@@ -68,3 +69,9 @@ kubernetes_validate "$examples/k8s-indexed-job.yaml"
 echo "kubernetes-validate $KUBERNETES_VALIDATE --strict: $examples/k8s-indexed-job.yaml passes"
 sed 's/^  parallelism:/  paralelism:/' "$examples/k8s-indexed-job.yaml" >"$scratch/k8s-indexed-job.yaml"
 must_reject kubernetes_validate "$scratch/k8s-indexed-job.yaml"
+
+shellcheck "$examples/slurm-array.sh"
+echo "shellcheck: $examples/slurm-array.sh passes"
+sed 's/--out "runs\/${SLURM_ARRAY_JOB_ID}\/shard-${SLURM_ARRAY_TASK_ID}"/--out runs\/$SLURM_ARRAY_JOB_ID\/shard-$SLURM_ARRAY_TASK_ID/' \
+  "$examples/slurm-array.sh" >"$scratch/slurm-array.sh"
+must_reject shellcheck "$scratch/slurm-array.sh"
