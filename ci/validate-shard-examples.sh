@@ -72,6 +72,7 @@ must_reject kubernetes_validate "$scratch/k8s-indexed-job.yaml"
 
 shellcheck "$examples/slurm-array.sh"
 echo "shellcheck: $examples/slurm-array.sh passes"
+# shellcheck disable=SC2016 # the $ are the text to replace, not to expand
 sed 's/--out "runs\/${SLURM_ARRAY_JOB_ID}\/shard-${SLURM_ARRAY_TASK_ID}"/--out runs\/$SLURM_ARRAY_JOB_ID\/shard-$SLURM_ARRAY_TASK_ID/' \
   "$examples/slurm-array.sh" >"$scratch/slurm-array.sh"
 must_reject shellcheck "$scratch/slurm-array.sh"
