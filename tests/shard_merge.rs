@@ -112,6 +112,17 @@ fn start_shard(dir: &Path, args: &[&str], env: &[(&str, &str)], out: &Path) -> C
     panic!("no {} after 20 s", manifest.display());
 }
 
+/// Polls `condition` every millisecond for up to 20 s.
+fn wait_until(condition: impl Fn() -> bool, what: &str) {
+    for _ in 0..20_000 {
+        if condition() {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    panic!("not within 20 s: {what}");
+}
+
 #[test]
 fn a_missing_shard_a_foreign_one_and_a_different_count_are_named() {
     let dir = scratch_dir("shard-merge-mixed");
@@ -273,9 +284,7 @@ fn an_interrupted_shard_is_refused_and_its_requeued_rerun_merges() {
         std::fs::read_to_string(out("s2").join("shard.json"))
             .is_ok_and(|t| t.contains("\"attempt\": 3"))
     };
-    while !says_attempt_3() {
-        std::thread::sleep(std::time::Duration::from_millis(1));
-    }
+    wait_until(says_attempt_3, "the third attempt's shard.json");
     again.kill().unwrap();
     again.wait().unwrap();
     refused(
@@ -319,9 +328,7 @@ fn two_attempts_of_one_shard_at_once_are_refused() {
         std::fs::read_to_string(out("s1").join("shard.json"))
             .is_ok_and(|t| t.contains("\"attempt\": 2"))
     };
-    while !second_started() {
-        std::thread::sleep(std::time::Duration::from_millis(1));
-    }
+    wait_until(second_started, "the second attempt's shard.json");
     assert!(
         first.try_wait().unwrap().is_none(),
         "the first attempt ended before the second started; the test needs longer runs"
