@@ -8,6 +8,9 @@
 #   socat                                  : pseudo-terminal pairs for the serial-path tests
 #   chromium                               : headless rendering check of report.html
 #   gcc-arm-none-eabi                      : cross-build of the C protocol library
+#   slurm-wlm munge                        : a single-node Slurm cluster for the job-array test
+#                                             (ci/slurm-cluster.sh, ci/slurm-test.sh)
+#   shellcheck                             : lint of the shipped Slurm script (ci/validate-shard-examples.sh)
 set -euo pipefail
 SUDO=""
 if [ "$(id -u)" != 0 ]; then SUDO="sudo"; fi
@@ -15,6 +18,7 @@ export DEBIAN_FRONTEND=noninteractive
 PACKAGES=(
   rustc-web cargo-web rust-web-src rust-web-clippy lld-22
   qemu-system-arm socat chromium gcc-arm-none-eabi pkg-config libudev-dev python3 python3-venv python3-yaml time bc
+  slurm-wlm munge shellcheck
 )
 # Already installed (a second call, e.g. from ci/test.sh after .ci/run): nothing to do, no network.
 if dpkg-query -W -f='${Status}\n' "${PACKAGES[@]}" 2>/dev/null | grep -vq '^install ok installed$' ||

@@ -53,7 +53,8 @@ pub struct RunArgs {
 
     /// Run only shard K of N (1-based) of the runs sorted by name (sweep variants included),
     /// e.g. `--shard 2/4`; `auto` reads it from STEWART_SHARD=K/N, a Slurm job array
-    /// (SLURM_ARRAY_TASK_ID) or a Kubernetes Indexed Job (JOB_COMPLETION_INDEX). Join the
+    /// (SLURM_ARRAY_TASK_ID) or a Kubernetes Indexed Job (JOB_COMPLETION_INDEX). The shard
+    /// writes shard.json (which batch, which shard, which attempt, finished or not); join the
     /// shards' outputs with `stewart-run merge`.
     #[arg(long, value_name = "K/N|auto", value_parser = crate::shard::parse_shard_arg)]
     pub shard: Option<crate::shard::ShardArg>,
@@ -223,6 +224,21 @@ pub fn execute(args: &RunArgs) -> u8 {
             return EXIT_BAD_INPUT;
         }
     };
+    // A shard says which batch and shard it is, and when it has finished, for `merge`.
+    let manifest = match args
+        .shard
+        .map(|_| start_manifest(args, &files, &plan, (k, n), &runs))
+    {
+        None => None,
+        Some(Ok(manifest)) => Some(manifest),
+        Some(Err(e)) => {
+            eprintln!(
+                "{}: error: cannot write: {e}",
+                args.out.join(crate::shard_manifest::FILE).display()
+            );
+            return EXIT_BAD_INPUT;
+        }
+    };
 
     let live = match crate::viz::live::LiveOptions::from_args(
         args.rerun_live.as_deref(),
@@ -350,6 +366,17 @@ pub fn execute(args: &RunArgs) -> u8 {
         );
         exit = EXIT_BAD_INPUT;
     }
+    // An interrupted shard is not finished: `merge` must refuse it, not merge a smaller result.
+    let finished = exit == EXIT_PASSED && crate::interrupt::requested().is_none();
+    if let Some(manifest) = manifest.filter(|_| finished) {
+        if let Err(e) = manifest.finish() {
+            eprintln!(
+                "{}: error: cannot write: {e}",
+                args.out.join(crate::shard_manifest::FILE).display()
+            );
+            exit = EXIT_BAD_INPUT;
+        }
+    }
     out!("{table}");
     options.live.finish_batch();
     outln!(
@@ -378,6 +405,20 @@ pub fn execute(args: &RunArgs) -> u8 {
     } else {
         EXIT_FAILED
     }
+}
+
+/// Writes the shard's manifest (`running`) into the output directory.
+fn start_manifest(
+    args: &RunArgs,
+    files: &[PathBuf],
+    plan: &crate::sweep::Plan,
+    shard: (usize, usize),
+    runs: &crate::shard::ShardRuns,
+) -> std::io::Result<crate::shard_manifest::ShardManifest> {
+    let batch = crate::shard_manifest::BatchId::of(files, &args.target.to_string(), plan.len())?;
+    crate::shard_manifest::ShardManifest::start(&args.out, batch, shard, runs.len(), |name| {
+        std::env::var(name).ok()
+    })
 }
 
 /// Runs this process's runs on `jobs` workers of `pool` in run order (each worker takes the
