@@ -294,9 +294,48 @@ fn an_interrupted_shard_is_refused_and_its_requeued_rerun_merges() {
 }
 
 #[test]
-fn two_attempts_of_one_shard_at_once_are_refused() {
+fn a_shard_stopped_by_sigterm_is_refused_though_it_wrote_its_summary() {
+    // `scancel` sends SIGTERM: the shard stops its runs, writes a summary that marks them as
+    // interrupted and exits 143. That summary is not the shard's result.
+    let dir = scratch_dir("shard-merge-sigterm");
+    let file = sweep(&dir, "long", 4, 20.0, 3);
+    let f = file.to_str().unwrap();
+    let out = |name: &str| dir.join(name);
+    let s = |name: &str| out(name).display().to_string();
+    let (s1, s2) = (s("s1"), s("s2"));
+    ran(&run_in(
+        &dir,
+        &shard_args(&s1, &[f], &["--shard", "1/2"]),
+        &[],
+    ));
+    let stopped = start_shard(
+        &dir,
+        &shard_args(&s2, &[f], &["--shard", "2/2"]),
+        &[],
+        &out("s2"),
+    );
+    // SAFETY: kill(2) on our own child's PID.
+    assert_eq!(
+        unsafe { libc::kill(stopped.id() as libc::pid_t, libc::SIGTERM) },
+        0
+    );
+    let status = stopped.wait_with_output().unwrap().status;
+    assert_eq!(status.code(), Some(143), "{status}");
+    assert!(out("s2").join("summary.json").exists());
+    refused(
+        &merge(&dir, &[&out("s1"), &out("s2")], &out("m")),
+        &["shard 2/2", "did not finish"],
+    );
+    assert!(!out("m").join("summary.json").exists());
+}
+
+#[test]
+fn a_second_attempt_of_a_running_shard_is_refused_by_the_lock_and_the_first_merges() {
+    // A node lost from the controller's view keeps running its task while the requeued task
+    // starts on the same shared directory: the output directory's lock refuses the second
+    // attempt at once, naming the first's PID, and the first attempt's result is whole.
     let dir = scratch_dir("shard-merge-overlap");
-    let file = sweep(&dir, "long", 8, 60.0, 5);
+    let file = sweep(&dir, "long", 8, 20.0, 5);
     let f = file.to_str().unwrap();
     let out = |name: &str| dir.join(name);
     let (s1, s2) = (
@@ -316,30 +355,30 @@ fn two_attempts_of_one_shard_at_once_are_refused() {
         &shard_args(&s2, &[f], &["--shard", "2/2"]),
         &[],
     ));
-    // A node lost from the controller's view keeps running its task while the requeued task
-    // starts elsewhere on the same shared directory.
     let args = shard_args(&s1, &[f], &["--shard", "auto"]);
-    let mut first = start_shard(&dir, &args, &attempt("0"), &out("s1"));
-    let second = command(&dir, &args, &attempt("1"))
-        .stdout(Stdio::null())
-        .spawn()
-        .unwrap();
-    let second_started = || {
-        std::fs::read_to_string(out("s1").join("shard.json"))
-            .is_ok_and(|t| t.contains("\"attempt\": 2"))
-    };
-    wait_until(second_started, "the second attempt's shard.json");
+    let first = start_shard(&dir, &args, &attempt("0"), &out("s1"));
+    let second = run_in(&dir, &args, &attempt("1"));
+    assert_eq!(second.status.code(), Some(2), "{}", stderr(&second));
     assert!(
-        first.try_wait().unwrap().is_none(),
-        "the first attempt ended before the second started; the test needs longer runs"
+        stderr(&second).contains(&format!("another stewart-run (PID {})", first.id())),
+        "{}",
+        stderr(&second)
     );
-    let second = second.wait_with_output().unwrap();
-    assert!(first.wait().unwrap().code().is_some_and(|c| c < 2));
-    ran(&second);
-    refused(
-        &merge(&dir, &[&out("s1"), &out("s2")], &out("m")),
-        &["shard 1/2 was written by two attempts at once (attempts 1 and 2, job 52_0)"],
+    let first = first.wait_with_output().unwrap();
+    ran(&first);
+    let merged = merge(&dir, &[&out("s1"), &out("s2")], &out("m"));
+    assert!(
+        merged.status.code().is_some_and(|c| c < 2),
+        "{}",
+        stderr(&merged)
     );
+    ran(&run_in(
+        &dir,
+        &shard_args(&out("whole").display().to_string(), &[f], &[]),
+        &[],
+    ));
+    let read = |d: &str| std::fs::read_to_string(out(d).join("summary.json")).unwrap();
+    assert_eq!(read("m"), read("whole"));
 }
 
 #[test]

@@ -4,7 +4,8 @@
 //! (a Slurm requeue or a GitHub re-run counts up) and whether the shard finished. The shard
 //! writes it when it starts (`running`) and again once summary.json, junit.xml and sweeps.md are
 //! written (`complete`); an attempt that finds another attempt's manifest at its end marks the
-//! shard `overlapped` (two attempts wrote the directory at once). [`check_batch`] is merge's
+//! shard `overlapped` (two attempts wrote the directory at once: the output directory's lock
+//! prevents that wherever `flock` is shared between the nodes, this catches it where not). [`check_batch`] is merge's
 //! test of the manifests it is given.
 
 use serde::{Deserialize, Serialize};
@@ -366,4 +367,45 @@ pub fn check_batch(shards: &[(PathBuf, Manifest)]) -> Result<Vec<String>, String
         ));
     }
     Ok(notes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn batch() -> BatchId {
+        BatchId {
+            target: "sim".to_string(),
+            runs: 4,
+            files: vec![FileId {
+                path: "a.yaml".to_string(),
+                bytes: 10,
+                crc32: "00000007".to_string(),
+            }],
+        }
+    }
+
+    fn attempt(restarts: &'static str) -> impl Fn(&str) -> Option<String> {
+        move |var| match var {
+            "SLURM_ARRAY_JOB_ID" => Some("52".to_string()),
+            "SLURM_ARRAY_TASK_ID" => Some("0".to_string()),
+            "SLURM_RESTART_COUNT" => Some(restarts.to_string()),
+            _ => None,
+        }
+    }
+
+    #[test]
+    fn an_attempt_that_finds_another_attempts_manifest_at_its_end_marks_the_shard_overlapped() {
+        let dir = std::env::temp_dir().join(format!("shard-manifest-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let first = ShardManifest::start(&dir, batch(), (1, 2), 2, attempt("0")).unwrap();
+        let second = ShardManifest::start(&dir, batch(), (1, 2), 2, attempt("1")).unwrap();
+        second.finish().unwrap();
+        assert_eq!(read(&dir).unwrap().state, State::Complete);
+        first.finish().unwrap();
+        let on_disk = read(&dir).unwrap();
+        assert_eq!(on_disk.state, State::Overlapped);
+        assert_eq!(on_disk.overlapping, vec![1, 2]);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
