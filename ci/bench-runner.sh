@@ -14,7 +14,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 cargo build --release --locked -p stewart-runner
+run="${CARGO_TARGET_DIR:-target}/release/stewart-run"
 if [ "${1:-}" = "--accuracy" ]; then
-  exec python3 ci/integrator-accuracy.py --binary target/release/stewart-run
+  exec python3 ci/integrator-accuracy.py --binary "$run"
 fi
-./target/release/stewart-run bench --runs "${1:-5}"
+"$run" bench --runs "${1:-5}"

@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 counts=("$@")
 [ ${#counts[@]} -gt 0 ] || counts=(100 10000 100000)
 cargo build --release -q -p stewart-runner
-bin=target/release/stewart-run
+bin="${CARGO_TARGET_DIR:-target}/release/stewart-run"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 printf '%10s  %14s  %12s  %12s\n' variants "peak RSS [MB]" "user CPU [s]" "wall [s]"

@@ -13,6 +13,9 @@
 # `rustup target add thumbv8m.main-none-eabihf`); otherwise Debian's toolchain (apt packages
 # rustc-web cargo-web rust-web-src lld-22, see ci/install-system-packages.sh): /usr/bin/cargo with
 # RUSTC_BOOTSTRAP=1 and `-Z build-std=core`, linked by ld.lld. Exits non-zero on any failure.
+#
+# Each firmware builds into its own firmware/<board>/target/, whatever CARGO_TARGET_DIR says: that
+# is where `stewart-run --target qemu` and the tests look for the ELF.
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -86,12 +89,12 @@ for board in "${BOARDS[@]}"; do
   dir="$ROOT/firmware/$board"
   elf="$dir/target/$TARGET/$PROFILE/stewart-fw-$board"
   echo "build-firmware: building $board"
-  (cd "$dir" && "${CARGO[@]}" build --release "${BUILD_STD[@]}" "${CARGO_ARGS[@]}") \
+  (cd "$dir" && CARGO_TARGET_DIR="$dir/target" "${CARGO[@]}" build --release "${BUILD_STD[@]}" "${CARGO_ARGS[@]}") \
     || fail "$board failed to build"
   if [ "$LINT" = 1 ]; then
     [ -n "$FMT_CARGO" ] || fail "--lint needs a cargo with rustfmt on PATH"
     (cd "$dir" && host_cargo fmt --check) || fail "$board is not rustfmt-clean (run 'cargo fmt' in firmware/$board)"
-    (cd "$dir" && "${CARGO[@]}" clippy --release "${BUILD_STD[@]}" "${CARGO_ARGS[@]}" -- -D warnings) \
+    (cd "$dir" && CARGO_TARGET_DIR="$dir/target" "${CARGO[@]}" clippy --release "${BUILD_STD[@]}" "${CARGO_ARGS[@]}" -- -D warnings) \
       || fail "$board has clippy warnings"
   fi
   if [ "$LINT" = 1 ] && [ -f "$dir/host-tools/Cargo.toml" ]; then
@@ -99,7 +102,7 @@ for board in "${BOARDS[@]}"; do
     # the firmware's .cargo/config.toml (target thumbv8m) does not apply.
     (cd "$ROOT" && host_cargo fmt --check --manifest-path "firmware/$board/host-tools/Cargo.toml") \
       || fail "firmware/$board/host-tools is not rustfmt-clean"
-    (cd "$ROOT" && host_cargo clippy --release --quiet --manifest-path "firmware/$board/host-tools/Cargo.toml" -- -D warnings) \
+    (cd "$ROOT" && CARGO_TARGET_DIR="$dir/host-tools/target" host_cargo clippy --release --quiet --manifest-path "firmware/$board/host-tools/Cargo.toml" -- -D warnings) \
       || fail "firmware/$board/host-tools has clippy warnings"
   fi
   [ -f "$elf" ] || fail "$board built but $elf is missing"

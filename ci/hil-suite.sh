@@ -32,7 +32,7 @@ done
 cd "$ROOT"
 bash ci/build-firmware.sh qemu-an505
 cargo build --release --quiet -p stewart-runner
-RUN="$ROOT/target/release/stewart-run"
+RUN="$(cd "$ROOT" && realpath -m "${CARGO_TARGET_DIR:-target}")/release/stewart-run"
 SCENARIOS=(scenarios/fig*.yaml scenarios/pid_*.yaml)
 
 wall() { # target, out dir: runs the suite and prints its wall time in seconds

@@ -32,7 +32,7 @@ cd "$ROOT"
 mkdir -p "$OUT"
 bash ci/build-firmware.sh qemu-an505 > /dev/null
 cargo build --release --quiet -p stewart-runner
-RUN="$ROOT/target/release/stewart-run"
+RUN="$(cd "$ROOT" && realpath -m "${CARGO_TARGET_DIR:-target}")/release/stewart-run"
 LAWS=(scenarios/laws/heave_step_*.yaml scenarios/laws/roll_step_*.yaml)
 LAB4=(scenarios/labs/04-latency-qemu/*.yaml)
 

@@ -39,7 +39,8 @@ cp "$ELF" "$PANIC_ELF"
 bash "$ROOT/ci/build-firmware.sh" qemu-an505
 # The probe is a host program: build it from the repository root so that the firmware's
 # .cargo/config.toml (target thumbv8m) does not apply.
-(cd "$ROOT" && cargo build --release --quiet --manifest-path firmware/qemu-an505/host-tools/Cargo.toml)
+(cd "$ROOT" && CARGO_TARGET_DIR="$FW_DIR/host-tools/target" cargo build --release --quiet \
+  --manifest-path firmware/qemu-an505/host-tools/Cargo.toml)
 
 decode_log() { # raw defmt stream, ELF, text output
   if command -v defmt-print >/dev/null 2>&1; then

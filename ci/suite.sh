@@ -19,13 +19,14 @@ if [ "${1:-}" = "--update" ]; then
 fi
 
 cargo build --release --locked -p stewart-runner
+run="${CARGO_TARGET_DIR:-target}/release/stewart-run"
 out=runs/sim
 rm -rf "$out"
-./target/release/stewart-run scenarios/*.yaml "${mode[@]}" --out "$out" --quiet "$@"
+"$run" scenarios/*.yaml "${mode[@]}" --out "$out" --quiet "$@"
 
 # The control-law comparison set (scenarios/laws): every law on the same references, each with
 # bounds it must meet and a deliberately broken gain set that must fail.
-./target/release/stewart-run scenarios/laws/*.yaml --out runs/laws --quiet "$@"
+"$run" scenarios/laws/*.yaml --out runs/laws --quiet "$@"
 
 # A parameter sweep with seeded sensor noise (scenarios/sweeps): variants, pass rate, worst case.
-./target/release/stewart-run scenarios/sweeps/*.yaml --out runs/sweeps --quiet "$@"
+"$run" scenarios/sweeps/*.yaml --out runs/sweeps --quiet "$@"

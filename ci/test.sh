@@ -9,6 +9,9 @@ step() { printf '\n==> %s\n' "$*"; }
 step "cargo fmt --check"
 cargo fmt --all -- --check
 
+step "rust-version in Cargo.toml and the README = what the locked dependencies need"
+bash ci/check-rust-version.sh
+
 step "cargo clippy (host crates)"
 cargo clippy --workspace --all-targets -- -D warnings
 
@@ -20,6 +23,8 @@ bash firmware/check-thumb.sh
 
 step "firmware: qemu-an505 and frdm-mcxn947 (fmt, clippy, build)"
 bash ci/build-firmware.sh --lint
+# A CARGO_TARGET_DIR set elsewhere must not move the ELFs (the build is a no-op here).
+CARGO_TARGET_DIR="$(mktemp -d)" bash ci/build-firmware.sh qemu-an505 > /dev/null
 
 step "firmware in QEMU: handshake, lockstep bit-exactness, reset, panic exit code"
 bash ci/qemu-smoke.sh
@@ -31,7 +36,7 @@ step "C99 protocol + PID library: host and Cortex-M33 builds, vectors, sanitizer
 bash ci/build-c.sh
 
 step "the C controller on a pty against stewart-run --target serial equals --target sim"
-python3 firmware/c/tests/serial_scenarios.py --stewart-run target/release/stewart-run \
+python3 firmware/c/tests/serial_scenarios.py --stewart-run "${CARGO_TARGET_DIR:-target}/release/stewart-run" \
   --controller firmware/c/build/host/stewart_c_controller --out runs/c-serial scenarios/pid_*.yaml
 
 step "HIL suite: paper and PID scenarios on the firmware in QEMU against sim, serial-path tests"

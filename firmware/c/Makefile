@@ -79,14 +79,16 @@ unit-test: $(TESTS)
 
 # Random streams through the Rust reference (tests/differential) and the C session: same replies.
 differential-test: build/test/test_differential
-	$(CARGO) run --quiet --release $(CARGO_FLAGS) --manifest-path tests/differential/Cargo.toml \
+	$(CARGO) run --quiet --release $(CARGO_FLAGS) --target-dir tests/differential/target \
+	    --manifest-path tests/differential/Cargo.toml \
 	    --bin stewart-c-differential -- $(DIFF_SEED) $(DIFF_SESSIONS) build/differential
 	build/test/test_differential build/differential
 
 # The digital twin (stewart-model) in closed loop with the C controller over a pty, checked
 # against the same loop with the Rust session in-process (tests/differential/src/bin/twin.rs).
 twin-test: build/host/stewart_c_controller
-	$(CARGO) build --quiet --release $(CARGO_FLAGS) --manifest-path tests/differential/Cargo.toml
+	$(CARGO) build --quiet --release $(CARGO_FLAGS) --target-dir tests/differential/target \
+	    --manifest-path tests/differential/Cargo.toml
 	tests/with_pty_controller.sh build/host/stewart_c_controller \
 	    tests/differential/target/release/stewart-c-twin --device @PLANT@
 

@@ -39,7 +39,7 @@ pub trait ByteStream: Send {
 /// Counters of one session (cumulative since the handshake).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct LinkCounters {
-    /// PlantSamples sent again after a timeout, an Error 6 or a corrupted reply.
+    /// PlantSamples sent again after a timeout or an Error 6 (PROTOCOL.md §5.4).
     pub retransmissions: u32,
     /// Real-time samples whose command had not arrived when the next sample was due.
     pub misses: u32,
@@ -66,6 +66,8 @@ pub struct PlantSession<S: ByteStream> {
     samples_sent: u64,
     /// Real time: the newest command received (applied while a later one is missing).
     newest_command: Option<Command>,
+    /// Real time: when the last Command (or the HandshakeAck) arrived.
+    last_heard: Option<Instant>,
 }
 
 /// True when sequence `k` is newer than `l` (modulo 2¹⁶, PROTOCOL.md §5.2).
@@ -97,6 +99,7 @@ impl<S: ByteStream> PlantSession<S> {
             schedule_start: None,
             samples_sent: 0,
             newest_command: None,
+            last_heard: None,
         }
     }
 
@@ -183,10 +186,15 @@ impl<S: ByteStream> PlantSession<S> {
         MIN_COMMAND_TIMEOUT.max(self.period * 20)
     }
 
+    /// Lockstep (PROTOCOL.md §5.4): send sample k, wait for Command k; retransmit only on a
+    /// timeout or an Error 6. An undecodable frame costs only itself: it is counted and dropped,
+    /// and the wait for the valid Command goes on until the timeout.
     fn lockstep_exchange(&mut self, sample: &PlantSample) -> Result<Exchange, LinkError> {
         let k = sample.sequence;
         let timeout = self.command_timeout();
         let message = Message::PlantSample(*sample);
+        let corrupt_before = self.counters.corrupt_frames;
+        let (mut timeouts, mut decode_failed) = (0u32, 0u32);
         for attempt in 0..=MAX_RETRANSMISSIONS {
             if attempt > 0 {
                 self.counters.retransmissions += 1;
@@ -200,6 +208,7 @@ impl<S: ByteStream> PlantSession<S> {
                 self.last_send = Some(sent);
             }
             let deadline = sent + timeout;
+            let mut retransmit_now = false;
             while let Some(frame) = self.next_frame(deadline)? {
                 match frame {
                     Ok(Message::Command(command)) if command.sequence == k => {
@@ -210,6 +219,8 @@ impl<S: ByteStream> PlantSession<S> {
                     }
                     Ok(Message::Error(report)) if report.code == ErrorCode::DECODE_FAILED => {
                         // The controller saw our sample corrupted: send it again.
+                        decode_failed += 1;
+                        retransmit_now = true;
                         break;
                     }
                     Ok(Message::Error(report)) => {
@@ -219,14 +230,11 @@ impl<S: ByteStream> PlantSession<S> {
                         )));
                     }
                     Ok(_) => self.counters.discarded += 1,
-                    Err(_) => {
-                        // Most likely the command itself, corrupted on the way: retransmit at
-                        // once instead of waiting out the timeout. The controller answers a
-                        // retransmission with its stored command, so the run stays exact.
-                        self.counters.corrupt_frames += 1;
-                        break;
-                    }
+                    Err(_) => self.counters.corrupt_frames += 1,
                 }
+            }
+            if !retransmit_now {
+                timeouts += 1;
             }
         }
         // Best effort: the link may be gone, the run fails either way.
@@ -238,10 +246,13 @@ impl<S: ByteStream> PlantSession<S> {
             ))],
         );
         Err(LinkError(format!(
-            "no valid command for sample {k} after {MAX_RETRANSMISSIONS} retransmissions \
-             (waited {} ms each; {} corrupt frames received so far){}",
+            "no valid command for sample {k} after {MAX_RETRANSMISSIONS} retransmissions: of \
+             the {} sends, {timeouts} got no valid Command within {} ms and {decode_failed} \
+             were answered with Error 6 (the controller received the sample corrupted); {} \
+             undecodable frames received meanwhile{}",
+            MAX_RETRANSMISSIONS + 1,
             timeout.as_millis(),
-            self.counters.corrupt_frames,
+            self.counters.corrupt_frames - corrupt_before,
             self.stream.failure_context()
         )))
     }
@@ -268,6 +279,7 @@ impl<S: ByteStream> PlantSession<S> {
         while let Some(frame) = self.next_frame(deadline)? {
             match frame {
                 Ok(Message::Command(command)) => {
+                    self.last_heard = Some(Instant::now());
                     let newest = self.newest_command.map(|c| c.sequence);
                     if newest.is_none_or(|l| is_newer(command.sequence, l)) {
                         self.newest_command = Some(command);
@@ -294,8 +306,27 @@ impl<S: ByteStream> PlantSession<S> {
                 Err(_) => self.counters.corrupt_frames += 1,
             }
         }
-        // Missed: hold the newest command (zero volts before the first one arrives).
+        // Missed: hold the newest command (zero volts before the first one arrives), unless the
+        // controller has been silent for the lockstep timeout: then it stopped answering.
         self.counters.misses += 1;
+        let timeout = self.command_timeout();
+        if self.last_heard.is_some_and(|heard| heard.elapsed() >= timeout) {
+            let _ = self.send_messages(
+                false,
+                &[Message::Error(ErrorReport::new(
+                    ErrorCode::TIMEOUT,
+                    u32::from(k),
+                ))],
+            );
+            return Err(LinkError(format!(
+                "the controller stopped answering in real time: no Command for {} ms (the \
+                 lockstep timeout max(200 ms, 20 · period)) up to sample {k}; {} samples missed \
+                 so far{}",
+                timeout.as_millis(),
+                self.counters.misses,
+                self.stream.failure_context()
+            )));
+        }
         let held = self.newest_command.unwrap_or(Command {
             sequence: k.wrapping_sub(1),
             voltage_mv: [0; 6],
@@ -338,6 +369,7 @@ impl<S: ByteStream> ControllerLink for PlantSession<S> {
         self.schedule_start = None;
         self.samples_sent = 0;
         self.newest_command = None;
+        self.last_heard = None;
         let message = Message::Handshake(handshake.clone());
         for _ in 0..HANDSHAKE_ATTEMPTS {
             self.discard_input()?;
@@ -350,7 +382,8 @@ impl<S: ByteStream> ControllerLink for PlantSession<S> {
                     Ok(Message::HandshakeAck(ack))
                         if ack.controller_kind == handshake.controller.kind() =>
                     {
-                        return Ok(ack)
+                        self.last_heard = Some(Instant::now());
+                        return Ok(ack);
                     }
                     Ok(Message::HandshakeAck(ack)) => {
                         return Err(LinkError(format!(
@@ -360,6 +393,20 @@ impl<S: ByteStream> ControllerLink for PlantSession<S> {
                             ack.controller_kind,
                             handshake.controller.kind()
                         )))
+                    }
+                    Ok(Message::Error(report))
+                        if report.code == ErrorCode::UNKNOWN_CONTROLLER
+                            && report.detail == u32::from(handshake.controller.kind() as u8) =>
+                    {
+                        let kind = handshake.controller.kind();
+                        return Err(LinkError(format!(
+                            "the controller does not implement controller kind {} ({}): \
+                             kinds 3 to 5 are optional (PROTOCOL.md §6); run this scenario on \
+                             `sim` or `qemu`, or on a controller that implements `{}`",
+                            kind as u8,
+                            kind.name(),
+                            kind.name()
+                        )));
                     }
                     Ok(Message::Error(report))
                         if matches!(
@@ -417,6 +464,8 @@ mod tests {
         /// descheduled while the whole reply sits in the buffer).
         stall_reply: Option<(usize, Duration)>,
         replies_received: usize,
+        /// An undecodable frame (bad CRC) arrives just before every reply.
+        garbage_before_replies: bool,
     }
 
     /// `delay` holds back the reply to one sample (by sequence), and with it every later reply.
@@ -477,6 +526,7 @@ mod tests {
             pending: Vec::new(),
             stall_reply: None,
             replies_received: 0,
+            garbage_before_replies: false,
         }
     }
 
@@ -490,6 +540,10 @@ mod tests {
             let mut limit = buffer.len();
             if self.pending.is_empty() {
                 match self.from_controller.recv_timeout(timeout) {
+                    Ok(bytes) if self.garbage_before_replies => {
+                        self.pending = [0x05, 0x20, 0x11, 0x22, 0x33, 0x00].to_vec();
+                        self.pending.extend_from_slice(&bytes);
+                    }
                     Ok(bytes) => self.pending = bytes,
                     Err(RecvTimeoutError::Timeout) => return Ok(0),
                     Err(RecvTimeoutError::Disconnected) => {
@@ -562,6 +616,62 @@ mod tests {
         let counters = link.counters();
         assert!(counters.retransmissions >= 7, "{counters:?}");
         assert!(counters.corrupt_frames >= 7, "{counters:?}");
+    }
+
+    /// PROTOCOL.md §5.4: a corrupted frame costs only itself. A garbage frame ahead of every
+    /// reply is counted and dropped, and the Command behind it is taken without a retransmission.
+    #[test]
+    fn a_garbage_frame_before_each_reply_is_dropped_not_retransmitted() {
+        let mut link = PlantSession::new(loopback(|_| false, usize::MAX, None));
+        link.stream.garbage_before_replies = true;
+        link.handshake(&handshake(Pacing::Lockstep, 6667)).unwrap();
+        let expected = reference_commands(10);
+        for (k, expected) in expected.iter().enumerate() {
+            let exchange = link.exchange(&sample(k as u16)).unwrap();
+            assert_eq!(&exchange.command, expected, "sample {k}");
+        }
+        let counters = link.counters();
+        assert_eq!(counters.retransmissions, 0, "{counters:?}");
+        // The one before the ack was counted too; the handshake resets the counters.
+        assert_eq!(counters.corrupt_frames, 10, "{counters:?}");
+    }
+
+    /// Every reply corrupted: the error says what happened to each of the four sends.
+    #[test]
+    fn the_retransmission_error_says_what_each_send_met() {
+        let mut link = PlantSession::new(loopback(|i| i > 0, usize::MAX, None));
+        link.handshake(&handshake(Pacing::Lockstep, 1000)).unwrap();
+        let error = link.exchange(&sample(0)).unwrap_err();
+        assert!(
+            error.0.contains(
+                "of the 4 sends, 4 got no valid Command within 200 ms and 0 were answered with \
+                 Error 6"
+            ),
+            "{error}"
+        );
+        assert!(error.0.contains("4 undecodable frames received"), "{error}");
+    }
+
+    /// PROTOCOL.md §5.3: in real time, a controller silent for max(200 ms, 20 · period) has
+    /// stopped answering and the run fails; shorter gaps are misses.
+    #[test]
+    fn real_time_fails_once_the_controller_is_silent_for_the_timeout() {
+        // Reset, handshake, 5 samples answered, then nothing.
+        let mut link = PlantSession::new(loopback(|_| false, 7, None));
+        link.handshake(&handshake(Pacing::RealTime, 5000)).unwrap();
+        let started = Instant::now();
+        let mut k = 0;
+        let error = loop {
+            match link.exchange(&sample(k)) {
+                Ok(_) => k += 1,
+                Err(error) => break error,
+            }
+        };
+        assert!(error.0.contains("stopped answering in real time"), "{error}");
+        assert!(started.elapsed() >= MIN_COMMAND_TIMEOUT);
+        // 5 answered (k = 0…4, the last at ~20 ms), then 200 ms of silence: sample 44's deadline
+        // at 225 ms is the first past it (later on a loaded host, where samples leave late).
+        assert!((43..=60).contains(&k), "failed at sample {k}");
     }
 
     #[test]
