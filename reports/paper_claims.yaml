@@ -3,7 +3,9 @@
 #
 # Keys: a claim has `id`, `title`, `paper` (the paper's words), an optional `plot`
 # (`signal`, `scenarios` overlaid in one plot, `difference: true` adds first − second), optional
-# `targets` (the claim is reported per target; a target other than the batch's is "not run"),
+# `targets` (a claim about the controller target: reported per target, a target other than the
+# batch's is "not run", and a claim whose scenarios ran on none of them reads "not checked on a
+# controller target"),
 # and `checks`. Each check has a `criterion` (the text people read) and exactly one measurement:
 #   monotonic:     {scenario, signal, direction: increasing|decreasing, tolerance (per sample), from_s}
 #   change:        {scenario, signal, min, max}            final − initial value
@@ -55,7 +57,8 @@ claims:
       commands on the embedded development board and transmitting them to the digital twin in
       real time. The platform response was consistent with the behavior obtained using
       equivalent constant voltage inputs applied directly in MATLAB.
-    targets: [sim, qemu, serial]
+    # On `sim` the replay differs by 0 by construction: only qemu or serial check the claim.
+    targets: [qemu, serial]
     checks:
       - criterion: "closed-loop PID heave step vs open-loop replay of the voltages it sent: max |Δ position| < 1 µm and max |Δ angle| < 1 µrad"
         replay: {scenario: pid_step_heave, max_abs_position_m: 1.0e-6, max_abs_angle_rad: 1.0e-6}

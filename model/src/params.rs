@@ -404,15 +404,22 @@ impl Params {
     /// Errors carry the line and column of the offending text. The result is not validated:
     /// call [`Params::validate`].
     pub fn from_yaml_str(text: &str) -> Result<Params, ParamError> {
-        serde_saphyr::from_str::<Params>(text).map_err(|e| match e.location() {
-            Some(loc) => ParamError::Yaml {
-                line: loc.line(),
-                column: loc.column(),
-                message: e.to_string(),
-            },
-            None => ParamError::YamlWithoutLocation {
-                message: e.to_string(),
-            },
+        serde_saphyr::from_str::<Params>(text).map_err(|e| {
+            // Without the parser's snippet: the file may be anything (e.g. /etc/passwd), and
+            // only what parsed as YAML is worth quoting. The position is in the fields.
+            let rendered = e.without_snippet().to_string();
+            let message = match rendered.rfind(" at line ") {
+                Some(i) => rendered[..i].to_string(),
+                None => rendered,
+            };
+            match e.location() {
+                Some(loc) => ParamError::Yaml {
+                    line: loc.line(),
+                    column: loc.column(),
+                    message,
+                },
+                None => ParamError::YamlWithoutLocation { message },
+            }
         })
     }
 

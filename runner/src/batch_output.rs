@@ -383,13 +383,14 @@ impl BatchOutput {
         std::fs::remove_file(self.out.join(SUMMARY_SPOOL))?;
         std::fs::remove_file(self.out.join(JUNIT_SPOOL))?;
         let mut text = table;
-        let failed = totals.scenarios - totals.passed;
-        text.push_str(&format!(
-            "{} passed, {failed} failed ({} errors); simulated {simulated_s:.3} s in {wall_s:.3} s of run time (real-time factor {:.0}×)\n",
+        text.push_str(&crate::report::totals_line(
+            totals.scenarios,
             totals.passed,
             totals.errors,
-            if wall_s > 0.0 { simulated_s / wall_s } else { f64::INFINITY }
+            simulated_s,
+            wall_s,
         ));
+        text.push('\n');
         Ok(Finished {
             totals,
             sweeps,

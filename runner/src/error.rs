@@ -67,3 +67,28 @@ pub fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
         .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
         .unwrap_or_else(|| "unknown panic".to_string())
 }
+
+/// Why the output directory `out` could not be created from `error`, with what to do: a path
+/// that names a file (or runs through one) says so instead of "File exists (os error 17)".
+pub fn out_dir_problem(out: &std::path::Path, error: &std::io::Error) -> String {
+    if out.is_file() {
+        return "`--out` names a file, not a directory\n  help: give a directory (it is created \
+                if it does not exist), e.g. --out runs/sim"
+            .to_string();
+    }
+    let through_file = out
+        .ancestors()
+        .skip(1)
+        .find(|p| !p.as_os_str().is_empty() && p.is_file());
+    match through_file {
+        Some(file) => format!(
+            "cannot create the output directory: {} is a file, not a directory\n  help: choose \
+             an `--out` path whose parents are directories",
+            file.display()
+        ),
+        None => format!(
+            "cannot create the output directory: {error}\n  help: check the permissions of its \
+             parent directory, or choose another `--out`"
+        ),
+    }
+}

@@ -153,12 +153,15 @@ pub fn run_scenario(
                 let kept = match recorder.map(|r| r.finish()) {
                     Some(Ok(())) => format!(
                         "; recording kept up to t = {} s",
-                        judge.end_s().unwrap_or(0.0)
+                        crate::format::seconds(judge.end_s().unwrap_or(0.0))
                     ),
                     Some(Err(m)) => format!("; the recording could not be finished: {m}"),
                     None => String::new(),
                 };
-                return Err(RunError(format!("target error at t = {t_s} s: {e}{kept}")));
+                return Err(RunError(format!(
+                    "target error at t = {} s: {e}{kept}",
+                    crate::format::seconds(t_s)
+                )));
             }
         };
         let voltages_v = command.voltages_v();

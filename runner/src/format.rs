@@ -23,6 +23,26 @@ pub fn sig4(value: f64) -> String {
     }
 }
 
+/// A simulation time in seconds for messages: to the microsecond, trailing zeros dropped down
+/// to milliseconds (`1.271`, not `1.2710000000000001`, the sum of 1271 periods of 1 ms).
+pub fn seconds(t_s: f64) -> String {
+    if !t_s.is_finite() {
+        return format!("{t_s}");
+    }
+    let text = format!("{t_s:.6}");
+    let dot = text.find('.').expect("a fixed-point number has a dot");
+    let mut end = text.len();
+    while end > dot + 4 && text.as_bytes()[end - 1] == b'0' {
+        end -= 1;
+    }
+    let text = &text[..end];
+    if text.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+        "0.000".to_string()
+    } else {
+        text.to_string()
+    }
+}
+
 /// `value unit`, with a space unless the unit is empty.
 pub fn with_unit(value: f64, unit: &str) -> String {
     if unit.is_empty() {
@@ -45,5 +65,18 @@ mod tests {
         assert_eq!(sig4(0.0), "0");
         assert_eq!(sig4(0.999999), "1.000");
         assert_eq!(sig4(99999.9), "1.000e5");
+    }
+
+    #[test]
+    fn seconds_to_the_microsecond_without_float_noise() {
+        let t: f64 = (0..1271).map(|_| 0.001).sum();
+        assert_ne!(t.to_string(), "1.271");
+        assert_eq!(seconds(t), "1.271");
+        assert_eq!(seconds(0.1), "0.100");
+        assert_eq!(seconds(2.0), "2.000");
+        assert_eq!(seconds(1.2345678), "1.234568");
+        assert_eq!(seconds(0.00012), "0.000120");
+        assert_eq!(seconds(-1e-9), "0.000");
+        assert_eq!(seconds(0.0), "0.000");
     }
 }

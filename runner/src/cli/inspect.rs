@@ -2,7 +2,7 @@
 //! leg lengths (eq. 7), Jacobian J (eq. 5), mass matrix M, Coriolis/centrifugal term V·Ẋ and
 //! gravity G (eq. 1), and the voltages that hold the platform still.
 
-use super::{EXIT_BAD_INPUT, EXIT_PASSED};
+use super::{EXIT_BAD_INPUT, EXIT_FAILED, EXIT_PASSED};
 use crate::error::InputError;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -83,11 +83,17 @@ struct Inspection {
     params: Params,
 }
 
+/// Exit code 0, or 1 when the pose puts a leg outside its stroke (the numbers are printed
+/// either way), 2 on bad input.
 pub fn execute(args: &InspectArgs) -> u8 {
     match inspect(args) {
-        Ok(text) => {
+        Ok((text, within_stroke)) => {
             print!("{text}");
-            EXIT_PASSED
+            if within_stroke {
+                EXIT_PASSED
+            } else {
+                EXIT_FAILED
+            }
         }
         Err(message) => {
             eprintln!("{message}");
@@ -96,10 +102,12 @@ pub fn execute(args: &InspectArgs) -> u8 {
     }
 }
 
-fn inspect(args: &InspectArgs) -> Result<String, String> {
+/// The text (or JSON) to print, and whether the pose is within the stroke (`--workspace`:
+/// always true, the map reports each cell).
+fn inspect(args: &InspectArgs) -> Result<(String, bool), String> {
     let params = load_params(args)?;
     if args.workspace {
-        return workspace(args, &params);
+        return workspace(args, &params).map(|text| (text, true));
     }
     if args.svg.is_some() || args.extent.is_some() {
         return Err("error: --svg and --extent belong to --workspace\n  help: add --workspace, or drop them to inspect one pose".to_string());
@@ -131,12 +139,13 @@ fn inspect(args: &InspectArgs) -> Result<String, String> {
         hold_voltage_error,
         params,
     };
+    let within_stroke = inspection.within_stroke;
     if args.json {
         let mut text = serde_json::to_string_pretty(&inspection).map_err(|e| e.to_string())?;
         text.push('\n');
-        return Ok(text);
+        return Ok((text, within_stroke));
     }
-    Ok(render_text(&inspection))
+    Ok((render_text(&inspection), within_stroke))
 }
 
 /// The parameter set from `--params`, or the built-in one.
@@ -183,8 +192,20 @@ fn workspace(args: &InspectArgs, params: &Params) -> Result<String, String> {
     Ok(render_table(&map))
 }
 
+/// Columns a title takes on a terminal: combining marks (the dot of L̇) take none.
+fn display_width(text: &str) -> usize {
+    text.chars()
+        .filter(|c| !('\u{0300}'..='\u{036F}').contains(c))
+        .count()
+}
+
 fn vector(out: &mut String, title: &str, v: &[f64; 6]) {
-    let _ = write!(out, "{title:<34}");
+    let _ = write!(
+        out,
+        "{title}{:pad$}",
+        "",
+        pad = 34usize.saturating_sub(display_width(title))
+    );
     for x in v {
         let _ = write!(out, " {x:>12.6}");
     }
@@ -217,7 +238,11 @@ fn render_text(i: &Inspection) -> String {
         "within stroke [{}, {}] m: {}",
         i.params.leg.stroke_min_m,
         i.params.leg.stroke_max_m,
-        if i.within_stroke { "yes" } else { "NO" }
+        if i.within_stroke {
+            "yes"
+        } else {
+            "NO (exit code 1)"
+        }
     );
     matrix(
         &mut out,

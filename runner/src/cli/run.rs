@@ -208,8 +208,9 @@ pub fn execute(args: &RunArgs) -> u8 {
     }
     if let Err(e) = std::fs::create_dir_all(&args.out) {
         eprintln!(
-            "{}: error: cannot create the output directory: {e}",
-            args.out.display()
+            "{}: error: {}",
+            args.out.display(),
+            crate::error::out_dir_problem(&args.out, &e)
         );
         return EXIT_BAD_INPUT;
     }

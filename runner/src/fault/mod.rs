@@ -572,7 +572,12 @@ impl<'a> PlantFaults<'a> {
         }
         plant
             .set_params(&params)
-            .map_err(|e| format!("fault injection at t = {t_s} s: {e}"))
+            .map_err(|e| {
+                format!(
+                    "fault injection at t = {} s: {e}",
+                    crate::format::seconds(t_s)
+                )
+            })
     }
 
     /// What the controller receives for the measured leg lengths: delayed, then noisy.

@@ -668,7 +668,7 @@ pub fn timing(trace: &Trace, pacing: Pacing, baud: u32, measured: bool) -> Optio
     let achieved_rate_hz = (measured && wall_s > 0.0).then(|| (trace.len() - 1) as f64 / wall_s);
     Some(TimingSummary {
         pacing: pacing_name(pacing).to_string(),
-        baud,
+        baud: measured.then_some(baud),
         round_trips: trace.len(),
         latency_s: distribution(column(2)),
         compute_s: distribution(column(3)),
@@ -676,7 +676,7 @@ pub fn timing(trace: &Trace, pacing: Pacing, baud: u32, measured: bool) -> Optio
         retransmissions: last(4) as u32,
         misses: last(5) as u32,
         wire_bytes_per_round_trip: wire_bytes_per_round_trip(),
-        wire_limited_rate_hz: wire_limited_rate_hz(baud),
+        wire_limited_rate_hz: measured.then(|| wire_limited_rate_hz(baud)),
         achieved_rate_hz,
     })
 }

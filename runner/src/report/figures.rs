@@ -121,7 +121,8 @@ fn six_legs(trace: &Trace, group: SignalGroup, title: String, y_label: &str) -> 
             .map(|leg| Series {
                 label: format!("leg {}", leg + 1),
                 points: decimated(trace, SignalId::new(group, leg)),
-                style: LineStyle::Solid,
+                // Equal legs (a heave) overlap exactly: each dash pattern lets the others show.
+                style: LineStyle::Pattern(leg),
                 colour: leg,
             })
             .collect(),

@@ -4,7 +4,7 @@
 
 use super::baseline::Severity;
 use super::batch::BatchReport;
-use super::markdown::{baseline_label, expected_label, failed_bounds, totals};
+use super::markdown::{actual_label, baseline_label, expected_label, failed_bounds, totals};
 use super::paper::ClaimVerdict;
 use super::svg_plot::xml_escape as esc;
 use super::Verdict;
@@ -17,6 +17,26 @@ th{background:#eee}td.num{text-align:right}.pass,.holds{color:#11702b;font-weigh
 .fail,.does-not-hold{color:#b00020;font-weight:bold}.not-run,.note{color:#666}\
 blockquote{border-left:4px solid #ccc;margin:8px 0;padding:4px 12px;color:#444}\
 figure{margin:8px 0}svg{max-width:100%;height:auto}code{background:#f3f3f3;padding:0 3px}";
+
+/// Escapes free text (messages, notes, criteria) and sets its `code` spans as `<code>`, as
+/// report.md's Markdown shows them; an unpaired backtick stays as it is.
+fn prose(text: &str) -> String {
+    let escaped = esc(text);
+    let pieces: Vec<&str> = escaped.split('`').collect();
+    let mut out = String::with_capacity(escaped.len() + 16);
+    let paired = pieces.len() - (1 - pieces.len() % 2);
+    for (i, piece) in pieces.iter().enumerate() {
+        if i > 0 {
+            out.push_str(match (i % 2 == 1, i < paired) {
+                (true, true) => "<code>",
+                (false, _) => "</code>",
+                (true, false) => "`",
+            });
+        }
+        out.push_str(piece);
+    }
+    out
+}
 
 /// Opens a `<table>` (with `attrs`, e.g. ` id="x"`) and its header row; rows follow, then
 /// `</tbody></table>`.
@@ -49,7 +69,7 @@ fn claim_class(v: ClaimVerdict) -> &'static str {
     match v {
         ClaimVerdict::Holds => "holds",
         ClaimVerdict::DoesNotHold => "does-not-hold",
-        ClaimVerdict::NotRun => "not-run",
+        ClaimVerdict::NotRun | ClaimVerdict::NotCheckedOnTarget => "not-run",
     }
 }
 
@@ -136,10 +156,10 @@ pub fn render(batch: &BatchReport) -> String {
             r.samples
         );
         if !r.description.trim().is_empty() {
-            let _ = writeln!(html, "<p>{}</p>", esc(r.description.trim()));
+            let _ = writeln!(html, "<p>{}</p>", prose(r.description.trim()));
         }
         if let Some(error) = &r.error {
-            let _ = writeln!(html, "<p class=\"fail\">Error: {}</p>", esc(error));
+            let _ = writeln!(html, "<p class=\"fail\">Error: {}</p>", prose(error));
         }
         if !r.bounds.is_empty() {
             open_table(
@@ -152,8 +172,8 @@ pub fn render(batch: &BatchReport) -> String {
                     html,
                     "<tr><td>{}</td><td class=\"num\">{}</td><td>{}</td><td class=\"{}\">{}</td></tr>",
                     esc(&b.name),
-                    b.actual.map_or("—".to_string(), sig4),
-                    esc(&b.expected),
+                    actual_label(b),
+                    prose(&b.expected),
                     pass_class(b.pass),
                     if b.pass { "held" } else { "violated" }
                 );
@@ -161,7 +181,7 @@ pub fn render(batch: &BatchReport) -> String {
             let _ = writeln!(html, "</tbody>\n</table>");
         }
         if let Some(note) = &figures.note {
-            let _ = writeln!(html, "<p class=\"note\">{}</p>", esc(note));
+            let _ = writeln!(html, "<p class=\"note\">{}</p>", prose(note));
         }
         for plot in &figures.plots {
             figure(&mut html, &plot.file_stem, &plot.svg_element);
@@ -179,7 +199,7 @@ fn render_paper(batch: &BatchReport, html: &mut String) {
     let (file, claims) = match &batch.paper {
         Ok(p) => p,
         Err(why) => {
-            let _ = writeln!(html, "<p class=\"note\">{}</p>", esc(why));
+            let _ = writeln!(html, "<p class=\"note\">{}</p>", prose(why));
             return;
         }
     };
@@ -207,14 +227,14 @@ fn render_paper(batch: &BatchReport, html: &mut String) {
             esc(&c.id),
             esc(&c.title)
         );
-        let _ = writeln!(html, "<blockquote>{}</blockquote>", esc(&c.paper));
+        let _ = writeln!(html, "<blockquote>{}</blockquote>", prose(&c.paper));
         open_table(html, "", &["criterion", "measured", "verdict"]);
         for check in &c.checks {
             let _ = writeln!(
                 html,
                 "<tr><td>{}</td><td>{}</td><td class=\"{}\">{}</td></tr>",
-                esc(&check.criterion),
-                esc(&check.measured),
+                prose(&check.criterion),
+                prose(&check.measured),
                 claim_class(check.verdict),
                 check.verdict.label()
             );
@@ -274,7 +294,7 @@ fn render_baseline(batch: &BatchReport, html: &mut String) {
             .findings
             .iter()
             .filter(|f| f.severity == severity)
-            .map(|f| format!("<li>{}</li>", esc(&f.message)))
+            .map(|f| format!("<li>{}</li>", prose(&f.message)))
             .collect();
         if !items.is_empty() {
             let _ = writeln!(
@@ -294,9 +314,25 @@ fn render_baseline(batch: &BatchReport, html: &mut String) {
                 esc(&t.signal),
                 esc(&t.file),
                 pass_class(t.pass),
-                esc(&t.detail)
+                prose(&t.detail)
             );
         }
         let _ = writeln!(html, "</tbody>\n</table>");
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::prose;
+
+    #[test]
+    fn code_spans_become_code_elements_and_text_is_escaped() {
+        assert_eq!(
+            prose("pid_step_heave on target `sim`: a < b & `c`"),
+            "pid_step_heave on target <code>sim</code>: a &lt; b &amp; <code>c</code>"
+        );
+        assert_eq!(prose("no code"), "no code");
+        assert_eq!(prose("one ` alone"), "one ` alone");
+        assert_eq!(prose("`a` and ` b"), "<code>a</code> and ` b");
     }
 }

@@ -27,6 +27,22 @@ pub fn expected_label(report: &ScenarioReport) -> &'static str {
     }
 }
 
+/// A bound's measured value as the reports show it. `leg_stroke` shows the span of the leg
+/// lengths, from its message (its `actual` in summary.json is the margin to the stroke, which
+/// next to "within [0.23, 0.35] m" would read as a leg length).
+pub fn actual_label(bound: &crate::bounds::BoundOutcome) -> String {
+    if bound.name == "leg_stroke" {
+        let span = bound
+            .message
+            .strip_prefix("leg lengths span ")
+            .and_then(|rest| rest.split_once(" m, expected"));
+        if let Some((span, _)) = span {
+            return format!("{span} m");
+        }
+    }
+    bound.actual.map_or("—".to_string(), sig4)
+}
+
 /// The baseline column of the summary for one scenario.
 pub fn baseline_label(batch: &BatchReport, name: &str) -> String {
     let Some(b) = &batch.baseline else {
@@ -143,7 +159,7 @@ pub fn render(batch: &BatchReport) -> String {
                     md,
                     "| {} | {} | {} | {} |",
                     cell(&b.name),
-                    b.actual.map_or("—".to_string(), sig4),
+                    actual_label(b),
                     cell(&b.expected),
                     if b.pass { "held" } else { "**violated**" }
                 );
@@ -207,6 +223,7 @@ fn verdict_md(v: ClaimVerdict) -> String {
         ClaimVerdict::Holds => "holds".to_string(),
         ClaimVerdict::DoesNotHold => "**does not hold**".to_string(),
         ClaimVerdict::NotRun => "not run".to_string(),
+        ClaimVerdict::NotCheckedOnTarget => "not checked on a controller target".to_string(),
     }
 }
 
@@ -277,5 +294,26 @@ fn render_baseline(batch: &BatchReport, md: &mut String) {
             );
         }
         md.push('\n');
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::actual_label;
+    use crate::bounds::BoundOutcome;
+
+    #[test]
+    fn leg_stroke_shows_the_span_of_the_leg_lengths() {
+        let mut bound = BoundOutcome {
+            name: "leg_stroke".into(),
+            actual: Some(0.05307),
+            expected: "within [0.2300, 0.3500] m".into(),
+            pass: true,
+            message: "leg lengths span [0.2769, 0.2869] m, expected within [0.2300, 0.3500] m"
+                .into(),
+        };
+        assert_eq!(actual_label(&bound), "[0.2769, 0.2869] m");
+        bound.name = "max pose.z".into();
+        assert_eq!(actual_label(&bound), "0.05307");
     }
 }

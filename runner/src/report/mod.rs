@@ -98,7 +98,7 @@ pub struct ScenarioReport {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub faults: Option<crate::fault::FaultCounts>,
     /// Link timing: latency and compute-time distributions, retransmissions, misses, the
-    /// wire-limited and achieved loop rates (zeros and no achieved rate for `sim`).
+    /// wire-limited and achieved loop rates (zeros, and no baud or rates, for `sim`).
     pub timing: Option<crate::target::timing::TimingSummary>,
     /// Wall-clock time of the run: printed on stdout, never written to files.
     #[serde(skip)]
@@ -245,9 +245,25 @@ pub fn verdict_table(reports: &[ScenarioReport]) -> String {
     let wall: f64 = reports.iter().map(|r| r.wall_time_s).sum();
     let _ = writeln!(
         out,
-        "{passed} passed, {} failed ({errors} errors); simulated {simulated:.3} s in {wall:.3} s of run time (real-time factor {:.0}×)",
-        reports.len() - passed,
-        if wall > 0.0 { simulated / wall } else { f64::INFINITY }
+        "{}",
+        totals_line(reports.len(), passed, errors, simulated, wall)
     );
     out
+}
+
+/// The batch's last line on stdout: counts, simulated and run time, real-time factor; a batch
+/// of no runs (an empty shard) says so instead of "-0.000 s … inf×".
+pub fn totals_line(runs: usize, passed: usize, errors: usize, simulated_s: f64, wall_s: f64) -> String {
+    if runs == 0 {
+        return "no runs in this batch (an empty shard?): nothing simulated".to_string();
+    }
+    let factor = if wall_s > 0.0 {
+        format!("{:.0}×", simulated_s / wall_s)
+    } else {
+        "not measured".to_string()
+    };
+    format!(
+        "{passed} passed, {} failed ({errors} errors); simulated {simulated_s:.3} s in {wall_s:.3} s of run time (real-time factor {factor})",
+        runs - passed
+    )
 }

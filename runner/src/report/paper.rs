@@ -30,8 +30,10 @@ pub struct Claim {
     pub paper: String,
     #[serde(default)]
     pub plot: Option<ClaimPlot>,
-    /// Targets the claim is reported for (e.g. the HIL claim: sim, qemu, serial); a target
-    /// other than this batch's is "not run".
+    /// The controller targets a claim about the board is checked on (the HIL claim: qemu,
+    /// serial), each reported on its own; a target other than this batch's is "not run", and
+    /// a claim whose scenarios ran on none of them is "not checked on a controller target"
+    /// whatever its measurements show (on `sim` the HIL replay differs by 0 by construction).
     #[serde(default)]
     pub targets: Vec<String>,
     pub checks: Vec<CheckSpec>,
@@ -121,6 +123,8 @@ pub enum ClaimVerdict {
     Holds,
     DoesNotHold,
     NotRun,
+    /// A claim about the controller target whose scenarios ran on none of its `targets`.
+    NotCheckedOnTarget,
 }
 
 impl ClaimVerdict {
@@ -129,6 +133,7 @@ impl ClaimVerdict {
             ClaimVerdict::Holds => "holds",
             ClaimVerdict::DoesNotHold => "does not hold",
             ClaimVerdict::NotRun => "not run",
+            ClaimVerdict::NotCheckedOnTarget => "not checked on a controller target",
         }
     }
 
@@ -137,7 +142,7 @@ impl ClaimVerdict {
         for v in verdicts {
             match v {
                 ClaimVerdict::DoesNotHold => return ClaimVerdict::DoesNotHold,
-                ClaimVerdict::NotRun => result = ClaimVerdict::NotRun,
+                ClaimVerdict::NotRun | ClaimVerdict::NotCheckedOnTarget => result = v,
                 ClaimVerdict::Holds => {}
             }
         }
@@ -649,7 +654,7 @@ fn claim_plots(claim: &Claim, data: &ClaimData) -> Vec<NamedPlot> {
             file_stem: format!("paper_{}_{}", claim.id, target_kind(target)),
             plot: LinePlot {
                 title: format!(
-                    "{}: closed loop on `{target}` vs open-loop replay of its voltages",
+                    "{}: closed loop on {target} vs open-loop replay of its voltages",
                     check.scenario
                 ),
                 x_label: "t [s]".into(),
@@ -685,7 +690,7 @@ pub fn evaluate(claims: &ClaimsFile, data: &ClaimData, batch_target: &str) -> Ve
                 .iter()
                 .map(|c| evaluate_check(c, data))
                 .collect();
-            let verdict = ClaimVerdict::all(checks.iter().map(|c| c.verdict));
+            let measured = ClaimVerdict::all(checks.iter().map(|c| c.verdict));
             // Which target the claim's scenarios ran on, from their recordings.
             let recorded_target = claim
                 .checks
@@ -693,11 +698,20 @@ pub fn evaluate(claims: &ClaimsFile, data: &ClaimData, batch_target: &str) -> Ve
                 .flat_map(|c| c.scenarios())
                 .find_map(|s| data.targets.get(s))
                 .map_or(batch_target, String::as_str);
+            let family = target_kind(recorded_target);
+            let on_a_listed_target = claim.targets.iter().any(|t| t == family);
+            let verdict = if measured == ClaimVerdict::Holds
+                && !claim.targets.is_empty()
+                && !on_a_listed_target
+            {
+                ClaimVerdict::NotCheckedOnTarget
+            } else {
+                measured
+            };
             let targets = claim
                 .targets
                 .iter()
                 .map(|t| {
-                    let family = recorded_target.split(':').next().unwrap_or(recorded_target);
                     let v = if t == family {
                         verdict
                     } else {
@@ -783,6 +797,37 @@ mod tests {
         let outcome = evaluate(&claims, &data, "sim");
         assert_eq!(outcome[0].checks.len(), 5);
         assert_eq!(outcome[0].plots.len(), 2);
+    }
+
+    /// A claim about the controller target holds only where it ran on one: on `sim` it reads
+    /// "not checked on a controller target" though every measurement holds.
+    #[test]
+    fn a_target_claim_run_on_sim_is_not_checked() {
+        let claims: ClaimsFile = serde_saphyr::from_str(
+            "claims:\n  - id: hil\n    title: t\n    paper: p\n    targets: [qemu, serial]\n    checks:\n      - criterion: rises\n        change: {scenario: s, signal: pose.z, min: 0.001}\n",
+        )
+        .unwrap();
+        let mut data = ClaimData::default();
+        data.series.insert(
+            ("s".into(), "pose.z".into()),
+            vec![(0.0, 0.25), (1.0, 0.252)],
+        );
+        data.targets.insert("s".into(), "sim".into());
+        let outcome = &evaluate(&claims, &data, "sim")[0];
+        assert_eq!(outcome.checks[0].verdict, ClaimVerdict::Holds);
+        assert_eq!(outcome.verdict, ClaimVerdict::NotCheckedOnTarget);
+        assert_eq!(outcome.verdict.label(), "not checked on a controller target");
+        assert_eq!(
+            outcome.targets,
+            [
+                ("qemu".to_string(), ClaimVerdict::NotRun),
+                ("serial".to_string(), ClaimVerdict::NotRun)
+            ]
+        );
+        data.targets.insert("s".into(), "serial:/dev/ttyACM0".into());
+        let outcome = &evaluate(&claims, &data, "serial:/dev/ttyACM0")[0];
+        assert_eq!(outcome.verdict, ClaimVerdict::Holds);
+        assert_eq!(outcome.targets[1], ("serial".to_string(), ClaimVerdict::Holds));
     }
 
     #[test]

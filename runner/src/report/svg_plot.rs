@@ -26,7 +26,18 @@ const CHAR_WIDTH: f64 = 7.2;
 pub enum LineStyle {
     Solid,
     Dashed,
+    /// Dash pattern n of [`DASH_PATTERNS`] (n = 0 is solid): lines that overlap exactly, such
+    /// as six equal leg lengths, still show every colour through the gaps.
+    Pattern(usize),
 }
+
+/// `stroke-dasharray` values of [`LineStyle::Pattern`], each with gaps where the ones before
+/// show through.
+const DASH_PATTERNS: [&str; 6] = ["", "10 4", "3 5", "12 3 3 3", "6 8", "2 10"];
+
+/// A signal whose span is below this fraction of its magnitude is drawn flat: its axis spans
+/// at least this fraction (e.g. 25 µm around z = 0.25 m), and the plot says so.
+const FLAT_FRACTION: f64 = 1e-4;
 
 /// One named line of a plot.
 #[derive(Debug, Clone, PartialEq)]
@@ -102,7 +113,7 @@ pub fn nice_ticks(min: f64, max: f64, target: usize) -> (Vec<f64>, f64) {
 }
 
 /// A tick label with as many decimals as the step needs; scientific for very small or large
-/// steps.
+/// steps (an axis whose ticks that would not tell apart is an [`OffsetAxis`]).
 pub fn tick_label(value: f64, step: f64) -> String {
     let decimals = (-step.log10().floor()).max(0.0) as usize;
     if !(1e-4..1e6).contains(&step) {
@@ -115,6 +126,103 @@ pub fn tick_label(value: f64, step: f64) -> String {
     } else {
         format!("{value:.decimals$}")
     }
+}
+
+/// Ticks labelled as offsets from a round base value, "0.25 m +" over "−1 µm", "+2 µm", …:
+/// used when the step is below 1e-4 and the values are 10 steps or more from zero, where
+/// [`tick_label`]'s two significant digits would give every tick the same label.
+#[derive(Debug, Clone, PartialEq)]
+struct OffsetAxis {
+    base: f64,
+    /// The base as written, with its unit.
+    base_text: String,
+    /// Offsets are written in units of 10^exponent (a multiple of 3, ≤ 0).
+    exponent: i32,
+    /// The unit with its SI prefix ("µm"), or "×1e-6" without a unit.
+    unit_text: String,
+    decimals: usize,
+}
+
+impl OffsetAxis {
+    /// The offset axis for `ticks` of `step` on an axis labelled `axis_label` ("name [unit]"),
+    /// or `None` when plain labels tell the ticks apart.
+    fn of(ticks: &[f64], step: f64, axis_label: &str) -> Option<OffsetAxis> {
+        let largest = ticks.iter().fold(0.0f64, |m, t| m.max(t.abs()));
+        if step >= 1e-4 || largest < 10.0 * step || ticks.len() < 2 {
+            return None;
+        }
+        let (lo, hi) = (ticks[0], ticks[ticks.len() - 1]);
+        // A base rounded to ten times the ticks' range: offsets stay within a few ranges.
+        let round_to = 10f64.powf(((hi - lo).max(step) * 10.0).log10().ceil());
+        let base = ((lo + hi) / 2.0 / round_to).round() * round_to;
+        let base_decimals = (-round_to.log10().round()).max(0.0) as usize;
+        let mut base_text = format!("{base:.base_decimals$}");
+        if base_text.contains('.') {
+            base_text = base_text
+                .trim_end_matches('0')
+                .trim_end_matches('.')
+                .to_string();
+        }
+        let offsets_largest = ticks.iter().fold(0.0f64, |m, t| m.max((t - base).abs()));
+        let exponent = ((offsets_largest.max(step).log10() / 3.0).floor() as i32 * 3).clamp(-15, 0);
+        let scaled_step = step / 10f64.powi(exponent);
+        let decimals = (-scaled_step.log10().floor()).max(0.0) as usize;
+        let unit = axis_label
+            .rsplit_once('[')
+            .and_then(|(_, rest)| rest.strip_suffix(']'))
+            .filter(|u| !u.is_empty());
+        let prefix = match exponent {
+            0 => "",
+            -3 => "m",
+            -6 => "µ",
+            -9 => "n",
+            -12 => "p",
+            _ => "f",
+        };
+        let (base_text, unit_text) = match unit {
+            Some(unit) => (format!("{base_text} {unit} +"), format!("{prefix}{unit}")),
+            None => (format!("{base_text} +"), format!("×1e{exponent}")),
+        };
+        Some(OffsetAxis {
+            base,
+            base_text,
+            exponent,
+            unit_text,
+            decimals,
+        })
+    }
+
+    fn label(&self, value: f64) -> String {
+        let scaled = (value - self.base) / 10f64.powi(self.exponent);
+        let decimals = self.decimals;
+        let text = format!("{scaled:+.decimals$}");
+        // "+0", "-0.0" and the like read as 0.
+        if text[1..].chars().all(|c| c == '0' || c == '.') {
+            format!("0 {}", self.unit_text)
+        } else {
+            format!("{} {}", text.replacen('-', "−", 1), self.unit_text)
+        }
+    }
+}
+
+/// Writes `value` with an SI prefix and 2 significant digits ("4.0 µm"), for the flat note.
+fn with_prefix(value: f64, unit: &str) -> String {
+    let exponent = if value > 0.0 {
+        ((value.log10() / 3.0).floor() as i32 * 3).clamp(-15, 0)
+    } else {
+        0
+    };
+    let prefix = match exponent {
+        0 => "",
+        -3 => "m",
+        -6 => "µ",
+        -9 => "n",
+        -12 => "p",
+        _ => "f",
+    };
+    let scaled = value / 10f64.powi(exponent);
+    let decimals = if scaled >= 10.0 { 0 } else { 1 };
+    format!("{scaled:.decimals$} {prefix}{unit}")
 }
 
 /// Escapes text for XML content and attribute values.
@@ -296,9 +404,33 @@ fn padded_range((lo, hi): (f64, f64)) -> (f64, f64) {
     if span <= scale * 1e-9 || span < 1e-15 {
         let pad = if scale > 0.0 { scale * 0.01 } else { 1.0 };
         (lo - pad, hi + pad)
+    } else if span < scale * FLAT_FRACTION {
+        // Barely moving: a minimum span, so that microns on 0.25 m do not fill the plot.
+        let half = scale * FLAT_FRACTION / 2.0;
+        let middle = (lo + hi) / 2.0;
+        (middle - half, middle + half)
     } else {
         (lo - span * 0.04, hi + span * 0.04)
     }
+}
+
+/// "flat: varies by 4.0 µm" for data that moves, but by less than [`FLAT_FRACTION`] of its
+/// magnitude; `None` otherwise (exact constants read as flat lines on their own).
+fn flat_note((lo, hi): (f64, f64), axis_label: &str) -> Option<String> {
+    let span = hi - lo;
+    let scale = lo.abs().max(hi.abs());
+    if span <= scale * 1e-9 || span < 1e-15 || span >= scale * FLAT_FRACTION {
+        return None;
+    }
+    let unit = axis_label
+        .rsplit_once('[')
+        .and_then(|(_, rest)| rest.strip_suffix(']'))
+        .unwrap_or("");
+    Some(format!(
+        "flat: varies by {} (under {} % of its magnitude)",
+        with_prefix(span, unit),
+        FLAT_FRACTION * 100.0
+    ))
 }
 
 impl LinePlot {
@@ -403,7 +535,12 @@ impl LinePlot {
                 xml_escape(&tick_label(x, x_step))
             );
         }
+        let offset_axis = OffsetAxis::of(&y_ticks, y_step, &self.y_label);
         for &y in &y_ticks {
+            let label = match &offset_axis {
+                Some(axis) => axis.label(y),
+                None => tick_label(y, y_step),
+            };
             let _ = writeln!(
                 svg,
                 r##"<line x1="{0}" y1="{1:.1}" x2="{LEFT}" y2="{1:.1}" stroke="#333333"/><text x="{2}" y="{3:.1}" text-anchor="end">{4}</text>"##,
@@ -411,7 +548,25 @@ impl LinePlot {
                 py(y),
                 LEFT - 8.0,
                 py(y) + 4.0,
-                xml_escape(&tick_label(y, y_step))
+                xml_escape(&label)
+            );
+        }
+        if let Some(axis) = &offset_axis {
+            let _ = writeln!(
+                svg,
+                r#"<text x="{}" y="{}" text-anchor="start">{}</text>"#,
+                LEFT - 70.0,
+                TOP - 6.0,
+                xml_escape(&axis.base_text)
+            );
+        }
+        if let Some(note) = flat_note(y_bounds, &self.y_label) {
+            let _ = writeln!(
+                svg,
+                r#"<text x="{}" y="{}" font-style="italic">{}</text>"#,
+                LEFT + 8.0,
+                TOP + 16.0,
+                xml_escape(&note)
             );
         }
         svg.push_str("</g>\n");
@@ -483,10 +638,14 @@ impl LinePlot {
     }
 }
 
-fn dash(style: LineStyle) -> &'static str {
+fn dash(style: LineStyle) -> String {
     match style {
-        LineStyle::Solid => "",
-        LineStyle::Dashed => r#" stroke-dasharray="6 4""#,
+        LineStyle::Solid => String::new(),
+        LineStyle::Dashed => r#" stroke-dasharray="6 4""#.to_string(),
+        LineStyle::Pattern(n) => match DASH_PATTERNS[n % DASH_PATTERNS.len()] {
+            "" => String::new(),
+            pattern => format!(r#" stroke-dasharray="{pattern}""#),
+        },
     }
 }
 

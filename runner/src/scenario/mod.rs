@@ -131,15 +131,15 @@ impl Scenario {
 #[cfg(test)]
 pub fn load(file: &Path) -> Result<Scenario, InputError> {
     let text = std::fs::read_to_string(file).map_err(|e| {
-        InputError::new(file, format!("cannot read the scenario: {e}"))
-            .help("check the path; scenarios are YAML files such as scenarios/fig4.yaml")
+        InputError::new(file, format!("cannot read the scenario: {e}")).help(read_help(&e))
     })?;
     load_text(file, &text)
 }
 
 /// Parses and checks scenario `text` read from `file` (paths in it are relative to `file`).
 pub fn load_text(file: &Path, text: &str) -> Result<Scenario, InputError> {
-    let parsed: ScenarioFile = serde_saphyr::from_str(text).map_err(|e| yaml_error(file, &e))?;
+    let parsed: ScenarioFile =
+        serde_saphyr::from_str_with_options(text, yaml_options()).map_err(|e| yaml_error(file, &e))?;
     if let Some(sweep) = &parsed.sweep {
         return Err(InputError::new(
             file,
@@ -151,6 +151,71 @@ pub fn load_text(file: &Path, text: &str) -> Result<Scenario, InputError> {
     Resolver { file, text }.resolve(parsed)
 }
 
+/// The most YAML nodes (keys, values, lists, mappings) a scenario file may hold: room for
+/// 100 000 waypoints (11 nodes each), ten times the parser's default of 250 000.
+pub const MAX_YAML_NODES: usize = 2_500_000;
+
+/// The parser's options for scenario files: serde-saphyr's limits (aliases, depth, documents)
+/// but [`MAX_YAML_NODES`] nodes (and two events per node).
+pub fn yaml_options() -> serde_saphyr::Options {
+    serde_saphyr::options! {
+        budget: serde_saphyr::budget! {
+            max_nodes: MAX_YAML_NODES,
+            max_events: 2 * MAX_YAML_NODES,
+        },
+    }
+}
+
+/// What to say for an error that names the parser's internals ("set DuplicateKeyPolicy in
+/// Options", "use from_str_multiple", "budget breached: Nodes { … }"): the message and the help
+/// in the scenario's terms, or `None` for the other errors.
+fn plain_yaml_error(message: &str) -> Option<(String, String)> {
+    if let Some(rest) = message.strip_prefix("duplicate mapping key: ") {
+        let key = rest.split(", set DuplicateKeyPolicy").next().unwrap_or(rest);
+        return Some((
+            format!("the key `{key}` appears a second time in this mapping"),
+            "remove one of the two (a YAML mapping holds each key once)".to_string(),
+        ));
+    }
+    if message.starts_with("multiple YAML documents detected") {
+        return Some((
+            "a second YAML document starts here (a `---` line): a scenario file holds one scenario"
+                .to_string(),
+            "remove the `---` line, or put each scenario in a file of its own".to_string(),
+        ));
+    }
+    if let Some(rest) = message.strip_prefix("budget breached: ") {
+        let limit = rest.split([' ', '{']).next().unwrap_or(rest).to_lowercase();
+        return Some(if limit == "nodes" || limit == "events" {
+            (
+                format!(
+                    "the file holds more than {MAX_YAML_NODES} YAML values (keys, numbers, \
+                     lists), the most a scenario may have (about 200 000 waypoints)"
+                ),
+                "give a long trajectory as a CSV file (`reference: csv: path.csv`, \
+                 scenarios/README.md)"
+                    .to_string(),
+            )
+        } else {
+            (
+                format!("the YAML goes beyond the parser's limit on {limit}"),
+                "simplify the file: fewer anchors and aliases, less nesting".to_string(),
+            )
+        });
+    }
+    None
+}
+
+/// The help for a scenario file that cannot be read.
+pub fn read_help(error: &std::io::Error) -> &'static str {
+    if error.kind() == std::io::ErrorKind::InvalidData && error.to_string().contains("UTF-8") {
+        "the file is not UTF-8 text: save it as UTF-8 (scenarios are YAML text files such as \
+         scenarios/fig4_constant_voltage.yaml)"
+    } else {
+        "check the path; scenarios are YAML files such as scenarios/fig4_constant_voltage.yaml"
+    }
+}
+
 /// Converts a serde-saphyr error into an [`InputError`] with the position and a hint.
 fn yaml_error(file: &Path, error: &serde_saphyr::Error) -> InputError {
     let rendered = error.without_snippet().to_string();
@@ -159,7 +224,23 @@ fn yaml_error(file: &Path, error: &serde_saphyr::Error) -> InputError {
         Some(i) => rendered[..i].to_string(),
         None => rendered.clone(),
     };
-    let help = if message.contains("unknown field") {
+    let (message, help) = match plain_yaml_error(&message) {
+        Some(plain) => plain,
+        None => {
+            let help = yaml_help(&message);
+            (message, help)
+        }
+    };
+    let err = InputError::new(file, message).help(help);
+    match error.location() {
+        Some(location) => err.at_location(&location),
+        None => err.at(1, 1),
+    }
+}
+
+/// The help for a parser message about the scenario's schema or syntax.
+fn yaml_help(message: &str) -> String {
+    if message.contains("unknown field") {
         format!("remove or rename the key (the valid keys are listed above); {SCHEMA_HELP}")
     } else if message.contains("unknown variant") {
         format!("use one of the listed names; {SCHEMA_HELP}")
@@ -171,11 +252,6 @@ fn yaml_error(file: &Path, error: &serde_saphyr::Error) -> InputError {
         format!("the file is empty or ends early; a scenario needs at least `duration_s` and `controller`; {SCHEMA_HELP}")
     } else {
         "fix the YAML syntax at this position (indentation, brackets, `key: value`)".to_string()
-    };
-    let err = InputError::new(file, message).help(help);
-    match error.location() {
-        Some(location) => err.at_location(&location),
-        None => err.at(1, 1),
     }
 }
 
@@ -1052,19 +1128,44 @@ impl Resolver<'_> {
     }
 
     /// Builds the plant once, so that every check the model makes (integrator stability,
-    /// singular poses) is reported before anything runs.
+    /// singular poses) is reported before anything runs, at the key it is about.
     fn plant_accepts(&self, scenario: &Scenario, file: &ScenarioFile) -> Result<(), InputError> {
-        crate::execute::build_plant(scenario).map(|_| ()).map_err(|e| {
-            let location = file
-                .model
-                .plant_step_s
-                .as_ref()
-                .map(|s| s.referenced)
-                .or(file.model.integrator.as_ref().map(|i| i.referenced))
-                .or(file.initial.pose.as_ref().map(|p| p.referenced))
-                .unwrap_or(file.duration_s.referenced);
-            self.error(location, e)
-                .help("choose a smaller `model.plant_step_s` or a stable integrator (`rk4`, `exponential`)")
-        })
+        use stewart_model::ModelError;
+        let Err(e) = stewart_model::Plant::new(
+            &scenario.params,
+            scenario.integrator,
+            scenario.plant_step_s,
+            scenario.initial_pose,
+            scenario.initial_pose_rate,
+        ) else {
+            return Ok(());
+        };
+        let step_location = file
+            .model
+            .plant_step_s
+            .as_ref()
+            .map(|s| s.referenced)
+            .or(file.model.integrator.as_ref().map(|i| i.referenced));
+        let pose_location = file.initial.pose.as_ref().map(|p| p.referenced);
+        let (location, help) = match e {
+            ModelError::InvalidPlantStep { .. } | ModelError::UnstablePlantStep { .. } => (
+                step_location,
+                "choose a smaller `model.plant_step_s` or a stable integrator (`rk4`, `exponential`)",
+            ),
+            ModelError::NonFiniteInitialState
+            | ModelError::InitialPoseOutsideStroke(_)
+            | ModelError::SingularPose { .. } => (
+                pose_location,
+                "choose an initial pose inside the workspace, e.g. home (0, 0, 0.25, 0, 0, 0); \
+                 `stewart-run inspect --pose x,y,z,roll,pitch,yaw` shows the legs at a pose",
+            ),
+            _ => (
+                step_location.or(pose_location),
+                "check the parameter set and the `model` keys",
+            ),
+        };
+        Err(self
+            .error(location.unwrap_or(file.duration_s.referenced), e.to_string())
+            .help(help))
     }
 }

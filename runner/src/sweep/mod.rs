@@ -279,7 +279,7 @@ fn expand(
     let at = (sweep_spec.referenced.line(), sweep_spec.referenced.column());
     let spec = &sweep_spec.value;
     let sweep_error = |message: String| InputError::new(file, message).at(at.0, at.1);
-    let mut tree: Value = serde_saphyr::from_str(text)
+    let mut tree: Value = serde_saphyr::from_str_with_options(text, scenario::yaml_options())
         .map_err(|e| sweep_error(format!("cannot read the scenario as a tree: {e}")))?;
     if let Value::Object(map) = &mut tree {
         map.remove("sweep");
@@ -534,7 +534,7 @@ pub fn plan(files: &[PathBuf]) -> Result<Plan, Vec<InputError>> {
 fn plan_file(file: &Path) -> Result<PlanEntry, InputError> {
     let text = std::fs::read_to_string(file).map_err(|e| {
         InputError::new(file, format!("cannot read the scenario: {e}"))
-            .help("check the path; scenarios are YAML files such as scenarios/fig4.yaml")
+            .help(scenario::read_help(&e))
     })?;
     #[derive(serde::Deserialize)]
     struct SweepOnly {
@@ -542,7 +542,8 @@ fn plan_file(file: &Path) -> Result<PlanEntry, InputError> {
         sweep: Option<serde_saphyr::Spanned<SweepSpec>>,
     }
     // A file that does not even parse gets the full scenario error (with its position).
-    let head: Option<SweepOnly> = serde_saphyr::from_str(&text).ok();
+    let head: Option<SweepOnly> =
+        serde_saphyr::from_str_with_options(&text, scenario::yaml_options()).ok();
     match head {
         Some(SweepOnly {
             name,

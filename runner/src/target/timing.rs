@@ -113,7 +113,8 @@ pub fn wire_limited_rate_hz(baud: u32) -> f64 {
 pub struct TimingSummary {
     /// `lockstep` or `realtime`.
     pub pacing: String,
-    pub baud: u32,
+    /// The serial link's baud rate (hardware targets; `null` for `sim`, which has no link).
+    pub baud: Option<u32>,
     /// Samples exchanged with the controller.
     pub round_trips: usize,
     /// Sample sent → command received, wall clock on the host, s.
@@ -126,9 +127,9 @@ pub struct TimingSummary {
     pub misses: u32,
     /// PlantSample + Command frames, bytes (68 without the pose stream).
     pub wire_bytes_per_round_trip: usize,
-    /// What the UART allows at `baud` (169.4 Hz at 115200 8N1). QEMU's UART model does not
-    /// pace bytes at the baud rate, so the qemu target can exceed it.
-    pub wire_limited_rate_hz: f64,
+    /// What the UART allows at `baud` (169.4 Hz at 115200 8N1; `null` for `sim`). QEMU's UART
+    /// model does not pace bytes at the baud rate, so the qemu target can exceed it.
+    pub wire_limited_rate_hz: Option<f64>,
     /// Round trips per second of wall time over the run (hardware targets; `null` for `sim`,
     /// whose timing columns are deterministic zeros).
     pub achieved_rate_hz: Option<f64>,
@@ -172,7 +173,7 @@ impl TimingCheck {
             (measured && self.wall_s > 0.0).then(|| (self.samples - 1) as f64 / self.wall_s);
         Some(TimingSummary {
             pacing: pacing_name(pacing).to_string(),
-            baud,
+            baud: measured.then_some(baud),
             round_trips: self.samples,
             latency_s: self.latency_s.distribution(),
             compute_s: self.compute_s.distribution(),
@@ -180,7 +181,7 @@ impl TimingCheck {
             retransmissions: last(4) as u32,
             misses: last(5) as u32,
             wire_bytes_per_round_trip: wire_bytes_per_round_trip(),
-            wire_limited_rate_hz: wire_limited_rate_hz(baud),
+            wire_limited_rate_hz: measured.then(|| wire_limited_rate_hz(baud)),
             achieved_rate_hz,
         })
     }
