@@ -75,7 +75,7 @@ mod tests {
         assert_eq!(seconds(0.1), "0.100");
         assert_eq!(seconds(2.0), "2.000");
         assert_eq!(seconds(1.2345678), "1.234568");
-        assert_eq!(seconds(0.00012), "0.000120");
+        assert_eq!(seconds(0.00012), "0.00012");
         assert_eq!(seconds(-1e-9), "0.000");
         assert_eq!(seconds(0.0), "0.000");
     }

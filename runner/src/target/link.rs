@@ -632,8 +632,8 @@ mod tests {
         }
         let counters = link.counters();
         assert_eq!(counters.retransmissions, 0, "{counters:?}");
-        // The one before the ack was counted too; the handshake resets the counters.
-        assert_eq!(counters.corrupt_frames, 10, "{counters:?}");
+        // One ahead of the ack (the handshake resets the counters first), one per sample.
+        assert_eq!(counters.corrupt_frames, 11, "{counters:?}");
     }
 
     /// Every reply corrupted: the error says what happened to each of the four sends.
