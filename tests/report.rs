@@ -47,19 +47,28 @@ fn report_md_is_deterministic_and_matches_the_snapshot() {
     assert!(!md.contains("wall"), "wall time in report.md");
     insta::assert_snapshot!("report_md", md);
 
-    // The set covers every scenario the paper claims name, and on the sim target each claim
-    // holds (Fig. 4 rises, Figs. 5/6 sink alike at the closed-form speed, the HIL replay agrees).
+    // The set covers every scenario the paper claims name, and on the sim target the model's
+    // claims hold (Fig. 4 rises, Figs. 5/6 sink alike at the closed-form speed); the HIL claim
+    // is about the board: on sim (where the replay differs by 0 by construction) it is not
+    // checked, whatever its measurement says.
     let summary: serde_json::Value =
         serde_json::from_str(&read(&out.join("summary.json"))).unwrap();
     let claims = summary["paper"]
         .as_array()
         .expect("paper claims in summary.json");
     assert_eq!(claims.len(), 3);
-    for claim in claims {
+    for claim in &claims[..2] {
         assert_eq!(claim["verdict"], "holds", "{claim}");
     }
-    assert_eq!(claims[2]["targets"]["sim"], "holds");
+    assert_eq!(claims[2]["verdict"], "not_checked_on_target");
+    assert!(claims[2]["targets"].get("sim").is_none(), "{}", claims[2]);
     assert_eq!(claims[2]["targets"]["qemu"], "not_run");
+    assert!(md.contains("| not checked on a controller target |"));
+
+    // report.html shows code spans as <code>, never as literal backticks.
+    let html = read(&out.join("report.html"));
+    assert!(html.contains("<code>sim</code>"), "no code span in report.html");
+    assert!(!html.contains('`'), "a literal backtick in report.html");
 
     // Every plot the report links exists and is well-formed SVG with axes labels and a legend.
     let mut linked = 0;
@@ -89,6 +98,14 @@ fn report_md_is_deterministic_and_matches_the_snapshot() {
             .filter(|n| n.has_tag_name("polyline"))
             .count();
         assert!(polylines >= 1, "{file}: no data line");
+        // Every y tick has its own label (a signal moving microns around 0.25 m included).
+        let y_labels: Vec<&str> = root
+            .descendants()
+            .filter(|n| n.has_tag_name("text") && n.attribute("text-anchor") == Some("end"))
+            .filter_map(|n| n.text())
+            .collect();
+        let distinct: std::collections::BTreeSet<&&str> = y_labels.iter().collect();
+        assert_eq!(distinct.len(), y_labels.len(), "{file}: y ticks {y_labels:?}");
         for p in root.descendants().filter(|n| n.has_tag_name("polyline")) {
             let points = p.attribute("points").unwrap_or("").split(' ').count();
             assert!(points <= 2000, "{file}: {points} points, not decimated");
@@ -495,4 +512,55 @@ fn a_run_without_recording_never_reports_an_earlier_batch_s_recording() {
         .find(|c| c["id"] == "fig4")
         .expect("the fig4 claim");
     assert_eq!(fig4_claim["verdict"], "not_run", "{fig4_claim}");
+}
+
+/// hold_voltage barely moves (z drifts 4 µm around 0.25 m): its plots label every y tick
+/// apart, as offsets from a base ("0.25 m +", "+5 µm"), on an axis of the minimum span, and
+/// say that the signal is flat; the six equal leg lengths are drawn with six dash patterns,
+/// so that every leg's colour shows where they overlap.
+#[test]
+fn flat_signals_get_offset_axes_and_overlapping_legs_stay_visible() {
+    let out = scratch_dir("report-flat");
+    let output = run(&[
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "scenarios/hold_voltage.yaml",
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{}", stdout(&output));
+    for plot in ["hold_voltage_pose_z", "hold_voltage_leg_lengths"] {
+        let svg = read(&out.join(format!("plots/{plot}.svg")));
+        let doc = roxmltree::Document::parse(&svg).unwrap();
+        let texts = |anchor: &str| -> Vec<String> {
+            doc.descendants()
+                .filter(|n| n.has_tag_name("text") && n.attribute("text-anchor") == Some(anchor))
+                .filter_map(|n| n.text().map(str::to_string))
+                .collect()
+        };
+        let y_labels = texts("end");
+        let distinct: std::collections::BTreeSet<&String> = y_labels.iter().collect();
+        assert!(y_labels.len() >= 3, "{plot}: {y_labels:?}");
+        assert_eq!(distinct.len(), y_labels.len(), "{plot}: {y_labels:?}");
+        assert!(y_labels.iter().all(|l| l.ends_with(" µm")), "{plot}: {y_labels:?}");
+        assert!(
+            texts("start").iter().any(|t| t.ends_with(" m +")),
+            "{plot}: no offset base"
+        );
+        assert!(svg.contains(">flat: varies by "), "{plot}: no flat note");
+    }
+    let svg = read(&out.join("plots/hold_voltage_leg_lengths.svg"));
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    let strokes: std::collections::BTreeSet<(String, String)> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("polyline"))
+        .map(|n| {
+            (
+                n.attribute("stroke").unwrap_or("").to_string(),
+                n.attribute("stroke-dasharray").unwrap_or("solid").to_string(),
+            )
+        })
+        .collect();
+    let dashes: std::collections::BTreeSet<&String> = strokes.iter().map(|s| &s.1).collect();
+    assert_eq!(strokes.len(), 6, "{strokes:?}");
+    assert_eq!(dashes.len(), 6, "six dash patterns: {strokes:?}");
 }
