@@ -240,4 +240,14 @@ fn a_controller_that_stops_answering_in_real_time_fails_the_run() {
         error.contains("the controller stopped answering in real time: no Command for 200 ms"),
         "{error}"
     );
+    // The time of the cut to the millisecond, not `0.21900000000000017`.
+    let t = error
+        .split("target error at t = ")
+        .nth(1)
+        .and_then(|rest| rest.split(" s:").next())
+        .unwrap_or_default();
+    assert!(
+        t.len() == 5 && t.starts_with("0.") && t[2..].bytes().all(|b| b.is_ascii_digit()),
+        "{error}"
+    );
 }
