@@ -51,7 +51,8 @@ fn a_second_document_is_named_without_parser_functions() {
 #[test]
 fn thirty_thousand_waypoints_are_accepted() {
     let dir = scratch_dir("messages-waypoints");
-    let mut text = format!("name: many\nduration_s: 0.1\n{PID}reference:\n  waypoints:\n    points:\n");
+    let mut text =
+        format!("name: many\nduration_s: 0.1\n{PID}reference:\n  waypoints:\n    points:\n");
     for k in 0..30_000 {
         text.push_str(&format!(
             "      - {{t_s: {}, pose: [0, 0, 0.25, 0, 0, 0]}}\n",
@@ -117,7 +118,10 @@ fn out_on_a_file_says_it_is_a_file() {
     ]);
     assert_eq!(output.status.code(), Some(2));
     let err = stderr(&output);
-    assert!(err.contains("`--out` names a file, not a directory"), "{err}");
+    assert!(
+        err.contains("`--out` names a file, not a directory"),
+        "{err}"
+    );
     assert!(err.contains("help:"), "{err}");
     let nested = file.join("sub");
     let output = run(&[
@@ -145,7 +149,13 @@ fn column_of(line: &str, needle: &str) -> usize {
 /// vector rows line up, L̇'s (a combining dot) included.
 #[test]
 fn inspect_outside_the_stroke_exits_1_and_rows_line_up() {
-    let output = run(&["inspect", "--pose", "0,0,0.25,0,0,0", "--rate", "0,0,0.01,0,0,0"]);
+    let output = run(&[
+        "inspect",
+        "--pose",
+        "0,0,0.25,0,0,0",
+        "--rate",
+        "0,0,0.01,0,0,0",
+    ]);
     assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
     let text = stdout(&output);
     let row = |start: &str| {
@@ -168,7 +178,11 @@ fn inspect_outside_the_stroke_exits_1_and_rows_line_up() {
 
     let output = run(&["inspect", "--pose", "0,0,0.40,0,0,0"]);
     assert_eq!(output.status.code(), Some(1), "{}", stderr(&output));
-    assert!(stdout(&output).contains("NO (exit code 1)"), "{}", stdout(&output));
+    assert!(
+        stdout(&output).contains("NO (exit code 1)"),
+        "{}",
+        stdout(&output)
+    );
     let output = run(&["inspect", "--json", "--pose", "0,0,0.40,0,0,0"]);
     assert_eq!(output.status.code(), Some(1));
     let json: serde_json::Value = serde_json::from_str(&stdout(&output)).unwrap();
@@ -206,8 +220,7 @@ fn sim_timing_lists_no_baud() {
     ]);
     assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
     let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let timing = &summary["scenarios"][0]["timing"];
     assert!(timing["baud"].is_null(), "{timing}");
     assert!(timing["wire_limited_rate_hz"].is_null(), "{timing}");

@@ -67,7 +67,10 @@ fn report_md_is_deterministic_and_matches_the_snapshot() {
 
     // report.html shows code spans as <code>, never as literal backticks.
     let html = read(&out.join("report.html"));
-    assert!(html.contains("<code>sim</code>"), "no code span in report.html");
+    assert!(
+        html.contains("<code>sim</code>"),
+        "no code span in report.html"
+    );
     assert!(!html.contains('`'), "a literal backtick in report.html");
 
     // Every plot the report links exists and is well-formed SVG with axes labels and a legend.
@@ -105,7 +108,11 @@ fn report_md_is_deterministic_and_matches_the_snapshot() {
             .filter_map(|n| n.text())
             .collect();
         let distinct: std::collections::BTreeSet<&&str> = y_labels.iter().collect();
-        assert_eq!(distinct.len(), y_labels.len(), "{file}: y ticks {y_labels:?}");
+        assert_eq!(
+            distinct.len(),
+            y_labels.len(),
+            "{file}: y ticks {y_labels:?}"
+        );
         for p in root.descendants().filter(|n| n.has_tag_name("polyline")) {
             let points = p.attribute("points").unwrap_or("").split(' ').count();
             assert!(points <= 2000, "{file}: {points} points, not decimated");
@@ -541,7 +548,10 @@ fn flat_signals_get_offset_axes_and_overlapping_legs_stay_visible() {
         let distinct: std::collections::BTreeSet<&String> = y_labels.iter().collect();
         assert!(y_labels.len() >= 3, "{plot}: {y_labels:?}");
         assert_eq!(distinct.len(), y_labels.len(), "{plot}: {y_labels:?}");
-        assert!(y_labels.iter().all(|l| l.ends_with(" µm")), "{plot}: {y_labels:?}");
+        assert!(
+            y_labels.iter().all(|l| l.ends_with(" µm")),
+            "{plot}: {y_labels:?}"
+        );
         assert!(
             texts("start").iter().any(|t| t.ends_with(" m +")),
             "{plot}: no offset base"
@@ -556,7 +566,9 @@ fn flat_signals_get_offset_axes_and_overlapping_legs_stay_visible() {
         .map(|n| {
             (
                 n.attribute("stroke").unwrap_or("").to_string(),
-                n.attribute("stroke-dasharray").unwrap_or("solid").to_string(),
+                n.attribute("stroke-dasharray")
+                    .unwrap_or("solid")
+                    .to_string(),
             )
         })
         .collect();

@@ -11,8 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 use stewart_protocol::{
-    encode_frame, ControllerSession, ErrorCode, ErrorReport, FrameDecoder, Message,
-    MAX_FRAME_BYTES,
+    encode_frame, ControllerSession, ErrorCode, ErrorReport, FrameDecoder, Message, MAX_FRAME_BYTES,
 };
 
 struct KillOnDrop(Child);
@@ -66,11 +65,7 @@ const WELL_BEHAVED: Misbehaviour = Misbehaviour {
 
 /// Runs the controller on `pty` on a thread until the runner closes its end.
 fn spawn_controller(pty: &Path, misbehaviour: Misbehaviour) {
-    let port = OpenOptions::new()
-        .read(true)
-        .write(true)
-        .open(pty)
-        .unwrap();
+    let port = OpenOptions::new().read(true).write(true).open(pty).unwrap();
     std::thread::spawn(move || {
         let mut input = port.try_clone().unwrap();
         let mut output = port;
@@ -116,7 +111,11 @@ fn spawn_controller(pty: &Path, misbehaviour: Misbehaviour) {
                 }
                 let len = encode_frame(&reply, &mut frame).unwrap();
                 bytes.extend_from_slice(&frame[..len]);
-                if output.write_all(&bytes).and_then(|_| output.flush()).is_err() {
+                if output
+                    .write_all(&bytes)
+                    .and_then(|_| output.flush())
+                    .is_err()
+                {
                     return;
                 }
             }
@@ -148,7 +147,13 @@ fn pid_scenario(dir: &Path, duration_s: f64) -> PathBuf {
 
 fn run_on(pty: &Path, out: &Path, extra: &[&str], scenario: &Path) -> std::process::Output {
     let target = format!("serial:{}", pty.display());
-    let mut args = vec!["--quiet", "--target", &target, "--out", out.to_str().unwrap()];
+    let mut args = vec![
+        "--quiet",
+        "--target",
+        &target,
+        "--out",
+        out.to_str().unwrap(),
+    ];
     args.extend_from_slice(extra);
     args.push(scenario.to_str().unwrap());
     run(&args)

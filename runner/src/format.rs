@@ -36,7 +36,11 @@ pub fn seconds(t_s: f64) -> String {
         end -= 1;
     }
     let text = &text[..end];
-    if text.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+    if text
+        .trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
         "0.000".to_string()
     } else {
         text.to_string()

@@ -108,7 +108,7 @@ impl ScenarioProgress {
     /// Sample `k` of the run is done.
     pub fn sample(&self, k: u64) {
         if let Some(bar) = &self.bar {
-            if k % self.every == 0 || k + 1 >= self.samples {
+            if k.is_multiple_of(self.every) || k + 1 >= self.samples {
                 bar.set_position(k + 1);
             }
         }

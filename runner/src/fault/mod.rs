@@ -570,14 +570,12 @@ impl<'a> PlantFaults<'a> {
                 value,
             });
         }
-        plant
-            .set_params(&params)
-            .map_err(|e| {
-                format!(
-                    "fault injection at t = {} s: {e}",
-                    crate::format::seconds(t_s)
-                )
-            })
+        plant.set_params(&params).map_err(|e| {
+            format!(
+                "fault injection at t = {} s: {e}",
+                crate::format::seconds(t_s)
+            )
+        })
     }
 
     /// What the controller receives for the measured leg lengths: delayed, then noisy.

@@ -253,7 +253,13 @@ pub fn verdict_table(reports: &[ScenarioReport]) -> String {
 
 /// The batch's last line on stdout: counts, simulated and run time, real-time factor; a batch
 /// of no runs (an empty shard) says so instead of "-0.000 s … inf×".
-pub fn totals_line(runs: usize, passed: usize, errors: usize, simulated_s: f64, wall_s: f64) -> String {
+pub fn totals_line(
+    runs: usize,
+    passed: usize,
+    errors: usize,
+    simulated_s: f64,
+    wall_s: f64,
+) -> String {
     if runs == 0 {
         return "no runs in this batch (an empty shard?): nothing simulated".to_string();
     }

@@ -816,7 +816,10 @@ mod tests {
         let outcome = &evaluate(&claims, &data, "sim")[0];
         assert_eq!(outcome.checks[0].verdict, ClaimVerdict::Holds);
         assert_eq!(outcome.verdict, ClaimVerdict::NotCheckedOnTarget);
-        assert_eq!(outcome.verdict.label(), "not checked on a controller target");
+        assert_eq!(
+            outcome.verdict.label(),
+            "not checked on a controller target"
+        );
         assert_eq!(
             outcome.targets,
             [
@@ -824,10 +827,14 @@ mod tests {
                 ("serial".to_string(), ClaimVerdict::NotRun)
             ]
         );
-        data.targets.insert("s".into(), "serial:/dev/ttyACM0".into());
+        data.targets
+            .insert("s".into(), "serial:/dev/ttyACM0".into());
         let outcome = &evaluate(&claims, &data, "serial:/dev/ttyACM0")[0];
         assert_eq!(outcome.verdict, ClaimVerdict::Holds);
-        assert_eq!(outcome.targets[1], ("serial".to_string(), ClaimVerdict::Holds));
+        assert_eq!(
+            outcome.targets[1],
+            ("serial".to_string(), ClaimVerdict::Holds)
+        );
     }
 
     #[test]

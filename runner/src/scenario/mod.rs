@@ -138,8 +138,8 @@ pub fn load(file: &Path) -> Result<Scenario, InputError> {
 
 /// Parses and checks scenario `text` read from `file` (paths in it are relative to `file`).
 pub fn load_text(file: &Path, text: &str) -> Result<Scenario, InputError> {
-    let parsed: ScenarioFile =
-        serde_saphyr::from_str_with_options(text, yaml_options()).map_err(|e| yaml_error(file, &e))?;
+    let parsed: ScenarioFile = serde_saphyr::from_str_with_options(text, yaml_options())
+        .map_err(|e| yaml_error(file, &e))?;
     if let Some(sweep) = &parsed.sweep {
         return Err(InputError::new(
             file,
@@ -171,7 +171,10 @@ pub fn yaml_options() -> serde_saphyr::Options {
 /// in the scenario's terms, or `None` for the other errors.
 fn plain_yaml_error(message: &str) -> Option<(String, String)> {
     if let Some(rest) = message.strip_prefix("duplicate mapping key: ") {
-        let key = rest.split(", set DuplicateKeyPolicy").next().unwrap_or(rest);
+        let key = rest
+            .split(", set DuplicateKeyPolicy")
+            .next()
+            .unwrap_or(rest);
         return Some((
             format!("the key `{key}` appears a second time in this mapping"),
             "remove one of the two (a YAML mapping holds each key once)".to_string(),
@@ -1165,7 +1168,10 @@ impl Resolver<'_> {
             ),
         };
         Err(self
-            .error(location.unwrap_or(file.duration_s.referenced), e.to_string())
+            .error(
+                location.unwrap_or(file.duration_s.referenced),
+                e.to_string(),
+            )
             .help(help))
     }
 }

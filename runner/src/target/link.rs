@@ -310,7 +310,10 @@ impl<S: ByteStream> PlantSession<S> {
         // controller has been silent for the lockstep timeout: then it stopped answering.
         self.counters.misses += 1;
         let timeout = self.command_timeout();
-        if self.last_heard.is_some_and(|heard| heard.elapsed() >= timeout) {
+        if self
+            .last_heard
+            .is_some_and(|heard| heard.elapsed() >= timeout)
+        {
             let _ = self.send_messages(
                 false,
                 &[Message::Error(ErrorReport::new(
@@ -667,7 +670,10 @@ mod tests {
                 Err(error) => break error,
             }
         };
-        assert!(error.0.contains("stopped answering in real time"), "{error}");
+        assert!(
+            error.0.contains("stopped answering in real time"),
+            "{error}"
+        );
         assert!(started.elapsed() >= MIN_COMMAND_TIMEOUT);
         // 5 answered (k = 0…4, the last at ~20 ms), then 200 ms of silence: sample 44's deadline
         // at 225 ms is the first past it (later on a loaded host, where samples leave late).
