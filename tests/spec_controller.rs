@@ -9,9 +9,12 @@ use std::fs::OpenOptions;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
+use stewart_control::ControllerKind;
 use stewart_protocol::{
-    encode_frame, ControllerSession, ErrorCode, ErrorReport, FrameDecoder, Message, MAX_FRAME_BYTES,
+    encode_frame, ControllerSession, ErrorCode, ErrorReport, FrameDecoder, HandshakeAck, Message,
+    MAX_FRAME_BYTES,
 };
 
 struct KillOnDrop(Child);
@@ -55,16 +58,29 @@ struct Misbehaviour {
     pid_and_open_loop_only: bool,
     /// Stop answering after this many PlantSamples.
     silent_after_samples: usize,
+    /// Acknowledge every handshake with kind 2 (open_loop), whatever was asked.
+    wrong_ack_kind: bool,
+    /// Forget the session after this many PlantSamples (as a board that rebooted): the next
+    /// sample gets Error 4 (not_ready).
+    reboot_after_samples: usize,
+    /// Ignore this many handshakes (a board still booting).
+    ignore_handshakes: usize,
 }
 
 const WELL_BEHAVED: Misbehaviour = Misbehaviour {
     garbage_before_replies: false,
     pid_and_open_loop_only: false,
     silent_after_samples: usize::MAX,
+    wrong_ack_kind: false,
+    reboot_after_samples: usize::MAX,
+    ignore_handshakes: 0,
 };
 
-/// Runs the controller on `pty` on a thread until the runner closes its end.
-fn spawn_controller(pty: &Path, misbehaviour: Misbehaviour) {
+/// Runs the controller on `pty` on a thread until the runner closes its end; the type byte of
+/// every frame it decodes is pushed to the returned list.
+fn spawn_controller(pty: &Path, misbehaviour: Misbehaviour) -> Arc<Mutex<Vec<u8>>> {
+    let seen = Arc::new(Mutex::new(Vec::new()));
+    let seen_by_thread = Arc::clone(&seen);
     let port = OpenOptions::new().read(true).write(true).open(pty).unwrap();
     std::thread::spawn(move || {
         let mut input = port.try_clone().unwrap();
@@ -74,6 +90,7 @@ fn spawn_controller(pty: &Path, misbehaviour: Misbehaviour) {
         let mut frame = [0u8; MAX_FRAME_BYTES];
         let mut buffer = [0u8; 512];
         let mut samples = 0usize;
+        let mut handshakes = 0usize;
         loop {
             let n = match input.read(&mut buffer) {
                 Ok(0) | Err(_) => return,
@@ -83,13 +100,28 @@ fn spawn_controller(pty: &Path, misbehaviour: Misbehaviour) {
                 let Some(result) = decoder.feed(byte) else {
                     continue;
                 };
+                if let Ok(message) = &result {
+                    seen_by_thread.lock().unwrap().push(message.type_byte());
+                }
                 let reply = match &result {
                     Ok(Message::PlantSample(_)) => {
                         samples += 1;
                         if samples > misbehaviour.silent_after_samples {
                             continue;
                         }
+                        if samples == misbehaviour.reboot_after_samples.saturating_add(1) {
+                            session = ControllerSession::new();
+                        }
                         session.handle(result.as_ref().unwrap(), || 0)
+                    }
+                    Ok(Message::Handshake(_)) if handshakes < misbehaviour.ignore_handshakes => {
+                        handshakes += 1;
+                        continue;
+                    }
+                    Ok(Message::Handshake(_)) if misbehaviour.wrong_ack_kind => {
+                        Some(Message::HandshakeAck(HandshakeAck {
+                            controller_kind: ControllerKind::OpenLoop,
+                        }))
                     }
                     Ok(Message::Handshake(handshake))
                         if misbehaviour.pid_and_open_loop_only
@@ -121,6 +153,7 @@ fn spawn_controller(pty: &Path, misbehaviour: Misbehaviour) {
             }
         }
     });
+    seen
 }
 
 fn summary(out: &Path) -> serde_json::Value {
@@ -255,4 +288,83 @@ fn a_controller_that_stops_answering_in_real_time_fails_the_run() {
         t.len() == 5 && t.starts_with("0.") && t[2..].bytes().all(|b| b.is_ascii_digit()),
         "{error}"
     );
+}
+
+/// §5.4: every handshake attempt is Reset, then Handshake (each after a 0x00); a board that
+/// ignores the first one is retried, and the run then goes on.
+#[test]
+fn each_handshake_attempt_is_reset_then_handshake() {
+    let dir = scratch_dir("spec-attempts");
+    let scenario = pid_scenario(&dir, 0.05);
+    let (_socat, runner_pty, controller_pty) = pty_pair(&dir);
+    let seen = spawn_controller(
+        &controller_pty,
+        Misbehaviour {
+            ignore_handshakes: 1,
+            ..WELL_BEHAVED
+        },
+    );
+    let out = dir.join("out");
+    let output = run_on(&runner_pty, &out, &[], &scenario);
+    assert_eq!(output.status.code(), Some(0), "{}", scenario_error(&out));
+    let seen = seen.lock().unwrap().clone();
+    let (reset, handshake, sample) = (0x7f, 0x01, 0x10);
+    assert_eq!(
+        seen[..5],
+        [reset, handshake, reset, handshake, sample],
+        "{seen:x?}"
+    );
+    assert_eq!(seen[4..].len(), 51, "one sample per period: {seen:x?}");
+    assert!(seen[4..].iter().all(|&t| t == sample), "{seen:x?}");
+}
+
+/// §5.4: a HandshakeAck of another kind fails the run at once, without a second attempt.
+#[test]
+fn an_ack_of_the_wrong_kind_fails_at_once() {
+    let dir = scratch_dir("spec-wrong-ack");
+    let scenario = pid_scenario(&dir, 0.05);
+    let (_socat, runner_pty, controller_pty) = pty_pair(&dir);
+    let seen = spawn_controller(
+        &controller_pty,
+        Misbehaviour {
+            wrong_ack_kind: true,
+            ..WELL_BEHAVED
+        },
+    );
+    let out = dir.join("out");
+    let output = run_on(&runner_pty, &out, &[], &scenario);
+    assert_eq!(output.status.code(), Some(2));
+    let error = scenario_error(&out);
+    assert!(
+        error.contains("acknowledged the handshake with controller kind"),
+        "{error}"
+    );
+    assert_eq!(*seen.lock().unwrap(), [0x7f, 0x01], "one attempt only");
+}
+
+/// §5.4: Error 4 (the controller lost its session) in reply to a sample fails the run at once,
+/// naming it, with no retransmission.
+#[test]
+fn error_4_mid_run_fails_at_once_without_retransmission() {
+    let dir = scratch_dir("spec-error-4");
+    let scenario = pid_scenario(&dir, 0.05);
+    let (_socat, runner_pty, controller_pty) = pty_pair(&dir);
+    let seen = spawn_controller(
+        &controller_pty,
+        Misbehaviour {
+            reboot_after_samples: 10,
+            ..WELL_BEHAVED
+        },
+    );
+    let out = dir.join("out");
+    let output = run_on(&runner_pty, &out, &[], &scenario);
+    assert_eq!(output.status.code(), Some(2));
+    let error = scenario_error(&out);
+    assert!(
+        error.contains("the controller answered sample 10 with error not_ready (detail 10)"),
+        "{error}"
+    );
+    // Reset, Handshake, samples 0…10, and nothing sent again.
+    let samples = seen.lock().unwrap().iter().filter(|&&t| t == 0x10).count();
+    assert_eq!(samples, 11);
 }

@@ -174,3 +174,52 @@ fn the_pose_stream_reaches_the_controller_input() {
         Some(Message::Command(Command { sequence: 4, .. }))
     ));
 }
+
+/// PROTOCOL.md §5.2: a new Handshake (valid or not) and a Reset clear the stored PlantPose. The
+/// pose_pid law takes the pose from the stream when it has one, and otherwise from forward
+/// kinematics of the legs, so a stale pose would change its command.
+#[test]
+fn a_new_handshake_or_a_reset_clears_the_stored_pose() {
+    use stewart_control::pose_pid::PosePidConfig;
+    let law = || ControllerConfig::PosePid(PosePidConfig::new(2000.0, 0.0, 0.0, 0.005));
+    // Far from the pose the legs of sample(0) give (z = 0.25 m, level).
+    let pose = PlantPose::from_si(0, &[0.01, -0.02, 0.26, 0.05, -0.04, 0.03]);
+    let command = |session: &mut ControllerSession| match session
+        .handle(&Message::PlantSample(sample(0)), clock())
+    {
+        Some(Message::Command(c)) => c.voltage_mv,
+        other => panic!("no command: {other:?}"),
+    };
+    let mut fresh = ControllerSession::new();
+    fresh.handle(&handshake(law(), true), clock());
+    let without_pose = command(&mut fresh);
+    let mut with_pose = ControllerSession::new();
+    with_pose.handle(&handshake(law(), true), clock());
+    with_pose.handle(&Message::PlantPose(pose), clock());
+    assert_ne!(command(&mut with_pose), without_pose, "the pose matters");
+
+    // Pose, then a new handshake: the pose is gone.
+    let mut session = ControllerSession::new();
+    session.handle(&handshake(law(), true), clock());
+    session.handle(&Message::PlantPose(pose), clock());
+    session.handle(&handshake(law(), true), clock());
+    assert_eq!(command(&mut session), without_pose);
+    // Pose, then an invalid handshake and a valid one.
+    let mut bad = PidConfig::new(250.0, 40.0, 1.5, 0.005);
+    bad.period_s = -1.0;
+    let mut session = ControllerSession::new();
+    session.handle(&handshake(law(), true), clock());
+    session.handle(&Message::PlantPose(pose), clock());
+    let (code, _) =
+        error_code(session.handle(&handshake(ControllerConfig::Pid(bad), true), clock()));
+    assert_eq!(code, ErrorCode::INVALID_CONFIG);
+    session.handle(&handshake(law(), true), clock());
+    assert_eq!(command(&mut session), without_pose);
+    // Pose, then Reset and a handshake.
+    let mut session = ControllerSession::new();
+    session.handle(&handshake(law(), true), clock());
+    session.handle(&Message::PlantPose(pose), clock());
+    assert_eq!(session.handle(&Message::Reset, clock()), None);
+    session.handle(&handshake(law(), true), clock());
+    assert_eq!(command(&mut session), without_pose);
+}
