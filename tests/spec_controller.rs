@@ -368,3 +368,34 @@ fn error_4_mid_run_fails_at_once_without_retransmission() {
     let samples = seen.lock().unwrap().iter().filter(|&&t| t == 0x10).count();
     assert_eq!(samples, 11);
 }
+
+/// The link-fault layer models the same §5.4 recovery on `sim`: a Command corrupted on the way
+/// is dropped and the plant waits out the timeout (200 ms at 1 kHz) before it retransmits, so
+/// that sample's latency is the timeout.
+#[test]
+fn a_corrupted_command_costs_the_timeout_in_the_fault_model() {
+    let dir = scratch_dir("spec-fault-corrupt");
+    let text = format!(
+        "name: corrupt\nduration_s: 0.05\ncontroller: {{kind: pid, period_s: 0.001, kp: 20000, \
+         ki: 0, kd: 40}}\nfaults:\n  link:\n    corrupt: {{at_samples: [30], bits: 2, \
+         direction: to_plant}}\n"
+    );
+    let scenario = write_file(&dir, "corrupt.yaml", &text);
+    let out = dir.join("out");
+    let output = run(&[
+        "--quiet",
+        "--no-record",
+        "--out",
+        out.to_str().unwrap(),
+        scenario.to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{}", stdout(&output));
+    let entry = &summary(&out)["scenarios"][0];
+    assert_eq!(entry["faults"]["corrupted_frames"], 1, "{entry}");
+    assert_eq!(entry["faults"]["retransmissions"], 1, "{entry}");
+    assert_eq!(
+        entry["timing"]["latency_s"]["max"], 0.2,
+        "{}",
+        entry["timing"]
+    );
+}

@@ -1,8 +1,9 @@
 //! Link faults as a wrapper around any [`ControllerLink`] (so `sim`, `qemu` and `serial` get
 //! the same faults): frames dropped, corrupted or delayed in either direction, and the plant
-//! side's recovery of PROTOCOL.md §5.4: a lost or late Command (past the lockstep timeout
-//! `max(200 ms, 20·period)`), a PlantSample the controller answers with Error 6, or a corrupted
-//! Command all make the plant retransmit PlantSample k unchanged; the controller answers a
+//! side's recovery of PROTOCOL.md §5.4: a lost, late (past the lockstep timeout
+//! `max(200 ms, 20·period)`) or corrupted Command (dropped by the plant, which then waits out
+//! the timeout), or a PlantSample the controller answers with Error 6 (at once) all make the
+//! plant retransmit PlantSample k unchanged; the controller answers a
 //! retransmission with its stored Command (§5.2, exercised in the wrapped link). A corrupted
 //! frame really is the encoded frame with bits flipped, run through the protocol's
 //! `FrameDecoder` (COBS, length and CRC-16 checks, resynchronisation on the next 0x00).
@@ -26,7 +27,8 @@ enum Transit {
     Arrived(Box<Message>, f64),
     /// Never arrived, or arrived after the timeout: the plant waited the full timeout.
     TimedOut,
-    /// Arrived broken: the receiver's decoder rejected it (the plant retransmits at once).
+    /// Arrived broken: the receiver's decoder rejected it (a PlantSample gets Error 6 and goes
+    /// again at once; a Command is dropped and the plant waits out the timeout).
     Rejected,
 }
 
@@ -240,8 +242,9 @@ impl ControllerLink for FaultyLink<'_> {
                     // Another sequence or type: discarded (§5.4), the sample goes again.
                     _ => {}
                 },
-                Transit::TimedOut => waited_s += self.timeout_s,
-                Transit::Rejected => {}
+                // A broken Command costs only itself (§5.4): the plant drops it and waits for
+                // a valid one until the timeout.
+                Transit::TimedOut | Transit::Rejected => waited_s += self.timeout_s,
             }
         }
         let k = self.sample_index;
