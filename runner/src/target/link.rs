@@ -258,7 +258,8 @@ impl<S: ByteStream> PlantSession<S> {
     }
 
     /// Real time (PROTOCOL.md §5.3): sample k leaves at `start + k · period` whatever happened
-    /// before; the newest command (by sequence) received before sample k+1 is due is applied.
+    /// before; the newest command (by sequence) received before sample k+1 is due is applied,
+    /// and a controller silent for the lockstep timeout fails the run (§5.4).
     fn real_time_exchange(&mut self, sample: &PlantSample) -> Result<Exchange, LinkError> {
         let k = sample.sequence;
         let now = Instant::now();
