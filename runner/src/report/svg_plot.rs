@@ -853,6 +853,56 @@ mod tests {
         assert_eq!(tick_label(1.0, step), "1.0");
     }
 
+    /// Microns around 0.25 m: the plain labels would all read 2.5e-1; the offset axis writes
+    /// "0.25 m +" once and each tick in µm.
+    #[test]
+    fn ticks_far_from_zero_are_labelled_as_offsets() {
+        let (ticks, step) = nice_ticks(0.249_99, 0.250_015, 6);
+        let plain: Vec<String> = ticks.iter().map(|&t| tick_label(t, step)).collect();
+        assert!(plain.iter().all(|l| l == "2.5e-1"), "{plain:?}");
+        let axis = OffsetAxis::of(&ticks, step, "pose.z [m]").expect("an offset axis");
+        assert_eq!(axis.base_text, "0.25 m +");
+        let labels: Vec<String> = ticks.iter().map(|&t| axis.label(t)).collect();
+        assert_eq!(
+            labels,
+            ["−10 µm", "−5 µm", "0 µm", "+5 µm", "+10 µm", "+15 µm"]
+        );
+        // Without a unit, a power of ten.
+        let axis = OffsetAxis::of(&ticks, step, "pose.z").unwrap();
+        assert_eq!(axis.label(ticks[3]), "+5 ×1e-6");
+        // Near zero, or with a coarse step, plain labels do.
+        assert!(OffsetAxis::of(&[0.0, 5e-6, 1e-5], 5e-6, "e [m]").is_none());
+        assert!(OffsetAxis::of(&[0.24, 0.25, 0.26], 0.01, "z [m]").is_none());
+    }
+
+    #[test]
+    fn a_barely_moving_signal_gets_the_minimum_span_and_a_flat_note() {
+        let (lo, hi) = padded_range((0.25, 0.250_004));
+        assert!(
+            ((hi - lo) - 0.250_004 * FLAT_FRACTION).abs() < 1e-15,
+            "{lo} {hi}"
+        );
+        assert!(lo < 0.25 && hi > 0.250_004);
+        assert_eq!(
+            flat_note((0.25, 0.250_004), "pose.z [m]").as_deref(),
+            Some("flat: varies by 4.0 µm (under 0.01 % of its magnitude)")
+        );
+        // Moving signals and exact constants get no note; a step keeps its 4 % padding.
+        assert_eq!(flat_note((0.25, 0.26), "pose.z [m]"), None);
+        assert_eq!(flat_note((1.0, 1.0), "v [V]"), None);
+        let (lo, hi) = padded_range((0.25, 0.26));
+        assert!((lo - 0.2496).abs() < 1e-12 && (hi - 0.2604).abs() < 1e-12);
+    }
+
+    #[test]
+    fn leg_patterns_differ_and_start_solid() {
+        assert_eq!(dash(LineStyle::Pattern(0)), "");
+        let patterns: std::collections::BTreeSet<String> =
+            (0..6).map(|n| dash(LineStyle::Pattern(n))).collect();
+        assert_eq!(patterns.len(), 6);
+        assert_eq!(dash(LineStyle::Dashed), r#" stroke-dasharray="6 4""#);
+    }
+
     #[test]
     fn decimation_bounds_points_and_keeps_extremes() {
         let points: Vec<(f64, f64)> = (0..100_000)
