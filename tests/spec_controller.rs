@@ -375,12 +375,10 @@ fn error_4_mid_run_fails_at_once_without_retransmission() {
 #[test]
 fn a_corrupted_command_costs_the_timeout_in_the_fault_model() {
     let dir = scratch_dir("spec-fault-corrupt");
-    let text = format!(
-        "name: corrupt\nduration_s: 0.05\ncontroller: {{kind: pid, period_s: 0.001, kp: 20000, \
-         ki: 0, kd: 40}}\nfaults:\n  link:\n    corrupt: {{at_samples: [30], bits: 2, \
-         direction: to_plant}}\n"
-    );
-    let scenario = write_file(&dir, "corrupt.yaml", &text);
+    let text = "name: corrupt\nduration_s: 0.05\ncontroller: {kind: pid, period_s: 0.001, \
+                kp: 20000, ki: 0, kd: 40}\nfaults:\n  link:\n    corrupt: {at_samples: [30], \
+                bits: 2, direction: to_plant}\n";
+    let scenario = write_file(&dir, "corrupt.yaml", text);
     let out = dir.join("out");
     let output = run(&[
         "--quiet",
