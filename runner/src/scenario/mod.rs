@@ -1175,3 +1175,24 @@ impl Resolver<'_> {
             .help(help))
     }
 }
+
+#[cfg(test)]
+mod yaml_message_tests {
+    use super::plain_yaml_error;
+
+    /// The parser's budget message, as serde-saphyr words it, in the scenario's terms.
+    #[test]
+    fn a_breached_node_budget_names_the_limit_and_the_way_out() {
+        let (message, help) =
+            plain_yaml_error("budget breached: Nodes { nodes: 2500001 }").unwrap();
+        assert!(
+            message.contains("more than 2500000 YAML values"),
+            "{message}"
+        );
+        assert!(!message.contains("Nodes {"), "{message}");
+        assert!(help.contains("CSV"), "{help}");
+        let (message, _) = plain_yaml_error("budget breached: Depth { depth: 65 }").unwrap();
+        assert_eq!(message, "the YAML goes beyond the parser's limit on depth");
+        assert!(plain_yaml_error("invalid type: string, expected f64").is_none());
+    }
+}
