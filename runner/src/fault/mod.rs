@@ -597,9 +597,12 @@ impl<'a> PlantFaults<'a> {
                 value,
             });
         }
-        plant
-            .set_params(&params)
-            .map_err(|e| format!("fault injection at t = {t_s} s: {e}"))
+        plant.set_params(&params).map_err(|e| {
+            format!(
+                "fault injection at t = {} s: {e}",
+                crate::format::seconds(t_s)
+            )
+        })
     }
 
     /// What the controller receives for the measured leg lengths: delayed, then noisy.
