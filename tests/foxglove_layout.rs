@@ -1,6 +1,7 @@
 //! The committed Foxglove layout (runner/assets/foxglove-layout.json) fits the recordings: every
-//! panel in the tree is configured, the 3D panel follows `base` and shows `/scene`, and every
-//! plotted message path names a field of the `/telemetry` schema a run actually writes.
+//! panel in the tree is configured, the 3D panel follows `base` and shows the URDF
+//! (`/robot_description`, hidden by default in Foxglove) and `/scene`, and every plotted message
+//! path names a field of the `/telemetry` schema a run actually writes.
 
 mod common;
 use common::*;
@@ -68,11 +69,12 @@ fn every_panel_in_the_tree_is_configured_and_vice_versa() {
 }
 
 #[test]
-fn the_3d_panel_follows_base_and_shows_the_scene() {
+fn the_3d_panel_follows_base_and_shows_the_robot_and_the_scene() {
     let layout = layout();
     let config = &layout["configById"]["3D!platform"];
     assert_eq!(config["followTf"], "base");
     assert_eq!(config["topics"]["/scene"]["visible"], true);
+    assert_eq!(config["topics"]["/robot_description"]["visible"], true);
 }
 
 #[test]

@@ -1,5 +1,5 @@
 //! `--foxglove-live`: WebSocket clients speaking the Foxglove protocol (subprotocol
-//! `foxglove.sdk.v1`, as the Foxglove app does) are offered the three channels of the MCAP with
+//! `foxglove.sdk.v1`, as the Foxglove app does) are offered the six sample channels of the MCAP with
 //! schemas that decode the messages, receive for their subscriptions exactly the messages the
 //! MCAP recording of the same run holds (same log times, same bytes: both come from one
 //! encoder), and a client that joins in the middle of the run is sent the scene at once.
@@ -23,8 +23,8 @@ use tungstenite::{Message, WebSocket};
 /// 1 s at 5 ms, played at real speed: samples k = 0..=200.
 const SCENARIO: &str = "name: live_check\nduration_s: 1.0\ncontroller: {kind: open_loop, period_s: 0.005, source: constant, voltage_v: 1.0}\n";
 const SAMPLES: usize = 201;
-/// `/tf` and `/scene` come every 20 ms of simulation time: t = 0, 0.02, ..., 1.0 s.
-const DISPLAY_SAMPLES: usize = 51;
+/// `/tf` and `/scene` come every 40 ms of simulation time: t = 0, 0.04, ..., 1.0 s.
+const DISPLAY_SAMPLES: usize = 26;
 const VOLTAGE_V: f64 = 1.0;
 /// The longest any single step may take (a read, the server starting, the run ending).
 const STEP_TIMEOUT: Duration = Duration::from_secs(60);
@@ -104,7 +104,7 @@ struct Client {
 }
 
 impl Client {
-    /// Connects and reads until the three topics are advertised.
+    /// Connects and reads until the six topics are advertised.
     fn connect(port: u16) -> Client {
         let stream = TcpStream::connect(("127.0.0.1", port)).unwrap();
         stream.set_read_timeout(Some(STEP_TIMEOUT)).unwrap();
@@ -124,8 +124,8 @@ impl Client {
             channels: BTreeMap::new(),
             subscriptions: HashMap::new(),
         };
-        while client.channels.len() < 3 {
-            let message = client.read("the advertisement of /telemetry, /tf and /scene");
+        while client.channels.len() < 6 {
+            let message = client.read("the advertisement of the six topics");
             let Message::Text(text) = message else {
                 continue;
             };
@@ -134,11 +134,19 @@ impl Client {
                 continue;
             }
             for channel in message["channels"].as_array().unwrap() {
-                assert_eq!(channel["encoding"], "protobuf", "{channel}");
-                assert_eq!(channel["schemaEncoding"], "protobuf", "{channel}");
-                let schema = base64::engine::general_purpose::STANDARD
-                    .decode(channel["schema"].as_str().unwrap())
-                    .expect("a protobuf schema is advertised in base64");
+                let schema = channel["schema"].as_str().unwrap();
+                let schema = if channel["schemaName"] == "sensor_msgs/msg/JointState" {
+                    // The plot topics: ROS 2 messages, the schema as text.
+                    assert_eq!(channel["encoding"], "cdr", "{channel}");
+                    assert_eq!(channel["schemaEncoding"], "ros2msg", "{channel}");
+                    schema.as_bytes().to_vec()
+                } else {
+                    assert_eq!(channel["encoding"], "protobuf", "{channel}");
+                    assert_eq!(channel["schemaEncoding"], "protobuf", "{channel}");
+                    base64::engine::general_purpose::STANDARD
+                        .decode(schema)
+                        .expect("a protobuf schema is advertised in base64")
+                };
                 client.channels.insert(
                     channel["topic"].as_str().unwrap().to_string(),
                     Channel {
@@ -270,7 +278,10 @@ fn check_live_view(test_name: &str, target: &str) {
         early.channels["/telemetry"].schema_name,
         "stewart.Telemetry"
     );
-    assert_eq!(early.channels["/tf"].schema_name, "foxglove.FrameTransform");
+    assert_eq!(
+        early.channels["/tf"].schema_name,
+        "foxglove.FrameTransforms"
+    );
     assert_eq!(early.channels["/scene"].schema_name, "foxglove.SceneUpdate");
     // The run starts once a client subscribes.
     early.subscribe(&["/telemetry", "/tf"]);

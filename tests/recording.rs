@@ -67,10 +67,15 @@ fn telemetry_equals_an_independent_simulation_of_the_plant() {
     assert_eq!(
         topics,
         [
-            ("/scene".to_string(), "foxglove.SceneUpdate".to_string()),
-            ("/telemetry".to_string(), "stewart.Telemetry".to_string()),
-            ("/tf".to_string(), "foxglove.FrameTransform".to_string()),
+            ("/legs", "sensor_msgs/msg/JointState"),
+            ("/motors", "sensor_msgs/msg/JointState"),
+            ("/pose", "sensor_msgs/msg/JointState"),
+            ("/robot_description", "std_msgs/msg/String"),
+            ("/scene", "foxglove.SceneUpdate"),
+            ("/telemetry", "stewart.Telemetry"),
+            ("/tf", "foxglove.FrameTransforms"),
         ]
+        .map(|(topic, schema)| (topic.to_string(), schema.to_string()))
     );
     let metadata_index = summary.metadata_indexes.first().expect("a metadata record");
     let metadata = mcap::read::metadata(&bytes, metadata_index).unwrap();
@@ -158,12 +163,17 @@ fn transforms_follow_the_pose() {
         match message.channel.topic.as_str() {
             "/tf" => {
                 use prost::Message as _;
-                let tf = foxglove::messages::FrameTransform::decode(&message.data[..]).unwrap();
+                let tf = foxglove::messages::FrameTransforms::decode(&message.data[..]).unwrap();
+                assert_eq!(tf.transforms.len(), 13, "the platform and 12 leg parts");
+                let platform = &tf.transforms[0];
                 assert_eq!(
-                    (tf.parent_frame_id.as_str(), tf.child_frame_id.as_str()),
+                    (
+                        platform.parent_frame_id.as_str(),
+                        platform.child_frame_id.as_str()
+                    ),
                     ("base", "platform")
                 );
-                let z = tf.translation.unwrap().z;
+                let z = platform.translation.clone().unwrap().z;
                 assert_eq!(z, pose_z[&message.log_time], "at {} ns", message.log_time);
                 transform_times.push(message.log_time);
             }
@@ -177,8 +187,8 @@ fn transforms_follow_the_pose() {
             _ => {}
         }
     }
-    // The 3D view at 50 Hz of simulation time: t = 0, 0.02, ..., 0.3 s, both topics together.
-    let display_times: Vec<u64> = (0..=15).map(|i| i * 20_000_000).collect();
+    // The 3D view at 25 Hz of simulation time: t = 0, 0.04, ..., 0.28 s, both topics together.
+    let display_times: Vec<u64> = (0..=7).map(|i| i * 40_000_000).collect();
     assert_eq!(transform_times, display_times);
     assert_eq!(scene_times, display_times);
 }

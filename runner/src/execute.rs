@@ -103,7 +103,8 @@ pub fn run_scenario(
             platform_joints_m: geometry.platform_joints_m,
         };
         let path = options.out_dir.join(format!("{}.mcap", scenario.name));
-        Some(Recorder::create(&path, &metadata, scene).map_err(RunError)?)
+        let robot_description = crate::record::robot::urdf(&scenario.params);
+        Some(Recorder::create(&path, &metadata, scene, &robot_description).map_err(RunError)?)
     } else {
         None
     };

@@ -1,7 +1,10 @@
-//! MCAP recording of a run (design.md §3): `/telemetry`, `/tf`, `/scene` and one metadata
-//! record. Log and publish times are simulation time in nanoseconds. Chunks are uncompressed,
-//! carry message indexes (Foxglove's indexed reader seeks with them) and are written as they
-//! fill, whole, so a killed run leaves a file that is readable up to its last complete chunk.
+//! MCAP recording of a run (design.md §3): `/robot_description` (the URDF, once at t = 0),
+//! `/telemetry`, `/tf`, `/scene`, the plot topics `/pose`, `/legs`, `/motors` (see
+//! [`sample_messages`]), `/faults` when a fault fired, and one metadata record. MCAP encodes per
+//! channel: the ROS 2 topics are CDR beside the protobuf ones. Log and publish times are
+//! simulation time in nanoseconds. Chunks are uncompressed, carry message indexes (Foxglove's
+//! indexed reader seeks with them) and are written as they fill, whole, so a killed run leaves a
+//! file that is readable up to its last complete chunk.
 //! No CRCs: chunk and data-section CRCs are 0, which the MCAP spec defines as "not computed"
 //! (readers skip the check); hashing and the copies it needs cost more than the rest of the
 //! writer. The summary section keeps its CRC. [`mcap_file`] writes the file: messages are
@@ -10,13 +13,16 @@
 
 pub mod faults;
 pub mod mcap_file;
+pub mod plots;
+pub mod robot;
+pub mod ros2;
 pub mod sample_messages;
 pub mod scene;
 pub mod telemetry;
 
 use crate::signals::SampleRow;
 use mcap_file::McapFile;
-use sample_messages::{MessageSink, SampleEncoder, Topic, MESSAGE_ENCODING};
+use sample_messages::{MessageSink, SampleEncoder, Topic};
 use scene::SceneGeometry;
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -33,6 +39,7 @@ pub const LIBRARY: &str = concat!("stewart-run/", env!("CARGO_PKG_VERSION"));
 pub const TELEMETRY_TOPIC: &str = "/telemetry";
 pub const TF_TOPIC: &str = "/tf";
 pub const SCENE_TOPIC: &str = "/scene";
+pub const ROBOT_DESCRIPTION_TOPIC: &str = "/robot_description";
 /// Name of the metadata record.
 pub const METADATA_NAME: &str = "stewart-run";
 
@@ -54,7 +61,7 @@ pub struct RunMetadata {
 pub struct Recorder {
     writer: McapFile<File>,
     /// MCAP channel id of each [`Topic`], in `Topic::ALL` order.
-    channels: [u16; 3],
+    channels: [u16; Topic::ALL.len()],
     /// `/faults`, added with the first fault event.
     faults_channel: Option<u16>,
     sequence: u32,
@@ -64,7 +71,7 @@ pub struct Recorder {
 /// The recorder's side of [`SampleEncoder::encode_into`]: each message straight into the chunk.
 struct ChunkSink<'a> {
     writer: &'a mut McapFile<File>,
-    channels: &'a [u16; 3],
+    channels: &'a [u16; Topic::ALL.len()],
     sequence: &'a mut u32,
 }
 
@@ -87,11 +94,13 @@ impl MessageSink for ChunkSink<'_> {
 }
 
 impl Recorder {
-    /// Creates the file and writes the header, the metadata record and the channel definitions.
+    /// Creates the file and writes the header, the metadata record, the channel definitions
+    /// and, at t = 0, `robot_description` (the URDF, [`robot::urdf`]) on `/robot_description`.
     pub fn create(
         path: &Path,
         metadata: &RunMetadata,
         geometry: SceneGeometry,
+        robot_description: &str,
     ) -> Result<Self, String> {
         remove_earlier_recording(path)?;
         let file =
@@ -102,17 +111,39 @@ impl Recorder {
         writer
             .write_metadata(METADATA_NAME, &metadata_map(metadata))
             .map_err(write_error)?;
-        let mut channels = [0; 3];
+        let schema_id = writer.add_schema(
+            ros2::STRING_SCHEMA_NAME,
+            ros2::SCHEMA_ENCODING,
+            ros2::STRING_DEFINITION.as_bytes(),
+        );
+        let description_channel =
+            writer.add_channel(schema_id, ROBOT_DESCRIPTION_TOPIC, ros2::MESSAGE_ENCODING);
+        let mut channels = [0; Topic::ALL.len()];
+        let mut schema_ids: Vec<((String, String, Vec<u8>), u16)> = Vec::new();
         for (channel, topic) in channels.iter_mut().zip(Topic::ALL) {
-            let (name, encoding, data) = topic.schema();
-            let schema_id = writer.add_schema(&name, &encoding, &data);
-            *channel = writer.add_channel(schema_id, topic.name(), MESSAGE_ENCODING);
+            let schema = topic.schema();
+            // Topics of one schema share it.
+            let schema_id = match schema_ids.iter().find(|(s, _)| *s == schema) {
+                Some((_, id)) => *id,
+                None => {
+                    let id = writer.add_schema(&schema.0, &schema.1, &schema.2);
+                    schema_ids.push((schema, id));
+                    id
+                }
+            };
+            *channel = writer.add_channel(schema_id, topic.name(), topic.message_encoding());
         }
+        let sequence = 1;
+        writer
+            .write_message(description_channel, sequence, 0, |out| {
+                ros2::encode_string(robot_description, out)
+            })
+            .map_err(write_error)?;
         Ok(Recorder {
             writer,
             channels,
             faults_channel: None,
-            sequence: 0,
+            sequence,
             encoder: SampleEncoder::new(geometry),
         })
     }

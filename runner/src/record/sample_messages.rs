@@ -1,40 +1,69 @@
 //! The one place that turns a controller sample into the messages of a run: `/telemetry` for
 //! every sample (lossless: the report, the replay and the trace checks are built from it), and
-//! the 3D view, `/tf` and `/scene`, once every [`DISPLAY_PERIOD_S`] of simulation time (a 3D
-//! panel shows the latest transform; publishing both at the same instants keeps the platform
-//! plate, drawn in the `/tf` frame, and the legs, drawn in `/scene`, in step). The MCAP
-//! recorder and the live Foxglove server both publish what this produces, so a live view and a
+//! for the viewers, once every [`DISPLAY_PERIOD_S`] of simulation time, the 3D view, `/tf` (the
+//! pose of every link of the URDF on `/robot_description`, see [`super::robot`]) and `/scene`
+//! (a 3D panel shows the latest transform; publishing both at the same instants keeps the links
+//! and the `/scene` drawing in step), and the plots `/pose`, `/legs` and `/motors`
+//! (`sensor_msgs/msg/JointState`, see [`super::plots`]). The MCAP recorder and the live Foxglove server both publish what this produces, so a live view and a
 //! recording of the same run carry the same bytes.
 
+use super::plots::{self, PlotTopic};
+use super::robot::{self, MOVING_LINK_COUNT};
 use super::scene::{self, SceneGeometry};
-use super::telemetry;
+use super::{ros2, telemetry};
 use crate::signals::{SampleRow, SignalGroup, SignalId};
+use foxglove::messages::{FrameTransform, FrameTransforms, Quaternion, Vector3};
 use foxglove::Encode;
 
-/// `/tf` and `/scene` are published at most this often (simulation time): 50 Hz, a display
-/// rate. At 1 kHz a `/tf` per sample was 13 % of the file and of the recording's CPU time.
-pub const DISPLAY_PERIOD_S: f64 = 0.02;
+/// The viewers' topics are published at most this often (simulation time): 25 Hz, a display
+/// rate (`/telemetry` has every sample). At 1 kHz a platform-only `/tf` per sample was 13 % of
+/// the file and of the recording's CPU time; at 25 Hz the 13 link transforms, the scene and the
+/// three plots together are 9 % of it (at 50 Hz they were 15 %).
+pub const DISPLAY_PERIOD_S: f64 = 0.04;
 
-/// The topics of a run, with their schemas.
+/// The topics published per sample, with their schemas.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Topic {
     Telemetry,
     Tf,
     Scene,
+    Pose,
+    Legs,
+    Motors,
 }
 
 impl Topic {
-    pub const ALL: [Topic; 3] = [Topic::Telemetry, Topic::Tf, Topic::Scene];
+    pub const ALL: [Topic; 6] = [
+        Topic::Telemetry,
+        Topic::Tf,
+        Topic::Scene,
+        Topic::Pose,
+        Topic::Legs,
+        Topic::Motors,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
             Topic::Telemetry => super::TELEMETRY_TOPIC,
             Topic::Tf => super::TF_TOPIC,
             Topic::Scene => super::SCENE_TOPIC,
+            Topic::Pose | Topic::Legs | Topic::Motors => self.plot().topic,
         }
     }
 
-    /// `(schema name, schema encoding, schema data)`; the message encoding is `protobuf`.
+    /// The plot a JointState topic carries.
+    fn plot(self) -> PlotTopic {
+        match self {
+            Topic::Pose => plots::pose(),
+            Topic::Legs => plots::legs(),
+            Topic::Motors => plots::motors(),
+            Topic::Telemetry | Topic::Tf | Topic::Scene => {
+                unreachable!("{self:?} is not a plot topic")
+            }
+        }
+    }
+
+    /// `(schema name, schema encoding, schema data)`.
     pub fn schema(self) -> (String, String, Vec<u8>) {
         fn of<T: Encode>() -> (String, String, Vec<u8>) {
             let schema = T::get_schema().expect("foxglove message types carry a schema");
@@ -46,14 +75,27 @@ impl Topic {
                 "protobuf".to_string(),
                 telemetry::schema_descriptor_set(),
             ),
-            Topic::Tf => of::<foxglove::messages::FrameTransform>(),
+            Topic::Tf => of::<FrameTransforms>(),
             Topic::Scene => of::<foxglove::messages::SceneUpdate>(),
+            Topic::Pose | Topic::Legs | Topic::Motors => (
+                ros2::JOINT_STATE_SCHEMA_NAME.to_string(),
+                ros2::SCHEMA_ENCODING.to_string(),
+                ros2::JOINT_STATE_DEFINITION.as_bytes().to_vec(),
+            ),
+        }
+    }
+
+    /// The message encoding: `protobuf` for the protobuf schemas, `cdr` for the ROS 2 ones.
+    pub fn message_encoding(self) -> &'static str {
+        match self {
+            Topic::Telemetry | Topic::Tf | Topic::Scene => PROTOBUF,
+            Topic::Pose | Topic::Legs | Topic::Motors => ros2::MESSAGE_ENCODING,
         }
     }
 }
 
-/// The message encoding of every topic.
-pub const MESSAGE_ENCODING: &str = "protobuf";
+/// The message encoding of the protobuf topics.
+pub const PROTOBUF: &str = "protobuf";
 
 /// Where [`SampleEncoder::encode_into`] puts the messages of a sample.
 pub trait MessageSink {
@@ -72,7 +114,9 @@ pub trait MessageSink {
 pub struct SampleEncoder {
     geometry: SceneGeometry,
     /// Reused `/tf` message (its frame ids never change).
-    transform: foxglove::messages::FrameTransform,
+    transforms: FrameTransforms,
+    /// The plot topics with what they show.
+    plots: [(Topic, PlotTopic); 3],
     next_display_t_s: f64,
     /// The buffer [`SampleEncoder::encode`] encodes into.
     #[cfg(feature = "foxglove-live")]
@@ -105,7 +149,17 @@ impl SampleEncoder {
     pub fn new(geometry: SceneGeometry) -> Self {
         SampleEncoder {
             geometry,
-            transform: scene::platform_transform(0, &[0.0; 6]),
+            transforms: FrameTransforms {
+                transforms: robot::moving_links()
+                    .into_iter()
+                    .map(|child| FrameTransform {
+                        parent_frame_id: scene::BASE_FRAME.to_string(),
+                        child_frame_id: child,
+                        ..Default::default()
+                    })
+                    .collect(),
+            },
+            plots: [Topic::Pose, Topic::Legs, Topic::Motors].map(|t| (t, t.plot())),
             next_display_t_s: 0.0,
             #[cfg(feature = "foxglove-live")]
             buffer: Vec::with_capacity(telemetry::encoded_len().max(4096)),
@@ -130,8 +184,8 @@ impl SampleEncoder {
         result
     }
 
-    /// Puts the messages of one sample into `sink`, in the order telemetry, then transform and
-    /// scene when a display instant is due. Stops at the first error.
+    /// Puts the messages of one sample into `sink`, in the order telemetry, then, when a display
+    /// instant is due, transforms, scene and plots. Stops at the first error.
     pub fn encode_into<S: MessageSink>(
         &mut self,
         row: &SampleRow,
@@ -148,10 +202,10 @@ impl SampleEncoder {
         self.next_display_t_s = t_s + DISPLAY_PERIOD_S;
         let pose: [f64; 6] =
             std::array::from_fn(|i| row[SignalId::new(SignalGroup::Pose, i).column()]);
-        scene::update_platform_transform(&mut self.transform, t_ns, &pose);
-        let transform = &self.transform;
+        update_link_transforms(&mut self.transforms, t_ns, &self.geometry, &pose);
+        let transforms = &self.transforms;
         sink.message(Topic::Tf, t_ns, |out| {
-            transform.encode(out).expect("a Vec grows as needed")
+            transforms.encode(out).expect("a Vec grows as needed")
         })?;
         let geometry = &self.geometry;
         sink.message(Topic::Scene, t_ns, |out| {
@@ -159,6 +213,32 @@ impl SampleEncoder {
                 .encode(out)
                 .expect("a Vec grows as needed")
         })?;
+        for (topic, plot) in &self.plots {
+            sink.message(*topic, t_ns, |out| plot.encode(t_ns, row, out))?;
+        }
         Ok(())
+    }
+}
+
+/// Sets the timestamp and pose of every link's transform (in [`robot::moving_links`] order).
+fn update_link_transforms(
+    transforms: &mut FrameTransforms,
+    t_ns: u64,
+    geometry: &SceneGeometry,
+    pose: &[f64; 6],
+) {
+    let poses = robot::link_poses(geometry, pose);
+    debug_assert_eq!(transforms.transforms.len(), MOVING_LINK_COUNT);
+    for (transform, link) in transforms.transforms.iter_mut().zip(&poses) {
+        let [x, y, z] = link.translation_m;
+        let [qx, qy, qz, qw] = link.rotation;
+        transform.timestamp = Some(scene::timestamp(t_ns));
+        transform.translation = Some(Vector3 { x, y, z });
+        transform.rotation = Some(Quaternion {
+            x: qx,
+            y: qy,
+            z: qz,
+            w: qw,
+        });
     }
 }

@@ -1,12 +1,12 @@
-//! Foxglove `/tf` and `/scene` messages: the platform frame in the base frame and a 3D scene of
-//! the base plate, the platform plate and the six legs.
+//! The Foxglove `/scene` message, a 3D scene of the base plate, the platform plate and the six
+//! legs, and the frame names and rotations it shares with `/tf` ([`super::robot`]).
 
 use foxglove::messages::{
-    line_primitive, Color, CylinderPrimitive, FrameTransform, LinePrimitive, Point3, Pose,
-    Quaternion, SceneEntity, SceneUpdate, Timestamp, Vector3,
+    line_primitive, Color, CylinderPrimitive, LinePrimitive, Point3, Pose, Quaternion, SceneEntity,
+    SceneUpdate, Timestamp, Vector3,
 };
 
-/// Frame ids used in `/tf` and `/scene`.
+/// Frame ids used in `/tf` and `/scene` (the URDF's link names).
 pub const BASE_FRAME: &str = "base";
 pub const PLATFORM_FRAME: &str = "platform";
 
@@ -61,34 +61,6 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
         a[2] * b[0] - a[0] * b[2],
         a[0] * b[1] - a[1] * b[0],
     ]
-}
-
-/// Sets timestamp, translation and rotation of a `base → platform` transform in place.
-pub fn update_platform_transform(transform: &mut FrameTransform, t_ns: u64, pose: &[f64; 6]) {
-    let q = quaternion_from_euler(pose[3], pose[4], pose[5]);
-    transform.timestamp = Some(timestamp(t_ns));
-    transform.translation = Some(Vector3 {
-        x: pose[0],
-        y: pose[1],
-        z: pose[2],
-    });
-    transform.rotation = Some(Quaternion {
-        x: q[0],
-        y: q[1],
-        z: q[2],
-        w: q[3],
-    });
-}
-
-/// `base → platform` at `pose = [x, y, z, roll, pitch, yaw]`.
-pub fn platform_transform(t_ns: u64, pose: &[f64; 6]) -> FrameTransform {
-    let mut transform = FrameTransform {
-        parent_frame_id: BASE_FRAME.to_string(),
-        child_frame_id: PLATFORM_FRAME.to_string(),
-        ..Default::default()
-    };
-    update_platform_transform(&mut transform, t_ns, pose);
-    transform
 }
 
 fn plate(radius_m: f64, color: Color) -> CylinderPrimitive {

@@ -164,7 +164,8 @@ mod tests {
             base_joints_m: [[0.1, 0.0, 0.0]; 6],
             platform_joints_m: [[0.05, 0.0, 0.0]; 6],
         };
-        let mut recorder = Recorder::create(path, &metadata, geometry).unwrap();
+        let urdf = crate::record::robot::urdf(&stewart_model::Params::default());
+        let mut recorder = Recorder::create(path, &metadata, geometry, &urdf).unwrap();
         for (k, row) in rows.iter().enumerate() {
             let mut row = *row;
             row[0] = k as f64 * 0.001;

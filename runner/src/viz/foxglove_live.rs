@@ -5,7 +5,7 @@
 //! new session so Foxglove clears the previous one. A client that subscribes to `/scene` in the
 //! middle of a run is sent the run's last scene at once.
 
-use crate::record::sample_messages::{SampleEncoder, Topic, MESSAGE_ENCODING};
+use crate::record::sample_messages::{SampleEncoder, Topic};
 use crate::record::scene::SceneGeometry;
 use crate::signals::SampleRow;
 use foxglove::websocket::{ChannelView, Client, ServerListener};
@@ -81,7 +81,7 @@ impl FoxgloveServer {
                 let (name, encoding, data) = topic.schema();
                 ChannelBuilder::new(topic.name())
                     .context(&context)
-                    .message_encoding(MESSAGE_ENCODING)
+                    .message_encoding(topic.message_encoding())
                     .schema(Schema::new(name, encoding, data))
                     .build_raw()
                     .map_err(|e| {
