@@ -8,6 +8,9 @@
 #   socat                                  : pseudo-terminal pairs for the serial-path tests
 #   chromium                               : headless rendering check of report.html
 #   gcc-arm-none-eabi                      : cross-build of the C protocol library
+#   xvfb mesa-vulkan-drivers libgl1-mesa-dri libvulkan1 libegl1 libxkbcommon-x11-0 libxcursor1
+#   libxi6 libxrandr2                      : the Rerun viewer on a virtual display with Mesa's
+#                                             software renderer (ci/rerun-native.sh's screenshot)
 set -euo pipefail
 SUDO=""
 if [ "$(id -u)" != 0 ]; then SUDO="sudo"; fi
@@ -15,4 +18,6 @@ export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update
 $SUDO apt-get install -y --no-install-recommends \
   rustc-web cargo-web rust-web-src rust-web-clippy lld-22 \
-  qemu-system-arm socat chromium gcc-arm-none-eabi pkg-config libudev-dev python3 python3-venv python3-yaml time bc
+  qemu-system-arm socat chromium gcc-arm-none-eabi pkg-config libudev-dev python3 python3-venv python3-yaml time bc \
+  xvfb mesa-vulkan-drivers libgl1-mesa-dri libvulkan1 libegl1 libxkbcommon-x11-0 libxcursor1 \
+  libxi6 libxrandr2

@@ -40,5 +40,8 @@ HIL_OUT="$PWD/runs/hil" bash ci/hil-suite.sh   # runs/hil/{sim,qemu}: keeps the 
 step "control laws and lab 4 part B on the firmware in QEMU: compute-time column, verdicts as sim"
 QEMU_LAWS_OUT="$PWD/runs/qemu-laws" bash ci/qemu-laws.sh
 
+step "recordings in the stock Rerun viewer (pip rerun-sdk, no rerun feature): URDF, /tf, plots, screenshot"
+bash ci/rerun-native.sh
+
 step "viewers: replay, --rerun-live, --foxglove-live (features rerun, foxglove-live; sim and QEMU)"
 bash ci/viz-tests.sh

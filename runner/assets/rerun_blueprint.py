@@ -42,11 +42,17 @@ def blueprint():
         name="platform",
         origin="/",
         contents=[f"{ROBOT_ENTITY}/**", "/tf"],
+        # From the front right, above the platform's height, looking at mid-leg (base frame, m).
+        eye_controls=rrb.EyeControls3D(
+            position=(0.75, -0.65, 0.55), look_target=(0.0, 0.0, 0.12), eye_up=(0.0, 0.0, 1.0)
+        ),
     )
     plots = [rrb.TimeSeriesView(name=title, origin=path) for path, title in PLOTS]
     return rrb.Blueprint(
         rrb.Horizontal(scene, rrb.Grid(*plots, grid_columns=3), column_shares=[2, 3]),
         rrb.TimePanel(timeline=TIMELINE),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
         auto_views=False,
     )
 
