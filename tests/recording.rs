@@ -173,7 +173,7 @@ fn transforms_follow_the_pose() {
                     ),
                     ("base", "platform")
                 );
-                let z = platform.translation.clone().unwrap().z;
+                let z = platform.translation.unwrap().z;
                 assert_eq!(z, pose_z[&message.log_time], "at {} ns", message.log_time);
                 transform_times.push(message.log_time);
             }

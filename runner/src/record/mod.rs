@@ -119,15 +119,15 @@ impl Recorder {
         let description_channel =
             writer.add_channel(schema_id, ROBOT_DESCRIPTION_TOPIC, ros2::MESSAGE_ENCODING);
         let mut channels = [0; Topic::ALL.len()];
-        let mut schema_ids: Vec<((String, String, Vec<u8>), u16)> = Vec::new();
+        // Schema ids by schema name: topics of one schema share it.
+        let mut schema_ids: Vec<(String, u16)> = Vec::new();
         for (channel, topic) in channels.iter_mut().zip(Topic::ALL) {
-            let schema = topic.schema();
-            // Topics of one schema share it.
-            let schema_id = match schema_ids.iter().find(|(s, _)| *s == schema) {
+            let (name, encoding, data) = topic.schema();
+            let schema_id = match schema_ids.iter().find(|(n, _)| *n == name) {
                 Some((_, id)) => *id,
                 None => {
-                    let id = writer.add_schema(&schema.0, &schema.1, &schema.2);
-                    schema_ids.push((schema, id));
+                    let id = writer.add_schema(&name, &encoding, &data);
+                    schema_ids.push((name, id));
                     id
                 }
             };

@@ -210,9 +210,8 @@ mod tests {
             assert_eq!(lower.rotation[2], 0.0, "no turn about the base z axis");
             // The lower frame's z axis, carried along by the leg length, reaches the upper frame.
             let z = rotate(lower.rotation, [0.0, 0.0, 1.0]);
-            for k in 0..3 {
-                let reached = lower.translation_m[k] + lengths[leg] * z[k];
-                assert!((reached - upper.translation_m[k]).abs() < 1e-12);
+            for ((from, to), axis) in lower.translation_m.iter().zip(upper.translation_m).zip(z) {
+                assert!((from + lengths[leg] * axis - to).abs() < 1e-12);
             }
         }
     }
