@@ -18,7 +18,7 @@ use foxglove::Encode;
 /// The viewers' topics are published at most this often (simulation time): 25 Hz, a display
 /// rate (`/telemetry` has every sample). At 1 kHz a platform-only `/tf` per sample was 13 % of
 /// the file and of the recording's CPU time; at 25 Hz the 13 link transforms, the scene and the
-/// three plots together are 9 % of it (at 50 Hz they were 15 %).
+/// three plots together are 7.9 % of a 1 kHz recording (at 50 Hz they would be 15 %).
 pub const DISPLAY_PERIOD_S: f64 = 0.04;
 
 /// The topics published per sample, with their schemas.
