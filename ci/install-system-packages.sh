@@ -11,6 +11,9 @@
 #   slurm-wlm munge                        : a single-node Slurm cluster for the job-array test
 #                                             (ci/slurm-cluster.sh, ci/slurm-test.sh)
 #   shellcheck                             : lint of the shipped Slurm script (ci/validate-shard-examples.sh)
+#   xvfb mesa-vulkan-drivers libgl1-mesa-dri libvulkan1 libegl1 libxkbcommon-x11-0 libxcursor1
+#   libxi6 libxrandr2                      : the Rerun viewer on a virtual display with Mesa's
+#                                             software renderer (ci/rerun-native.sh's screenshot)
 set -euo pipefail
 SUDO=""
 if [ "$(id -u)" != 0 ]; then SUDO="sudo"; fi
@@ -19,6 +22,8 @@ PACKAGES=(
   rustc-web cargo-web rust-web-src rust-web-clippy lld-22
   qemu-system-arm socat chromium gcc-arm-none-eabi pkg-config libudev-dev python3 python3-venv python3-yaml time bc
   slurm-wlm munge shellcheck
+  xvfb mesa-vulkan-drivers libgl1-mesa-dri libvulkan1 libegl1 libxkbcommon-x11-0 libxcursor1
+  libxi6 libxrandr2
 )
 # Already installed (a second call, e.g. from ci/test.sh after .ci/run): nothing to do, no network.
 if dpkg-query -W -f='${Status}\n' "${PACKAGES[@]}" 2>/dev/null | grep -vq '^install ok installed$' ||
