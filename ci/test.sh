@@ -34,6 +34,9 @@ step "the C controller on a pty against stewart-run --target serial equals --tar
 python3 firmware/c/tests/serial_scenarios.py --stewart-run target/release/stewart-run \
   --controller firmware/c/build/host/stewart_c_controller --out runs/c-serial scenarios/pid_*.yaml
 
+step "serial timing at 115200 baud through the link emulator with the C controller (the Rust controller's ran in cargo test)"
+cargo test --release --quiet -p stewart-runner --test link_timing -- --ignored
+
 step "HIL suite: paper and PID scenarios on the firmware in QEMU against sim, serial-path tests"
 HIL_OUT="$PWD/runs/hil" bash ci/hil-suite.sh   # runs/hil/{sim,qemu}: keeps the suite report in runs/sim
 

@@ -206,6 +206,8 @@ pub fn run_scenario(
                 timing.compute_s,
                 f64::from(timing.retransmissions),
                 f64::from(timing.misses),
+                f64::from(timing.late_commands),
+                f64::from(timing.backlog_bytes),
             ],
         );
         if let Some(recorder) = recorder.as_mut() {

@@ -200,7 +200,7 @@ mod tests {
                 }
                 row[signal(SignalGroup::Energy, 3).column()] = 2.0 * t;
                 let timing_row = match timing {
-                    Timing::Lockstep => [0.0; 6],
+                    Timing::Lockstep => [0.0; 8],
                     Timing::RealTimeWithMisses => {
                         let missed = k % 37 == 5;
                         let late = |v: f64| if missed { f64::NAN } else { v };
@@ -211,10 +211,16 @@ mod tests {
                             late(5e-5 + ((k / 10) % 3) as f64 * 1e-6),
                             (k / 100) as f64,
                             (k / 37) as f64,
+                            (k / 41) as f64,
+                            if missed {
+                                47.0 * (k % 3 + 1) as f64
+                            } else {
+                                0.0
+                            },
                         ]
                     }
                 };
-                row[SignalGroup::Timing.offset()..][..6].copy_from_slice(&timing_row);
+                row[SignalGroup::Timing.offset()..][..8].copy_from_slice(&timing_row);
                 row
             })
             .collect()

@@ -21,14 +21,18 @@ pub const ENERGY_TERMS: [&str; 6] = [
 ];
 /// Components of the controller-timing group: wall-clock period between samples, lateness
 /// against the real-time schedule, round-trip latency and the controller's compute time (s),
-/// then the link's cumulative retransmission and real-time miss counts (all 0 for `sim`).
-pub const TIMING_TERMS: [&str; 6] = [
+/// then the link's cumulative retransmission, real-time miss and late-command counts, and the
+/// real-time backlog: bytes of samples sent whose command had not arrived by the sample's
+/// deadline (all 0 for `sim`).
+pub const TIMING_TERMS: [&str; 8] = [
     "period",
     "jitter",
     "latency",
     "compute",
     "retransmissions",
     "misses",
+    "late_commands",
+    "backlog_bytes",
 ];
 
 /// A group of related signals sharing a prefix and a unit.
@@ -153,13 +157,11 @@ impl SignalGroup {
             SignalGroup::Voltage => "V",
             SignalGroup::Force => "N",
             SignalGroup::Energy => "J",
-            SignalGroup::Timing => {
-                if component >= 4 {
-                    "count"
-                } else {
-                    "s"
-                }
-            }
+            SignalGroup::Timing => match component {
+                0..=3 => "s",
+                4..=6 => "count",
+                _ => "byte",
+            },
         }
     }
 }

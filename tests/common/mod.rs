@@ -142,3 +142,27 @@ pub fn telemetry_field_names(schema: &[u8]) -> Vec<(u32, String)> {
     }
     names
 }
+
+/// `/telemetry` of a recording: one map field name → value per sample (stops at a cut).
+pub fn telemetry_rows(path: &Path) -> Vec<std::collections::BTreeMap<String, f64>> {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut names: Option<std::collections::BTreeMap<u32, String>> = None;
+    let mut rows = Vec::new();
+    for message in mcap::MessageStream::new(&bytes).expect("an MCAP file") {
+        let Ok(message) = message else { break };
+        if message.channel.topic != "/telemetry" {
+            continue;
+        }
+        let names = names.get_or_insert_with(|| {
+            let schema = message.channel.schema.as_ref().expect("a schema");
+            telemetry_field_names(&schema.data).into_iter().collect()
+        });
+        rows.push(
+            decode_doubles(&message.data)
+                .into_iter()
+                .map(|(n, v)| (names[&n].clone(), v))
+                .collect(),
+        );
+    }
+    rows
+}

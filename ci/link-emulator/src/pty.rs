@@ -40,7 +40,8 @@ impl Pty {
     /// Opens a new pty pair in raw mode.
     pub fn open() -> io::Result<Pty> {
         // SAFETY: posix_openpt returns a new fd or -1; the OwnedFd takes it over.
-        let master = check(unsafe { libc::posix_openpt(libc::O_RDWR | libc::O_NOCTTY) })?;
+        let master =
+            check(unsafe { libc::posix_openpt(libc::O_RDWR | libc::O_NOCTTY | libc::O_CLOEXEC) })?;
         let master = unsafe { OwnedFd::from_raw_fd(master) };
         check(unsafe { libc::grantpt(master.as_raw_fd()) })?;
         check(unsafe { libc::unlockpt(master.as_raw_fd()) })?;

@@ -18,11 +18,11 @@ use stewart_runtime::{
 
 /// Longest sleep between two looks at the tty while idle.
 const IDLE_WAIT: Duration = Duration::from_millis(20);
-/// How long a read of an empty receive buffer waits for a byte. The loop polls the UART
-/// between bytes (a firmware spins); on a shared host a short wait in the kernel instead of a
-/// busy read keeps the spin from taking a whole core, and is far below a character time at
-/// 115200 baud (86.8 µs).
-const READ_WAIT: Duration = Duration::from_micros(20);
+/// How long a read of an empty receive buffer waits in the kernel for a byte: the loop's spin
+/// time ([`stewart_runtime::SPIN_BEFORE_SLEEP_US`]). Where a firmware spins between the bytes
+/// of a frame, the host process sleeps until the next byte wakes it, as a blocking C
+/// controller does; a busy spin would make the scheduler of a shared host serve it last.
+const READ_WAIT: Duration = Duration::from_micros(stewart_runtime::SPIN_BEFORE_SLEEP_US as u64);
 
 /// The tty as the loop's UART. A hangup (the far end closed) or a read error ends the loop.
 struct TtyUart {

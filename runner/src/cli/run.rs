@@ -41,6 +41,12 @@ pub struct RunArgs {
     #[arg(long, default_value = "lockstep", value_name = "PACING", value_parser = parse_pacing)]
     pub pacing: Pacing,
 
+    /// On serial, run real-time scenarios whose period is shorter than one round trip on the
+    /// wire at --baud (refused otherwise): every sample then misses, and the run counts the
+    /// misses, the late commands and how far behind the link falls.
+    #[arg(long)]
+    pub allow_overrun: bool,
+
     /// Output directory for <scenario>.mcap, summary.json, junit.xml, report.md, report.html
     /// and plots/*.svg.
     #[arg(long, default_value = "runs", value_name = "DIR")]
@@ -102,6 +108,77 @@ pub struct RunArgs {
     /// the MCAP; waits for Foxglove to connect, then runs the scenarios one at a time in real time.
     #[arg(long, value_name = "PORT", num_args = 0..=1, require_equals = true, default_missing_value = "8765")]
     pub foxglove_live: Option<u16>,
+}
+
+/// Scenarios named per message of [`check_wire_limit`].
+const NAMES_SHOWN: usize = 5;
+
+/// Before anything runs on a serial port: warns about every scenario whose period is shorter
+/// than one round trip on the wire at `--baud` (PROTOCOL.md §8: a sample and a command, 68
+/// bytes of 10 bit times at 8N1). Lockstep then runs slower than the period (same results, one
+/// round trip per sample); real time would miss every command, so it is refused (`Err`, exit 2)
+/// unless `--allow-overrun`. QEMU's UART is not paced at the baud rate, so only `serial` is
+/// checked.
+fn check_wire_limit(args: &RunArgs, runs: &crate::shard::ShardRuns) -> Result<(), String> {
+    if !matches!(args.target, TargetSpec::Serial(_)) {
+        return Ok(());
+    }
+    let fastest_us = target::timing::shortest_period_us(args.baud);
+    let mut short: Vec<(String, f64)> = Vec::new();
+    for position in 0..runs.len() {
+        let item = runs.item(position);
+        // The scenarios were checked when planned; a variant that fails here fails its run.
+        if let Ok(scenario) = item.materialize() {
+            if scenario.controller_period_s * 1e6 < fastest_us as f64 {
+                short.push((item.name.clone(), scenario.controller_period_s));
+            }
+        }
+    }
+    let Some(&(_, shortest_s)) = short.iter().min_by(|a, b| a.1.total_cmp(&b.1)) else {
+        return Ok(());
+    };
+    let mut names: Vec<String> = short
+        .iter()
+        .take(NAMES_SHOWN)
+        .map(|(name, period_s)| format!("{name} ({} ms)", period_s * 1e3))
+        .collect();
+    if short.len() > NAMES_SHOWN {
+        names.push(format!("and {} more", short.len() - NAMES_SHOWN));
+    }
+    let rate_hz = target::timing::wire_limited_rate_hz(args.baud);
+    let what = format!(
+        "{} scenario(s) with a period shorter than one round trip on the wire at {} baud 8N1 \
+         ({} bytes = {:.3} ms, at most {rate_hz:.1} Hz): {}",
+        short.len(),
+        args.baud,
+        target::timing::wire_bytes_per_round_trip(),
+        fastest_us as f64 * 1e-3,
+        names.join(", ")
+    );
+    match args.pacing {
+        Pacing::Lockstep => {
+            eprintln!(
+                "warning: {what}\n  lockstep runs them at most at {rate_hz:.1} round trips/s \
+                 (the same results, only slower than their {} ms period)",
+                shortest_s * 1e3
+            );
+            Ok(())
+        }
+        Pacing::RealTime if args.allow_overrun => {
+            eprintln!(
+                "warning: {what}\n  --allow-overrun: real time sends them anyway; expect \
+                 misses, late commands and a growing backlog"
+            );
+            Ok(())
+        }
+        Pacing::RealTime => Err(format!(
+            "error: {what}\n  in real-time pacing every sample would miss its command\n  \
+             help: the fastest period that fits is {fastest_us} µs (controller.period_s: \
+             {}); or raise --baud, use --pacing lockstep, or pass --allow-overrun to run \
+             anyway and count the misses",
+            fastest_us as f64 * 1e-6
+        )),
+    }
 }
 
 fn parse_target(text: &str) -> Result<TargetSpec, String> {
@@ -202,6 +279,10 @@ pub fn execute(args: &RunArgs) -> u8 {
         firmware: args.firmware.clone(),
         log_dir: args.out.clone(),
     };
+    if let Err(message) = check_wire_limit(args, &runs) {
+        eprintln!("{message}");
+        return EXIT_BAD_INPUT;
+    }
     if let Err(e) = target::check_available(&target_options) {
         eprintln!("error: {e}");
         return EXIT_BAD_INPUT;

@@ -675,6 +675,8 @@ pub fn timing(trace: &Trace, pacing: Pacing, baud: u32, measured: bool) -> Optio
         jitter_s: distribution(column(1)),
         retransmissions: last(4) as u32,
         misses: last(5) as u32,
+        late_commands: last(6) as u32,
+        backlog_bytes: distribution(column(7)),
         wire_bytes_per_round_trip: wire_bytes_per_round_trip(),
         wire_limited_rate_hz: wire_limited_rate_hz(baud),
         achieved_rate_hz,

@@ -47,6 +47,8 @@ pub struct LinkCounters {
     pub corrupt_frames: u32,
     /// Commands with a sequence other than the one awaited, and other unexpected messages.
     pub discarded: u32,
+    /// Real time: commands received after their own sample's deadline.
+    pub late_commands: u32,
 }
 
 /// The plant side of one controller session over `stream`.
@@ -66,6 +68,10 @@ pub struct PlantSession<S: ByteStream> {
     samples_sent: u64,
     /// Real time: the newest command received (applied while a later one is missing).
     newest_command: Option<Command>,
+    /// Real time: samples sent whose command has not arrived (sequence, bytes sent), oldest
+    /// first, and the sum of their bytes.
+    unanswered: VecDeque<(u16, u32)>,
+    backlog_bytes: u32,
 }
 
 /// True when sequence `k` is newer than `l` (modulo 2¹⁶, PROTOCOL.md §5.2).
@@ -97,6 +103,8 @@ impl<S: ByteStream> PlantSession<S> {
             schedule_start: None,
             samples_sent: 0,
             newest_command: None,
+            unanswered: VecDeque::new(),
+            backlog_bytes: 0,
         }
     }
 
@@ -111,8 +119,12 @@ impl<S: ByteStream> PlantSession<S> {
     }
 
     /// Encodes `messages` one after the other (each with its delimiter), after a lone 0x00 when
-    /// `flush_first`, and sends them in one write.
-    fn send_messages(&mut self, flush_first: bool, messages: &[Message]) -> Result<(), LinkError> {
+    /// `flush_first`, and sends them in one write; returns the bytes sent.
+    fn send_messages(
+        &mut self,
+        flush_first: bool,
+        messages: &[Message],
+    ) -> Result<usize, LinkError> {
         let mut bytes = Vec::with_capacity(64);
         if flush_first {
             bytes.push(0);
@@ -128,7 +140,8 @@ impl<S: ByteStream> PlantSession<S> {
         }
         self.stream
             .send(&bytes)
-            .map_err(|e| self.stream_error("cannot send to the controller", e))
+            .map_err(|e| self.stream_error("cannot send to the controller", e))?;
+        Ok(bytes.len())
     }
 
     /// The next decoded frame (or decode error), or `None` once `deadline` has passed and
@@ -176,7 +189,7 @@ impl<S: ByteStream> PlantSession<S> {
 
     /// Sends Reset (the controller drops its session; no reply, PROTOCOL.md §3.7).
     fn reset(&mut self) -> Result<(), LinkError> {
-        self.send_messages(true, &[Message::Reset])
+        self.send_messages(true, &[Message::Reset]).map(|_| ())
     }
 
     fn command_timeout(&self) -> Duration {
@@ -257,8 +270,10 @@ impl<S: ByteStream> PlantSession<S> {
         if let Some(wait) = scheduled.checked_duration_since(Instant::now()) {
             std::thread::sleep(wait);
         }
-        self.send_messages(false, &[Message::PlantSample(*sample)])?;
+        let bytes = self.send_messages(false, &[Message::PlantSample(*sample)])?;
         let sent = Instant::now();
+        self.unanswered.push_back((k, bytes as u32));
+        self.backlog_bytes = self.backlog_bytes.saturating_add(bytes as u32);
         let jitter_s = (sent - scheduled).as_secs_f64();
         let period_s = self
             .last_send
@@ -268,6 +283,10 @@ impl<S: ByteStream> PlantSession<S> {
         while let Some(frame) = self.next_frame(deadline)? {
             match frame {
                 Ok(Message::Command(command)) => {
+                    self.answered(command.sequence);
+                    if is_newer(k, command.sequence) {
+                        self.counters.late_commands += 1;
+                    }
                     let newest = self.newest_command.map(|c| c.sequence);
                     if newest.is_none_or(|l| is_newer(command.sequence, l)) {
                         self.newest_command = Some(command);
@@ -310,6 +329,17 @@ impl<S: ByteStream> PlantSession<S> {
         })
     }
 
+    /// Real time: command `j` arrived, so sample `j` and every older one reached the controller.
+    fn answered(&mut self, j: u16) {
+        while let Some(&(sequence, bytes)) = self.unanswered.front() {
+            if is_newer(sequence, j) {
+                break;
+            }
+            self.unanswered.pop_front();
+            self.backlog_bytes = self.backlog_bytes.saturating_sub(bytes);
+        }
+    }
+
     fn timing(
         &self,
         period_s: f64,
@@ -324,6 +354,8 @@ impl<S: ByteStream> PlantSession<S> {
             compute_s: f64::from(command.compute_time_us) * 1e-6,
             retransmissions: self.counters.retransmissions,
             misses: self.counters.misses,
+            late_commands: self.counters.late_commands,
+            backlog_bytes: self.backlog_bytes,
         }
     }
 }
@@ -338,6 +370,8 @@ impl<S: ByteStream> ControllerLink for PlantSession<S> {
         self.schedule_start = None;
         self.samples_sent = 0;
         self.newest_command = None;
+        self.unanswered.clear();
+        self.backlog_bytes = 0;
         let message = Message::Handshake(handshake.clone());
         for _ in 0..HANDSHAKE_ATTEMPTS {
             self.discard_input()?;
@@ -632,6 +666,12 @@ mod tests {
         assert_eq!(applied[5].command, expected[5]);
         let misses: Vec<u32> = applied.iter().map(|e| e.timing.misses).collect();
         assert_eq!(misses, [0, 0, 0, 1, 2, 2, 2, 2]);
+        // Commands 3 and 4 came after their deadlines; samples 3 and 4 (47 bytes each) were
+        // still unanswered at theirs.
+        let late: Vec<u32> = applied.iter().map(|e| e.timing.late_commands).collect();
+        assert_eq!(late, [0, 0, 0, 0, 0, 2, 2, 2]);
+        let backlog: Vec<u32> = applied.iter().map(|e| e.timing.backlog_bytes).collect();
+        assert_eq!(backlog, [0, 0, 0, 47, 94, 0, 0, 0]);
         assert!(applied[3].timing.round_trip_s.is_nan());
         assert!(applied[5].timing.round_trip_s < 0.05);
         // The late commands were received and superseded, not counted as discarded.

@@ -78,6 +78,12 @@ pub struct ExchangeTiming {
     pub retransmissions: u32,
     /// Real-time samples whose command came too late, since the handshake (cumulative).
     pub misses: u32,
+    /// Real time: commands that arrived after their sample's deadline, since the handshake
+    /// (cumulative; received and superseded by a newer one or held).
+    pub late_commands: u32,
+    /// Real time: bytes of the samples sent so far, this one included, whose command had not
+    /// arrived by this sample's deadline — how far behind the link fell (0 in lockstep).
+    pub backlog_bytes: u32,
 }
 
 /// A command and how long it took.

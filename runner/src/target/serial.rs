@@ -4,13 +4,25 @@
 //! cannot interleave bytes), both buffers are flushed, and each scenario opens it afresh and
 //! starts with Reset + Handshake (PROTOCOL.md §5.4), so a run cut off midway leaves nothing
 //! behind for the next one.
+//!
+//! Reads and writes have deadlines of their own: a receive waits at most the read wait it is
+//! given, a send waits up to [`WRITE_TIMEOUT`] for room in the transmit buffer (the port is
+//! non-blocking and each direction polls for itself). A link slower than the loop fills the
+//! buffer and then paces the sends; only a link that takes no byte for the whole write timeout
+//! is an error.
 
 use super::link::{ByteStream, PlantSession};
 use super::LinkError;
 use serialport::{ClearBuffer, DataBits, FlowControl, Parity, SerialPort, StopBits, TTYPort};
-use std::io::{self, Read, Write};
+use std::io::{self, Read};
+use std::os::fd::AsRawFd;
 use std::path::Path;
-use std::time::Duration;
+use std::time::{Duration, Instant};
+
+/// How long a send waits for the transmit buffer to take all its bytes before the link counts
+/// as dead. A full buffer drains at the line rate (a 47-byte sample needs 4.1 ms of room at
+/// 115200 baud, the largest handshake 35 ms at 115200 and 0.42 s at 9600).
+pub const WRITE_TIMEOUT: Duration = Duration::from_secs(1);
 
 /// The plant session over a serial port.
 pub type SerialLink = PlantSession<SerialStream>;
@@ -56,6 +68,12 @@ pub fn connect(path: &Path, baud: u32) -> Result<SerialLink, LinkError> {
             path.display()
         ))
     })?;
+    set_nonblocking(&port).map_err(|e| {
+        LinkError(format!(
+            "{}: cannot make the serial port non-blocking: {e}",
+            path.display()
+        ))
+    })?;
     Ok(PlantSession::new(SerialStream { port, path: name }))
 }
 
@@ -86,10 +104,88 @@ fn open_error(path: &Path, baud: u32, error: &serialport::Error) -> LinkError {
     }
 }
 
+/// `O_NONBLOCK` on the port: a write takes what fits and a read what is there, and the waits are
+/// the `poll`s of [`SerialStream::send`] and of `serialport`'s read.
+fn set_nonblocking(port: &TTYPort) -> io::Result<()> {
+    let fd = port.as_raw_fd();
+    // SAFETY: fcntl on the port's open fd with integer arguments.
+    let flags = unsafe { libc::fcntl(fd, libc::F_GETFL) };
+    if flags < 0 || unsafe { libc::fcntl(fd, libc::F_SETFL, flags | libc::O_NONBLOCK) } < 0 {
+        return Err(io::Error::last_os_error());
+    }
+    Ok(())
+}
+
+/// Waits until `fd` can take bytes or `deadline` passes; false on timeout.
+fn wait_writable(fd: i32, deadline: Instant) -> io::Result<bool> {
+    loop {
+        let wait = deadline.saturating_duration_since(Instant::now());
+        if wait.is_zero() {
+            return Ok(false);
+        }
+        let mut poll_fd = libc::pollfd {
+            fd,
+            events: libc::POLLOUT,
+            revents: 0,
+        };
+        let timeout_ms = libc::c_int::try_from(wait.as_millis().max(1)).unwrap_or(libc::c_int::MAX);
+        // SAFETY: one valid pollfd.
+        match unsafe { libc::poll(&mut poll_fd, 1, timeout_ms) } {
+            n if n > 0 => {
+                if poll_fd.revents & (libc::POLLHUP | libc::POLLERR | libc::POLLNVAL) != 0 {
+                    return Err(io::Error::new(
+                        io::ErrorKind::BrokenPipe,
+                        "the serial port hung up",
+                    ));
+                }
+                return Ok(true);
+            }
+            0 => {}
+            _ => {
+                let error = io::Error::last_os_error();
+                if error.kind() != io::ErrorKind::Interrupted {
+                    return Err(error);
+                }
+            }
+        }
+    }
+}
+
 impl ByteStream for SerialStream {
-    fn send(&mut self, bytes: &[u8]) -> io::Result<()> {
-        self.port.write_all(bytes)?;
-        self.port.flush()
+    /// Hands every byte to the kernel's transmit buffer, waiting for room up to
+    /// [`WRITE_TIMEOUT`] (whatever read wait the last receive used). It does not wait for the
+    /// bytes to leave the wire (no `tcdrain`): the round trip the session measures starts when
+    /// the sample is queued, so it includes the sample's own transmission.
+    fn send(&mut self, mut bytes: &[u8]) -> io::Result<()> {
+        let fd = self.port.as_raw_fd();
+        let deadline = Instant::now() + WRITE_TIMEOUT;
+        while !bytes.is_empty() {
+            // SAFETY: the slice is valid for its length.
+            let n = unsafe { libc::write(fd, bytes.as_ptr().cast(), bytes.len()) };
+            if let Ok(n) = usize::try_from(n) {
+                bytes = &bytes[n..];
+                continue;
+            }
+            let error = io::Error::last_os_error();
+            match error.kind() {
+                io::ErrorKind::Interrupted => {}
+                io::ErrorKind::WouldBlock => {
+                    if !wait_writable(fd, deadline)? {
+                        return Err(io::Error::new(
+                            io::ErrorKind::TimedOut,
+                            format!(
+                                "the transmit buffer did not take the last {} bytes within \
+                                 {} ms: is the link still moving bytes?",
+                                bytes.len(),
+                                WRITE_TIMEOUT.as_millis()
+                            ),
+                        ));
+                    }
+                }
+                _ => return Err(error),
+            }
+        }
+        Ok(())
     }
 
     fn receive(&mut self, buffer: &mut [u8], timeout: Duration) -> io::Result<usize> {

@@ -1,6 +1,7 @@
 //! The link-timing summary of a run (in `summary.json`): distributions of the recorded round-trip
-//! latency, controller compute time and real-time jitter, the retransmission and miss counts,
-//! and the achieved loop rate beside the one the wire allows at the chosen baud rate —
+//! latency, controller compute time and real-time jitter, the retransmission, miss and
+//! late-command counts, how far behind the link fell (the real-time backlog in bytes), and the
+//! achieved loop rate beside the one the wire allows at the chosen baud rate —
 //! accumulated sample by sample as the run goes ([`TimingCheck`]).
 
 use crate::signals::{SampleRow, SignalGroup, SignalId};
@@ -109,6 +110,13 @@ pub fn wire_limited_rate_hz(baud: u32) -> f64 {
     f64::from(baud) / f64::from(BITS_PER_BYTE_8N1) / wire_bytes_per_round_trip() as f64
 }
 
+/// The shortest period, in whole µs (the protocol's unit), that fits one round trip on a UART at
+/// `baud` 8N1: `ceil(bytes · 10 / baud · 10⁶)` (5903 µs at 115200).
+pub fn shortest_period_us(baud: u32) -> u64 {
+    let bits = wire_bytes_per_round_trip() as u64 * u64::from(BITS_PER_BYTE_8N1);
+    (bits * 1_000_000).div_ceil(u64::from(baud.max(1)))
+}
+
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct TimingSummary {
     /// `lockstep` or `realtime`.
@@ -124,6 +132,11 @@ pub struct TimingSummary {
     pub jitter_s: Option<Distribution>,
     pub retransmissions: u32,
     pub misses: u32,
+    /// Real time: commands that arrived after their sample's deadline (0 in lockstep).
+    pub late_commands: u32,
+    /// Real time: bytes of the samples sent whose command had not arrived by each sample's
+    /// deadline — how far behind a link slower than the loop fell (0 in lockstep).
+    pub backlog_bytes: Option<Distribution>,
     /// PlantSample + Command frames, bytes (68 without the pose stream).
     pub wire_bytes_per_round_trip: usize,
     /// What the UART allows at `baud` (169.4 Hz at 115200 8N1). QEMU's UART model does not
@@ -144,6 +157,7 @@ pub struct TimingCheck {
     jitter_s: FiniteValues,
     latency_s: FiniteValues,
     compute_s: FiniteValues,
+    backlog_bytes: FiniteValues,
 }
 
 impl TimingCheck {
@@ -155,6 +169,7 @@ impl TimingCheck {
         self.jitter_s.push(timing(1));
         self.latency_s.push(timing(2));
         self.compute_s.push(timing(3));
+        self.backlog_bytes.push(timing(7));
     }
 
     /// The summary, given the run's last row (`None`: no samples, no summary). `measured` is
@@ -179,6 +194,8 @@ impl TimingCheck {
             jitter_s: self.jitter_s.distribution(),
             retransmissions: last(4) as u32,
             misses: last(5) as u32,
+            late_commands: last(6) as u32,
+            backlog_bytes: self.backlog_bytes.distribution(),
             wire_bytes_per_round_trip: wire_bytes_per_round_trip(),
             wire_limited_rate_hz: wire_limited_rate_hz(baud),
             achieved_rate_hz,
@@ -196,6 +213,10 @@ mod tests {
         assert_eq!(wire_bytes_per_round_trip(), 68);
         assert!((wire_limited_rate_hz(115_200) - 115_200.0 / 680.0).abs() < 1e-9);
         assert!((wire_limited_rate_hz(115_200) - 169.41).abs() < 0.01);
+        // 680 bit times at 115200 baud: 5902.78 µs, rounded up to whole µs.
+        assert_eq!(shortest_period_us(115_200), 5903);
+        assert_eq!(shortest_period_us(921_600), 738);
+        assert!(1e6 / shortest_period_us(230_400) as f64 <= wire_limited_rate_hz(230_400));
     }
 
     fn distribution(values: impl IntoIterator<Item = f64>) -> Option<Distribution> {

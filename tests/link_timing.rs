@@ -1,0 +1,419 @@
+//! The serial path at the true speed of a 115200-baud UART: `stewart-run --target serial` through
+//! the link emulator (ci/link-emulator: 11 520 bytes/s each way at once, optional one-way
+//! latency, bounded transmit buffer) to the Rust controller (the firmwares' loop on a tty) and
+//! to the C controller (firmware/c). A bare pty moves bytes instantly whatever the baud; these
+//! runs see what the wire allows (PROTOCOL.md §8: 68 bytes, 5.903 ms, 169.4 Hz per round trip).
+//!
+//! The C controller's tests are `#[ignore]`d: they need `bash ci/build-c.sh` (or `make -C
+//! firmware/c host`); run them with `cargo test --release --test link_timing -- --ignored`.
+//! The tests take turns (one link at a time), and the rate figures are about the emulated wire:
+//! the only wall-clock expectations are the issue's acceptance figures, with their tolerances
+//! stated where they are checked.
+
+mod common;
+use common::*;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::Mutex;
+use std::thread::JoinHandle;
+use std::time::Duration;
+use stewart_link_emulator::{tty_controller, Emulator, Framing, LineConfig};
+
+/// One link at a time: the runs measure the link, not each other.
+static ONE_LINK: Mutex<()> = Mutex::new(());
+
+/// PROTOCOL.md §8 at 115200 8N1: 115200 / 10 / 68 round trips per second.
+const WIRE_LIMIT_HZ: f64 = 169.411_764_705_882_35;
+
+fn line(latency: Duration) -> LineConfig {
+    LineConfig {
+        baud: 115_200,
+        framing: Framing::EIGHT_N_ONE,
+        latency,
+        tx_buffer: 256,
+    }
+}
+
+/// Which controller sits on the emulator's far end.
+#[derive(Clone, Copy)]
+enum Controller {
+    Rust,
+    C,
+}
+
+/// The C controller `ci/build-c.sh` builds.
+fn c_controller() -> PathBuf {
+    let path = repo_root().join("firmware/c/build/host/stewart_c_controller");
+    assert!(
+        path.is_file(),
+        "{}: missing; run `bash ci/build-c.sh` (or `make -C firmware/c host`) first",
+        path.display()
+    );
+    path
+}
+
+/// The emulator and the controller on its far end; dropping it hangs up the controller.
+struct Rig {
+    emulator: Option<Emulator>,
+    rust: Option<JoinHandle<std::io::Result<()>>>,
+    c: Option<Child>,
+}
+
+impl Rig {
+    fn start(controller: Controller, latency: Duration) -> Rig {
+        let emulator = Emulator::start(line(latency)).expect("two ptys");
+        let device = emulator.path_b().to_path_buf();
+        let mut rig = Rig {
+            emulator: Some(emulator),
+            rust: None,
+            c: None,
+        };
+        match controller {
+            Controller::Rust => {
+                rig.rust = Some(std::thread::spawn(move || {
+                    tty_controller::serve(&device, false)
+                }))
+            }
+            Controller::C => {
+                let child = Command::new(c_controller())
+                    .arg("--device")
+                    .arg(&device)
+                    .args(["--baud", "115200"])
+                    .stdin(Stdio::null())
+                    .stdout(Stdio::null())
+                    .stderr(Stdio::null())
+                    .spawn()
+                    .expect("start the C controller");
+                rig.c = Some(child);
+            }
+        }
+        rig
+    }
+
+    fn target(&self) -> String {
+        let emulator = self.emulator.as_ref().expect("running");
+        format!("serial:{}", emulator.path_a().display())
+    }
+}
+
+impl Drop for Rig {
+    fn drop(&mut self) {
+        // Closing the ptys is the hangup both controllers exit on.
+        drop(self.emulator.take());
+        if let Some(thread) = self.rust.take() {
+            let result = thread.join();
+            if !std::thread::panicking() {
+                result
+                    .expect("no panic")
+                    .expect("the Rust controller ends on hangup");
+            }
+        }
+        if let Some(mut child) = self.c.take() {
+            let status = child.wait().expect("the C controller");
+            if !std::thread::panicking() {
+                assert!(status.success(), "the C controller exited with {status}");
+            }
+        }
+    }
+}
+
+/// A heave step under the suite's PID at 1 kHz; `extra_bound` is appended to `bounds:`.
+fn pid_scenario(dir: &Path, name: &str, duration_s: f64, extra_bound: &str) -> PathBuf {
+    let text = format!(
+        "name: {name}\nduration_s: {duration_s}\ncontroller:\n  kind: pid\n  period_s: 0.001\n  \
+         kp: 20000\n  ki: 200000\n  kd: 40\n  anti_windup: clamp\nreference:\n  add:\n    - \
+         step: {{axis: z, amplitude: 0.01, at_s: 0.05}}\nbounds:\n  - leg_stroke: {{}}\n{extra_bound}"
+    );
+    write_file(dir, &format!("{name}.yaml"), &text)
+}
+
+/// A constant 1 V open loop at `period_s`.
+fn open_loop_scenario(dir: &Path, name: &str, period_s: f64, duration_s: f64) -> PathBuf {
+    let text = format!(
+        "name: {name}\nduration_s: {duration_s}\ncontroller: {{kind: open_loop, period_s: \
+         {period_s}, source: constant, voltage_v: 1.0}}\n"
+    );
+    write_file(dir, &format!("{name}.yaml"), &text)
+}
+
+/// Runs one scenario on `rig` and returns the exit code, stderr and the scenario's summary.
+fn run_on(
+    rig: &Rig,
+    out: &Path,
+    scenario: &Path,
+    extra: &[&str],
+) -> (Option<i32>, String, serde_json::Value) {
+    let target = rig.target();
+    let mut args = vec![
+        "--quiet",
+        "--target",
+        &target,
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend(extra);
+    args.push(scenario.to_str().unwrap());
+    let output = run(&args);
+    let text = std::fs::read_to_string(out.join("summary.json")).unwrap_or_else(|e| {
+        panic!(
+            "no summary.json ({e}); exit {:?}\n{}{}",
+            output.status.code(),
+            stdout(&output),
+            stderr(&output)
+        )
+    });
+    let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let report = summary["scenarios"][0].clone();
+    (output.status.code(), stderr(&output), report)
+}
+
+fn number(value: &serde_json::Value) -> f64 {
+    value
+        .as_f64()
+        .unwrap_or_else(|| panic!("not a number: {value}"))
+}
+
+/// Lockstep runs one round trip per sample, so its rate is the wire's: at least 95 % of the
+/// 169.4 Hz PROTOCOL.md states (5 % = 0.31 ms per round trip for the controller's compute time,
+/// both programs' turnaround and the plant's own step). The round trip itself (sample queued →
+/// command read) is held to that in every build; the loop rate, which adds the plant's step
+/// between round trips, in release builds only (as CI runs it: an unoptimised plant step takes
+/// about 1.7 ms here). Both are medians over the run's samples, so that a few samples delayed by
+/// other processes on the host do not decide it; a host busier than its cores (load above the
+/// core count) slows every sample and fails the check, as it would slow a run on a real board.
+/// Then +1 ms each way adds 2 ms to every round trip: the median moves by 2 ms, ± 0.3 ms for the
+/// host's scheduling of the two runs.
+fn lockstep_holds_the_wire_limit_and_latency_adds_to_the_round_trip(controller: Controller) {
+    let _turn = ONE_LINK.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = scratch_dir("link-lockstep");
+    let scenario = pid_scenario(&dir, "lockstep_wire", 0.5, "");
+    let rig = Rig::start(controller, Duration::ZERO);
+    let (code, err, report) = run_on(&rig, &dir.join("direct"), &scenario, &[]);
+    drop(rig);
+    assert_eq!(code, Some(0), "{err}\n{report}");
+    // The period (1 ms) is shorter than the wire allows: warned about, not refused.
+    assert!(
+        err.contains("warning:") && err.contains("169.4 Hz"),
+        "{err}"
+    );
+    let timing = &report["timing"];
+    assert_eq!(
+        (timing["round_trips"].as_u64(), timing["misses"].as_u64()),
+        (Some(501), Some(0))
+    );
+    let rate = number(&timing["achieved_rate_hz"]);
+    assert!((number(&timing["wire_limited_rate_hz"]) - WIRE_LIMIT_HZ).abs() < 1e-9);
+    eprintln!(
+        "lockstep at 115200: {rate:.1} Hz = {:.1} % of {WIRE_LIMIT_HZ:.1} Hz, latency median {:.3} ms",
+        rate / WIRE_LIMIT_HZ * 100.0,
+        number(&timing["latency_s"]["median"]) * 1e3
+    );
+    // Physically bounded by the wire, and within 5 % of it.
+    assert!(rate <= WIRE_LIMIT_HZ * 1.005, "{rate} Hz beats the wire");
+    let direct_s = number(&timing["latency_s"]["median"]);
+    assert!(
+        (1.0 / WIRE_LIMIT_HZ..=1.0 / (0.95 * WIRE_LIMIT_HZ)).contains(&direct_s),
+        "round trip {direct_s} s against the wire's {} s",
+        1.0 / WIRE_LIMIT_HZ
+    );
+    let mut periods: Vec<f64> = telemetry_rows(&dir.join("direct/lockstep_wire.mcap"))
+        .iter()
+        .skip(1)
+        .map(|row| row["timing_period"])
+        .collect();
+    periods.sort_by(f64::total_cmp);
+    let median_rate = 1.0 / periods[periods.len() / 2];
+    eprintln!(
+        "lockstep loop: median period {:.3} ms = {median_rate:.1} Hz",
+        1e3 / median_rate
+    );
+    if !cfg!(debug_assertions) {
+        assert!(median_rate >= 0.95 * WIRE_LIMIT_HZ, "{median_rate} Hz");
+    }
+
+    let scenario = pid_scenario(&dir, "lockstep_latency", 0.3, "");
+    let rig = Rig::start(controller, Duration::from_millis(1));
+    let (code, err, report) = run_on(&rig, &dir.join("latency"), &scenario, &[]);
+    drop(rig);
+    assert_eq!(code, Some(0), "{err}\n{report}");
+    let timing = &report["timing"];
+    let delayed_s = number(&timing["latency_s"]["median"]);
+    let moved_ms = (delayed_s - direct_s) * 1e3;
+    eprintln!(
+        "+1 ms each way: latency median {:.3} ms (moved {moved_ms:.3} ms), {:.1} Hz",
+        delayed_s * 1e3,
+        number(&timing["achieved_rate_hz"])
+    );
+    assert!((moved_ms - 2.0).abs() <= 0.3, "moved {moved_ms} ms");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Real time at a 10 ms period, above the 5.9 ms round trip: every command is back before the
+/// next sample is due (4 ms of margin for the host), so nothing is missed or late, and nothing
+/// is left queued.
+fn real_time_above_the_round_trip_misses_nothing(controller: Controller) {
+    let _turn = ONE_LINK.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = scratch_dir("link-realtime-fits");
+    let scenario = open_loop_scenario(&dir, "realtime_fits", 0.01, 0.5);
+    let rig = Rig::start(controller, Duration::ZERO);
+    let (code, err, report) = run_on(&rig, &dir.join("out"), &scenario, &["--pacing", "realtime"]);
+    drop(rig);
+    assert_eq!(code, Some(0), "{err}\n{report}");
+    assert!(!err.contains("warning:"), "{err}");
+    let timing = &report["timing"];
+    assert_eq!(timing["round_trips"].as_u64(), Some(51), "{timing}");
+    assert_eq!(timing["misses"].as_u64(), Some(0), "{timing}");
+    assert_eq!(timing["late_commands"].as_u64(), Some(0), "{timing}");
+    assert_eq!(number(&timing["backlog_bytes"]["max"]), 0.0, "{timing}");
+    let latency_s = number(&timing["latency_s"]["max"]);
+    assert!(
+        (68.0 * 10.0 / 115_200.0..0.01).contains(&latency_s),
+        "{timing}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Real time at 1 kHz over a link that carries 245 samples/s: the transmit buffer fills, the
+/// sends then wait for room (they used to fail with "Operation timed out", a target error,
+/// exit 2), and the run goes to the end with its misses and late commands counted. Its bound on
+/// misses fails: exit 1. How far behind the link fell is physical: by the last sample the wire
+/// can have carried at most 11 520 bytes/s of the 47-byte samples sent.
+fn real_time_at_1_khz_runs_to_the_end_and_counts_its_misses(controller: Controller) {
+    let _turn = ONE_LINK.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = scratch_dir("link-realtime-overrun");
+    let bound = "  - max: {signal: timing.misses, value: 0}\n";
+    let scenario = pid_scenario(&dir, "realtime_overrun", 1.0, bound);
+    let rig = Rig::start(controller, Duration::ZERO);
+    let out = dir.join("out");
+    let (code, err, report) = run_on(
+        &rig,
+        &out,
+        &scenario,
+        &["--pacing", "realtime", "--allow-overrun"],
+    );
+    drop(rig);
+    assert_eq!(code, Some(1), "{err}\n{report}");
+    assert!(report["error"].is_null(), "{report}");
+    assert!(err.contains("--allow-overrun"), "{err}");
+    let timing = &report["timing"];
+    assert_eq!(timing["round_trips"].as_u64(), Some(1001), "{timing}");
+    let misses = timing["misses"].as_u64().unwrap();
+    let late = timing["late_commands"].as_u64().unwrap();
+    // Each late command answers a missed sample, at most once.
+    assert!(misses > 0 && late > 0 && late <= misses, "{timing}");
+    let rate = number(&timing["achieved_rate_hz"]);
+    let wall_s = 1000.0 / rate;
+    let sent = 1001.0 * 47.0;
+    let carried_at_most = 11_520.0 * wall_s;
+    let backlog = number(&timing["backlog_bytes"]["max"]);
+    eprintln!(
+        "realtime 1 kHz: {misses} misses, {late} late commands, {rate:.0} samples/s over \
+         {wall_s:.2} s, backlog up to {backlog} bytes (at least {:.0} by the wire)",
+        sent - carried_at_most
+    );
+    assert!(backlog >= sent - carried_at_most, "{timing}");
+    // The recording says it too: the backlog column ends where the summary's maximum is.
+    let rows = telemetry_rows(&out.join("realtime_overrun.mcap"));
+    assert_eq!(rows.len(), 1001);
+    let recorded_max = rows
+        .iter()
+        .map(|r| r["timing_backlog_bytes"])
+        .fold(0.0, f64::max);
+    assert_eq!(recorded_max, backlog);
+    assert_eq!(rows.last().unwrap()["timing_late_commands"], late as f64);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn rust_controller_lockstep_holds_the_wire_limit_and_latency_adds_to_the_round_trip() {
+    lockstep_holds_the_wire_limit_and_latency_adds_to_the_round_trip(Controller::Rust);
+}
+
+#[test]
+fn rust_controller_real_time_above_the_round_trip_misses_nothing() {
+    real_time_above_the_round_trip_misses_nothing(Controller::Rust);
+}
+
+#[test]
+fn rust_controller_real_time_at_1_khz_runs_to_the_end_and_counts_its_misses() {
+    real_time_at_1_khz_runs_to_the_end_and_counts_its_misses(Controller::Rust);
+}
+
+#[test]
+#[ignore = "needs the C controller: bash ci/build-c.sh, then cargo test --test link_timing -- --ignored"]
+fn c_controller_lockstep_holds_the_wire_limit_and_latency_adds_to_the_round_trip() {
+    lockstep_holds_the_wire_limit_and_latency_adds_to_the_round_trip(Controller::C);
+}
+
+#[test]
+#[ignore = "needs the C controller: bash ci/build-c.sh, then cargo test --test link_timing -- --ignored"]
+fn c_controller_real_time_above_the_round_trip_misses_nothing() {
+    real_time_above_the_round_trip_misses_nothing(Controller::C);
+}
+
+#[test]
+#[ignore = "needs the C controller: bash ci/build-c.sh, then cargo test --test link_timing -- --ignored"]
+fn c_controller_real_time_at_1_khz_runs_to_the_end_and_counts_its_misses() {
+    real_time_at_1_khz_runs_to_the_end_and_counts_its_misses(Controller::C);
+}
+
+/// Before anything runs: real time at a period shorter than one round trip on the wire is
+/// refused with the fastest period that fits (no port is opened: the path does not exist).
+#[test]
+fn real_time_faster_than_the_wire_is_refused_before_the_run() {
+    let dir = scratch_dir("link-refused");
+    let scenario = open_loop_scenario(&dir, "too_fast", 0.001, 0.1);
+    let fits = open_loop_scenario(&dir, "fits", 0.006, 0.1);
+    let out = dir.join("out");
+    let args = |pacing: &'static str, file: &Path| {
+        let output = run(&[
+            "--quiet",
+            "--target",
+            "serial:/dev/ttyNOPE9",
+            "--pacing",
+            pacing,
+            "--out",
+            out.to_str().unwrap(),
+            file.to_str().unwrap(),
+        ]);
+        (output.status.code(), stderr(&output))
+    };
+    let (code, err) = args("realtime", &scenario);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("too_fast (1 ms)"), "{err}");
+    assert!(
+        err.contains("5903 µs") && err.contains("--allow-overrun"),
+        "{err}"
+    );
+    assert!(
+        !err.contains("no such serial port"),
+        "refused before the port: {err}"
+    );
+    // At 921600 baud one round trip takes 738 µs: a 1 ms period fits.
+    let output = run(&[
+        "--quiet",
+        "--target",
+        "serial:/dev/ttyNOPE9",
+        "--baud",
+        "921600",
+        "--pacing",
+        "realtime",
+        "--out",
+        out.to_str().unwrap(),
+        scenario.to_str().unwrap(),
+    ]);
+    let err = stderr(&output);
+    assert!(!err.contains("round trip on the wire"), "{err}");
+    assert!(err.contains("no such serial port"), "{err}");
+    // A 6 ms period fits 115200; lockstep at 1 ms is only warned about.
+    let (_, err) = args("realtime", &fits);
+    assert!(!err.contains("round trip on the wire"), "{err}");
+    let (code, err) = args("lockstep", &scenario);
+    assert!(
+        err.contains("warning:") && err.contains("too_fast (1 ms)"),
+        "{err}"
+    );
+    assert_eq!(code, Some(2), "the missing port: {err}");
+    assert!(err.contains("no such serial port"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
