@@ -46,8 +46,8 @@ EOF
 controllers=(rust)
 [ -x "$C_CONTROLLER" ] && controllers+=(c)
 echo "load average before: $(cut -d' ' -f1-3 /proc/loadavg); $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')"
-echo "| baud | controller | wire limit | lockstep | lockstep / limit | real time at 1.25 round trips | misses | real time at 1 kHz (--allow-overrun) | misses | largest backlog |"
-echo "|---|---|---|---|---|---|---|---|---|---|"
+echo "| baud | controller | wire limit | lockstep (rate over the run) | / limit | lockstep round trip, median (wire: 68 bytes) | real time at 1.25 round trips | misses of 1 s | real time at 1 kHz (--allow-overrun) | misses | largest backlog |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|"
 for baud in 115200 230400 921600; do
   period_s="$(python3 -c "import math; print(math.ceil(680e6 * 1.25 / $baud) / 1e6)")"
   cat > "$WORK/realtime.yaml" <<EOF
@@ -57,7 +57,7 @@ controller: {kind: open_loop, period_s: $period_s, source: constant, voltage_v: 
 EOF
   for controller in "${controllers[@]}"; do
     for i in $(seq "$RUNS"); do
-      "$BIN/link-emulator" --baud "$baud" --link-a "$WORK/plant" --link-b "$WORK/controller" > "$WORK/emulator.log" &
+      "$BIN/link-emulator" --baud "$baud" --link-a "$WORK/plant" --link-b "$WORK/controller" > "$WORK/emulator.log" 2>/dev/null &
       emulator=$!
       PIDS+=("$emulator")
       for _ in $(seq 200); do grep -q ready "$WORK/emulator.log" 2>/dev/null && break; sleep 0.02; done
@@ -88,12 +88,17 @@ def timing(kind, i):
     except (OSError, KeyError, IndexError, ValueError):
         return None
 def median(kind, key):
-    values = [t[key] for t in (timing(kind, i) for i in range(1, runs + 1)) if t and t.get(key) is not None]
+    def value(t):
+        v = t.get(key)
+        return v["median"] if isinstance(v, dict) else v
+    values = [value(t) for t in (timing(kind, i) for i in range(1, runs + 1)) if t and value(t) is not None]
     return statistics.median(values) if values else float("nan")
 limit = timing("l", 1)["wire_limited_rate_hz"]
 lock = median("l", "achieved_rate_hz")
 backlog = statistics.median([t["backlog_bytes"]["max"] for t in (timing("o", i) for i in range(1, runs + 1)) if t])
+rtt = median("l", "latency_s")
 print(f"| {baud} | {controller} | {limit:.1f} Hz | {lock:.1f} Hz | {lock / limit * 100:.1f} % "
+      f"| {rtt * 1e3:.3f} ms ({68 * 10 / int(baud) * 1e3:.3f} ms) "
       f"| {median('r', 'achieved_rate_hz'):.1f} Hz (period {period_s * 1e3:.3f} ms) | {median('r', 'misses'):.0f} "
       f"| {median('o', 'achieved_rate_hz'):.0f} samples/s | {median('o', 'misses'):.0f} of 1001 | {backlog:.0f} B |")
 EOF

@@ -248,13 +248,14 @@ fn lockstep_holds_the_wire_limit_and_latency_adds_to_the_round_trip(controller: 
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Real time at a 10 ms period, above the 5.9 ms round trip: every command is back before the
-/// next sample is due (4 ms of margin for the host), so nothing is missed or late, and nothing
-/// is left queued.
+/// Real time at a 20 ms period, above the 5.9 ms round trip: every command is back before the
+/// next sample is due, so nothing is missed or late, and nothing is left queued. The 14 ms of
+/// margin is for the host: at 10 ms, a host loaded to 3–6 times its cores here missed 1–16 of
+/// 51 samples (the plant, relay or controller descheduled for over 4 ms).
 fn real_time_above_the_round_trip_misses_nothing(controller: Controller) {
     let _turn = ONE_LINK.lock().unwrap_or_else(|p| p.into_inner());
     let dir = scratch_dir("link-realtime-fits");
-    let scenario = open_loop_scenario(&dir, "realtime_fits", 0.01, 0.5);
+    let scenario = open_loop_scenario(&dir, "realtime_fits", 0.02, 1.0);
     let rig = Rig::start(controller, Duration::ZERO);
     let (code, err, report) = run_on(&rig, &dir.join("out"), &scenario, &["--pacing", "realtime"]);
     drop(rig);
@@ -267,7 +268,7 @@ fn real_time_above_the_round_trip_misses_nothing(controller: Controller) {
     assert_eq!(number(&timing["backlog_bytes"]["max"]), 0.0, "{timing}");
     let latency_s = number(&timing["latency_s"]["max"]);
     assert!(
-        (68.0 * 10.0 / 115_200.0..0.01).contains(&latency_s),
+        (68.0 * 10.0 / 115_200.0..0.02).contains(&latency_s),
         "{timing}"
     );
     let _ = std::fs::remove_dir_all(&dir);
