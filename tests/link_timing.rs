@@ -296,6 +296,14 @@ fn real_time_at_1_khz_runs_to_the_end_and_counts_its_misses(controller: Controll
     assert_eq!(code, Some(1), "{err}\n{report}");
     assert!(report["error"].is_null(), "{report}");
     assert!(err.contains("--allow-overrun"), "{err}");
+    let failed: Vec<&str> = report["bounds"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|b| b["pass"] == false)
+        .map(|b| b["name"].as_str().unwrap())
+        .collect();
+    assert!(failed.contains(&"max timing.misses"), "{failed:?}");
     let timing = &report["timing"];
     assert_eq!(timing["round_trips"].as_u64(), Some(1001), "{timing}");
     let misses = timing["misses"].as_u64().unwrap();
