@@ -50,6 +50,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod dynamics;
+pub mod friction;
 pub mod integrator;
 pub mod kinematics;
 pub mod limits;
@@ -70,6 +71,7 @@ pub use limits::{
     ActuatorCapability, MechanismLimits, MotionViolation, PoseClearances, PoseViolation,
     SingularPose,
 };
+pub use friction::{ScrewFriction, ScrewFrictionError, STICK_VELOCITY_TOLERANCE_M_S};
 pub use linalg::{Mat3, Mat6, Vec3};
 pub use params::{ParamError, Params};
 pub use plant::{

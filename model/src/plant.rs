@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::{DynamicsTerms, Model};
+use crate::friction::{solve_friction, ScrewFriction, ScrewFrictionError};
 use crate::integrator::Integrator;
 use crate::kinematics::{check_stroke, inverse_kinematics, StrokeViolation};
 use crate::linalg::{lu_singular6, lu_solve6_transposed, mat6_vec, Ldlt6, SingularMatrix};
@@ -62,6 +63,8 @@ pub struct EnergyLedger {
     /// `∫(K_b − K_t)·Σθ̇_m·I dt`, J: energy the model books as lost because the datasheet K_b and
     /// K_t differ (0.26 % for the RE 25). Zero when K_b = K_t.
     pub emf_mismatch_j: f64,
+    /// `∫−Σλ_i·L̇_i dt`, J: dissipated by the screw–nut dry friction ([`ScrewFriction`]).
+    pub dry_friction_loss_j: f64,
     /// `kinetic + potential + magnetic` at t = 0, J.
     pub stored_at_start_j: f64,
 }
@@ -72,14 +75,15 @@ impl EnergyLedger {
         self.kinetic_j + self.potential_j + self.magnetic_j
     }
 
-    /// `electrical_in − Δstored − copper − friction − emf_mismatch`: zero for an exact
-    /// integration, J.
+    /// `electrical_in − Δstored − copper − friction − emf_mismatch − dry_friction`: zero for an
+    /// exact integration, J.
     pub fn balance_residual_j(&self) -> f64 {
         self.electrical_in_j
             - (self.stored_j() - self.stored_at_start_j)
             - self.copper_loss_j
             - self.friction_loss_j
             - self.emf_mismatch_j
+            - self.dry_friction_loss_j
     }
 }
 
@@ -96,13 +100,16 @@ pub enum MotorCircuit {
 }
 
 /// Options of [`Plant::with_options`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PlantOptions {
     /// Motor terminals driven or open.
     pub motor_circuit: MotorCircuit,
     /// Skip the up-front check that the plant step is below the integrator's stability limit
     /// (used to demonstrate the instability).
     pub allow_unstable_step: bool,
+    /// Dry friction with stiction in each leg's screw–nut contact (default: none). Needs the
+    /// `exponential` integrator.
+    pub screw_friction: ScrewFriction,
 }
 
 /// Why the integration was stopped.
@@ -299,6 +306,18 @@ pub enum ModelError {
         /// The pose.
         pose: [f64; 6],
     },
+    /// A screw friction level is out of range.
+    #[error(transparent)]
+    InvalidScrewFriction(#[from] ScrewFrictionError),
+    /// Screw friction was asked of an integrator other than `exponential`.
+    #[error(
+        "screw friction is modelled for the exponential integrator only (it solves the stick \
+         state in the step's implicit velocity), not {integrator}; use integrator exponential"
+    )]
+    ScrewFrictionNeedsExponential {
+        /// The integrator asked for.
+        integrator: Integrator,
+    },
 }
 
 /// Bound on |current|: ten times the stall current at the supply voltage.
@@ -310,14 +329,16 @@ const ANGULAR_RATE_BOUND_RAD_S: f64 = 1000.0;
 /// Tolerance on "period is an integer multiple of the plant step", relative.
 const PERIOD_MULTIPLE_TOLERANCE: f64 = 1e-9;
 
-/// Everything integrated: mechanics, currents, and the energy flows
-/// `[electrical in, copper, friction, emf mismatch]`.
+/// Everything integrated: mechanics, currents, the energy flows
+/// `[electrical in, copper, friction, emf mismatch, dry friction]`, and the screw friction
+/// forces of the last plant step (N; they start the next step's friction solve).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct FullState {
     pose: [f64; 6],
     rate: [f64; 6],
     current: [f64; 6],
-    energy: [f64; 4],
+    energy: [f64; 5],
+    friction_force_n: [f64; 6],
 }
 
 impl FullState {
@@ -329,7 +350,7 @@ impl FullState {
             out.rate[i] += h * d.rate[i];
             out.current[i] += h * d.current[i];
         }
-        for i in 0..4 {
+        for i in 0..5 {
             out.energy[i] += h * d.energy[i];
         }
         out
@@ -485,11 +506,18 @@ impl Plant {
             (params.leg.stroke_min_m - span).max(0.25 * params.leg.stroke_min_m),
             params.leg.stroke_max_m + span,
         );
+        if options.screw_friction.is_on() {
+            options.screw_friction.validate()?;
+            if integrator != Integrator::Exponential {
+                return Err(ModelError::ScrewFrictionNeedsExponential { integrator });
+            }
+        }
         let full = FullState {
             pose: initial_pose,
             rate: initial_pose_rate,
             current: [0.0; 6],
-            energy: [0.0; 4],
+            energy: [0.0; 5],
+            friction_force_n: [0.0; 6],
         };
         let state = PlantState {
             t_s: 0.0,
@@ -698,6 +726,7 @@ impl Plant {
             copper_loss_j: s.energy[1],
             friction_loss_j: s.energy[2],
             emf_mismatch_j: s.energy[3],
+            dry_friction_loss_j: s.energy[4],
             stored_at_start_j: self.stored_at_start_j,
         }
     }
@@ -720,6 +749,12 @@ impl Plant {
     /// The plant step h, s.
     pub fn plant_step_s(&self) -> f64 {
         self.plant_step_s
+    }
+
+    /// The screw friction force of each leg over the last plant step (zero without
+    /// [`ScrewFriction`]), N along the leg; positive extends.
+    pub fn screw_friction_force_n(&self) -> [f64; 6] {
+        self.full.friction_force_n
     }
 
     /// The voltages applied during the last step (commanded, clipped to ±supply), V.
@@ -851,13 +886,14 @@ impl Plant {
             .model
             .pose_acceleration(terms, &s.current)
             .map_err(|_| DivergenceReason::SingularMassMatrix)?;
+        let flows = self.power_flows(voltage_v, &s.current, &terms.leg_rate_m_s);
         let mut d = FullState {
             pose: s.rate,
             rate: acceleration,
             current: [0.0; 6],
-            energy: [0.0; 4],
+            energy: [flows[0], flows[1], flows[2], flows[3], 0.0],
+            friction_force_n: [0.0; 6],
         };
-        d.energy = self.power_flows(voltage_v, &s.current, &terms.leg_rate_m_s);
         if self.driven() {
             for i in 0..6 {
                 d.current[i] = self.model.current_rate_a_s(
@@ -984,16 +1020,23 @@ impl Plant {
                 - a.reflected_mass_kg * terms.jacobian_dot_times_rate[i]
                 - a.reflected_damping_n_s_per_m * terms.leg_rate_m_s[i];
         }
-        let acceleration = match start {
-            Some(factor) => factor
-                .result()
-                .map(|factor| self.model.solve_factored(terms, factor, &leg_force)),
-            None => self.model.solve_acceleration(terms, &leg_force, &leg_mass),
-        }
-        .map_err(|_| DivergenceReason::SingularMassMatrix)?;
         let mut next = *s;
+        if self.options.screw_friction.is_on() {
+            (next.rate, next.friction_force_n) =
+                self.rate_with_friction(s, terms, &leg_force, h, start)?;
+        } else {
+            let acceleration = match start {
+                Some(factor) => factor
+                    .result()
+                    .map(|factor| self.model.solve_factored(terms, factor, &leg_force)),
+                None => self.model.solve_acceleration(terms, &leg_force, &leg_mass),
+            }
+            .map_err(|_| DivergenceReason::SingularMassMatrix)?;
+            for i in 0..6 {
+                next.rate[i] = s.rate[i] + h * acceleration[i];
+            }
+        }
         for i in 0..6 {
-            next.rate[i] = s.rate[i] + h * acceleration[i];
             next.pose[i] = s.pose[i] + h * next.rate[i];
         }
         let leg_rate_next = mat6_vec(&terms.jacobian, &next.rate);
@@ -1017,7 +1060,113 @@ impl Plant {
         next.energy[1] += resistance_ohm * copper_integral_a2_s;
         next.energy[2] += h * flows[2];
         next.energy[3] += h * flows[3];
+        if self.options.screw_friction.is_on() {
+            next.energy[4] -= h * crate::linalg::dot6(&next.friction_force_n, &leg_rate_next);
+        }
         Ok(next)
+    }
+
+    /// The exponential step's end-of-step rate `Ẋ⁺` with the screw friction forces `λ` of
+    /// [`ScrewFriction`], and `λ` (`leg_force`: every other leg force of the step). The step is
+    /// linear in `λ`: `Ẋ⁺ = Ẋ⁺_free + h·A⁻¹Jᵀλ` with `A = M + Jᵀ·diag(leg_mass)·J`, so
+    /// `L̇⁺ = L̇⁺_free + W·λ`, `W = h·J·A⁻¹·Jᵀ`, and `λ` is the box-constrained solution of
+    /// [`solve_friction`] with bounds the Stribeck levels at the start-of-step leg rates.
+    /// Two cheaper cases are tried first, each exact when its condition holds: at rest with
+    /// every leg stuck (`Ẋ⁺ = 0`, `λ = J⁻ᵀ(VẊ + G) − leg_force` within every static level), and
+    /// every leg slipping on in its direction (`λ_i = −μ_i·sign(L̇_i)`, and `L̇⁺_i` keeps that
+    /// sign). With every leg stuck, `Ẋ⁺` is set to exactly zero (J is invertible).
+    fn rate_with_friction(
+        &self,
+        s: &FullState,
+        terms: &DynamicsTerms,
+        leg_force: &[f64; 6],
+        h: f64,
+        start: Option<&StepFactor>,
+    ) -> Result<([f64; 6], [f64; 6]), DivergenceReason> {
+        let friction = &self.options.screw_friction;
+        let leg_rate = &terms.leg_rate_m_s;
+        let bound: [f64; 6] = std::array::from_fn(|i| {
+            if friction.static_n[i] > 0.0 {
+                friction.level_n(i, leg_rate[i])
+            } else {
+                0.0
+            }
+        });
+        if s.rate.iter().all(|&r| r == 0.0) && bound.iter().all(|&b| b > 0.0) {
+            let mut needed = [0.0; 6];
+            for i in 0..6 {
+                needed[i] = terms.bias[i] + terms.gravity[i];
+            }
+            let needed = lu_solve6_transposed(&terms.jacobian, &needed)
+                .map_err(|_| DivergenceReason::SingularJacobian)?;
+            let held: [f64; 6] = std::array::from_fn(|i| needed[i] - leg_force[i]);
+            if (0..6).all(|i| held[i].abs() < bound[i]) {
+                return Ok(([0.0; 6], held));
+            }
+        }
+        let mut local = Ldlt6::ZERO;
+        let factor = match start {
+            Some(factor) => factor.result(),
+            None => {
+                let [positive_definite] = self.model.factor_loaded_mass(
+                    terms,
+                    [&self.current_decay.leg_mass_kg],
+                    [&mut local],
+                );
+                if positive_definite {
+                    Ok(&local)
+                } else {
+                    Err(SingularMatrix)
+                }
+            }
+        }
+        .map_err(|_| DivergenceReason::SingularMassMatrix)?;
+        let guess: [f64; 6] = std::array::from_fn(|i| {
+            if bound[i] > 0.0 && leg_rate[i] != 0.0 {
+                -bound[i] * leg_rate[i].signum()
+            } else {
+                0.0
+            }
+        });
+        let mut force = *leg_force;
+        for i in 0..6 {
+            force[i] += guess[i];
+        }
+        let acceleration = self.model.solve_factored(terms, factor, &force);
+        let mut rate: [f64; 6] = std::array::from_fn(|i| s.rate[i] + h * acceleration[i]);
+        let rate_after = mat6_vec(&terms.jacobian, &rate);
+        if (0..6).all(|i| bound[i] == 0.0 || rate_after[i] * leg_rate[i] > 0.0) {
+            return Ok((rate, guess));
+        }
+        // Column j of h·A⁻¹Jᵀ is h·A⁻¹ times row j of J.
+        let mut columns = [[0.0; 6]; 6];
+        for j in 0..6 {
+            if bound[j] > 0.0 {
+                let c = factor.solve(&terms.jacobian[j]);
+                for k in 0..6 {
+                    columns[j][k] = h * c[k];
+                }
+            }
+        }
+        let mut w = [[0.0; 6]; 6];
+        let mut v_free = rate_after;
+        for i in 0..6 {
+            for j in 0..6 {
+                w[i][j] = crate::linalg::dot6(&terms.jacobian[i], &columns[j]);
+                v_free[i] -= w[i][j] * guess[j];
+            }
+        }
+        let (lambda, all_stuck) = solve_friction(&w, &v_free, &bound, &s.friction_force_n);
+        if all_stuck {
+            return Ok(([0.0; 6], lambda));
+        }
+        for j in 0..6 {
+            let change = lambda[j] - guess[j];
+            for k in 0..6 {
+                rate[k] += columns[j][k] * change;
+            }
+        }
+        Ok((rate, lambda))
     }
 
     /// Outputs and `[kinetic, potential, magnetic]` energies at `s`, and the next step's
