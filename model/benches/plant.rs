@@ -14,7 +14,7 @@ use criterion::measurement::{Measurement, ValueFormatter, WallTime};
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use stewart_model::{
     check_pose, hold_voltages, jacobian, motor_force_needed_n, pose_clearances, Integrator,
-    MechanismLimits, Model, Params, Plant,
+    MechanismLimits, Model, Params, Plant, PlantOptions, ScrewFriction,
 };
 
 const SUBSTEPS: u64 = 100;
@@ -124,6 +124,55 @@ fn plant_step(c: &mut Criterion<BenchTime>) {
     period_group.finish();
 }
 
+/// The cost of the plant effects per 1 ms exponential plant step, each against the same run
+/// without them: held at home by the hold voltages (with screw friction every leg is stuck), and
+/// a closed loop tracking a 2 mm, 2 Hz sine on every leg (the legs slip, stop and reverse).
+fn plant_effects(c: &mut Criterion<BenchTime>) {
+    let params = Params::default();
+    let home = params.home.as_pose();
+    let volts = hold_voltages(&params, &home).unwrap();
+    let friction = ScrewFriction {
+        coulomb_n: [15.0; 6],
+        static_n: [25.0; 6],
+        stribeck_velocity_m_s: [5e-4; 6],
+    };
+    let mut group = c.benchmark_group("plant_effects");
+    for (name, screw_friction) in [("off", ScrewFriction::default()), ("screw_friction", friction)] {
+        let options = PlantOptions {
+            screw_friction,
+            ..PlantOptions::default()
+        };
+        let plant = || {
+            Plant::with_options(&params, Integrator::Exponential, 1e-3, home, [0.0; 6], options)
+                .unwrap()
+        };
+        let fresh = plant();
+        let period = SUBSTEPS as f64 * 1e-3;
+        group.bench_function(format!("held_x100/{name}"), |b| {
+            b.iter_batched_ref(
+                || fresh.clone(),
+                |plant| plant.step(black_box(&volts), black_box(period)).unwrap(),
+                BatchSize::SmallInput,
+            )
+        });
+        let mut running = plant();
+        let home_legs = running.outputs().leg_length_m;
+        let mut k = 0u64;
+        group.bench_function(format!("sine_closed_loop/{name}"), |b| {
+            b.iter(|| {
+                let legs = running.outputs().measured_leg_length_m;
+                let target = 0.002 * (2.0 * std::f64::consts::PI * 2.0 * 1e-3 * k as f64).sin();
+                k += 1;
+                let command: [f64; 6] = std::array::from_fn(|i| {
+                    (volts[i] + 2000.0 * (home_legs[i] + target - legs[i])).clamp(-12.0, 12.0)
+                });
+                running.step(black_box(&command), black_box(1e-3)).unwrap();
+            })
+        });
+    }
+    group.finish();
+}
+
 fn evaluation(c: &mut Criterion<BenchTime>) {
     let params = Params::default();
     let model = Model::new(&params).unwrap();
@@ -193,6 +242,6 @@ fn short() -> Criterion<BenchTime> {
 criterion_group! {
     name = benches;
     config = short();
-    targets = plant_step, evaluation, reference_check
+    targets = plant_step, plant_effects, evaluation, reference_check
 }
 criterion_main!(benches);

@@ -15,7 +15,7 @@ use crate::scenario::Scenario;
 use crate::signals::{SampleRow, SignalGroup, SignalId, SIGNAL_COUNT};
 use crate::target::{ControllerLink, Exchange};
 use std::path::PathBuf;
-use stewart_model::{inverse_kinematics, Geometry, Plant, PlantError};
+use stewart_model::{inverse_kinematics, Geometry, Plant, PlantError, PlantOptions};
 use stewart_protocol::{Handshake, Pacing, PlantSample};
 
 /// Where and whether to record.
@@ -38,12 +38,17 @@ pub struct RunError(pub String);
 
 /// Builds the plant for a scenario (also used by validation to surface model checks early).
 pub fn build_plant(scenario: &Scenario) -> Result<Plant, String> {
-    Plant::new(
+    let options = PlantOptions {
+        screw_friction: scenario.screw_friction,
+        ..PlantOptions::default()
+    };
+    Plant::with_options(
         &scenario.params,
         scenario.integrator,
         scenario.plant_step_s,
         scenario.initial_pose,
         scenario.initial_pose_rate,
+        options,
     )
     .map_err(|e| e.to_string())
 }

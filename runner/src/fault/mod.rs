@@ -235,7 +235,7 @@ fn link_fault(
 
 /// The 0-based legs of an actuator fault from its `legs:` (numbered 1..6). Without `legs:`
 /// a motor-model fault hits every leg; a voltage fault must name its legs.
-fn actuator_legs(
+pub(crate) fn actuator_legs(
     file: &Path,
     entry: serde_saphyr::Location,
     legs: Option<&Spanned<Vec<u8>>>,

@@ -36,7 +36,7 @@ impl From<&Location> for Pos {
 
 use std::path::{Path, PathBuf};
 use stewart_control::{AnyController, ControllerConfig};
-use stewart_model::{Integrator, Params};
+use stewart_model::{Integrator, Params, ScrewFriction};
 
 /// Where to read about every key.
 const SCHEMA_HELP: &str = "see scenarios/README.md for every scenario key";
@@ -89,6 +89,8 @@ pub struct Scenario {
     pub params: Params,
     pub integrator: Integrator,
     pub plant_step_s: f64,
+    /// `model.screw_friction` per leg (all zero without it).
+    pub screw_friction: ScrewFriction,
     pub initial_pose: Pose,
     pub initial_pose_rate: Pose,
     pub controller: ControllerConfig,
@@ -279,6 +281,7 @@ impl Resolver<'_> {
         let integrator = self.integrator(&file.model)?;
         let plant_step_s =
             self.plant_step(&file.model, integrator, controller_period_s, &params)?;
+        let screw_friction = self.screw_friction(&file.model, integrator)?;
         let home = params.home.as_pose();
         let initial_pose = match &file.initial.pose {
             Some(pose) => {
@@ -312,6 +315,7 @@ impl Resolver<'_> {
             params,
             integrator,
             plant_step_s,
+            screw_friction,
             initial_pose,
             initial_pose_rate,
             controller,
@@ -376,6 +380,57 @@ impl Resolver<'_> {
                     .help("use `euler` (the paper's forward Euler, eqs. 16–20), `rk4` or `exponential`")
             }),
         }
+    }
+
+    /// `model.screw_friction` on its legs, checked (levels in range, integrator exponential).
+    fn screw_friction(
+        &self,
+        model: &schema::ModelSpec,
+        integrator: Integrator,
+    ) -> Result<ScrewFriction, InputError> {
+        let mut friction = ScrewFriction::default();
+        let Some(spec) = &model.screw_friction else {
+            return Ok(friction);
+        };
+        let s = &spec.value;
+        let coulomb_n = self.finite(&s.coulomb_n, "model.screw_friction.coulomb_n")?;
+        let static_n = self.finite(&s.static_n, "model.screw_friction.static_n")?;
+        let stribeck_m_s = self.finite(
+            &s.stribeck_velocity_m_s,
+            "model.screw_friction.stribeck_velocity_m_s",
+        )?;
+        let legs = crate::fault::actuator_legs(self.file, spec.referenced, s.legs.as_ref(), false)?;
+        for leg in legs {
+            friction.coulomb_n[leg] = coulomb_n;
+            friction.static_n[leg] = static_n;
+            friction.stribeck_velocity_m_s[leg] = stribeck_m_s;
+        }
+        friction.validate().map_err(|e| {
+            let at = match e.field {
+                "coulomb_n" => s.coulomb_n.referenced,
+                "static_n" => s.static_n.referenced,
+                _ => s.stribeck_velocity_m_s.referenced,
+            };
+            self.error(at, format!("model.screw_friction: {e}")).help(
+                "use 0 ≤ coulomb_n ≤ static_n (N along the leg) and a positive \
+                 stribeck_velocity_m_s (m/s) when static_n > coulomb_n",
+            )
+        })?;
+        if friction.is_on() && integrator != Integrator::Exponential {
+            let at = model
+                .integrator
+                .as_ref()
+                .map_or(spec.referenced, |i| i.referenced);
+            return Err(self
+                .error(
+                    at,
+                    format!(
+                        "model.screw_friction needs the exponential integrator, not {integrator}"
+                    ),
+                )
+                .help("remove `model.integrator` or set it to `exponential`: the friction's stick state is solved in that step"));
+        }
+        Ok(friction)
     }
 
     fn plant_step(

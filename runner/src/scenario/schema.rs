@@ -67,6 +67,23 @@ pub struct ModelSpec {
     pub integrator: Option<Spanned<String>>,
     /// Integrator step `h`, seconds; must divide the controller period.
     pub plant_step_s: Option<Spanned<f64>>,
+    /// Dry friction with stiction in the screw–nut contacts (`stewart_model::ScrewFriction`);
+    /// default none.
+    pub screw_friction: Option<Spanned<ScrewFrictionSpec>>,
+}
+
+/// `model.screw_friction`: Coulomb + Stribeck friction with stiction along the legs, N.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScrewFrictionSpec {
+    /// Legs 1..=6 with this friction; every leg without it.
+    pub legs: Option<Spanned<Vec<u8>>>,
+    /// Kinetic level `F_c`, N.
+    pub coulomb_n: Spanned<f64>,
+    /// Static (breakaway) level `F_s ≥ F_c`, N.
+    pub static_n: Spanned<f64>,
+    /// Stribeck velocity `v_s`, m/s.
+    pub stribeck_velocity_m_s: Spanned<f64>,
 }
 
 /// Initial pose and pose rate; default: the parameter set's home pose at rest.
