@@ -506,11 +506,9 @@ impl Plant {
             (params.leg.stroke_min_m - span).max(0.25 * params.leg.stroke_min_m),
             params.leg.stroke_max_m + span,
         );
-        if options.screw_friction.is_on() {
-            options.screw_friction.validate()?;
-            if integrator != Integrator::Exponential {
-                return Err(ModelError::ScrewFrictionNeedsExponential { integrator });
-            }
+        options.screw_friction.validate()?;
+        if options.screw_friction.is_on() && integrator != Integrator::Exponential {
+            return Err(ModelError::ScrewFrictionNeedsExponential { integrator });
         }
         let full = FullState {
             pose: initial_pose,

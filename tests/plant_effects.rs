@@ -1,0 +1,111 @@
+//! Plant effects from a scenario file (`model.screw_friction`): zero levels give the same
+//! telemetry bit for bit as no friction at all; friction changes the run; bad values, bad legs
+//! and a wrong integrator are refused with exit 2 at their line.
+
+mod common;
+use common::*;
+use std::path::Path;
+
+const PID_STEP: &str = "duration_s: 0.3
+controller: {kind: pid, period_s: 0.001, kp: 20000, ki: 200000, kd: 40, anti_windup: clamp}
+reference:
+  add:
+    - step: {axis: z, amplitude: 0.01, at_s: 0.05}
+";
+
+/// Every `/telemetry` message of a recording, as (log time, bytes).
+fn telemetry(path: &Path) -> Vec<(u64, Vec<u8>)> {
+    let bytes = std::fs::read(path).unwrap();
+    mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(|m| m.unwrap())
+        .filter(|m| m.channel.topic == "/telemetry")
+        .map(|m| (m.log_time, m.data.to_vec()))
+        .collect()
+}
+
+fn run_recorded(name: &str, model: &str) -> (Vec<(u64, Vec<u8>)>, serde_json::Value) {
+    let dir = scratch_dir(&format!("effects-{name}"));
+    let file = write_file(&dir, "run.yaml", &format!("{model}{PID_STEP}"));
+    let out = dir.join("out");
+    let output = run(&["-q", "--out", out.to_str().unwrap(), file.to_str().unwrap()]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+            .unwrap();
+    let scenario = summary["scenarios"][0].clone();
+    (telemetry(&out.join("run.mcap")), scenario)
+}
+
+#[test]
+fn zero_screw_friction_is_bit_identical_and_friction_changes_the_run() {
+    let (plain, plain_summary) = run_recorded("plain", "");
+    assert_eq!(plain.len(), 301);
+    let zero = "model:\n  screw_friction: {coulomb_n: 0, static_n: 0, stribeck_velocity_m_s: 0}\n";
+    let (zeroed, zeroed_summary) = run_recorded("zero", zero);
+    assert!(plain == zeroed, "zero friction changed the telemetry");
+    assert_eq!(plain_summary["metrics"], zeroed_summary["metrics"]);
+    assert_eq!(plain_summary["bounds"], zeroed_summary["bounds"]);
+    let sticky = "model:\n  screw_friction: {legs: [2, 5], coulomb_n: 10, static_n: 40, stribeck_velocity_m_s: 0.0002}\n";
+    let (with, with_summary) = run_recorded("sticky", sticky);
+    assert_eq!(with.len(), plain.len());
+    assert!(with != plain);
+    assert_ne!(plain_summary["metrics"], with_summary["metrics"]);
+}
+
+/// `rejected` of bad_input.rs, for these cases: both the run and `validate` exit 2, naming
+/// `file:line:` and saying what to do.
+fn refused(name: &str, model: &str, line: u32, message: &str) {
+    let dir = scratch_dir(&format!("effects-bad-{name}"));
+    let file = write_file(&dir, "bad.yaml", &format!("{model}{PID_STEP}"));
+    let out = dir.join("out");
+    for args in [
+        vec!["-q", "--out", out.to_str().unwrap(), file.to_str().unwrap()],
+        vec!["validate", file.to_str().unwrap()],
+    ] {
+        let output = run(&args);
+        let err = stderr(&output);
+        assert_eq!(output.status.code(), Some(2), "{name}: {err}");
+        assert!(
+            err.contains(&format!("{}:{line}:", file.display())),
+            "{name}: {err}"
+        );
+        assert!(err.contains(message), "{name}: {err}");
+        assert!(err.contains("help:") && !err.contains("panicked"), "{name}: {err}");
+    }
+    assert!(!out.join("summary.json").exists());
+}
+
+#[test]
+fn bad_screw_friction_is_refused_at_its_line() {
+    refused(
+        "static_below_coulomb",
+        "model:\n  screw_friction:\n    coulomb_n: 20\n    static_n: 10\n    stribeck_velocity_m_s: 0.001\n",
+        4,
+        "`static_n` must be finite and ≥ coulomb_n, got 10",
+    );
+    refused(
+        "no_stribeck_velocity",
+        "model:\n  screw_friction:\n    coulomb_n: 10\n    static_n: 20\n    stribeck_velocity_m_s: 0\n",
+        5,
+        "`stribeck_velocity_m_s` must be finite, and > 0 when static_n > coulomb_n",
+    );
+    refused(
+        "leg_seven",
+        "model:\n  screw_friction:\n    legs: [1, 7]\n    coulomb_n: 10\n    static_n: 20\n    stribeck_velocity_m_s: 0.001\n",
+        3,
+        "leg 7 does not exist",
+    );
+    refused(
+        "euler",
+        "model:\n  integrator: euler\n  screw_friction: {coulomb_n: 10, static_n: 20, stribeck_velocity_m_s: 0.001}\n",
+        2,
+        "model.screw_friction needs the exponential integrator, not euler",
+    );
+    refused(
+        "unknown_key",
+        "model:\n  screw_friction: {coulomb_n: 10, static_n: 20, stribeck_velocity: 0.001}\n",
+        2,
+        "unknown field `stribeck_velocity`",
+    );
+}
