@@ -31,8 +31,7 @@ fn run_recorded(name: &str, model: &str) -> (Vec<(u64, Vec<u8>)>, serde_json::Va
     let output = run(&["-q", "--out", out.to_str().unwrap(), file.to_str().unwrap()]);
     assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
     let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let scenario = summary["scenarios"][0].clone();
     (telemetry(&out.join("run.mcap")), scenario)
 }
@@ -71,7 +70,10 @@ fn refused(name: &str, model: &str, line: u32, message: &str) {
             "{name}: {err}"
         );
         assert!(err.contains(message), "{name}: {err}");
-        assert!(err.contains("help:") && !err.contains("panicked"), "{name}: {err}");
+        assert!(
+            err.contains("help:") && !err.contains("panicked"),
+            "{name}: {err}"
+        );
     }
     assert!(!out.join("summary.json").exists());
 }

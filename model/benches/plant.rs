@@ -137,14 +137,24 @@ fn plant_effects(c: &mut Criterion<BenchTime>) {
         stribeck_velocity_m_s: [5e-4; 6],
     };
     let mut group = c.benchmark_group("plant_effects");
-    for (name, screw_friction) in [("off", ScrewFriction::default()), ("screw_friction", friction)] {
+    for (name, screw_friction) in [
+        ("off", ScrewFriction::default()),
+        ("screw_friction", friction),
+    ] {
         let options = PlantOptions {
             screw_friction,
             ..PlantOptions::default()
         };
         let plant = || {
-            Plant::with_options(&params, Integrator::Exponential, 1e-3, home, [0.0; 6], options)
-                .unwrap()
+            Plant::with_options(
+                &params,
+                Integrator::Exponential,
+                1e-3,
+                home,
+                [0.0; 6],
+                options,
+            )
+            .unwrap()
         };
         let fresh = plant();
         let period = SUBSTEPS as f64 * 1e-3;

@@ -41,6 +41,8 @@ pub struct ScrewFrictionError {
 
 /// A stuck leg's end-of-step rate after a successful solve is below this, m/s (rounding).
 pub const STICK_VELOCITY_TOLERANCE_M_S: f64 = 1e-12;
+/// `(v/v_s)²` beyond which the Stribeck term `exp(−(v/v_s)²)` (< 4.3e-18) is left out.
+const STRIBECK_EXPONENT_CUTOFF: f64 = 40.0;
 /// Projected Gauss–Seidel sweeps between attempts to solve the stick set exactly.
 const SWEEPS_PER_ROUND: usize = 4;
 /// Attempts before the projected Gauss–Seidel result is taken as it is.
@@ -83,14 +85,16 @@ impl ScrewFriction {
         Ok(())
     }
 
-    /// The Stribeck level `F_c + (F_s − F_c)·exp(−(v/v_s)²)` of `leg` at rate `v`, N.
+    /// The Stribeck level `F_c + (F_s − F_c)·exp(−(v/v_s)²)` of `leg` at rate `v`, N; beyond
+    /// `|v| = √40·v_s` the exponential (below 4.3e-18) is left out.
     pub fn level_n(&self, leg: usize, v: f64) -> f64 {
         let (c, s) = (self.coulomb_n[leg], self.static_n[leg]);
-        if s == c {
+        let x = v / self.stribeck_velocity_m_s[leg];
+        let exponent = x * x;
+        if s == c || exponent > STRIBECK_EXPONENT_CUTOFF {
             return c;
         }
-        let x = v / self.stribeck_velocity_m_s[leg];
-        c + (s - c) * (-x * x).exp()
+        c + (s - c) * (-exponent).exp()
     }
 }
 
@@ -221,7 +225,8 @@ mod tests {
         let mut w = [[0.0; 6]; 6];
         for i in 0..6 {
             for j in 0..6 {
-                w[i][j] = (0..6).map(|k| b[i][k] * b[j][k]).sum::<f64>() + if i == j { 0.3 } else { 0.0 };
+                w[i][j] =
+                    (0..6).map(|k| b[i][k] * b[j][k]).sum::<f64>() + if i == j { 0.3 } else { 0.0 };
             }
         }
         w
@@ -234,8 +239,15 @@ mod tests {
         let mut mixed = 0;
         for seed in 0..400u64 {
             let w = compliance(seed);
-            let v: [f64; 6] = std::array::from_fn(|i| ((seed * 7 + i as u64 * 13) % 11) as f64 - 5.0);
-            let bound: [f64; 6] = std::array::from_fn(|i| if i == (seed % 6) as usize { 0.0 } else { 1.0 + (i as f64) });
+            let v: [f64; 6] =
+                std::array::from_fn(|i| ((seed * 7 + i as u64 * 13) % 11) as f64 - 5.0);
+            let bound: [f64; 6] = std::array::from_fn(|i| {
+                if i == (seed % 6) as usize {
+                    0.0
+                } else {
+                    1.0 + (i as f64)
+                }
+            });
             let (lambda, _) = solve_friction(&w, &v, &bound, &[0.0; 6]);
             let objective = |l: &[f64; 6]| {
                 0.5 * (0..6).map(|i| l[i] * row_dot(&w[i], l)).sum::<f64>() + row_dot(&v, l)
@@ -247,7 +259,10 @@ mod tests {
                 if bound[i] == 0.0 {
                     assert_eq!(lambda[i], 0.0);
                 } else if lambda[i].abs() < bound[i] {
-                    assert!(v_plus.abs() < 1e-9, "seed {seed} leg {i}: stuck at {v_plus}");
+                    assert!(
+                        v_plus.abs() < 1e-9,
+                        "seed {seed} leg {i}: stuck at {v_plus}"
+                    );
                     stuck += 1;
                 } else {
                     assert!(v_plus * lambda[i] <= 1e-12, "seed {seed} leg {i}");

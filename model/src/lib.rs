@@ -60,6 +60,7 @@ pub mod plant;
 pub mod workspace;
 
 pub use dynamics::{ActuatorConstants, DynamicsTerms, Model};
+pub use friction::{ScrewFriction, ScrewFrictionError, STICK_VELOCITY_TOLERANCE_M_S};
 pub use integrator::{Integrator, UnknownIntegrator};
 pub use kinematics::{
     check_stroke, euler_rate_matrix, forward_kinematics, inverse_kinematics, jacobian,
@@ -71,7 +72,6 @@ pub use limits::{
     ActuatorCapability, MechanismLimits, MotionViolation, PoseClearances, PoseViolation,
     SingularPose,
 };
-pub use friction::{ScrewFriction, ScrewFrictionError, STICK_VELOCITY_TOLERANCE_M_S};
 pub use linalg::{Mat3, Mat6, Vec3};
 pub use params::{ParamError, Params};
 pub use plant::{

@@ -1019,8 +1019,9 @@ impl Plant {
                 - a.reflected_damping_n_s_per_m * terms.leg_rate_m_s[i];
         }
         let mut next = *s;
+        let leg_rate_next;
         if self.options.screw_friction.is_on() {
-            (next.rate, next.friction_force_n) =
+            (next.rate, leg_rate_next, next.friction_force_n) =
                 self.rate_with_friction(s, terms, &leg_force, h, start)?;
         } else {
             let acceleration = match start {
@@ -1033,11 +1034,11 @@ impl Plant {
             for i in 0..6 {
                 next.rate[i] = s.rate[i] + h * acceleration[i];
             }
+            leg_rate_next = mat6_vec(&terms.jacobian, &next.rate);
         }
         for i in 0..6 {
             next.pose[i] = s.pose[i] + h * next.rate[i];
         }
-        let leg_rate_next = mat6_vec(&terms.jacobian, &next.rate);
         let mut mean_current = [0.0; 6];
         let mut copper_integral_a2_s = 0.0;
         for (i, a) in legs.iter().enumerate() {
@@ -1065,7 +1066,8 @@ impl Plant {
     }
 
     /// The exponential step's end-of-step rate `Ẋ⁺` with the screw friction forces `λ` of
-    /// [`ScrewFriction`], and `λ` (`leg_force`: every other leg force of the step). The step is
+    /// [`ScrewFriction`], the leg rates `L̇⁺ = J·Ẋ⁺` and `λ` (`leg_force`: every other leg
+    /// force of the step). The step is
     /// linear in `λ`: `Ẋ⁺ = Ẋ⁺_free + h·A⁻¹Jᵀλ` with `A = M + Jᵀ·diag(leg_mass)·J`, so
     /// `L̇⁺ = L̇⁺_free + W·λ`, `W = h·J·A⁻¹·Jᵀ`, and `λ` is the box-constrained solution of
     /// [`solve_friction`] with bounds the Stribeck levels at the start-of-step leg rates.
@@ -1080,7 +1082,7 @@ impl Plant {
         leg_force: &[f64; 6],
         h: f64,
         start: Option<&StepFactor>,
-    ) -> Result<([f64; 6], [f64; 6]), DivergenceReason> {
+    ) -> Result<([f64; 6], [f64; 6], [f64; 6]), DivergenceReason> {
         let friction = &self.options.screw_friction;
         let leg_rate = &terms.leg_rate_m_s;
         let bound: [f64; 6] = std::array::from_fn(|i| {
@@ -1099,7 +1101,7 @@ impl Plant {
                 .map_err(|_| DivergenceReason::SingularJacobian)?;
             let held: [f64; 6] = std::array::from_fn(|i| needed[i] - leg_force[i]);
             if (0..6).all(|i| held[i].abs() < bound[i]) {
-                return Ok(([0.0; 6], held));
+                return Ok(([0.0; 6], [0.0; 6], held));
             }
         }
         let mut local = Ldlt6::ZERO;
@@ -1134,7 +1136,7 @@ impl Plant {
         let mut rate: [f64; 6] = std::array::from_fn(|i| s.rate[i] + h * acceleration[i]);
         let rate_after = mat6_vec(&terms.jacobian, &rate);
         if (0..6).all(|i| bound[i] == 0.0 || rate_after[i] * leg_rate[i] > 0.0) {
-            return Ok((rate, guess));
+            return Ok((rate, rate_after, guess));
         }
         // Column j of h·A⁻¹Jᵀ is h·A⁻¹ times row j of J.
         let mut columns = [[0.0; 6]; 6];
@@ -1156,7 +1158,7 @@ impl Plant {
         }
         let (lambda, all_stuck) = solve_friction(&w, &v_free, &bound, &s.friction_force_n);
         if all_stuck {
-            return Ok(([0.0; 6], lambda));
+            return Ok(([0.0; 6], [0.0; 6], lambda));
         }
         for j in 0..6 {
             let change = lambda[j] - guess[j];
@@ -1164,7 +1166,7 @@ impl Plant {
                 rate[k] += columns[j][k] * change;
             }
         }
-        Ok((rate, lambda))
+        Ok((rate, mat6_vec(&terms.jacobian, &rate), lambda))
     }
 
     /// Outputs and `[kinetic, potential, magnetic]` energies at `s`, and the next step's

@@ -68,7 +68,10 @@ fn stiction_holds_the_platform_exactly_without_chattering() {
         }
         let expected = hold_force_n - volts[0] / volts_for_force(1.0);
         for f in settled {
-            assert!((f - expected).abs() < 1e-9, "friction {f} N, statics {expected} N");
+            assert!(
+                (f - expected).abs() < 1e-9,
+                "friction {f} N, statics {expected} N"
+            );
         }
         assert_eq!(plant.energy().dry_friction_loss_j, 0.0);
     }
@@ -100,13 +103,14 @@ fn breakaway_voltage_equals_the_closed_form() {
                     volts[leg]
                 );
                 if should_move {
-                    // Only that leg slips; the others stay stuck.
+                    // Only that leg slips; the others stay stuck: `J·Ẋ⁺ = 0` with the step's
+                    // J, so at the new pose their rate is J's change times Ẋ⁺ (~5e-14 m/s).
                     let rates = plant.outputs().leg_rate_m_s;
                     for (i, r) in rates.iter().enumerate() {
                         if i == leg {
-                            assert!(r * direction > 0.0);
+                            assert!(r * direction > 1e-6, "leg {} slips at {r} m/s", i + 1);
                         } else {
-                            assert!(r.abs() < 1e-9, "leg {} moves at {r} m/s", i + 1);
+                            assert!(r.abs() < 1e-12, "leg {} moves at {r} m/s", i + 1);
                         }
                     }
                 }
@@ -212,8 +216,14 @@ fn dry_friction_loss_closes_the_energy_balance() {
     let mut plant = plant_with(friction_on_every_leg(), 1e-6);
     let hold = hold_voltages(&Params::default(), &Params::default().home.as_pose()).unwrap();
     for k in 0..60 {
-        let (volts, sixth) = if k < 40 { (1.0, 0.9) } else { (hold[0], hold[0]) };
-        plant.step(&[volts, volts, volts, volts, volts, sixth], 0.001).unwrap();
+        let (volts, sixth) = if k < 40 {
+            (1.0, 0.9)
+        } else {
+            (hold[0], hold[0])
+        };
+        plant
+            .step(&[volts, volts, volts, volts, volts, sixth], 0.001)
+            .unwrap();
     }
     // It stopped again: every leg stuck.
     assert_eq!(plant.state().pose_rate, [0.0; 6]);
@@ -267,13 +277,16 @@ fn friction_is_refused_for_other_integrators_and_bad_levels() {
         ..PlantOptions::default()
     };
     let home = params.home.as_pose();
-    let err = Plant::with_options(&params, Integrator::Rk4, 1e-4, home, [0.0; 6], options)
-        .unwrap_err();
-    assert!(matches!(err, ModelError::ScrewFrictionNeedsExponential { .. }));
+    let err =
+        Plant::with_options(&params, Integrator::Rk4, 1e-4, home, [0.0; 6], options).unwrap_err();
+    assert!(matches!(
+        err,
+        ModelError::ScrewFrictionNeedsExponential { .. }
+    ));
     assert!(err.to_string().contains("use integrator exponential"));
     let mut bad = options;
     bad.screw_friction.static_n[4] = 5.0;
-    let err = Plant::with_options(&params, Integrator::Exponential, H, home, [0.0; 6], bad)
-        .unwrap_err();
+    let err =
+        Plant::with_options(&params, Integrator::Exponential, H, home, [0.0; 6], bad).unwrap_err();
     assert!(err.to_string().contains("leg 5"), "{err}");
 }
