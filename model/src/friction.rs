@@ -168,7 +168,7 @@ fn solve_stick_set(
     }
     for col in 0..n {
         let pivot = a[col][col];
-        if !(pivot > 0.0) {
+        if pivot.is_nan() || pivot <= 0.0 {
             return None;
         }
         for row in (col + 1)..n {
@@ -187,7 +187,7 @@ fn solve_stick_set(
         rhs[row] = s / a[row][row];
     }
     for (r, &i) in stuck[..n].iter().enumerate() {
-        if !(rhs[r].abs() <= bound[i]) {
+        if rhs[r].is_nan() || rhs[r].abs() > bound[i] {
             return None;
         }
         lambda[i] = rhs[r];

@@ -1021,8 +1021,9 @@ impl Plant {
         let mut next = *s;
         let leg_rate_next;
         if self.options.screw_friction.is_on() {
+            let step = self.rate_with_friction(s, terms, &leg_force, h, start)?;
             (next.rate, leg_rate_next, next.friction_force_n) =
-                self.rate_with_friction(s, terms, &leg_force, h, start)?;
+                (step.rate, step.leg_rate, step.force_n);
         } else {
             let acceleration = match start {
                 Some(factor) => factor
@@ -1082,7 +1083,7 @@ impl Plant {
         leg_force: &[f64; 6],
         h: f64,
         start: Option<&StepFactor>,
-    ) -> Result<([f64; 6], [f64; 6], [f64; 6]), DivergenceReason> {
+    ) -> Result<FrictionStep, DivergenceReason> {
         let friction = &self.options.screw_friction;
         let leg_rate = &terms.leg_rate_m_s;
         let bound: [f64; 6] = std::array::from_fn(|i| {
@@ -1101,7 +1102,7 @@ impl Plant {
                 .map_err(|_| DivergenceReason::SingularJacobian)?;
             let held: [f64; 6] = std::array::from_fn(|i| needed[i] - leg_force[i]);
             if (0..6).all(|i| held[i].abs() < bound[i]) {
-                return Ok(([0.0; 6], [0.0; 6], held));
+                return Ok(FrictionStep::stuck(held));
             }
         }
         let mut local = Ldlt6::ZERO;
@@ -1136,7 +1137,11 @@ impl Plant {
         let mut rate: [f64; 6] = std::array::from_fn(|i| s.rate[i] + h * acceleration[i]);
         let rate_after = mat6_vec(&terms.jacobian, &rate);
         if (0..6).all(|i| bound[i] == 0.0 || rate_after[i] * leg_rate[i] > 0.0) {
-            return Ok((rate, rate_after, guess));
+            return Ok(FrictionStep {
+                rate,
+                leg_rate: rate_after,
+                force_n: guess,
+            });
         }
         // Column j of h·A⁻¹Jᵀ is h·A⁻¹ times row j of J.
         let mut columns = [[0.0; 6]; 6];
@@ -1158,7 +1163,7 @@ impl Plant {
         }
         let (lambda, all_stuck) = solve_friction(&w, &v_free, &bound, &s.friction_force_n);
         if all_stuck {
-            return Ok(([0.0; 6], [0.0; 6], lambda));
+            return Ok(FrictionStep::stuck(lambda));
         }
         for j in 0..6 {
             let change = lambda[j] - guess[j];
@@ -1166,7 +1171,11 @@ impl Plant {
                 rate[k] += columns[j][k] * change;
             }
         }
-        Ok((rate, mat6_vec(&terms.jacobian, &rate), lambda))
+        Ok(FrictionStep {
+            rate,
+            leg_rate: mat6_vec(&terms.jacobian, &rate),
+            force_n: lambda,
+        })
     }
 
     /// Outputs and `[kinetic, potential, magnetic]` energies at `s`, and the next step's
@@ -1197,6 +1206,24 @@ impl Plant {
             &mut stored_j,
         );
         Ok((outputs, stored_j, step_factor))
+    }
+}
+
+/// [`Plant::rate_with_friction`]'s result: `Ẋ⁺`, `L̇⁺ = J·Ẋ⁺` and the friction forces `λ`, N.
+struct FrictionStep {
+    rate: [f64; 6],
+    leg_rate: [f64; 6],
+    force_n: [f64; 6],
+}
+
+impl FrictionStep {
+    /// Every leg stuck: the platform at rest (`Ẋ⁺ = 0` exactly), held by `force_n`.
+    fn stuck(force_n: [f64; 6]) -> FrictionStep {
+        FrictionStep {
+            rate: [0.0; 6],
+            leg_rate: [0.0; 6],
+            force_n,
+        }
     }
 }
 
