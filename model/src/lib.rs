@@ -50,6 +50,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod dynamics;
+pub mod friction;
 pub mod integrator;
 pub mod kinematics;
 pub mod limits;
@@ -59,6 +60,7 @@ pub mod plant;
 pub mod workspace;
 
 pub use dynamics::{ActuatorConstants, DynamicsTerms, Model};
+pub use friction::{ScrewFriction, ScrewFrictionError, STICK_VELOCITY_TOLERANCE_M_S};
 pub use integrator::{Integrator, UnknownIntegrator};
 pub use kinematics::{
     check_stroke, euler_rate_matrix, forward_kinematics, inverse_kinematics, jacobian,
