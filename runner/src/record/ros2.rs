@@ -35,7 +35,7 @@ impl<'a> Cdr<'a> {
     }
 
     fn align(&mut self, size: usize) {
-        while (self.out.len() - self.origin) % size != 0 {
+        while !(self.out.len() - self.origin).is_multiple_of(size) {
             self.out.push(0);
         }
     }
