@@ -16,7 +16,7 @@ cd "$(dirname "$0")/.."
 RUNS="${1:-3}"
 
 cargo build --release --locked --quiet -p stewart-runner -p stewart-link-emulator
-BIN="$PWD/target/release"
+BIN="$(realpath -m "${CARGO_TARGET_DIR:-target}")/release"
 C_CONTROLLER="$PWD/firmware/c/build/host/stewart_c_controller"
 WORK="$(mktemp -d /tmp/stewart-bench-link.XXXXXX)"
 PIDS=()

@@ -11,6 +11,7 @@
 #   slurm-wlm munge                        : a single-node Slurm cluster for the job-array test
 #                                             (ci/slurm-cluster.sh, ci/slurm-test.sh)
 #   shellcheck                             : lint of the shipped Slurm script (ci/validate-shard-examples.sh)
+#   nodejs npm (only when npm is missing)  : actionlint from npm (ci/validate-shard-examples.sh)
 #   xvfb mesa-vulkan-drivers libgl1-mesa-dri libvulkan1 libegl1 libxkbcommon-x11-0 libxcursor1
 #   libxi6 libxrandr2                      : the Rerun viewer on a virtual display with Mesa's
 #                                             software renderer (ci/rerun-native.sh's screenshot)
@@ -32,4 +33,10 @@ if dpkg-query -W -f='${Status}\n' "${PACKAGES[@]}" 2>/dev/null | grep -vq '^inst
   $SUDO apt-get install -y --no-install-recommends "${PACKAGES[@]}"
 else
   echo "install-system-packages: all ${#PACKAGES[@]} packages already installed"
+fi
+# Node.js and npm (actionlint's npm package, ci/validate-shard-examples.sh): these machines have
+# Node.js 20 with npm from NodeSource already; a plain Debian gets its own nodejs and npm.
+if ! command -v npm >/dev/null; then
+  $SUDO apt-get update
+  $SUDO apt-get install -y --no-install-recommends nodejs npm
 fi

@@ -41,8 +41,9 @@ RERUN="$("$PYTHON" -c 'import pathlib, rerun_cli; print(pathlib.Path(rerun_cli._
 
 timed cargo build --release --locked -p stewart-runner
 rm -rf "$OUT" "$OUT-again"
-timed target/release/stewart-run --quiet --out "$OUT" "${SCENARIOS[@]}"
-timed target/release/stewart-run --quiet --out "$OUT-again" "${SCENARIOS[@]}"
+RUN="${CARGO_TARGET_DIR:-target}/release/stewart-run"
+timed "$RUN" --quiet --out "$OUT" "${SCENARIOS[@]}"
+timed "$RUN" --quiet --out "$OUT-again" "${SCENARIOS[@]}"
 for mcap in "$OUT"/*.mcap; do
   cmp "$mcap" "$OUT-again/$(basename "$mcap")" \
     || { echo "rerun-native: $mcap differs between two runs" >&2; exit 1; }

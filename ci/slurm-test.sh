@@ -22,7 +22,8 @@ if [ -z "${STEWART_SLURM_DIR:-}" ]; then
 fi
 
 timeout_s=${SLURM_TEST_TIMEOUT:-300}
-bin=./target/release/stewart-run
+bin="$(realpath -m "${CARGO_TARGET_DIR:-target}")/release/stewart-run"
+export STEWART_RUN="$bin" # the array script runs this binary (sbatch passes the environment)
 array=ci/shard-examples/slurm-array.sh
 work=runs/slurm
 cargo build --release --locked -p stewart-runner

@@ -21,7 +21,7 @@ trap 'rm -rf "$scratch"' EXIT
 
 for tool in node npm python3 shellcheck; do
   command -v "$tool" >/dev/null ||
-    { echo "error: $tool not found (Node.js and npm come with the machine; python3, shellcheck: ci/install-system-packages.sh)" >&2; exit 2; }
+    { echo "error: $tool not found (all four: ci/install-system-packages.sh)" >&2; exit 2; }
 done
 if [ ! -f "$tools/node_modules/actionlint/package.json" ] ||
   ! grep -q "\"version\": \"$ACTIONLINT_NPM\"" "$tools/node_modules/actionlint/package.json"; then

@@ -7,7 +7,7 @@
 //! The C controller's tests are `#[ignore]`d: they need `bash ci/build-c.sh` (or `make -C
 //! firmware/c host`); run them with `cargo test --release --test link_timing -- --ignored`.
 //! The tests take turns (one link at a time), and the rate figures are about the emulated wire:
-//! the only wall-clock expectations are the acceptance figures, with their tolerances
+//! the only wall-clock expectations are the link's own figures (README, "Targets"), with their tolerances
 //! stated where they are checked.
 
 mod common;

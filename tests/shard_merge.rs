@@ -213,7 +213,7 @@ fn a_missing_shard_a_foreign_one_and_a_different_count_are_named() {
 #[test]
 fn an_interrupted_shard_is_refused_and_its_requeued_rerun_merges() {
     let dir = scratch_dir("shard-merge-requeue");
-    let file = sweep(&dir, "long", 4, 20.0, 3);
+    let file = sweep(&dir, "long", 4, 300.0, 3);
     let f = file.to_str().unwrap();
     let out = |name: &str| dir.join(name);
     let s = |name: &str| out(name).display().to_string();
@@ -298,7 +298,7 @@ fn a_shard_stopped_by_sigterm_is_refused_though_it_wrote_its_summary() {
     // `scancel` sends SIGTERM: the shard stops its runs, writes a summary that marks them as
     // interrupted and exits 143. That summary is not the shard's result.
     let dir = scratch_dir("shard-merge-sigterm");
-    let file = sweep(&dir, "long", 4, 20.0, 3);
+    let file = sweep(&dir, "long", 4, 300.0, 3);
     let f = file.to_str().unwrap();
     let out = |name: &str| dir.join(name);
     let s = |name: &str| out(name).display().to_string();
@@ -308,12 +308,22 @@ fn a_shard_stopped_by_sigterm_is_refused_though_it_wrote_its_summary() {
         &shard_args(&s1, &[f], &["--shard", "1/2"]),
         &[],
     ));
+    // Recorded, so that the test can wait until a run is under way (a signal before the first
+    // run starts stops the batch before it writes anything).
     let stopped = start_shard(
         &dir,
-        &shard_args(&s2, &[f], &["--shard", "2/2"]),
+        &["-q", "--jobs", "1", "--out", &s2, "--shard", "2/2", f],
         &[],
         &out("s2"),
     );
+    let recording_started = || {
+        std::fs::read_dir(out("s2")).is_ok_and(|entries| {
+            entries
+                .flatten()
+                .any(|e| e.path().extension().is_some_and(|x| x == "mcap"))
+        })
+    };
+    wait_until(recording_started, "the shard's first recording");
     // SAFETY: kill(2) on our own child's PID.
     assert_eq!(
         unsafe { libc::kill(stopped.id() as libc::pid_t, libc::SIGTERM) },
@@ -335,7 +345,7 @@ fn a_second_attempt_of_a_running_shard_is_refused_by_the_lock_and_the_first_merg
     // starts on the same shared directory: the output directory's lock refuses the second
     // attempt at once, naming the first's PID, and the first attempt's result is whole.
     let dir = scratch_dir("shard-merge-overlap");
-    let file = sweep(&dir, "long", 8, 20.0, 5);
+    let file = sweep(&dir, "long", 8, 300.0, 5);
     let f = file.to_str().unwrap();
     let out = |name: &str| dir.join(name);
     let (s1, s2) = (

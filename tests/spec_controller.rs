@@ -271,7 +271,14 @@ fn a_controller_that_stops_answering_in_real_time_fails_the_run() {
         },
     );
     let out = dir.join("out");
-    let output = run_on(&runner_pty, &out, &["--pacing", "realtime"], &scenario);
+    // A pty is not paced at the baud rate; --allow-overrun lets the 1 kHz period past the
+    // wire check, which is not what this test is about.
+    let output = run_on(
+        &runner_pty,
+        &out,
+        &["--pacing", "realtime", "--allow-overrun"],
+        &scenario,
+    );
     assert_eq!(output.status.code(), Some(2), "{}", stdout(&output));
     let error = scenario_error(&out);
     assert!(

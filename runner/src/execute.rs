@@ -241,15 +241,19 @@ pub fn run_scenario(
         if let Some(signal) = crate::interrupt::requested() {
             // Stopped by SIGINT/SIGTERM: the recording ends at this sample, finished.
             let kept = match recorder.map(|r| r.finish_interrupted(signal.name(), t_s)) {
-                Some(Ok(())) => format!("; recording kept up to t = {t_s} s"),
+                Some(Ok(())) => format!(
+                    "; recording kept up to t = {} s",
+                    crate::format::seconds(t_s)
+                ),
                 Some(Err(e)) => format!("; the recording could not be finished: {e}"),
                 None => String::new(),
             };
             crate::interrupt::note_stopped();
             live.finish().map_err(RunError)?;
             return Err(RunError(format!(
-                "interrupted by {} at t = {t_s} s of {} s{kept}",
+                "interrupted by {} at t = {} s of {} s{kept}",
                 signal.name(),
+                crate::format::seconds(t_s),
                 scenario.duration_s
             )));
         }

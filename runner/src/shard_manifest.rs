@@ -153,9 +153,7 @@ fn attempt_of(env: &impl Fn(&str) -> Option<String>) -> (u32, Option<String>) {
 fn write(dir: &Path, manifest: &Manifest) -> std::io::Result<()> {
     let mut text = serde_json::to_string_pretty(manifest).expect("plain data");
     text.push('\n');
-    let temporary = dir.join(format!(".{FILE}.{}", std::process::id()));
-    std::fs::write(&temporary, text)?;
-    std::fs::rename(&temporary, dir.join(FILE))
+    crate::atomic_file::write(&dir.join(FILE), text)
 }
 
 pub fn read(dir: &Path) -> Result<Manifest, String> {

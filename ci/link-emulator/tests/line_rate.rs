@@ -6,7 +6,7 @@
 //! Tolerances: the rate can only exceed the line rate by the timing error of the first and last
 //! reads (a late first read shortens the measured span), so the upper limit 100.5 % allows 10 ms
 //! of that over 2 s; the lower limit 97 % allows the relay threads to be descheduled for up to
-//! 60 ms in total on a loaded host. Both are the acceptance figures.
+//! 60 ms in total on a loaded host. Both are the emulator's stated accuracy (README, "Targets").
 
 use std::fs::{File, OpenOptions};
 use std::io::{Read, Write};

@@ -3,8 +3,9 @@
 //! message indexes, no chunk or data-section CRCs, a summary with schemas, channels, statistics,
 //! chunk and metadata indexes and summary offsets, and its CRC). Messages are encoded straight
 //! into the open chunk's buffer, and each chunk reaches the file in one `write`, whole (its
-//! header, its records and its message indexes), only once it is complete: a killed run leaves
-//! complete chunks only. Each chunk costs one system call and no copy besides the kernel's.
+//! header, its records and its message indexes), only once it is complete: a run stopped by a second
+//! signal leaves complete chunks only (the write is guarded by `interrupt::whole_write`), and so
+//! does a `kill -9` unless it lands during that one `write`. Each chunk costs one system call and no copy besides the kernel's.
 
 use std::collections::BTreeMap;
 use std::io::{self, Write};
@@ -312,7 +313,7 @@ impl<W: Write> McapFile<W> {
             chunk.close_record(record);
             channel.index.clear();
         }
-        self.out.write_all(chunk)?;
+        crate::interrupt::whole_write(|| self.out.write_all(chunk))?;
         self.chunk_indexes.push(ChunkIndexEntry {
             time_bounds_ns: bounds,
             start_offset: self.position,
