@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::{DynamicsTerms, Model};
+use crate::driver::{Driver, DriverError};
 use crate::friction::{solve_friction, ScrewFriction, ScrewFrictionError};
 use crate::integrator::Integrator;
 use crate::kinematics::{check_stroke, inverse_kinematics, StrokeViolation};
@@ -110,6 +111,9 @@ pub struct PlantOptions {
     /// Dry friction with stiction in each leg's screw–nut contact (default: none). Needs the
     /// `exponential` integrator.
     pub screw_friction: ScrewFriction,
+    /// The H-bridge's PWM resolution and current limit (default: ideal). The current limit
+    /// needs the `exponential` integrator and no screw friction.
+    pub driver: Driver,
 }
 
 /// Why the integration was stopped.
@@ -318,6 +322,25 @@ pub enum ModelError {
         /// The integrator asked for.
         integrator: Integrator,
     },
+    /// A driver setting is out of range.
+    #[error(transparent)]
+    InvalidDriver(#[from] DriverError),
+    /// A driver current limit was asked of an integrator other than `exponential`.
+    #[error(
+        "the driver current limit is modelled for the exponential integrator only (it holds \
+         the end-of-step current of eq. 8's closed form at the limit), not {integrator}; use \
+         integrator exponential"
+    )]
+    CurrentLimitNeedsExponential {
+        /// The integrator asked for.
+        integrator: Integrator,
+    },
+    /// A driver current limit together with screw friction.
+    #[error(
+        "the driver current limit and screw friction cannot be combined yet (each is solved \
+         in the exponential step on its own); drop one of them"
+    )]
+    CurrentLimitWithScrewFriction,
 }
 
 /// Bound on |current|: ten times the stall current at the supply voltage.
@@ -339,6 +362,16 @@ struct FullState {
     current: [f64; 6],
     energy: [f64; 5],
     friction_force_n: [f64; 6],
+    /// The driver's current limit of the last plant step: the voltage applied (V) and whether
+    /// each leg was limited (zero and false without a current limit).
+    limited: LimitedVoltage,
+}
+
+/// [`FullState`]'s driver part.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct LimitedVoltage {
+    voltage_v: [f64; 6],
+    limiting: [bool; 6],
 }
 
 impl FullState {
@@ -510,12 +543,22 @@ impl Plant {
         if options.screw_friction.is_on() && integrator != Integrator::Exponential {
             return Err(ModelError::ScrewFrictionNeedsExponential { integrator });
         }
+        options.driver.validate()?;
+        if options.driver.limits_current() {
+            if integrator != Integrator::Exponential {
+                return Err(ModelError::CurrentLimitNeedsExponential { integrator });
+            }
+            if options.screw_friction.is_on() {
+                return Err(ModelError::CurrentLimitWithScrewFriction);
+            }
+        }
         let full = FullState {
             pose: initial_pose,
             rate: initial_pose_rate,
             current: [0.0; 6],
             energy: [0.0; 5],
             friction_force_n: [0.0; 6],
+            limited: LimitedVoltage::default(),
         };
         let state = PlantState {
             t_s: 0.0,
@@ -580,10 +623,19 @@ impl Plant {
         for (a, v) in applied.iter_mut().zip(voltages_v.iter()) {
             *a = v.clamp(-supply, supply);
         }
+        if self.options.driver.quantises() {
+            for (leg, a) in applied.iter_mut().enumerate() {
+                *a = self.options.driver.pwm_voltage_v(leg, *a, supply);
+            }
+        }
         let h = self.plant_step_s;
         match self.integrate(&applied, substeps, h) {
             Ok(()) => {
-                self.applied_voltage_v = applied;
+                self.applied_voltage_v = if self.options.driver.limits_current() {
+                    self.full.limited.voltage_v
+                } else {
+                    applied
+                };
                 Ok(())
             }
             Err(error) => {
@@ -755,9 +807,15 @@ impl Plant {
         self.full.friction_force_n
     }
 
-    /// The voltages applied during the last step (commanded, clipped to ±supply), V.
+    /// The voltages applied during the last plant step (commanded, clipped to ±supply, on the
+    /// PWM grid of [`Driver`], reduced by its current limit), V.
     pub fn applied_voltages_v(&self) -> [f64; 6] {
         self.applied_voltage_v
+    }
+
+    /// Whether [`Driver`]'s current limit held each leg's current in the last plant step.
+    pub fn current_limiting(&self) -> [bool; 6] {
+        self.full.limited.limiting
     }
 
     /// [`Plant::substeps_of`], remembered for the last period (a run keeps one period).
@@ -891,6 +949,7 @@ impl Plant {
             current: [0.0; 6],
             energy: [flows[0], flows[1], flows[2], flows[3], 0.0],
             friction_force_n: [0.0; 6],
+            limited: LimitedVoltage::default(),
         };
         if self.driven() {
             for i in 0..6 {
@@ -1020,7 +1079,12 @@ impl Plant {
         }
         let mut next = *s;
         let leg_rate_next;
-        if self.options.screw_friction.is_on() {
+        let mut limited_steady = [0.0; 6];
+        if driven && self.options.driver.limits_current() {
+            let step = self.rate_with_current_limit(s, terms, &leg_force, voltage_v, h, start)?;
+            (next.rate, leg_rate_next, next.limited) = (step.rate, step.leg_rate, step.limited);
+            limited_steady = step.steady_a;
+        } else if self.options.screw_friction.is_on() {
             let step = self.rate_with_friction(s, terms, &leg_force, h, start)?;
             (next.rate, leg_rate_next, next.friction_force_n) =
                 (step.rate, step.leg_rate, step.force_n);
@@ -1042,20 +1106,34 @@ impl Plant {
         }
         let mut mean_current = [0.0; 6];
         let mut copper_integral_a2_s = 0.0;
+        let limit = &self.options.driver.current_limit_a;
+        let applied = if driven && self.options.driver.limits_current() {
+            next.limited.voltage_v
+        } else {
+            *voltage_v
+        };
         for (i, a) in legs.iter().enumerate() {
             if driven {
-                let steady =
-                    (voltage_v[i] - a.back_emf_v_s_per_m * leg_rate_next[i]) / a.resistance_ohm;
+                let limiting = next.limited.limiting[i];
+                let steady = if limiting {
+                    limited_steady[i]
+                } else {
+                    (applied[i] - a.back_emf_v_s_per_m * leg_rate_next[i]) / a.resistance_ohm
+                };
                 let excess = s.current[i] - steady;
                 mean_current[i] = steady + phi * excess;
-                next.current[i] = steady + excess * decay;
+                next.current[i] = if limiting {
+                    limit[i].copysign(steady)
+                } else {
+                    steady + excess * decay
+                };
                 // ∫(I_ss + Δe^{−t/τ})² dt over [0, h], exactly.
                 copper_integral_a2_s += steady * steady * h
                     + 2.0 * steady * excess * tau * (1.0 - decay)
                     + excess * excess * 0.5 * tau * (1.0 - decay * decay);
             }
         }
-        let flows = self.power_flows(voltage_v, &mean_current, &leg_rate_next);
+        let flows = self.power_flows(&applied, &mean_current, &leg_rate_next);
         next.energy[0] += h * flows[0];
         next.energy[1] += resistance_ohm * copper_integral_a2_s;
         next.energy[2] += h * flows[2];
@@ -1207,6 +1285,136 @@ impl Plant {
         );
         Ok((outputs, stored_j, step_factor))
     }
+}
+
+impl Plant {
+    /// The exponential step's `Ẋ⁺` under [`Driver`]'s current limit (`leg_force` as in
+    /// [`Plant::exponential_step`], for the commanded `voltage_v`). A limited leg's steady
+    /// current is fixed at `I_ss = (±I_max − I₀e^{−a})/(1 − e^{−a})`, so that `I⁺ = ±I_max`:
+    /// its electrical force becomes `K_t/K_a·((1 − φ)I_ss + φI₀)` and its back-EMF term leaves
+    /// the step's matrix (`c_i` without `(1 − φ)(K_t/K_a)(K_b 2πn/p)/R`); its voltage is then
+    /// `V = R·I_ss + K_b(2πn/p)·L̇⁺`. The limited set is found by rounds: a free leg whose
+    /// `|I⁺|` would pass `I_max` is limited; a limited leg is released when its voltage would
+    /// drive harder than commanded, or put on the supply rail (free, no longer exact) when the
+    /// voltage it needs is beyond it. At most [`LIMIT_ROUNDS`] rounds.
+    fn rate_with_current_limit(
+        &self,
+        s: &FullState,
+        terms: &DynamicsTerms,
+        leg_force: &[f64; 6],
+        voltage_v: &[f64; 6],
+        h: f64,
+        start: Option<&StepFactor>,
+    ) -> Result<LimitedStep, DivergenceReason> {
+        let legs = self.model.leg_actuators();
+        let limit = &self.options.driver.current_limit_a;
+        let supply = self.model.params().drive.supply_voltage_v;
+        let CurrentDecay {
+            decay,
+            phi,
+            leg_mass_kg,
+            ..
+        } = self.current_decay;
+        let mut state = [LegLimit::Free; 6];
+        let mut command = *voltage_v;
+        let mut step = LimitedStep {
+            rate: s.rate,
+            leg_rate: terms.leg_rate_m_s,
+            limited: LimitedVoltage::default(),
+            steady_a: [0.0; 6],
+        };
+        for _ in 0..LIMIT_ROUNDS {
+            let mut force = *leg_force;
+            let mut mass = leg_mass_kg;
+            for (i, a) in legs.iter().enumerate() {
+                let k = a.force_per_current_n_per_a;
+                let free_steady = (voltage_v[i]
+                    - a.back_emf_v_s_per_m * terms.leg_rate_m_s[i])
+                    / a.resistance_ohm;
+                match state[i] {
+                    LegLimit::Free => {}
+                    LegLimit::Rail => {
+                        force[i] += k * (1.0 - phi) * (command[i] - voltage_v[i]) / a.resistance_ohm;
+                    }
+                    LegLimit::Limited(sign) => {
+                        let steady = (sign * limit[i] - s.current[i] * decay) / (1.0 - decay);
+                        step.steady_a[i] = steady;
+                        force[i] += k * (1.0 - phi) * (steady - free_steady);
+                        mass[i] -= h * (1.0 - phi) * k * a.back_emf_v_s_per_m / a.resistance_ohm;
+                    }
+                }
+            }
+            let acceleration = match start {
+                Some(factor) if state.iter().all(|l| *l == LegLimit::Free) => factor
+                    .result()
+                    .map(|factor| self.model.solve_factored(terms, factor, &force)),
+                _ => self.model.solve_acceleration(terms, &force, &mass),
+            }
+            .map_err(|_| DivergenceReason::SingularMassMatrix)?;
+            for i in 0..6 {
+                step.rate[i] = s.rate[i] + h * acceleration[i];
+            }
+            step.leg_rate = mat6_vec(&terms.jacobian, &step.rate);
+            let mut changed = false;
+            for (i, a) in legs.iter().enumerate() {
+                let back_emf = a.back_emf_v_s_per_m * step.leg_rate[i];
+                step.limited.voltage_v[i] = command[i];
+                match state[i] {
+                    LegLimit::Free if limit[i] > 0.0 => {
+                        let steady = (command[i] - back_emf) / a.resistance_ohm;
+                        let end = steady + (s.current[i] - steady) * decay;
+                        if end.abs() > limit[i] {
+                            state[i] = LegLimit::Limited(end.signum());
+                            changed = true;
+                        }
+                    }
+                    LegLimit::Limited(sign) => {
+                        let v = a.resistance_ohm * step.steady_a[i] + back_emf;
+                        step.limited.voltage_v[i] = v;
+                        if sign * v > sign * voltage_v[i] {
+                            state[i] = LegLimit::Free;
+                            changed = true;
+                        } else if v.abs() > supply {
+                            state[i] = LegLimit::Rail;
+                            command[i] = supply.copysign(v);
+                            changed = true;
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        for i in 0..6 {
+            step.limited.limiting[i] = matches!(state[i], LegLimit::Limited(_));
+        }
+        Ok(step)
+    }
+}
+
+/// Rounds of [`Plant::rate_with_current_limit`]'s limited-set search.
+const LIMIT_ROUNDS: usize = 8;
+
+/// A leg's state in [`Plant::rate_with_current_limit`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum LegLimit {
+    /// Driven at the commanded voltage.
+    Free,
+    /// Held at `I⁺ = sign·I_max`.
+    Limited(f64),
+    /// The limit needs more than the supply: driven at the rail.
+    Rail,
+}
+
+/// [`Plant::rate_with_current_limit`]'s result: `Ẋ⁺`, `L̇⁺`, the voltages and limited legs, and
+/// each limited leg's steady current `I_ss`, A.
+struct LimitedStep {
+    rate: [f64; 6],
+    leg_rate: [f64; 6],
+    limited: LimitedVoltage,
+    steady_a: [f64; 6],
 }
 
 /// [`Plant::rate_with_friction`]'s result: `Ẋ⁺`, `L̇⁺ = J·Ẋ⁺` and the friction forces `λ`, N.

@@ -40,6 +40,7 @@ pub struct RunError(pub String);
 pub fn build_plant(scenario: &Scenario) -> Result<Plant, String> {
     let options = PlantOptions {
         screw_friction: scenario.screw_friction,
+        driver: scenario.driver,
         ..PlantOptions::default()
     };
     Plant::with_options(
@@ -219,6 +220,17 @@ pub fn run_scenario(
                 f64::from(timing.late_commands),
                 f64::from(timing.backlog_bytes),
             ],
+        );
+        set_group(
+            &mut row,
+            SignalGroup::DriverVoltage,
+            &plant.applied_voltages_v(),
+        );
+        let limiting = plant.current_limiting();
+        set_group(
+            &mut row,
+            SignalGroup::DriverLimiting,
+            &limiting.map(|on| f64::from(u8::from(on))),
         );
         if let Some(recorder) = recorder.as_mut() {
             recorder

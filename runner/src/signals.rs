@@ -53,11 +53,16 @@ pub enum SignalGroup {
     Force,
     Energy,
     Timing,
+    /// The voltage the driver applied over the plant step before the sample (PWM grid, current
+    /// limit), V; the commanded one is `voltage`.
+    DriverVoltage,
+    /// 1 where the driver's current limit held the leg's current in that plant step, else 0.
+    DriverLimiting,
 }
 
 impl SignalGroup {
     /// Every group in row order.
-    pub const ALL: [SignalGroup; 15] = [
+    pub const ALL: [SignalGroup; 17] = [
         SignalGroup::Time,
         SignalGroup::Pose,
         SignalGroup::PoseRate,
@@ -73,6 +78,8 @@ impl SignalGroup {
         SignalGroup::Force,
         SignalGroup::Energy,
         SignalGroup::Timing,
+        SignalGroup::DriverVoltage,
+        SignalGroup::DriverLimiting,
     ];
 
     pub fn prefix(self) -> &'static str {
@@ -92,6 +99,8 @@ impl SignalGroup {
             SignalGroup::Force => "force",
             SignalGroup::Energy => "energy",
             SignalGroup::Timing => "timing",
+            SignalGroup::DriverVoltage => "driver_voltage",
+            SignalGroup::DriverLimiting => "driver_limiting",
         }
     }
 
@@ -109,7 +118,9 @@ impl SignalGroup {
             | SignalGroup::MeasuredLeg
             | SignalGroup::Current
             | SignalGroup::Voltage
-            | SignalGroup::Force => &LEG_NUMBERS,
+            | SignalGroup::Force
+            | SignalGroup::DriverVoltage
+            | SignalGroup::DriverLimiting => &LEG_NUMBERS,
             SignalGroup::Energy => &ENERGY_TERMS,
             SignalGroup::Timing => &TIMING_TERMS,
         }
@@ -154,7 +165,8 @@ impl SignalGroup {
             | SignalGroup::MeasuredLeg => "m",
             SignalGroup::LegRate => "m/s",
             SignalGroup::Current => "A",
-            SignalGroup::Voltage => "V",
+            SignalGroup::Voltage | SignalGroup::DriverVoltage => "V",
+            SignalGroup::DriverLimiting => "1",
             SignalGroup::Force => "N",
             SignalGroup::Energy => "J",
             SignalGroup::Timing => match component {
@@ -167,7 +179,7 @@ impl SignalGroup {
 }
 
 /// Total number of columns in a sample row.
-pub const SIGNAL_COUNT: usize = 1 + 6 * 12 + 6 + TIMING_TERMS.len();
+pub const SIGNAL_COUNT: usize = 1 + 6 * 12 + 6 + TIMING_TERMS.len() + 6 * 2;
 
 /// One recorded sample: every signal at one controller instant.
 pub type SampleRow = [f64; SIGNAL_COUNT];

@@ -36,7 +36,7 @@ impl From<&Location> for Pos {
 
 use std::path::{Path, PathBuf};
 use stewart_control::{AnyController, ControllerConfig};
-use stewart_model::{Integrator, Params, ScrewFriction};
+use stewart_model::{Driver, Integrator, Params, ScrewFriction, MAX_PWM_BITS};
 
 /// Where to read about every key.
 const SCHEMA_HELP: &str = "see scenarios/README.md for every scenario key";
@@ -95,6 +95,8 @@ pub struct Scenario {
     pub plant_step_s: f64,
     /// `model.screw_friction` per leg (all zero without it).
     pub screw_friction: ScrewFriction,
+    /// `model.driver` per leg (the ideal bridge without it).
+    pub driver: Driver,
     pub initial_pose: Pose,
     pub initial_pose_rate: Pose,
     pub controller: ControllerConfig,
@@ -435,6 +437,7 @@ impl Resolver<'_> {
         let plant_step_s =
             self.plant_step(&file.model, integrator, controller_period_s, &params)?;
         let screw_friction = self.screw_friction(&file.model, integrator)?;
+        let driver = self.driver(&file.model, integrator, &screw_friction)?;
         let home = params.home.as_pose();
         let initial_pose = match &file.initial.pose {
             Some(pose) => {
@@ -469,6 +472,7 @@ impl Resolver<'_> {
             integrator,
             plant_step_s,
             screw_friction,
+            driver,
             initial_pose,
             initial_pose_rate,
             controller,
@@ -615,6 +619,76 @@ impl Resolver<'_> {
                 .help("remove `model.integrator` or set it to `exponential`: the friction's stick state is solved in that step"));
         }
         Ok(friction)
+    }
+
+    /// `model.driver` on its legs, checked (a positive current limit, 1–16 PWM bits; the limit
+    /// needs the exponential integrator and no screw friction).
+    fn driver(
+        &self,
+        model: &schema::ModelSpec,
+        integrator: Integrator,
+        friction: &ScrewFriction,
+    ) -> Result<Driver, InputError> {
+        let mut driver = Driver::default();
+        let Some(spec) = &model.driver else {
+            return Ok(driver);
+        };
+        let s = &spec.value;
+        let limit_a = match &s.current_limit_a {
+            Some(v) => {
+                let value = self.finite(v, "model.driver.current_limit_a")?;
+                if value <= 0.0 {
+                    return Err(self
+                        .error(
+                            v.referenced,
+                            format!("model.driver.current_limit_a = {value} A is not positive"),
+                        )
+                        .help("give the limit in amperes (> 0), or leave the key out for none"));
+                }
+                value
+            }
+            None => 0.0,
+        };
+        let bits = match &s.pwm_bits {
+            Some(v) => {
+                let n = v.value;
+                if !(n.fract() == 0.0 && (1.0..=f64::from(MAX_PWM_BITS)).contains(&n)) {
+                    return Err(self
+                        .error(v.referenced, format!("model.driver.pwm_bits = {n} is not a whole number of bits from 1 to {MAX_PWM_BITS}"))
+                        .help("give the timer's resolution in bits (e.g. 10), or leave the key out for a continuous duty"));
+                }
+                n as u32
+            }
+            None => 0,
+        };
+        let legs = crate::fault::actuator_legs(self.file, spec.referenced, s.legs.as_ref(), false)?;
+        for leg in legs {
+            driver.current_limit_a[leg] = limit_a;
+            driver.pwm_bits[leg] = bits;
+        }
+        if driver.limits_current() {
+            if integrator != Integrator::Exponential {
+                let at = model
+                    .integrator
+                    .as_ref()
+                    .map_or(spec.referenced, |i| i.referenced);
+                return Err(self
+                    .error(
+                        at,
+                        format!(
+                            "model.driver.current_limit_a needs the exponential integrator, not {integrator}"
+                        ),
+                    )
+                    .help("remove `model.integrator` or set it to `exponential`: the limit is held in that step's closed-form current"));
+            }
+            if friction.is_on() {
+                let at = s.current_limit_a.as_ref().map_or(spec.referenced, |v| v.referenced);
+                return Err(self
+                    .error(at, "model.driver.current_limit_a cannot be combined with model.screw_friction yet")
+                    .help("run the current limit and the friction in separate scenarios"));
+            }
+        }
+        Ok(driver)
     }
 
     fn plant_step(

@@ -70,6 +70,21 @@ pub struct ModelSpec {
     /// Dry friction with stiction in the screw–nut contacts (`stewart_model::ScrewFriction`);
     /// default none.
     pub screw_friction: Option<Spanned<ScrewFrictionSpec>>,
+    /// The H-bridge driver's current limit and PWM resolution (`stewart_model::Driver`);
+    /// default ideal.
+    pub driver: Option<Spanned<DriverSpec>>,
+}
+
+/// `model.driver`: a current limit and a PWM resolution on the legs' H-bridges.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DriverSpec {
+    /// Legs 1..=6 with this driver; every leg without it.
+    pub legs: Option<Spanned<Vec<u8>>>,
+    /// Current limit `I_max`, A (absent: none).
+    pub current_limit_a: Option<Spanned<f64>>,
+    /// PWM resolution `N`, bits, 1..=16 (absent: a continuous duty).
+    pub pwm_bits: Option<Spanned<f64>>,
 }
 
 /// `model.screw_friction`: Coulomb + Stribeck friction with stiction along the legs, N.
