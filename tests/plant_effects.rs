@@ -1,4 +1,4 @@
-//! Plant effects from a scenario file (`model.screw_friction`): zero levels give the same
+//! Plant effects from a scenario file (`model.screw_friction`, `model.driver`): zero levels give the same
 //! telemetry bit for bit as no friction at all; friction changes the run; bad values, bad legs
 //! and a wrong integrator are refused with exit 2 at their line.
 
@@ -109,5 +109,74 @@ fn bad_screw_friction_is_refused_at_its_line() {
         "model:\n  screw_friction: {coulomb_n: 10, static_n: 20, stribeck_velocity: 0.001}\n",
         2,
         "unknown field `stribeck_velocity`",
+    );
+}
+
+/// `model.driver`: a current limit never reached gives the same telemetry bit for bit as no
+/// driver; a 0.5 A limit holds every leg's current at exactly 0.5 A at its peak (the
+/// summary's `max_abs current.*`) and reports limiting.
+#[test]
+fn driver_limit_is_exact_and_an_unreached_limit_is_bit_identical() {
+    let (plain, plain_summary) = run_recorded("no-driver", "");
+    let high = "model:\n  driver: {current_limit_a: 1000000}\n";
+    let (unreached, unreached_summary) = run_recorded("unreached", high);
+    assert!(plain == unreached, "an unreached limit changed the telemetry");
+    assert_eq!(plain_summary["metrics"], unreached_summary["metrics"]);
+    let limited = "model:\n  driver: {current_limit_a: 0.5, pwm_bits: 10}\nbounds:\n  - max_abs: {signal: current.*, value: 1}\n  - max: {signal: driver_limiting.*, value: 1}\n";
+    let (with, summary) = run_recorded("limited", limited);
+    assert_eq!(with.len(), plain.len());
+    let bounds = summary["bounds"].as_array().unwrap();
+    let actual = |name: &str| {
+        bounds
+            .iter()
+            .find(|b| b["name"] == name)
+            .unwrap_or_else(|| panic!("no bound {name}: {bounds:?}"))["actual"]
+            .as_f64()
+            .unwrap()
+    };
+    for leg in 1..=6 {
+        let peak = actual(&format!("max_abs current.{leg}"));
+        assert!((peak - 0.5).abs() < 1e-12, "leg {leg}: peak {peak} A");
+        assert_eq!(actual(&format!("max driver_limiting.{leg}")), 1.0);
+    }
+}
+
+#[test]
+fn bad_driver_is_refused_at_its_line() {
+    refused(
+        "pwm_bits_17",
+        "model:\n  driver:\n    pwm_bits: 17\n",
+        3,
+        "model.driver.pwm_bits = 17 is not a whole number of bits from 1 to 16",
+    );
+    refused(
+        "pwm_bits_fraction",
+        "model:\n  driver:\n    pwm_bits: 2.5\n",
+        3,
+        "model.driver.pwm_bits = 2.5 is not a whole number of bits",
+    );
+    refused(
+        "negative_limit",
+        "model:\n  driver:\n    current_limit_a: -1\n",
+        3,
+        "model.driver.current_limit_a = -1 A is not positive",
+    );
+    refused(
+        "rk4",
+        "model:\n  integrator: rk4\n  plant_step_s: 0.0001\n  driver: {current_limit_a: 1}\n",
+        2,
+        "model.driver.current_limit_a needs the exponential integrator, not rk4",
+    );
+    refused(
+        "with_friction",
+        "model:\n  screw_friction: {coulomb_n: 10, static_n: 20, stribeck_velocity_m_s: 0.001}\n  driver:\n    current_limit_a: 1\n",
+        4,
+        "model.driver.current_limit_a cannot be combined with model.screw_friction",
+    );
+    refused(
+        "unknown_key",
+        "model:\n  driver: {current_limit: 1}\n",
+        2,
+        "unknown field `current_limit`",
     );
 }
