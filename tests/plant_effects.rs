@@ -120,7 +120,10 @@ fn driver_limit_is_exact_and_an_unreached_limit_is_bit_identical() {
     let (plain, plain_summary) = run_recorded("no-driver", "");
     let high = "model:\n  driver: {current_limit_a: 1000000}\n";
     let (unreached, unreached_summary) = run_recorded("unreached", high);
-    assert!(plain == unreached, "an unreached limit changed the telemetry");
+    assert!(
+        plain == unreached,
+        "an unreached limit changed the telemetry"
+    );
     assert_eq!(plain_summary["metrics"], unreached_summary["metrics"]);
     let limited = "model:\n  driver: {current_limit_a: 0.5, pwm_bits: 10}\nbounds:\n  - max_abs: {signal: current.*, value: 1}\n  - max: {signal: driver_limiting.*, value: 1}\n";
     let (with, summary) = run_recorded("limited", limited);

@@ -13,7 +13,7 @@ use std::time::Duration;
 use criterion::measurement::{Measurement, ValueFormatter, WallTime};
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use stewart_model::{
-    check_pose, hold_voltages, jacobian, motor_force_needed_n, pose_clearances, Integrator,
+    check_pose, hold_voltages, jacobian, motor_force_needed_n, pose_clearances, Driver, Integrator,
     MechanismLimits, Model, Params, Plant, PlantOptions, ScrewFriction,
 };
 
@@ -126,7 +126,8 @@ fn plant_step(c: &mut Criterion<BenchTime>) {
 
 /// The cost of the plant effects per 1 ms exponential plant step, each against the same run
 /// without them: held at home by the hold voltages (with screw friction every leg is stuck), and
-/// a closed loop tracking a 2 mm, 2 Hz sine on every leg (the legs slip, stop and reverse).
+/// a closed loop tracking a 2 mm, 2 Hz sine on every leg (the legs slip, stop and reverse; with
+/// the driver the 0.1 A current limit holds the legs in 56 % of the periods).
 fn plant_effects(c: &mut Criterion<BenchTime>) {
     let params = Params::default();
     let home = params.home.as_pose();
@@ -136,15 +137,28 @@ fn plant_effects(c: &mut Criterion<BenchTime>) {
         static_n: [25.0; 6],
         stribeck_velocity_m_s: [5e-4; 6],
     };
+    let driver = Driver {
+        current_limit_a: [0.1; 6],
+        pwm_bits: [10; 6],
+    };
     let mut group = c.benchmark_group("plant_effects");
-    for (name, screw_friction) in [
-        ("off", ScrewFriction::default()),
-        ("screw_friction", friction),
+    for (name, options) in [
+        ("off", PlantOptions::default()),
+        (
+            "screw_friction",
+            PlantOptions {
+                screw_friction: friction,
+                ..PlantOptions::default()
+            },
+        ),
+        (
+            "driver",
+            PlantOptions {
+                driver,
+                ..PlantOptions::default()
+            },
+        ),
     ] {
-        let options = PlantOptions {
-            screw_friction,
-            ..PlantOptions::default()
-        };
         let plant = || {
             Plant::with_options(
                 &params,

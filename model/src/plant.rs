@@ -3,8 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::dynamics::{DynamicsTerms, Model};
 use crate::driver::{Driver, DriverError};
+use crate::dynamics::{DynamicsTerms, Model};
 use crate::friction::{solve_friction, ScrewFriction, ScrewFrictionError};
 use crate::integrator::Integrator;
 use crate::kinematics::{check_stroke, inverse_kinematics, StrokeViolation};
@@ -1328,13 +1328,13 @@ impl Plant {
             let mut mass = leg_mass_kg;
             for (i, a) in legs.iter().enumerate() {
                 let k = a.force_per_current_n_per_a;
-                let free_steady = (voltage_v[i]
-                    - a.back_emf_v_s_per_m * terms.leg_rate_m_s[i])
+                let free_steady = (voltage_v[i] - a.back_emf_v_s_per_m * terms.leg_rate_m_s[i])
                     / a.resistance_ohm;
                 match state[i] {
                     LegLimit::Free => {}
                     LegLimit::Rail => {
-                        force[i] += k * (1.0 - phi) * (command[i] - voltage_v[i]) / a.resistance_ohm;
+                        force[i] +=
+                            k * (1.0 - phi) * (command[i] - voltage_v[i]) / a.resistance_ohm;
                     }
                     LegLimit::Limited(sign) => {
                         let steady = (sign * limit[i] - s.current[i] * decay) / (1.0 - decay);

@@ -17,7 +17,11 @@ fn plant_with(driver: Driver, integrator: Integrator) -> Result<Plant, ModelErro
     Plant::with_options(
         &params,
         integrator,
-        if integrator == Integrator::Exponential { H } else { H_SMALL },
+        if integrator == Integrator::Exponential {
+            H
+        } else {
+            H_SMALL
+        },
         params.home.as_pose(),
         [0.0; 6],
         PlantOptions {
@@ -80,7 +84,10 @@ fn current_never_exceeds_the_limit_and_equals_it_while_limiting() {
             }
         }
     }
-    assert!(limiting_steps > 100 && free_steps > 10, "{limiting_steps} limited, {free_steps} free");
+    assert!(
+        limiting_steps > 100 && free_steps > 10,
+        "{limiting_steps} limited, {free_steps} free"
+    );
 }
 
 /// The energy balance of a current-limited run closes to first order in the plant step, like
@@ -116,7 +123,10 @@ fn limited_energy_balance_closes_to_first_order() {
     let (coarse, scale) = residual(1e-3);
     let (fine, _) = residual(5e-4);
     assert!(coarse < 1e-2 * scale, "residual {coarse} J of {scale} J");
-    assert!(coarse > 1.8 * fine, "residual {coarse} J at h, {fine} J at h/2");
+    assert!(
+        coarse > 1.8 * fine,
+        "residual {coarse} J at h, {fine} J at h/2"
+    );
 }
 
 /// A limit never reached leaves every state bit-identical to the ideal bridge.
@@ -155,7 +165,11 @@ fn applied_voltages_are_on_the_pwm_grid() {
                 plant.step(&volts, H).unwrap();
                 for (i, applied) in plant.applied_voltages_v().into_iter().enumerate() {
                     let counts = applied / lsb;
-                    assert_eq!(counts, counts.round(), "{bits} bits: {applied} V off the grid");
+                    assert_eq!(
+                        counts,
+                        counts.round(),
+                        "{bits} bits: {applied} V off the grid"
+                    );
                     let wanted = volts[i].clamp(-supply, supply);
                     assert!((applied - wanted).abs() <= 0.5 * lsb * (1.0 + 1e-12));
                 }
@@ -169,7 +183,10 @@ fn applied_voltages_are_on_the_pwm_grid() {
 fn limit_needs_the_exponential_integrator_and_valid_values() {
     for integrator in [Integrator::Euler, Integrator::Rk4] {
         let e = plant_with(limited(1.0), integrator).unwrap_err();
-        assert!(matches!(e, ModelError::CurrentLimitNeedsExponential { .. }), "{e}");
+        assert!(
+            matches!(e, ModelError::CurrentLimitNeedsExponential { .. }),
+            "{e}"
+        );
     }
     let mut bad = limited(1.0);
     bad.current_limit_a[3] = f64::NAN;

@@ -682,7 +682,10 @@ impl Resolver<'_> {
                     .help("remove `model.integrator` or set it to `exponential`: the limit is held in that step's closed-form current"));
             }
             if friction.is_on() {
-                let at = s.current_limit_a.as_ref().map_or(spec.referenced, |v| v.referenced);
+                let at = s
+                    .current_limit_a
+                    .as_ref()
+                    .map_or(spec.referenced, |v| v.referenced);
                 return Err(self
                     .error(at, "model.driver.current_limit_a cannot be combined with model.screw_friction yet")
                     .help("run the current limit and the friction in separate scenarios"));
