@@ -63,8 +63,8 @@ pub fn default_plant_step_s(params: &Params, integrator: Integrator, period_s: f
     period_s / (period_s / max_step_s).ceil().max(1.0)
 }
 
-/// The most controller periods a run may have: one hour at 1 kHz. A sample costs about 925
-/// bytes of MCAP, so the longest run records about 3.3 GB.
+/// The most controller periods a run may have: one hour at 1 kHz. A sample costs about 1100
+/// bytes of MCAP, so the longest run records about 4.0 GB.
 pub const MAX_PERIODS: u64 = 3_600_000;
 
 /// Shortest and longest controller period accepted, s.
