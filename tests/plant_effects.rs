@@ -81,31 +81,31 @@ fn refused(name: &str, model: &str, line: u32, message: &str) {
 #[test]
 fn bad_screw_friction_is_refused_at_its_line() {
     refused(
-        "static_below_coulomb",
+        "friction_static_below_coulomb",
         "model:\n  screw_friction:\n    coulomb_n: 20\n    static_n: 10\n    stribeck_velocity_m_s: 0.001\n",
         4,
         "`static_n` must be finite and ≥ coulomb_n, got 10",
     );
     refused(
-        "no_stribeck_velocity",
+        "friction_no_stribeck_velocity",
         "model:\n  screw_friction:\n    coulomb_n: 10\n    static_n: 20\n    stribeck_velocity_m_s: 0\n",
         5,
         "`stribeck_velocity_m_s` must be finite, and > 0 when static_n > coulomb_n",
     );
     refused(
-        "leg_seven",
+        "friction_leg_seven",
         "model:\n  screw_friction:\n    legs: [1, 7]\n    coulomb_n: 10\n    static_n: 20\n    stribeck_velocity_m_s: 0.001\n",
         3,
         "leg 7 does not exist",
     );
     refused(
-        "euler",
+        "friction_euler",
         "model:\n  integrator: euler\n  screw_friction: {coulomb_n: 10, static_n: 20, stribeck_velocity_m_s: 0.001}\n",
         2,
         "model.screw_friction needs the exponential integrator, not euler",
     );
     refused(
-        "unknown_key",
+        "friction_unknown_key",
         "model:\n  screw_friction: {coulomb_n: 10, static_n: 20, stribeck_velocity: 0.001}\n",
         2,
         "unknown field `stribeck_velocity`",
@@ -147,37 +147,37 @@ fn driver_limit_is_exact_and_an_unreached_limit_is_bit_identical() {
 #[test]
 fn bad_driver_is_refused_at_its_line() {
     refused(
-        "pwm_bits_17",
+        "driver_pwm_bits_17",
         "model:\n  driver:\n    pwm_bits: 17\n",
         3,
         "model.driver.pwm_bits = 17 is not a whole number of bits from 1 to 16",
     );
     refused(
-        "pwm_bits_fraction",
+        "driver_pwm_bits_fraction",
         "model:\n  driver:\n    pwm_bits: 2.5\n",
         3,
         "model.driver.pwm_bits = 2.5 is not a whole number of bits",
     );
     refused(
-        "negative_limit",
+        "driver_negative_limit",
         "model:\n  driver:\n    current_limit_a: -1\n",
         3,
         "model.driver.current_limit_a = -1 A is not positive",
     );
     refused(
-        "rk4",
+        "driver_rk4",
         "model:\n  integrator: rk4\n  plant_step_s: 0.0001\n  driver: {current_limit_a: 1}\n",
         2,
         "model.driver.current_limit_a needs the exponential integrator, not rk4",
     );
     refused(
-        "with_friction",
+        "driver_with_friction",
         "model:\n  screw_friction: {coulomb_n: 10, static_n: 20, stribeck_velocity_m_s: 0.001}\n  driver:\n    current_limit_a: 1\n",
         4,
         "model.driver.current_limit_a cannot be combined with model.screw_friction",
     );
     refused(
-        "unknown_key",
+        "driver_unknown_key",
         "model:\n  driver: {current_limit: 1}\n",
         2,
         "unknown field `current_limit`",
