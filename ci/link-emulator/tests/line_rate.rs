@@ -89,6 +89,12 @@ fn both_directions_at_once_carry_the_line_rate() {
             "{direction}: {percent:.3} %"
         );
     }
+    // The relay counts a byte once its write to the far end returns, which can be just after
+    // the reader there has seen it: wait (bounded) for the count to catch up.
+    let counted = std::time::Instant::now() + Duration::from_secs(2);
+    while emulator.relayed() != [n as u64, n as u64] && std::time::Instant::now() < counted {
+        thread::sleep(Duration::from_millis(1));
+    }
     assert_eq!(emulator.relayed(), [n as u64, n as u64]);
     emulator.stop().unwrap();
 }
