@@ -345,7 +345,9 @@ fn sim_and_qemu_runs(group: &str, files: &[String]) -> (PathBuf, PathBuf) {
 /// SysTick follows host time (no `-icount`), so the figure is emulation time, not M33 cycles;
 /// it must still order the laws as their instruction counts do (firmware/control/m33-count:
 /// pid 527, leg_pid_ff 636, computed_torque 9 715, pose_pid 13 788 per update): the two
-/// kinematics-free laws at most half of either law that solves forward kinematics. (pid and
+/// kinematics-free laws below either law that solves forward kinematics. Host time under
+/// emulation carries QEMU's own per-update cost and the machine's load, so the ratio is not
+/// that of the counts (a fresh-clone CI run measured 17 against 32 µs). (pid and
 /// leg_pid_ff differ by 109 instructions, about 0.3 µs of emulation: below the 1 µs
 /// resolution of `compute_time_us`, so their order is not checked.) Every other column equals
 /// sim's: in lockstep the firmware computes the very voltages of sim.
@@ -387,7 +389,7 @@ fn qemu_law_tables_carry_compute_times_ordered_like_the_instruction_counts() {
         let light = median("pid").max(median("leg_pid_ff"));
         let heavy = median("pose_pid").min(median("computed_torque"));
         assert!(
-            2.0 * light <= heavy,
+            light < heavy,
             "{task}: pid/leg_pid_ff {light:e} s against pose_pid/computed_torque {heavy:e} s"
         );
         let without_timing = |t: &Value| {
