@@ -8,7 +8,6 @@
 
 mod common;
 use common::*;
-use std::collections::BTreeMap;
 use std::fs::{File, OpenOptions};
 use std::io::{Read, Write};
 use std::os::unix::net::UnixStream;
@@ -28,30 +27,6 @@ fn firmware() -> PathBuf {
         elf.display()
     );
     elf
-}
-
-/// Telemetry of a recording: one map field name → value per sample (stops at a cut).
-fn telemetry(path: &Path) -> Vec<BTreeMap<String, f64>> {
-    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut names: Option<BTreeMap<u32, String>> = None;
-    let mut rows = Vec::new();
-    for message in mcap::MessageStream::new(&bytes).unwrap() {
-        let Ok(message) = message else { break };
-        if message.channel.topic != "/telemetry" {
-            continue;
-        }
-        let names = names.get_or_insert_with(|| {
-            let schema = message.channel.schema.as_ref().expect("a schema");
-            telemetry_field_names(&schema.data).into_iter().collect()
-        });
-        rows.push(
-            decode_doubles(&message.data)
-                .into_iter()
-                .map(|(n, v)| (names[&n].clone(), v))
-                .collect(),
-        );
-    }
-    rows
 }
 
 fn summary(out: &Path) -> serde_json::Value {
@@ -77,7 +52,7 @@ fn is_compared(field: &str) -> bool {
 /// Largest |difference| over every compared field and sample of two recordings, and the
 /// number of samples compared; panics if the runs differ in length or fields.
 fn max_difference(a: &Path, b: &Path) -> (f64, usize) {
-    let (a_rows, b_rows) = (telemetry(a), telemetry(b));
+    let (a_rows, b_rows) = (telemetry_rows(a), telemetry_rows(b));
     assert_eq!(
         a_rows.len(),
         b_rows.len(),
@@ -439,7 +414,7 @@ fn serial_link_recovers_from_corrupted_frames_exactly() {
     assert_eq!(samples, 601);
     assert_eq!(difference, 0.0);
     // The telemetry counter ends at the summary's count.
-    let rows = telemetry(&out.join("serial_corrupt.mcap"));
+    let rows = telemetry_rows(&out.join("serial_corrupt.mcap"));
     assert_eq!(
         rows.last().unwrap()["timing_retransmissions"],
         retransmissions as f64
@@ -491,7 +466,7 @@ fn serial_disconnect_fails_one_run_and_the_next_runs_clean() {
     let error = cut["error"].as_str().unwrap();
     assert!(error.contains("after 3 retransmissions"), "{error}");
     assert!(error.contains("recording kept up to"), "{error}");
-    let rows = telemetry(&out.join("serial_cut_first.mcap"));
+    let rows = telemetry_rows(&out.join("serial_cut_first.mcap"));
     assert!(
         (250..=300).contains(&rows.len()),
         "{} samples recorded before the cut",
@@ -504,7 +479,10 @@ fn serial_disconnect_fails_one_run_and_the_next_runs_clean() {
 
     let next = scenario_of(&out, "serial_after_cut");
     assert_eq!(next["verdict"], "pass", "{next}");
-    assert_eq!(telemetry(&out.join("serial_after_cut.mcap")).len(), 301);
+    assert_eq!(
+        telemetry_rows(&out.join("serial_after_cut.mcap")).len(),
+        301
+    );
     let junit = std::fs::read_to_string(out.join("junit.xml")).unwrap();
     assert!(junit.contains(r#"errors="1""#), "{junit}");
     assert!(junit.contains("serial_cut_first"));
@@ -698,7 +676,7 @@ fn qemu_killed_midway_is_an_error_and_the_next_scenario_runs() {
     assert!(error.contains("QEMU exited with signal: 9"), "{error}");
     assert!(error.contains("qemu_killed.firmware.defmt"), "{error}");
     // Every sample up to the cut is in the file, the last one where the error says.
-    let rows = telemetry(&mcap);
+    let rows = telemetry_rows(&mcap);
     assert!(rows.len() > 100, "{} samples before the cut", rows.len());
     for (k, row) in rows.iter().enumerate() {
         assert_eq!(row["t"], k as f64 * 0.001);
@@ -784,7 +762,7 @@ fn qemu_real_time_pacing_keeps_the_schedule() {
     let timing = &report["timing"];
     assert_eq!(timing["pacing"], "realtime");
     assert_eq!(timing["round_trips"], 51);
-    let rows = telemetry(&out.join("realtime_open_loop.mcap"));
+    let rows = telemetry_rows(&out.join("realtime_open_loop.mcap"));
     assert_eq!(rows.len(), 51);
     let misses = rows.iter().filter(|r| r["timing_latency"].is_nan()).count();
     assert_eq!(timing["misses"].as_u64().unwrap() as usize, misses);
