@@ -570,6 +570,29 @@ impl Resolver<'_> {
         }
     }
 
+    /// `key` is solved inside the exponential step: the error at `model.integrator` (or at the
+    /// effect's own key, `effect_at`, when the integrator is not written).
+    fn needs_exponential(
+        &self,
+        model: &schema::ModelSpec,
+        effect_at: Location,
+        key: &str,
+        integrator: Integrator,
+        why: &str,
+    ) -> InputError {
+        let at = model
+            .integrator
+            .as_ref()
+            .map_or(effect_at, |i| i.referenced);
+        self.error(
+            at,
+            format!("{key} needs the exponential integrator, not {integrator}"),
+        )
+        .help(format!(
+            "remove `model.integrator` or set it to `exponential`: {why}"
+        ))
+    }
+
     /// `model.screw_friction` on its legs, checked (levels in range, integrator exponential).
     fn screw_friction(
         &self,
@@ -605,18 +628,13 @@ impl Resolver<'_> {
             )
         })?;
         if friction.is_on() && integrator != Integrator::Exponential {
-            let at = model
-                .integrator
-                .as_ref()
-                .map_or(spec.referenced, |i| i.referenced);
-            return Err(self
-                .error(
-                    at,
-                    format!(
-                        "model.screw_friction needs the exponential integrator, not {integrator}"
-                    ),
-                )
-                .help("remove `model.integrator` or set it to `exponential`: the friction's stick state is solved in that step"));
+            return Err(self.needs_exponential(
+                model,
+                spec.referenced,
+                "model.screw_friction",
+                integrator,
+                "the friction's stick state is solved in that step",
+            ));
         }
         Ok(friction)
     }
@@ -668,18 +686,13 @@ impl Resolver<'_> {
         }
         if driver.limits_current() {
             if integrator != Integrator::Exponential {
-                let at = model
-                    .integrator
-                    .as_ref()
-                    .map_or(spec.referenced, |i| i.referenced);
-                return Err(self
-                    .error(
-                        at,
-                        format!(
-                            "model.driver.current_limit_a needs the exponential integrator, not {integrator}"
-                        ),
-                    )
-                    .help("remove `model.integrator` or set it to `exponential`: the limit is held in that step's closed-form current"));
+                return Err(self.needs_exponential(
+                    model,
+                    spec.referenced,
+                    "model.driver.current_limit_a",
+                    integrator,
+                    "the limit is held in that step's closed-form current",
+                ));
             }
             if friction.is_on() {
                 let at = s
