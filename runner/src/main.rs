@@ -5,31 +5,12 @@
 //! passed), 2 bad input or a target error, 130/143 interrupted by SIGINT/SIGTERM.
 
 #[macro_use]
-mod stdout;
-mod atomic_file;
-mod batch_output;
-mod bounds;
+extern crate stewart_scenario;
+
 mod cli;
-mod error;
-mod execute;
-mod fault;
-mod format;
-mod input_file;
-mod interrupt;
-mod judge;
-mod metrics;
 mod out_lock;
-mod progress;
-mod record;
-mod reference_check;
-mod report;
-mod scenario;
 mod shard;
 mod shard_manifest;
-mod signals;
-mod sweep;
-mod target;
-mod viz;
 
 use clap::Parser;
 use std::process::ExitCode;

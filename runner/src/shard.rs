@@ -101,14 +101,14 @@ pub fn owns(index: u64, k: usize, n: usize) -> bool {
 
 /// The runs of shard `k` of `n` of a plan, made on demand: position `j` is run `k − 1 + j·n`.
 pub struct ShardRuns<'a> {
-    plan: &'a crate::sweep::Plan,
+    plan: &'a stewart_scenario::sweep::Plan,
     first: u64,
     step: u64,
     len: u64,
 }
 
 impl<'a> ShardRuns<'a> {
-    pub fn new(plan: &'a crate::sweep::Plan, k: usize, n: usize) -> ShardRuns<'a> {
+    pub fn new(plan: &'a stewart_scenario::sweep::Plan, k: usize, n: usize) -> ShardRuns<'a> {
         let (first, step) = (k as u64 - 1, n as u64);
         let len = plan.len().saturating_sub(first).div_ceil(step);
         ShardRuns {
@@ -125,7 +125,7 @@ impl<'a> ShardRuns<'a> {
     }
 
     /// The shard's run at `position` (`< len()`).
-    pub fn item(&self, position: u64) -> crate::sweep::RunItem {
+    pub fn item(&self, position: u64) -> stewart_scenario::sweep::RunItem {
         let index = self.first + position * self.step;
         debug_assert!(owns(index, self.first as usize + 1, self.step as usize));
         self.plan.item(index)

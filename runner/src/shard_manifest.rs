@@ -153,7 +153,7 @@ fn attempt_of(env: &impl Fn(&str) -> Option<String>) -> (u32, Option<String>) {
 fn write(dir: &Path, manifest: &Manifest) -> std::io::Result<()> {
     let mut text = serde_json::to_string_pretty(manifest).expect("plain data");
     text.push('\n');
-    crate::atomic_file::write(&dir.join(FILE), text)
+    stewart_scenario::atomic_file::write(&dir.join(FILE), text)
 }
 
 pub fn read(dir: &Path) -> Result<Manifest, String> {
@@ -194,7 +194,7 @@ impl ShardManifest {
             .map_or(0, |d| d.as_nanos());
         let manifest = Manifest {
             tool_version: env!("CARGO_PKG_VERSION").to_string(),
-            git_revision: env!("STEWART_GIT_REVISION").to_string(),
+            git_revision: stewart_scenario::build_info::GIT_REVISION.to_string(),
             k,
             n,
             attempt,

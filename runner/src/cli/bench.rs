@@ -12,13 +12,13 @@
 //! 3. parallel speed-up: the suite's batch wall time (`stewart-run --no-record --jobs N`, as
 //!    printed by the batch) with `--jobs 1` over `--jobs 2`.
 
-use crate::execute::{run_scenario, RunOptions};
-use crate::progress::Progress;
-use crate::scenario::Scenario;
-use crate::target::sim::SimLink;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use stewart_exec::execute::{run_scenario, RunOptions};
+use stewart_exec::progress::Progress;
+use stewart_exec::target::sim::SimLink;
 use stewart_protocol::Pacing;
+use stewart_scenario::scenario::Scenario;
 
 #[derive(Debug, clap::Args)]
 pub struct BenchArgs {
@@ -151,21 +151,25 @@ impl Timed {
 }
 
 fn run_once(scenario: &Scenario, record: bool, out: &Path) -> Result<Timed, String> {
-    let options = RunOptions {
-        out_dir: out.to_path_buf(),
+    let options = super::run::BatchOptions {
+        run: RunOptions {
+            target_name: "sim".to_string(),
+            pacing: Pacing::Lockstep,
+            baud: 115_200,
+        },
         record,
-        target_name: "sim".to_string(),
-        pacing: Pacing::Lockstep,
-        baud: 115_200,
-        live: crate::viz::live::LiveOptions::from_args(None, None)?,
+        out_dir: out.to_path_buf(),
+        live: stewart_viz::live::LiveOptions::from_args(None, None)?,
     };
     let progress = Progress::new(true, 1);
     let scenario_progress = progress.start(&scenario.name, scenario.period_count() + 1);
     let wall = Instant::now();
     let cpu = process_cpu_s();
     let mut link = SimLink::new(scenario.controller_period_s);
-    run_scenario(scenario, &mut link, &options, &scenario_progress)
-        .map_err(|e| format!("{}: {}", scenario.name, e.0))?;
+    run_scenario(scenario, &mut link, &options.run, || {
+        options.observers(scenario, &scenario_progress)
+    })
+    .map_err(|e| format!("{}: {}", scenario.name, e.0))?;
     Ok(Timed {
         cpu_s: process_cpu_s() - cpu,
         wall_s: wall.elapsed().as_secs_f64(),
@@ -175,7 +179,7 @@ fn run_once(scenario: &Scenario, record: bool, out: &Path) -> Result<Timed, Stri
 /// The suite's scenarios, resolved (sweeps expanded).
 fn load_suite(patterns: &[String]) -> Result<Vec<std::sync::Arc<Scenario>>, String> {
     let files = super::expand_scenario_args(patterns)?;
-    let items = crate::sweep::plan(&files).map_err(|errors| {
+    let items = stewart_scenario::sweep::plan(&files).map_err(|errors| {
         errors
             .iter()
             .map(ToString::to_string)
@@ -250,7 +254,7 @@ fn measure(args: &BenchArgs, runs: usize, scratch: &Path) -> Result<(), String> 
     let text = std::fs::read_to_string(&args.scenario)
         .map_err(|e| format!("{}: cannot read: {e}", args.scenario.display()))?;
     let mut scenario =
-        crate::scenario::load_text(&args.scenario, &text).map_err(|e| e.to_string())?;
+        stewart_scenario::scenario::load_text(&args.scenario, &text).map_err(|e| e.to_string())?;
     scenario.duration_s = args.duration_s;
     scenario.name = format!("bench_{}", scenario.name);
     outln!(
@@ -258,7 +262,7 @@ fn measure(args: &BenchArgs, runs: usize, scratch: &Path) -> Result<(), String> 
          period {} ms)",
         args.scenario.display(),
         args.duration_s,
-        crate::execute::integrator_name(&scenario),
+        stewart_scenario::plant::integrator_name(&scenario),
         scenario.plant_step_s * 1e3,
         scenario.controller_period_s * 1e3
     );

@@ -3,11 +3,11 @@
 //! gravity G (eq. 1), and the voltages that hold the platform still.
 
 use super::{EXIT_BAD_INPUT, EXIT_FAILED, EXIT_PASSED};
-use crate::error::InputError;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use stewart_model::{hold_voltages, inverse_kinematics, jacobian, Geometry, Model, Params};
+use stewart_scenario::error::InputError;
 
 #[derive(Debug, clap::Args)]
 pub struct InspectArgs {
@@ -177,7 +177,7 @@ fn workspace(args: &InspectArgs, params: &Params) -> Result<String, String> {
         usize::from(args.cells),
     );
     if let Some(path) = &args.svg {
-        crate::atomic_file::write(path, render_svg(&map)).map_err(|e| {
+        stewart_scenario::atomic_file::write(path, render_svg(&map)).map_err(|e| {
             format!(
                 "{}: error: cannot write the SVG: {e}\n  help: check that the directory exists",
                 path.display()

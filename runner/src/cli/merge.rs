@@ -9,11 +9,11 @@
 //! unfinished or foreign shard and exits 2.
 
 use super::{EXIT_BAD_INPUT, EXIT_FAILED, EXIT_PASSED};
-use crate::batch_output::{testcases, JunitCounts};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use serde_json::value::RawValue;
 use std::path::{Path, PathBuf};
+use stewart_report::batch_output::{testcases, JunitCounts};
 
 #[derive(Debug, clap::Args)]
 pub struct MergeArgs {
@@ -59,9 +59,9 @@ struct MergedSummary<'a> {
     totals: Totals,
     scenarios: Vec<&'a RawValue>,
     #[serde(skip_serializing_if = "Vec::is_empty")]
-    sweeps: Vec<crate::sweep::aggregate::SweepAggregate>,
+    sweeps: Vec<stewart_report::sweep_aggregate::SweepAggregate>,
     #[serde(skip_serializing_if = "Vec::is_empty")]
-    law_comparison: Vec<crate::report::law_comparison::TaskComparison>,
+    law_comparison: Vec<stewart_report::law_comparison::TaskComparison>,
 }
 
 /// One scenario entry: its raw text and the fields merging needs.
@@ -160,11 +160,10 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
     }
     // Run order: by scenario (or sweep) name, a sweep's variants by index.
     for e in &mut entries {
-        let variant = e
-            .value
-            .get("variant")
-            .and_then(|v| serde_json::from_value::<crate::sweep::VariantInfo>(v.clone()).ok());
-        e.order = crate::sweep::run_order_key(&e.name, variant.as_ref());
+        let variant = e.value.get("variant").and_then(|v| {
+            serde_json::from_value::<stewart_scenario::sweep::VariantInfo>(v.clone()).ok()
+        });
+        e.order = stewart_scenario::sweep::run_order_key(&e.name, variant.as_ref());
     }
     entries.sort_by(|a, b| a.order.cmp(&b.order));
     if let Some(pair) = entries.windows(2).find(|p| p[0].order == p[1].order) {
@@ -198,25 +197,26 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
     let mut variants = Vec::new();
     for e in &entries {
         if let Some(v) = e.value.get("variant") {
-            let info: crate::sweep::VariantInfo =
-                serde_json::from_value(v.clone()).map_err(|err| {
+            let info: stewart_scenario::sweep::VariantInfo = serde_json::from_value(v.clone())
+                .map_err(|err| {
                     format!("error: scenario `{}`: unreadable `variant`: {err}", e.name)
                 })?;
             let value = e
                 .value
                 .get("metrics")
-                .and_then(|m| crate::sweep::aggregate::metric_value(m, &info.metric));
+                .and_then(|m| stewart_scenario::sweep::metric::metric_value(m, &info.metric));
             variants.push((e, info, value));
         }
     }
-    let sweeps = crate::sweep::aggregate::aggregate(variants.iter().map(|(e, info, value)| {
-        crate::sweep::aggregate::VariantResult {
-            name: &e.name,
-            passed: matches!(e.verdict.as_str(), "pass" | "expected_fail"),
-            variant: info,
-            value: *value,
-        }
-    }));
+    let sweeps =
+        stewart_report::sweep_aggregate::aggregate(variants.iter().map(|(e, info, value)| {
+            stewart_report::sweep_aggregate::VariantResult {
+                name: &e.name,
+                passed: matches!(e.verdict.as_str(), "pass" | "expected_fail"),
+                variant: info,
+                value: *value,
+            }
+        }));
     let merged = MergedSummary {
         tool: &first.tool,
         tool_version: &first.tool_version,
@@ -224,7 +224,7 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
         totals,
         scenarios: entries.iter().map(|e| e.raw).collect(),
         sweeps: sweeps.clone(),
-        law_comparison: crate::report::law_comparison::from_summary_entries(
+        law_comparison: stewart_report::law_comparison::from_summary_entries(
             entries.iter().map(|e| &e.value),
         ),
     };
@@ -262,11 +262,11 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
     let _lock = crate::out_lock::lock(&args.out)?;
     for (name, text) in [("summary.json", &summary), ("junit.xml", &junit)] {
         let path = args.out.join(name);
-        crate::atomic_file::write(&path, text)
+        stewart_scenario::atomic_file::write(&path, text)
             .map_err(|e| format!("{}: error: cannot write: {e}", path.display()))?;
     }
     let baseline_failed = write_reports(args, &entries)?;
-    crate::sweep::aggregate::write_report_section(&args.out, &sweeps).map_err(|e| {
+    stewart_report::sweep_aggregate::write_report_section(&args.out, &sweeps).map_err(|e| {
         format!(
             "{}: error: cannot write the sweep section: {e}",
             args.out.display()
@@ -324,8 +324,8 @@ fn link_recording(dirs: &[PathBuf], out: &Path, name: &str) -> Result<bool, Stri
 fn write_reports(args: &MergeArgs, entries: &[Entry]) -> Result<bool, String> {
     let mut reports = Vec::with_capacity(entries.len());
     for e in entries {
-        let report: crate::report::ScenarioReport =
-            serde_json::from_str(e.raw.get()).map_err(|err| {
+        let report: stewart_exec::run_report::ScenarioReport = serde_json::from_str(e.raw.get())
+            .map_err(|err| {
                 format!(
                     "error: scenario `{}`: unreadable summary entry: {err}",
                     e.name
@@ -346,11 +346,12 @@ fn write_reports(args: &MergeArgs, entries: &[Entry]) -> Result<bool, String> {
                 .to_string(),
         );
     }
-    let plan = match crate::sweep::plan(&files) {
+    let plan = match stewart_scenario::sweep::plan(&files) {
         Ok(plan) => plan,
         Err(errors) => return skip(errors[0].to_string()),
     };
-    let items: Vec<crate::sweep::RunItem> = (0..plan.len()).map(|i| plan.item(i)).collect();
+    let items: Vec<stewart_scenario::sweep::RunItem> =
+        (0..plan.len()).map(|i| plan.item(i)).collect();
     if items.len() != reports.len() || items.iter().zip(&reports).any(|(i, r)| i.name != r.name) {
         return skip(
             "the shards merged are not the whole batch of their scenario files".to_string(),
@@ -359,7 +360,7 @@ fn write_reports(args: &MergeArgs, entries: &[Entry]) -> Result<bool, String> {
     // Resolved in parallel; the first failure in run order is the one named.
     let scenarios: Vec<_> = items
         .par_iter()
-        .map(crate::sweep::RunItem::materialize)
+        .map(stewart_scenario::sweep::RunItem::materialize)
         .collect();
     let scenarios: Result<Vec<_>, _> = scenarios.into_iter().collect();
     let scenarios = match scenarios {
@@ -372,7 +373,7 @@ fn write_reports(args: &MergeArgs, entries: &[Entry]) -> Result<bool, String> {
     let target = reports
         .first()
         .map_or("sim".to_string(), |r| r.target.clone());
-    let inputs = crate::report::batch::load_inputs(
+    let inputs = stewart_report::batch::load_inputs(
         &args.out,
         &target,
         args.baseline.as_deref(),
@@ -384,8 +385,8 @@ fn write_reports(args: &MergeArgs, entries: &[Entry]) -> Result<bool, String> {
         .par_iter()
         .zip(&reports)
         .map(|(scenario, report)| {
-            crate::report::batch::RunShare::of(report, Some(scenario), &inputs)
+            stewart_report::batch::RunShare::of(report, Some(scenario), &inputs)
         })
         .collect();
-    crate::report::batch::report_batch(&reports, shares, &inputs)
+    stewart_report::batch::report_batch(&reports, shares, &inputs)
 }

@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod inspect;
 pub mod merge;
+pub mod replay;
 pub mod run;
 pub mod validate;
 pub mod workspace;
@@ -58,7 +59,7 @@ pub enum Command {
     Merge(merge::MergeArgs),
     /// Show a recorded run (<out>/<scenario>.mcap) in the Rerun viewer, or write it to an .rrd
     /// file: the platform in 3D and plots of pose, legs, currents, voltages, error and timing.
-    Replay(crate::viz::replay::ReplayArgs),
+    Replay(replay::ReplayArgs),
     /// Measure the runner: real-time factor per core (1 kHz PID, default plant step), the
     /// recording overhead and the suite's parallel speed-up, as medians with the load average.
     Bench(bench::BenchArgs),
@@ -70,7 +71,7 @@ pub fn dispatch(cli: Cli) -> u8 {
         Some(Command::Validate(args)) => validate::execute(&args),
         Some(Command::Inspect(args)) => inspect::execute(&args),
         Some(Command::Merge(args)) => merge::execute(&args),
-        Some(Command::Replay(args)) => crate::viz::replay::execute(&args),
+        Some(Command::Replay(args)) => replay::execute(&args),
         Some(Command::Bench(args)) => bench::execute(&args),
         None => run::execute(&cli.run),
     }

@@ -1,19 +1,24 @@
 //! `stewart-run [OPTIONS] <SCENARIO>...`: run scenarios in parallel, record them, judge them.
 
 use super::{expand_scenario_args, EXIT_BAD_INPUT, EXIT_FAILED, EXIT_PASSED};
-use crate::batch_output::BatchOutput;
-use crate::execute::{integrator_name, run_scenario, RunOptions};
-use crate::progress::Progress;
-use crate::report::{batch as report_batch, verdict_table, ScenarioReport, Verdict};
-use crate::scenario::Scenario;
-use crate::sweep::RunItem;
-use crate::target::{self, TargetOptions, TargetSpec};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
+use stewart_exec::execute::{run_scenario, RunError, RunOptions};
+use stewart_exec::observer::Observers;
+use stewart_exec::progress::Progress;
+use stewart_exec::progress::ScenarioProgress;
+use stewart_exec::target::{self, TargetOptions, TargetSpec};
 use stewart_protocol::Pacing;
+use stewart_record::run_recorder::RunRecorder;
+use stewart_report::batch_output::BatchOutput;
+use stewart_report::{batch as report_batch, verdict_table, ScenarioReport, Verdict};
+use stewart_scenario::plant::integrator_name;
+use stewart_scenario::scenario::Scenario;
+use stewart_scenario::sweep::RunItem;
+use stewart_viz::live::{LiveOptions, LiveRun};
 
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
@@ -102,7 +107,7 @@ pub struct RunArgs {
     /// Stream each scenario to the Rerun viewer while it runs, one recording per scenario:
     /// `--rerun-live` spawns `rerun` (or uses the one on 127.0.0.1:9876),
     /// `--rerun-live=HOST:PORT` connects to a running viewer.
-    #[arg(long, value_name = "ADDR", num_args = 0..=1, require_equals = true, default_missing_value = crate::viz::live::SPAWN)]
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, require_equals = true, default_missing_value = stewart_viz::live::SPAWN)]
     pub rerun_live: Option<String>,
 
     /// Serve the runs live to Foxglove on ws://127.0.0.1:PORT (default 8765), the same topics as
@@ -204,7 +209,7 @@ pub fn execute(args: &RunArgs) -> u8 {
     // The batch wall time covers everything from here: reading and checking the scenarios,
     // the runs and the reports.
     let started = Instant::now();
-    crate::interrupt::install();
+    stewart_exec::interrupt::install();
     let files = match expand_scenario_args(&args.scenarios) {
         Ok(files) => files,
         Err(message) => {
@@ -226,7 +231,7 @@ pub fn execute(args: &RunArgs) -> u8 {
             return EXIT_BAD_INPUT;
         }
     };
-    let plan = match check_pool.install(|| crate::sweep::plan(&files)) {
+    let plan = match check_pool.install(|| stewart_scenario::sweep::plan(&files)) {
         Ok(plan) => plan,
         Err(errors) => {
             for e in errors {
@@ -295,7 +300,7 @@ pub fn execute(args: &RunArgs) -> u8 {
         eprintln!(
             "{}: error: {}",
             args.out.display(),
-            crate::error::out_dir_problem(&args.out, &e)
+            stewart_scenario::error::out_dir_problem(&args.out, &e)
         );
         return EXIT_BAD_INPUT;
     }
@@ -322,7 +327,7 @@ pub fn execute(args: &RunArgs) -> u8 {
         }
     };
 
-    let live = match crate::viz::live::LiveOptions::from_args(
+    let live = match stewart_viz::live::LiveOptions::from_args(
         args.rerun_live.as_deref(),
         args.foxglove_live,
     ) {
@@ -352,7 +357,7 @@ pub fn execute(args: &RunArgs) -> u8 {
             return EXIT_BAD_INPUT;
         }
     };
-    if let Some(signal) = crate::interrupt::requested() {
+    if let Some(signal) = stewart_exec::interrupt::requested() {
         eprintln!(
             "interrupted by {} before any run started; nothing was written to {}",
             signal.name(),
@@ -360,12 +365,14 @@ pub fn execute(args: &RunArgs) -> u8 {
         );
         return signal.exit_code();
     }
-    let options = RunOptions {
-        out_dir: args.out.clone(),
+    let options = BatchOptions {
+        run: RunOptions {
+            target_name: args.target.to_string(),
+            pacing: args.pacing,
+            baud: args.baud,
+        },
         record: !args.no_record,
-        target_name: args.target.to_string(),
-        pacing: args.pacing,
-        baud: args.baud,
+        out_dir: args.out.clone(),
         live,
     };
     let progress = Progress::new(
@@ -430,18 +437,18 @@ pub fn execute(args: &RunArgs) -> u8 {
                 exit = EXIT_BAD_INPUT;
             }
         }
-        let mut totals = crate::batch_output::Totals::default();
+        let mut totals = stewart_report::batch_output::Totals::default();
         for r in &reports {
             totals.add(r.verdict);
         }
         (
             totals,
-            crate::batch_output::sweeps_of(&reports),
+            stewart_report::batch_output::sweeps_of(&reports),
             verdict_table(&reports),
         )
     };
     let batch_wall_s = started.elapsed().as_secs_f64();
-    if let Err(e) = crate::sweep::aggregate::write_report_section(&args.out, &sweeps) {
+    if let Err(e) = stewart_report::sweep_aggregate::write_report_section(&args.out, &sweeps) {
         eprintln!(
             "{}: error: cannot write the sweep section: {e}",
             args.out.display()
@@ -449,7 +456,7 @@ pub fn execute(args: &RunArgs) -> u8 {
         exit = EXIT_BAD_INPUT;
     }
     // An interrupted shard is not finished: `merge` must refuse it, not merge a smaller result.
-    let finished = exit == EXIT_PASSED && crate::interrupt::requested().is_none();
+    let finished = exit == EXIT_PASSED && stewart_exec::interrupt::requested().is_none();
     if let Some(manifest) = manifest.filter(|_| finished) {
         if let Err(e) = manifest.finish() {
             eprintln!(
@@ -465,8 +472,8 @@ pub fn execute(args: &RunArgs) -> u8 {
         "batch wall time {batch_wall_s:.3} s with {jobs} job(s); outputs in {}",
         args.out.display()
     );
-    if let Some(signal) = crate::interrupt::requested() {
-        let (stopped, not_started) = crate::interrupt::counts();
+    if let Some(signal) = stewart_exec::interrupt::requested() {
+        let (stopped, not_started) = stewart_exec::interrupt::counts();
         eprintln!(
             "interrupted by {}: {} run(s) finished, {stopped} stopped early (their recordings end, finished, at their last sample), {not_started} not started; {} in {} list them as errors",
             signal.name(),
@@ -493,7 +500,7 @@ pub fn execute(args: &RunArgs) -> u8 {
 fn start_manifest(
     args: &RunArgs,
     files: &[PathBuf],
-    plan: &crate::sweep::Plan,
+    plan: &stewart_scenario::sweep::Plan,
     shard: (usize, usize),
     runs: &crate::shard::ShardRuns,
 ) -> std::io::Result<crate::shard_manifest::ShardManifest> {
@@ -555,17 +562,48 @@ fn run_longest_first<T: Send>(
         .collect()
 }
 
+/// What every run of the batch shares: how it talks to its target, and what its observers need.
+pub struct BatchOptions {
+    pub run: RunOptions,
+    /// Record each run to `<out>/<scenario>.mcap`.
+    pub record: bool,
+    pub out_dir: PathBuf,
+    pub live: LiveOptions,
+}
+
+impl BatchOptions {
+    /// The observers of one run, in this order: its recording, the live views, its progress.
+    pub fn observers<'a>(
+        &'a self,
+        scenario: &Scenario,
+        progress: &'a ScenarioProgress,
+    ) -> Result<Observers<'a>, RunError> {
+        let mut observers: Observers<'a> = Vec::with_capacity(3);
+        if self.record {
+            observers.push(Box::new(RunRecorder::open(
+                scenario,
+                &self.out_dir,
+                &self.run,
+            )?));
+        }
+        let live = LiveRun::start(&self.live, scenario, &self.run.target_name).map_err(RunError)?;
+        observers.push(Box::new(live));
+        observers.push(Box::new(progress));
+        Ok(observers)
+    }
+}
+
 /// Runs one scenario so that an error or a panic becomes that scenario's `error` verdict and
 /// never touches the others. Returns its report and its resolved scenario (`None` when it
 /// could not be resolved), for the run's share of the batch report.
 fn run_isolated(
     item: &RunItem,
     target: &TargetOptions,
-    options: &RunOptions,
+    options: &BatchOptions,
     progress: &Progress,
 ) -> (ScenarioReport, Option<std::sync::Arc<Scenario>>) {
-    if let Some(signal) = crate::interrupt::requested() {
-        crate::interrupt::note_not_started();
+    if let Some(signal) = stewart_exec::interrupt::requested() {
+        stewart_exec::interrupt::note_not_started();
         let mut report = error_report_named(
             &item.name,
             options,
@@ -586,7 +624,7 @@ fn run_isolated(
             return (report, None);
         }
     };
-    crate::reference_check::print_warning(&scenario);
+    stewart_scenario::reference_check::print_warning(&scenario);
     if options.record {
         // A run that fails before it records must not leave an earlier batch's recording
         // under its name for the report to read (not there: nothing to remove).
@@ -596,14 +634,16 @@ fn run_isolated(
     let started = Instant::now();
     let result = catch_unwind(AssertUnwindSafe(|| {
         let mut link = target::connect(target, scenario.controller_period_s, &scenario.name)
-            .map_err(|e| crate::execute::RunError(e.to_string()))?;
-        run_scenario(&scenario, link.as_mut(), options, &scenario_progress)
+            .map_err(|e| stewart_exec::execute::RunError(e.to_string()))?;
+        run_scenario(&scenario, link.as_mut(), &options.run, || {
+            options.observers(&scenario, &scenario_progress)
+        })
     }));
     let mut report = match result {
         Ok(Ok(report)) => report,
         Ok(Err(error)) => error_report(&scenario, options, error.0),
         Err(panic) => {
-            let what = crate::error::panic_message(&*panic);
+            let what = stewart_scenario::error::panic_message(&*panic);
             error_report(
                 &scenario,
                 options,
@@ -619,7 +659,9 @@ fn run_isolated(
 
 /// The `compare:` tasks of the batch are each one task (`law_comparison::check_tasks`). Only
 /// the scenarios with `compare:` are kept while checking.
-pub fn check_compare_tasks(plan: &crate::sweep::Plan) -> Result<(), Vec<crate::error::InputError>> {
+pub fn check_compare_tasks(
+    plan: &stewart_scenario::sweep::Plan,
+) -> Result<(), Vec<stewart_scenario::error::InputError>> {
     use rayon::prelude::*;
     // A scenario file's scenario was resolved when planned; sweep variants are resolved here,
     // in parallel on the current pool.
@@ -631,19 +673,19 @@ pub fn check_compare_tasks(plan: &crate::sweep::Plan) -> Result<(), Vec<crate::e
             Err(e) => Some(Err(vec![e])),
         })
         .collect::<Result<_, _>>()?;
-    crate::report::law_comparison::check_tasks(&compared)
+    stewart_report::law_comparison::check_tasks(&compared)
 }
 
 /// The report of a run whose scenario could not even be resolved.
-fn error_report_named(name: &str, options: &RunOptions, error: String) -> ScenarioReport {
+fn error_report_named(name: &str, options: &BatchOptions, error: String) -> ScenarioReport {
     ScenarioReport {
         name: name.to_string(),
         file: String::new(),
         description: String::new(),
-        expect: crate::scenario::schema::Expectation::Pass,
+        expect: stewart_scenario::scenario::schema::Expectation::Pass,
         verdict: Verdict::Error,
         error: Some(error),
-        target: options.target_name.clone(),
+        target: options.run.target_name.clone(),
         integrator: String::new(),
         plant_step_s: 0.0,
         controller_period_s: 0.0,
@@ -660,7 +702,7 @@ fn error_report_named(name: &str, options: &RunOptions, error: String) -> Scenar
     }
 }
 
-fn error_report(scenario: &Scenario, options: &RunOptions, error: String) -> ScenarioReport {
+fn error_report(scenario: &Scenario, options: &BatchOptions, error: String) -> ScenarioReport {
     ScenarioReport {
         name: scenario.name.clone(),
         file: scenario.file.display().to_string(),
@@ -668,7 +710,7 @@ fn error_report(scenario: &Scenario, options: &RunOptions, error: String) -> Sce
         expect: scenario.expect,
         verdict: Verdict::Error,
         error: Some(format!("{}: {error}", scenario.file.display())),
-        target: options.target_name.clone(),
+        target: options.run.target_name.clone(),
         integrator: integrator_name(scenario),
         plant_step_s: scenario.plant_step_s,
         controller_period_s: scenario.controller_period_s,
@@ -678,7 +720,7 @@ fn error_report(scenario: &Scenario, options: &RunOptions, error: String) -> Sce
         bounds: vec![],
         metrics: None,
         variant: None,
-        compare: crate::report::law_comparison::ComparedLaw::of(scenario),
+        compare: stewart_exec::run_report::ComparedLaw::of(scenario),
         faults: None,
         timing: None,
         wall_time_s: 0.0,

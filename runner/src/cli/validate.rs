@@ -20,12 +20,12 @@ pub fn execute(args: &ValidateArgs) -> u8 {
     let mut bad = 0;
     for file in &files {
         // A sweep is checked variant by variant.
-        match crate::sweep::plan(std::slice::from_ref(file)) {
+        match stewart_scenario::sweep::plan(std::slice::from_ref(file)) {
             Ok(plan) if plan.len() == 1 && plan.item(0).variant.is_none() => {
                 let item = plan.item(0);
                 outln!("ok    {} ({})", file.display(), item.name);
                 if let Ok(scenario) = item.materialize() {
-                    crate::reference_check::print_report(&scenario);
+                    stewart_scenario::reference_check::print_report(&scenario);
                 }
             }
             Ok(plan) => outln!("ok    {} ({} sweep variants)", file.display(), plan.len()),
@@ -40,8 +40,8 @@ pub fn execute(args: &ValidateArgs) -> u8 {
     }
     // Across files: the scenarios of each `compare:` task run one task.
     if bad == 0 {
-        if let Err(errors) =
-            crate::sweep::plan(&files).and_then(|items| super::run::check_compare_tasks(&items))
+        if let Err(errors) = stewart_scenario::sweep::plan(&files)
+            .and_then(|items| super::run::check_compare_tasks(&items))
         {
             for e in &errors {
                 eprintln!("{e}");

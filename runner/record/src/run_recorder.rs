@@ -1,0 +1,94 @@
+//! The recording of one run as a [`RunObserver`]: `<out>/<scenario>.mcap`, with the run's
+//! metadata, the scenario's URDF and scene, every row and every fault that fired; finished at
+//! the run's end or at its cut, so that a stopped run keeps what it recorded.
+
+use crate::scene::SceneGeometry;
+use crate::{Recorder, RunMetadata};
+use std::path::Path;
+use stewart_exec::execute::{RunError, RunOptions};
+use stewart_exec::fault::FaultEvent;
+use stewart_exec::observer::{Cut, RunObserver};
+use stewart_model::Geometry;
+use stewart_scenario::format::seconds;
+use stewart_scenario::plant::integrator_name;
+use stewart_scenario::scenario::Scenario;
+use stewart_scenario::signals::SampleRow;
+
+/// The MCAP recording of a running scenario.
+pub struct RunRecorder {
+    /// `None` once finished.
+    recorder: Option<Recorder>,
+    /// The time of the last recorded row, s.
+    last_t_s: Option<f64>,
+}
+
+impl RunRecorder {
+    /// Creates `<out_dir>/<scenario>.mcap` and writes its header records.
+    pub fn open(
+        scenario: &Scenario,
+        out_dir: &Path,
+        options: &RunOptions,
+    ) -> Result<RunRecorder, RunError> {
+        let geometry = Geometry::from_params(&scenario.params);
+        let metadata = RunMetadata {
+            scenario_name: scenario.name.clone(),
+            scenario_yaml: scenario.yaml_text.clone(),
+            params_json: serde_json::to_string(&scenario.params).unwrap_or_default(),
+            integrator: integrator_name(scenario),
+            plant_step_s: scenario.plant_step_s,
+            controller_period_s: scenario.controller_period_s,
+            target: options.target_name.clone(),
+            pacing: stewart_exec::target::timing::pacing_name(options.pacing).to_string(),
+        };
+        let scene = SceneGeometry {
+            base_joints_m: geometry.base_joints_m,
+            platform_joints_m: geometry.platform_joints_m,
+        };
+        let path = out_dir.join(format!("{}.mcap", scenario.name));
+        let robot_description = crate::robot::urdf(&scenario.params);
+        let recorder =
+            Recorder::create(&path, &metadata, scene, &robot_description).map_err(RunError)?;
+        Ok(RunRecorder {
+            recorder: Some(recorder),
+            last_t_s: None,
+        })
+    }
+}
+
+impl RunObserver for RunRecorder {
+    fn sample(&mut self, _: u64, row: &SampleRow, faults: &[FaultEvent]) -> Result<(), RunError> {
+        let Some(recorder) = self.recorder.as_mut() else {
+            return Ok(());
+        };
+        let write_error = |e| RunError(format!("cannot write the MCAP recording: {e}"));
+        recorder.record(row).map_err(write_error)?;
+        for event in faults {
+            recorder.record_fault(event).map_err(write_error)?;
+        }
+        self.last_t_s = Some(row[0]);
+        Ok(())
+    }
+
+    fn complete(&mut self) -> Result<(), RunError> {
+        match self.recorder.take() {
+            Some(recorder) => recorder
+                .finish()
+                .map_err(|e| RunError(format!("cannot finish the MCAP recording: {e}"))),
+            None => Ok(()),
+        }
+    }
+
+    fn cut(&mut self, cut: Cut) -> Result<String, RunError> {
+        let Some(recorder) = self.recorder.take() else {
+            return Ok(String::new());
+        };
+        let (finished, kept_s) = match cut {
+            Cut::TargetError => (recorder.finish(), self.last_t_s.unwrap_or(0.0)),
+            Cut::Interrupted { signal, t_s } => (recorder.finish_interrupted(signal, t_s), t_s),
+        };
+        Ok(match finished {
+            Ok(()) => format!("; recording kept up to t = {} s", seconds(kept_s)),
+            Err(e) => format!("; the recording could not be finished: {e}"),
+        })
+    }
+}

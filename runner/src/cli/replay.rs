@@ -1,0 +1,99 @@
+//! `stewart-run replay <run.mcap> [--save out.rrd | --connect [ADDR]]`: a recorded run in Rerun.
+
+use super::{EXIT_BAD_INPUT, EXIT_PASSED};
+use std::path::PathBuf;
+
+#[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Examples:\n  stewart-run replay runs/pid_step_heave.mcap\n  \
+    stewart-run replay runs/pid_step_heave.mcap --save /tmp/pid_step_heave.rrd\n  \
+    stewart-run replay runs/pid_step_heave.mcap --connect 127.0.0.1:9876\n\n\
+    The viewer must be the Rerun version this binary was built with \
+    (`pip install rerun-sdk==0.36.3`)."
+)]
+pub struct ReplayArgs {
+    /// A recording written by `stewart-run` (<out>/<scenario>.mcap).
+    #[arg(value_name = "RUN.mcap")]
+    pub run: PathBuf,
+
+    /// Write the Rerun recording to this .rrd file instead of showing it (open it later with
+    /// `rerun out.rrd`).
+    #[arg(long, value_name = "OUT.rrd", conflicts_with = "connect")]
+    pub save: Option<PathBuf>,
+
+    /// Stream to a running Rerun viewer (default 127.0.0.1:9876; also takes a
+    /// rerun+http://host:port/proxy URL) instead of spawning one.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:9876")]
+    pub connect: Option<String>,
+}
+
+#[cfg(feature = "rerun")]
+pub fn execute(args: &ReplayArgs) -> u8 {
+    use stewart_viz::rerun_log::RerunLogger;
+    use stewart_viz::rerun_sink::{close, RerunSink};
+    use stewart_viz::run_file::read_run_file;
+
+    let run = match read_run_file(&args.run) {
+        Ok(run) => run,
+        Err(message) => {
+            eprintln!("{message}");
+            return EXIT_BAD_INPUT;
+        }
+    };
+    if let Some(reason) = &run.truncated {
+        eprintln!(
+            "{}: warning: the recording ends early ({reason}); replaying its {} complete samples",
+            args.run.display(),
+            run.rows.len()
+        );
+    }
+    let sink = match (&args.save, &args.connect) {
+        (Some(path), _) => RerunSink::Save(path.clone()),
+        (None, Some(addr)) => RerunSink::Connect(addr.clone()),
+        (None, None) => RerunSink::Spawn,
+    };
+    let rec = match sink.open(run.scenario_name()) {
+        Ok(rec) => rec,
+        Err(message) => {
+            eprintln!("error: {message}");
+            return EXIT_BAD_INPUT;
+        }
+    };
+    let logger = RerunLogger::new(run.scene_geometry(), &run.params);
+    let metadata: Vec<(String, String)> = run
+        .metadata
+        .iter()
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect();
+    let logged = logger.log_static(&rec, &metadata).and_then(|()| {
+        run.rows
+            .iter()
+            .try_for_each(|row| logger.log_sample(&rec, row))
+    });
+    if let Err(e) = logged.map_err(|e| e.to_string()).and_then(|()| close(rec)) {
+        eprintln!("error: {e}");
+        return EXIT_BAD_INPUT;
+    }
+    match &sink {
+        RerunSink::Save(path) => outln!(
+            "wrote {} ({} samples of `{}`); open it with `rerun {}`",
+            path.display(),
+            run.rows.len(),
+            run.scenario_name(),
+            path.display()
+        ),
+        _ => outln!(
+            "sent {} samples of `{}` to the Rerun viewer",
+            run.rows.len(),
+            run.scenario_name()
+        ),
+    }
+    EXIT_PASSED
+}
+
+#[cfg(not(feature = "rerun"))]
+pub fn execute(args: &ReplayArgs) -> u8 {
+    let _ = (&args.run, &args.save, &args.connect, EXIT_PASSED);
+    eprintln!("error: {}", stewart_viz::live::rerun_not_built());
+    EXIT_BAD_INPUT
+}
