@@ -20,7 +20,7 @@ import sys
 import xml.etree.ElementTree as ET
 from collections import defaultdict
 
-DISPLAY_PERIOD_NS = 40_000_000  # runner/src/record/sample_messages.rs: DISPLAY_PERIOD_S
+DISPLAY_PERIOD_NS = 40_000_000  # runner/record/src/sample_messages.rs: DISPLAY_PERIOD_S
 ROBOT = "/stewart_platform"
 AXES = ["x", "y", "z", "roll", "pitch", "yaw"]
 LEGS = [str(n) for n in range(1, 7)]

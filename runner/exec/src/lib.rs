@@ -10,5 +10,6 @@ pub mod judge;
 pub mod metrics;
 pub mod observer;
 pub mod progress;
+pub mod replay;
 pub mod run_report;
 pub mod target;

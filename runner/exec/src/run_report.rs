@@ -49,6 +49,34 @@ impl Verdict {
     }
 }
 
+/// summary.json's `totals`: the runs of a batch by verdict.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct Totals {
+    pub scenarios: usize,
+    pub passed: usize,
+    pub failed: usize,
+    pub errors: usize,
+}
+
+impl Totals {
+    /// Counts one more run.
+    pub fn add(&mut self, verdict: Verdict) {
+        self.scenarios += 1;
+        match verdict {
+            Verdict::Pass | Verdict::ExpectedFail => self.passed += 1,
+            Verdict::Fail | Verdict::UnexpectedPass => self.failed += 1,
+            Verdict::Error => self.errors += 1,
+        }
+    }
+
+    /// The totals of these verdicts.
+    pub fn of(verdicts: impl IntoIterator<Item = Verdict>) -> Totals {
+        let mut totals = Totals::default();
+        verdicts.into_iter().for_each(|v| totals.add(v));
+        totals
+    }
+}
+
 /// Everything known about one scenario's run (read back from summary.json by
 /// `stewart-run merge`).
 #[derive(Debug, Clone, Serialize, Deserialize)]

@@ -8,9 +8,10 @@
 use super::baseline::{self, BaselineComparison, BaselineFile, TraceCheck};
 use super::figures::{self, scenario_plots, DrawnPlot};
 use super::paper::{self, ClaimData, ClaimOutcome, ClaimsFile};
-use super::{html, junit, markdown, replay, summary_json, ScenarioReport};
+use super::{html, junit, markdown, summary_json, ScenarioReport};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
+use stewart_exec::replay;
 use stewart_record::readback;
 use stewart_scenario::scenario::Scenario;
 use stewart_scenario::signals::SignalId;

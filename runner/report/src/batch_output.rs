@@ -3,114 +3,23 @@
 //! put back into run order (a small buffer holds those that finish before an earlier one);
 //! each entry and test case is appended to a spool file, counted and aggregated
 //! ([`SweepAggregator`]), then dropped. [`BatchOutput::finish`] writes the files' heads (the
-//! totals are known only then), copies the spools after them and removes the spools: byte for
-//! byte what `report::summary_json` and `report::junit::junit_xml` write for the full reports
-//! (checked by a test). The stdout table lists only the runs that did not pass.
+//! totals are known only then), copies the spools after them and removes the spools. The parts
+//! are written by the one writer of each file ([`crate::summary`], [`crate::junit`]), so the
+//! files are byte for byte those of the full reports (checked by a test). The stdout table lists only the runs that did not pass.
 
-use crate::junit::junit_xml;
-use crate::law_comparison::TaskComparison;
+use crate::junit::{self, JunitCounts, TestCase};
+use crate::summary::{self, Head, Tail};
 use crate::sweep_aggregate::{aggregate, SweepAggregate, SweepAggregator, VariantResult};
-use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-use stewart_exec::run_report::{ScenarioReport, Verdict};
+use stewart_exec::run_report::{ScenarioReport, Totals, Verdict};
 use stewart_scenario::sweep::metric::metric_value;
 
 const SUMMARY_SPOOL: &str = ".summary.json.spool";
 const JUNIT_SPOOL: &str = ".junit.xml.spool";
-
-/// summary.json's totals (the layout of `report::summary_json`).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
-pub struct Totals {
-    pub scenarios: usize,
-    pub passed: usize,
-    pub failed: usize,
-    pub errors: usize,
-}
-
-impl Totals {
-    pub fn add(&mut self, verdict: Verdict) {
-        self.scenarios += 1;
-        match verdict {
-            Verdict::Pass | Verdict::ExpectedFail => self.passed += 1,
-            Verdict::Fail | Verdict::UnexpectedPass => self.failed += 1,
-            Verdict::Error => self.errors += 1,
-        }
-    }
-}
-
-/// summary.json's head (the layout of `report::summary_json`; a test checks they agree).
-#[derive(Serialize)]
-struct Frame {
-    tool: &'static str,
-    tool_version: &'static str,
-    git_revision: &'static str,
-    totals: Totals,
-    scenarios: [(); 0],
-}
-
-/// The text of summary.json up to its first scenario entry.
-pub fn summary_head(
-    tool_version: &'static str,
-    git_revision: &'static str,
-    totals: Totals,
-) -> String {
-    let frame = Frame {
-        tool: "stewart-run",
-        tool_version,
-        git_revision,
-        totals,
-        scenarios: [],
-    };
-    let text = serde_json::to_string_pretty(&frame).expect("plain data");
-    let marker = "\"scenarios\": []";
-    let at = text.find(marker).expect("the frame has a scenario list");
-    let open = if totals.scenarios == 0 { "[" } else { "[\n" };
-    format!("{}\"scenarios\": {open}", &text[..at])
-}
-
-/// Indents every line after the first by two spaces (a value nested one level deep).
-struct Nested<W: Write>(W);
-
-impl<W: Write> Write for Nested<W> {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        for (i, line) in buf.split(|&b| b == b'\n').enumerate() {
-            if i > 0 {
-                self.0.write_all(b"\n  ")?;
-            }
-            self.0.write_all(line)?;
-        }
-        Ok(buf.len())
-    }
-
-    fn flush(&mut self) -> std::io::Result<()> {
-        self.0.flush()
-    }
-}
-
-/// Writes the text of summary.json after its last scenario entry: the `sweeps` (streamed, not
-/// built as one string: a sweep of 100 000 variants has 100 000 points per series) and the
-/// `law_comparison` tables.
-pub fn write_summary_tail(
-    out: &mut impl Write,
-    scenarios: usize,
-    sweeps: &[SweepAggregate],
-    law_comparison: &[TaskComparison],
-) -> std::io::Result<()> {
-    out.write_all(if scenarios == 0 { b"]" } else { b"\n  ]" })?;
-    if !sweeps.is_empty() {
-        out.write_all(b",\n  \"sweeps\": ")?;
-        serde_json::to_writer_pretty(Nested(&mut *out), sweeps)?;
-    }
-    if !law_comparison.is_empty() {
-        out.write_all(b",\n  \"law_comparison\": ")?;
-        serde_json::to_writer_pretty(Nested(&mut *out), law_comparison)?;
-    }
-    out.write_all(b"\n}\n")
-}
 
 /// The sweep result of one report (None when it is not a sweep variant).
 fn variant_result(report: &ScenarioReport) -> Option<VariantResult<'_>> {
@@ -133,104 +42,10 @@ pub fn sweeps_of(reports: &[ScenarioReport]) -> Vec<SweepAggregate> {
     aggregate(reports.iter().filter_map(variant_result))
 }
 
-/// One report as it appears inside summary.json's scenario list (indented two levels).
-fn summary_entry(report: &ScenarioReport) -> String {
-    let text = serde_json::to_string_pretty(report).expect("reports are plain data");
-    let mut out = String::with_capacity(text.len() + 64);
-    for (i, line) in text.lines().enumerate() {
-        if i > 0 {
-            out.push('\n');
-        }
-        out.push_str("    ");
-        out.push_str(line);
-    }
-    out
-}
-
-/// The `<testcase …/>` or `<testcase …>…</testcase>` elements of a junit.xml written by
-/// stewart-run, with their names.
-pub fn testcases(xml: &str) -> Vec<(String, String)> {
-    let mut cases = Vec::new();
-    let mut rest = xml;
-    while let Some(start) = rest.find("    <testcase ") {
-        let line_end = rest[start..]
-            .find('\n')
-            .map_or(rest.len(), |e| start + e + 1);
-        let end = if rest[start..line_end].trim_end().ends_with("/>") {
-            line_end
-        } else {
-            match rest[start..].find("    </testcase>\n") {
-                Some(e) => start + e + "    </testcase>\n".len(),
-                None => break,
-            }
-        };
-        let block = &rest[start..end];
-        let name = block
-            .split(" name=\"")
-            .nth(1)
-            .and_then(|s| s.split('"').next())
-            .unwrap_or_default()
-            .to_string();
-        cases.push((name, block.to_string()));
-        rest = &rest[end..];
-    }
-    cases
-}
-
-/// junit.xml's counts, as `report::junit` counts them: a case with an `<error>` is an error,
-/// one with only `<failure>`s a failure; the time is the simulated time summed in run order.
-#[derive(Debug, Clone, Copy)]
-pub struct JunitCounts {
-    pub tests: usize,
-    pub failures: usize,
-    pub errors: usize,
-    pub time_s: f64,
-}
-
-impl Default for JunitCounts {
-    fn default() -> Self {
-        JunitCounts {
-            tests: 0,
-            failures: 0,
-            errors: 0,
-            // What `Iterator::sum` starts from (so an empty batch writes the same `-0.000000`).
-            time_s: -0.0,
-        }
-    }
-}
-
-impl JunitCounts {
-    pub fn add(&mut self, case: &str, simulated_s: f64) {
-        self.tests += 1;
-        if case.contains("<error ") {
-            self.errors += 1;
-        } else if case.contains("<failure ") {
-            self.failures += 1;
-        }
-        self.time_s += simulated_s;
-    }
-
-    /// The text before the first test case and after the last one.
-    pub fn frame(&self) -> (String, String) {
-        let JunitCounts {
-            tests,
-            failures,
-            errors,
-            time_s,
-        } = *self;
-        (
-            format!(
-                "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"stewart-run\" tests=\"{tests}\" failures=\"{failures}\" errors=\"{errors}\" time=\"{time_s:.6}\">\n  <testsuite name=\"stewart-run\" tests=\"{tests}\" failures=\"{failures}\" errors=\"{errors}\" skipped=\"0\" time=\"{time_s:.6}\">\n"
-            ),
-            "  </testsuite>\n</testsuites>\n".to_string(),
-        )
-    }
-}
-
 /// What is written for one finished run, waiting for its turn.
 struct Pending {
     entry: String,
-    case: String,
+    case: TestCase,
     simulated_s: f64,
     verdict: Verdict,
     table_lines: String,
@@ -309,11 +124,7 @@ impl BatchOutput {
     /// Takes the finished run at `position` (0-based, in run order) and writes it and every
     /// run after it that is waiting.
     pub fn add(&self, position: u64, report: ScenarioReport) -> std::io::Result<()> {
-        let xml = junit_xml(std::slice::from_ref(&report), None);
-        let case = testcases(&xml)
-            .pop()
-            .map(|(_, block)| block)
-            .unwrap_or_default();
+        let case = junit::testcase(&report, None);
         let mut table_lines = String::new();
         if !report.verdict.is_success() {
             let table = crate::verdict_table(std::slice::from_ref(&report));
@@ -325,7 +136,7 @@ impl BatchOutput {
             }
         }
         let pending = Pending {
-            entry: summary_entry(&report),
+            entry: summary::entry(&report),
             case,
             simulated_s: report.simulated_s,
             verdict: report.verdict,
@@ -373,18 +184,25 @@ impl BatchOutput {
         } = state;
         let sweeps = sweeps.finish();
         let law_comparison = crate::law_comparison::from_summary_entries(&compared);
-        let head = summary_head(
-            env!("CARGO_PKG_VERSION"),
-            stewart_scenario::build_info::GIT_REVISION,
-            totals,
-        );
-        copy_after(&self.out.join("summary.json"), &head, summary, |file| {
-            write_summary_tail(file, totals.scenarios, &sweeps, &law_comparison)
-        })?;
-        let (head, tail) = junit_counts.frame();
-        copy_after(&self.out.join("junit.xml"), &head, junit, |file| {
-            file.write_all(tail.as_bytes())
-        })?;
+        copy_after(
+            &self.out.join("summary.json"),
+            |file| summary::write_head(file, &Head::of_this_build(totals)),
+            summary,
+            |file| {
+                let tail = Tail {
+                    sweeps: &sweeps,
+                    law_comparison: &law_comparison,
+                    ..Tail::default()
+                };
+                summary::write_tail(file, totals.scenarios as u64, &tail)
+            },
+        )?;
+        copy_after(
+            &self.out.join("junit.xml"),
+            |file| file.write_all(junit_counts.head().as_bytes()),
+            junit,
+            |file| file.write_all(junit::TAIL.as_bytes()),
+        )?;
         std::fs::remove_file(self.out.join(SUMMARY_SPOOL))?;
         std::fs::remove_file(self.out.join(JUNIT_SPOOL))?;
         let mut text = table;
@@ -406,13 +224,10 @@ impl BatchOutput {
 
 impl State {
     fn write(&mut self, run: Pending) -> std::io::Result<()> {
-        if self.next > 0 {
-            self.summary.write_all(b",\n")?;
-        }
-        self.summary.write_all(run.entry.as_bytes())?;
-        self.junit.write_all(run.case.as_bytes())?;
+        summary::write_entry(&mut self.summary, self.next, &run.entry)?;
+        self.junit.write_all(run.case.xml.as_bytes())?;
         self.totals.add(run.verdict);
-        self.junit_counts.add(&run.case, run.simulated_s);
+        self.junit_counts.add(&run.case);
         self.simulated_s += run.simulated_s;
         self.table.push_str(&run.table_lines);
         if let Some(entry) = run.compared {
@@ -431,17 +246,17 @@ impl State {
     }
 }
 
-/// Replaces `path` with `head`, the spool's contents and what `tail` writes.
+/// Replaces `path` with what `head` writes, the spool's contents and what `tail` writes.
 fn copy_after(
     path: &Path,
-    head: &str,
+    head: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
     spool: BufWriter<File>,
     tail: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
 ) -> std::io::Result<()> {
     let mut spool = spool.into_inner().map_err(|e| e.into_error())?;
     spool.seek(SeekFrom::Start(0))?;
     stewart_scenario::atomic_file::write_with(path, |file| {
-        file.write_all(head.as_bytes())?;
+        head(file)?;
         std::io::copy(&mut spool, file)?;
         tail(file)
     })
@@ -450,6 +265,7 @@ fn copy_after(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::junit::junit_xml;
     use crate::summary_json;
     use stewart_scenario::scenario::schema::Expectation;
 

@@ -151,79 +151,152 @@ fn write_testcase(
     xml.push_str("    </testcase>\n");
 }
 
-/// The whole `junit.xml`.
-pub fn junit_xml(reports: &[ScenarioReport], baseline: Option<&BaselineComparison>) -> String {
-    let cases: Vec<(&ScenarioReport, Vec<Problem>)> =
-        reports.iter().map(|r| (r, problems(r, baseline))).collect();
-    // Baseline scenarios that failed without being run (their file is gone).
-    let orphans: Vec<_> = baseline
-        .map(|b| {
-            b.failures()
-                .filter(|f| !reports.iter().any(|r| r.name == f.scenario))
-                .collect()
-        })
-        .unwrap_or_default();
-    let tests = cases.len() + orphans.len();
-    let errors = cases
-        .iter()
-        .filter(|(_, p)| p.iter().any(|p| p.element == "error"))
-        .count();
-    let failures = cases
-        .iter()
-        .filter(|(_, p)| !p.is_empty() && p.iter().all(|p| p.element == "failure"))
-        .count()
-        + orphans.len();
-    let time_s: f64 = reports.iter().map(|r| r.simulated_s).sum();
+/// How a test case counts in the suite's totals.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CaseOutcome {
+    Passed,
+    /// Only `<failure>`s.
+    Failure,
+    /// At least one `<error>`.
+    Error,
+}
+
+/// One `<testcase>` element, written, and what it adds to the suite's counts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TestCase {
+    pub xml: String,
+    pub outcome: CaseOutcome,
+    /// The run's simulated time; `None` for a baseline scenario that was not run.
+    pub simulated_s: Option<f64>,
+}
+
+fn outcome(problems: &[Problem]) -> CaseOutcome {
+    if problems.iter().any(|p| p.element == "error") {
+        CaseOutcome::Error
+    } else if problems.is_empty() {
+        CaseOutcome::Passed
+    } else {
+        CaseOutcome::Failure
+    }
+}
+
+/// The test case of one run, with its baseline failures when there is a comparison.
+pub fn testcase(report: &ScenarioReport, baseline: Option<&BaselineComparison>) -> TestCase {
+    let problems = problems(report, baseline);
+    let system_out = (report.verdict == Verdict::ExpectedFail).then(|| {
+        let lines: Vec<&str> = report
+            .bounds
+            .iter()
+            .filter(|b| !b.pass)
+            .map(|b| b.message.as_str())
+            .collect();
+        format!(
+            "expected failure (expect: fail), counted as passed; violated bounds:\n{}",
+            lines.join("\n")
+        )
+    });
     let mut xml = String::new();
-    xml.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    let _ = writeln!(
-        xml,
-        r#"<testsuites name="stewart-run" tests="{tests}" failures="{failures}" errors="{errors}" time="{}">"#,
-        seconds(time_s)
+    write_testcase(
+        &mut xml,
+        &report.target,
+        &report.name,
+        report.simulated_s,
+        &problems,
+        system_out,
     );
-    let _ = writeln!(
+    TestCase {
         xml,
-        r#"  <testsuite name="stewart-run" tests="{tests}" failures="{failures}" errors="{errors}" skipped="0" time="{}">"#,
-        seconds(time_s)
-    );
-    for (report, problems) in &cases {
-        let system_out = (report.verdict == Verdict::ExpectedFail).then(|| {
-            let lines: Vec<&str> = report
-                .bounds
-                .iter()
-                .filter(|b| !b.pass)
-                .map(|b| b.message.as_str())
-                .collect();
-            format!(
-                "expected failure (expect: fail), counted as passed; violated bounds:\n{}",
-                lines.join("\n")
-            )
-        });
-        write_testcase(
-            &mut xml,
-            &report.target,
-            &report.name,
-            report.simulated_s,
-            problems,
-            system_out,
+        outcome: outcome(&problems),
+        simulated_s: Some(report.simulated_s),
+    }
+}
+
+/// The test case of a baseline scenario that failed without being run (its file is gone).
+fn orphan_case(scenario: &str, message: &str) -> TestCase {
+    let problems = [Problem {
+        element: "failure",
+        kind: "baseline",
+        message: message.to_string(),
+        detail: String::new(),
+    }];
+    let mut xml = String::new();
+    write_testcase(&mut xml, "baseline", scenario, 0.0, &problems, None);
+    TestCase {
+        xml,
+        outcome: outcome(&problems),
+        simulated_s: None,
+    }
+}
+
+/// The suite's counts, stated before its first test case.
+#[derive(Debug, Clone, Copy)]
+pub struct JunitCounts {
+    pub tests: usize,
+    pub failures: usize,
+    pub errors: usize,
+    pub time_s: f64,
+}
+
+impl Default for JunitCounts {
+    fn default() -> Self {
+        JunitCounts {
+            tests: 0,
+            failures: 0,
+            errors: 0,
+            // What `Iterator::sum` starts from (so an empty batch writes the same `-0.000000`).
+            time_s: -0.0,
+        }
+    }
+}
+
+impl JunitCounts {
+    pub fn add(&mut self, case: &TestCase) {
+        self.tests += 1;
+        match case.outcome {
+            CaseOutcome::Passed => {}
+            CaseOutcome::Failure => self.failures += 1,
+            CaseOutcome::Error => self.errors += 1,
+        }
+        if let Some(simulated_s) = case.simulated_s {
+            self.time_s += simulated_s;
+        }
+    }
+
+    /// The text before the first test case.
+    pub fn head(&self) -> String {
+        let JunitCounts {
+            tests,
+            failures,
+            errors,
+            time_s,
+        } = *self;
+        let time = seconds(time_s);
+        format!(
+            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"stewart-run\" tests=\"{tests}\" failures=\"{failures}\" errors=\"{errors}\" time=\"{time}\">\n  <testsuite name=\"stewart-run\" tests=\"{tests}\" failures=\"{failures}\" errors=\"{errors}\" skipped=\"0\" time=\"{time}\">\n"
+        )
+    }
+}
+
+/// The text after the last test case.
+pub const TAIL: &str = "  </testsuite>\n</testsuites>\n";
+
+/// The whole `junit.xml`: one test case per run, then one per baseline scenario that failed
+/// without being run.
+pub fn junit_xml(reports: &[ScenarioReport], baseline: Option<&BaselineComparison>) -> String {
+    let mut cases: Vec<TestCase> = reports.iter().map(|r| testcase(r, baseline)).collect();
+    if let Some(baseline) = baseline {
+        cases.extend(
+            baseline
+                .failures()
+                .filter(|f| !reports.iter().any(|r| r.name == f.scenario))
+                .map(|f| orphan_case(&f.scenario, &f.message)),
         );
     }
-    for finding in orphans {
-        write_testcase(
-            &mut xml,
-            "baseline",
-            &finding.scenario,
-            0.0,
-            &[Problem {
-                element: "failure",
-                kind: "baseline",
-                message: finding.message.clone(),
-                detail: String::new(),
-            }],
-            None,
-        );
-    }
-    xml.push_str("  </testsuite>\n</testsuites>\n");
+    let mut counts = JunitCounts::default();
+    cases.iter().for_each(|case| counts.add(case));
+    let mut xml = counts.head();
+    cases.iter().for_each(|case| xml.push_str(&case.xml));
+    xml.push_str(TAIL);
     xml
 }
 

@@ -4,11 +4,11 @@
 //! module only knows how to measure each kind of check.
 
 use super::figures::NamedPlot;
-use super::replay::ReplayDifference;
 use super::svg_plot::{decimate_min_max, LinePlot, LineStyle, Series};
 use serde::Deserialize;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
+use stewart_exec::replay::ReplayDifference;
 use stewart_scenario::format::sig4;
 use stewart_scenario::scenario::schema::Direction;
 use stewart_scenario::signals::{SignalId, Trace};
@@ -259,7 +259,7 @@ impl ClaimsFile {
     }
 
     /// Every signal [`gather`] reads of `scenario` besides `t` (the replay it calls states its
-    /// own: [`super::replay::signals_read`]).
+    /// own: [`stewart_exec::replay::signals_read`]).
     pub fn signals_read(&self, scenario: &str) -> Vec<SignalId> {
         self.needed_series()
             .into_iter()

@@ -10,10 +10,12 @@
 
 use super::{EXIT_BAD_INPUT, EXIT_FAILED, EXIT_PASSED};
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 use serde_json::value::RawValue;
 use std::path::{Path, PathBuf};
-use stewart_report::batch_output::{testcases, JunitCounts};
+use stewart_exec::run_report::{ScenarioReport, Totals};
+use stewart_report::junit::{self, JunitCounts};
+use stewart_report::summary::{self, Head, Tail};
 
 #[derive(Debug, clap::Args)]
 pub struct MergeArgs {
@@ -36,32 +38,9 @@ pub struct MergeArgs {
 
 #[derive(Deserialize)]
 struct ShardSummary {
-    tool: String,
     tool_version: String,
     git_revision: String,
     scenarios: Vec<Box<RawValue>>,
-}
-
-#[derive(Serialize)]
-struct Totals {
-    scenarios: usize,
-    passed: usize,
-    failed: usize,
-    errors: usize,
-}
-
-/// The same layout as `report::summary_json`.
-#[derive(Serialize)]
-struct MergedSummary<'a> {
-    tool: &'a str,
-    tool_version: &'a str,
-    git_revision: &'a str,
-    totals: Totals,
-    scenarios: Vec<&'a RawValue>,
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    sweeps: Vec<stewart_report::sweep_aggregate::SweepAggregate>,
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    law_comparison: Vec<stewart_report::law_comparison::TaskComparison>,
 }
 
 /// One scenario entry: its raw text and the fields merging needs.
@@ -71,7 +50,6 @@ struct Entry<'a> {
     order: (String, u64),
     value: serde_json::Value,
     name: String,
-    verdict: String,
 }
 
 fn read(path: &Path) -> Result<String, String> {
@@ -81,14 +59,6 @@ fn read(path: &Path) -> Result<String, String> {
             path.display()
         )
     })
-}
-
-/// XML-escaped like report.rs writes names, to match test cases to scenario names.
-fn xml_name(name: &str) -> String {
-    name.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
 }
 
 pub fn execute(args: &MergeArgs) -> u8 {
@@ -111,10 +81,8 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
         eprintln!("{note}");
     }
     let mut texts = Vec::new();
-    let mut junits = Vec::new();
     for dir in &args.dirs {
         texts.push((dir.join("summary.json"), read(&dir.join("summary.json"))?));
-        junits.push(read(&dir.join("junit.xml"))?);
     }
     let mut summaries = Vec::new();
     for (path, text) in &texts {
@@ -153,7 +121,6 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
                 raw,
                 order: (String::new(), 0),
                 name: field("name"),
-                verdict: field("verdict"),
                 value,
             });
         }
@@ -182,18 +149,17 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
             first.tool_version, first.git_revision, other.tool_version, other.git_revision
         );
     }
-    let count = |verdicts: &[&str]| {
-        entries
-            .iter()
-            .filter(|e| verdicts.contains(&e.verdict.as_str()))
-            .count()
-    };
-    let totals = Totals {
-        scenarios: entries.len(),
-        passed: count(&["pass", "expected_fail"]),
-        failed: count(&["fail", "unexpected_pass"]),
-        errors: count(&["error"]),
-    };
+    let mut reports = Vec::with_capacity(entries.len());
+    for e in &entries {
+        let report: ScenarioReport = serde_json::from_str(e.raw.get()).map_err(|err| {
+            format!(
+                "error: scenario `{}`: unreadable summary entry: {err}",
+                e.name
+            )
+        })?;
+        reports.push(report);
+    }
+    let totals = Totals::of(reports.iter().map(|r| r.verdict));
     let mut variants = Vec::new();
     for e in &entries {
         if let Some(v) = e.value.get("variant") {
@@ -212,60 +178,55 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
         stewart_report::sweep_aggregate::aggregate(variants.iter().map(|(e, info, value)| {
             stewart_report::sweep_aggregate::VariantResult {
                 name: &e.name,
-                passed: matches!(e.verdict.as_str(), "pass" | "expected_fail"),
+                passed: matches!(
+                    e.value.get("verdict").and_then(|v| v.as_str()),
+                    Some("pass" | "expected_fail")
+                ),
                 variant: info,
                 value: *value,
             }
         }));
-    let merged = MergedSummary {
-        tool: &first.tool,
+    let law_comparison =
+        stewart_report::law_comparison::from_summary_entries(entries.iter().map(|e| &e.value));
+    let mut summary = Vec::new();
+    let head = Head {
         tool_version: &first.tool_version,
         git_revision: &first.git_revision,
         totals,
-        scenarios: entries.iter().map(|e| e.raw).collect(),
-        sweeps: sweeps.clone(),
-        law_comparison: stewart_report::law_comparison::from_summary_entries(
-            entries.iter().map(|e| &e.value),
-        ),
     };
-    let mut summary = serde_json::to_string_pretty(&merged).map_err(|e| e.to_string())?;
-    summary.push('\n');
-
-    let mut cases: std::collections::BTreeMap<String, String> = std::collections::BTreeMap::new();
-    for (name, block) in junits.iter().flat_map(|x| testcases(x)) {
-        cases.insert(name, block);
-    }
-    let unmatched = || {
-        "error: the junit.xml files do not list the same scenarios as the summary.json files\n  help: merge complete shard output directories".to_string()
+    let tail = Tail {
+        sweeps: &sweeps,
+        law_comparison: &law_comparison,
+        ..Tail::default()
     };
-    if cases.len() != entries.len() {
-        return Err(unmatched());
-    }
-    // Counted as report::junit counts them, in run order.
+    summary::write_head(&mut summary, &head)
+        .and_then(|()| {
+            entries.iter().zip(0..).try_for_each(|(e, position)| {
+                summary::write_entry(&mut summary, position, &summary::raw_entry(e.raw))
+            })
+        })
+        .and_then(|()| summary::write_tail(&mut summary, entries.len() as u64, &tail))
+        .expect("writing to memory does not fail");
+    // The test cases in run order, from the entries read back.
+    let cases: Vec<_> = reports.iter().map(|r| junit::testcase(r, None)).collect();
     let mut counts = JunitCounts::default();
-    let mut body = String::new();
-    for e in &entries {
-        let block = cases.get(&xml_name(&e.name)).ok_or_else(unmatched)?;
-        let simulated_s = e
-            .value
-            .get("simulated_s")
-            .and_then(|t| t.as_f64())
-            .unwrap_or(0.0);
-        counts.add(block, simulated_s);
-        body.push_str(block);
-    }
-    let (head, tail) = counts.frame();
-    let junit = format!("{head}{body}{tail}");
+    cases.iter().for_each(|case| counts.add(case));
+    let mut junit = counts.head();
+    cases.iter().for_each(|case| junit.push_str(&case.xml));
+    junit.push_str(junit::TAIL);
 
     std::fs::create_dir_all(&args.out)
         .map_err(|e| format!("{}: error: cannot create: {e}", args.out.display()))?;
     let _lock = crate::out_lock::lock(&args.out)?;
-    for (name, text) in [("summary.json", &summary), ("junit.xml", &junit)] {
+    for (name, text) in [
+        ("summary.json", &summary[..]),
+        ("junit.xml", junit.as_bytes()),
+    ] {
         let path = args.out.join(name);
         stewart_scenario::atomic_file::write(&path, text)
             .map_err(|e| format!("{}: error: cannot write: {e}", path.display()))?;
     }
-    let baseline_failed = write_reports(args, &entries)?;
+    let baseline_failed = write_reports(args, reports)?;
     stewart_report::sweep_aggregate::write_report_section(&args.out, &sweeps).map_err(|e| {
         format!(
             "{}: error: cannot write the sweep section: {e}",
@@ -275,15 +236,15 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
     outln!(
         "merged {} shard(s): {} scenarios, {} passed, {} failed, {} errors → {}",
         args.dirs.len(),
-        merged.totals.scenarios,
-        merged.totals.passed,
-        merged.totals.failed,
-        merged.totals.errors,
+        totals.scenarios,
+        totals.passed,
+        totals.failed,
+        totals.errors,
         args.out.display()
     );
-    Ok(if merged.totals.errors > 0 {
+    Ok(if totals.errors > 0 {
         EXIT_BAD_INPUT
-    } else if merged.totals.failed > 0 || baseline_failed {
+    } else if totals.failed > 0 || baseline_failed {
         EXIT_FAILED
     } else {
         EXIT_PASSED
@@ -321,18 +282,7 @@ fn link_recording(dirs: &[PathBuf], out: &Path, name: &str) -> Result<bool, Stri
 /// the scenarios planned again from their files. Returns whether the baseline comparison
 /// failed. Without the scenario files (merge run elsewhere) the reports are skipped with a
 /// warning.
-fn write_reports(args: &MergeArgs, entries: &[Entry]) -> Result<bool, String> {
-    let mut reports = Vec::with_capacity(entries.len());
-    for e in entries {
-        let report: stewart_exec::run_report::ScenarioReport = serde_json::from_str(e.raw.get())
-            .map_err(|err| {
-                format!(
-                    "error: scenario `{}`: unreadable summary entry: {err}",
-                    e.name
-                )
-            })?;
-        reports.push(report);
-    }
+fn write_reports(args: &MergeArgs, reports: Vec<ScenarioReport>) -> Result<bool, String> {
     let mut files: Vec<PathBuf> = reports.iter().map(|r| PathBuf::from(&r.file)).collect();
     files.sort();
     files.dedup();

@@ -10,6 +10,7 @@ use stewart_exec::execute::{run_scenario, RunError, RunOptions};
 use stewart_exec::observer::Observers;
 use stewart_exec::progress::Progress;
 use stewart_exec::progress::ScenarioProgress;
+use stewart_exec::run_report::Totals;
 use stewart_exec::target::{self, TargetOptions, TargetSpec};
 use stewart_protocol::Pacing;
 use stewart_record::run_recorder::RunRecorder;
@@ -437,12 +438,8 @@ pub fn execute(args: &RunArgs) -> u8 {
                 exit = EXIT_BAD_INPUT;
             }
         }
-        let mut totals = stewart_report::batch_output::Totals::default();
-        for r in &reports {
-            totals.add(r.verdict);
-        }
         (
-            totals,
+            Totals::of(reports.iter().map(|r| r.verdict)),
             stewart_report::batch_output::sweeps_of(&reports),
             verdict_table(&reports),
         )

@@ -1,7 +1,8 @@
-//! The HIL check of the paper (Section IV): the response with the controller on the target
-//! equals the response to the same voltages applied directly. The voltages the controller
-//! sent (recorded in the run) are applied open loop, sample by sample with the same zero-order
-//! hold, to a fresh plant built from the same scenario; the poses are compared sample by sample.
+//! The open-loop replay of a run, for the HIL check of the paper (Section IV): the response
+//! with the controller on the target equals the response to the same voltages applied
+//! directly. The voltages the controller sent (recorded in the run) are applied open loop,
+//! sample by sample with the same zero-order hold, to a fresh plant built from the same
+//! scenario; the poses are compared sample by sample.
 
 use stewart_scenario::plant::build_plant;
 use stewart_scenario::scenario::Scenario;
