@@ -8,10 +8,11 @@ use crate::fault::PlantFaults;
 use crate::judge::Judge;
 use crate::observer::{Cut, Observers};
 use crate::run_report::{ScenarioReport, Verdict};
-use crate::target::{ControllerLink, Exchange};
-use stewart_model::{inverse_kinematics, Geometry, PlantError};
+use crate::target::{ControllerLink, Exchange, LinkError};
+use stewart_model::{inverse_kinematics, Geometry, ModelError, PlantError};
 use stewart_protocol::{Handshake, Pacing, PlantSample};
 use stewart_scenario::bounds::{BoundContext, FinalReference};
+use stewart_scenario::format::seconds;
 use stewart_scenario::plant::{build_plant, integrator_name};
 use stewart_scenario::scenario::Scenario;
 use stewart_scenario::signals::{SampleRow, SignalGroup, SignalId, SIGNAL_COUNT};
@@ -26,9 +27,61 @@ pub struct RunOptions {
     pub baud: u32,
 }
 
-/// A failure that prevents a run from completing (as opposed to a violated bound).
+/// A failure that prevents a run from completing (as opposed to a violated bound); the run's
+/// verdict is then `error` with this message.
 #[derive(Debug, Clone, PartialEq)]
-pub struct RunError(pub String);
+pub enum RunError {
+    /// The model refused the scenario's plant.
+    Plant(ModelError),
+    /// A fault could not be set up or applied.
+    Fault(String),
+    /// The target could not be reached.
+    Connect(LinkError),
+    /// The target did not answer the handshake.
+    Handshake(LinkError),
+    /// The target failed at the exchange of the sample at `t_s`; `kept` says what the
+    /// observers kept of the run.
+    Target {
+        t_s: f64,
+        error: LinkError,
+        kept: String,
+    },
+    /// SIGINT or SIGTERM stopped the run after its sample at `t_s`.
+    Interrupted {
+        signal: &'static str,
+        t_s: f64,
+        duration_s: f64,
+        kept: String,
+    },
+    /// An observer (the recording, a live view) failed.
+    Observer(String),
+}
+
+impl std::fmt::Display for RunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunError::Plant(e) => write!(f, "{e}"),
+            RunError::Fault(message) | RunError::Observer(message) => f.write_str(message),
+            RunError::Connect(e) => write!(f, "{e}"),
+            RunError::Handshake(e) => write!(f, "handshake failed: {e}"),
+            RunError::Target { t_s, error, kept } => {
+                write!(f, "target error at t = {} s: {error}{kept}", seconds(*t_s))
+            }
+            RunError::Interrupted {
+                signal,
+                t_s,
+                duration_s,
+                kept,
+            } => write!(
+                f,
+                "interrupted by {signal} at t = {} s of {duration_s} s{kept}",
+                seconds(*t_s)
+            ),
+        }
+    }
+}
+
+impl std::error::Error for RunError {}
 
 fn set_group(row: &mut SampleRow, group: SignalGroup, values: &[f64]) {
     let offset = SignalId::new(group, 0).column();
@@ -44,9 +97,9 @@ pub fn run_scenario<'o>(
     options: &RunOptions,
     open_observers: impl FnOnce() -> Result<Observers<'o>, RunError>,
 ) -> Result<ScenarioReport, RunError> {
-    let mut plant = build_plant(scenario).map_err(RunError)?;
-    let mut plant_faults =
-        PlantFaults::new(&scenario.faults, &scenario.params, scenario.seed).map_err(RunError)?;
+    let mut plant = build_plant(scenario).map_err(RunError::Plant)?;
+    let mut plant_faults = PlantFaults::new(&scenario.faults, &scenario.params, scenario.seed)
+        .map_err(RunError::Fault)?;
     let mut faulty_link = FaultyLink::new(
         link,
         &scenario.faults.link,
@@ -62,7 +115,7 @@ pub fn run_scenario<'o>(
         pose_stream: false,
         controller: scenario.controller.clone(),
     })
-    .map_err(|e| RunError(format!("handshake failed: {e}")))?;
+    .map_err(RunError::Handshake)?;
 
     let mut observers = open_observers()?;
     let periods = scenario.period_count();
@@ -79,7 +132,7 @@ pub fn run_scenario<'o>(
         let t_s = sample_time_s(k, period_s);
         plant_faults
             .change_plant(t_s, &mut plant)
-            .map_err(RunError)?;
+            .map_err(RunError::Fault)?;
         plant_faults.note_actuator_starts(t_s, period_s);
         let mut outputs = plant.outputs();
         outputs.measured_leg_length_m = plant_faults.sense(&outputs.measured_leg_length_m);
@@ -106,10 +159,11 @@ pub fn run_scenario<'o>(
             Err(e) => {
                 // Keep the recording up to the cut: finish the MCAP before reporting.
                 let kept = cut_observers(&mut observers, Cut::TargetError)?;
-                return Err(RunError(format!(
-                    "target error at t = {} s: {e}{kept}",
-                    stewart_scenario::format::seconds(t_s)
-                )));
+                return Err(RunError::Target {
+                    t_s,
+                    error: e,
+                    kept,
+                });
             }
         };
         let voltages_v = command.voltages_v();
@@ -191,12 +245,12 @@ pub fn run_scenario<'o>(
                 },
             )?;
             crate::interrupt::note_stopped();
-            return Err(RunError(format!(
-                "interrupted by {} at t = {} s of {} s{kept}",
-                signal.name(),
-                stewart_scenario::format::seconds(t_s),
-                scenario.duration_s
-            )));
+            return Err(RunError::Interrupted {
+                signal: signal.name(),
+                t_s,
+                duration_s: scenario.duration_s,
+                kept,
+            });
         }
         let applied_v = plant_faults.actuate(t_s, &voltages_v);
         if let Err(error) = plant.step(&applied_v, period_s) {

@@ -32,7 +32,7 @@ pub fn signals_read() -> impl Iterator<Item = SignalId> {
 
 /// Replays the recorded voltages of `trace` through a new plant of `scenario`.
 pub fn replay(scenario: &Scenario, trace: &Trace) -> Result<ReplayDifference, String> {
-    let mut plant = build_plant(scenario)?;
+    let mut plant = build_plant(scenario).map_err(|e| e.to_string())?;
     let column = |group, i| -> Vec<f64> { trace.column(SignalId::new(group, i)).collect() };
     let time_s: Vec<f64> = trace.column(SignalId::new(SignalGroup::Time, 0)).collect();
     let voltages_v: Vec<Vec<f64>> = (0..6)

@@ -46,8 +46,8 @@ impl RunRecorder {
         };
         let path = out_dir.join(format!("{}.mcap", scenario.name));
         let robot_description = crate::robot::urdf(&scenario.params);
-        let recorder =
-            Recorder::create(&path, &metadata, scene, &robot_description).map_err(RunError)?;
+        let recorder = Recorder::create(&path, &metadata, scene, &robot_description)
+            .map_err(RunError::Observer)?;
         Ok(RunRecorder {
             recorder: Some(recorder),
             last_t_s: None,
@@ -60,7 +60,7 @@ impl RunObserver for RunRecorder {
         let Some(recorder) = self.recorder.as_mut() else {
             return Ok(());
         };
-        let write_error = |e| RunError(format!("cannot write the MCAP recording: {e}"));
+        let write_error = |e| RunError::Observer(format!("cannot write the MCAP recording: {e}"));
         recorder.record(row).map_err(write_error)?;
         for event in faults {
             recorder.record_fault(event).map_err(write_error)?;
@@ -73,7 +73,7 @@ impl RunObserver for RunRecorder {
         match self.recorder.take() {
             Some(recorder) => recorder
                 .finish()
-                .map_err(|e| RunError(format!("cannot finish the MCAP recording: {e}"))),
+                .map_err(|e| RunError::Observer(format!("cannot finish the MCAP recording: {e}"))),
             None => Ok(()),
         }
     }

@@ -2,10 +2,10 @@
 //! validation, so that the model's own checks surface before anything runs.
 
 use crate::scenario::Scenario;
-use stewart_model::{Plant, PlantOptions};
+use stewart_model::{ModelError, Plant, PlantOptions};
 
 /// Builds the plant for a scenario (also used by validation to surface model checks early).
-pub fn build_plant(scenario: &Scenario) -> Result<Plant, String> {
+pub fn build_plant(scenario: &Scenario) -> Result<Plant, ModelError> {
     let options = PlantOptions {
         screw_friction: scenario.screw_friction,
         driver: scenario.driver,
@@ -19,7 +19,6 @@ pub fn build_plant(scenario: &Scenario) -> Result<Plant, String> {
         scenario.initial_pose_rate,
         options,
     )
-    .map_err(|e| e.to_string())
 }
 
 /// The integrator's name as written in scenarios.

@@ -169,7 +169,7 @@ fn run_once(scenario: &Scenario, record: bool, out: &Path) -> Result<Timed, Stri
     run_scenario(scenario, &mut link, &options.run, || {
         options.observers(scenario, &scenario_progress)
     })
-    .map_err(|e| format!("{}: {}", scenario.name, e.0))?;
+    .map_err(|e| format!("{}: {e}", scenario.name))?;
     Ok(Timed {
         cpu_s: process_cpu_s() - cpu,
         wall_s: wall.elapsed().as_secs_f64(),

@@ -583,7 +583,8 @@ impl BatchOptions {
                 &self.run,
             )?));
         }
-        let live = LiveRun::start(&self.live, scenario, &self.run.target_name).map_err(RunError)?;
+        let live = LiveRun::start(&self.live, scenario, &self.run.target_name)
+            .map_err(RunError::Observer)?;
         observers.push(Box::new(live));
         observers.push(Box::new(progress));
         Ok(observers)
@@ -631,14 +632,14 @@ fn run_isolated(
     let started = Instant::now();
     let result = catch_unwind(AssertUnwindSafe(|| {
         let mut link = target::connect(target, scenario.controller_period_s, &scenario.name)
-            .map_err(|e| stewart_exec::execute::RunError(e.to_string()))?;
+            .map_err(RunError::Connect)?;
         run_scenario(&scenario, link.as_mut(), &options.run, || {
             options.observers(&scenario, &scenario_progress)
         })
     }));
     let mut report = match result {
         Ok(Ok(report)) => report,
-        Ok(Err(error)) => error_report(&scenario, options, error.0),
+        Ok(Err(error)) => error_report(&scenario, options, error.to_string()),
         Err(panic) => {
             let what = stewart_scenario::error::panic_message(&*panic);
             error_report(

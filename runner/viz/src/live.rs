@@ -184,17 +184,17 @@ impl<'a> LiveRun<'a> {
 
 impl RunObserver for LiveRun<'_> {
     fn sample(&mut self, _: u64, row: &SampleRow, _: &[FaultEvent]) -> Result<(), RunError> {
-        self.record(row).map_err(RunError)
+        self.record(row).map_err(RunError::Observer)
     }
 
     fn complete(&mut self) -> Result<(), RunError> {
-        self.finish().map_err(RunError)
+        self.finish().map_err(RunError::Observer)
     }
 
     /// A run stopped by a signal delivers what it sent; one cut by its target does not.
     fn cut(&mut self, cut: Cut) -> Result<String, RunError> {
         if let Cut::Interrupted { .. } = cut {
-            self.finish().map_err(RunError)?;
+            self.finish().map_err(RunError::Observer)?;
         }
         Ok(String::new())
     }

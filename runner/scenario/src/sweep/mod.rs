@@ -501,6 +501,11 @@ impl Plan {
         self.len
     }
 
+    /// Whether the plan has no runs (an empty shard).
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
     /// Run `index` (0-based, `< len()`).
     pub fn item(&self, index: u64) -> RunItem {
         let entry = self.starts.partition_point(|&s| s <= index) - 1;
