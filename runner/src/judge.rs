@@ -122,8 +122,6 @@ mod trace_oracle;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bounds::{SettlingBand, Window};
-    use crate::scenario::schema::Direction;
     use crate::signals::{SignalGroup, SignalId, Trace, SIGNAL_COUNT};
 
     fn signal(group: SignalGroup, component: usize) -> SignalId {
@@ -243,150 +241,6 @@ mod tests {
         }
     }
 
-    /// Bounds of every kind, with windows (whole, partial, empty), `at_end`, explicit and
-    /// implicit targets (a reference pose, a reference leg, a signal without reference),
-    /// `hold_s`, both band kinds, a band never entered and steps that cannot be measured.
-    fn every_kind_of_bound() -> Vec<Bound> {
-        let z = signal(SignalGroup::Pose, 2);
-        let roll = signal(SignalGroup::Pose, 3);
-        let x = signal(SignalGroup::Pose, 0);
-        let pitch = signal(SignalGroup::Pose, 4);
-        let leg3 = signal(SignalGroup::LegLength, 2);
-        let measured4 = signal(SignalGroup::MeasuredLeg, 3);
-        let error_z = signal(SignalGroup::Error, 2);
-        let current2 = signal(SignalGroup::Current, 1);
-        let whole = Window::default();
-        let part = Window {
-            from_s: Some(0.15),
-            to_s: Some(0.3),
-        };
-        let after_the_end = Window {
-            from_s: Some(10.0),
-            to_s: None,
-        };
-        let one_sample = Window {
-            from_s: Some(0.05),
-            to_s: Some(0.05),
-        };
-        let mut bounds = vec![];
-        for window in [whole, part, after_the_end] {
-            for s in [z, roll, current2] {
-                bounds.extend([
-                    Bound::Max {
-                        signal: s,
-                        value: 1.0,
-                        window,
-                        at_end: false,
-                    },
-                    Bound::Min {
-                        signal: s,
-                        value: -0.1,
-                        window,
-                        at_end: false,
-                    },
-                    Bound::MaxAbs {
-                        signal: s,
-                        value: 1.0,
-                        window,
-                    },
-                    Bound::Rms {
-                        signal: s,
-                        max: 0.5,
-                        window,
-                    },
-                ]);
-            }
-        }
-        for window in [whole, part, after_the_end, one_sample] {
-            for direction in [Direction::Increasing, Direction::Decreasing] {
-                for s in [z, roll, current2] {
-                    bounds.push(Bound::Monotonic {
-                        signal: s,
-                        direction,
-                        tolerance: 0.01,
-                        window,
-                    });
-                }
-            }
-        }
-        bounds.extend([
-            Bound::Max {
-                signal: z,
-                value: 1.0,
-                window: whole,
-                at_end: true,
-            },
-            Bound::Min {
-                signal: roll,
-                value: -0.29,
-                window: whole,
-                at_end: true,
-            },
-            Bound::Final {
-                signal: z,
-                value: 1.0,
-                tolerance: 1e-3,
-            },
-            Bound::Final {
-                signal: current2,
-                value: 0.0,
-                tolerance: 1e-3,
-            },
-            Bound::LegStroke,
-            Bound::VoltageSaturation { max_fraction: 0.9 },
-            Bound::VoltageSaturation { max_fraction: 1.0 },
-            Bound::NoDivergence,
-        ]);
-        for (s, start_s) in [
-            (z, 0.1),
-            (z, 0.0),
-            (roll, 0.2),
-            (leg3, 0.1),
-            (measured4, 0.1),
-            (error_z, 0.1),
-            (x, 0.0),
-            (pitch, 0.0),
-            (z, 10.0),
-        ] {
-            for target in [None, Some(0.9), Some(-0.2)] {
-                bounds.push(Bound::Overshoot {
-                    signal: s,
-                    max_percent: 10.0,
-                    target,
-                    start_s,
-                });
-                for (low_percent, high_percent) in [(10.0, 90.0), (5.0, 150.0)] {
-                    bounds.push(Bound::RiseTime {
-                        signal: s,
-                        max_s: 0.05,
-                        target,
-                        start_s,
-                        low_percent,
-                        high_percent,
-                    });
-                }
-                for band in [
-                    SettlingBand::PercentOfStep(2.0),
-                    SettlingBand::PercentOfStep(20.0),
-                    SettlingBand::Absolute(1e-3),
-                    SettlingBand::Absolute(1e-12),
-                ] {
-                    for hold_s in [None, Some(0.05), Some(10.0)] {
-                        bounds.push(Bound::SettlingTime {
-                            signal: s,
-                            max_s: 0.2,
-                            target,
-                            band,
-                            hold_s,
-                            start_s,
-                        });
-                    }
-                }
-            }
-        }
-        bounds
-    }
-
     /// `{:?}` of a verdict: equal strings mean bit-identical numbers (NaN included).
     fn exactly<T: std::fmt::Debug>(value: &T) -> String {
         format!("{value:?}")
@@ -400,7 +254,7 @@ mod tests {
         pacing: Pacing,
         measured: bool,
     ) -> Judgement {
-        let bounds = every_kind_of_bound();
+        let bounds = Bound::examples();
         let mut judge = Judge::new(&bounds, final_reference);
         let mut trace = Trace::with_capacity(rows.len());
         for row in rows {
@@ -411,7 +265,7 @@ mod tests {
         let last_row = rows.last().copied().unwrap_or([0.0; SIGNAL_COUNT]);
         let judgement = judge.finish(&last_row, context, pacing, 115_200, measured);
         for (bound, online) in bounds.iter().zip(&judgement.bounds) {
-            let oracle = trace_oracle::evaluate(bound, &trace, context);
+            let oracle = bound.on_trace(&trace, context);
             assert_eq!(exactly(online), exactly(&oracle), "{bound:?}");
         }
         assert_eq!(

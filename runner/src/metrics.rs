@@ -2,7 +2,8 @@
 //! figures per pose axis that has a step in its reference, peak current and energy drawn —
 //! accumulated sample by sample as the run goes ([`MetricsCheck`]).
 
-use crate::bounds::{Bound, BoundCheck, BoundContext, FinalReference, SettlingBand};
+use crate::bounds::step::{self, SettlingBand};
+use crate::bounds::{Bound, BoundCheck, BoundContext, FinalReference};
 use crate::signals::{SampleRow, SignalGroup, SignalId, POSE_AXES};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -56,21 +57,21 @@ impl AxisStep {
     fn starting(axis: usize, start_s: f64, final_reference: &FinalReference) -> AxisStep {
         let pose = SignalId::new(SignalGroup::Pose, axis);
         AxisStep {
-            settling: Bound::SettlingTime {
+            settling: Bound::from(step::Bound::SettlingTime {
                 signal: pose,
                 max_s: f64::INFINITY,
                 target: None,
                 band: SettlingBand::PercentOfStep(2.0),
                 hold_s: None,
                 start_s,
-            }
+            })
             .check(final_reference),
-            overshoot: Bound::Overshoot {
+            overshoot: Bound::from(step::Bound::Overshoot {
                 signal: pose,
                 max_percent: f64::INFINITY,
                 target: None,
                 start_s,
-            }
+            })
             .check(final_reference),
         }
     }

@@ -31,7 +31,8 @@ pub struct ScenarioFile {
     #[serde(default)]
     pub reference: ReferenceSpec,
     #[serde(default)]
-    pub bounds: Vec<Spanned<BoundSpec>>,
+    /// Pass/fail criteria, each of one kind of one family (`crate::bounds`).
+    pub bounds: Vec<Spanned<crate::bounds::BoundSpec>>,
     /// Seed of every random fault (same seed → same run); default 0.
     pub seed: Option<Spanned<u64>>,
     /// Fault injection (`crate::fault`).
@@ -221,116 +222,4 @@ pub enum OffsetSpec {
 pub enum Direction {
     Increasing,
     Decreasing,
-}
-
-/// One pass/fail criterion on the recorded signals. `signal` accepts a name (`pose.z`) or a
-/// group pattern (`voltage.*`, every component must satisfy the bound). Windows `from_s`/`to_s`
-/// default to the whole run.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields, rename_all = "snake_case")]
-pub enum BoundSpec {
-    /// `signal ≤ value` at every sample in the window, or at the last sample with `at_end`.
-    Max {
-        signal: String,
-        value: f64,
-        from_s: Option<f64>,
-        to_s: Option<f64>,
-        #[serde(default)]
-        at_end: bool,
-    },
-    /// `signal ≥ value`, like `max`.
-    Min {
-        signal: String,
-        value: f64,
-        from_s: Option<f64>,
-        to_s: Option<f64>,
-        #[serde(default)]
-        at_end: bool,
-    },
-    /// `|signal| ≤ value` in the window (max tracking error with `error.*`/`leg_error.*`).
-    MaxAbs {
-        signal: String,
-        value: f64,
-        from_s: Option<f64>,
-        to_s: Option<f64>,
-    },
-    /// Final value within `value ± tolerance`.
-    Final {
-        signal: String,
-        value: f64,
-        tolerance: f64,
-    },
-    /// Root mean square over the window `≤ max` (RMS tracking error with `error.*`).
-    Rms {
-        signal: String,
-        max: f64,
-        from_s: Option<f64>,
-        to_s: Option<f64>,
-    },
-    /// Peak overshoot past the target, in percent of the step size `|target − start|`.
-    Overshoot {
-        signal: String,
-        max_percent: f64,
-        /// Default: the final value of the matching reference (`reference.z` for `pose.z`,
-        /// `reference_leg.3` for `leg_length.3`), else the signal's final value.
-        target: Option<f64>,
-        /// When the step starts; default 0. The start value is the signal at this time.
-        #[serde(default)]
-        start_s: f64,
-    },
-    /// Time from `start_s` until the signal first covers `high_percent` of the step (after
-    /// first covering `low_percent`), `≤ max_s`.
-    RiseTime {
-        signal: String,
-        max_s: f64,
-        target: Option<f64>,
-        #[serde(default)]
-        start_s: f64,
-        #[serde(default = "default_low_percent")]
-        low_percent: f64,
-        #[serde(default = "default_high_percent")]
-        high_percent: f64,
-    },
-    /// Time from `start_s` until the signal enters `target ± band` (absolute, or
-    /// `band_percent` of the step) and stays there for at least `hold_s` (default: to the end).
-    SettlingTime {
-        signal: String,
-        max_s: f64,
-        target: Option<f64>,
-        band: Option<f64>,
-        band_percent: Option<f64>,
-        hold_s: Option<f64>,
-        #[serde(default)]
-        start_s: f64,
-    },
-    /// Never decreases (increasing) or never increases (decreasing) by more than `tolerance`
-    /// between consecutive samples in the window.
-    Monotonic {
-        signal: String,
-        direction: Direction,
-        #[serde(default)]
-        tolerance: f64,
-        from_s: Option<f64>,
-        to_s: Option<f64>,
-    },
-    /// Every leg stays within the parameter set's stroke at every sample.
-    LegStroke {},
-    /// Every commanded voltage stays within `± fraction · supply voltage` (default 1.0).
-    VoltageSaturation {
-        #[serde(default = "default_fraction")]
-        max_fraction: f64,
-    },
-    /// The run completes without the integrator diverging (always checked; listing it is
-    /// optional).
-    NoDivergence {},
-}
-
-fn default_low_percent() -> f64 {
-    10.0
-}
-fn default_high_percent() -> f64 {
-    90.0
-}
-fn default_fraction() -> f64 {
-    1.0
 }
