@@ -8,20 +8,15 @@
 //! - [`monotonic`]: `monotonic`;
 //! - [`hardware`]: `leg_stroke`, `voltage_saturation`, `no_divergence`.
 //!
-//! A family implements [`Family`] and is listed once in [`families!`] below; a new kind of an
-//! existing family touches only its file (and the table in scenarios/README.md).
+//! A family implements [`Family`] and is listed once in [`families!`] below (its file is that
+//! module); a new kind of an existing family touches only its file and the table in
+//! scenarios/README.md, which a test keeps in step with the kinds accepted.
 //!
 //! [`Bound::check`] starts a [`BoundCheck`], which keeps running figures (extremes, sums, the
 //! step's start, a settling streak), never the run's samples — except a rise or settling time
 //! whose target is the signal's own final value (no reference, no `target`), which keeps that
 //! signal from `start_s` until the end. Every outcome carries the actual value, the
 //! expectation and a one-line message that states both.
-
-mod extremes;
-mod hardware;
-mod monotonic;
-mod rms;
-pub mod step;
 
 #[cfg(test)]
 mod oracle;
@@ -155,10 +150,12 @@ trait Family: Sized + Clone + fmt::Debug + PartialEq + Into<Bound> {
     fn examples() -> Vec<Self>;
 }
 
-/// Declares the families: the resolved [`Bound`], the written [`BoundSpec`] and the running
-/// [`BoundCheck`] each hold one family's type, and dispatch to it.
+/// Declares the families, each the module of its file: the resolved [`Bound`], the written
+/// [`BoundSpec`] and the running [`BoundCheck`] each hold one family's type, and dispatch to it.
 macro_rules! families {
     ($($family:ident :: $variant:ident),* $(,)?) => {
+        $(pub mod $family;)*
+
         /// A resolved bound on one signal (patterns are expanded when the scenario is resolved).
         #[derive(Debug, Clone, PartialEq)]
         pub enum Bound {
@@ -648,25 +645,33 @@ mod tests {
         }
     }
 
+    /// The kinds of the table in scenarios/README.md (`  - kind: {...}` lines of the YAML
+    /// block under `## \`bounds\``), in their order, each once.
+    fn documented_kinds() -> Vec<String> {
+        let readme = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/README.md");
+        let text = std::fs::read_to_string(&readme).expect("scenarios/README.md is readable");
+        let section = text.split("## `bounds`").nth(1).expect("a bounds section");
+        let table = section.split("```").nth(1).expect("a YAML block in it");
+        let mut kinds: Vec<String> = Vec::new();
+        for line in table.lines() {
+            if let Some((kind, _)) = line
+                .trim_start()
+                .strip_prefix("- ")
+                .and_then(|l| l.split_once(':'))
+            {
+                if kinds.last().map(String::as_str) != Some(kind) {
+                    kinds.push(kind.to_string());
+                }
+            }
+        }
+        kinds
+    }
+
+    /// A scenario's unknown kind is answered with this list, so the families keep the order
+    /// of the documentation, and every kind is documented.
     #[test]
-    fn the_kinds_are_listed_in_the_order_of_the_documentation() {
-        assert_eq!(
-            *KINDS,
-            [
-                "max",
-                "min",
-                "max_abs",
-                "final",
-                "rms",
-                "overshoot",
-                "rise_time",
-                "settling_time",
-                "monotonic",
-                "leg_stroke",
-                "voltage_saturation",
-                "no_divergence"
-            ]
-        );
+    fn the_kinds_are_the_documented_ones_in_their_order() {
+        assert_eq!(*KINDS, documented_kinds());
     }
 
     #[test]
