@@ -1,16 +1,12 @@
 //! Pass/fail criteria of a run (simulation time only), judged sample by sample as the run goes.
 //!
 //! Each family of bounds owns, in its own file, its kinds as written in a scenario (a serde
-//! enum), their resolution (checked values, expanded signal patterns) and their online check:
-//! - [`extremes`]: `max`, `min`, `max_abs` (the max tracking error with `error.*`), `final`;
-//! - [`rms`]: `rms` (the RMS tracking error with `error.*`);
-//! - [`step`]: `overshoot`, `rise_time`, `settling_time`;
-//! - [`monotonic`]: `monotonic`;
-//! - [`hardware`]: `leg_stroke`, `voltage_saturation`, `no_divergence`.
-//!
-//! A family implements [`Family`] and is listed once in [`families!`] below (its file is that
-//! module); a new kind of an existing family touches only its file and the table in
-//! scenarios/README.md, which a test keeps in step with the kinds accepted.
+//! enum), their resolution (checked values, expanded signal patterns), their online check and,
+//! for the tests, a trace-based oracle and examples: extremes and final values, RMS, step
+//! response, monotonic, hardware limits (the [`families!`] call below). A family implements
+//! [`Family`]; its file is the module the list declares. A new kind of a family touches only
+//! that file and the table of scenarios/README.md, which a test keeps equal to the kinds
+//! accepted; a new family is a new file and one entry in the list.
 //!
 //! [`Bound::check`] starts a [`BoundCheck`], which keeps running figures (extremes, sums, the
 //! step's start, a settling streak), never the run's samples — except a rise or settling time

@@ -12,7 +12,7 @@ use super::svg_plot::xml_escape;
 use super::{ScenarioReport, Verdict};
 use std::fmt::Write as _;
 
-/// The bound that records a diverged plant (`bounds::Bound::NoDivergence`).
+/// The bound that records a diverged plant (`bounds::hardware::Bound::NoDivergence`).
 const DIVERGENCE_BOUND: &str = "no_divergence";
 
 /// A failure or error element to write.
