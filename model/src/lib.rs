@@ -49,6 +49,7 @@
 // Index loops over fixed 3- and 6-element arrays read like the matrix formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod backlash;
 pub mod driver;
 pub mod dynamics;
 pub mod friction;
@@ -60,6 +61,7 @@ pub mod params;
 pub mod plant;
 pub mod workspace;
 
+pub use backlash::{Backlash, BacklashError};
 pub use driver::{Driver, DriverError, MAX_PWM_BITS};
 pub use dynamics::{ActuatorConstants, DynamicsTerms, Model};
 pub use friction::{ScrewFriction, ScrewFrictionError, STICK_VELOCITY_TOLERANCE_M_S};

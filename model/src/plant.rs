@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::backlash::{Backlash, BacklashError};
 use crate::driver::{Driver, DriverError};
 use crate::dynamics::{DynamicsTerms, Model};
 use crate::friction::{solve_friction, ScrewFriction, ScrewFrictionError};
@@ -66,6 +67,9 @@ pub struct EnergyLedger {
     pub emf_mismatch_j: f64,
     /// `∫−Σλ_i·L̇_i dt`, J: dissipated by the screw–nut dry friction ([`ScrewFriction`]).
     pub dry_friction_loss_j: f64,
+    /// `Σ½·m_eff·(L̇ − u)²` over the engagements, J: lost in the inelastic impacts that close a
+    /// [`Backlash`] dead band.
+    pub backlash_impact_loss_j: f64,
     /// `kinetic + potential + magnetic` at t = 0, J.
     pub stored_at_start_j: f64,
 }
@@ -76,8 +80,8 @@ impl EnergyLedger {
         self.kinetic_j + self.potential_j + self.magnetic_j
     }
 
-    /// `electrical_in − Δstored − copper − friction − emf_mismatch − dry_friction`: zero for an
-    /// exact integration, J.
+    /// `electrical_in − Δstored − copper − friction − emf_mismatch − dry_friction −
+    /// backlash_impact`: zero for an exact integration, J.
     pub fn balance_residual_j(&self) -> f64 {
         self.electrical_in_j
             - (self.stored_j() - self.stored_at_start_j)
@@ -85,6 +89,7 @@ impl EnergyLedger {
             - self.friction_loss_j
             - self.emf_mismatch_j
             - self.dry_friction_loss_j
+            - self.backlash_impact_loss_j
     }
 }
 
@@ -112,8 +117,11 @@ pub struct PlantOptions {
     /// `exponential` integrator.
     pub screw_friction: ScrewFriction,
     /// The H-bridge's PWM resolution and current limit (default: ideal). The current limit
-    /// needs the `exponential` integrator and no screw friction.
+    /// needs the `exponential` integrator.
     pub driver: Driver,
+    /// A dead band in each leg's screw–nut contact (default: none). Needs the `exponential`
+    /// integrator, no screw friction and no current limit.
+    pub backlash: Backlash,
 }
 
 /// Why the integration was stopped.
@@ -341,6 +349,24 @@ pub enum ModelError {
          in the exponential step on its own); drop one of them"
     )]
     CurrentLimitWithScrewFriction,
+    /// A backlash width is out of range.
+    #[error(transparent)]
+    InvalidBacklash(#[from] BacklashError),
+    /// Backlash was asked of an integrator other than `exponential`.
+    #[error(
+        "backlash is modelled for the exponential integrator only (it solves the contact \
+         state in the step's implicit velocity), not {integrator}; use integrator exponential"
+    )]
+    BacklashNeedsExponential {
+        /// The integrator asked for.
+        integrator: Integrator,
+    },
+    /// Backlash together with screw friction or a driver current limit.
+    #[error(
+        "backlash cannot be combined with screw friction or a driver current limit yet (each \
+         is solved in the exponential step on its own); drop one of them"
+    )]
+    BacklashWithOtherEffects,
 }
 
 /// Bound on |current|: ten times the stall current at the supply voltage.
@@ -365,6 +391,24 @@ struct FullState {
     /// The driver's current limit of the last plant step: the voltage applied (V) and whether
     /// each leg was limited (zero and false without a current limit).
     limited: LimitedVoltage,
+    /// The backlash contacts (zero without [`Backlash`]).
+    backlash: BacklashState,
+}
+
+/// [`FullState`]'s backlash part.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct BacklashState {
+    /// Gap `d = L − s` of each leg (leg length minus the nut position the screw sets), m,
+    /// within ±b/2.
+    gap_m: [f64; 6],
+    /// Motor-side rate `u` along the leg, m/s (`θ̇_m = (2πn/p)·u`).
+    motor_rate_m_s: [f64; 6],
+    /// The end of the band each leg touches: −1 (`d = −b/2`), +1 (`d = +b/2`), 0 inside.
+    side: [f64; 6],
+    /// The contact force on the leg side over the last plant step, N; positive extends.
+    contact_force_n: [f64; 6],
+    /// The Carnot losses of the engagements so far, J.
+    impact_loss_j: f64,
 }
 
 /// [`FullState`]'s driver part.
@@ -552,13 +596,23 @@ impl Plant {
                 return Err(ModelError::CurrentLimitWithScrewFriction);
             }
         }
-        let full = FullState {
+        options.backlash.validate()?;
+        if options.backlash.is_on() {
+            if integrator != Integrator::Exponential {
+                return Err(ModelError::BacklashNeedsExponential { integrator });
+            }
+            if options.screw_friction.is_on() || options.driver.limits_current() {
+                return Err(ModelError::BacklashWithOtherEffects);
+            }
+        }
+        let mut full = FullState {
             pose: initial_pose,
             rate: initial_pose_rate,
             current: [0.0; 6],
             energy: [0.0; 5],
             friction_force_n: [0.0; 6],
             limited: LimitedVoltage::default(),
+            backlash: BacklashState::default(),
         };
         let state = PlantState {
             t_s: 0.0,
@@ -567,6 +621,15 @@ impl Plant {
             current_a: [0.0; 6],
         };
         let terms = model.terms(&full.pose, &full.rate);
+        if options.backlash.is_on() {
+            // Every nut starts on its lower flank (the legs carry the platform in compression),
+            // the motor turning with its leg.
+            full.backlash.motor_rate_m_s = terms.leg_rate_m_s;
+            for i in 0..6 {
+                full.backlash.gap_m[i] = -0.5 * options.backlash.width_m[i];
+                full.backlash.side[i] = -1.0;
+            }
+        }
         let current_decay = CurrentDecay::new(&model, electrical_pole, plant_step_s);
         let mut plant = Plant {
             current_bound_a: CURRENT_BOUND_STALL_MULTIPLE * params.drive.supply_voltage_v
@@ -696,6 +759,7 @@ impl Plant {
             .map_err(|reason| self.diverged(reason, &full, t_s))?;
         write_outputs(
             &self.model,
+            &self.options.backlash,
             &full,
             &self.terms,
             (&dynamics.0, &dynamics.1),
@@ -777,6 +841,7 @@ impl Plant {
             friction_loss_j: s.energy[2],
             emf_mismatch_j: s.energy[3],
             dry_friction_loss_j: s.energy[4],
+            backlash_impact_loss_j: s.backlash.impact_loss_j,
             stored_at_start_j: self.stored_at_start_j,
         }
     }
@@ -811,6 +876,12 @@ impl Plant {
     /// PWM grid of [`Driver`], reduced by its current limit), V.
     pub fn applied_voltages_v(&self) -> [f64; 6] {
         self.applied_voltage_v
+    }
+
+    /// The [`Backlash`] gap `d = L − s` of each leg (leg length minus the nut position the
+    /// screw sets; within ±b/2, −b/2 at the start), m; zero without backlash.
+    pub fn backlash_gap_m(&self) -> [f64; 6] {
+        self.full.backlash.gap_m
     }
 
     /// Whether [`Driver`]'s current limit held each leg's current in the last plant step.
@@ -950,6 +1021,7 @@ impl Plant {
             energy: [flows[0], flows[1], flows[2], flows[3], 0.0],
             friction_force_n: [0.0; 6],
             limited: LimitedVoltage::default(),
+            backlash: BacklashState::default(),
         };
         if self.driven() {
             for i in 0..6 {
@@ -1084,6 +1156,9 @@ impl Plant {
             let step = self.rate_with_current_limit(s, terms, &leg_force, voltage_v, h, start)?;
             (next.rate, leg_rate_next, next.limited) = (step.rate, step.leg_rate, step.limited);
             limited_steady = step.steady_a;
+        } else if self.options.backlash.is_on() {
+            let step = self.rate_with_backlash(s, terms, voltage_v, h, start)?;
+            (next.rate, leg_rate_next, next.backlash) = (step.rate, step.leg_rate, step.contacts);
         } else if self.options.screw_friction.is_on() {
             let step = self.rate_with_friction(s, terms, &leg_force, h, start)?;
             (next.rate, leg_rate_next, next.friction_force_n) =
@@ -1104,6 +1179,12 @@ impl Plant {
         for i in 0..6 {
             next.pose[i] = s.pose[i] + h * next.rate[i];
         }
+        // The back-EMF and the motor's viscous friction follow the motor side.
+        let motor_rate_next = if self.options.backlash.is_on() {
+            &next.backlash.motor_rate_m_s
+        } else {
+            &leg_rate_next
+        };
         let mut mean_current = [0.0; 6];
         let mut copper_integral_a2_s = 0.0;
         let limit = &self.options.driver.current_limit_a;
@@ -1118,7 +1199,7 @@ impl Plant {
                 let steady = if limiting {
                     limited_steady[i]
                 } else {
-                    (applied[i] - a.back_emf_v_s_per_m * leg_rate_next[i]) / a.resistance_ohm
+                    (applied[i] - a.back_emf_v_s_per_m * motor_rate_next[i]) / a.resistance_ohm
                 };
                 let excess = s.current[i] - steady;
                 mean_current[i] = steady + phi * excess;
@@ -1133,7 +1214,7 @@ impl Plant {
                     + excess * excess * 0.5 * tau * (1.0 - decay * decay);
             }
         }
-        let flows = self.power_flows(&applied, &mean_current, &leg_rate_next);
+        let flows = self.power_flows(&applied, &mean_current, motor_rate_next);
         next.energy[0] += h * flows[0];
         next.energy[1] += resistance_ohm * copper_integral_a2_s;
         next.energy[2] += h * flows[2];
@@ -1276,6 +1357,7 @@ impl Plant {
         let mut stored_j = [0.0; 3];
         write_outputs(
             &self.model,
+            &self.options.backlash,
             s,
             terms,
             (&acceleration, &phi),
@@ -1392,6 +1474,154 @@ impl Plant {
         }
         Ok(step)
     }
+}
+
+impl Plant {
+    /// The exponential step's `Ẋ⁺` with [`Backlash`] (see `src/backlash.rs`), and the contacts
+    /// at the end of the step. Per leg `i`, with `μ_i = M_a/K_a + h·c_i` (the motor side's mass
+    /// with its implicit damping, as in [`Plant::exponential_step`]) and
+    /// `F_i = (K_t/K_a)((1 − φ)V_i/R + φI_i)`:
+    /// - a free leg (inside the band) passes no force; its motor side moves on its own,
+    ///   `μ_i·u⁺ = (M_a/K_a)·u + h·F_i`, and its gap by `d⁺ = d + h(L̇⁺ − u⁺)`;
+    /// - an engaged leg moves its motor with it (`u⁺ = L̇⁺`): it adds `μ_i` to the step's
+    ///   matrix like a rigid leg and the force `F_i − c_i·L̇ − (M_a/K_a)J̇Ẋ + (M_a/K_a)(u − L̇)/h`
+    ///   (the last term is the motor's momentum when it engages; zero while it stays engaged).
+    ///
+    /// The engaged set is found by rounds: a free leg whose gap would leave the band engages at
+    /// that end (the gap is set to the end: the motor side's position moves by less than
+    /// `h·|L̇ − u|`), an engaged leg whose contact force pulls is released. At most
+    /// [`BACKLASH_ROUNDS`] rounds. Each engagement books the Carnot loss `½·m_eff·(L̇ − u)²`,
+    /// `1/m_eff = 1/(M_a/K_a) + w`, `w = q/(1 − μ_i q)` the leg side's compliance along the leg
+    /// without its own motor (`q = J_i A⁻¹ J_iᵀ` with the step's matrix `A`, Sherman–Morrison).
+    fn rate_with_backlash(
+        &self,
+        s: &FullState,
+        terms: &DynamicsTerms,
+        voltage_v: &[f64; 6],
+        h: f64,
+        start: Option<&StepFactor>,
+    ) -> Result<BacklashStep, DivergenceReason> {
+        let width = &self.options.backlash.width_m;
+        let legs = self.model.leg_actuators();
+        let CurrentDecay {
+            phi, leg_mass_kg, ..
+        } = self.current_decay;
+        let driven = self.driven();
+        let old = &s.backlash;
+        let leg_rate = &terms.leg_rate_m_s;
+        let mut motor_rate = old.motor_rate_m_s;
+        let mut electrical = [0.0; 6];
+        let mut damping = [0.0; 6];
+        for (i, a) in legs.iter().enumerate() {
+            if old.side[i] != 0.0 {
+                motor_rate[i] = leg_rate[i];
+            }
+            let k = a.force_per_current_n_per_a;
+            if driven {
+                electrical[i] =
+                    k * ((1.0 - phi) * voltage_v[i] / a.resistance_ohm + phi * s.current[i]);
+                damping[i] = (1.0 - phi) * k * a.back_emf_v_s_per_m / a.resistance_ohm;
+            }
+            damping[i] += a.reflected_damping_n_s_per_m;
+        }
+        let mut side = old.side;
+        let mut factor = Ldlt6::ZERO;
+        let mut step = BacklashStep {
+            rate: s.rate,
+            leg_rate: *leg_rate,
+            contacts: *old,
+        };
+        for _ in 0..BACKLASH_ROUNDS {
+            let mut force = [0.0; 6];
+            let mut mass = [0.0; 6];
+            for (i, a) in legs.iter().enumerate() {
+                if side[i] != 0.0 {
+                    let m = a.reflected_mass_kg;
+                    force[i] = electrical[i] - damping[i] * leg_rate[i]
+                        - m * terms.jacobian_dot_times_rate[i]
+                        + m * (motor_rate[i] - leg_rate[i]) / h;
+                    mass[i] = leg_mass_kg[i];
+                }
+            }
+            let rigid = side.iter().all(|&x| x != 0.0) && motor_rate == *leg_rate;
+            let acceleration = match start {
+                Some(start) if rigid => start
+                    .result()
+                    .map(|f| self.model.solve_factored(terms, f, &force)),
+                _ => {
+                    let [positive_definite] =
+                        self.model
+                            .factor_loaded_mass(terms, [&mass], [&mut factor]);
+                    if positive_definite {
+                        Ok(self.model.solve_factored(terms, &factor, &force))
+                    } else {
+                        Err(SingularMatrix)
+                    }
+                }
+            }
+            .map_err(|_| DivergenceReason::SingularMassMatrix)?;
+            for i in 0..6 {
+                step.rate[i] = s.rate[i] + h * acceleration[i];
+            }
+            step.leg_rate = mat6_vec(&terms.jacobian, &step.rate);
+            let leg_acceleration = mat6_vec(&terms.jacobian, &acceleration);
+            let mut changed = false;
+            let mut next = *old;
+            for (i, a) in legs.iter().enumerate() {
+                let half = 0.5 * width[i];
+                if side[i] != 0.0 {
+                    let contact = force[i] - mass[i] * leg_acceleration[i];
+                    next.contact_force_n[i] = contact;
+                    next.motor_rate_m_s[i] = step.leg_rate[i];
+                    next.gap_m[i] = side[i] * half;
+                    next.side[i] = side[i];
+                    if width[i] > 0.0 && side[i] * contact > 0.0 {
+                        side[i] = 0.0;
+                        changed = true;
+                    }
+                } else {
+                    let u = (a.reflected_mass_kg * motor_rate[i] + h * electrical[i])
+                        / leg_mass_kg[i];
+                    let gap = old.gap_m[i] + h * (step.leg_rate[i] - u);
+                    next.contact_force_n[i] = 0.0;
+                    next.motor_rate_m_s[i] = u;
+                    next.gap_m[i] = gap.clamp(-half, half);
+                    next.side[i] = 0.0;
+                    if gap.abs() > half {
+                        side[i] = gap.signum();
+                        changed = true;
+                    }
+                }
+            }
+            step.contacts = next;
+            if !changed {
+                break;
+            }
+        }
+        for (i, a) in legs.iter().enumerate() {
+            let closing = leg_rate[i] - old.motor_rate_m_s[i];
+            if old.side[i] == 0.0 && step.contacts.side[i] != 0.0 && closing != 0.0 {
+                // `factor` is the step's matrix whenever a leg engages with a closing speed
+                // (the step is not `rigid`).
+                let column = factor.solve(&terms.jacobian[i]);
+                let q = crate::linalg::dot6(&terms.jacobian[i], &column);
+                let w = q / (1.0 - leg_mass_kg[i] * q);
+                let effective_mass = 1.0 / (1.0 / a.reflected_mass_kg + w);
+                step.contacts.impact_loss_j += 0.5 * effective_mass * closing * closing;
+            }
+        }
+        Ok(step)
+    }
+}
+
+/// Rounds of [`Plant::rate_with_backlash`]'s engaged-set search.
+const BACKLASH_ROUNDS: usize = 8;
+
+/// [`Plant::rate_with_backlash`]'s result: `Ẋ⁺`, `L̇⁺ = J·Ẋ⁺` and the contacts after the step.
+struct BacklashStep {
+    rate: [f64; 6],
+    leg_rate: [f64; 6],
+    contacts: BacklashState,
 }
 
 /// Rounds of [`Plant::rate_with_current_limit`]'s limited-set search.
@@ -1513,6 +1743,7 @@ fn check_envelope(envelope_m: (f64, f64), terms: &DynamicsTerms) -> Result<(), D
 /// `Model::terms` at `s`, `(acceleration, phi)` its eq. 19 acceleration and Φ), J.
 fn write_outputs(
     model: &Model,
+    backlash: &Backlash,
     s: &FullState,
     terms: &DynamicsTerms,
     (acceleration, phi): (&[f64; 6], &[f64; 6]),
@@ -1525,19 +1756,34 @@ fn write_outputs(
     outputs.pose_rate = s.rate;
     outputs.leg_length_m = terms.leg_length_m;
     outputs.leg_rate_m_s = terms.leg_rate_m_s;
-    for (m, &l) in outputs
+    let backlash_on = backlash.is_on();
+    for (i, (m, &l)) in outputs
         .measured_leg_length_m
         .iter_mut()
         .zip(terms.leg_length_m.iter())
+        .enumerate()
     {
-        *m = model.measured_leg_length_m(l);
+        // The encoder is on the motor: with backlash it reads the nut position
+        // `L − d`, zeroed at the start (`d = −b/2`).
+        let motor_side = if backlash_on {
+            l - (s.backlash.gap_m[i] + 0.5 * backlash.width_m[i])
+        } else {
+            l
+        };
+        *m = model.measured_leg_length_m(motor_side);
     }
     outputs.current_a = s.current;
-    outputs.actuator_force_n = model.actuator_force_from_phi_n(terms, phi, acceleration);
+    let rotor_rate = if backlash_on {
+        outputs.actuator_force_n = s.backlash.contact_force_n;
+        &s.backlash.motor_rate_m_s
+    } else {
+        outputs.actuator_force_n = model.actuator_force_from_phi_n(terms, phi, acceleration);
+        &terms.leg_rate_m_s
+    };
     let rigid_j = 0.5 * crate::linalg::dot6(&s.rate, &mat6_vec(&terms.mass, &s.rate));
     let inductance = model.actuator().inductance_h;
     *stored_j = [
-        rigid_j + model.rotor_kinetic_energy_j(&terms.leg_rate_m_s),
+        rigid_j + model.rotor_kinetic_energy_j(rotor_rate),
         model.potential_energy_from_legs_j(s.pose[2], &terms.leg_length_m, &terms.leg_unit),
         0.5 * inductance * s.current.iter().map(|i| i * i).sum::<f64>(),
     ];

@@ -1,0 +1,144 @@
+//! Backlash (`stewart_model::Backlash`) against independent facts: the dead travel a leg's
+//! motor makes when it reverses equals the band's width `b`, the energy balance holds with the
+//! inelastic impacts' Carnot loss booked, and a zero width is the rigid plant bit for bit.
+
+use stewart_model::{Backlash, Integrator, Params, Plant, PlantOptions};
+
+fn plant(params: &Params, h: f64, width_m: [f64; 6]) -> Plant {
+    let options = PlantOptions {
+        backlash: Backlash { width_m },
+        ..PlantOptions::default()
+    };
+    let home = params.home.as_pose();
+    Plant::with_options(params, Integrator::Exponential, h, home, [0.0; 6], options).unwrap()
+}
+
+/// Without gravity the platform rests with leg 1's nut on its lower flank; −0.5 V on leg 1
+/// reverses its drive: the motor (the encoder) travels back across the band before the leg
+/// moves. Then 0 V: the motor brakes, the leg side coasts across the band and hits the lower
+/// flank. Returns the plant and the encoder travel at which the leg first moved (> 1 nm).
+fn reverse_leg_1(h: f64, width_m: f64) -> (Plant, f64) {
+    let mut params = Params::default();
+    params.gravity_m_s2 = 0.0;
+    let mut p = plant(&params, h, [width_m, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let leg_0 = p.outputs().leg_length_m[0];
+    let encoder_0 = p.outputs().measured_leg_length_m[0];
+    let n = (0.3 / h).round() as usize;
+    let mut travel = None;
+    for k in 0..n {
+        let v = if k < n / 3 { -0.5 } else { 0.0 };
+        p.step(&[v, 0.0, 0.0, 0.0, 0.0, 0.0], h).unwrap();
+        let o = p.outputs();
+        let gap = p.backlash_gap_m()[0];
+        assert!(gap.abs() <= 0.5 * width_m, "gap {gap} outside the band");
+        if travel.is_none() && (o.leg_length_m[0] - leg_0).abs() > 1e-9 {
+            travel = Some(encoder_0 - o.measured_leg_length_m[0]);
+        }
+    }
+    (p, travel.expect("the leg never moved"))
+}
+
+#[test]
+fn the_dead_travel_on_reversal_equals_the_band_width() {
+    let d = Params::default();
+    let encoder_count =
+        d.screw.lead_m / (d.drive.gear_ratio * f64::from(d.drive.encoder_counts_per_motor_rev));
+    for (h, b, counts) in [(1e-4, 1e-4, 2.0), (1e-5, 1e-4, 1.0), (1e-4, 2e-4, 2.0)] {
+        let (_, travel) = reverse_leg_1(h, b);
+        // Within an encoder count and the motor's travel in one plant step (< 0.3 µm here).
+        assert!(
+            (travel - b).abs() <= counts * encoder_count,
+            "h {h}: dead travel {travel} m for b = {b} m"
+        );
+    }
+}
+
+/// The impacts' Carnot loss `½·m_eff·(L̇ − u)²` closes the energy balance: the residual with
+/// backlash equals the scheme's own residual (the same run with a rigid contact) to 1e-3 of the
+/// loss booked (measured 1e-4 at h = 10 µs), while leaving the loss out would miss it by all of
+/// it.
+#[test]
+fn the_energy_balance_holds_with_the_impact_loss() {
+    let h = 1e-5;
+    let (backlash, _) = reverse_leg_1(h, 1e-4);
+    let (rigid, _) = reverse_leg_1_rigid(h);
+    let with = backlash.energy();
+    let scheme = rigid.energy().balance_residual_j();
+    assert!(with.backlash_impact_loss_j > 1e-5, "{with:?}");
+    let deficit = with.balance_residual_j() - scheme;
+    assert!(
+        deficit.abs() <= 1e-3 * with.backlash_impact_loss_j,
+        "residual {} against the scheme's {scheme}, impact loss {}",
+        with.balance_residual_j(),
+        with.backlash_impact_loss_j
+    );
+    // The scheme's own residual is first order: 0.6 µJ here of 0.6 mJ in.
+    assert!(scheme.abs() < 2e-3 * with.electrical_in_j);
+}
+
+fn reverse_leg_1_rigid(h: f64) -> (Plant, ()) {
+    let mut params = Params::default();
+    params.gravity_m_s2 = 0.0;
+    let mut p = plant(&params, h, [0.0; 6]);
+    let n = (0.3 / h).round() as usize;
+    for k in 0..n {
+        let v = if k < n / 3 { -0.5 } else { 0.0 };
+        p.step(&[v, 0.0, 0.0, 0.0, 0.0, 0.0], h).unwrap();
+    }
+    (p, ())
+}
+
+/// A width of zero is no backlash: the plant runs the rigid code bit for bit.
+#[test]
+fn zero_width_is_bit_identical() {
+    let params = Params::default();
+    let mut a = plant(&params, 1e-3, [0.0; 6]);
+    let mut b = Plant::new(
+        &params,
+        Integrator::Exponential,
+        1e-3,
+        params.home.as_pose(),
+        [0.0; 6],
+    )
+    .unwrap();
+    for k in 0..300 {
+        let v = [0.4 * (k as f64 * 0.05).sin(), 0.2, 0.3, -0.1, 0.2, 0.5];
+        a.step(&v, 1e-3).unwrap();
+        b.step(&v, 1e-3).unwrap();
+        assert_eq!(a.outputs(), b.outputs());
+        assert_eq!(a.energy(), b.energy());
+    }
+}
+
+/// Under gravity the legs carry the platform in compression, so held at home every nut stays
+/// on its lower flank: the platform holds exactly as the rigid plant does, to rounding.
+#[test]
+fn gravity_keeps_the_nuts_on_their_lower_flank() {
+    let params = Params::default();
+    let home = params.home.as_pose();
+    let volts = stewart_model::hold_voltages(&params, &home).unwrap();
+    let mut p = plant(&params, 1e-3, [2e-4; 6]);
+    for _ in 0..500 {
+        p.step(&volts, 1e-3).unwrap();
+        assert!(p.backlash_gap_m().iter().all(|&g| g == -1e-4));
+    }
+    assert!((p.state().pose[2] - home[2]).abs() < 1e-6);
+}
+
+#[test]
+fn backlash_is_refused_where_it_is_not_modelled() {
+    let params = Params::default();
+    let home = params.home.as_pose();
+    let options = |backlash| PlantOptions {
+        backlash: Backlash { width_m: backlash },
+        ..PlantOptions::default()
+    };
+    let e = Plant::with_options(&params, Integrator::Rk4, 1e-4, home, [0.0; 6], options([1e-4; 6]))
+        .unwrap_err();
+    assert!(e.to_string().contains("exponential"), "{e}");
+    let mut bad = [0.0; 6];
+    bad[2] = f64::NAN;
+    let e = Plant::with_options(&params, Integrator::Exponential, 1e-3, home, [0.0; 6], options(bad))
+        .unwrap_err();
+    assert!(e.to_string().contains("leg 3"), "{e}");
+}
