@@ -1,4 +1,4 @@
-//! Plant effects from a scenario file (`model.screw_friction`, `model.driver`): zero levels give the same
+//! Plant effects from a scenario file (`model.screw_friction`, `model.driver`, `model.backlash`): zero levels give the same
 //! telemetry bit for bit as no friction at all; friction changes the run; bad values, bad legs
 //! and a wrong integrator are refused with exit 2 at their line.
 
@@ -181,5 +181,50 @@ fn bad_driver_is_refused_at_its_line() {
         "model:\n  driver: {current_limit: 1}\n",
         2,
         "unknown field `current_limit`",
+    );
+}
+
+/// `model.backlash`: a zero width gives the same telemetry bit for bit as none; a width
+/// changes the run.
+#[test]
+fn zero_backlash_is_bit_identical_and_backlash_changes_the_run() {
+    let (plain, plain_summary) = run_recorded("no-backlash", "");
+    let (zero, zero_summary) = run_recorded("zero-backlash", "model:\n  backlash: {width_m: 0}\n");
+    assert!(plain == zero, "zero backlash changed the telemetry");
+    assert_eq!(plain_summary["metrics"], zero_summary["metrics"]);
+    assert_eq!(plain_summary["bounds"], zero_summary["bounds"]);
+    let (with, _) = run_recorded(
+        "backlash",
+        "model:\n  backlash: {legs: [1, 4], width_m: 0.0002}\n",
+    );
+    assert_eq!(with.len(), plain.len());
+    assert!(with != plain);
+}
+
+#[test]
+fn bad_backlash_is_refused_at_its_line() {
+    refused(
+        "backlash_negative",
+        "model:\n  backlash:\n    width_m: -0.001\n",
+        3,
+        "model.backlash.width_m = -0.001 m is negative",
+    );
+    refused(
+        "backlash_rk4",
+        "model:\n  integrator: rk4\n  plant_step_s: 0.0001\n  backlash: {width_m: 0.0001}\n",
+        2,
+        "model.backlash needs the exponential integrator, not rk4",
+    );
+    refused(
+        "backlash_with_friction",
+        "model:\n  screw_friction: {coulomb_n: 10, static_n: 20, stribeck_velocity_m_s: 0.001}\n  backlash: {width_m: 0.0001}\n",
+        3,
+        "model.backlash cannot be combined with model.screw_friction",
+    );
+    refused(
+        "backlash_unknown_key",
+        "model:\n  backlash: {width: 0.0001}\n",
+        2,
+        "unknown field `width`",
     );
 }

@@ -1537,7 +1537,8 @@ impl Plant {
             for (i, a) in legs.iter().enumerate() {
                 if side[i] != 0.0 {
                     let m = a.reflected_mass_kg;
-                    force[i] = electrical[i] - damping[i] * leg_rate[i]
+                    force[i] = electrical[i]
+                        - damping[i] * leg_rate[i]
                         - m * terms.jacobian_dot_times_rate[i]
                         + m * (motor_rate[i] - leg_rate[i]) / h;
                     mass[i] = leg_mass_kg[i];
@@ -1550,8 +1551,7 @@ impl Plant {
                     .map(|f| self.model.solve_factored(terms, f, &force)),
                 _ => {
                     let [positive_definite] =
-                        self.model
-                            .factor_loaded_mass(terms, [&mass], [&mut factor]);
+                        self.model.factor_loaded_mass(terms, [&mass], [&mut factor]);
                     if positive_definite {
                         Ok(self.model.solve_factored(terms, &factor, &force))
                     } else {
@@ -1580,8 +1580,8 @@ impl Plant {
                         changed = true;
                     }
                 } else {
-                    let u = (a.reflected_mass_kg * motor_rate[i] + h * electrical[i])
-                        / leg_mass_kg[i];
+                    let u =
+                        (a.reflected_mass_kg * motor_rate[i] + h * electrical[i]) / leg_mass_kg[i];
                     let gap = old.gap_m[i] + h * (step.leg_rate[i] - u);
                     next.contact_force_n[i] = 0.0;
                     next.motor_rate_m_s[i] = u;

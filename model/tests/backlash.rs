@@ -133,12 +133,26 @@ fn backlash_is_refused_where_it_is_not_modelled() {
         backlash: Backlash { width_m: backlash },
         ..PlantOptions::default()
     };
-    let e = Plant::with_options(&params, Integrator::Rk4, 1e-4, home, [0.0; 6], options([1e-4; 6]))
-        .unwrap_err();
+    let e = Plant::with_options(
+        &params,
+        Integrator::Rk4,
+        1e-4,
+        home,
+        [0.0; 6],
+        options([1e-4; 6]),
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("exponential"), "{e}");
     let mut bad = [0.0; 6];
     bad[2] = f64::NAN;
-    let e = Plant::with_options(&params, Integrator::Exponential, 1e-3, home, [0.0; 6], options(bad))
-        .unwrap_err();
+    let e = Plant::with_options(
+        &params,
+        Integrator::Exponential,
+        1e-3,
+        home,
+        [0.0; 6],
+        options(bad),
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("leg 3"), "{e}");
 }

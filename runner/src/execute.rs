@@ -41,6 +41,7 @@ pub fn build_plant(scenario: &Scenario) -> Result<Plant, String> {
     let options = PlantOptions {
         screw_friction: scenario.screw_friction,
         driver: scenario.driver,
+        backlash: scenario.backlash,
         ..PlantOptions::default()
     };
     Plant::with_options(

@@ -36,7 +36,7 @@ impl From<&Location> for Pos {
 
 use std::path::{Path, PathBuf};
 use stewart_control::{AnyController, ControllerConfig};
-use stewart_model::{Driver, Integrator, Params, ScrewFriction, MAX_PWM_BITS};
+use stewart_model::{Backlash, Driver, Integrator, Params, ScrewFriction, MAX_PWM_BITS};
 
 /// Where to read about every key.
 const SCHEMA_HELP: &str = "see scenarios/README.md for every scenario key";
@@ -97,6 +97,8 @@ pub struct Scenario {
     pub screw_friction: ScrewFriction,
     /// `model.driver` per leg (the ideal bridge without it).
     pub driver: Driver,
+    /// `model.backlash` per leg (none without it).
+    pub backlash: Backlash,
     pub initial_pose: Pose,
     pub initial_pose_rate: Pose,
     pub controller: ControllerConfig,
@@ -438,6 +440,7 @@ impl Resolver<'_> {
             self.plant_step(&file.model, integrator, controller_period_s, &params)?;
         let screw_friction = self.screw_friction(&file.model, integrator)?;
         let driver = self.driver(&file.model, integrator, &screw_friction)?;
+        let backlash = self.backlash(&file.model, integrator, &screw_friction, &driver)?;
         let home = params.home.as_pose();
         let initial_pose = match &file.initial.pose {
             Some(pose) => {
@@ -473,6 +476,7 @@ impl Resolver<'_> {
             plant_step_s,
             screw_friction,
             driver,
+            backlash,
             initial_pose,
             initial_pose_rate,
             controller,
@@ -705,6 +709,55 @@ impl Resolver<'_> {
             }
         }
         Ok(driver)
+    }
+
+    /// `model.backlash` on its legs, checked (a width ≥ 0, integrator exponential, no screw
+    /// friction or current limit).
+    fn backlash(
+        &self,
+        model: &schema::ModelSpec,
+        integrator: Integrator,
+        friction: &ScrewFriction,
+        driver: &Driver,
+    ) -> Result<Backlash, InputError> {
+        let mut backlash = Backlash::default();
+        let Some(spec) = &model.backlash else {
+            return Ok(backlash);
+        };
+        let s = &spec.value;
+        let width_m = self.finite(&s.width_m, "model.backlash.width_m")?;
+        if width_m < 0.0 {
+            return Err(self
+                .error(
+                    s.width_m.referenced,
+                    format!("model.backlash.width_m = {width_m} m is negative"),
+                )
+                .help("give the dead band's width along the leg in metres (≥ 0), e.g. 0.0001"));
+        }
+        let legs = crate::fault::actuator_legs(self.file, spec.referenced, s.legs.as_ref(), false)?;
+        for leg in legs {
+            backlash.width_m[leg] = width_m;
+        }
+        if backlash.is_on() {
+            if integrator != Integrator::Exponential {
+                return Err(self.needs_exponential(
+                    model,
+                    spec.referenced,
+                    "model.backlash",
+                    integrator,
+                    "the contact state is solved in that step",
+                ));
+            }
+            if friction.is_on() || driver.limits_current() {
+                return Err(self
+                    .error(
+                        spec.referenced,
+                        "model.backlash cannot be combined with model.screw_friction or model.driver.current_limit_a yet",
+                    )
+                    .help("run the backlash and the other effect in separate scenarios"));
+            }
+        }
+        Ok(backlash)
     }
 
     fn plant_step(

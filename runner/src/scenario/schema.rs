@@ -73,6 +73,18 @@ pub struct ModelSpec {
     /// The H-bridge driver's current limit and PWM resolution (`stewart_model::Driver`);
     /// default ideal.
     pub driver: Option<Spanned<DriverSpec>>,
+    /// A dead band in the screw–nut contacts (`stewart_model::Backlash`); default none.
+    pub backlash: Option<Spanned<BacklashSpec>>,
+}
+
+/// `model.backlash`: the width of each leg's screw–nut dead band.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BacklashSpec {
+    /// Legs 1..=6 with this backlash; every leg without it.
+    pub legs: Option<Spanned<Vec<u8>>>,
+    /// Width `b` of the dead band along the leg, m.
+    pub width_m: Spanned<f64>,
 }
 
 /// `model.driver`: a current limit and a PWM resolution on the legs' H-bridges.
