@@ -144,6 +144,24 @@ fn driver_limit_is_exact_and_an_unreached_limit_is_bit_identical() {
     }
 }
 
+/// The current limit and screw friction together: the run passes a bound that the current
+/// stays within the limit (the model's tests prove the rest).
+#[test]
+fn driver_limit_runs_with_screw_friction() {
+    let both = "model:\n  screw_friction: {coulomb_n: 10, static_n: 20, stribeck_velocity_m_s: 0.001}\n  driver: {current_limit_a: 0.5}\nbounds:\n  - max_abs: {signal: current.*, value: 0.5}\n  - max: {signal: driver_limiting.*, value: 1}\n";
+    let (_, summary) = run_recorded("driver-friction", both);
+    let bounds = summary["bounds"].as_array().unwrap();
+    for leg in 1..=6 {
+        let peak = bounds
+            .iter()
+            .find(|b| b["name"] == format!("max_abs current.{leg}"))
+            .unwrap()["actual"]
+            .as_f64()
+            .unwrap();
+        assert!((peak - 0.5).abs() < 1e-12, "leg {leg}: peak {peak} A");
+    }
+}
+
 #[test]
 fn bad_driver_is_refused_at_its_line() {
     refused(
@@ -169,12 +187,6 @@ fn bad_driver_is_refused_at_its_line() {
         "model:\n  integrator: rk4\n  plant_step_s: 0.0001\n  driver: {current_limit_a: 1}\n",
         2,
         "model.driver.current_limit_a needs the exponential integrator, not rk4",
-    );
-    refused(
-        "driver_with_friction",
-        "model:\n  screw_friction: {coulomb_n: 10, static_n: 20, stribeck_velocity_m_s: 0.001}\n  driver:\n    current_limit_a: 1\n",
-        4,
-        "model.driver.current_limit_a cannot be combined with model.screw_friction",
     );
     refused(
         "driver_unknown_key",

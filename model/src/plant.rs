@@ -117,7 +117,7 @@ pub struct PlantOptions {
     /// `exponential` integrator.
     pub screw_friction: ScrewFriction,
     /// The H-bridge's PWM resolution and current limit (default: ideal). The current limit
-    /// needs the `exponential` integrator.
+    /// needs the `exponential` integrator; it works together with `screw_friction`.
     pub driver: Driver,
     /// A dead band in each leg's screw–nut contact (default: none). Needs the `exponential`
     /// integrator, no screw friction and no current limit.
@@ -343,12 +343,6 @@ pub enum ModelError {
         /// The integrator asked for.
         integrator: Integrator,
     },
-    /// A driver current limit together with screw friction.
-    #[error(
-        "the driver current limit and screw friction cannot be combined yet (each is solved \
-         in the exponential step on its own); drop one of them"
-    )]
-    CurrentLimitWithScrewFriction,
     /// A backlash width is out of range.
     #[error(transparent)]
     InvalidBacklash(#[from] BacklashError),
@@ -591,9 +585,6 @@ impl Plant {
         if options.driver.limits_current() {
             if integrator != Integrator::Exponential {
                 return Err(ModelError::CurrentLimitNeedsExponential { integrator });
-            }
-            if options.screw_friction.is_on() {
-                return Err(ModelError::CurrentLimitWithScrewFriction);
             }
         }
         options.backlash.validate()?;
@@ -1156,11 +1147,12 @@ impl Plant {
             let step = self.rate_with_current_limit(s, terms, &leg_force, voltage_v, h, start)?;
             (next.rate, leg_rate_next, next.limited) = (step.rate, step.leg_rate, step.limited);
             limited_steady = step.steady_a;
+            next.friction_force_n = step.friction_force_n;
         } else if self.options.backlash.is_on() {
             let step = self.rate_with_backlash(s, terms, voltage_v, h, start)?;
             (next.rate, leg_rate_next, next.backlash) = (step.rate, step.leg_rate, step.contacts);
         } else if self.options.screw_friction.is_on() {
-            let step = self.rate_with_friction(s, terms, &leg_force, h, start)?;
+            let step = self.rate_with_friction(s, terms, (&leg_force, &leg_mass), h, start)?;
             (next.rate, leg_rate_next, next.friction_force_n) =
                 (step.rate, step.leg_rate, step.force_n);
         } else {
@@ -1239,7 +1231,7 @@ impl Plant {
         &self,
         s: &FullState,
         terms: &DynamicsTerms,
-        leg_force: &[f64; 6],
+        (leg_force, leg_mass): (&[f64; 6], &[f64; 6]),
         h: f64,
         start: Option<&StepFactor>,
     ) -> Result<FrictionStep, DivergenceReason> {
@@ -1268,11 +1260,9 @@ impl Plant {
         let factor = match start {
             Some(factor) => factor.result(),
             None => {
-                let [positive_definite] = self.model.factor_loaded_mass(
-                    terms,
-                    [&self.current_decay.leg_mass_kg],
-                    [&mut local],
-                );
+                let [positive_definite] =
+                    self.model
+                        .factor_loaded_mass(terms, [leg_mass], [&mut local]);
                 if positive_definite {
                     Ok(&local)
                 } else {
@@ -1378,7 +1368,10 @@ impl Plant {
     /// `V = R·I_ss + K_b(2πn/p)·L̇⁺`. The limited set is found by rounds: a free leg whose
     /// `|I⁺|` would pass `I_max` is limited; a limited leg is released when its voltage would
     /// drive harder than commanded, or put on the supply rail (free, no longer exact) when the
-    /// voltage it needs is beyond it. At most [`LIMIT_ROUNDS`] rounds.
+    /// voltage it needs is beyond it. At most [`LIMIT_ROUNDS`] rounds. With [`ScrewFriction`],
+    /// each round's `Ẋ⁺` is [`Plant::rate_with_friction`]'s for that round's forces and matrix
+    /// (the limited legs' current is then fixed, so the friction problem is the same linear
+    /// complementarity problem in the leg rates).
     fn rate_with_current_limit(
         &self,
         s: &FullState,
@@ -1404,6 +1397,7 @@ impl Plant {
             leg_rate: terms.leg_rate_m_s,
             limited: LimitedVoltage::default(),
             steady_a: [0.0; 6],
+            friction_force_n: [0.0; 6],
         };
         for _ in 0..LIMIT_ROUNDS {
             let mut force = *leg_force;
@@ -1426,17 +1420,30 @@ impl Plant {
                     }
                 }
             }
-            let acceleration = match start {
-                Some(factor) if state.iter().all(|l| *l == LegLimit::Free) => factor
-                    .result()
-                    .map(|factor| self.model.solve_factored(terms, factor, &force)),
-                _ => self.model.solve_acceleration(terms, &force, &mass),
+            let all_free = state.iter().all(|l| *l == LegLimit::Free);
+            if self.options.screw_friction.is_on() {
+                let friction = self.rate_with_friction(
+                    s,
+                    terms,
+                    (&force, &mass),
+                    h,
+                    start.filter(|_| all_free),
+                )?;
+                (step.rate, step.leg_rate, step.friction_force_n) =
+                    (friction.rate, friction.leg_rate, friction.force_n);
+            } else {
+                let acceleration = match start {
+                    Some(factor) if all_free => factor
+                        .result()
+                        .map(|factor| self.model.solve_factored(terms, factor, &force)),
+                    _ => self.model.solve_acceleration(terms, &force, &mass),
+                }
+                .map_err(|_| DivergenceReason::SingularMassMatrix)?;
+                for i in 0..6 {
+                    step.rate[i] = s.rate[i] + h * acceleration[i];
+                }
+                step.leg_rate = mat6_vec(&terms.jacobian, &step.rate);
             }
-            .map_err(|_| DivergenceReason::SingularMassMatrix)?;
-            for i in 0..6 {
-                step.rate[i] = s.rate[i] + h * acceleration[i];
-            }
-            step.leg_rate = mat6_vec(&terms.jacobian, &step.rate);
             let mut changed = false;
             for (i, a) in legs.iter().enumerate() {
                 let back_emf = a.back_emf_v_s_per_m * step.leg_rate[i];
@@ -1638,13 +1645,15 @@ enum LegLimit {
     Rail,
 }
 
-/// [`Plant::rate_with_current_limit`]'s result: `Ẋ⁺`, `L̇⁺`, the voltages and limited legs, and
-/// each limited leg's steady current `I_ss`, A.
+/// [`Plant::rate_with_current_limit`]'s result: `Ẋ⁺`, `L̇⁺`, the voltages and limited legs,
+/// each limited leg's steady current `I_ss`, A, and the friction forces.
 struct LimitedStep {
     rate: [f64; 6],
     leg_rate: [f64; 6],
     limited: LimitedVoltage,
     steady_a: [f64; 6],
+    /// The screw friction forces `λ` of the step (zero without [`ScrewFriction`]), N.
+    friction_force_n: [f64; 6],
 }
 
 /// [`Plant::rate_with_friction`]'s result: `Ẋ⁺`, `L̇⁺ = J·Ẋ⁺` and the friction forces `λ`, N.

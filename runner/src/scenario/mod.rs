@@ -439,7 +439,7 @@ impl Resolver<'_> {
         let plant_step_s =
             self.plant_step(&file.model, integrator, controller_period_s, &params)?;
         let screw_friction = self.screw_friction(&file.model, integrator)?;
-        let driver = self.driver(&file.model, integrator, &screw_friction)?;
+        let driver = self.driver(&file.model, integrator)?;
         let backlash = self.backlash(&file.model, integrator, &screw_friction, &driver)?;
         let home = params.home.as_pose();
         let initial_pose = match &file.initial.pose {
@@ -644,12 +644,11 @@ impl Resolver<'_> {
     }
 
     /// `model.driver` on its legs, checked (a positive current limit, 1–16 PWM bits; the limit
-    /// needs the exponential integrator and no screw friction).
+    /// needs the exponential integrator).
     fn driver(
         &self,
         model: &schema::ModelSpec,
         integrator: Integrator,
-        friction: &ScrewFriction,
     ) -> Result<Driver, InputError> {
         let mut driver = Driver::default();
         let Some(spec) = &model.driver else {
@@ -688,25 +687,14 @@ impl Resolver<'_> {
             driver.current_limit_a[leg] = limit_a;
             driver.pwm_bits[leg] = bits;
         }
-        if driver.limits_current() {
-            if integrator != Integrator::Exponential {
-                return Err(self.needs_exponential(
-                    model,
-                    spec.referenced,
-                    "model.driver.current_limit_a",
-                    integrator,
-                    "the limit is held in that step's closed-form current",
-                ));
-            }
-            if friction.is_on() {
-                let at = s
-                    .current_limit_a
-                    .as_ref()
-                    .map_or(spec.referenced, |v| v.referenced);
-                return Err(self
-                    .error(at, "model.driver.current_limit_a cannot be combined with model.screw_friction yet")
-                    .help("run the current limit and the friction in separate scenarios"));
-            }
+        if driver.limits_current() && integrator != Integrator::Exponential {
+            return Err(self.needs_exponential(
+                model,
+                spec.referenced,
+                "model.driver.current_limit_a",
+                integrator,
+                "the limit is held in that step's closed-form current",
+            ));
         }
         Ok(driver)
     }

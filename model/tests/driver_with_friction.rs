@@ -1,0 +1,125 @@
+//! The driver's current limit together with screw friction: the limit still holds exactly
+//! (eq. 8's closed form, `|I| ≤ I_max`, `= I_max` while limiting), the friction still sticks
+//! and slips by its rules, and a limit below the breakaway current keeps a stuck leg stuck
+//! whatever the voltage asks (the closed-form breakaway current `I_hold + F_s/(K_t/K_a)`).
+// Index loops over 6-element arrays mirror the formulas.
+#![allow(clippy::needless_range_loop)]
+
+use stewart_model::{
+    hold_voltages, ActuatorConstants, Driver, Integrator, Params, Plant, PlantOptions,
+    ScrewFriction,
+};
+
+const H: f64 = 1e-3;
+const STATIC_N: f64 = 20.0;
+const COULOMB_N: f64 = 12.0;
+const STRIBECK_M_S: f64 = 1e-3;
+
+fn friction() -> ScrewFriction {
+    ScrewFriction {
+        coulomb_n: [COULOMB_N; 6],
+        static_n: [STATIC_N; 6],
+        stribeck_velocity_m_s: [STRIBECK_M_S; 6],
+    }
+}
+
+fn plant(limit_a: f64) -> Plant {
+    let params = Params::default();
+    let options = PlantOptions {
+        screw_friction: friction(),
+        driver: Driver {
+            current_limit_a: [limit_a; 6],
+            ..Driver::default()
+        },
+        ..PlantOptions::default()
+    };
+    let home = params.home.as_pose();
+    Plant::with_options(&params, Integrator::Exponential, H, home, [0.0; 6], options).unwrap()
+}
+
+/// Full-supply commands on every leg (two of them braking): every plant step's current is
+/// eq. 8's closed form for the recorded applied voltage, within `I_max`, and at it where the
+/// driver reports limiting; every slipping leg's friction is its Stribeck level at the step's
+/// starting rate, against the motion; legs at rest hold within `F_s`.
+#[test]
+fn the_limit_holds_and_the_friction_sticks_and_slips_by_its_rules() {
+    let params = Params::default();
+    let a = ActuatorConstants::from_params(&params);
+    let supply = params.drive.supply_voltage_v;
+    let limit_a = 0.1 * supply / a.resistance_ohm;
+    let mut plant = plant(limit_a);
+    let model = plant.model().clone();
+    let levels = friction();
+    let decay = (-H * a.resistance_ohm / a.inductance_h).exp();
+    let command = [supply, supply, -supply, supply, supply, 0.5 * supply];
+    let (mut limiting_steps, mut slipping_steps) = (0, 0);
+    for _ in 0..300 {
+        let before = plant.state().clone();
+        let rate_before = plant.outputs().leg_rate_m_s;
+        plant.step(&command, H).unwrap();
+        let after = plant.state().clone();
+        let leg_rate_next = model.terms(&before.pose, &after.pose_rate).leg_rate_m_s;
+        let applied = plant.applied_voltages_v();
+        let limiting = plant.current_limiting();
+        let lambda = plant.screw_friction_force_n();
+        for i in 0..6 {
+            let current = after.current_a[i];
+            assert!(
+                current.abs() <= limit_a * (1.0 + 1e-12),
+                "leg {i}: {current} A"
+            );
+            let steady = (applied[i] - a.back_emf_v_s_per_m * leg_rate_next[i]) / a.resistance_ohm;
+            let closed_form = steady + (before.current_a[i] - steady) * decay;
+            assert!((closed_form - current).abs() < 1e-9 * limit_a);
+            if limiting[i] {
+                limiting_steps += 1;
+                assert!((current.abs() - limit_a).abs() < 1e-12 * limit_a);
+            }
+            let level = levels.level_n(i, rate_before[i]);
+            assert!(lambda[i].abs() <= level * (1.0 + 1e-12));
+            if leg_rate_next[i].abs() > 1e-9 {
+                slipping_steps += 1;
+                assert!((lambda[i].abs() - level).abs() < 1e-9 * level, "leg {i}");
+                assert!(
+                    lambda[i] * leg_rate_next[i] < 0.0,
+                    "leg {i}: friction with the motion"
+                );
+            }
+        }
+    }
+    assert!(
+        limiting_steps > 100 && slipping_steps > 1000,
+        "{limiting_steps} limited, {slipping_steps} slipping"
+    );
+}
+
+/// From rest, leg 1 commanded at the full supply (the others at their hold voltages): with the
+/// limit 0.1 % below the breakaway current `I_hold + F_s/(K_t/K_a)` the platform stays exactly
+/// at rest for 0.5 s while leg 1's current sits at the limit; 0.1 % above it, the leg slips.
+#[test]
+fn a_limit_below_the_breakaway_current_keeps_the_leg_stuck() {
+    let params = Params::default();
+    let a = ActuatorConstants::from_params(&params);
+    let home = params.home.as_pose();
+    let hold = hold_voltages(&params, &home).unwrap();
+    let breakaway_a = hold[0] / a.resistance_ohm + STATIC_N / a.force_per_current_n_per_a;
+    for (scale, should_move) in [(1.0 - 1e-3, false), (1.0 + 1e-3, true)] {
+        let limit_a = breakaway_a * scale;
+        let mut p = plant(limit_a);
+        let mut volts = hold;
+        volts[0] = params.drive.supply_voltage_v;
+        for _ in 0..500 {
+            p.step(&volts, H).unwrap();
+        }
+        let moved = p.state().pose != home;
+        assert_eq!(
+            moved, should_move,
+            "limit {limit_a} A, breakaway {breakaway_a} A"
+        );
+        if !should_move {
+            assert_eq!(p.state().pose_rate, [0.0; 6]);
+            assert!((p.state().current_a[0] - limit_a).abs() < 1e-12 * limit_a);
+            assert!(p.current_limiting()[0]);
+        }
+    }
+}
