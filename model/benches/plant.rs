@@ -13,8 +13,8 @@ use std::time::Duration;
 use criterion::measurement::{Measurement, ValueFormatter, WallTime};
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use stewart_model::{
-    check_pose, hold_voltages, jacobian, motor_force_needed_n, pose_clearances, Driver, Integrator,
-    MechanismLimits, Model, Params, Plant, PlantOptions, ScrewFriction,
+    check_pose, hold_voltages, jacobian, motor_force_needed_n, pose_clearances, Backlash, Driver,
+    Integrator, MechanismLimits, Model, Params, Plant, PlantOptions, ScrewFriction,
 };
 
 const SUBSTEPS: u64 = 100;
@@ -127,7 +127,9 @@ fn plant_step(c: &mut Criterion<BenchTime>) {
 /// The cost of the plant effects per 1 ms exponential plant step, each against the same run
 /// without them: held at home by the hold voltages (with screw friction every leg is stuck), and
 /// a closed loop tracking a 2 mm, 2 Hz sine on every leg (the legs slip, stop and reverse; with
-/// the driver the 0.1 A current limit holds the legs in 56 % of the periods).
+/// the driver the 0.1 A current limit holds the legs in 56 % of the periods). All effects on:
+/// `friction_and_driver` (backlash is not combined with those two; `backlash` has 0.1 mm on
+/// every leg with the 10-bit PWM).
 fn plant_effects(c: &mut Criterion<BenchTime>) {
     let params = Params::default();
     let home = params.home.as_pose();
@@ -155,6 +157,25 @@ fn plant_effects(c: &mut Criterion<BenchTime>) {
             "driver",
             PlantOptions {
                 driver,
+                ..PlantOptions::default()
+            },
+        ),
+        (
+            "friction_and_driver",
+            PlantOptions {
+                screw_friction: friction,
+                driver,
+                ..PlantOptions::default()
+            },
+        ),
+        (
+            "backlash",
+            PlantOptions {
+                backlash: Backlash { width_m: [1e-4; 6] },
+                driver: Driver {
+                    pwm_bits: [10; 6],
+                    ..Driver::default()
+                },
                 ..PlantOptions::default()
             },
         ),

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::backlash::{Backlash, BacklashError};
 use crate::driver::{Driver, DriverError};
-use crate::dynamics::{DynamicsTerms, Model};
+use crate::dynamics::{ActuatorConstants, DynamicsTerms, Model};
 use crate::friction::{solve_friction, ScrewFriction, ScrewFrictionError};
 use crate::integrator::Integrator;
 use crate::kinematics::{check_stroke, inverse_kinematics, StrokeViolation};
@@ -493,11 +493,14 @@ pub struct Plant {
     step_factor: StepFactor,
 }
 
-/// [`Plant`]'s `step_factor`: the factorisation, valid if the matrix is positive definite.
+/// [`Plant`]'s `step_factor`: the factorisation, valid if the matrix is positive definite, and
+/// the leg masses it was factorised with ([`Plant::step_leg_masses`]: the step's own, or with a
+/// current limit those of the legs the last step limited).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct StepFactor {
     factor: Ldlt6,
     positive_definite: bool,
+    leg_mass_kg: [f64; 6],
 }
 
 impl StepFactor {
@@ -652,6 +655,7 @@ impl Plant {
             step_factor: StepFactor {
                 factor: Ldlt6::ZERO,
                 positive_definite: false,
+                leg_mass_kg: [0.0; 6],
             },
         };
         (plant.outputs, plant.stored_now_j, plant.step_factor) = plant
@@ -698,12 +702,14 @@ impl Plant {
                 self.model
                     .terms_into(&self.full.pose, &self.full.rate, &mut self.terms);
                 if self.integrator == Integrator::Exponential {
+                    let leg_mass_kg = self.step_leg_masses(&self.full.limited.limiting);
                     let [positive_definite] = self.model.factor_loaded_mass(
                         &self.terms,
-                        [&self.current_decay.leg_mass_kg],
+                        [&leg_mass_kg],
                         [&mut self.step_factor.factor],
                     );
                     self.step_factor.positive_definite = positive_definite;
+                    self.step_factor.leg_mass_kg = leg_mass_kg;
                 }
                 Err(error)
             }
@@ -739,11 +745,12 @@ impl Plant {
         }
         let t_s = steps as f64 * h;
         // Written in place; `step` factorises it again at the old state if this fails.
+        let step_leg_mass_kg = self.step_leg_masses(&full.limited.limiting);
         let context = OutputContext {
             model: &self.model,
             integrator: self.integrator,
             envelope_m: self.envelope_m,
-            step_leg_mass_kg: &self.current_decay.leg_mass_kg,
+            step_leg_mass_kg: &step_leg_mass_kg,
         };
         let dynamics = context
             .output_dynamics(&full, &self.terms, &mut self.step_factor)
@@ -1336,11 +1343,12 @@ impl Plant {
         t_s: f64,
     ) -> Result<(PlantOutputs, [f64; 3], StepFactor), DivergenceReason> {
         let mut step_factor = self.step_factor;
+        let step_leg_mass_kg = self.step_leg_masses(&s.limited.limiting);
         let context = OutputContext {
             model: &self.model,
             integrator: self.integrator,
             envelope_m: self.envelope_m,
-            step_leg_mass_kg: &self.current_decay.leg_mass_kg,
+            step_leg_mass_kg: &step_leg_mass_kg,
         };
         let (acceleration, phi) = context.output_dynamics(s, terms, &mut step_factor)?;
         let mut outputs = self.outputs.clone();
@@ -1365,7 +1373,9 @@ impl Plant {
     /// current is fixed at `I_ss = (±I_max − I₀e^{−a})/(1 − e^{−a})`, so that `I⁺ = ±I_max`:
     /// its electrical force becomes `K_t/K_a·((1 − φ)I_ss + φI₀)` and its back-EMF term leaves
     /// the step's matrix (`c_i` without `(1 − φ)(K_t/K_a)(K_b 2πn/p)/R`); its voltage is then
-    /// `V = R·I_ss + K_b(2πn/p)·L̇⁺`. The limited set is found by rounds: a free leg whose
+    /// `V = R·I_ss + K_b(2πn/p)·L̇⁺`. The limited set is found by rounds, starting from the
+    /// legs the last step limited (whose matrix `start` holds, factorised at the outputs with
+    /// the next step's: a step that limits the same legs as the last factorises nothing): a free leg whose
     /// `|I⁺|` would pass `I_max` is limited; a limited leg is released when its voltage would
     /// drive harder than commanded, or put on the supply rail (free, no longer exact) when the
     /// voltage it needs is beyond it. At most [`LIMIT_ROUNDS`] rounds. With [`ScrewFriction`],
@@ -1390,7 +1400,15 @@ impl Plant {
             leg_mass_kg,
             ..
         } = self.current_decay;
-        let mut state = [LegLimit::Free; 6];
+        // The search starts from the legs the last step limited (usually the answer, whose
+        // matrix `start` holds then).
+        let mut state: [LegLimit; 6] = std::array::from_fn(|i| {
+            if s.limited.limiting[i] {
+                LegLimit::Limited(s.current[i].signum())
+            } else {
+                LegLimit::Free
+            }
+        });
         let mut command = *voltage_v;
         let mut step = LimitedStep {
             rate: s.rate,
@@ -1416,27 +1434,21 @@ impl Plant {
                         let steady = (sign * limit[i] - s.current[i] * decay) / (1.0 - decay);
                         step.steady_a[i] = steady;
                         force[i] += k * (1.0 - phi) * (steady - free_steady);
-                        mass[i] -= h * (1.0 - phi) * k * a.back_emf_v_s_per_m / a.resistance_ohm;
+                        mass[i] -= limited_mass_change_kg(a, phi, h);
                     }
                 }
             }
-            let all_free = state.iter().all(|l| *l == LegLimit::Free);
+            let start = start.filter(|f| f.leg_mass_kg == mass);
             if self.options.screw_friction.is_on() {
-                let friction = self.rate_with_friction(
-                    s,
-                    terms,
-                    (&force, &mass),
-                    h,
-                    start.filter(|_| all_free),
-                )?;
+                let friction = self.rate_with_friction(s, terms, (&force, &mass), h, start)?;
                 (step.rate, step.leg_rate, step.friction_force_n) =
                     (friction.rate, friction.leg_rate, friction.force_n);
             } else {
                 let acceleration = match start {
-                    Some(factor) if all_free => factor
+                    Some(factor) => factor
                         .result()
                         .map(|factor| self.model.solve_factored(terms, factor, &force)),
-                    _ => self.model.solve_acceleration(terms, &force, &mass),
+                    None => self.model.solve_acceleration(terms, &force, &mass),
                 }
                 .map_err(|_| DivergenceReason::SingularMassMatrix)?;
                 for i in 0..6 {
@@ -1631,6 +1643,30 @@ struct BacklashStep {
     contacts: BacklashState,
 }
 
+/// What a leg limited by [`Driver`]'s current limit takes off its mass in the exponential
+/// step's matrix: its back-EMF damping `h·(1 − φ)(K_t/K_a)(K_b 2πn/p)/R`, kg.
+fn limited_mass_change_kg(a: &ActuatorConstants, phi: f64, h: f64) -> f64 {
+    h * (1.0 - phi) * a.force_per_current_n_per_a * a.back_emf_v_s_per_m / a.resistance_ohm
+}
+
+impl Plant {
+    /// The leg masses of the exponential step's matrix for the next step: `M_a/K_a + h·c_i`,
+    /// and with a current limit, for the legs in `limiting`, without their back-EMF damping
+    /// (the set [`Plant::rate_with_current_limit`] starts from).
+    fn step_leg_masses(&self, limiting: &[bool; 6]) -> [f64; 6] {
+        let mut mass = self.current_decay.leg_mass_kg;
+        if self.driven() && self.options.driver.limits_current() {
+            let (phi, h) = (self.current_decay.phi, self.plant_step_s);
+            for (i, a) in self.model.leg_actuators().iter().enumerate() {
+                if limiting[i] {
+                    mass[i] -= limited_mass_change_kg(a, phi, h);
+                }
+            }
+        }
+        mass
+    }
+}
+
 /// Rounds of [`Plant::rate_with_current_limit`]'s limited-set search.
 const LIMIT_ROUNDS: usize = 8;
 
@@ -1715,6 +1751,7 @@ impl OutputContext<'_> {
             [&mut eq19, &mut step_factor.factor],
         );
         step_factor.positive_definite = step_positive_definite;
+        step_factor.leg_mass_kg = *self.step_leg_mass_kg;
         if !eq19_positive_definite {
             return Err(DivergenceReason::SingularMassMatrix);
         }
