@@ -1,4 +1,4 @@
-//! Plant effects from a scenario file (`model.screw_friction`, `model.driver`): zero levels give the same
+//! Plant effects from a scenario file (`model.screw_friction`, `model.driver`, `model.backlash`): zero levels give the same
 //! telemetry bit for bit as no friction at all; friction changes the run; bad values, bad legs
 //! and a wrong integrator are refused with exit 2 at their line.
 
@@ -144,6 +144,24 @@ fn driver_limit_is_exact_and_an_unreached_limit_is_bit_identical() {
     }
 }
 
+/// The current limit and screw friction together: the run passes a bound that the current
+/// stays within the limit (the model's tests prove the rest).
+#[test]
+fn driver_limit_runs_with_screw_friction() {
+    let both = "model:\n  screw_friction: {coulomb_n: 10, static_n: 20, stribeck_velocity_m_s: 0.001}\n  driver: {current_limit_a: 0.5}\nbounds:\n  - max_abs: {signal: current.*, value: 0.5}\n  - max: {signal: driver_limiting.*, value: 1}\n";
+    let (_, summary) = run_recorded("driver-friction", both);
+    let bounds = summary["bounds"].as_array().unwrap();
+    for leg in 1..=6 {
+        let peak = bounds
+            .iter()
+            .find(|b| b["name"] == format!("max_abs current.{leg}"))
+            .unwrap()["actual"]
+            .as_f64()
+            .unwrap();
+        assert!((peak - 0.5).abs() < 1e-12, "leg {leg}: peak {peak} A");
+    }
+}
+
 #[test]
 fn bad_driver_is_refused_at_its_line() {
     refused(
@@ -171,15 +189,54 @@ fn bad_driver_is_refused_at_its_line() {
         "model.driver.current_limit_a needs the exponential integrator, not rk4",
     );
     refused(
-        "driver_with_friction",
-        "model:\n  screw_friction: {coulomb_n: 10, static_n: 20, stribeck_velocity_m_s: 0.001}\n  driver:\n    current_limit_a: 1\n",
-        4,
-        "model.driver.current_limit_a cannot be combined with model.screw_friction",
-    );
-    refused(
         "driver_unknown_key",
         "model:\n  driver: {current_limit: 1}\n",
         2,
         "unknown field `current_limit`",
+    );
+}
+
+/// `model.backlash`: a zero width gives the same telemetry bit for bit as none; a width
+/// changes the run.
+#[test]
+fn zero_backlash_is_bit_identical_and_backlash_changes_the_run() {
+    let (plain, plain_summary) = run_recorded("no-backlash", "");
+    let (zero, zero_summary) = run_recorded("zero-backlash", "model:\n  backlash: {width_m: 0}\n");
+    assert!(plain == zero, "zero backlash changed the telemetry");
+    assert_eq!(plain_summary["metrics"], zero_summary["metrics"]);
+    assert_eq!(plain_summary["bounds"], zero_summary["bounds"]);
+    let (with, _) = run_recorded(
+        "backlash",
+        "model:\n  backlash: {legs: [1, 4], width_m: 0.0002}\n",
+    );
+    assert_eq!(with.len(), plain.len());
+    assert!(with != plain);
+}
+
+#[test]
+fn bad_backlash_is_refused_at_its_line() {
+    refused(
+        "backlash_negative",
+        "model:\n  backlash:\n    width_m: -0.001\n",
+        3,
+        "model.backlash.width_m = -0.001 m is negative",
+    );
+    refused(
+        "backlash_rk4",
+        "model:\n  integrator: rk4\n  plant_step_s: 0.0001\n  backlash: {width_m: 0.0001}\n",
+        2,
+        "model.backlash needs the exponential integrator, not rk4",
+    );
+    refused(
+        "backlash_with_friction",
+        "model:\n  screw_friction: {coulomb_n: 10, static_n: 20, stribeck_velocity_m_s: 0.001}\n  backlash: {width_m: 0.0001}\n",
+        3,
+        "model.backlash cannot be combined with model.screw_friction",
+    );
+    refused(
+        "backlash_unknown_key",
+        "model:\n  backlash: {width: 0.0001}\n",
+        2,
+        "unknown field `width`",
     );
 }

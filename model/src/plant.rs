@@ -3,8 +3,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::backlash::{Backlash, BacklashError};
 use crate::driver::{Driver, DriverError};
-use crate::dynamics::{DynamicsTerms, Model};
+use crate::dynamics::{ActuatorConstants, DynamicsTerms, Model};
 use crate::friction::{solve_friction, ScrewFriction, ScrewFrictionError};
 use crate::integrator::Integrator;
 use crate::kinematics::{check_stroke, inverse_kinematics, StrokeViolation};
@@ -66,6 +67,9 @@ pub struct EnergyLedger {
     pub emf_mismatch_j: f64,
     /// `∫−Σλ_i·L̇_i dt`, J: dissipated by the screw–nut dry friction ([`ScrewFriction`]).
     pub dry_friction_loss_j: f64,
+    /// `Σ½·m_eff·(L̇ − u)²` over the engagements, J: lost in the inelastic impacts that close a
+    /// [`Backlash`] dead band.
+    pub backlash_impact_loss_j: f64,
     /// `kinetic + potential + magnetic` at t = 0, J.
     pub stored_at_start_j: f64,
 }
@@ -76,8 +80,8 @@ impl EnergyLedger {
         self.kinetic_j + self.potential_j + self.magnetic_j
     }
 
-    /// `electrical_in − Δstored − copper − friction − emf_mismatch − dry_friction`: zero for an
-    /// exact integration, J.
+    /// `electrical_in − Δstored − copper − friction − emf_mismatch − dry_friction −
+    /// backlash_impact`: zero for an exact integration, J.
     pub fn balance_residual_j(&self) -> f64 {
         self.electrical_in_j
             - (self.stored_j() - self.stored_at_start_j)
@@ -85,6 +89,7 @@ impl EnergyLedger {
             - self.friction_loss_j
             - self.emf_mismatch_j
             - self.dry_friction_loss_j
+            - self.backlash_impact_loss_j
     }
 }
 
@@ -112,8 +117,11 @@ pub struct PlantOptions {
     /// `exponential` integrator.
     pub screw_friction: ScrewFriction,
     /// The H-bridge's PWM resolution and current limit (default: ideal). The current limit
-    /// needs the `exponential` integrator and no screw friction.
+    /// needs the `exponential` integrator; it works together with `screw_friction`.
     pub driver: Driver,
+    /// A dead band in each leg's screw–nut contact (default: none). Needs the `exponential`
+    /// integrator, no screw friction and no current limit.
+    pub backlash: Backlash,
 }
 
 /// Why the integration was stopped.
@@ -335,12 +343,24 @@ pub enum ModelError {
         /// The integrator asked for.
         integrator: Integrator,
     },
-    /// A driver current limit together with screw friction.
+    /// A backlash width is out of range.
+    #[error(transparent)]
+    InvalidBacklash(#[from] BacklashError),
+    /// Backlash was asked of an integrator other than `exponential`.
     #[error(
-        "the driver current limit and screw friction cannot be combined yet (each is solved \
-         in the exponential step on its own); drop one of them"
+        "backlash is modelled for the exponential integrator only (it solves the contact \
+         state in the step's implicit velocity), not {integrator}; use integrator exponential"
     )]
-    CurrentLimitWithScrewFriction,
+    BacklashNeedsExponential {
+        /// The integrator asked for.
+        integrator: Integrator,
+    },
+    /// Backlash together with screw friction or a driver current limit.
+    #[error(
+        "backlash cannot be combined with screw friction or a driver current limit yet (each \
+         is solved in the exponential step on its own); drop one of them"
+    )]
+    BacklashWithOtherEffects,
 }
 
 /// Bound on |current|: ten times the stall current at the supply voltage.
@@ -365,6 +385,24 @@ struct FullState {
     /// The driver's current limit of the last plant step: the voltage applied (V) and whether
     /// each leg was limited (zero and false without a current limit).
     limited: LimitedVoltage,
+    /// The backlash contacts (zero without [`Backlash`]).
+    backlash: BacklashState,
+}
+
+/// [`FullState`]'s backlash part.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct BacklashState {
+    /// Gap `d = L − s` of each leg (leg length minus the nut position the screw sets), m,
+    /// within ±b/2.
+    gap_m: [f64; 6],
+    /// Motor-side rate `u` along the leg, m/s (`θ̇_m = (2πn/p)·u`).
+    motor_rate_m_s: [f64; 6],
+    /// The end of the band each leg touches: −1 (`d = −b/2`), +1 (`d = +b/2`), 0 inside.
+    side: [f64; 6],
+    /// The contact force on the leg side over the last plant step, N; positive extends.
+    contact_force_n: [f64; 6],
+    /// The Carnot losses of the engagements so far, J.
+    impact_loss_j: f64,
 }
 
 /// [`FullState`]'s driver part.
@@ -455,11 +493,14 @@ pub struct Plant {
     step_factor: StepFactor,
 }
 
-/// [`Plant`]'s `step_factor`: the factorisation, valid if the matrix is positive definite.
+/// [`Plant`]'s `step_factor`: the factorisation, valid if the matrix is positive definite, and
+/// the leg masses it was factorised with ([`Plant::step_leg_masses`]: the step's own, or with a
+/// current limit those of the legs the last step limited).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct StepFactor {
     factor: Ldlt6,
     positive_definite: bool,
+    leg_mass_kg: [f64; 6],
 }
 
 impl StepFactor {
@@ -548,17 +589,24 @@ impl Plant {
             if integrator != Integrator::Exponential {
                 return Err(ModelError::CurrentLimitNeedsExponential { integrator });
             }
-            if options.screw_friction.is_on() {
-                return Err(ModelError::CurrentLimitWithScrewFriction);
+        }
+        options.backlash.validate()?;
+        if options.backlash.is_on() {
+            if integrator != Integrator::Exponential {
+                return Err(ModelError::BacklashNeedsExponential { integrator });
+            }
+            if options.screw_friction.is_on() || options.driver.limits_current() {
+                return Err(ModelError::BacklashWithOtherEffects);
             }
         }
-        let full = FullState {
+        let mut full = FullState {
             pose: initial_pose,
             rate: initial_pose_rate,
             current: [0.0; 6],
             energy: [0.0; 5],
             friction_force_n: [0.0; 6],
             limited: LimitedVoltage::default(),
+            backlash: BacklashState::default(),
         };
         let state = PlantState {
             t_s: 0.0,
@@ -567,6 +615,15 @@ impl Plant {
             current_a: [0.0; 6],
         };
         let terms = model.terms(&full.pose, &full.rate);
+        if options.backlash.is_on() {
+            // Every nut starts on its lower flank (the legs carry the platform in compression),
+            // the motor turning with its leg.
+            full.backlash.motor_rate_m_s = terms.leg_rate_m_s;
+            for i in 0..6 {
+                full.backlash.gap_m[i] = -0.5 * options.backlash.width_m[i];
+                full.backlash.side[i] = -1.0;
+            }
+        }
         let current_decay = CurrentDecay::new(&model, electrical_pole, plant_step_s);
         let mut plant = Plant {
             current_bound_a: CURRENT_BOUND_STALL_MULTIPLE * params.drive.supply_voltage_v
@@ -598,6 +655,7 @@ impl Plant {
             step_factor: StepFactor {
                 factor: Ldlt6::ZERO,
                 positive_definite: false,
+                leg_mass_kg: [0.0; 6],
             },
         };
         (plant.outputs, plant.stored_now_j, plant.step_factor) = plant
@@ -644,12 +702,14 @@ impl Plant {
                 self.model
                     .terms_into(&self.full.pose, &self.full.rate, &mut self.terms);
                 if self.integrator == Integrator::Exponential {
+                    let leg_mass_kg = self.step_leg_masses(&self.full.limited.limiting);
                     let [positive_definite] = self.model.factor_loaded_mass(
                         &self.terms,
-                        [&self.current_decay.leg_mass_kg],
+                        [&leg_mass_kg],
                         [&mut self.step_factor.factor],
                     );
                     self.step_factor.positive_definite = positive_definite;
+                    self.step_factor.leg_mass_kg = leg_mass_kg;
                 }
                 Err(error)
             }
@@ -685,17 +745,19 @@ impl Plant {
         }
         let t_s = steps as f64 * h;
         // Written in place; `step` factorises it again at the old state if this fails.
+        let step_leg_mass_kg = self.step_leg_masses(&full.limited.limiting);
         let context = OutputContext {
             model: &self.model,
             integrator: self.integrator,
             envelope_m: self.envelope_m,
-            step_leg_mass_kg: &self.current_decay.leg_mass_kg,
+            step_leg_mass_kg: &step_leg_mass_kg,
         };
         let dynamics = context
             .output_dynamics(&full, &self.terms, &mut self.step_factor)
             .map_err(|reason| self.diverged(reason, &full, t_s))?;
         write_outputs(
             &self.model,
+            &self.options.backlash,
             &full,
             &self.terms,
             (&dynamics.0, &dynamics.1),
@@ -777,6 +839,7 @@ impl Plant {
             friction_loss_j: s.energy[2],
             emf_mismatch_j: s.energy[3],
             dry_friction_loss_j: s.energy[4],
+            backlash_impact_loss_j: s.backlash.impact_loss_j,
             stored_at_start_j: self.stored_at_start_j,
         }
     }
@@ -811,6 +874,12 @@ impl Plant {
     /// PWM grid of [`Driver`], reduced by its current limit), V.
     pub fn applied_voltages_v(&self) -> [f64; 6] {
         self.applied_voltage_v
+    }
+
+    /// The [`Backlash`] gap `d = L − s` of each leg (leg length minus the nut position the
+    /// screw sets; within ±b/2, −b/2 at the start), m; zero without backlash.
+    pub fn backlash_gap_m(&self) -> [f64; 6] {
+        self.full.backlash.gap_m
     }
 
     /// Whether [`Driver`]'s current limit held each leg's current in the last plant step.
@@ -950,6 +1019,7 @@ impl Plant {
             energy: [flows[0], flows[1], flows[2], flows[3], 0.0],
             friction_force_n: [0.0; 6],
             limited: LimitedVoltage::default(),
+            backlash: BacklashState::default(),
         };
         if self.driven() {
             for i in 0..6 {
@@ -1084,8 +1154,12 @@ impl Plant {
             let step = self.rate_with_current_limit(s, terms, &leg_force, voltage_v, h, start)?;
             (next.rate, leg_rate_next, next.limited) = (step.rate, step.leg_rate, step.limited);
             limited_steady = step.steady_a;
+            next.friction_force_n = step.friction_force_n;
+        } else if self.options.backlash.is_on() {
+            let step = self.rate_with_backlash(s, terms, voltage_v, h, start)?;
+            (next.rate, leg_rate_next, next.backlash) = (step.rate, step.leg_rate, step.contacts);
         } else if self.options.screw_friction.is_on() {
-            let step = self.rate_with_friction(s, terms, &leg_force, h, start)?;
+            let step = self.rate_with_friction(s, terms, (&leg_force, &leg_mass), h, start)?;
             (next.rate, leg_rate_next, next.friction_force_n) =
                 (step.rate, step.leg_rate, step.force_n);
         } else {
@@ -1104,6 +1178,12 @@ impl Plant {
         for i in 0..6 {
             next.pose[i] = s.pose[i] + h * next.rate[i];
         }
+        // The back-EMF and the motor's viscous friction follow the motor side.
+        let motor_rate_next = if self.options.backlash.is_on() {
+            &next.backlash.motor_rate_m_s
+        } else {
+            &leg_rate_next
+        };
         let mut mean_current = [0.0; 6];
         let mut copper_integral_a2_s = 0.0;
         let limit = &self.options.driver.current_limit_a;
@@ -1118,7 +1198,7 @@ impl Plant {
                 let steady = if limiting {
                     limited_steady[i]
                 } else {
-                    (applied[i] - a.back_emf_v_s_per_m * leg_rate_next[i]) / a.resistance_ohm
+                    (applied[i] - a.back_emf_v_s_per_m * motor_rate_next[i]) / a.resistance_ohm
                 };
                 let excess = s.current[i] - steady;
                 mean_current[i] = steady + phi * excess;
@@ -1133,7 +1213,7 @@ impl Plant {
                     + excess * excess * 0.5 * tau * (1.0 - decay * decay);
             }
         }
-        let flows = self.power_flows(&applied, &mean_current, &leg_rate_next);
+        let flows = self.power_flows(&applied, &mean_current, motor_rate_next);
         next.energy[0] += h * flows[0];
         next.energy[1] += resistance_ohm * copper_integral_a2_s;
         next.energy[2] += h * flows[2];
@@ -1158,7 +1238,7 @@ impl Plant {
         &self,
         s: &FullState,
         terms: &DynamicsTerms,
-        leg_force: &[f64; 6],
+        (leg_force, leg_mass): (&[f64; 6], &[f64; 6]),
         h: f64,
         start: Option<&StepFactor>,
     ) -> Result<FrictionStep, DivergenceReason> {
@@ -1187,11 +1267,9 @@ impl Plant {
         let factor = match start {
             Some(factor) => factor.result(),
             None => {
-                let [positive_definite] = self.model.factor_loaded_mass(
-                    terms,
-                    [&self.current_decay.leg_mass_kg],
-                    [&mut local],
-                );
+                let [positive_definite] =
+                    self.model
+                        .factor_loaded_mass(terms, [leg_mass], [&mut local]);
                 if positive_definite {
                     Ok(&local)
                 } else {
@@ -1265,17 +1343,19 @@ impl Plant {
         t_s: f64,
     ) -> Result<(PlantOutputs, [f64; 3], StepFactor), DivergenceReason> {
         let mut step_factor = self.step_factor;
+        let step_leg_mass_kg = self.step_leg_masses(&s.limited.limiting);
         let context = OutputContext {
             model: &self.model,
             integrator: self.integrator,
             envelope_m: self.envelope_m,
-            step_leg_mass_kg: &self.current_decay.leg_mass_kg,
+            step_leg_mass_kg: &step_leg_mass_kg,
         };
         let (acceleration, phi) = context.output_dynamics(s, terms, &mut step_factor)?;
         let mut outputs = self.outputs.clone();
         let mut stored_j = [0.0; 3];
         write_outputs(
             &self.model,
+            &self.options.backlash,
             s,
             terms,
             (&acceleration, &phi),
@@ -1293,10 +1373,15 @@ impl Plant {
     /// current is fixed at `I_ss = (±I_max − I₀e^{−a})/(1 − e^{−a})`, so that `I⁺ = ±I_max`:
     /// its electrical force becomes `K_t/K_a·((1 − φ)I_ss + φI₀)` and its back-EMF term leaves
     /// the step's matrix (`c_i` without `(1 − φ)(K_t/K_a)(K_b 2πn/p)/R`); its voltage is then
-    /// `V = R·I_ss + K_b(2πn/p)·L̇⁺`. The limited set is found by rounds: a free leg whose
+    /// `V = R·I_ss + K_b(2πn/p)·L̇⁺`. The limited set is found by rounds, starting from the
+    /// legs the last step limited (whose matrix `start` holds, factorised at the outputs with
+    /// the next step's: a step that limits the same legs as the last factorises nothing): a free leg whose
     /// `|I⁺|` would pass `I_max` is limited; a limited leg is released when its voltage would
     /// drive harder than commanded, or put on the supply rail (free, no longer exact) when the
-    /// voltage it needs is beyond it. At most [`LIMIT_ROUNDS`] rounds.
+    /// voltage it needs is beyond it. At most [`LIMIT_ROUNDS`] rounds. With [`ScrewFriction`],
+    /// each round's `Ẋ⁺` is [`Plant::rate_with_friction`]'s for that round's forces and matrix
+    /// (the limited legs' current is then fixed, so the friction problem is the same linear
+    /// complementarity problem in the leg rates).
     fn rate_with_current_limit(
         &self,
         s: &FullState,
@@ -1315,13 +1400,22 @@ impl Plant {
             leg_mass_kg,
             ..
         } = self.current_decay;
-        let mut state = [LegLimit::Free; 6];
+        // The search starts from the legs the last step limited (usually the answer, whose
+        // matrix `start` holds then).
+        let mut state: [LegLimit; 6] = std::array::from_fn(|i| {
+            if s.limited.limiting[i] {
+                LegLimit::Limited(s.current[i].signum())
+            } else {
+                LegLimit::Free
+            }
+        });
         let mut command = *voltage_v;
         let mut step = LimitedStep {
             rate: s.rate,
             leg_rate: terms.leg_rate_m_s,
             limited: LimitedVoltage::default(),
             steady_a: [0.0; 6],
+            friction_force_n: [0.0; 6],
         };
         for _ in 0..LIMIT_ROUNDS {
             let mut force = *leg_force;
@@ -1340,21 +1434,28 @@ impl Plant {
                         let steady = (sign * limit[i] - s.current[i] * decay) / (1.0 - decay);
                         step.steady_a[i] = steady;
                         force[i] += k * (1.0 - phi) * (steady - free_steady);
-                        mass[i] -= h * (1.0 - phi) * k * a.back_emf_v_s_per_m / a.resistance_ohm;
+                        mass[i] -= limited_mass_change_kg(a, phi, h);
                     }
                 }
             }
-            let acceleration = match start {
-                Some(factor) if state.iter().all(|l| *l == LegLimit::Free) => factor
-                    .result()
-                    .map(|factor| self.model.solve_factored(terms, factor, &force)),
-                _ => self.model.solve_acceleration(terms, &force, &mass),
+            let start = start.filter(|f| f.leg_mass_kg == mass);
+            if self.options.screw_friction.is_on() {
+                let friction = self.rate_with_friction(s, terms, (&force, &mass), h, start)?;
+                (step.rate, step.leg_rate, step.friction_force_n) =
+                    (friction.rate, friction.leg_rate, friction.force_n);
+            } else {
+                let acceleration = match start {
+                    Some(factor) => factor
+                        .result()
+                        .map(|factor| self.model.solve_factored(terms, factor, &force)),
+                    None => self.model.solve_acceleration(terms, &force, &mass),
+                }
+                .map_err(|_| DivergenceReason::SingularMassMatrix)?;
+                for i in 0..6 {
+                    step.rate[i] = s.rate[i] + h * acceleration[i];
+                }
+                step.leg_rate = mat6_vec(&terms.jacobian, &step.rate);
             }
-            .map_err(|_| DivergenceReason::SingularMassMatrix)?;
-            for i in 0..6 {
-                step.rate[i] = s.rate[i] + h * acceleration[i];
-            }
-            step.leg_rate = mat6_vec(&terms.jacobian, &step.rate);
             let mut changed = false;
             for (i, a) in legs.iter().enumerate() {
                 let back_emf = a.back_emf_v_s_per_m * step.leg_rate[i];
@@ -1394,6 +1495,178 @@ impl Plant {
     }
 }
 
+impl Plant {
+    /// The exponential step's `Ẋ⁺` with [`Backlash`] (see `src/backlash.rs`), and the contacts
+    /// at the end of the step. Per leg `i`, with `μ_i = M_a/K_a + h·c_i` (the motor side's mass
+    /// with its implicit damping, as in [`Plant::exponential_step`]) and
+    /// `F_i = (K_t/K_a)((1 − φ)V_i/R + φI_i)`:
+    /// - a free leg (inside the band) passes no force; its motor side moves on its own,
+    ///   `μ_i·u⁺ = (M_a/K_a)·u + h·F_i`, and its gap by `d⁺ = d + h(L̇⁺ − u⁺)`;
+    /// - an engaged leg moves its motor with it (`u⁺ = L̇⁺`): it adds `μ_i` to the step's
+    ///   matrix like a rigid leg and the force `F_i − c_i·L̇ − (M_a/K_a)J̇Ẋ + (M_a/K_a)(u − L̇)/h`
+    ///   (the last term is the motor's momentum when it engages; zero while it stays engaged).
+    ///
+    /// The engaged set is found by rounds: a free leg whose gap would leave the band engages at
+    /// that end (the gap is set to the end: the motor side's position moves by less than
+    /// `h·|L̇ − u|`), an engaged leg whose contact force pulls is released. At most
+    /// [`BACKLASH_ROUNDS`] rounds. Each engagement books the Carnot loss `½·m_eff·(L̇ − u)²`,
+    /// `1/m_eff = 1/(M_a/K_a) + w`, `w = q/(1 − μ_i q)` the leg side's compliance along the leg
+    /// without its own motor (`q = J_i A⁻¹ J_iᵀ` with the step's matrix `A`, Sherman–Morrison).
+    fn rate_with_backlash(
+        &self,
+        s: &FullState,
+        terms: &DynamicsTerms,
+        voltage_v: &[f64; 6],
+        h: f64,
+        start: Option<&StepFactor>,
+    ) -> Result<BacklashStep, DivergenceReason> {
+        let width = &self.options.backlash.width_m;
+        let legs = self.model.leg_actuators();
+        let CurrentDecay {
+            phi, leg_mass_kg, ..
+        } = self.current_decay;
+        let driven = self.driven();
+        let old = &s.backlash;
+        let leg_rate = &terms.leg_rate_m_s;
+        let mut motor_rate = old.motor_rate_m_s;
+        let mut electrical = [0.0; 6];
+        let mut damping = [0.0; 6];
+        for (i, a) in legs.iter().enumerate() {
+            if old.side[i] != 0.0 {
+                motor_rate[i] = leg_rate[i];
+            }
+            let k = a.force_per_current_n_per_a;
+            if driven {
+                electrical[i] =
+                    k * ((1.0 - phi) * voltage_v[i] / a.resistance_ohm + phi * s.current[i]);
+                damping[i] = (1.0 - phi) * k * a.back_emf_v_s_per_m / a.resistance_ohm;
+            }
+            damping[i] += a.reflected_damping_n_s_per_m;
+        }
+        let mut side = old.side;
+        let mut factor = Ldlt6::ZERO;
+        let mut step = BacklashStep {
+            rate: s.rate,
+            leg_rate: *leg_rate,
+            contacts: *old,
+        };
+        for _ in 0..BACKLASH_ROUNDS {
+            let mut force = [0.0; 6];
+            let mut mass = [0.0; 6];
+            for (i, a) in legs.iter().enumerate() {
+                if side[i] != 0.0 {
+                    let m = a.reflected_mass_kg;
+                    force[i] = electrical[i]
+                        - damping[i] * leg_rate[i]
+                        - m * terms.jacobian_dot_times_rate[i]
+                        + m * (motor_rate[i] - leg_rate[i]) / h;
+                    mass[i] = leg_mass_kg[i];
+                }
+            }
+            let rigid = side.iter().all(|&x| x != 0.0) && motor_rate == *leg_rate;
+            let acceleration = match start {
+                Some(start) if rigid => start
+                    .result()
+                    .map(|f| self.model.solve_factored(terms, f, &force)),
+                _ => {
+                    let [positive_definite] =
+                        self.model.factor_loaded_mass(terms, [&mass], [&mut factor]);
+                    if positive_definite {
+                        Ok(self.model.solve_factored(terms, &factor, &force))
+                    } else {
+                        Err(SingularMatrix)
+                    }
+                }
+            }
+            .map_err(|_| DivergenceReason::SingularMassMatrix)?;
+            for i in 0..6 {
+                step.rate[i] = s.rate[i] + h * acceleration[i];
+            }
+            step.leg_rate = mat6_vec(&terms.jacobian, &step.rate);
+            let leg_acceleration = mat6_vec(&terms.jacobian, &acceleration);
+            let mut changed = false;
+            let mut next = *old;
+            for (i, a) in legs.iter().enumerate() {
+                let half = 0.5 * width[i];
+                if side[i] != 0.0 {
+                    let contact = force[i] - mass[i] * leg_acceleration[i];
+                    next.contact_force_n[i] = contact;
+                    next.motor_rate_m_s[i] = step.leg_rate[i];
+                    next.gap_m[i] = side[i] * half;
+                    next.side[i] = side[i];
+                    if width[i] > 0.0 && side[i] * contact > 0.0 {
+                        side[i] = 0.0;
+                        changed = true;
+                    }
+                } else {
+                    let u =
+                        (a.reflected_mass_kg * motor_rate[i] + h * electrical[i]) / leg_mass_kg[i];
+                    let gap = old.gap_m[i] + h * (step.leg_rate[i] - u);
+                    next.contact_force_n[i] = 0.0;
+                    next.motor_rate_m_s[i] = u;
+                    next.gap_m[i] = gap.clamp(-half, half);
+                    next.side[i] = 0.0;
+                    if gap.abs() > half {
+                        side[i] = gap.signum();
+                        changed = true;
+                    }
+                }
+            }
+            step.contacts = next;
+            if !changed {
+                break;
+            }
+        }
+        for (i, a) in legs.iter().enumerate() {
+            let closing = leg_rate[i] - old.motor_rate_m_s[i];
+            if old.side[i] == 0.0 && step.contacts.side[i] != 0.0 && closing != 0.0 {
+                // `factor` is the step's matrix whenever a leg engages with a closing speed
+                // (the step is not `rigid`).
+                let column = factor.solve(&terms.jacobian[i]);
+                let q = crate::linalg::dot6(&terms.jacobian[i], &column);
+                let w = q / (1.0 - leg_mass_kg[i] * q);
+                let effective_mass = 1.0 / (1.0 / a.reflected_mass_kg + w);
+                step.contacts.impact_loss_j += 0.5 * effective_mass * closing * closing;
+            }
+        }
+        Ok(step)
+    }
+}
+
+/// Rounds of [`Plant::rate_with_backlash`]'s engaged-set search.
+const BACKLASH_ROUNDS: usize = 8;
+
+/// [`Plant::rate_with_backlash`]'s result: `Ẋ⁺`, `L̇⁺ = J·Ẋ⁺` and the contacts after the step.
+struct BacklashStep {
+    rate: [f64; 6],
+    leg_rate: [f64; 6],
+    contacts: BacklashState,
+}
+
+/// What a leg limited by [`Driver`]'s current limit takes off its mass in the exponential
+/// step's matrix: its back-EMF damping `h·(1 − φ)(K_t/K_a)(K_b 2πn/p)/R`, kg.
+fn limited_mass_change_kg(a: &ActuatorConstants, phi: f64, h: f64) -> f64 {
+    h * (1.0 - phi) * a.force_per_current_n_per_a * a.back_emf_v_s_per_m / a.resistance_ohm
+}
+
+impl Plant {
+    /// The leg masses of the exponential step's matrix for the next step: `M_a/K_a + h·c_i`,
+    /// and with a current limit, for the legs in `limiting`, without their back-EMF damping
+    /// (the set [`Plant::rate_with_current_limit`] starts from).
+    fn step_leg_masses(&self, limiting: &[bool; 6]) -> [f64; 6] {
+        let mut mass = self.current_decay.leg_mass_kg;
+        if self.driven() && self.options.driver.limits_current() {
+            let (phi, h) = (self.current_decay.phi, self.plant_step_s);
+            for (i, a) in self.model.leg_actuators().iter().enumerate() {
+                if limiting[i] {
+                    mass[i] -= limited_mass_change_kg(a, phi, h);
+                }
+            }
+        }
+        mass
+    }
+}
+
 /// Rounds of [`Plant::rate_with_current_limit`]'s limited-set search.
 const LIMIT_ROUNDS: usize = 8;
 
@@ -1408,13 +1681,15 @@ enum LegLimit {
     Rail,
 }
 
-/// [`Plant::rate_with_current_limit`]'s result: `Ẋ⁺`, `L̇⁺`, the voltages and limited legs, and
-/// each limited leg's steady current `I_ss`, A.
+/// [`Plant::rate_with_current_limit`]'s result: `Ẋ⁺`, `L̇⁺`, the voltages and limited legs,
+/// each limited leg's steady current `I_ss`, A, and the friction forces.
 struct LimitedStep {
     rate: [f64; 6],
     leg_rate: [f64; 6],
     limited: LimitedVoltage,
     steady_a: [f64; 6],
+    /// The screw friction forces `λ` of the step (zero without [`ScrewFriction`]), N.
+    friction_force_n: [f64; 6],
 }
 
 /// [`Plant::rate_with_friction`]'s result: `Ẋ⁺`, `L̇⁺ = J·Ẋ⁺` and the friction forces `λ`, N.
@@ -1476,6 +1751,7 @@ impl OutputContext<'_> {
             [&mut eq19, &mut step_factor.factor],
         );
         step_factor.positive_definite = step_positive_definite;
+        step_factor.leg_mass_kg = *self.step_leg_mass_kg;
         if !eq19_positive_definite {
             return Err(DivergenceReason::SingularMassMatrix);
         }
@@ -1513,6 +1789,7 @@ fn check_envelope(envelope_m: (f64, f64), terms: &DynamicsTerms) -> Result<(), D
 /// `Model::terms` at `s`, `(acceleration, phi)` its eq. 19 acceleration and Φ), J.
 fn write_outputs(
     model: &Model,
+    backlash: &Backlash,
     s: &FullState,
     terms: &DynamicsTerms,
     (acceleration, phi): (&[f64; 6], &[f64; 6]),
@@ -1525,19 +1802,34 @@ fn write_outputs(
     outputs.pose_rate = s.rate;
     outputs.leg_length_m = terms.leg_length_m;
     outputs.leg_rate_m_s = terms.leg_rate_m_s;
-    for (m, &l) in outputs
+    let backlash_on = backlash.is_on();
+    for (i, (m, &l)) in outputs
         .measured_leg_length_m
         .iter_mut()
         .zip(terms.leg_length_m.iter())
+        .enumerate()
     {
-        *m = model.measured_leg_length_m(l);
+        // The encoder is on the motor: with backlash it reads the nut position
+        // `L − d`, zeroed at the start (`d = −b/2`).
+        let motor_side = if backlash_on {
+            l - (s.backlash.gap_m[i] + 0.5 * backlash.width_m[i])
+        } else {
+            l
+        };
+        *m = model.measured_leg_length_m(motor_side);
     }
     outputs.current_a = s.current;
-    outputs.actuator_force_n = model.actuator_force_from_phi_n(terms, phi, acceleration);
+    let rotor_rate = if backlash_on {
+        outputs.actuator_force_n = s.backlash.contact_force_n;
+        &s.backlash.motor_rate_m_s
+    } else {
+        outputs.actuator_force_n = model.actuator_force_from_phi_n(terms, phi, acceleration);
+        &terms.leg_rate_m_s
+    };
     let rigid_j = 0.5 * crate::linalg::dot6(&s.rate, &mat6_vec(&terms.mass, &s.rate));
     let inductance = model.actuator().inductance_h;
     *stored_j = [
-        rigid_j + model.rotor_kinetic_energy_j(&terms.leg_rate_m_s),
+        rigid_j + model.rotor_kinetic_energy_j(rotor_rate),
         model.potential_energy_from_legs_j(s.pose[2], &terms.leg_length_m, &terms.leg_unit),
         0.5 * inductance * s.current.iter().map(|i| i * i).sum::<f64>(),
     ];
