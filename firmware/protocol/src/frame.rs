@@ -6,6 +6,10 @@ use crate::message::{
     message_type, write_payload, Command, EncodeError, ErrorReport, Handshake, HandshakeAck,
     Message, Pacing, PayloadWriter, PlantPose, PlantSample, PROTOCOL_VERSION,
 };
+use crate::pipelined::{
+    CompactCommand, CompactSample, PipelinedHandshake, MODE_PIPELINED, PACKED_LEG_BYTES,
+    PIPELINED_VERSION, SEQUENCE_MODULUS,
+};
 use stewart_control::codec::CodecError;
 use stewart_control::{ControllerConfig, ControllerKind, LEG_COUNT, MAX_CONFIG_BYTES};
 
@@ -27,6 +31,13 @@ pub const PLANT_SAMPLE_PAYLOAD_BYTES: usize = 1 + 2 + 4 + 2 * LEG_COUNT * 3 + CR
 pub const PLANT_POSE_PAYLOAD_BYTES: usize = 1 + 2 + 6 * 3 + CRC_BYTES;
 /// Payload length of a `Command`.
 pub const COMMAND_PAYLOAD_BYTES: usize = 1 + 2 + LEG_COUNT * 2 + 2 + CRC_BYTES;
+/// Fixed part of a version-2 (pipelined) handshake before the configuration body: the v1 header
+/// plus mode (u8) and leg origin (i32).
+pub const PIPELINED_HANDSHAKE_HEADER_BYTES: usize = HANDSHAKE_HEADER_BYTES + 5;
+/// Payload length of a `CompactSample` (type, sequence, 15 packed bytes, CRC).
+pub const COMPACT_SAMPLE_PAYLOAD_BYTES: usize = 1 + 1 + PACKED_LEG_BYTES + CRC_BYTES;
+/// Payload length of a `CompactCommand` (type, sequence, six i16 mV, u8 compute time, CRC).
+pub const COMPACT_COMMAND_PAYLOAD_BYTES: usize = 1 + 1 + LEG_COUNT * 2 + 1 + CRC_BYTES;
 /// Payload length of a `HandshakeAck`.
 pub const HANDSHAKE_ACK_PAYLOAD_BYTES: usize = 1 + 2 + CRC_BYTES;
 /// Payload length of a `Reset`.
@@ -119,7 +130,7 @@ impl core::fmt::Display for DecodeError {
             ),
             DecodeError::UnsupportedVersion { received } => write!(
                 f,
-                "protocol version {received} not supported (this side speaks {PROTOCOL_VERSION})"
+                "protocol version {received} not supported (this side speaks {PROTOCOL_VERSION} and {PIPELINED_VERSION})"
             ),
             DecodeError::BadField { field, value } => {
                 write!(f, "field `{field}` has undefined value {value}")
@@ -185,7 +196,11 @@ pub fn decode_payload(payload: &[u8]) -> Result<Message, DecodeError> {
                     actual: payload.len(),
                 });
             }
-            check_version(reader.u8())?;
+            let version = reader.u8();
+            if version == PIPELINED_VERSION {
+                return decode_pipelined_handshake(payload.len(), reader);
+            }
+            check_version(version)?;
             let flags = reader.u8();
             if flags & !1 != 0 {
                 return Err(DecodeError::BadField {
@@ -204,12 +219,7 @@ pub fn decode_payload(payload: &[u8]) -> Result<Message, DecodeError> {
                 }
             };
             let period_us = reader.u32();
-            let kind = reader.u8();
-            let controller =
-                ControllerConfig::decode_body(kind, reader.bytes).map_err(|e| match e {
-                    CodecError::UnknownKind(kind) => DecodeError::UnknownController(kind),
-                    other => DecodeError::Config(other),
-                })?;
+            let controller = reader.controller()?;
             Ok(Message::Handshake(Handshake {
                 period_us,
                 pacing,
@@ -219,11 +229,41 @@ pub fn decode_payload(payload: &[u8]) -> Result<Message, DecodeError> {
         }
         message_type::HANDSHAKE_ACK => {
             expect_len(HANDSHAKE_ACK_PAYLOAD_BYTES)?;
-            check_version(reader.u8())?;
+            let version = reader.u8();
+            if version != PIPELINED_VERSION {
+                check_version(version)?;
+            }
             let kind = reader.u8();
             let controller_kind =
                 ControllerKind::from_wire(kind).ok_or(DecodeError::UnknownController(kind))?;
-            Ok(Message::HandshakeAck(HandshakeAck { controller_kind }))
+            let ack = HandshakeAck { controller_kind };
+            Ok(if version == PIPELINED_VERSION {
+                Message::PipelinedAck(ack)
+            } else {
+                Message::HandshakeAck(ack)
+            })
+        }
+        message_type::COMPACT_SAMPLE => {
+            expect_len(COMPACT_SAMPLE_PAYLOAD_BYTES)?;
+            let sequence = reader.sequence()?;
+            let packed = reader.take::<PACKED_LEG_BYTES>();
+            CompactSample::unpack_legs(sequence, &packed)
+                .map(Message::CompactSample)
+                .ok_or(DecodeError::BadField {
+                    field: "reserved bit 119",
+                    value: packed[PACKED_LEG_BYTES - 1],
+                })
+        }
+        message_type::COMPACT_COMMAND => {
+            expect_len(COMPACT_COMMAND_PAYLOAD_BYTES)?;
+            let sequence = reader.sequence()?;
+            let voltage_mv = [(); LEG_COUNT].map(|_| reader.u16() as i16);
+            let compute_time_us = reader.u8();
+            Ok(Message::CompactCommand(CompactCommand {
+                sequence,
+                voltage_mv,
+                compute_time_us,
+            }))
         }
         message_type::PLANT_SAMPLE => {
             expect_len(PLANT_SAMPLE_PAYLOAD_BYTES)?;
@@ -284,6 +324,62 @@ pub fn decode_payload(payload: &[u8]) -> Result<Message, DecodeError> {
     }
 }
 
+/// The rest of a version-2 handshake after its version byte (PROTOCOL.md §13.2: length, flags,
+/// pacing, mode, origin, then kind and body as in v1).
+fn decode_pipelined_handshake(
+    payload_len: usize,
+    mut reader: FieldReader<'_>,
+) -> Result<Message, DecodeError> {
+    if payload_len < PIPELINED_HANDSHAKE_HEADER_BYTES + CRC_BYTES {
+        return Err(DecodeError::BadLength {
+            message_type: message_type::HANDSHAKE,
+            actual: payload_len,
+        });
+    }
+    let flags = reader.u8();
+    if flags != 0 {
+        return Err(DecodeError::BadField {
+            field: "flags",
+            value: flags,
+        });
+    }
+    let pacing = match reader.u8() {
+        0 => Pacing::Lockstep,
+        1 => Pacing::RealTime,
+        value => {
+            return Err(DecodeError::BadField {
+                field: "pacing",
+                value,
+            })
+        }
+    };
+    let period_us = reader.u32();
+    let mode = reader.u8();
+    if mode != MODE_PIPELINED {
+        return Err(DecodeError::BadField {
+            field: "mode",
+            value: mode,
+        });
+    }
+    let leg_origin_um = reader.u32() as i32;
+    if !PipelinedHandshake::origin_in_range(leg_origin_um) {
+        return Err(DecodeError::BadField {
+            field: "leg_origin_um",
+            value: 0,
+        });
+    }
+    let controller = reader.controller()?;
+    Ok(Message::PipelinedHandshake(PipelinedHandshake {
+        base: Handshake {
+            period_us,
+            pacing,
+            pose_stream: false,
+            controller,
+        },
+        leg_origin_um,
+    }))
+}
+
 fn check_version(version: u8) -> Result<(), DecodeError> {
     if version == PROTOCOL_VERSION {
         Ok(())
@@ -317,6 +413,28 @@ impl FieldReader<'_> {
 
     fn u32(&mut self) -> u32 {
         u32::from_le_bytes(self.take::<4>())
+    }
+
+    /// A compact sequence number, below 252.
+    fn sequence(&mut self) -> Result<u8, DecodeError> {
+        let value = self.u8();
+        if value < SEQUENCE_MODULUS {
+            Ok(value)
+        } else {
+            Err(DecodeError::BadField {
+                field: "sequence",
+                value,
+            })
+        }
+    }
+
+    /// The kind byte and the configuration body (the rest of the payload).
+    fn controller(&mut self) -> Result<ControllerConfig, DecodeError> {
+        let kind = self.u8();
+        ControllerConfig::decode_body(kind, self.bytes).map_err(|e| match e {
+            CodecError::UnknownKind(kind) => DecodeError::UnknownController(kind),
+            other => DecodeError::Config(other),
+        })
     }
 
     /// Signed 24-bit little-endian, sign-extended.

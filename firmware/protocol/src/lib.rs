@@ -51,6 +51,7 @@ pub mod cobs;
 pub mod crc;
 pub mod frame;
 pub mod message;
+pub mod pipelined;
 pub mod quant;
 pub mod sequence;
 pub mod session;
@@ -62,6 +63,7 @@ pub use message::{
     Command, EncodeError, ErrorCode, ErrorReport, Handshake, HandshakeAck, Message, Pacing,
     PlantPose, PlantSample, PROTOCOL_VERSION,
 };
+pub use pipelined::{CompactCommand, CompactSample, PipelinedHandshake};
 pub use sequence::{SequenceError, SequenceTracker};
 pub use session::ControllerSession;
 pub use stewart_control;

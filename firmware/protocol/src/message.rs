@@ -1,5 +1,8 @@
 //! Messages and their payload layout (PROTOCOL.md §3). All multi-byte fields are little-endian.
 
+use crate::pipelined::{
+    CompactCommand, CompactSample, PipelinedHandshake, MODE_PIPELINED, PIPELINED_VERSION,
+};
 use crate::quant;
 use stewart_control::codec::{CodecError, ConfigWriter};
 use stewart_control::{ControlInput, ControllerConfig, ControllerKind, LEG_COUNT};
@@ -31,8 +34,12 @@ pub mod message_type {
     pub const PLANT_SAMPLE: u8 = 0x10;
     /// Plant → controller: measured pose of the sample that follows (optional stream).
     pub const PLANT_POSE: u8 = 0x11;
+    /// Plant → controller: a compact sample of the pipelined mode (PROTOCOL.md §13).
+    pub const COMPACT_SAMPLE: u8 = 0x12;
     /// Controller → plant: six voltages for one sample.
     pub const COMMAND: u8 = 0x20;
+    /// Controller → plant: a compact command of the pipelined mode.
+    pub const COMPACT_COMMAND: u8 = 0x21;
     /// Either direction: an error report.
     pub const ERROR: u8 = 0x7E;
     /// Plant → controller: drop the session, reset the controller.
@@ -305,6 +312,14 @@ pub enum Message {
     Error(ErrorReport),
     /// Drop the session and reset the controller; no reply (the plant handshakes again).
     Reset,
+    /// A version-2 handshake: the pipelined mode (PROTOCOL.md §13).
+    PipelinedHandshake(PipelinedHandshake),
+    /// The acknowledgement of a version-2 handshake.
+    PipelinedAck(HandshakeAck),
+    /// See [`CompactSample`].
+    CompactSample(CompactSample),
+    /// See [`CompactCommand`].
+    CompactCommand(CompactCommand),
 }
 
 impl Message {
@@ -318,6 +333,10 @@ impl Message {
             Message::Command(_) => message_type::COMMAND,
             Message::Error(_) => message_type::ERROR,
             Message::Reset => message_type::RESET,
+            Message::PipelinedHandshake(_) => message_type::HANDSHAKE,
+            Message::PipelinedAck(_) => message_type::HANDSHAKE_ACK,
+            Message::CompactSample(_) => message_type::COMPACT_SAMPLE,
+            Message::CompactCommand(_) => message_type::COMPACT_COMMAND,
         }
     }
 }
@@ -399,16 +418,39 @@ pub(crate) fn write_payload(
                 handshake.pacing as u8,
             ])?;
             writer.bytes(&handshake.period_us.to_le_bytes())?;
-            writer.bytes(&[handshake.controller.kind() as u8])?;
-            let mut config = ConfigWriter::new(writer.rest());
-            handshake
-                .controller
-                .encode_body(&mut config)
-                .map_err(|e| match e {
-                    CodecError::Truncated => EncodeError::BufferTooSmall,
-                    other => EncodeError::Config(other),
-                })?;
-            writer.len += config.len();
+            write_controller(&handshake.controller, writer)?;
+        }
+        Message::PipelinedHandshake(pipelined) => {
+            let handshake = &pipelined.base;
+            if handshake.pose_stream {
+                return Err(EncodeError::OutOfRange {
+                    field: "pose_stream (not in the pipelined mode)",
+                });
+            }
+            if !PipelinedHandshake::origin_in_range(pipelined.leg_origin_um) {
+                return Err(EncodeError::OutOfRange {
+                    field: "leg_origin_um",
+                });
+            }
+            writer.bytes(&[PIPELINED_VERSION, 0, handshake.pacing as u8])?;
+            writer.bytes(&handshake.period_us.to_le_bytes())?;
+            writer.bytes(&[MODE_PIPELINED])?;
+            writer.bytes(&pipelined.leg_origin_um.to_le_bytes())?;
+            write_controller(&handshake.controller, writer)?;
+        }
+        Message::PipelinedAck(ack) => {
+            writer.bytes(&[PIPELINED_VERSION, ack.controller_kind as u8])?;
+        }
+        Message::CompactSample(sample) => {
+            writer.bytes(&[sample.sequence])?;
+            writer.bytes(&sample.pack_legs())?;
+        }
+        Message::CompactCommand(command) => {
+            writer.bytes(&[command.sequence])?;
+            for &mv in &command.voltage_mv {
+                writer.bytes(&mv.to_le_bytes())?;
+            }
+            writer.bytes(&[command.compute_time_us])?;
         }
         Message::HandshakeAck(ack) => {
             writer.bytes(&[PROTOCOL_VERSION, ack.controller_kind as u8])?;
@@ -446,6 +488,21 @@ pub(crate) fn write_payload(
         }
         Message::Reset => {}
     }
+    Ok(())
+}
+
+/// The kind byte and configuration body of a handshake.
+fn write_controller(
+    controller: &ControllerConfig,
+    writer: &mut PayloadWriter<'_>,
+) -> Result<(), EncodeError> {
+    writer.bytes(&[controller.kind() as u8])?;
+    let mut config = ConfigWriter::new(writer.rest());
+    controller.encode_body(&mut config).map_err(|e| match e {
+        CodecError::Truncated => EncodeError::BufferTooSmall,
+        other => EncodeError::Config(other),
+    })?;
+    writer.len += config.len();
     Ok(())
 }
 

@@ -6,8 +6,10 @@ use crate::frame::DecodeError;
 use crate::message::{
     Command, ErrorCode, ErrorReport, Handshake, HandshakeAck, Message, PlantPose, PlantSample,
 };
+use crate::pipelined::{self, CompactCommand, CompactSample};
+use crate::quant;
 use crate::sequence::{SequenceError, SequenceTracker};
-use stewart_control::{AnyController, Controller};
+use stewart_control::{AnyController, ControlInput, Controller, LEG_COUNT};
 
 /// Controller-side session: waits for a handshake, then answers every sample with a command.
 #[derive(Debug, Clone, Default)]
@@ -23,6 +25,19 @@ struct Running {
     tracker: SequenceTracker,
     pose: Option<PlantPose>,
     last_command: Option<Command>,
+    /// Set by a version-2 handshake (PROTOCOL.md §13).
+    pipelined: Option<Pipelined>,
+}
+
+/// What a pipelined session keeps between compact samples (PROTOCOL.md §13.5).
+#[derive(Debug, Clone)]
+struct Pipelined {
+    leg_origin_um: i32,
+    /// The last reference received for each leg, µm (`None` until its first one).
+    reference_um: [Option<i32>; LEG_COUNT],
+    /// The last accepted sequence and the sample count it stands for (`None` before the first).
+    last: Option<(u8, u32)>,
+    last_command: Option<CompactCommand>,
 }
 
 impl ControllerSession {
@@ -56,14 +71,19 @@ impl ControllerSession {
                 None
             }
             Message::PlantSample(sample) => Some(self.answer(sample, clock_us)),
+            Message::PipelinedHandshake(handshake) => {
+                Some(self.open_pipelined(&handshake.base, handshake.leg_origin_um))
+            }
+            Message::CompactSample(sample) => Some(self.answer_compact(sample, clock_us)),
             // An error report from the plant ends nothing by itself; the plant resets if needed.
             Message::Error(_) => None,
-            Message::HandshakeAck(_) | Message::Command(_) => {
-                Some(Message::Error(ErrorReport::new(
-                    ErrorCode::UNEXPECTED_MESSAGE,
-                    u32::from(message.type_byte()),
-                )))
-            }
+            Message::HandshakeAck(_)
+            | Message::Command(_)
+            | Message::PipelinedAck(_)
+            | Message::CompactCommand(_) => Some(Message::Error(ErrorReport::new(
+                ErrorCode::UNEXPECTED_MESSAGE,
+                u32::from(message.type_byte()),
+            ))),
         }
     }
 
@@ -91,6 +111,25 @@ impl ControllerSession {
         Some(Message::Error(report))
     }
 
+    /// A version-2 handshake: as [`Self::open`], in the pipelined mode, acknowledged with a
+    /// version-2 ack.
+    fn open_pipelined(&mut self, handshake: &Handshake, leg_origin_um: i32) -> Message {
+        match self.open(handshake) {
+            Message::HandshakeAck(ack) => {
+                if let Some(running) = self.running.as_mut() {
+                    running.pipelined = Some(Pipelined {
+                        leg_origin_um,
+                        reference_um: [None; LEG_COUNT],
+                        last: None,
+                        last_command: None,
+                    });
+                }
+                Message::PipelinedAck(ack)
+            }
+            refused => refused,
+        }
+    }
+
     fn open(&mut self, handshake: &Handshake) -> Message {
         self.running = None;
         match AnyController::new(&handshake.controller) {
@@ -103,6 +142,7 @@ impl ControllerSession {
                     tracker: SequenceTracker::new(),
                     pose: None,
                     last_command: None,
+                    pipelined: None,
                 });
                 Message::HandshakeAck(HandshakeAck { controller_kind })
             }
@@ -114,6 +154,66 @@ impl ControllerSession {
         }
     }
 
+    /// A compact sample (PROTOCOL.md §13.5): the sequence is classified modulo 252, the
+    /// reference of leg `sequence mod 6` is stored, and the law runs on the measured legs, the
+    /// stored references and the time `k · period_us`.
+    fn answer_compact(
+        &mut self,
+        sample: &CompactSample,
+        mut clock_us: impl FnMut() -> u32,
+    ) -> Message {
+        let sequence = sample.sequence;
+        let Some(running) = self.running.as_mut() else {
+            return Message::Error(ErrorReport::new(ErrorCode::NOT_READY, u32::from(sequence)));
+        };
+        let period_us = running.handshake_period_us;
+        let Some(state) = running.pipelined.as_mut() else {
+            // A compact sample in a lockstep-v1 session: the two sides disagree on the mode.
+            return Message::Error(ErrorReport::new(
+                ErrorCode::UNEXPECTED_MESSAGE,
+                u32::from(crate::message::message_type::COMPACT_SAMPLE),
+            ));
+        };
+        let count = match state.last {
+            None => u32::from(sequence),
+            Some((last, _)) if last == sequence => {
+                if let Some(command) = state.last_command {
+                    return Message::CompactCommand(command);
+                }
+                u32::from(sequence)
+            }
+            Some((last, count)) if pipelined::is_newer(sequence, last) => {
+                count.wrapping_add(u32::from(pipelined::steps_between(last, sequence)))
+            }
+            Some(_) => {
+                return Message::Error(ErrorReport::new(
+                    ErrorCode::STALE_SEQUENCE,
+                    u32::from(sequence),
+                ))
+            }
+        };
+        state.last = Some((sequence, count));
+        let origin = state.leg_origin_um;
+        let leg = pipelined::reference_leg(sequence);
+        state.reference_um[leg] = Some(origin + sample.reference_offset_um as i32);
+        let measured_um: [i32; LEG_COUNT] =
+            core::array::from_fn(|i| origin + sample.measured_offset_um[i] as i32);
+        let input = ControlInput {
+            t_s: quant::s_f32_from_us(count.wrapping_mul(period_us)),
+            measured_leg_m: measured_um.map(quant::m_f32_from_um),
+            reference_leg_m: core::array::from_fn(|i| {
+                quant::m_f32_from_um(state.reference_um[i].unwrap_or(measured_um[i]))
+            }),
+            measured_pose: None,
+        };
+        let start_us = clock_us();
+        let voltages_v = running.controller.update(&input);
+        let compute_time_us = clock_us().wrapping_sub(start_us);
+        let command = CompactCommand::from_voltages(sequence, &voltages_v, compute_time_us);
+        state.last_command = Some(command);
+        Message::CompactCommand(command)
+    }
+
     fn answer(&mut self, sample: &PlantSample, mut clock_us: impl FnMut() -> u32) -> Message {
         let Some(running) = self.running.as_mut() else {
             return Message::Error(ErrorReport::new(
@@ -121,6 +221,13 @@ impl ControllerSession {
                 u32::from(sample.sequence),
             ));
         };
+        if running.pipelined.is_some() {
+            // A lockstep-v1 sample in a pipelined session.
+            return Message::Error(ErrorReport::new(
+                ErrorCode::UNEXPECTED_MESSAGE,
+                u32::from(crate::message::message_type::PLANT_SAMPLE),
+            ));
+        }
         match running.tracker.observe(sample.sequence) {
             Ok(()) | Err(SequenceError::Gap { .. }) => {}
             Err(SequenceError::Duplicate { .. }) => {

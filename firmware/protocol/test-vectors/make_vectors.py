@@ -308,7 +308,7 @@ DECODE_ERRORS = [
     ("reset_with_a_field", raw_frame(b"\x7f\x00"), 6, None),
     # Length before version: a 10-byte handshake with version 2 is BadLength, not version 2.
     ("handshake_short_with_version_2", raw_frame(bytes([0x01, 2, 0, 0, 0, 0, 0, 0])), 6, None),
-    ("handshake_version_2", raw_frame(with_byte(HS, 1, 2)), 7, 2),
+    ("handshake_version_3", raw_frame(with_byte(HS, 1, 3)), 7, 3),
     # Version before flags, pacing and kind.
     ("handshake_version_0_bad_flags_unknown_kind",
      raw_frame(with_byte(with_byte(with_byte(HS, 1, 0), 2, 0x80), 8, 9)), 7, 0),
@@ -326,7 +326,7 @@ DECODE_ERRORS = [
     ("handshake_open_loop_source_3", raw_frame(HS[:8] + bytes([2, 3])), 10, None),
     ("handshake_open_loop_schedule_count_9",
      raw_frame(HS[:8] + bytes([2, 2, 0, 9]) + f32(0.0) * 18), 10, None),
-    ("handshake_ack_version_2", raw_frame(bytes([0x02, 2, 1])), 7, 2),
+    ("handshake_ack_version_3", raw_frame(bytes([0x02, 3, 1])), 7, 3),
     ("handshake_ack_unknown_kind", raw_frame(bytes([0x02, 1, 6])), 9, 6),
     ("handshake_ack_long", raw_frame(bytes([0x02, 1, 1, 0])), 6, None),
     ("error_text_65_bytes", raw_frame(bytes([0x7E, 3, 0, 0, 0, 0]) + b"x" * 65), 6, None),
@@ -728,7 +728,7 @@ def state_machine_session() -> dict:
     for message in (s(0), pose, command, ack, plant_error, {"type": "reset"}):
         steps.append(message_step(session, message))
     for name in ("crc_mismatch", "handshake_flags_bit_1", "handshake_pid_form_2",
-                 "handshake_version_2", "handshake_unknown_kind_6", "handshake_ack_version_2"):
+                 "handshake_version_3", "handshake_unknown_kind_6", "handshake_ack_version_3"):
         steps.append(error_step(session, name))
     steps.append(message_step(session, invalid))
     steps.append(message_step(session, bad_leg))
@@ -747,7 +747,7 @@ def state_machine_session() -> dict:
         steps.append(message_step(session, message))
     for name in ("crc_mismatch", "unknown_type", "plant_sample_one_byte_short",
                  "handshake_flags_bit_1", "handshake_pid_form_2", "error_text_65_bytes",
-                 "handshake_version_2", "handshake_unknown_kind_6", "handshake_ack_unknown_kind",
+                 "handshake_version_3", "handshake_unknown_kind_6", "handshake_ack_unknown_kind",
                  "too_short_two_bytes", "cobs_block_past_the_end", "oversized_406_bytes"):
         steps.append(error_step(session, name))
     steps.append(message_step(session, s(501)))       # still running after all of those

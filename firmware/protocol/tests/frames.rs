@@ -123,8 +123,8 @@ fn unknown_versions_fields_and_controllers_are_typed_errors() {
         decode_all(&frame_of_body(&changed))
     };
     assert_eq!(
-        with(1, 2),
-        [Err(DecodeError::UnsupportedVersion { received: 2 })]
+        with(1, 3),
+        [Err(DecodeError::UnsupportedVersion { received: 3 })]
     );
     assert_eq!(
         with(2, 0x80),
