@@ -37,9 +37,12 @@ pub struct RunArgs {
 
     /// How the plant paces the loop on qemu and serial: `lockstep` (wait for each command;
     /// reproducible bit for bit) or `realtime` (a sample every controller period of wall time,
-    /// the newest command applied, late ones counted as misses).
+    /// the newest command applied, late ones counted as misses), in lockstep v1; `pipelined`
+    /// (real time in the pipelined full-duplex mode of PROTOCOL.md §13: compact frames, each
+    /// command applied one period after its sample) or `pipelined-lockstep` (the same mode and
+    /// delay, paced in lockstep: reproducible bit for bit, on sim too).
     #[arg(long, default_value = "lockstep", value_name = "PACING", value_parser = parse_pacing)]
-    pub pacing: Pacing,
+    pub pacing: PacingChoice,
 
     /// On serial, run real-time scenarios whose period is shorter than one round trip on the
     /// wire at --baud (refused otherwise): every sample then misses, and the run counts the
@@ -128,7 +131,8 @@ fn check_wire_limit(args: &RunArgs, runs: &crate::shard::ShardRuns) -> Result<()
     if !matches!(args.target, TargetSpec::Serial(_)) {
         return Ok(());
     }
-    let fastest_us = target::timing::shortest_period_us(args.baud);
+    let pipelined = args.pacing.pipelined;
+    let fastest_us = target::timing::shortest_period_us_in(pipelined, args.baud);
     let mut short: Vec<(String, f64)> = Vec::new();
     for position in 0..runs.len() {
         let item = runs.item(position);
@@ -150,17 +154,22 @@ fn check_wire_limit(args: &RunArgs, runs: &crate::shard::ShardRuns) -> Result<()
     if short.len() > NAMES_SHOWN {
         names.push(format!("and {} more", short.len() - NAMES_SHOWN));
     }
-    let rate_hz = target::timing::wire_limited_rate_hz(args.baud);
+    let rate_hz = target::timing::wire_limited_rate_hz_in(pipelined, args.baud);
     let what = format!(
-        "{} scenario(s) with a period shorter than one round trip on the wire at {} baud 8N1 \
+        "{} scenario(s) with a period shorter than {} on the wire at {} baud 8N1 \
          ({} bytes = {:.3} ms, at most {rate_hz:.1} Hz): {}",
         short.len(),
+        if pipelined {
+            "one pipelined frame (PROTOCOL.md §13.7)"
+        } else {
+            "one round trip"
+        },
         args.baud,
-        target::timing::wire_bytes_per_round_trip(),
+        target::timing::wire_bytes_per_period(pipelined),
         fastest_us as f64 * 1e-3,
         names.join(", ")
     );
-    match args.pacing {
+    match args.pacing.pacing {
         Pacing::Lockstep => {
             eprintln!(
                 "warning: {what}\n  lockstep runs them at most at {rate_hz:.1} round trips/s \
@@ -190,14 +199,27 @@ fn parse_target(text: &str) -> Result<TargetSpec, String> {
     text.parse()
 }
 
-fn parse_pacing(text: &str) -> Result<Pacing, String> {
-    match text {
-        "lockstep" => Ok(Pacing::Lockstep),
-        "realtime" | "real-time" | "real_time" => Ok(Pacing::RealTime),
-        _ => Err(format!(
-            "unknown pacing `{text}`: use `lockstep` or `realtime`"
-        )),
-    }
+/// `--pacing`: the wire's pacing and whether the pipelined mode (PROTOCOL.md §13) is used.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PacingChoice {
+    pub pacing: Pacing,
+    pub pipelined: bool,
+}
+
+fn parse_pacing(text: &str) -> Result<PacingChoice, String> {
+    let (pacing, pipelined) = match text {
+        "lockstep" => (Pacing::Lockstep, false),
+        "realtime" | "real-time" | "real_time" => (Pacing::RealTime, false),
+        "pipelined" => (Pacing::RealTime, true),
+        "pipelined-lockstep" => (Pacing::Lockstep, true),
+        _ => {
+            return Err(format!(
+                "unknown pacing `{text}`: use `lockstep`, `realtime`, `pipelined` or \
+                 `pipelined-lockstep`"
+            ))
+        }
+    };
+    Ok(PacingChoice { pacing, pipelined })
 }
 
 pub fn execute(args: &RunArgs) -> u8 {
@@ -282,6 +304,7 @@ pub fn execute(args: &RunArgs) -> u8 {
         baud: args.baud,
         firmware: args.firmware.clone(),
         log_dir: args.out.clone(),
+        pipelined: args.pacing.pipelined,
     };
     if let Err(message) = check_wire_limit(args, &runs) {
         eprintln!("{message}");
@@ -364,7 +387,7 @@ pub fn execute(args: &RunArgs) -> u8 {
         out_dir: args.out.clone(),
         record: !args.no_record,
         target_name: args.target.to_string(),
-        pacing: args.pacing,
+        pacing: args.pacing.pacing,
         baud: args.baud,
         live,
     };
@@ -595,8 +618,13 @@ fn run_isolated(
     let scenario_progress = progress.start(&scenario.name, scenario.period_count() + 1);
     let started = Instant::now();
     let result = catch_unwind(AssertUnwindSafe(|| {
-        let mut link = target::connect(target, scenario.controller_period_s, &scenario.name)
-            .map_err(|e| crate::execute::RunError(e.to_string()))?;
+        let mut link = target::connect(
+            target,
+            scenario.controller_period_s,
+            scenario.params.leg.stroke_min_m,
+            &scenario.name,
+        )
+        .map_err(|e| crate::execute::RunError(e.to_string()))?;
         run_scenario(&scenario, link.as_mut(), options, &scenario_progress)
     }));
     let mut report = match result {

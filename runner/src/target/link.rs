@@ -7,6 +7,7 @@ use super::{ControllerLink, Exchange, ExchangeTiming, LinkError};
 use std::collections::VecDeque;
 use std::io;
 use std::time::{Duration, Instant};
+use stewart_protocol::pipelined::{self, CompactSample, PipelinedHandshake};
 use stewart_protocol::{
     encode_frame, Command, DecodeError, ErrorCode, ErrorReport, FrameDecoder, Handshake,
     HandshakeAck, Message, Pacing, PlantSample, MAX_FRAME_BYTES,
@@ -74,6 +75,12 @@ pub struct PlantSession<S: ByteStream> {
     /// first, and the sum of their bytes.
     unanswered: VecDeque<(u16, u32)>,
     backlog_bytes: u32,
+    /// The pipelined mode (PROTOCOL.md §13): the leg origin, µm.
+    pipelined_origin_um: Option<i32>,
+    /// Pipelined: the samples in flight (count since the handshake, plant sequence, send time).
+    in_flight: VecDeque<(u64, u16, Instant)>,
+    /// Pipelined lockstep: the command that waits one period.
+    delayed: Option<Command>,
 }
 
 /// True when sequence `k` is newer than `l` (modulo 2¹⁶, PROTOCOL.md §5.2).
@@ -108,7 +115,139 @@ impl<S: ByteStream> PlantSession<S> {
             last_heard: None,
             unanswered: VecDeque::new(),
             backlog_bytes: 0,
+            pipelined_origin_um: None,
+            in_flight: VecDeque::new(),
+            delayed: None,
         }
+    }
+
+    /// Lockstep v1 (`None`) or the pipelined mode with the leg origin in µm.
+    pub fn set_pipelined(&mut self, origin_um: Option<i32>) {
+        self.pipelined_origin_um = origin_um;
+    }
+
+    /// Pipelined, real time (PROTOCOL.md §13.4, §13.6): sample k leaves at `start + kT` as a
+    /// CompactSample; what is applied during period k is command k−1, due by `start + (k+1)T`
+    /// (the next sample); a miss holds the newest command.
+    fn pipelined_real_time_exchange(
+        &mut self,
+        sample: &PlantSample,
+        origin_um: i32,
+    ) -> Result<Exchange, LinkError> {
+        let k = sample.sequence;
+        let count = self.samples_sent;
+        let now = Instant::now();
+        let start = *self.schedule_start.get_or_insert(now);
+        let scheduled = start + self.period.mul_f64(count as f64);
+        self.samples_sent += 1;
+        if let Some(wait) = scheduled.checked_duration_since(Instant::now()) {
+            std::thread::sleep(wait);
+        }
+        let compact = CompactSample::from_sample(sample, pipelined::sequence_of(count), origin_um);
+        let bytes = self.send_messages(false, &[Message::CompactSample(compact)])?;
+        let sent = Instant::now();
+        self.in_flight.push_back((count, k, sent));
+        self.unanswered.push_back((k, bytes as u32));
+        self.backlog_bytes = self.backlog_bytes.saturating_add(bytes as u32);
+        let jitter_s = (sent - scheduled).as_secs_f64();
+        let period_s = self
+            .last_send
+            .map_or(0.0, |last| (sent - last).as_secs_f64());
+        self.last_send = Some(sent);
+        let zero = Command {
+            sequence: k.wrapping_sub(1),
+            voltage_mv: [0; 6],
+            compute_time_us: 0,
+        };
+        if count == 0 {
+            // Period 0 applies zero volts (§13.4): nothing is awaited yet.
+            let mut timing = self.timing(period_s, jitter_s, Duration::ZERO, &zero);
+            timing.round_trip_s = f64::NAN;
+            timing.compute_s = f64::NAN;
+            return Ok(Exchange {
+                command: zero,
+                timing,
+            });
+        }
+        let awaited = count - 1;
+        let deadline = scheduled + self.period;
+        while let Some(frame) = self.next_frame(deadline)? {
+            match frame {
+                Ok(Message::CompactCommand(compact)) => {
+                    let arrived = Instant::now();
+                    // Which sample it answers: the in-flight one with its sequence.
+                    let Some(position) = self
+                        .in_flight
+                        .iter()
+                        .position(|&(c, _, _)| pipelined::sequence_of(c) == compact.sequence)
+                    else {
+                        self.counters.discarded += 1;
+                        continue;
+                    };
+                    let (j, plant_sequence, sent_j) = self.in_flight[position];
+                    self.in_flight.drain(..=position);
+                    self.last_heard = Some(arrived);
+                    self.answered(plant_sequence);
+                    // Command j was due before sample j+2 was sent.
+                    if arrived > start + self.period.mul_f64((j + 2) as f64) {
+                        self.counters.late_commands += 1;
+                    }
+                    let command = compact.to_command(plant_sequence);
+                    let newest = self.newest_command.map(|c| c.sequence);
+                    if newest.is_none_or(|l| is_newer(plant_sequence, l)) {
+                        self.newest_command = Some(command);
+                    } else {
+                        self.counters.discarded += 1;
+                    }
+                    if j >= awaited {
+                        return Ok(Exchange {
+                            command,
+                            timing: self.timing(period_s, jitter_s, arrived - sent_j, &command),
+                        });
+                    }
+                }
+                Ok(Message::Error(report)) if report.code == ErrorCode::DECODE_FAILED => {
+                    self.counters.corrupt_frames += 1;
+                }
+                Ok(Message::Error(report)) => {
+                    return Err(LinkError(format!(
+                        "the controller answered sample {k} with error {}",
+                        describe_report(&report)
+                    )));
+                }
+                Ok(_) => self.counters.discarded += 1,
+                Err(_) => self.counters.corrupt_frames += 1,
+            }
+        }
+        self.counters.misses += 1;
+        let timeout = self.command_timeout();
+        if self
+            .last_heard
+            .is_some_and(|heard| heard.elapsed() >= timeout)
+        {
+            let _ = self.send_messages(
+                false,
+                &[Message::Error(ErrorReport::new(
+                    ErrorCode::TIMEOUT,
+                    u32::from(k),
+                ))],
+            );
+            return Err(LinkError(format!(
+                "the controller stopped answering in the pipelined mode: no Command for {} ms \
+                 up to sample {k}; {} samples missed so far{}",
+                timeout.as_millis(),
+                self.counters.misses,
+                self.stream.failure_context()
+            )));
+        }
+        let held = self.newest_command.unwrap_or(zero);
+        let mut timing = self.timing(period_s, jitter_s, Duration::ZERO, &held);
+        timing.round_trip_s = f64::NAN;
+        timing.compute_s = f64::NAN;
+        Ok(Exchange {
+            command: held,
+            timing,
+        })
     }
 
     #[cfg(test)]
@@ -203,9 +342,31 @@ impl<S: ByteStream> PlantSession<S> {
     /// timeout or an Error 6. An undecodable frame costs only itself: it is counted and dropped,
     /// and the wait for the valid Command goes on until the timeout.
     fn lockstep_exchange(&mut self, sample: &PlantSample) -> Result<Exchange, LinkError> {
+        let Some(origin_um) = self.pipelined_origin_um else {
+            return self.lockstep_round_trip(sample, Message::PlantSample(*sample));
+        };
+        // Pipelined, lockstep pacing (§13.4): command k is applied during period k+1.
+        let count = self.samples_sent;
+        self.samples_sent += 1;
+        let compact = CompactSample::from_sample(sample, pipelined::sequence_of(count), origin_um);
+        let mut exchange = self.lockstep_round_trip(sample, Message::CompactSample(compact))?;
+        let zero = Command {
+            sequence: sample.sequence.wrapping_sub(1),
+            voltage_mv: [0; 6],
+            compute_time_us: 0,
+        };
+        exchange.command = self.delayed.replace(exchange.command).unwrap_or(zero);
+        Ok(exchange)
+    }
+
+    /// Sends `message` (sample k, v1 or compact) and waits for its command, retransmitting.
+    fn lockstep_round_trip(
+        &mut self,
+        sample: &PlantSample,
+        message: Message,
+    ) -> Result<Exchange, LinkError> {
         let k = sample.sequence;
         let timeout = self.command_timeout();
-        let message = Message::PlantSample(*sample);
         let corrupt_before = self.counters.corrupt_frames;
         let (mut timeouts, mut decode_failed) = (0u32, 0u32);
         for attempt in 0..=MAX_RETRANSMISSIONS {
@@ -224,6 +385,14 @@ impl<S: ByteStream> PlantSession<S> {
             let mut retransmit_now = false;
             while let Some(frame) = self.next_frame(deadline)? {
                 match frame {
+                    Ok(Message::CompactCommand(compact)) if matches!(message, Message::CompactSample(ref c) if c.sequence == compact.sequence) =>
+                    {
+                        let command = compact.to_command(k);
+                        return Ok(Exchange {
+                            command,
+                            timing: self.timing(period_s, 0.0, sent.elapsed(), &command),
+                        });
+                    }
                     Ok(Message::Command(command)) if command.sequence == k => {
                         return Ok(Exchange {
                             command,
@@ -408,7 +577,16 @@ impl<S: ByteStream> ControllerLink for PlantSession<S> {
         self.last_heard = None;
         self.unanswered.clear();
         self.backlog_bytes = 0;
-        let message = Message::Handshake(handshake.clone());
+        self.in_flight.clear();
+        self.delayed = None;
+        let message = match self.pipelined_origin_um {
+            Some(leg_origin_um) => Message::PipelinedHandshake(PipelinedHandshake {
+                base: handshake.clone(),
+                leg_origin_um,
+            }),
+            None => Message::Handshake(handshake.clone()),
+        };
+        let pipelined = self.pipelined_origin_um.is_some();
         for _ in 0..HANDSHAKE_ATTEMPTS {
             self.discard_input()?;
             // Reset first: a board left running by an earlier run starts from scratch.
@@ -417,8 +595,26 @@ impl<S: ByteStream> ControllerLink for PlantSession<S> {
             let deadline = Instant::now() + HANDSHAKE_TIMEOUT;
             while let Some(frame) = self.next_frame(deadline)? {
                 match frame {
+                    Ok(Message::PipelinedAck(ack))
+                        if pipelined && ack.controller_kind == handshake.controller.kind() =>
+                    {
+                        self.last_heard = Some(Instant::now());
+                        return Ok(ack);
+                    }
+                    Ok(Message::Error(report))
+                        if pipelined
+                            && report.code == ErrorCode::UNSUPPORTED_VERSION
+                            && report.detail == u32::from(pipelined::PIPELINED_VERSION) =>
+                    {
+                        return Err(LinkError(
+                            "the controller does not offer the pipelined mode (it answered the \
+                             version-2 handshake with Error 1, detail 2: it speaks lockstep v1 \
+                             only, PROTOCOL.md §13.1); run with --pacing lockstep or realtime"
+                                .to_string(),
+                        ));
+                    }
                     Ok(Message::HandshakeAck(ack))
-                        if ack.controller_kind == handshake.controller.kind() =>
+                        if !pipelined && ack.controller_kind == handshake.controller.kind() =>
                     {
                         self.last_heard = Some(Instant::now());
                         return Ok(ack);
@@ -478,7 +674,10 @@ impl<S: ByteStream> ControllerLink for PlantSession<S> {
     fn exchange(&mut self, sample: &PlantSample) -> Result<Exchange, LinkError> {
         match self.pacing {
             Pacing::Lockstep => self.lockstep_exchange(sample),
-            Pacing::RealTime => self.real_time_exchange(sample),
+            Pacing::RealTime => match self.pipelined_origin_um {
+                Some(origin_um) => self.pipelined_real_time_exchange(sample, origin_um),
+                None => self.real_time_exchange(sample),
+            },
         }
     }
 }

@@ -122,6 +122,8 @@ pub struct TargetOptions {
     pub firmware: Option<PathBuf>,
     /// Where `qemu` writes each run's firmware log (`<dir>/<scenario>.firmware.defmt`).
     pub log_dir: PathBuf,
+    /// The pipelined full-duplex mode (PROTOCOL.md §13) instead of lockstep v1.
+    pub pipelined: bool,
 }
 
 /// Checks, before any scenario runs, that the target can be used at all.
@@ -133,20 +135,31 @@ pub fn check_available(options: &TargetOptions) -> Result<(), LinkError> {
     }
 }
 
-/// Connects to the target for the scenario `run_name` with sampling period `period_s`.
+/// Connects to the target for the scenario `run_name` with sampling period `period_s`; in the
+/// pipelined mode the compact leg fields count from `leg_origin_m` (the stroke's shortest leg).
 pub fn connect(
     options: &TargetOptions,
     period_s: f64,
+    leg_origin_m: f64,
     run_name: &str,
 ) -> Result<Box<dyn ControllerLink>, LinkError> {
+    let origin_um = options
+        .pipelined
+        .then(|| stewart_protocol::quant::um_from_m(leg_origin_m));
     match &options.spec {
-        TargetSpec::Sim => Ok(Box::new(sim::SimLink::new(period_s))),
+        TargetSpec::Sim => Ok(Box::new(sim::SimLink::with_mode(period_s, origin_um))),
         TargetSpec::Qemu => {
             let firmware = qemu::check_available(options.firmware.as_deref())?;
             let log = options.log_dir.join(format!("{run_name}.firmware.defmt"));
-            Ok(Box::new(qemu::connect(&firmware, &log)?))
+            let mut link = qemu::connect(&firmware, &log)?;
+            link.set_pipelined(origin_um);
+            Ok(Box::new(link))
         }
-        TargetSpec::Serial(path) => Ok(Box::new(serial::connect(path, options.baud)?)),
+        TargetSpec::Serial(path) => {
+            let mut link = serial::connect(path, options.baud)?;
+            link.set_pipelined(origin_um);
+            Ok(Box::new(link))
+        }
     }
 }
 

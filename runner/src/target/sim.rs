@@ -12,24 +12,73 @@
 //! closed loop both ways and compares every command.
 
 use super::{ControllerLink, Exchange, ExchangeTiming, LinkError};
+use stewart_protocol::pipelined::{self, CompactSample, PipelinedHandshake};
 use stewart_protocol::{
-    decode_frame_in_place, encode_frame, ControllerSession, Handshake, HandshakeAck, Message,
-    PlantSample, MAX_FRAME_BYTES,
+    decode_frame_in_place, encode_frame, Command, ControllerSession, Handshake, HandshakeAck,
+    Message, PlantSample, MAX_FRAME_BYTES,
 };
 
 pub struct SimLink {
     session: ControllerSession,
     period_s: f64,
     frame: [u8; MAX_FRAME_BYTES],
+    /// The pipelined mode (PROTOCOL.md §13): the leg origin, µm.
+    pipelined_origin_um: Option<i32>,
+    /// Pipelined: samples sent since the handshake, and the command that waits one period.
+    samples_sent: u64,
+    delayed: Option<Command>,
 }
 
 impl SimLink {
+    /// Lockstep v1.
     pub fn new(period_s: f64) -> Self {
+        Self::with_mode(period_s, None)
+    }
+
+    /// Lockstep v1, or the pipelined mode when `pipelined_origin_um` is given.
+    pub fn with_mode(period_s: f64, pipelined_origin_um: Option<i32>) -> Self {
         SimLink {
             session: ControllerSession::new(),
             period_s,
             frame: [0; MAX_FRAME_BYTES],
+            pipelined_origin_um,
+            samples_sent: 0,
+            delayed: None,
         }
+    }
+
+    /// Pipelined (PROTOCOL.md §13.4): sample k goes through the wire as a CompactSample, its
+    /// command comes back through the wire and is applied one period later; period 0 gets 0 V.
+    fn pipelined_exchange(
+        &mut self,
+        sample: &PlantSample,
+        origin_um: i32,
+    ) -> Result<Command, LinkError> {
+        let count = self.samples_sent;
+        self.samples_sent += 1;
+        let compact = CompactSample::from_sample(sample, pipelined::sequence_of(count), origin_um);
+        let command = match self.round_trip(&Message::CompactSample(compact))? {
+            Some(Message::CompactCommand(command)) => command.to_command(sample.sequence),
+            Some(Message::Error(report)) => {
+                return Err(LinkError(format!(
+                    "controller error on sample {}: {} ({})",
+                    sample.sequence,
+                    report.code.name(),
+                    report.text()
+                )))
+            }
+            other => {
+                return Err(LinkError(format!(
+                    "unexpected reply to sample {}: {other:?}",
+                    sample.sequence
+                )))
+            }
+        };
+        Ok(self.delayed.replace(command).unwrap_or(Command {
+            sequence: sample.sequence.wrapping_sub(1),
+            voltage_mv: [0; 6],
+            compute_time_us: 0,
+        }))
     }
 
     /// Sends `message` through the wire format and returns what arrives on the other side.
@@ -58,8 +107,17 @@ impl SimLink {
 
 impl ControllerLink for SimLink {
     fn handshake(&mut self, handshake: &Handshake) -> Result<HandshakeAck, LinkError> {
-        match self.round_trip(&Message::Handshake(handshake.clone()))? {
-            Some(Message::HandshakeAck(ack)) => Ok(ack),
+        self.samples_sent = 0;
+        self.delayed = None;
+        let message = match self.pipelined_origin_um {
+            Some(leg_origin_um) => Message::PipelinedHandshake(PipelinedHandshake {
+                base: handshake.clone(),
+                leg_origin_um,
+            }),
+            None => Message::Handshake(handshake.clone()),
+        };
+        match self.round_trip(&message)? {
+            Some(Message::HandshakeAck(ack)) | Some(Message::PipelinedAck(ack)) => Ok(ack),
             Some(Message::Error(report)) => Err(LinkError(format!(
                 "controller rejected the handshake: {} ({})",
                 report.code.name(),
@@ -72,6 +130,18 @@ impl ControllerLink for SimLink {
     }
 
     fn exchange(&mut self, sample: &PlantSample) -> Result<Exchange, LinkError> {
+        if let Some(origin_um) = self.pipelined_origin_um {
+            let command = self.pipelined_exchange(sample, origin_um)?;
+            return Ok(Exchange {
+                command,
+                timing: ExchangeTiming {
+                    period_s: self.period_s,
+                    round_trip_s: 0.0,
+                    compute_s: 0.0,
+                    ..ExchangeTiming::default()
+                },
+            });
+        }
         // Simulation time only: the controller's compute-time clock reads 0.
         match self.session.handle(&Message::PlantSample(*sample), || 0) {
             Some(Message::Command(command)) => Ok(Exchange {

@@ -6,7 +6,10 @@
 
 use crate::signals::{SampleRow, SignalGroup, SignalId};
 use serde::{Deserialize, Serialize};
-use stewart_protocol::{encode_frame, Command, Message, Pacing, PlantSample, MAX_FRAME_BYTES};
+use stewart_protocol::{
+    encode_frame, Command, CompactCommand, CompactSample, Message, Pacing, PlantSample,
+    MAX_FRAME_BYTES,
+};
 
 /// Bit times per byte on an 8N1 UART (start bit, 8 data bits, stop bit).
 pub const BITS_PER_BYTE_8N1: u32 = 10;
@@ -110,10 +113,36 @@ pub fn wire_limited_rate_hz(baud: u32) -> f64 {
     f64::from(baud) / f64::from(BITS_PER_BYTE_8N1) / wire_bytes_per_round_trip() as f64
 }
 
-/// The shortest period, in whole µs (the protocol's unit), that fits one round trip on a UART at
-/// `baud` 8N1: `ceil(bytes · 10 / baud · 10⁶)` (5903 µs at 115200).
-pub fn shortest_period_us(baud: u32) -> u64 {
-    let bits = wire_bytes_per_round_trip() as u64 * u64::from(BITS_PER_BYTE_8N1);
+/// Bytes of the fuller direction of one pipelined period: a CompactSample frame (21) against a
+/// CompactCommand frame (19), sent at once in both directions (PROTOCOL.md §13.7).
+pub fn pipelined_wire_bytes_per_period() -> usize {
+    let mut frame = [0u8; MAX_FRAME_BYTES];
+    let mut len = |message: &Message| encode_frame(message, &mut frame).expect("fixed-size frame");
+    let sample =
+        CompactSample::from_sample(&PlantSample::from_si(0, 0.0, &[0.0; 6], &[0.0; 6]), 0, 0);
+    let command = CompactCommand::from_voltages(0, &[0.0; 6], 0);
+    len(&Message::CompactSample(sample)).max(len(&Message::CompactCommand(command)))
+}
+
+/// The bytes a period costs on the wire: the round trip of lockstep v1, or the fuller direction
+/// of the pipelined mode.
+pub fn wire_bytes_per_period(pipelined: bool) -> usize {
+    if pipelined {
+        pipelined_wire_bytes_per_period()
+    } else {
+        wire_bytes_per_round_trip()
+    }
+}
+
+/// Periods per second the wire allows at `baud` 8N1 in the mode.
+pub fn wire_limited_rate_hz_in(pipelined: bool, baud: u32) -> f64 {
+    f64::from(baud) / f64::from(BITS_PER_BYTE_8N1) / wire_bytes_per_period(pipelined) as f64
+}
+
+/// The shortest period, whole µs, that fits the mode's bytes per period at `baud` 8N1 (5903 µs
+/// for lockstep v1, 1823 µs pipelined, at 115200).
+pub fn shortest_period_us_in(pipelined: bool, baud: u32) -> u64 {
+    let bits = wire_bytes_per_period(pipelined) as u64 * u64::from(BITS_PER_BYTE_8N1);
     (bits * 1_000_000).div_ceil(u64::from(baud.max(1)))
 }
 
@@ -215,9 +244,28 @@ mod tests {
         assert!((wire_limited_rate_hz(115_200) - 115_200.0 / 680.0).abs() < 1e-9);
         assert!((wire_limited_rate_hz(115_200) - 169.41).abs() < 0.01);
         // 680 bit times at 115200 baud: 5902.78 µs, rounded up to whole µs.
-        assert_eq!(shortest_period_us(115_200), 5903);
-        assert_eq!(shortest_period_us(921_600), 738);
-        assert!(1e6 / shortest_period_us(230_400) as f64 <= wire_limited_rate_hz(230_400));
+        assert_eq!(shortest_period_us_in(false, 115_200), 5903);
+        assert_eq!(shortest_period_us_in(false, 921_600), 738);
+        assert!(
+            1e6 / shortest_period_us_in(false, 230_400) as f64 <= wire_limited_rate_hz(230_400)
+        );
+    }
+
+    #[test]
+    fn pipelined_wire_limits_are_those_of_protocol_md_13_7() {
+        assert_eq!(wire_bytes_per_period(true), 21);
+        assert_eq!(wire_bytes_per_period(false), 68);
+        for (baud, hz, us) in [
+            (115_200, 548.571, 1823),
+            (230_400, 1097.143, 912),
+            (921_600, 4388.571, 228),
+        ] {
+            assert!(
+                (wire_limited_rate_hz_in(true, baud) - hz).abs() < 1e-3,
+                "{baud}"
+            );
+            assert_eq!(shortest_period_us_in(true, baud), us, "{baud}");
+        }
     }
 
     fn distribution(values: impl IntoIterator<Item = f64>) -> Option<Distribution> {
