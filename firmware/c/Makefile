@@ -31,12 +31,13 @@ LIB_SOURCES := src/stewart_control.c src/stewart_pid.c src/stewart_open_loop.c \
                src/stewart_controller.c src/stewart_protocol.c src/stewart_session.c
 HEADERS     := $(wildcard include/*.h) src/stewart_bytes.h
 VECTORS     ?= ../protocol/test-vectors/frames.json
+PIPELINED_VECTORS ?= ../protocol/test-vectors/pipelined.json
 
 HOST_OBJS := $(LIB_SOURCES:src/%.c=build/host/%.o)
 ARM_OBJS  := $(LIB_SOURCES:src/%.c=build/arm/%.o)
 TEST_OBJS := $(LIB_SOURCES:src/%.c=build/test/%.o)
 TESTS     := build/test/test_vectors build/test/test_pid build/test/test_decoder_robustness \
-             build/test/test_session build/test/test_differential
+             build/test/test_session build/test/test_differential build/test/test_pipelined
 CARGO     ?= cargo
 # e.g. CARGO_FLAGS=--offline where the crates are already in the local cache
 CARGO_FLAGS ?=
@@ -68,11 +69,14 @@ build/test/%.o: src/%.c $(HEADERS) | build/test
 	$(CC) $(TEST_CFLAGS) -c $< -o $@
 build/test/test_vectors: tests/test_vectors.c tests/json_mini.c tests/json_mini.h $(TEST_OBJS)
 	$(CC) $(TEST_CFLAGS) tests/test_vectors.c tests/json_mini.c $(TEST_OBJS) -o $@
+build/test/test_pipelined: tests/test_pipelined.c tests/json_mini.c tests/json_mini.h $(TEST_OBJS)
+	$(CC) $(TEST_CFLAGS) tests/test_pipelined.c tests/json_mini.c $(TEST_OBJS) -o $@
 build/test/test_%: tests/test_%.c tests/check.h $(TEST_OBJS)
 	$(CC) $(TEST_CFLAGS) $< $(TEST_OBJS) -o $@
 
 unit-test: $(TESTS)
 	build/test/test_vectors $(VECTORS)
+	build/test/test_pipelined $(PIPELINED_VECTORS)
 	build/test/test_pid
 	build/test/test_decoder_robustness
 	build/test/test_session

@@ -45,6 +45,15 @@ extern "C" {
 #define STEWART_I24_MAX 8388607L
 /** Largest voltage magnitude on the wire, mV. */
 #define STEWART_VOLTAGE_MV_MAX 32767
+/** The pipelined mode (§13): handshake version, mode byte, header bytes before the kind. */
+#define STEWART_PIPELINED_VERSION 2u
+#define STEWART_MODE_PIPELINED 1u
+#define STEWART_PIPELINED_HANDSHAKE_HEADER_BYTES 14u
+/** Compact frames: payload lengths incl. CRC, the sequence modulus and the leg field. */
+#define STEWART_COMPACT_SAMPLE_PAYLOAD_BYTES 19u
+#define STEWART_COMPACT_COMMAND_PAYLOAD_BYTES 17u
+#define STEWART_COMPACT_SEQUENCE_MODULUS 252u
+#define STEWART_LEG_OFFSET_MAX_UM 131071u
 
 /* ---- messages (PROTOCOL.md §3) ----------------------------------------------------------------- */
 
@@ -54,7 +63,9 @@ typedef enum {
     STEWART_MSG_HANDSHAKE_ACK = 0x02,
     STEWART_MSG_PLANT_SAMPLE = 0x10,
     STEWART_MSG_PLANT_POSE = 0x11,
+    STEWART_MSG_COMPACT_SAMPLE = 0x12,
     STEWART_MSG_COMMAND = 0x20,
+    STEWART_MSG_COMPACT_COMMAND = 0x21,
     STEWART_MSG_ERROR = 0x7E,
     STEWART_MSG_RESET = 0x7F
 } stewart_message_type;
@@ -68,12 +79,29 @@ typedef struct {
     stewart_pacing pacing;
     bool pose_stream;      /**< flags bit 0: a PlantPose precedes every PlantSample */
     stewart_controller_config controller;
+    bool pipelined;        /**< version 2: the pipelined mode (§13.2) */
+    int32_t leg_origin_um; /**< version 2: what the 17-bit leg fields count from, µm */
 } stewart_handshake;
 
 /** Controller → plant: the session is open. */
 typedef struct {
     uint8_t controller_kind; /**< the kind that was built */
+    bool pipelined;          /**< version 2 (answers a version-2 handshake) */
 } stewart_handshake_ack;
+
+/** Plant → controller, pipelined mode (§13.3): 17-bit offsets above the origin. */
+typedef struct {
+    uint8_t sequence;                              /**< k mod 252 */
+    uint32_t measured_offset_um[STEWART_LEG_COUNT]; /**< 0…131071 */
+    uint32_t reference_offset_um;                  /**< of leg sequence mod 6 */
+} stewart_compact_sample;
+
+/** Controller → plant, pipelined mode (§13.3). */
+typedef struct {
+    uint8_t sequence;
+    int16_t voltage_mv[STEWART_LEG_COUNT];
+    uint8_t compute_time_us; /**< saturates at 255 */
+} stewart_compact_command;
 
 /** Plant → controller: one sample, wire units. */
 typedef struct {
@@ -127,6 +155,8 @@ typedef struct {
         stewart_plant_pose plant_pose;
         stewart_command command;
         stewart_error_report error;
+        stewart_compact_sample compact_sample;
+        stewart_compact_command compact_command;
     } body;
 } stewart_message;
 

@@ -30,6 +30,15 @@ typedef struct {
     stewart_plant_pose pose;    /**< last PlantPose received */
     bool has_last_command;
     stewart_command last_command;
+    /* The pipelined mode (§13.5), set by a version-2 handshake. */
+    bool pipelined;
+    int32_t leg_origin_um;
+    bool has_reference[STEWART_LEG_COUNT];
+    int32_t reference_um[STEWART_LEG_COUNT]; /**< the last reference received per leg */
+    bool has_last_compact;
+    uint8_t last_compact_sequence;
+    uint32_t compact_count;                  /**< n: samples counted since the handshake */
+    stewart_compact_command last_compact_command;
 } stewart_session;
 
 /** A session waiting for a handshake. */

@@ -439,10 +439,24 @@ static stewart_encode_status write_body(const stewart_message *message, writer *
             handshake->pacing != STEWART_PACING_REAL_TIME) {
             return STEWART_ENCODE_BAD_FIELD;
         }
-        put_u8(w, STEWART_PROTOCOL_VERSION);
-        put_u8(w, handshake->pose_stream ? 1u : 0u);
-        put_u8(w, (uint8_t)handshake->pacing);
-        put_u32(w, handshake->period_us);
+        if (handshake->pipelined) {
+            if (handshake->pose_stream || handshake->leg_origin_um < STEWART_I24_MIN ||
+                (int64_t)handshake->leg_origin_um + (int64_t)STEWART_LEG_OFFSET_MAX_UM >
+                    STEWART_I24_MAX) {
+                return STEWART_ENCODE_BAD_FIELD;
+            }
+            put_u8(w, STEWART_PIPELINED_VERSION);
+            put_u8(w, 0u);
+            put_u8(w, (uint8_t)handshake->pacing);
+            put_u32(w, handshake->period_us);
+            put_u8(w, STEWART_MODE_PIPELINED);
+            put_u32(w, (uint32_t)handshake->leg_origin_um);
+        } else {
+            put_u8(w, STEWART_PROTOCOL_VERSION);
+            put_u8(w, handshake->pose_stream ? 1u : 0u);
+            put_u8(w, (uint8_t)handshake->pacing);
+            put_u32(w, handshake->period_us);
+        }
         put_u8(w, controller->kind);
         switch (controller->kind) {
         case STEWART_CONTROLLER_PID:
@@ -454,9 +468,45 @@ static stewart_encode_status write_body(const stewart_message *message, writer *
         }
     }
     case STEWART_MSG_HANDSHAKE_ACK:
-        put_u8(w, STEWART_PROTOCOL_VERSION);
+        put_u8(w, message->body.handshake_ack.pipelined ? STEWART_PIPELINED_VERSION
+                                                        : STEWART_PROTOCOL_VERSION);
         put_u8(w, message->body.handshake_ack.controller_kind);
         return STEWART_ENCODE_OK;
+    case STEWART_MSG_COMPACT_SAMPLE: {
+        /* Seven 17-bit fields, least significant bit first, in 15 bytes (§13.3). */
+        const stewart_compact_sample *sample = &message->body.compact_sample;
+        uint8_t packed[15];
+        size_t bit;
+        if (sample->sequence >= STEWART_COMPACT_SEQUENCE_MODULUS) {
+            return STEWART_ENCODE_BAD_FIELD;
+        }
+        stewart_zero_bytes(packed, sizeof packed);
+        for (bit = 0; bit < 119u; bit++) {
+            size_t field = bit / 17u;
+            uint32_t value = field < STEWART_LEG_COUNT ? sample->measured_offset_um[field]
+                                                       : sample->reference_offset_um;
+            if (value > STEWART_LEG_OFFSET_MAX_UM) {
+                return STEWART_ENCODE_OUT_OF_RANGE;
+            }
+            if ((value >> (bit % 17u)) & 1u) {
+                packed[bit / 8u] = (uint8_t)(packed[bit / 8u] | (1u << (bit % 8u)));
+            }
+        }
+        put_u8(w, sample->sequence);
+        for (i = 0; i < sizeof packed; i++) {
+            put_u8(w, packed[i]);
+        }
+        return STEWART_ENCODE_OK;
+    }
+    case STEWART_MSG_COMPACT_COMMAND: {
+        const stewart_compact_command *command = &message->body.compact_command;
+        put_u8(w, command->sequence);
+        for (i = 0; i < STEWART_LEG_COUNT; i++) {
+            put_u16(w, i16_bits(command->voltage_mv[i]));
+        }
+        put_u8(w, command->compute_time_us);
+        return STEWART_ENCODE_OK;
+    }
     case STEWART_MSG_PLANT_SAMPLE: {
         const stewart_plant_sample *sample = &message->body.plant_sample;
         put_u16(w, sample->sequence);
@@ -660,11 +710,16 @@ static stewart_decode_status decode_checked(const uint8_t *payload, size_t len,
             return fail_decode(error, STEWART_DECODE_BAD_LENGTH, (uint32_t)len, NULL);
         }
         version = get_u8(&r);
-        if (version != STEWART_PROTOCOL_VERSION) {
+        if (version != STEWART_PROTOCOL_VERSION && version != STEWART_PIPELINED_VERSION) {
             return fail_decode(error, STEWART_DECODE_UNSUPPORTED_VERSION, version, NULL);
         }
+        handshake->pipelined = version == STEWART_PIPELINED_VERSION;
+        if (handshake->pipelined &&
+            len < STEWART_PIPELINED_HANDSHAKE_HEADER_BYTES + STEWART_CRC_BYTES) {
+            return fail_decode(error, STEWART_DECODE_BAD_LENGTH, (uint32_t)len, NULL);
+        }
         flags = get_u8(&r);
-        if ((flags & 0xFEu) != 0u) {
+        if ((flags & (handshake->pipelined ? 0xFFu : 0xFEu)) != 0u) {
             return fail_decode(error, STEWART_DECODE_BAD_FIELD, flags, "flags");
         }
         pacing = get_u8(&r);
@@ -674,6 +729,20 @@ static stewart_decode_status decode_checked(const uint8_t *payload, size_t len,
         handshake->pose_stream = (flags & 1u) != 0u;
         handshake->pacing = (stewart_pacing)pacing;
         handshake->period_us = get_u32(&r);
+        handshake->leg_origin_um = 0;
+        if (handshake->pipelined) {
+            uint8_t mode = get_u8(&r);
+            int32_t origin;
+            if (mode != STEWART_MODE_PIPELINED) {
+                return fail_decode(error, STEWART_DECODE_BAD_FIELD, mode, "mode");
+            }
+            origin = (int32_t)get_u32(&r);
+            if (origin < STEWART_I24_MIN ||
+                (int64_t)origin + (int64_t)STEWART_LEG_OFFSET_MAX_UM > STEWART_I24_MAX) {
+                return fail_decode(error, STEWART_DECODE_BAD_FIELD, 0, "leg_origin_um");
+            }
+            handshake->leg_origin_um = origin;
+        }
         kind = get_u8(&r);
         handshake->controller.kind = kind;
         switch (kind) {
@@ -700,7 +769,7 @@ static stewart_decode_status decode_checked(const uint8_t *payload, size_t len,
         uint8_t kind;
         EXPECT_LEN(STEWART_HANDSHAKE_ACK_PAYLOAD_BYTES);
         version = get_u8(&r);
-        if (version != STEWART_PROTOCOL_VERSION) {
+        if (version != STEWART_PROTOCOL_VERSION && version != STEWART_PIPELINED_VERSION) {
             return fail_decode(error, STEWART_DECODE_UNSUPPORTED_VERSION, version, NULL);
         }
         kind = get_u8(&r);
@@ -708,6 +777,46 @@ static stewart_decode_status decode_checked(const uint8_t *payload, size_t len,
             return fail_decode(error, STEWART_DECODE_UNKNOWN_CONTROLLER, kind, NULL);
         }
         message->body.handshake_ack.controller_kind = kind;
+        message->body.handshake_ack.pipelined = version == STEWART_PIPELINED_VERSION;
+        return STEWART_DECODE_OK;
+    }
+    case STEWART_MSG_COMPACT_SAMPLE: {
+        stewart_compact_sample *sample = &message->body.compact_sample;
+        size_t bit;
+        EXPECT_LEN(STEWART_COMPACT_SAMPLE_PAYLOAD_BYTES);
+        sample->sequence = get_u8(&r);
+        if (sample->sequence >= STEWART_COMPACT_SEQUENCE_MODULUS) {
+            return fail_decode(error, STEWART_DECODE_BAD_FIELD, sample->sequence, "sequence");
+        }
+        if ((payload[16] & 0x80u) != 0u) {
+            return fail_decode(error, STEWART_DECODE_BAD_FIELD, payload[16], "reserved bit 119");
+        }
+        for (i = 0; i < STEWART_LEG_COUNT; i++) {
+            sample->measured_offset_um[i] = 0;
+        }
+        sample->reference_offset_um = 0;
+        for (bit = 0; bit < 119u; bit++) {
+            size_t field = bit / 17u;
+            uint32_t one = (uint32_t)((payload[2u + bit / 8u] >> (bit % 8u)) & 1u) << (bit % 17u);
+            if (field < STEWART_LEG_COUNT) {
+                sample->measured_offset_um[field] |= one;
+            } else {
+                sample->reference_offset_um |= one;
+            }
+        }
+        return STEWART_DECODE_OK;
+    }
+    case STEWART_MSG_COMPACT_COMMAND: {
+        stewart_compact_command *command = &message->body.compact_command;
+        EXPECT_LEN(STEWART_COMPACT_COMMAND_PAYLOAD_BYTES);
+        command->sequence = get_u8(&r);
+        if (command->sequence >= STEWART_COMPACT_SEQUENCE_MODULUS) {
+            return fail_decode(error, STEWART_DECODE_BAD_FIELD, command->sequence, "sequence");
+        }
+        for (i = 0; i < STEWART_LEG_COUNT; i++) {
+            command->voltage_mv[i] = get_i16(&r);
+        }
+        command->compute_time_us = get_u8(&r);
         return STEWART_DECODE_OK;
     }
     case STEWART_MSG_PLANT_SAMPLE: {
@@ -897,7 +1006,7 @@ size_t stewart_decode_error_format(const stewart_decode_error *error, uint8_t *o
     case STEWART_DECODE_UNSUPPORTED_VERSION:
         text_append(&sink, "protocol version ");
         text_append_unsigned(&sink, error->value);
-        text_append(&sink, " not supported (this side speaks 1)");
+        text_append(&sink, " not supported (this side speaks 1 and 2)");
         break;
     case STEWART_DECODE_BAD_FIELD:
         text_append(&sink, "field `");

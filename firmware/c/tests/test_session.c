@@ -179,11 +179,12 @@ int main(void)
     m.type = STEWART_MSG_ERROR;
     CHECK(!stewart_session_handle(&session, &m, ticking_clock, NULL, &reply));
 
-    /* Handshake version 2 → Error 1 (detail 2); unknown kind 9 → Error 2 (detail 9). */
+    /* Handshake version 3 → Error 1 (detail 3; version 2 is the pipelined mode, §13); unknown
+     * kind 9 → Error 2 (detail 9). */
     {
-        uint8_t payload[64] = {0x01, 2, 0, 0, 0x10, 0x27, 0, 0, 1};
+        uint8_t payload[64] = {0x01, 3, 0, 0, 0x10, 0x27, 0, 0, 1};
         CHECK(reply_to_raw(&session, payload, 9, &reply));
-        expect_error(&reply, STEWART_ERROR_UNSUPPORTED_VERSION, 2);
+        expect_error(&reply, STEWART_ERROR_UNSUPPORTED_VERSION, 3);
         payload[1] = 1;
         payload[8] = 9;
         CHECK(reply_to_raw(&session, payload, 9, &reply));
