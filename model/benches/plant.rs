@@ -7,10 +7,12 @@
 //! time (`CLOCK_THREAD_CPUTIME_ID`): time while the thread is preempted is not counted. Set
 //! `STEWART_BENCH_WALL_CLOCK=1` to measure wall-clock time instead.
 
+mod common;
+
 use std::hint::black_box;
 use std::time::Duration;
 
-use criterion::measurement::{Measurement, ValueFormatter, WallTime};
+use common::BenchTime;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use stewart_model::{
     check_pose, hold_voltages, jacobian, motor_force_needed_n, pose_clearances, Driver, Integrator,
@@ -18,59 +20,6 @@ use stewart_model::{
 };
 
 const SUBSTEPS: u64 = 100;
-
-/// CPU time consumed by the calling thread, or wall-clock time when
-/// `STEWART_BENCH_WALL_CLOCK` is set.
-struct BenchTime {
-    wall: WallTime,
-    wall_clock: bool,
-    origin: std::time::Instant,
-}
-
-impl BenchTime {
-    fn now(&self) -> Duration {
-        if self.wall_clock {
-            return self.origin.elapsed();
-        }
-        let mut ts = libc::timespec {
-            tv_sec: 0,
-            tv_nsec: 0,
-        };
-        // SAFETY: `ts` is a valid, writable timespec; CLOCK_THREAD_CPUTIME_ID exists on Linux.
-        let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-        assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
-        Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32)
-    }
-}
-
-impl Measurement for BenchTime {
-    type Intermediate = Duration;
-    type Value = Duration;
-
-    fn start(&self) -> Duration {
-        self.now()
-    }
-
-    fn end(&self, start: Duration) -> Duration {
-        self.now().saturating_sub(start)
-    }
-
-    fn add(&self, a: &Duration, b: &Duration) -> Duration {
-        *a + *b
-    }
-
-    fn zero(&self) -> Duration {
-        Duration::ZERO
-    }
-
-    fn to_f64(&self, value: &Duration) -> f64 {
-        value.as_nanos() as f64
-    }
-
-    fn formatter(&self) -> &dyn ValueFormatter {
-        self.wall.formatter()
-    }
-}
 
 fn plant_step(c: &mut Criterion<BenchTime>) {
     let params = Params::default();
@@ -252,15 +201,7 @@ fn reference_check(c: &mut Criterion<BenchTime>) {
 }
 
 fn short() -> Criterion<BenchTime> {
-    Criterion::default()
-        .with_measurement(BenchTime {
-            wall: WallTime,
-            wall_clock: std::env::var_os("STEWART_BENCH_WALL_CLOCK").is_some(),
-            origin: std::time::Instant::now(),
-        })
-        .measurement_time(Duration::from_secs(3))
-        .warm_up_time(Duration::from_secs(1))
-        .sample_size(30)
+    common::criterion(Duration::from_secs(3), 30)
 }
 
 criterion_group! {

@@ -25,7 +25,8 @@ pub(crate) fn dot3(a: Vec3, b: Vec3) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-pub(crate) fn cross3(a: Vec3, b: Vec3) -> Vec3 {
+/// `a × b`.
+pub fn cross3(a: Vec3, b: Vec3) -> Vec3 {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
@@ -37,7 +38,8 @@ pub(crate) fn norm3(a: Vec3) -> f64 {
     dot3(a, a).sqrt()
 }
 
-pub(crate) fn mat3_vec(m: &Mat3, v: Vec3) -> Vec3 {
+/// `m·v`.
+pub fn mat3_vec(m: &Mat3, v: Vec3) -> Vec3 {
     [dot3(m[0], v), dot3(m[1], v), dot3(m[2], v)]
 }
 
@@ -54,8 +56,9 @@ pub(crate) fn zero6() -> Mat6 {
     [[0.0; 6]; 6]
 }
 
+/// `m·v`.
 #[inline]
-pub(crate) fn mat6_vec(m: &Mat6, v: &[f64; 6]) -> [f64; 6] {
+pub fn mat6_vec(m: &Mat6, v: &[f64; 6]) -> [f64; 6] {
     let mut out = [0.0; 6];
     for (o, row) in out.iter_mut().zip(m.iter()) {
         *o = row.iter().zip(v.iter()).map(|(a, b)| a * b).sum();
@@ -65,7 +68,7 @@ pub(crate) fn mat6_vec(m: &Mat6, v: &[f64; 6]) -> [f64; 6] {
 
 /// `mᵀ·v`.
 #[inline]
-pub(crate) fn mat6_t_vec(m: &Mat6, v: &[f64; 6]) -> [f64; 6] {
+pub fn mat6_t_vec(m: &Mat6, v: &[f64; 6]) -> [f64; 6] {
     let mut out = [0.0; 6];
     for (row, &vi) in m.iter().zip(v.iter()) {
         for (o, &mij) in out.iter_mut().zip(row.iter()) {
@@ -75,7 +78,8 @@ pub(crate) fn mat6_t_vec(m: &Mat6, v: &[f64; 6]) -> [f64; 6] {
     out
 }
 
-pub(crate) fn dot6(a: &[f64; 6], b: &[f64; 6]) -> f64 {
+/// `a·b`.
+pub fn dot6(a: &[f64; 6], b: &[f64; 6]) -> f64 {
     a.iter().zip(b.iter()).map(|(x, y)| x * y).sum()
 }
 
@@ -101,7 +105,7 @@ pub fn cholesky_solve6(a: &Mat6, b: &[f64; 6]) -> Result<[f64; 6], SingularMatri
 /// ([`Ldlt6::solve`]): the part of [`cholesky_solve6`] that does not depend on the right-hand
 /// side, so that it can be done ahead of time or for two matrices at once ([`Ldlt6::factor_n`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Ldlt6 {
+pub struct Ldlt6 {
     /// L below the diagonal (the rest is unused).
     l: Mat6,
     /// `1/D`.
@@ -110,7 +114,7 @@ pub(crate) struct Ldlt6 {
 
 impl Ldlt6 {
     /// A placeholder to factorise into.
-    pub(crate) const ZERO: Ldlt6 = Ldlt6 {
+    pub const ZERO: Ldlt6 = Ldlt6 {
         l: [[0.0; 6]; 6],
         inverse_d: [0.0; 6],
     };
@@ -124,7 +128,7 @@ impl Ldlt6 {
     /// relative to its largest diagonal entry), without stopping the others; the result says
     /// which succeeded (its factor is then exactly [`cholesky_solve6`]'s).
     #[inline(always)]
-    pub(crate) fn factor_n<const N: usize>(
+    pub fn factor_n<const N: usize>(
         entry: impl Fn(usize, usize, usize) -> f64,
         out: [&mut Ldlt6; N],
     ) -> [bool; N] {
@@ -166,7 +170,7 @@ impl Ldlt6 {
 
     /// `x` with `L·D·Lᵀ·x = b`: `L·y = b`, then `Lᵀ·x = D⁻¹·y`.
     #[inline(always)]
-    pub(crate) fn solve(&self, b: &[f64; 6]) -> [f64; 6] {
+    pub fn solve(&self, b: &[f64; 6]) -> [f64; 6] {
         let l = &self.l;
         let mut y = *b;
         for i in 1..6 {
