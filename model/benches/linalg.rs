@@ -3,7 +3,8 @@
 //! plant solves and multiplies: `M + (M_a/K_a)·JᵀJ` (the SPD matrix of eq. 19 and of the
 //! exponential integrator), `J` (eq. 5; its transpose for the statics `J⁻ᵀG`), `M·Ẋ`, `Jᵀ·Φ`,
 //! `J·Ẍ`, `R` from the pose's Euler angles, `R·p_i` for the six platform joints and the six
-//! moment arms `r_i × n_i`, at an off-home state. Each benchmark is a pair `<kernel>/hand` and
+//! moment arms `r_i × n_i`, at an off-home state, and the Jacobian (eq. 5, with eq. 7) on arrays
+//! against `kinematics.rs`, which uses nalgebra. Each benchmark is a pair `<kernel>/hand` and
 //! `<kernel>/nalgebra` with the same inputs, each side in its own layout (row-major arrays,
 //! column-major `SMatrix`) converted before timing. `tests/nalgebra_kernels.rs` checks that the
 //! pairs give the same numbers.
@@ -23,7 +24,10 @@ use stewart_model::linalg::{
     cholesky_solve6, cross3, dot6, lu_singular6, lu_solve6, lu_solve6_transposed, mat3_vec,
     mat6_t_vec, mat6_vec, Ldlt6, Mat6,
 };
-use stewart_model::{inverse_kinematics, orientation_quaternion, rotation_matrix, Model, Params};
+use stewart_model::{
+    euler_rate_matrix, inverse_kinematics, jacobian, orientation_quaternion, rotation_matrix,
+    Geometry, Model, Params,
+};
 
 /// The plant's data at one off-home state.
 struct Data {
@@ -239,6 +243,60 @@ fn rotations(c: &mut Criterion<BenchTime>) {
     group.finish();
 }
 
+/// Eq. (7) and the Jacobian of eq. (5) as `kinematics.rs` wrote them on arrays before it used
+/// nalgebra (the same operations in the same order; `kinematics_on_arrays` checks the bits).
+fn jacobian_on_arrays(geometry: &Geometry, pose: &[f64; 6]) -> ([f64; 6], Mat6) {
+    let add = |a: [f64; 3], b: [f64; 3]| [a[0] + b[0], a[1] + b[1], a[2] + b[2]];
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let r = rotation_matrix(pose[3], pose[4], pose[5]);
+    let e = euler_rate_matrix(pose[4], pose[5]);
+    let p = [pose[0], pose[1], pose[2]];
+    // The inverse kinematics first (`kinematics::inverse_kinematics` also returns `L_i`, which `jacobian` drops)...
+    let (mut arms, mut lengths, mut units) = ([[0.0; 3]; 6], [0.0; 6], [[0.0; 3]; 6]);
+    for leg in 0..6 {
+        let arm = mat3_vec(&r, geometry.platform_joints_m[leg]);
+        let v = sub(add(arm, p), geometry.base_joints_m[leg]);
+        let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let inverse = 1.0 / l;
+        arms[leg] = arm;
+        lengths[leg] = l;
+        units[leg] = [inverse * v[0], inverse * v[1], inverse * v[2]];
+    }
+    // ...then the rows `[n_iᵀ, (r_i × n_i)ᵀ·E]`.
+    let mut j = [[0.0; 6]; 6];
+    for leg in 0..6 {
+        let (n, w) = (units[leg], cross3(arms[leg], units[leg]));
+        let u: [f64; 3] = std::array::from_fn(|k| e[0][k] * w[0] + e[1][k] * w[1] + e[2][k] * w[2]);
+        j[leg] = [n[0], n[1], n[2], u[0], u[1], u[2]];
+    }
+    (lengths, j)
+}
+
+/// Inverse kinematics and the Jacobian (`jacobian` runs the inverse kinematics too): the
+/// arrays of `jacobian_on_arrays` against `kinematics.rs` on nalgebra's `Rotation3`/`Vector3`.
+fn kinematics_on_arrays(c: &mut Criterion<BenchTime>) {
+    let d = data();
+    let params = Params::default();
+    let geometry = Geometry::from_params(&params);
+    let (lengths, j) = jacobian_on_arrays(&geometry, &d.pose);
+    let bits = |m: &Mat6| m.map(|row| row.map(f64::to_bits));
+    assert_eq!(bits(&j), bits(&jacobian(&geometry, &d.pose)));
+    assert_eq!(
+        lengths.map(f64::to_bits),
+        inverse_kinematics(&geometry, &d.pose)
+            .length_m
+            .map(f64::to_bits)
+    );
+    let mut group = c.benchmark_group("kinematics");
+    group.bench_function("jacobian/hand", |bench| {
+        bench.iter(|| jacobian_on_arrays(black_box(&geometry), black_box(&d.pose)))
+    });
+    group.bench_function("jacobian/nalgebra", |bench| {
+        bench.iter(|| jacobian(black_box(&geometry), black_box(&d.pose)))
+    });
+    group.finish();
+}
+
 fn config() -> Criterion<BenchTime> {
     common::criterion(Duration::from_secs(4), 60)
 }
@@ -246,6 +304,6 @@ fn config() -> Criterion<BenchTime> {
 criterion_group! {
     name = benches;
     config = config();
-    targets = solves, products, rotations
+    targets = solves, products, rotations, kinematics_on_arrays
 }
 criterion_main!(benches);

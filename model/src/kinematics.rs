@@ -4,9 +4,9 @@
 //! Pose `X = [x, y, z, roll, pitch, yaw]`, `R = Rz(yaw)·Ry(pitch)·Rx(roll)`; the angular velocity
 //! of the platform in the base frame is `ω = E(pitch, yaw)·[roll̇, pitcḣ, yaẇ]` (see [`euler_rate_matrix`]).
 
-use crate::linalg::{
-    add3, cross3, dot3, lu_solve6, mat3_t_vec, mat3_vec, norm3, scale3, sub3, Mat3, Mat6, Vec3,
-};
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+
+use crate::linalg::{lu_solve6, Mat3, Mat6, Vec3};
 use crate::params::Params;
 
 /// Joint positions: base joints in the base frame, platform joints in the platform frame, m.
@@ -51,28 +51,24 @@ impl Geometry {
 
 /// `R = Rz(yaw)·Ry(pitch)·Rx(roll)`: platform frame → base frame.
 pub fn rotation_matrix(roll_rad: f64, pitch_rad: f64, yaw_rad: f64) -> Mat3 {
-    let (sr, cr) = roll_rad.sin_cos();
-    let (sp, cp) = pitch_rad.sin_cos();
-    let (sy, cy) = yaw_rad.sin_cos();
-    [
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ]
+    rows(Rotation3::from_euler_angles(roll_rad, pitch_rad, yaw_rad).matrix())
 }
 
 /// The unit quaternion `[w, x, y, z]` of `R = Rz(yaw)·Ry(pitch)·Rx(roll)`, i.e.
 /// `q = q_z(yaw)·q_y(pitch)·q_x(roll)` (for MCAP / Foxglove transforms, which take x, y, z, w).
 pub fn orientation_quaternion(roll_rad: f64, pitch_rad: f64, yaw_rad: f64) -> [f64; 4] {
-    let (sr, cr) = (0.5 * roll_rad).sin_cos();
-    let (sp, cp) = (0.5 * pitch_rad).sin_cos();
-    let (sy, cy) = (0.5 * yaw_rad).sin_cos();
-    [
-        cy * cp * cr + sy * sp * sr,
-        cy * cp * sr - sy * sp * cr,
-        cy * sp * cr + sy * cp * sr,
-        sy * cp * cr - cy * sp * sr,
-    ]
+    let q = UnitQuaternion::from_euler_angles(roll_rad, pitch_rad, yaw_rad);
+    [q.w, q.i, q.j, q.k]
+}
+
+/// A 3×3 matrix as row-major arrays.
+fn rows(m: &Matrix3<f64>) -> Mat3 {
+    m.transpose().into()
+}
+
+/// Row-major arrays as a 3×3 matrix.
+fn matrix3(m: &Mat3) -> Matrix3<f64> {
+    Matrix3::from(*m).transpose()
 }
 
 /// `E` with `ω = E·[roll̇, pitcḣ, yaẇ]` (ω in the base frame). For `R = Rz(ψ)Ry(θ)Rx(φ)`,
@@ -141,8 +137,8 @@ pub struct LegKinematics {
 
 /// Inverse kinematics, eq. (7): leg vectors and lengths at `pose`.
 pub fn inverse_kinematics(geometry: &Geometry, pose: &[f64; 6]) -> LegKinematics {
-    let r = rotation_matrix(pose[3], pose[4], pose[5]);
-    let p = [pose[0], pose[1], pose[2]];
+    let r = Rotation3::from_euler_angles(pose[3], pose[4], pose[5]);
+    let p = Vector3::new(pose[0], pose[1], pose[2]);
     let mut out = LegKinematics {
         vector_m: [[0.0; 3]; 6],
         length_m: [0.0; 6],
@@ -150,13 +146,13 @@ pub fn inverse_kinematics(geometry: &Geometry, pose: &[f64; 6]) -> LegKinematics
         arm_m: [[0.0; 3]; 6],
     };
     for leg in 0..6 {
-        let arm = mat3_vec(&r, geometry.platform_joints_m[leg]);
-        let v = sub3(add3(arm, p), geometry.base_joints_m[leg]);
-        let l = norm3(v);
-        out.arm_m[leg] = arm;
-        out.vector_m[leg] = v;
+        let arm = r * Vector3::from(geometry.platform_joints_m[leg]);
+        let v = arm + p - Vector3::from(geometry.base_joints_m[leg]);
+        let l = v.norm();
+        out.arm_m[leg] = arm.into();
+        out.vector_m[leg] = v.into();
         out.length_m[leg] = l;
-        out.unit[leg] = scale3(1.0 / l, v);
+        out.unit[leg] = (v * (1.0 / l)).into();
     }
     out
 }
@@ -164,11 +160,11 @@ pub fn inverse_kinematics(geometry: &Geometry, pose: &[f64; 6]) -> LegKinematics
 /// Jacobian `J = ∂L/∂X`, eq. (5): row i is `[n_iᵀ, ((R p_i) × n_i)ᵀ·E]`.
 pub fn jacobian(geometry: &Geometry, pose: &[f64; 6]) -> Mat6 {
     let legs = inverse_kinematics(geometry, pose);
-    let e = euler_rate_matrix(pose[4], pose[5]);
+    let e = matrix3(&euler_rate_matrix(pose[4], pose[5]));
     let mut j = [[0.0; 6]; 6];
     for (leg, row) in j.iter_mut().enumerate() {
-        let n = legs.unit[leg];
-        let u = mat3_t_vec(&e, cross3(legs.arm_m[leg], n));
+        let n = Vector3::from(legs.unit[leg]);
+        let u = e.tr_mul(&Vector3::from(legs.arm_m[leg]).cross(&n));
         *row = [n[0], n[1], n[2], u[0], u[1], u[2]];
     }
     j
@@ -179,29 +175,28 @@ pub fn jacobian(geometry: &Geometry, pose: &[f64; 6]) -> Mat6 {
 /// `[ṅ_iᵀ, (ṙ_i × n_i + r_i × ṅ_i)ᵀ·E + (r_i × n_i)ᵀ·Ė]`.
 pub fn jacobian_dot(geometry: &Geometry, pose: &[f64; 6], pose_rate: &[f64; 6]) -> Mat6 {
     let legs = inverse_kinematics(geometry, pose);
-    let e = euler_rate_matrix(pose[4], pose[5]);
-    let e_dot = euler_rate_matrix_dot(pose[4], pose[5], pose_rate[4], pose_rate[5]);
-    let omega = mat3_vec(&e, [pose_rate[3], pose_rate[4], pose_rate[5]]);
-    let p_dot = [pose_rate[0], pose_rate[1], pose_rate[2]];
+    let e = matrix3(&euler_rate_matrix(pose[4], pose[5]));
+    let e_dot = matrix3(&euler_rate_matrix_dot(
+        pose[4],
+        pose[5],
+        pose_rate[4],
+        pose_rate[5],
+    ));
+    let omega = e * Vector3::new(pose_rate[3], pose_rate[4], pose_rate[5]);
+    let p_dot = Vector3::new(pose_rate[0], pose_rate[1], pose_rate[2]);
     let mut jd = [[0.0; 6]; 6];
     for (leg, row) in jd.iter_mut().enumerate() {
-        let n = legs.unit[leg];
-        let r = legs.arm_m[leg];
+        let n = Vector3::from(legs.unit[leg]);
+        let r = Vector3::from(legs.arm_m[leg]);
         let l = legs.length_m[leg];
-        let r_dot = cross3(omega, r);
-        let v = add3(p_dot, r_dot);
-        let n_dot = scale3(1.0 / l, sub3(v, scale3(dot3(n, v), n)));
-        let u = cross3(r, n);
-        let u_dot = add3(cross3(r_dot, n), cross3(r, n_dot));
-        let a = mat3_t_vec(&e, u_dot);
-        let b = mat3_t_vec(&e_dot, u);
+        let r_dot = omega.cross(&r);
+        let v = p_dot + r_dot;
+        let n_dot = (v - n * n.dot(&v)) * (1.0 / l);
+        let u = r.cross(&n);
+        let u_dot = r_dot.cross(&n) + r.cross(&n_dot);
+        let angular = e.tr_mul(&u_dot) + e_dot.tr_mul(&u);
         *row = [
-            n_dot[0],
-            n_dot[1],
-            n_dot[2],
-            a[0] + b[0],
-            a[1] + b[1],
-            a[2] + b[2],
+            n_dot[0], n_dot[1], n_dot[2], angular[0], angular[1], angular[2],
         ];
     }
     jd
@@ -323,33 +318,25 @@ pub fn check_stroke(params: &Params, lengths_m: &[f64; 6]) -> Result<(), StrokeV
 mod tests {
     use super::*;
 
+    /// The quaternion is `q_z(yaw)·q_y(pitch)·q_x(roll)` composed of the axis rotations, and
+    /// turns vectors as `rotation_matrix` does.
     #[test]
     fn quaternion_rotates_like_the_rotation_matrix() {
         let (roll, pitch, yaw) = (0.3, -0.7, 1.9);
         let [w, x, y, z] = orientation_quaternion(roll, pitch, yaw);
         assert!((w * w + x * x + y * y + z * z - 1.0).abs() < 1e-15);
-        // Rotation matrix of a unit quaternion.
-        let from_q = [
-            [
-                1.0 - 2.0 * (y * y + z * z),
-                2.0 * (x * y - w * z),
-                2.0 * (x * z + w * y),
-            ],
-            [
-                2.0 * (x * y + w * z),
-                1.0 - 2.0 * (x * x + z * z),
-                2.0 * (y * z - w * x),
-            ],
-            [
-                2.0 * (x * z - w * y),
-                2.0 * (y * z + w * x),
-                1.0 - 2.0 * (x * x + y * y),
-            ],
-        ];
+        let composed = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw)
+            * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), pitch)
+            * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), roll);
+        let reference = [composed.w, composed.i, composed.j, composed.k];
+        for (mine, reference) in [w, x, y, z].iter().zip(reference) {
+            assert!((mine - reference).abs() < 1e-15, "{mine} vs {reference}");
+        }
+        let from_q = composed.to_rotation_matrix();
         let r = rotation_matrix(roll, pitch, yaw);
         for i in 0..3 {
             for j in 0..3 {
-                assert!((from_q[i][j] - r[i][j]).abs() < 1e-14);
+                assert!((from_q[(i, j)] - r[i][j]).abs() < 1e-14);
             }
         }
     }
@@ -362,7 +349,7 @@ mod tests {
         assert_eq!(r, rotation_matrix(pose[3], pose[4], pose[5]));
         assert_eq!(e, euler_rate_matrix(pose[4], pose[5]));
         let e_dot = euler_rate_matrix_dot(pose[4], pose[5], rate[4], rate[5]);
-        let expected = mat3_vec(&e_dot, [rate[3], rate[4], rate[5]]);
+        let expected = matrix3(&e_dot) * Vector3::new(rate[3], rate[4], rate[5]);
         for i in 0..3 {
             assert!((e_dot_rate[i] - expected[i]).abs() < 1e-15);
         }

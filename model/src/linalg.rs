@@ -43,15 +43,6 @@ pub fn mat3_vec(m: &Mat3, v: Vec3) -> Vec3 {
     [dot3(m[0], v), dot3(m[1], v), dot3(m[2], v)]
 }
 
-/// `mᵀ·v`.
-pub(crate) fn mat3_t_vec(m: &Mat3, v: Vec3) -> Vec3 {
-    [
-        m[0][0] * v[0] + m[1][0] * v[1] + m[2][0] * v[2],
-        m[0][1] * v[0] + m[1][1] * v[1] + m[2][1] * v[2],
-        m[0][2] * v[0] + m[1][2] * v[1] + m[2][2] * v[2],
-    ]
-}
-
 pub(crate) fn zero6() -> Mat6 {
     [[0.0; 6]; 6]
 }

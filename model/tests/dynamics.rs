@@ -91,27 +91,10 @@ fn quadratic_form(m: &[[f64; 6]; 6], x: &[f64; 6]) -> f64 {
         .sum()
 }
 
-/// Determinant by Gaussian elimination with partial pivoting (test-local, independent).
-fn determinant(mut a: Vec<Vec<f64>>) -> f64 {
+/// Determinant of a square matrix (nalgebra's LU, independent of the model's code).
+fn determinant(a: Vec<Vec<f64>>) -> f64 {
     let n = a.len();
-    let mut det = 1.0;
-    for c in 0..n {
-        let p = (c..n)
-            .max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))
-            .unwrap();
-        if p != c {
-            a.swap(p, c);
-            det = -det;
-        }
-        det *= a[c][c];
-        for r in (c + 1)..n {
-            let f = a[r][c] / a[c][c];
-            for k in c..n {
-                a[r][k] -= f * a[c][k];
-            }
-        }
-    }
-    det
+    nalgebra::DMatrix::from_fn(n, n, |i, j| a[i][j]).determinant()
 }
 
 proptest! {

@@ -305,29 +305,10 @@ mod never_panics {
     }
 }
 
-/// `det J` by elimination with partial pivoting (the sign tells the two sides of a
-/// singularity apart).
+/// `det J` (nalgebra's LU; the sign tells the two sides of a singularity apart).
 fn jacobian_determinant(geometry: &stewart_model::Geometry, pose: &[f64; 6]) -> f64 {
-    let mut m = stewart_model::jacobian(geometry, pose);
-    let mut det = 1.0;
-    for c in 0..6 {
-        let p = (c..6)
-            .max_by(|&i, &j| m[i][c].abs().total_cmp(&m[j][c].abs()))
-            .unwrap();
-        if p != c {
-            m.swap(c, p);
-            det = -det;
-        }
-        det *= m[c][c];
-        let pivot_row = m[c];
-        for row in m.iter_mut().skip(c + 1) {
-            let f = row[c] / pivot_row[c];
-            for (v, p) in row.iter_mut().zip(pivot_row.iter()).skip(c) {
-                *v -= f * p;
-            }
-        }
-    }
-    det
+    let j = stewart_model::jacobian(geometry, pose);
+    nalgebra::Matrix6::from_fn(|r, c| j[r][c]).determinant()
 }
 
 #[test]

@@ -4,12 +4,13 @@
 //! `pose_clearances` and `motor_force_needed_n`, at many random states. The references are the
 //! formulas as first written (each `/l` a division, M assembled as `TᵀM_νT` entry by entry,
 //! `JᵀJ` as a matrix product, every joint angle an `acos`, all 15 segment distances, the motor
-//! force from the full terms), solved by plain Gaussian elimination.
+//! force from the full terms), with nalgebra's 6×6 products and LU solve.
 #![allow(clippy::needless_range_loop)]
 
 mod common;
 
 use common::{flatten, max_rel_diff, reachable};
+use nalgebra::{Matrix6, Vector6};
 use stewart_model::{
     check_pose, euler_rate_matrix, motor_force_needed_n, pose_clearances, rotation_matrix,
     Geometry, Integrator, MechanismLimits, Model, Params, Plant, PoseViolation,
@@ -43,35 +44,19 @@ fn mat3_vec(m: &[[f64; 3]; 3], v: V3) -> V3 {
 fn mat3_t_vec(m: &[[f64; 3]; 3], v: V3) -> V3 {
     std::array::from_fn(|j| (0..3).map(|i| m[i][j] * v[i]).sum())
 }
+fn matrix6(m: &M6) -> Matrix6<f64> {
+    Matrix6::from_fn(|i, j| m[i][j])
+}
 fn mat6_vec(m: &M6, v: &[f64; 6]) -> [f64; 6] {
-    std::array::from_fn(|i| (0..6).map(|k| m[i][k] * v[k]).sum())
+    (matrix6(m) * Vector6::from(*v)).into()
 }
 fn mat6_t_vec(m: &M6, v: &[f64; 6]) -> [f64; 6] {
-    std::array::from_fn(|j| (0..6).map(|k| m[k][j] * v[k]).sum())
+    matrix6(m).tr_mul(&Vector6::from(*v)).into()
 }
 
-/// Gaussian elimination with partial pivoting; `None` when a pivot vanishes.
+/// nalgebra's LU with partial pivoting; `None` when a pivot vanishes.
 fn solve(a: &M6, b: &[f64; 6]) -> Option<[f64; 6]> {
-    let (mut m, mut x) = (*a, *b);
-    for c in 0..6 {
-        let p = (c..6).max_by(|&i, &j| m[i][c].abs().total_cmp(&m[j][c].abs()))?;
-        if m[p][c] == 0.0 {
-            return None;
-        }
-        m.swap(c, p);
-        x.swap(c, p);
-        for r in c + 1..6 {
-            let f = m[r][c] / m[c][c];
-            for k in c..6 {
-                m[r][k] -= f * m[c][k];
-            }
-            x[r] -= f * x[c];
-        }
-    }
-    for r in (0..6).rev() {
-        x[r] = (x[r] - (r + 1..6).map(|k| m[r][k] * x[k]).sum::<f64>()) / m[r][r];
-    }
-    Some(x)
+    matrix6(a).lu().solve(&Vector6::from(*b)).map(Into::into)
 }
 
 /// Deterministic uniform numbers (SplitMix64).
