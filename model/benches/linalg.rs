@@ -170,6 +170,15 @@ fn products(c: &mut Criterion<BenchTime>) {
     group.bench_function("mat_t_vec/nalgebra", |bench| {
         bench.iter(|| black_box(&j).tr_mul(black_box(&v)))
     });
+    // The same two products on the plant's row-major arrays read as nalgebra matrices without
+    // a copy (`Matrix6::from` takes the rows as columns, i.e. the transpose): what
+    // `linalg::mat6_vec` and `mat6_t_vec` would be on nalgebra.
+    group.bench_function("mat_vec_on_rows/nalgebra", |bench| {
+        bench.iter(|| Matrix6::from(*black_box(&d.mass)).tr_mul(&Vector6::from(*black_box(&d.rhs))))
+    });
+    group.bench_function("mat_t_vec_on_rows/nalgebra", |bench| {
+        bench.iter(|| Matrix6::from(*black_box(&d.jacobian)) * Vector6::from(*black_box(&d.rhs)))
+    });
     // The rigid-body kinetic energy `½ẊᵀMẊ`.
     group.bench_function("quadratic_form/hand", |bench| {
         bench.iter(|| {
