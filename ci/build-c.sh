@@ -13,6 +13,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/../firmware/c"
 JOBS="${JOBS:-2}"
+# The Rust host tools (tests/differential, in the root workspace) build with the selection of
+# ci/test.sh's `cargo test --workspace --release`, so they reuse its build of serde and the model
+# instead of compiling them again with other features.
+export CARGO_FLAGS="${CARGO_FLAGS:---workspace --bins --tests}"
 
 echo "== host build (gcc)"
 make -j"$JOBS" host

@@ -102,7 +102,7 @@ for board in "${BOARDS[@]}"; do
     # the firmware's .cargo/config.toml (target thumbv8m) does not apply.
     (cd "$ROOT" && host_cargo fmt --check --manifest-path "firmware/$board/host-tools/Cargo.toml") \
       || fail "firmware/$board/host-tools is not rustfmt-clean"
-    (cd "$ROOT" && CARGO_TARGET_DIR="$dir/host-tools/target" host_cargo clippy --release --quiet --manifest-path "firmware/$board/host-tools/Cargo.toml" -- -D warnings) \
+    (cd "$ROOT" && host_cargo clippy --quiet --manifest-path "firmware/$board/host-tools/Cargo.toml" -- -D warnings) \
       || fail "firmware/$board/host-tools has clippy warnings"
   fi
   [ -f "$elf" ] || fail "$board built but $elf is missing"

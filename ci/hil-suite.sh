@@ -31,7 +31,10 @@ done
 
 cd "$ROOT"
 bash ci/build-firmware.sh qemu-an505
-cargo build --release --quiet -p stewart-runner
+# The selection of ci/test.sh's `cargo test --workspace --release`: the same features, so its build is
+# reused (with `-p stewart-runner`, dev-dependencies' features differ and the runner, clap and rayon
+# compile again).
+cargo build --release --quiet --workspace --bins --tests
 RUN="$(cd "$ROOT" && realpath -m "${CARGO_TARGET_DIR:-target}")/release/stewart-run"
 SCENARIOS=(scenarios/fig*.yaml scenarios/pid_*.yaml)
 
@@ -66,5 +69,5 @@ EOF
 echo "hil-suite: wall time sim ${SIM_S} s, qemu ${QEMU_S} s (load average ${LOAD})"
 
 echo "hil-suite: comparing sim and qemu, serial-path tests"
-STEWART_HIL_RUNS="$OUT" cargo test --release --quiet -p stewart-runner --test hil -- --include-ignored
+STEWART_HIL_RUNS="$OUT" cargo test --release --quiet --workspace --test hil -- --include-ignored
 echo "hil-suite: passed"

@@ -31,7 +31,10 @@ command -v qemu-system-arm >/dev/null \
 cd "$ROOT"
 mkdir -p "$OUT"
 bash ci/build-firmware.sh qemu-an505 > /dev/null
-cargo build --release --quiet -p stewart-runner
+# The selection of ci/test.sh's `cargo test --workspace --release`: the same features, so its build is
+# reused (with `-p stewart-runner`, dev-dependencies' features differ and the runner, clap and rayon
+# compile again).
+cargo build --release --quiet --workspace --bins --tests
 RUN="$(cd "$ROOT" && realpath -m "${CARGO_TARGET_DIR:-target}")/release/stewart-run"
 LAWS=(scenarios/laws/heave_step_*.yaml scenarios/laws/roll_step_*.yaml)
 LAB4=(scenarios/labs/04-latency-qemu/*.yaml)
@@ -52,6 +55,6 @@ for task in summary["law_comparison"]:
     print(f"qemu-laws: {task['task']}: compute median per update [µs, QEMU host time]: {cells}")
 PY
 echo "qemu-laws: load average $(cut -d' ' -f1-3 /proc/loadavg)"
-STEWART_QEMU_LAWS_RUNS="$OUT" cargo test --release --quiet -p stewart-runner \
+STEWART_QEMU_LAWS_RUNS="$OUT" cargo test --release --quiet --workspace \
   --test law_comparison --test labs -- --ignored qemu
 echo "qemu-laws: passed"

@@ -27,7 +27,7 @@ mkdir -p "$OUT"
 FW_DIR="$ROOT/firmware/qemu-an505"
 ELF="$FW_DIR/target/thumbv8m.main-none-eabihf/release/stewart-fw-qemu-an505"
 PANIC_ELF="$OUT/stewart-fw-qemu-an505-deliberate-panic.elf"
-PROBE="$FW_DIR/host-tools/target/release/fw-probe"
+PROBE="$(cd "$ROOT" && realpath -m "${CARGO_TARGET_DIR:-target}")/release/fw-probe"
 QEMU=(qemu-system-arm -machine mps2-an505 -cpu cortex-m33 -display none -monitor none
       -semihosting-config enable=on,target=native)
 
@@ -37,10 +37,10 @@ command -v qemu-system-arm >/dev/null || { echo "qemu-smoke: qemu-system-arm not
 bash "$ROOT/ci/build-firmware.sh" qemu-an505 -- --features deliberate-panic
 cp "$ELF" "$PANIC_ELF"
 bash "$ROOT/ci/build-firmware.sh" qemu-an505
-# The probe is a host program: build it from the repository root so that the firmware's
-# .cargo/config.toml (target thumbv8m) does not apply.
-(cd "$ROOT" && CARGO_TARGET_DIR="$FW_DIR/host-tools/target" cargo build --release --quiet \
-  --manifest-path firmware/qemu-an505/host-tools/Cargo.toml)
+# The probe is a host program of the root workspace: build it from the repository root so that the
+# firmware's .cargo/config.toml (target thumbv8m) does not apply. The selection of ci/test.sh's
+# `cargo test --workspace --release`: the same features, so its build is reused.
+(cd "$ROOT" && cargo build --release --quiet --locked --workspace --bins --tests)
 
 decode_log() { # raw defmt stream, ELF, text output
   if command -v defmt-print >/dev/null 2>&1; then

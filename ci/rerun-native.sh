@@ -39,7 +39,10 @@ PYTHON="$VIEWER/bin/python"
 # The viewer binary itself (bin/rerun is a Python launcher that leaves it running when killed).
 RERUN="$("$PYTHON" -c 'import pathlib, rerun_cli; print(pathlib.Path(rerun_cli.__file__).with_name("rerun"))')"
 
-timed cargo build --release --locked -p stewart-runner
+# The selection of ci/test.sh's `cargo test --workspace --release`: the same features, so its build is
+# reused (with `-p stewart-runner`, dev-dependencies' features differ and the runner, clap and rayon
+# compile again).
+timed cargo build --release --locked --workspace --bins --tests
 rm -rf "$OUT" "$OUT-again"
 RUN="${CARGO_TARGET_DIR:-target}/release/stewart-run"
 timed "$RUN" --quiet --out "$OUT" "${SCENARIOS[@]}"

@@ -26,7 +26,10 @@ bin="$(realpath -m "${CARGO_TARGET_DIR:-target}")/release/stewart-run"
 export STEWART_RUN="$bin" # the array script runs this binary (sbatch passes the environment)
 array=ci/shard-examples/slurm-array.sh
 work=runs/slurm
-cargo build --release --locked -p stewart-runner
+# The selection of ci/test.sh's `cargo test --workspace --release`: the same features, so its build is
+# reused (with `-p stewart-runner`, dev-dependencies' features differ and the runner, clap and rayon
+# compile again).
+cargo build --release --locked --workspace --bins --tests
 rm -rf "$work"
 mkdir -p "$work" runs
 

@@ -18,7 +18,10 @@ if [ "${1:-}" = "--update" ]; then
   mode+=(--update-baseline)
 fi
 
-cargo build --release --locked -p stewart-runner
+# The selection of ci/test.sh's `cargo test --workspace --release`: the same features, so its build is
+# reused (with `-p stewart-runner`, dev-dependencies' features differ and the runner, clap and rayon
+# compile again).
+cargo build --release --locked --workspace --bins --tests
 run="${CARGO_TARGET_DIR:-target}/release/stewart-run"
 out=runs/sim
 rm -rf "$out"

@@ -2,14 +2,29 @@
 # The project's test command (README "Test"): formatting, lints, every crate's tests, the firmware
 # builds, and the scenario suite. Run from anywhere; it installs the system packages it needs first
 # (as root, or with sudo).
+#
+#   bash ci/test.sh [JOB...]
+#
+# JOB: lint, host, firmware, c or viewers runs only that job's steps (the GitHub workflow runs the
+# five as parallel jobs); all of them, in this file's order, without arguments. Each job also
+# runs alone on a fresh clone: it builds what it needs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+JOBS=(lint host firmware c viewers)
+if [ $# -gt 0 ]; then
+  for job in "$@"; do
+    [[ " ${JOBS[*]} " == *" $job "* ]] || { echo "ci/test.sh: unknown job '$job' (jobs: ${JOBS[*]})" >&2; exit 2; }
+  done
+  JOBS=("$@")
+fi
+job() { [[ " ${JOBS[*]} " == *" $1 "* ]]; }
 step() { printf '\n==> %s\n' "$*"; }
 
 step "system packages (ci/install-system-packages.sh; nothing to do when they are installed)"
 bash ci/install-system-packages.sh
 
+if job lint; then
 step "cargo fmt --check"
 cargo fmt --all -- --check
 
@@ -19,9 +34,16 @@ bash ci/check-rust-version.sh
 step "cargo clippy (host crates)"
 cargo clippy --workspace --all-targets -- -D warnings
 
+step "shard examples: the GitHub matrix with actionlint, the Kubernetes Indexed Job with its schema"
+bash ci/validate-shard-examples.sh
+fi
+
+if job host; then
 step "cargo test (host crates and end-to-end tests)"
 cargo test --workspace --release
+fi
 
+if job firmware; then
 step "shared no_std crates build for thumbv8m.main-none-eabihf"
 bash firmware/check-thumb.sh
 
@@ -32,16 +54,17 @@ CARGO_TARGET_DIR="$(mktemp -d)" bash ci/build-firmware.sh qemu-an505 > /dev/null
 
 step "firmware in QEMU: handshake, lockstep bit-exactness, reset, panic exit code"
 bash ci/qemu-smoke.sh
+fi
 
+if job host; then
 step "scenario suite against the committed baseline (report in runs/sim)"
 bash ci/suite.sh
 
 step "Slurm: the shipped job array on a single-node cluster equals one machine; lost, requeued, foreign shards refused"
 bash ci/slurm-test.sh
+fi
 
-step "shard examples: the GitHub matrix with actionlint, the Kubernetes Indexed Job with its schema"
-bash ci/validate-shard-examples.sh
-
+if job c; then
 step "C99 protocol + PID library: host and Cortex-M33 builds, vectors, sanitizers, pty tests"
 bash ci/build-c.sh
 
@@ -50,16 +73,25 @@ python3 firmware/c/tests/serial_scenarios.py --stewart-run "${CARGO_TARGET_DIR:-
   --controller firmware/c/build/host/stewart_c_controller --out runs/c-serial scenarios/pid_*.yaml
 
 step "serial timing at 115200 baud through the link emulator with the C controller (the Rust controller's ran in cargo test)"
-cargo test --release --quiet -p stewart-runner --test link_timing -- --ignored
+cargo test --release --quiet --workspace --test link_timing -- --ignored
+fi
 
+if job firmware; then
 step "HIL suite: paper and PID scenarios on the firmware in QEMU against sim, serial-path tests"
 HIL_OUT="$PWD/runs/hil" bash ci/hil-suite.sh   # runs/hil/{sim,qemu}: keeps the suite report in runs/sim
 
 step "control laws and lab 4 part B on the firmware in QEMU: compute-time column, verdicts as sim"
 QEMU_LAWS_OUT="$PWD/runs/qemu-laws" bash ci/qemu-laws.sh
+fi
 
+if job host; then
 step "recordings in the stock Rerun viewer (pip rerun-sdk, no rerun feature): URDF, /tf, plots, screenshot"
 bash ci/rerun-native.sh
+fi
 
+if job viewers; then
 step "viewers: replay, --rerun-live, --foxglove-live (features rerun, foxglove-live; sim and QEMU)"
+# Its QEMU cases need the firmware (built by the firmware job's steps; a no-op after them).
+bash ci/build-firmware.sh qemu-an505 > /dev/null
 bash ci/viz-tests.sh
+fi

@@ -8,7 +8,8 @@
 #                                          OpenAPI schemas ship inside the package: no download
 #                                          at run time), against its default Kubernetes version
 # Each validator must also reject a copy with one mistake in it, so that a validator that
-# checks nothing cannot pass. The tools are installed once into target/shard-validators/.
+# checks nothing cannot pass. actionlint also checks the project's own workflow,
+# .github/workflows/ci.yml. The tools are installed once into target/shard-validators/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -64,6 +65,8 @@ actionlint "$examples/github-matrix.yml"
 echo "actionlint $ACTIONLINT_NPM (npm): $examples/github-matrix.yml passes"
 sed 's/needs: shard$/needs: shards/' "$examples/github-matrix.yml" >"$scratch/github-matrix.yml"
 must_reject actionlint "$scratch/github-matrix.yml"
+actionlint .github/workflows/ci.yml
+echo "actionlint $ACTIONLINT_NPM (npm): .github/workflows/ci.yml passes"
 
 kubernetes_validate "$examples/k8s-indexed-job.yaml"
 echo "kubernetes-validate $KUBERNETES_VALIDATE --strict: $examples/k8s-indexed-job.yaml passes"

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # The viewer features (README "Viewing a run"): builds stewart-run with `--features
-# rerun,foxglove-live` in the shared target dir (only the runner and the feature dependencies
-# rebuild), lints it, and runs tests/replay.rs and tests/foxglove_live.rs, including their QEMU
-# cases (the firmware must be built: ci/build-firmware.sh). The Rerun tests talk to the real
-# viewer: `rerun` 0.36.3 from PATH, or else one installed here with pip into
-# target/rerun-viewer (PyPI: rerun-sdk==0.36.3). Prints each part's wall time.
+# rerun,foxglove-live` in the profile `viewer-tests` (the dev profile without debug info, root
+# Cargo.toml; target/viewer-tests), lints it with clippy in that same build, and runs
+# tests/replay.rs and tests/foxglove_live.rs, including their QEMU cases (the firmware must be
+# built: ci/build-firmware.sh). The Rerun tests talk to the real viewer: `rerun` 0.36.3 from PATH,
+# or else one installed here with pip into target/rerun-viewer (PyPI: rerun-sdk==0.36.3). Prints
+# each part's wall time.
 #
 #   ci/viz-tests.sh
 set -euo pipefail
@@ -30,6 +31,14 @@ if ! rerun --version 2>/dev/null | grep " $RERUN_VERSION " >/dev/null; then
   fi
   export PATH="$VIEWER/bin:$PATH"
 fi
-timed cargo clippy -p stewart-runner --all-targets --features "$FEATURES" -- -D warnings
-timed cargo test --release -p stewart-runner --features "$FEATURES" \
+# One build lints and tests: clippy-driver wraps rustc for the workspace's crates, as `cargo clippy
+# -- -D warnings` does, but compiles them too, so the features' ~450 dependencies compile once
+# (not once checked for clippy and once built for the tests). Unoptimised: the tests' runs are
+# short, and the dependencies build in a fraction of the release time.
+CLIPPY_DRIVER="$(dirname "$(command -v cargo)")/clippy-driver"
+[ -x "$CLIPPY_DRIVER" ] \
+  || { echo "viz-tests: no clippy-driver beside $(command -v cargo) (rustup component add clippy)" >&2; exit 2; }
+export RUSTC_WORKSPACE_WRAPPER="$CLIPPY_DRIVER" CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"
+timed cargo test --profile viewer-tests -p stewart-runner --all-targets --features "$FEATURES" --no-run
+timed cargo test --profile viewer-tests -p stewart-runner --features "$FEATURES" \
   --test replay --test foxglove_live -- --include-ignored

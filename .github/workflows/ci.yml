@@ -1,6 +1,10 @@
 # CI on GitHub Actions: the same commands as .ci/run (ci/install-system-packages.sh, then
-# ci/test.sh, which runs fmt, clippy, every test and the scenario suite gate ci/suite.sh), then
-# the suite's outputs as artifacts and its junit.xml as a test report.
+# ci/test.sh), split into ci/test.sh's five jobs, which run in parallel, each on its own runner
+# with its own cache: lint (fmt, rust-version, clippy, the shard examples' validators), host
+# (cargo test, the suite gate ci/suite.sh, Slurm, the stock Rerun viewer), firmware (thumbv8m
+# builds, QEMU smoke, HIL suite, laws on QEMU), c (the C kit, its serial and timing tests) and
+# viewers (the rerun and foxglove-live features). The host job uploads the suite's outputs as
+# artifacts and its junit.xml as a test report; every job uploads its runs/.
 #
 # Why a debian:bookworm container rather than ubuntu-latest directly: ci/install-system-packages.sh
 # installs Debian bookworm packages (rustc-web, cargo-web, rust-web-src and lld-22 from
@@ -22,9 +26,14 @@ permissions:
 
 jobs:
   test:
+    name: ${{ matrix.job }}
     runs-on: ubuntu-latest
     container: debian:bookworm
     timeout-minutes: 90
+    strategy:
+      fail-fast: false
+      matrix:
+        job: [lint, host, firmware, c, viewers]
     env:
       CARGO_TERM_COLOR: always
       CI: "true"
@@ -40,25 +49,28 @@ jobs:
         run: |
           curl --proto '=https' --tlsv1.2 -sSf https://sh.rustup.rs | sh -s -- -y --profile minimal --component rustfmt,clippy
           echo "$HOME/.cargo/bin" >> "$GITHUB_PATH"
+      # One cache per job: each builds its own profiles and feature sets.
       - uses: actions/cache@v4
         with:
           path: |
             ~/.cargo/registry
             ~/.cargo/git
             target
-          key: cargo-${{ hashFiles('Cargo.lock') }}
-          restore-keys: cargo-
-      - name: Test (fmt, clippy, cargo test, scenario suite against reports/baseline.json)
-        run: bash ci/test.sh
-      - name: Upload the suite outputs (report.md/html, plots, MCAPs, junit.xml, summary.json)
+            firmware/qemu-an505/target
+            firmware/frdm-mcxn947/target
+          key: cargo-${{ matrix.job }}-${{ hashFiles('Cargo.lock', 'firmware/*/Cargo.lock') }}
+          restore-keys: cargo-${{ matrix.job }}-
+      - name: Test (ci/test.sh ${{ matrix.job }})
+        run: bash ci/test.sh ${{ matrix.job }}
+      - name: Upload the job's outputs (runs/; the host job's has the suite's reports, MCAPs, junit.xml)
         if: always()
         uses: actions/upload-artifact@v4
         with:
-          name: runs
+          name: runs-${{ matrix.job }}
           path: runs/
-          if-no-files-found: warn
+          if-no-files-found: ignore
       - name: Scenario test report
-        if: always()
+        if: always() && matrix.job == 'host'
         uses: mikepenz/action-junit-report@v5
         with:
           report_paths: runs/sim/junit.xml

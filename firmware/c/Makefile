@@ -38,8 +38,13 @@ TEST_OBJS := $(LIB_SOURCES:src/%.c=build/test/%.o)
 TESTS     := build/test/test_vectors build/test/test_pid build/test/test_decoder_robustness \
              build/test/test_session build/test/test_differential
 CARGO     ?= cargo
-# e.g. CARGO_FLAGS=--offline where the crates are already in the local cache
+# e.g. CARGO_FLAGS=--offline where the crates are already in the local cache; ci/build-c.sh passes
+# the selection of `cargo test --workspace` (see there)
 CARGO_FLAGS ?=
+# The Rust host tools (tests/differential, a member of the root workspace) build into the
+# workspace's target directory (CARGO_TARGET_DIR when set).
+RUST_TOOLS = $(shell $(CARGO) metadata --format-version 1 --no-deps --manifest-path tests/differential/Cargo.toml \
+               | $(PYTHON) -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')/release
 DIFF_SEED ?= 20261213
 DIFF_SESSIONS ?= 3000
 
@@ -79,18 +84,16 @@ unit-test: $(TESTS)
 
 # Random streams through the Rust reference (tests/differential) and the C session: same replies.
 differential-test: build/test/test_differential
-	$(CARGO) run --quiet --release $(CARGO_FLAGS) --target-dir tests/differential/target \
-	    --manifest-path tests/differential/Cargo.toml \
-	    --bin stewart-c-differential -- $(DIFF_SEED) $(DIFF_SESSIONS) build/differential
+	$(CARGO) build --quiet --release $(CARGO_FLAGS) --manifest-path tests/differential/Cargo.toml
+	$(RUST_TOOLS)/stewart-c-differential $(DIFF_SEED) $(DIFF_SESSIONS) build/differential
 	build/test/test_differential build/differential
 
 # The digital twin (stewart-model) in closed loop with the C controller over a pty, checked
 # against the same loop with the Rust session in-process (tests/differential/src/bin/twin.rs).
 twin-test: build/host/stewart_c_controller
-	$(CARGO) build --quiet --release $(CARGO_FLAGS) --target-dir tests/differential/target \
-	    --manifest-path tests/differential/Cargo.toml
+	$(CARGO) build --quiet --release $(CARGO_FLAGS) --manifest-path tests/differential/Cargo.toml
 	tests/with_pty_controller.sh build/host/stewart_c_controller \
-	    tests/differential/target/release/stewart-c-twin --device @PLANT@
+	    $(RUST_TOOLS)/stewart-c-twin --device @PLANT@
 
 e2e-test: build/host/stewart_c_controller
 	$(PYTHON) tests/pty_plant.py --controller build/host/stewart_c_controller --vectors $(VECTORS)

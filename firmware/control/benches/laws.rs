@@ -2,7 +2,9 @@
 //! pose-space laws take their usual one or two warm-started Newton steps per sample).
 //! `cargo bench -p stewart-control --bench laws`.
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion};
 use stewart_control::kinematics::{legs_and_jacobian, Geometry};
 use stewart_control::{AnyController, ControlInput, Controller};
 

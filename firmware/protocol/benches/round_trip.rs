@@ -2,7 +2,9 @@
 //! frame and fed byte by byte through the streaming decoder (what the plant and the controller
 //! do per period). Target: < 1 µs on the host.
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion};
 use stewart_protocol::{
     encode_frame, Command, FrameDecoder, Message, PlantSample, MAX_FRAME_BYTES,
 };
