@@ -31,11 +31,20 @@ cargo fmt --all -- --check
 step "rust-version in Cargo.toml and the README = what the locked dependencies need"
 bash ci/check-rust-version.sh
 
-step "cargo clippy (host crates)"
+step "cargo clippy (host crates; meanwhile the shard examples' validators install and run, see the next step)"
+# The validators' first run mostly waits for npm and PyPI: in the background, it costs no time.
+shard_log="$(mktemp)"
+bash ci/validate-shard-examples.sh > "$shard_log" 2>&1 &
+shard_pid=$!
+trap 'kill "$shard_pid" 2>/dev/null || true' EXIT
 cargo clippy --workspace --all-targets -- -D warnings
 
 step "shard examples: the GitHub matrix with actionlint, the Kubernetes Indexed Job with its schema"
-bash ci/validate-shard-examples.sh
+shard_status=0
+wait "$shard_pid" || shard_status=$?
+cat "$shard_log"
+rm -f "$shard_log"
+[ "$shard_status" = 0 ] || { echo "ci/test.sh: ci/validate-shard-examples.sh failed (exit $shard_status)" >&2; exit 1; }
 fi
 
 if job host; then
