@@ -4,17 +4,13 @@
 //! oracles are their families' `on_trace` (`stewart_scenario::bounds`).
 
 use crate::metrics::Metrics;
-use stewart_scenario::bounds::step::{self, SettlingBand};
-use stewart_scenario::bounds::{Bound, BoundContext};
-use stewart_scenario::signals::{SignalGroup, SignalId, Trace, POSE_AXES};
 use crate::target::timing::{
     pacing_name, wire_bytes_per_round_trip, wire_limited_rate_hz, Distribution, TimingSummary,
 };
 use std::collections::BTreeMap;
 use stewart_protocol::Pacing;
-use stewart_scenario::bounds::{Bound, BoundContext, BoundOutcome, SettlingBand, Window};
-use stewart_scenario::format::{sig4, with_unit};
-use stewart_scenario::scenario::schema::Direction;
+use stewart_scenario::bounds::step::{self, SettlingBand};
+use stewart_scenario::bounds::{Bound, BoundContext};
 use stewart_scenario::signals::{SignalGroup, SignalId, Trace, POSE_AXES};
 
 fn rms(values: impl Iterator<Item = f64>) -> f64 {

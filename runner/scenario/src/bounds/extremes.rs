@@ -298,7 +298,7 @@ impl Family for Bound {
         }
     }
 
-    #[cfg(test)]
+    #[cfg(any(test, feature = "trace-oracle"))]
     fn on_trace(&self, trace: &crate::signals::Trace, _: &BoundContext) -> BoundOutcome {
         use super::oracle::{describe, empty_window, final_value, windowed};
         let name = self.name();
@@ -388,7 +388,7 @@ impl Family for Bound {
         }
     }
 
-    #[cfg(test)]
+    #[cfg(any(test, feature = "trace-oracle"))]
     fn examples() -> Vec<Bound> {
         use super::oracle::examples::{windows, CURRENT2, ROLL, Z};
         let mut bounds = vec![];

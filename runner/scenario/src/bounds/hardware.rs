@@ -162,7 +162,7 @@ impl Family for Bound {
         })
     }
 
-    #[cfg(test)]
+    #[cfg(any(test, feature = "trace-oracle"))]
     fn on_trace(&self, trace: &crate::signals::Trace, context: &BoundContext) -> BoundOutcome {
         use crate::signals::SignalId;
         match *self {
@@ -192,7 +192,7 @@ impl Family for Bound {
         }
     }
 
-    #[cfg(test)]
+    #[cfg(any(test, feature = "trace-oracle"))]
     fn examples() -> Vec<Bound> {
         vec![
             Bound::LegStroke,

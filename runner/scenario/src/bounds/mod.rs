@@ -14,7 +14,7 @@
 //! signal from `start_s` until the end. Every outcome carries the actual value, the
 //! expectation and a one-line message that states both.
 
-#[cfg(test)]
+#[cfg(any(test, feature = "trace-oracle"))]
 mod oracle;
 
 use crate::error::InputError;
@@ -137,12 +137,12 @@ trait Family: Sized + Clone + fmt::Debug + PartialEq + Into<Bound> {
     }
 
     /// Test oracle: the verdict on a completed run's whole trace, computed from the trace.
-    #[cfg(test)]
+    #[cfg(any(test, feature = "trace-oracle"))]
     fn on_trace(&self, trace: &crate::signals::Trace, context: &BoundContext) -> BoundOutcome;
 
     /// Test cases of every kind, judged on the synthetic run of `judge`'s tests (a z step at
     /// 0.1 s, a roll step at 0.2 s) both online and by [`Family::on_trace`].
-    #[cfg(test)]
+    #[cfg(any(test, feature = "trace-oracle"))]
     fn examples() -> Vec<Self>;
 }
 
@@ -228,7 +228,7 @@ macro_rules! families {
                 }
             }
 
-            #[cfg(test)]
+            #[cfg(any(test, feature = "trace-oracle"))]
             fn completed_on_trace(
                 &self,
                 trace: &crate::signals::Trace,
@@ -240,7 +240,7 @@ macro_rules! families {
             }
 
             /// Bounds of every kind (see [`Family::examples`]).
-            #[cfg(test)]
+            #[cfg(any(test, feature = "trace-oracle"))]
             pub fn examples() -> Vec<Bound> {
                 let mut bounds = Vec::new();
                 $(bounds.extend($family::Bound::examples().into_iter().map(Bound::$variant));)*
@@ -567,7 +567,7 @@ fn empty_window(name: String, expected: String, window: Window) -> BoundOutcome 
     outcome(name, None, &expected, false, message)
 }
 
-#[cfg(test)]
+#[cfg(any(test, feature = "trace-oracle"))]
 impl Bound {
     /// Test oracle: the verdict of the bound on the whole trace, as the runner gave it before
     /// judging online.
@@ -584,7 +584,10 @@ impl Bound {
         }
         self.completed_on_trace(trace, context)
     }
+}
 
+#[cfg(test)]
+impl Bound {
     /// The verdict on a completed run of these rows, judged online.
     fn judged(&self, rows: &[SampleRow], context: &BoundContext) -> BoundOutcome {
         let last = rows.last();
@@ -644,7 +647,7 @@ mod tests {
     /// The kinds of the table in scenarios/README.md (`  - kind: {...}` lines of the YAML
     /// block under `## \`bounds\``), in their order, each once.
     fn documented_kinds() -> Vec<String> {
-        let readme = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/README.md");
+        let readme = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/README.md");
         let text = std::fs::read_to_string(&readme).expect("scenarios/README.md is readable");
         let section = text.split("## `bounds`").nth(1).expect("a bounds section");
         let table = section.split("```").nth(1).expect("a YAML block in it");

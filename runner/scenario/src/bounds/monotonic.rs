@@ -109,7 +109,7 @@ impl Family for Bound {
         self.verdict(check.worst, &self.window.describe())
     }
 
-    #[cfg(test)]
+    #[cfg(any(test, feature = "trace-oracle"))]
     fn on_trace(&self, trace: &crate::signals::Trace, _: &BoundContext) -> BoundOutcome {
         use super::oracle::{describe, empty_window, windowed};
         let samples: Vec<(f64, f64)> = windowed(trace, self.signal, self.window).collect();
@@ -128,7 +128,7 @@ impl Family for Bound {
         self.verdict(worst, &describe(&self.window))
     }
 
-    #[cfg(test)]
+    #[cfg(any(test, feature = "trace-oracle"))]
     fn examples() -> Vec<Bound> {
         use super::oracle::examples::{windows, CURRENT2, ONE_SAMPLE, ROLL, Z};
         let mut bounds = vec![];

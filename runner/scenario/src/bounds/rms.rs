@@ -91,7 +91,7 @@ impl Family for Bound {
         )
     }
 
-    #[cfg(test)]
+    #[cfg(any(test, feature = "trace-oracle"))]
     fn on_trace(&self, trace: &crate::signals::Trace, _: &BoundContext) -> BoundOutcome {
         use super::oracle::{describe, empty_window, windowed};
         let values: Vec<f64> = windowed(trace, self.signal, self.window)
@@ -104,7 +104,7 @@ impl Family for Bound {
         self.verdict(rms, &describe(&self.window))
     }
 
-    #[cfg(test)]
+    #[cfg(any(test, feature = "trace-oracle"))]
     fn examples() -> Vec<Bound> {
         use super::oracle::examples::{windows, CURRENT2, ROLL, Z};
         let mut bounds = vec![];

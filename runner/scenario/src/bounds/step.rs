@@ -418,7 +418,7 @@ impl Family for Bound {
         }
     }
 
-    #[cfg(test)]
+    #[cfg(any(test, feature = "trace-oracle"))]
     fn on_trace(&self, trace: &crate::signals::Trace, _: &BoundContext) -> BoundOutcome {
         let name = self.name();
         match *self {
@@ -500,7 +500,7 @@ impl Family for Bound {
         }
     }
 
-    #[cfg(test)]
+    #[cfg(any(test, feature = "trace-oracle"))]
     fn examples() -> Vec<Bound> {
         use super::oracle::examples::{ERROR_Z, LEG3, MEASURED4, PITCH, ROLL, X, Z};
         let mut bounds = vec![];
@@ -850,7 +850,7 @@ fn reference_of(signal: SignalId) -> Option<SignalId> {
 }
 
 /// The step response measured on the whole trace, as the runner did before judging online.
-#[cfg(test)]
+#[cfg(any(test, feature = "trace-oracle"))]
 mod oracle {
     use super::{reference_of, StepResponse};
     use crate::bounds::oracle::final_value;
