@@ -1543,6 +1543,7 @@ impl Plant {
             }
             damping[i] += a.reflected_damping_n_s_per_m;
         }
+        let inv_h = 1.0 / h;
         let mut side = old.side;
         let mut factor = Ldlt6::ZERO;
         let mut step = BacklashStep {
@@ -1559,7 +1560,7 @@ impl Plant {
                     force[i] = electrical[i]
                         - damping[i] * leg_rate[i]
                         - m * terms.jacobian_dot_times_rate[i]
-                        + m * (motor_rate[i] - leg_rate[i]) / h;
+                        + m * (motor_rate[i] - leg_rate[i]) * inv_h;
                     mass[i] = leg_mass_kg[i];
                 }
             }
@@ -1585,7 +1586,8 @@ impl Plant {
             step.leg_rate = mat6_vec(&terms.jacobian, &step.rate);
             let leg_acceleration = mat6_vec(&terms.jacobian, &acceleration);
             let mut changed = false;
-            let mut next = *old;
+            // Every leg's entries are written below (the impact losses stay `old`'s).
+            let next = &mut step.contacts;
             for (i, a) in legs.iter().enumerate() {
                 let half = 0.5 * width[i];
                 if side[i] != 0.0 {
@@ -1612,7 +1614,6 @@ impl Plant {
                     }
                 }
             }
-            step.contacts = next;
             if !changed {
                 break;
             }
