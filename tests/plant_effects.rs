@@ -189,6 +189,18 @@ fn bad_driver_is_refused_at_its_line() {
         "model.driver.current_limit_a needs the exponential integrator, not rk4",
     );
     refused(
+        "driver_dead_time_without_frequency",
+        "model:\n  driver:\n    dead_time_s: 1.0e-6\n",
+        3,
+        "model.driver.dead_time_s needs model.driver.pwm_frequency_hz",
+    );
+    refused(
+        "driver_dead_time_too_long",
+        "model:\n  driver:\n    dead_time_s: 1.0e-4\n    pwm_frequency_hz: 20000\n",
+        4,
+        "model.driver.pwm_frequency_hz = 20000 Hz must be positive and below 1/(2·dead_time_s)",
+    );
+    refused(
         "driver_unknown_key",
         "model:\n  driver: {current_limit: 1}\n",
         2,

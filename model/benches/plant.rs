@@ -144,6 +144,7 @@ fn plant_effects(c: &mut Criterion<BenchTime>) {
     let driver = Driver {
         current_limit_a: [0.1; 6],
         pwm_bits: [10; 6],
+        ..Driver::default()
     };
     let mut group = c.benchmark_group("plant_effects");
     for (name, options) in [

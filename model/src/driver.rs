@@ -5,6 +5,14 @@
 //! (a timer's compare count of an `N`-bit period, rounded to the nearest count, ties away from
 //! zero), once per controller period.
 //!
+//! Dead time: each switching edge of the bridge's two half-bridges waits `t_d` with both
+//! switches open, while the current freewheels through the diodes that oppose it, so per PWM
+//! period `T = 1/f_pwm` the bridge loses `2·t_d` of drive against the current: the applied
+//! voltage is `V − sign(I)·2·t_d·f_pwm·V_supply` (clipped to ±supply), with `I` the current at
+//! the start of the controller period (no change at `I = 0`). A command within the loss,
+//! `|V| ≤ 2·t_d·f_pwm·V_supply`, applies 0 V: the bridge's dead zone, where the current only
+//! decays (the sign rule alone would flip the voltage every period).
+//!
 //! Current limit: within each exponential plant step (eq. 8's closed form for a constant
 //! back-EMF, `I(t) = I_ss + (I₀ − I_ss)·e^{−tR/L}`) the current moves monotonically from `I₀`
 //! to `I⁺`, so `|I| ≤ I_max` over the whole step iff `|I₀| ≤ I_max` and `|I⁺| ≤ I_max`. A leg
@@ -20,6 +28,10 @@ pub struct Driver {
     pub current_limit_a: [f64; 6],
     /// PWM resolution `N`, bits (1..=16); 0 is a continuous duty.
     pub pwm_bits: [u32; 6],
+    /// Dead time `t_d` per switching edge, s; 0 is none.
+    pub dead_time_s: [f64; 6],
+    /// PWM frequency `f_pwm`, Hz (needed with a dead time).
+    pub pwm_frequency_hz: [f64; 6],
 }
 
 /// A [`Driver`] value is out of range.
@@ -50,7 +62,18 @@ impl Driver {
         self.pwm_bits.iter().any(|&b| b > 0)
     }
 
-    /// Checks every leg: `I_max` finite and ≥ 0, `N ≤ 16`.
+    /// Whether any leg has a dead time.
+    pub fn has_dead_time(&self) -> bool {
+        self.dead_time_s.iter().any(|&t| t > 0.0)
+    }
+
+    /// The voltage leg `leg` loses to the dead time, `2·t_d·f_pwm·V_supply`, V.
+    pub fn dead_time_loss_v(&self, leg: usize, supply_v: f64) -> f64 {
+        2.0 * self.dead_time_s[leg] * self.pwm_frequency_hz[leg] * supply_v
+    }
+
+    /// Checks every leg: `I_max` finite and ≥ 0, `N ≤ 16`, `t_d` finite and ≥ 0 with a
+    /// positive `f_pwm` and `2·t_d·f_pwm < 1`.
     pub fn validate(&self) -> Result<(), DriverError> {
         for leg in 0..6 {
             let i = self.current_limit_a[leg];
@@ -60,6 +83,23 @@ impl Driver {
                     field: "current_limit_a",
                     requirement: "finite and ≥ 0",
                     value: i,
+                });
+            }
+            let (t, f) = (self.dead_time_s[leg], self.pwm_frequency_hz[leg]);
+            if !(t.is_finite() && t >= 0.0) {
+                return Err(DriverError {
+                    leg,
+                    field: "dead_time_s",
+                    requirement: "finite and ≥ 0",
+                    value: t,
+                });
+            }
+            if t > 0.0 && !(f.is_finite() && f > 0.0 && 2.0 * t * f < 1.0) {
+                return Err(DriverError {
+                    leg,
+                    field: "pwm_frequency_hz",
+                    requirement: "finite, > 0 and below 1/(2·dead_time_s) with a dead time",
+                    value: f,
                 });
             }
             if self.pwm_bits[leg] > MAX_PWM_BITS {
@@ -109,5 +149,12 @@ mod tests {
         d.pwm_bits[1] = 0;
         d.current_limit_a[4] = -1.0;
         assert!(d.validate().unwrap_err().to_string().contains("leg 5"));
+        d.current_limit_a[4] = 0.0;
+        d.dead_time_s[0] = 1e-6;
+        assert_eq!(d.validate().unwrap_err().field, "pwm_frequency_hz");
+        d.pwm_frequency_hz[0] = 20e3;
+        assert!(d.validate().is_ok() && d.has_dead_time());
+        // 2 × 1 µs × 20 kHz × 24 V = 0.96 V.
+        assert!((d.dead_time_loss_v(0, 24.0) - 0.96).abs() < 1e-12);
     }
 }

@@ -686,6 +686,17 @@ impl Plant {
                 *a = self.options.driver.pwm_voltage_v(leg, *a, supply);
             }
         }
+        if self.options.driver.has_dead_time() {
+            for (leg, a) in applied.iter_mut().enumerate() {
+                let current = self.full.current[leg];
+                let loss = self.options.driver.dead_time_loss_v(leg, supply);
+                if a.abs() <= loss {
+                    *a = 0.0;
+                } else if current != 0.0 {
+                    *a = (*a - loss.copysign(current)).clamp(-supply, supply);
+                }
+            }
+        }
         let h = self.plant_step_s;
         match self.integrate(&applied, substeps, h) {
             Ok(()) => {

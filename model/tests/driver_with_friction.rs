@@ -123,3 +123,56 @@ fn a_limit_below_the_breakaway_current_keeps_the_leg_stuck() {
         }
     }
 }
+
+/// Dead time: with every leg held by stiction (at rest, no back-EMF), each leg's current
+/// settles at `(V − sign(I)·2·t_d·f_pwm·V_supply)/R`, the closed form, and the applied voltage
+/// is that voltage; 1 µs at 20 kHz on the 12 V supply is 0.48 V. A command within the loss
+/// applies 0 V.
+#[test]
+fn dead_time_reduces_the_voltage_by_its_closed_form() {
+    let params = Params::default();
+    let a = ActuatorConstants::from_params(&params);
+    let supply = params.drive.supply_voltage_v;
+    let home = params.home.as_pose();
+    let (dead_time_s, frequency_hz) = (1e-6, 20e3);
+    let options = PlantOptions {
+        screw_friction: friction(),
+        driver: Driver {
+            dead_time_s: [dead_time_s; 6],
+            pwm_frequency_hz: [frequency_hz; 6],
+            ..Driver::default()
+        },
+        ..PlantOptions::default()
+    };
+    let mut p =
+        Plant::with_options(&params, Integrator::Exponential, H, home, [0.0; 6], options).unwrap();
+    let hold = hold_voltages(&params, &home).unwrap();
+    let loss_v = 2.0 * dead_time_s * frequency_hz * supply;
+    assert!((loss_v - 0.48).abs() < 1e-12);
+    // The first period starts at I = 0 (no loss): the hold voltages. Then commands that the
+    // dead time brings back within the friction band (±0.24 V around the hold voltage with
+    // F_s = 20 N), so the legs stay stuck.
+    p.step(&hold, H).unwrap();
+    let offset_v = [0.2, -0.05, 0.1, 0.0, 0.15, 0.05];
+    let mut command: [f64; 6] = std::array::from_fn(|i| hold[i] + loss_v + offset_v[i]);
+    // Leg 5 within the dead zone (|V| ≤ the loss): 0 V, its current decays to zero (the hold
+    // force it loses, 10.4 N, is within F_s).
+    command[4] = 0.3;
+    for _ in 0..50 {
+        p.step(&command, H).unwrap();
+    }
+    assert_eq!(p.state().pose_rate, [0.0; 6], "the legs must stay stuck");
+    for i in 0..6 {
+        let applied = if i == 4 { 0.0 } else { command[i] - loss_v };
+        assert!(
+            (p.applied_voltages_v()[i] - applied).abs() < 1e-15,
+            "leg {i}"
+        );
+        let steady_a = applied / a.resistance_ohm;
+        assert!(
+            (p.state().current_a[i] - steady_a).abs() < 1e-12,
+            "leg {i}: {} A, closed form {steady_a} A",
+            p.state().current_a[i]
+        );
+    }
+}

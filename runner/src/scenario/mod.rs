@@ -683,9 +683,45 @@ impl Resolver<'_> {
             None => 0,
         };
         let legs = crate::fault::actuator_legs(self.file, spec.referenced, s.legs.as_ref(), false)?;
+        let (dead_time_s, frequency_hz) = match (&s.dead_time_s, &s.pwm_frequency_hz) {
+            (None, None) => (0.0, 0.0),
+            (Some(t), Some(f)) => {
+                let t_value = self.finite(t, "model.driver.dead_time_s")?;
+                let f_value = self.finite(f, "model.driver.pwm_frequency_hz")?;
+                if t_value < 0.0 {
+                    return Err(self
+                        .error(t.referenced, format!("model.driver.dead_time_s = {t_value} s is negative"))
+                        .help("give the bridge's dead time per switching edge in seconds (≥ 0), e.g. 1.0e-6"));
+                }
+                if !(f_value > 0.0 && 2.0 * t_value * f_value < 1.0) {
+                    return Err(self
+                        .error(f.referenced, format!("model.driver.pwm_frequency_hz = {f_value} Hz must be positive and below 1/(2·dead_time_s)"))
+                        .help("give the PWM frequency in hertz, e.g. 20000"));
+                }
+                (t_value, f_value)
+            }
+            (Some(t), None) => {
+                return Err(self
+                    .error(
+                        t.referenced,
+                        "model.driver.dead_time_s needs model.driver.pwm_frequency_hz",
+                    )
+                    .help("add the PWM frequency in hertz, e.g. `pwm_frequency_hz: 20000`"))
+            }
+            (None, Some(f)) => {
+                return Err(self
+                    .error(
+                        f.referenced,
+                        "model.driver.pwm_frequency_hz is only used with model.driver.dead_time_s",
+                    )
+                    .help("add `dead_time_s` or remove `pwm_frequency_hz`"))
+            }
+        };
         for leg in legs {
             driver.current_limit_a[leg] = limit_a;
             driver.pwm_bits[leg] = bits;
+            driver.dead_time_s[leg] = dead_time_s;
+            driver.pwm_frequency_hz[leg] = frequency_hz;
         }
         if driver.limits_current() && integrator != Integrator::Exponential {
             return Err(self.needs_exponential(

@@ -97,6 +97,10 @@ pub struct DriverSpec {
     pub current_limit_a: Option<Spanned<f64>>,
     /// PWM resolution `N`, bits, 1..=16 (absent: a continuous duty).
     pub pwm_bits: Option<Spanned<f64>>,
+    /// Dead time `t_d` per switching edge, s (absent: none); needs `pwm_frequency_hz`.
+    pub dead_time_s: Option<Spanned<f64>>,
+    /// PWM frequency `f_pwm`, Hz (only with `dead_time_s`).
+    pub pwm_frequency_hz: Option<Spanned<f64>>,
 }
 
 /// `model.screw_friction`: Coulomb + Stribeck friction with stiction along the legs, N.
