@@ -585,10 +585,8 @@ impl Plant {
             return Err(ModelError::ScrewFrictionNeedsExponential { integrator });
         }
         options.driver.validate()?;
-        if options.driver.limits_current() {
-            if integrator != Integrator::Exponential {
-                return Err(ModelError::CurrentLimitNeedsExponential { integrator });
-            }
+        if options.driver.limits_current() && integrator != Integrator::Exponential {
+            return Err(ModelError::CurrentLimitNeedsExponential { integrator });
         }
         options.backlash.validate()?;
         if options.backlash.is_on() {
@@ -767,8 +765,7 @@ impl Plant {
             .output_dynamics(&full, &self.terms, &mut self.step_factor)
             .map_err(|reason| self.diverged(reason, &full, t_s))?;
         write_outputs(
-            &self.model,
-            &self.options.backlash,
+            (&self.model, &self.options.backlash),
             &full,
             &self.terms,
             (&dynamics.0, &dynamics.1),
@@ -1365,8 +1362,7 @@ impl Plant {
         let mut outputs = self.outputs.clone();
         let mut stored_j = [0.0; 3];
         write_outputs(
-            &self.model,
-            &self.options.backlash,
+            (&self.model, &self.options.backlash),
             s,
             terms,
             (&acceleration, &phi),
@@ -1800,8 +1796,7 @@ fn check_envelope(envelope_m: (f64, f64), terms: &DynamicsTerms) -> Result<(), D
 /// Writes the outputs and `[kinetic, potential, magnetic]` energies at `s` in place (`terms` =
 /// `Model::terms` at `s`, `(acceleration, phi)` its eq. 19 acceleration and Φ), J.
 fn write_outputs(
-    model: &Model,
-    backlash: &Backlash,
+    (model, backlash): (&Model, &Backlash),
     s: &FullState,
     terms: &DynamicsTerms,
     (acceleration, phi): (&[f64; 6], &[f64; 6]),

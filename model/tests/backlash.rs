@@ -17,9 +17,12 @@ fn plant(params: &Params, h: f64, width_m: [f64; 6]) -> Plant {
 /// reverses its drive: the motor (the encoder) travels back across the band before the leg
 /// moves. Then 0 V: the motor brakes, the leg side coasts across the band and hits the lower
 /// flank. Returns the plant and the encoder travel at which the leg first moved (> 1 nm).
+/// A width of 0 is the rigid plant.
 fn reverse_leg_1(h: f64, width_m: f64) -> (Plant, f64) {
-    let mut params = Params::default();
-    params.gravity_m_s2 = 0.0;
+    let params = Params {
+        gravity_m_s2: 0.0,
+        ..Params::default()
+    };
     let mut p = plant(&params, h, [width_m, 0.0, 0.0, 0.0, 0.0, 0.0]);
     let leg_0 = p.outputs().leg_length_m[0];
     let encoder_0 = p.outputs().measured_leg_length_m[0];
@@ -61,7 +64,7 @@ fn the_dead_travel_on_reversal_equals_the_band_width() {
 fn the_energy_balance_holds_with_the_impact_loss() {
     let h = 1e-5;
     let (backlash, _) = reverse_leg_1(h, 1e-4);
-    let (rigid, _) = reverse_leg_1_rigid(h);
+    let (rigid, _) = reverse_leg_1(h, 0.0);
     let with = backlash.energy();
     let scheme = rigid.energy().balance_residual_j();
     assert!(with.backlash_impact_loss_j > 1e-5, "{with:?}");
@@ -74,18 +77,6 @@ fn the_energy_balance_holds_with_the_impact_loss() {
     );
     // The scheme's own residual is first order: 0.6 µJ here of 0.6 mJ in.
     assert!(scheme.abs() < 2e-3 * with.electrical_in_j);
-}
-
-fn reverse_leg_1_rigid(h: f64) -> (Plant, ()) {
-    let mut params = Params::default();
-    params.gravity_m_s2 = 0.0;
-    let mut p = plant(&params, h, [0.0; 6]);
-    let n = (0.3 / h).round() as usize;
-    for k in 0..n {
-        let v = if k < n / 3 { -0.5 } else { 0.0 };
-        p.step(&[v, 0.0, 0.0, 0.0, 0.0, 0.0], h).unwrap();
-    }
-    (p, ())
 }
 
 /// A width of zero is no backlash: the plant runs the rigid code bit for bit.
