@@ -31,15 +31,21 @@ LIB_SOURCES := src/stewart_control.c src/stewart_pid.c src/stewart_open_loop.c \
                src/stewart_controller.c src/stewart_protocol.c src/stewart_session.c
 HEADERS     := $(wildcard include/*.h) src/stewart_bytes.h
 VECTORS     ?= ../protocol/test-vectors/frames.json
+PIPELINED_VECTORS ?= ../protocol/test-vectors/pipelined.json
 
 HOST_OBJS := $(LIB_SOURCES:src/%.c=build/host/%.o)
 ARM_OBJS  := $(LIB_SOURCES:src/%.c=build/arm/%.o)
 TEST_OBJS := $(LIB_SOURCES:src/%.c=build/test/%.o)
 TESTS     := build/test/test_vectors build/test/test_pid build/test/test_decoder_robustness \
-             build/test/test_session build/test/test_differential
+             build/test/test_session build/test/test_differential build/test/test_pipelined
 CARGO     ?= cargo
-# e.g. CARGO_FLAGS=--offline where the crates are already in the local cache
+# e.g. CARGO_FLAGS=--offline where the crates are already in the local cache; ci/build-c.sh passes
+# the selection of `cargo test --workspace` (see there)
 CARGO_FLAGS ?=
+# The Rust host tools (tests/differential, a member of the root workspace) build into the
+# workspace's target directory (CARGO_TARGET_DIR when set).
+RUST_TOOLS = $(shell $(CARGO) metadata --format-version 1 --no-deps --manifest-path tests/differential/Cargo.toml \
+               | $(PYTHON) -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')/release
 DIFF_SEED ?= 20261213
 DIFF_SESSIONS ?= 3000
 
@@ -68,29 +74,30 @@ build/test/%.o: src/%.c $(HEADERS) | build/test
 	$(CC) $(TEST_CFLAGS) -c $< -o $@
 build/test/test_vectors: tests/test_vectors.c tests/json_mini.c tests/json_mini.h $(TEST_OBJS)
 	$(CC) $(TEST_CFLAGS) tests/test_vectors.c tests/json_mini.c $(TEST_OBJS) -o $@
+build/test/test_pipelined: tests/test_pipelined.c tests/json_mini.c tests/json_mini.h $(TEST_OBJS)
+	$(CC) $(TEST_CFLAGS) tests/test_pipelined.c tests/json_mini.c $(TEST_OBJS) -o $@
 build/test/test_%: tests/test_%.c tests/check.h $(TEST_OBJS)
 	$(CC) $(TEST_CFLAGS) $< $(TEST_OBJS) -o $@
 
 unit-test: $(TESTS)
 	build/test/test_vectors $(VECTORS)
+	build/test/test_pipelined $(PIPELINED_VECTORS)
 	build/test/test_pid
 	build/test/test_decoder_robustness
 	build/test/test_session
 
 # Random streams through the Rust reference (tests/differential) and the C session: same replies.
 differential-test: build/test/test_differential
-	$(CARGO) run --quiet --release $(CARGO_FLAGS) --target-dir tests/differential/target \
-	    --manifest-path tests/differential/Cargo.toml \
-	    --bin stewart-c-differential -- $(DIFF_SEED) $(DIFF_SESSIONS) build/differential
+	$(CARGO) build --quiet --release $(CARGO_FLAGS) --manifest-path tests/differential/Cargo.toml
+	$(RUST_TOOLS)/stewart-c-differential $(DIFF_SEED) $(DIFF_SESSIONS) build/differential
 	build/test/test_differential build/differential
 
 # The digital twin (stewart-model) in closed loop with the C controller over a pty, checked
 # against the same loop with the Rust session in-process (tests/differential/src/bin/twin.rs).
 twin-test: build/host/stewart_c_controller
-	$(CARGO) build --quiet --release $(CARGO_FLAGS) --target-dir tests/differential/target \
-	    --manifest-path tests/differential/Cargo.toml
+	$(CARGO) build --quiet --release $(CARGO_FLAGS) --manifest-path tests/differential/Cargo.toml
 	tests/with_pty_controller.sh build/host/stewart_c_controller \
-	    tests/differential/target/release/stewart-c-twin --device @PLANT@
+	    $(RUST_TOOLS)/stewart-c-twin --device @PLANT@
 
 e2e-test: build/host/stewart_c_controller
 	$(PYTHON) tests/pty_plant.py --controller build/host/stewart_c_controller --vectors $(VECTORS)

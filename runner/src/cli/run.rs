@@ -1,19 +1,25 @@
 //! `stewart-run [OPTIONS] <SCENARIO>...`: run scenarios in parallel, record them, judge them.
 
 use super::{expand_scenario_args, EXIT_BAD_INPUT, EXIT_FAILED, EXIT_PASSED};
-use crate::batch_output::BatchOutput;
-use crate::execute::{integrator_name, run_scenario, RunOptions};
-use crate::progress::Progress;
-use crate::report::{batch as report_batch, verdict_table, ScenarioReport, Verdict};
-use crate::scenario::Scenario;
-use crate::sweep::RunItem;
-use crate::target::{self, TargetOptions, TargetSpec};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
+use stewart_exec::execute::{run_scenario, RunError, RunOptions};
+use stewart_exec::observer::Observers;
+use stewart_exec::progress::Progress;
+use stewart_exec::progress::ScenarioProgress;
+use stewart_exec::run_report::Totals;
+use stewart_exec::target::{self, TargetOptions, TargetSpec};
 use stewart_protocol::Pacing;
+use stewart_record::run_recorder::RunRecorder;
+use stewart_report::batch_output::BatchOutput;
+use stewart_report::{batch as report_batch, verdict_table, ScenarioReport, Verdict};
+use stewart_scenario::plant::integrator_name;
+use stewart_scenario::scenario::Scenario;
+use stewart_scenario::sweep::RunItem;
+use stewart_viz::live::{LiveOptions, LiveRun};
 
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
@@ -37,9 +43,12 @@ pub struct RunArgs {
 
     /// How the plant paces the loop on qemu and serial: `lockstep` (wait for each command;
     /// reproducible bit for bit) or `realtime` (a sample every controller period of wall time,
-    /// the newest command applied, late ones counted as misses).
+    /// the newest command applied, late ones counted as misses), in lockstep v1; `pipelined`
+    /// (real time in the pipelined full-duplex mode of PROTOCOL.md §13: compact frames, each
+    /// command applied one period after its sample) or `pipelined-lockstep` (the same mode and
+    /// delay, paced in lockstep: reproducible bit for bit, on sim too).
     #[arg(long, default_value = "lockstep", value_name = "PACING", value_parser = parse_pacing)]
-    pub pacing: Pacing,
+    pub pacing: PacingChoice,
 
     /// On serial, run real-time scenarios whose period is shorter than one round trip on the
     /// wire at --baud (refused otherwise): every sample then misses, and the run counts the
@@ -102,7 +111,7 @@ pub struct RunArgs {
     /// Stream each scenario to the Rerun viewer while it runs, one recording per scenario:
     /// `--rerun-live` spawns `rerun` (or uses the one on 127.0.0.1:9876),
     /// `--rerun-live=HOST:PORT` connects to a running viewer.
-    #[arg(long, value_name = "ADDR", num_args = 0..=1, require_equals = true, default_missing_value = crate::viz::live::SPAWN)]
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, require_equals = true, default_missing_value = stewart_viz::live::SPAWN)]
     pub rerun_live: Option<String>,
 
     /// Serve the runs live to Foxglove on ws://127.0.0.1:PORT (default 8765), the same topics as
@@ -128,7 +137,8 @@ fn check_wire_limit(args: &RunArgs, runs: &crate::shard::ShardRuns) -> Result<()
     if !matches!(args.target, TargetSpec::Serial(_)) {
         return Ok(());
     }
-    let fastest_us = target::timing::shortest_period_us(args.baud);
+    let pipelined = args.pacing.pipelined;
+    let fastest_us = target::timing::shortest_period_us_in(pipelined, args.baud);
     let mut short: Vec<(String, f64)> = Vec::new();
     for position in 0..runs.len() {
         let item = runs.item(position);
@@ -150,17 +160,22 @@ fn check_wire_limit(args: &RunArgs, runs: &crate::shard::ShardRuns) -> Result<()
     if short.len() > NAMES_SHOWN {
         names.push(format!("and {} more", short.len() - NAMES_SHOWN));
     }
-    let rate_hz = target::timing::wire_limited_rate_hz(args.baud);
+    let rate_hz = target::timing::wire_limited_rate_hz_in(pipelined, args.baud);
     let what = format!(
-        "{} scenario(s) with a period shorter than one round trip on the wire at {} baud 8N1 \
+        "{} scenario(s) with a period shorter than {} on the wire at {} baud 8N1 \
          ({} bytes = {:.3} ms, at most {rate_hz:.1} Hz): {}",
         short.len(),
+        if pipelined {
+            "one pipelined frame (PROTOCOL.md §13.7)"
+        } else {
+            "one round trip"
+        },
         args.baud,
-        target::timing::wire_bytes_per_round_trip(),
+        target::timing::wire_bytes_per_period(pipelined),
         fastest_us as f64 * 1e-3,
         names.join(", ")
     );
-    match args.pacing {
+    match args.pacing.pacing {
         Pacing::Lockstep => {
             eprintln!(
                 "warning: {what}\n  lockstep runs them at most at {rate_hz:.1} round trips/s \
@@ -190,21 +205,34 @@ fn parse_target(text: &str) -> Result<TargetSpec, String> {
     text.parse()
 }
 
-fn parse_pacing(text: &str) -> Result<Pacing, String> {
-    match text {
-        "lockstep" => Ok(Pacing::Lockstep),
-        "realtime" | "real-time" | "real_time" => Ok(Pacing::RealTime),
-        _ => Err(format!(
-            "unknown pacing `{text}`: use `lockstep` or `realtime`"
-        )),
-    }
+/// `--pacing`: the wire's pacing and whether the pipelined mode (PROTOCOL.md §13) is used.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PacingChoice {
+    pub pacing: Pacing,
+    pub pipelined: bool,
+}
+
+fn parse_pacing(text: &str) -> Result<PacingChoice, String> {
+    let (pacing, pipelined) = match text {
+        "lockstep" => (Pacing::Lockstep, false),
+        "realtime" | "real-time" | "real_time" => (Pacing::RealTime, false),
+        "pipelined" => (Pacing::RealTime, true),
+        "pipelined-lockstep" => (Pacing::Lockstep, true),
+        _ => {
+            return Err(format!(
+                "unknown pacing `{text}`: use `lockstep`, `realtime`, `pipelined` or \
+                 `pipelined-lockstep`"
+            ))
+        }
+    };
+    Ok(PacingChoice { pacing, pipelined })
 }
 
 pub fn execute(args: &RunArgs) -> u8 {
     // The batch wall time covers everything from here: reading and checking the scenarios,
     // the runs and the reports.
     let started = Instant::now();
-    crate::interrupt::install();
+    stewart_exec::interrupt::install();
     let files = match expand_scenario_args(&args.scenarios) {
         Ok(files) => files,
         Err(message) => {
@@ -226,7 +254,7 @@ pub fn execute(args: &RunArgs) -> u8 {
             return EXIT_BAD_INPUT;
         }
     };
-    let plan = match check_pool.install(|| crate::sweep::plan(&files)) {
+    let plan = match check_pool.install(|| stewart_scenario::sweep::plan(&files)) {
         Ok(plan) => plan,
         Err(errors) => {
             for e in errors {
@@ -282,6 +310,7 @@ pub fn execute(args: &RunArgs) -> u8 {
         baud: args.baud,
         firmware: args.firmware.clone(),
         log_dir: args.out.clone(),
+        pipelined: args.pacing.pipelined,
     };
     if let Err(message) = check_wire_limit(args, &runs) {
         eprintln!("{message}");
@@ -295,7 +324,7 @@ pub fn execute(args: &RunArgs) -> u8 {
         eprintln!(
             "{}: error: {}",
             args.out.display(),
-            crate::error::out_dir_problem(&args.out, &e)
+            stewart_scenario::error::out_dir_problem(&args.out, &e)
         );
         return EXIT_BAD_INPUT;
     }
@@ -322,7 +351,7 @@ pub fn execute(args: &RunArgs) -> u8 {
         }
     };
 
-    let live = match crate::viz::live::LiveOptions::from_args(
+    let live = match stewart_viz::live::LiveOptions::from_args(
         args.rerun_live.as_deref(),
         args.foxglove_live,
     ) {
@@ -352,7 +381,7 @@ pub fn execute(args: &RunArgs) -> u8 {
             return EXIT_BAD_INPUT;
         }
     };
-    if let Some(signal) = crate::interrupt::requested() {
+    if let Some(signal) = stewart_exec::interrupt::requested() {
         eprintln!(
             "interrupted by {} before any run started; nothing was written to {}",
             signal.name(),
@@ -360,12 +389,14 @@ pub fn execute(args: &RunArgs) -> u8 {
         );
         return signal.exit_code();
     }
-    let options = RunOptions {
-        out_dir: args.out.clone(),
+    let options = BatchOptions {
+        run: RunOptions {
+            target_name: args.target.to_string(),
+            pacing: args.pacing.pacing,
+            baud: args.baud,
+        },
         record: !args.no_record,
-        target_name: args.target.to_string(),
-        pacing: args.pacing,
-        baud: args.baud,
+        out_dir: args.out.clone(),
         live,
     };
     let progress = Progress::new(
@@ -430,18 +461,14 @@ pub fn execute(args: &RunArgs) -> u8 {
                 exit = EXIT_BAD_INPUT;
             }
         }
-        let mut totals = crate::batch_output::Totals::default();
-        for r in &reports {
-            totals.add(r.verdict);
-        }
         (
-            totals,
-            crate::batch_output::sweeps_of(&reports),
+            Totals::of(reports.iter().map(|r| r.verdict)),
+            stewart_report::batch_output::sweeps_of(&reports),
             verdict_table(&reports),
         )
     };
     let batch_wall_s = started.elapsed().as_secs_f64();
-    if let Err(e) = crate::sweep::aggregate::write_report_section(&args.out, &sweeps) {
+    if let Err(e) = stewart_report::sweep_aggregate::write_report_section(&args.out, &sweeps) {
         eprintln!(
             "{}: error: cannot write the sweep section: {e}",
             args.out.display()
@@ -449,7 +476,7 @@ pub fn execute(args: &RunArgs) -> u8 {
         exit = EXIT_BAD_INPUT;
     }
     // An interrupted shard is not finished: `merge` must refuse it, not merge a smaller result.
-    let finished = exit == EXIT_PASSED && crate::interrupt::requested().is_none();
+    let finished = exit == EXIT_PASSED && stewart_exec::interrupt::requested().is_none();
     if let Some(manifest) = manifest.filter(|_| finished) {
         if let Err(e) = manifest.finish() {
             eprintln!(
@@ -465,8 +492,8 @@ pub fn execute(args: &RunArgs) -> u8 {
         "batch wall time {batch_wall_s:.3} s with {jobs} job(s); outputs in {}",
         args.out.display()
     );
-    if let Some(signal) = crate::interrupt::requested() {
-        let (stopped, not_started) = crate::interrupt::counts();
+    if let Some(signal) = stewart_exec::interrupt::requested() {
+        let (stopped, not_started) = stewart_exec::interrupt::counts();
         eprintln!(
             "interrupted by {}: {} run(s) finished, {stopped} stopped early (their recordings end, finished, at their last sample), {not_started} not started; {} in {} list them as errors",
             signal.name(),
@@ -493,7 +520,7 @@ pub fn execute(args: &RunArgs) -> u8 {
 fn start_manifest(
     args: &RunArgs,
     files: &[PathBuf],
-    plan: &crate::sweep::Plan,
+    plan: &stewart_scenario::sweep::Plan,
     shard: (usize, usize),
     runs: &crate::shard::ShardRuns,
 ) -> std::io::Result<crate::shard_manifest::ShardManifest> {
@@ -555,17 +582,49 @@ fn run_longest_first<T: Send>(
         .collect()
 }
 
+/// What every run of the batch shares: how it talks to its target, and what its observers need.
+pub struct BatchOptions {
+    pub run: RunOptions,
+    /// Record each run to `<out>/<scenario>.mcap`.
+    pub record: bool,
+    pub out_dir: PathBuf,
+    pub live: LiveOptions,
+}
+
+impl BatchOptions {
+    /// The observers of one run, in this order: its recording, the live views, its progress.
+    pub fn observers<'a>(
+        &'a self,
+        scenario: &Scenario,
+        progress: &'a ScenarioProgress,
+    ) -> Result<Observers<'a>, RunError> {
+        let mut observers: Observers<'a> = Vec::with_capacity(3);
+        if self.record {
+            observers.push(Box::new(RunRecorder::open(
+                scenario,
+                &self.out_dir,
+                &self.run,
+            )?));
+        }
+        let live = LiveRun::start(&self.live, scenario, &self.run.target_name)
+            .map_err(RunError::Observer)?;
+        observers.push(Box::new(live));
+        observers.push(Box::new(progress));
+        Ok(observers)
+    }
+}
+
 /// Runs one scenario so that an error or a panic becomes that scenario's `error` verdict and
 /// never touches the others. Returns its report and its resolved scenario (`None` when it
 /// could not be resolved), for the run's share of the batch report.
 fn run_isolated(
     item: &RunItem,
     target: &TargetOptions,
-    options: &RunOptions,
+    options: &BatchOptions,
     progress: &Progress,
 ) -> (ScenarioReport, Option<std::sync::Arc<Scenario>>) {
-    if let Some(signal) = crate::interrupt::requested() {
-        crate::interrupt::note_not_started();
+    if let Some(signal) = stewart_exec::interrupt::requested() {
+        stewart_exec::interrupt::note_not_started();
         let mut report = error_report_named(
             &item.name,
             options,
@@ -586,7 +645,7 @@ fn run_isolated(
             return (report, None);
         }
     };
-    crate::reference_check::print_warning(&scenario);
+    stewart_scenario::reference_check::print_warning(&scenario);
     if options.record {
         // A run that fails before it records must not leave an earlier batch's recording
         // under its name for the report to read (not there: nothing to remove).
@@ -595,15 +654,22 @@ fn run_isolated(
     let scenario_progress = progress.start(&scenario.name, scenario.period_count() + 1);
     let started = Instant::now();
     let result = catch_unwind(AssertUnwindSafe(|| {
-        let mut link = target::connect(target, scenario.controller_period_s, &scenario.name)
-            .map_err(|e| crate::execute::RunError(e.to_string()))?;
-        run_scenario(&scenario, link.as_mut(), options, &scenario_progress)
+        let mut link = target::connect(
+            target,
+            scenario.controller_period_s,
+            scenario.params.leg.stroke_min_m,
+            &scenario.name,
+        )
+        .map_err(RunError::Connect)?;
+        run_scenario(&scenario, link.as_mut(), &options.run, || {
+            options.observers(&scenario, &scenario_progress)
+        })
     }));
     let mut report = match result {
         Ok(Ok(report)) => report,
-        Ok(Err(error)) => error_report(&scenario, options, error.0),
+        Ok(Err(error)) => error_report(&scenario, options, error.to_string()),
         Err(panic) => {
-            let what = crate::error::panic_message(&*panic);
+            let what = stewart_scenario::error::panic_message(&*panic);
             error_report(
                 &scenario,
                 options,
@@ -619,7 +685,9 @@ fn run_isolated(
 
 /// The `compare:` tasks of the batch are each one task (`law_comparison::check_tasks`). Only
 /// the scenarios with `compare:` are kept while checking.
-pub fn check_compare_tasks(plan: &crate::sweep::Plan) -> Result<(), Vec<crate::error::InputError>> {
+pub fn check_compare_tasks(
+    plan: &stewart_scenario::sweep::Plan,
+) -> Result<(), Vec<stewart_scenario::error::InputError>> {
     use rayon::prelude::*;
     // A scenario file's scenario was resolved when planned; sweep variants are resolved here,
     // in parallel on the current pool.
@@ -631,19 +699,19 @@ pub fn check_compare_tasks(plan: &crate::sweep::Plan) -> Result<(), Vec<crate::e
             Err(e) => Some(Err(vec![e])),
         })
         .collect::<Result<_, _>>()?;
-    crate::report::law_comparison::check_tasks(&compared)
+    stewart_report::law_comparison::check_tasks(&compared)
 }
 
 /// The report of a run whose scenario could not even be resolved.
-fn error_report_named(name: &str, options: &RunOptions, error: String) -> ScenarioReport {
+fn error_report_named(name: &str, options: &BatchOptions, error: String) -> ScenarioReport {
     ScenarioReport {
         name: name.to_string(),
         file: String::new(),
         description: String::new(),
-        expect: crate::scenario::schema::Expectation::Pass,
+        expect: stewart_scenario::scenario::schema::Expectation::Pass,
         verdict: Verdict::Error,
         error: Some(error),
-        target: options.target_name.clone(),
+        target: options.run.target_name.clone(),
         integrator: String::new(),
         plant_step_s: 0.0,
         controller_period_s: 0.0,
@@ -660,7 +728,7 @@ fn error_report_named(name: &str, options: &RunOptions, error: String) -> Scenar
     }
 }
 
-fn error_report(scenario: &Scenario, options: &RunOptions, error: String) -> ScenarioReport {
+fn error_report(scenario: &Scenario, options: &BatchOptions, error: String) -> ScenarioReport {
     ScenarioReport {
         name: scenario.name.clone(),
         file: scenario.file.display().to_string(),
@@ -668,7 +736,7 @@ fn error_report(scenario: &Scenario, options: &RunOptions, error: String) -> Sce
         expect: scenario.expect,
         verdict: Verdict::Error,
         error: Some(format!("{}: {error}", scenario.file.display())),
-        target: options.target_name.clone(),
+        target: options.run.target_name.clone(),
         integrator: integrator_name(scenario),
         plant_step_s: scenario.plant_step_s,
         controller_period_s: scenario.controller_period_s,
@@ -678,7 +746,7 @@ fn error_report(scenario: &Scenario, options: &RunOptions, error: String) -> Sce
         bounds: vec![],
         metrics: None,
         variant: None,
-        compare: crate::report::law_comparison::ComparedLaw::of(scenario),
+        compare: stewart_exec::run_report::ComparedLaw::of(scenario),
         faults: None,
         timing: None,
         wall_time_s: 0.0,
