@@ -585,10 +585,8 @@ impl Plant {
             return Err(ModelError::ScrewFrictionNeedsExponential { integrator });
         }
         options.driver.validate()?;
-        if options.driver.limits_current() {
-            if integrator != Integrator::Exponential {
-                return Err(ModelError::CurrentLimitNeedsExponential { integrator });
-            }
+        if options.driver.limits_current() && integrator != Integrator::Exponential {
+            return Err(ModelError::CurrentLimitNeedsExponential { integrator });
         }
         options.backlash.validate()?;
         if options.backlash.is_on() {
@@ -686,6 +684,17 @@ impl Plant {
                 *a = self.options.driver.pwm_voltage_v(leg, *a, supply);
             }
         }
+        if self.options.driver.has_dead_time() {
+            for (leg, a) in applied.iter_mut().enumerate() {
+                let current = self.full.current[leg];
+                let loss = self.options.driver.dead_time_loss_v(leg, supply);
+                if a.abs() <= loss {
+                    *a = 0.0;
+                } else if current != 0.0 {
+                    *a = (*a - loss.copysign(current)).clamp(-supply, supply);
+                }
+            }
+        }
         let h = self.plant_step_s;
         match self.integrate(&applied, substeps, h) {
             Ok(()) => {
@@ -756,8 +765,7 @@ impl Plant {
             .output_dynamics(&full, &self.terms, &mut self.step_factor)
             .map_err(|reason| self.diverged(reason, &full, t_s))?;
         write_outputs(
-            &self.model,
-            &self.options.backlash,
+            (&self.model, &self.options.backlash),
             &full,
             &self.terms,
             (&dynamics.0, &dynamics.1),
@@ -1354,8 +1362,7 @@ impl Plant {
         let mut outputs = self.outputs.clone();
         let mut stored_j = [0.0; 3];
         write_outputs(
-            &self.model,
-            &self.options.backlash,
+            (&self.model, &self.options.backlash),
             s,
             terms,
             (&acceleration, &phi),
@@ -1543,6 +1550,7 @@ impl Plant {
             }
             damping[i] += a.reflected_damping_n_s_per_m;
         }
+        let inv_h = 1.0 / h;
         let mut side = old.side;
         let mut factor = Ldlt6::ZERO;
         let mut step = BacklashStep {
@@ -1559,7 +1567,7 @@ impl Plant {
                     force[i] = electrical[i]
                         - damping[i] * leg_rate[i]
                         - m * terms.jacobian_dot_times_rate[i]
-                        + m * (motor_rate[i] - leg_rate[i]) / h;
+                        + m * (motor_rate[i] - leg_rate[i]) * inv_h;
                     mass[i] = leg_mass_kg[i];
                 }
             }
@@ -1585,7 +1593,8 @@ impl Plant {
             step.leg_rate = mat6_vec(&terms.jacobian, &step.rate);
             let leg_acceleration = mat6_vec(&terms.jacobian, &acceleration);
             let mut changed = false;
-            let mut next = *old;
+            // Every leg's entries are written below (the impact losses stay `old`'s).
+            let next = &mut step.contacts;
             for (i, a) in legs.iter().enumerate() {
                 let half = 0.5 * width[i];
                 if side[i] != 0.0 {
@@ -1612,7 +1621,6 @@ impl Plant {
                     }
                 }
             }
-            step.contacts = next;
             if !changed {
                 break;
             }
@@ -1788,8 +1796,7 @@ fn check_envelope(envelope_m: (f64, f64), terms: &DynamicsTerms) -> Result<(), D
 /// Writes the outputs and `[kinetic, potential, magnetic]` energies at `s` in place (`terms` =
 /// `Model::terms` at `s`, `(acceleration, phi)` its eq. 19 acceleration and Φ), J.
 fn write_outputs(
-    model: &Model,
-    backlash: &Backlash,
+    (model, backlash): (&Model, &Backlash),
     s: &FullState,
     terms: &DynamicsTerms,
     (acceleration, phi): (&[f64; 6], &[f64; 6]),
