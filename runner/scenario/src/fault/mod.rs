@@ -1,8 +1,10 @@
-//! Fault injection (scenario key `faults:`): sensor noise, encoder resolution and measurement
-//! delay, dropped / corrupted / delayed link frames, stuck or weakened actuators, supply sag
-//! and payload changes. Everything is drawn from the scenario's `seed:` with [`rng::Rng`], so
-//! the same seed gives the same run bit for bit. Every fault that fires is an event on the
-//! MCAP `/faults` channel, and the counts go into summary.json (`faults`).
+//! Fault injection plans (scenario key `faults:`): sensor noise, encoder resolution and
+//! measurement delay, dropped / corrupted / delayed link frames, stuck or weakened actuators,
+//! supply sag and payload changes, checked and resolved into a [`FaultPlan`]. Everything is
+//! drawn from the scenario's `seed:` with [`rng::Rng`], so the same seed gives the same run bit
+//! for bit. stewart-exec's `fault` module applies the plan while a run goes; every fault that
+//! fires is an event on the MCAP `/faults` channel, and the counts go into summary.json
+//! (`faults`).
 
 pub mod rng;
 pub mod schema;
