@@ -158,6 +158,56 @@ fn qemu_lockstep_matches_sim_bit_for_bit() {
     );
 }
 
+/// The pipelined mode (PROTOCOL.md §13) paced in lockstep: QEMU runs the compact frames, the
+/// reference round robin and the one-period delay exactly as `sim` emulates them, so every
+/// compared signal of the PID scenarios is bit-identical.
+#[test]
+#[ignore = "boots the QEMU firmware: bash ci/build-firmware.sh, then cargo test --test hil -- --ignored"]
+fn qemu_pipelined_matches_sim_bit_for_bit() {
+    firmware();
+    let dir = scratch_dir("hil-compare-pipelined");
+    let (sim, qemu) = (dir.join("sim"), dir.join("qemu"));
+    for (target, out) in [("sim", &sim), ("qemu", &qemu)] {
+        let output = run(&[
+            "--quiet",
+            "--target",
+            target,
+            "--pacing",
+            "pipelined-lockstep",
+            "--out",
+            out.to_str().unwrap(),
+            "scenarios/pid_*.yaml",
+        ]);
+        // Verdicts may fail a bound (the delay costs tracking); the run itself must complete.
+        assert!(
+            matches!(output.status.code(), Some(0 | 1)),
+            "{target}: {}",
+            stderr(&output)
+        );
+    }
+    let names: Vec<String> = summary(&sim)["scenarios"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["name"].as_str().unwrap().to_string())
+        .collect();
+    assert!(names.len() >= 4, "{names:?}");
+    for name in &names {
+        let file = format!("{name}.mcap");
+        let (difference, n) = max_difference(&sim.join(&file), &qemu.join(&file));
+        assert_eq!(
+            difference, 0.0,
+            "{name}: sim and qemu differ by up to {difference:e}"
+        );
+        assert!(n > 100, "{name}");
+        let (s, q) = (
+            scenario(&summary(&sim), name),
+            scenario(&summary(&qemu), name),
+        );
+        assert_eq!(s["metrics"], q["metrics"], "{name}: metrics differ");
+    }
+}
+
 /// A child process killed when the test ends (pass or panic).
 struct KillOnDrop(Child);
 

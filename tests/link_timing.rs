@@ -426,3 +426,92 @@ fn real_time_faster_than_the_wire_is_refused_before_the_run() {
     assert!(err.contains("no such serial port"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// PROTOCOL.md §13.7: the pipelined mode's fuller direction is a 21-byte CompactSample.
+const PIPELINED_WIRE_LIMIT_HZ: f64 = 115_200.0 / 10.0 / 21.0;
+
+/// The pipelined mode at 500 Hz (91 % of its 548.6 Hz wire limit) in real time over the paced
+/// 115200-baud link: every command is back before the sample after next (§13.4), so the run has
+/// 0 misses and 0 late commands over its 501 samples. The plant, the relay and the controller
+/// need about 0.2 ms of the host per period; when the host is busier than its cores the test
+/// says so in its output with the load it saw, and still asserts the count.
+fn pipelined_real_time_at_500_hz_misses_nothing(controller: Controller) {
+    let _turn = ONE_LINK.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = scratch_dir("link-pipelined-500");
+    let text = "name: pid_step_heave_500hz\nduration_s: 1.0\ncontroller:\n  kind: pid\n  \
+                period_s: 0.002\n  kp: 20000\n  ki: 200000\n  kd: 40\n  anti_windup: clamp\n\
+                reference:\n  add:\n    - step: {axis: z, amplitude: 0.01, at_s: 0.1}\n\
+                bounds:\n  - leg_stroke: {}\n  - max: {signal: timing.misses, value: 0}\n";
+    let scenario = write_file(&dir, "pid_step_heave_500hz.yaml", text);
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    let rig = Rig::start(controller, Duration::ZERO);
+    let (code, err, report) = run_on(
+        &rig,
+        &dir.join("out"),
+        &scenario,
+        &["--pacing", "pipelined"],
+    );
+    drop(rig);
+    let timing = &report["timing"];
+    let rate = number(&timing["achieved_rate_hz"]);
+    eprintln!(
+        "pipelined at 115200, 500 Hz: {rate:.1} Hz achieved = {:.3} of the {PIPELINED_WIRE_LIMIT_HZ:.1} Hz \
+         wire limit; misses {}, late {}, latency median {:.3} ms max {:.3} ms; load before: {load}",
+        rate / PIPELINED_WIRE_LIMIT_HZ,
+        timing["misses"],
+        timing["late_commands"],
+        number(&timing["latency_s"]["median"]) * 1e3,
+        number(&timing["latency_s"]["max"]) * 1e3,
+    );
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
+    let load_1min: f64 = load
+        .split_whitespace()
+        .next()
+        .and_then(|l| l.parse().ok())
+        .unwrap_or(0.0);
+    if load_1min > cores {
+        eprintln!(
+            "NOTE: the host was loaded above its {cores} cores (1-min load {load_1min}) during this \
+             real-time test: a miss here measures the host, not the link"
+        );
+    }
+    assert_eq!(code, Some(0), "{err}\n{report}");
+    assert_eq!(timing["round_trips"].as_u64(), Some(501), "{timing}");
+    assert_eq!(timing["misses"].as_u64(), Some(0), "{timing}");
+    assert_eq!(timing["late_commands"].as_u64(), Some(0), "{timing}");
+    // Physically bounded by the wire.
+    assert!(
+        rate <= PIPELINED_WIRE_LIMIT_HZ * 1.005,
+        "{rate} Hz beats the wire"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn rust_controller_pipelined_real_time_at_500_hz_misses_nothing() {
+    pipelined_real_time_at_500_hz_misses_nothing(Controller::Rust);
+}
+
+/// Before anything runs: the pipelined mode's wire limit decides (1823 µs at 115200): 2 ms fits,
+/// 1.5 ms is refused with the fastest period that fits.
+#[test]
+fn pipelined_real_time_faster_than_its_wire_is_refused_before_the_run() {
+    let dir = scratch_dir("link-pipelined-refused");
+    let too_fast = open_loop_scenario(&dir, "too_fast_pipelined", 0.0015, 0.1);
+    let out = dir.join("out");
+    let output = run(&[
+        "--quiet",
+        "--target",
+        "serial:/dev/ttyNOPE9",
+        "--pacing",
+        "pipelined",
+        "--out",
+        out.to_str().unwrap(),
+        too_fast.to_str().unwrap(),
+    ]);
+    let err = stderr(&output);
+    assert_eq!(output.status.code(), Some(2), "{err}");
+    assert!(err.contains("too_fast_pipelined (1.5 ms)"), "{err}");
+    assert!(err.contains("1823 µs") && err.contains("21 bytes"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

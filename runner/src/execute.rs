@@ -28,6 +28,8 @@ pub struct RunOptions {
     pub pacing: Pacing,
     /// Serial baud rate: sets the wire-limited loop rate in the timing summary.
     pub baud: u32,
+    /// The pipelined mode (PROTOCOL.md §13): its frame sizes and name in the timing summary.
+    pub pipelined: bool,
     /// Live views (`--rerun-live`, `--foxglove-live`).
     pub live: crate::viz::live::LiveOptions,
 }
@@ -103,7 +105,8 @@ pub fn run_scenario(
             plant_step_s: scenario.plant_step_s,
             controller_period_s: period_s,
             target: options.target_name.clone(),
-            pacing: crate::target::timing::pacing_name(options.pacing).to_string(),
+            pacing: crate::target::timing::mode_pacing_name(options.pacing, options.pipelined)
+                .to_string(),
         };
         let scene = SceneGeometry {
             base_joints_m: geometry.base_joints_m,
@@ -288,13 +291,18 @@ pub fn run_scenario(
         supply_v: scenario.params.drive.supply_voltage_v,
         divergence,
     };
-    let judgement = judge.finish(
+    let mut judgement = judge.finish(
         &row,
         &context,
         options.pacing,
         options.baud,
         options.target_name != "sim",
     );
+    if options.pipelined {
+        if let Some(timing) = judgement.timing.as_mut() {
+            timing.set_pipelined(options.pacing, options.baud);
+        }
+    }
     let all_held = judgement.bounds.iter().all(|b| b.pass);
     Ok(ScenarioReport {
         name: scenario.name.clone(),

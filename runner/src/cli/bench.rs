@@ -157,6 +157,7 @@ fn run_once(scenario: &Scenario, record: bool, out: &Path) -> Result<Timed, Stri
         target_name: "sim".to_string(),
         pacing: Pacing::Lockstep,
         baud: 115_200,
+        pipelined: false,
         live: crate::viz::live::LiveOptions::from_args(None, None)?,
     };
     let progress = Progress::new(true, 1);

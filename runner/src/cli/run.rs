@@ -389,6 +389,7 @@ pub fn execute(args: &RunArgs) -> u8 {
         target_name: args.target.to_string(),
         pacing: args.pacing.pacing,
         baud: args.baud,
+        pipelined: args.pacing.pipelined,
         live,
     };
     let progress = Progress::new(

@@ -399,6 +399,7 @@ mod tests {
             target_name: "sim".to_string(),
             pacing: stewart_protocol::Pacing::Lockstep,
             baud: 115_200,
+            pipelined: false,
             live: crate::viz::live::LiveOptions::from_args(None, None).unwrap(),
         };
         let progress = Progress::new(true, 1);

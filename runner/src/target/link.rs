@@ -81,6 +81,9 @@ pub struct PlantSession<S: ByteStream> {
     in_flight: VecDeque<(u64, u16, Instant)>,
     /// Pipelined lockstep: the command that waits one period.
     delayed: Option<Command>,
+    /// Pipelined real time: the newest command received (its sample's count, the command, its
+    /// latency from that sample's send).
+    pipelined_newest: Option<(u64, Command, Duration)>,
 }
 
 /// True when sequence `k` is newer than `l` (modulo 2¹⁶, PROTOCOL.md §5.2).
@@ -118,6 +121,7 @@ impl<S: ByteStream> PlantSession<S> {
             pipelined_origin_um: None,
             in_flight: VecDeque::new(),
             delayed: None,
+            pipelined_newest: None,
         }
     }
 
@@ -127,8 +131,10 @@ impl<S: ByteStream> PlantSession<S> {
     }
 
     /// Pipelined, real time (PROTOCOL.md §13.4, §13.6): sample k leaves at `start + kT` as a
-    /// CompactSample; what is applied during period k is command k−1, due by `start + (k+1)T`
-    /// (the next sample); a miss holds the newest command.
+    /// CompactSample, whatever came back; what is applied during period k is command k−1, due
+    /// by `start + (k+1)T` (when sample k+1 is built); a miss holds the newest command. Commands
+    /// are read as they arrive, also while the plant waits to send, so their latency is the
+    /// time from their sample's send to their arrival.
     fn pipelined_real_time_exchange(
         &mut self,
         sample: &PlantSample,
@@ -140,9 +146,8 @@ impl<S: ByteStream> PlantSession<S> {
         let start = *self.schedule_start.get_or_insert(now);
         let scheduled = start + self.period.mul_f64(count as f64);
         self.samples_sent += 1;
-        if let Some(wait) = scheduled.checked_duration_since(Instant::now()) {
-            std::thread::sleep(wait);
-        }
+        // Until the sample is due: take the commands that come back meanwhile.
+        self.take_compact_commands(scheduled, start)?;
         let compact = CompactSample::from_sample(sample, pipelined::sequence_of(count), origin_um);
         let bytes = self.send_messages(false, &[Message::CompactSample(compact)])?;
         let sent = Instant::now();
@@ -171,52 +176,17 @@ impl<S: ByteStream> PlantSession<S> {
         }
         let awaited = count - 1;
         let deadline = scheduled + self.period;
-        while let Some(frame) = self.next_frame(deadline)? {
-            match frame {
-                Ok(Message::CompactCommand(compact)) => {
-                    let arrived = Instant::now();
-                    // Which sample it answers: the in-flight one with its sequence.
-                    let Some(position) = self
-                        .in_flight
-                        .iter()
-                        .position(|&(c, _, _)| pipelined::sequence_of(c) == compact.sequence)
-                    else {
-                        self.counters.discarded += 1;
-                        continue;
-                    };
-                    let (j, plant_sequence, sent_j) = self.in_flight[position];
-                    self.in_flight.drain(..=position);
-                    self.last_heard = Some(arrived);
-                    self.answered(plant_sequence);
-                    // Command j was due before sample j+2 was sent.
-                    if arrived > start + self.period.mul_f64((j + 2) as f64) {
-                        self.counters.late_commands += 1;
-                    }
-                    let command = compact.to_command(plant_sequence);
-                    let newest = self.newest_command.map(|c| c.sequence);
-                    if newest.is_none_or(|l| is_newer(plant_sequence, l)) {
-                        self.newest_command = Some(command);
-                    } else {
-                        self.counters.discarded += 1;
-                    }
-                    if j >= awaited {
-                        return Ok(Exchange {
-                            command,
-                            timing: self.timing(period_s, jitter_s, arrived - sent_j, &command),
-                        });
-                    }
+        loop {
+            if let Some((j, command, latency)) = self.pipelined_newest {
+                if j >= awaited {
+                    return Ok(Exchange {
+                        command,
+                        timing: self.timing(period_s, jitter_s, latency, &command),
+                    });
                 }
-                Ok(Message::Error(report)) if report.code == ErrorCode::DECODE_FAILED => {
-                    self.counters.corrupt_frames += 1;
-                }
-                Ok(Message::Error(report)) => {
-                    return Err(LinkError(format!(
-                        "the controller answered sample {k} with error {}",
-                        describe_report(&report)
-                    )));
-                }
-                Ok(_) => self.counters.discarded += 1,
-                Err(_) => self.counters.corrupt_frames += 1,
+            }
+            if !self.take_one_compact_command(deadline, start)? {
+                break;
             }
         }
         self.counters.misses += 1;
@@ -240,7 +210,9 @@ impl<S: ByteStream> PlantSession<S> {
                 self.stream.failure_context()
             )));
         }
-        let held = self.newest_command.unwrap_or(zero);
+        let held = self
+            .pipelined_newest
+            .map_or(zero, |(_, command, _)| command);
         let mut timing = self.timing(period_s, jitter_s, Duration::ZERO, &held);
         timing.round_trip_s = f64::NAN;
         timing.compute_s = f64::NAN;
@@ -248,6 +220,67 @@ impl<S: ByteStream> PlantSession<S> {
             command: held,
             timing,
         })
+    }
+
+    /// Pipelined: handles every frame that arrives before `until`.
+    fn take_compact_commands(&mut self, until: Instant, start: Instant) -> Result<(), LinkError> {
+        while self.take_one_compact_command(until, start)? {}
+        Ok(())
+    }
+
+    /// Pipelined: handles the next frame to arrive before `until` (false when none did). A
+    /// CompactCommand answers the in-flight sample with its sequence: it is counted late when it
+    /// arrived after that sample's deadline (before sample j+2 is sent), and becomes the newest
+    /// command when it is newer than the one held.
+    fn take_one_compact_command(
+        &mut self,
+        until: Instant,
+        start: Instant,
+    ) -> Result<bool, LinkError> {
+        let Some(frame) = self.next_frame(until)? else {
+            return Ok(false);
+        };
+        match frame {
+            Ok(Message::CompactCommand(compact)) => {
+                let arrived = Instant::now();
+                let Some(position) = self
+                    .in_flight
+                    .iter()
+                    .position(|&(c, _, _)| pipelined::sequence_of(c) == compact.sequence)
+                else {
+                    self.counters.discarded += 1;
+                    return Ok(true);
+                };
+                let (j, plant_sequence, sent_j) = self.in_flight[position];
+                self.in_flight.drain(..=position);
+                self.last_heard = Some(arrived);
+                self.answered(plant_sequence);
+                if arrived > start + self.period.mul_f64((j + 2) as f64) {
+                    self.counters.late_commands += 1;
+                }
+                if self
+                    .pipelined_newest
+                    .is_none_or(|(newest, _, _)| j > newest)
+                {
+                    let command = compact.to_command(plant_sequence);
+                    self.pipelined_newest = Some((j, command, arrived - sent_j));
+                } else {
+                    self.counters.discarded += 1;
+                }
+            }
+            Ok(Message::Error(report)) if report.code == ErrorCode::DECODE_FAILED => {
+                self.counters.corrupt_frames += 1;
+            }
+            Ok(Message::Error(report)) => {
+                return Err(LinkError(format!(
+                    "the controller answered a pipelined sample with error {}",
+                    describe_report(&report)
+                )));
+            }
+            Ok(_) => self.counters.discarded += 1,
+            Err(_) => self.counters.corrupt_frames += 1,
+        }
+        Ok(true)
     }
 
     #[cfg(test)]
@@ -579,6 +612,7 @@ impl<S: ByteStream> ControllerLink for PlantSession<S> {
         self.backlog_bytes = 0;
         self.in_flight.clear();
         self.delayed = None;
+        self.pipelined_newest = None;
         let message = match self.pipelined_origin_um {
             Some(leg_origin_um) => Message::PipelinedHandshake(PipelinedHandshake {
                 base: handshake.clone(),

@@ -22,6 +22,16 @@ pub fn pacing_name(pacing: Pacing) -> &'static str {
     }
 }
 
+/// The pacing as written in summaries and MCAP metadata, with the mode: `lockstep` and
+/// `realtime` (lockstep v1), `pipelined` (real time) and `pipelined-lockstep` (PROTOCOL.md §13).
+pub fn mode_pacing_name(pacing: Pacing, pipelined: bool) -> &'static str {
+    match (pacing, pipelined) {
+        (pacing, false) => pacing_name(pacing),
+        (Pacing::RealTime, true) => "pipelined",
+        (Pacing::Lockstep, true) => "pipelined-lockstep",
+    }
+}
+
 /// Median, 95th percentile and maximum of a measured quantity.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 pub struct Distribution {
@@ -167,7 +177,8 @@ pub struct TimingSummary {
     /// Real time: bytes of the samples sent whose command had not arrived by each sample's
     /// deadline — how far behind a link slower than the loop fell (0 in lockstep).
     pub backlog_bytes: Option<Distribution>,
-    /// PlantSample + Command frames, bytes (68 without the pose stream).
+    /// PlantSample + Command frames, bytes (68 without the pose stream); in the pipelined mode
+    /// the fuller direction's frame (21: the sample and the command travel at once).
     pub wire_bytes_per_round_trip: usize,
     /// What the UART allows at `baud` (169.4 Hz at 115200 8N1; `null` for `sim`). QEMU's UART
     /// model does not pace bytes at the baud rate, so the qemu target can exceed it.
@@ -175,6 +186,18 @@ pub struct TimingSummary {
     /// Round trips per second of wall time over the run (hardware targets; `null` for `sim`,
     /// whose timing columns are deterministic zeros).
     pub achieved_rate_hz: Option<f64>,
+}
+
+impl TimingSummary {
+    /// A run in the pipelined mode: its pacing name, and the bytes per period and wire limit
+    /// of its fuller direction (21 bytes, 548.6 Hz at 115200) instead of lockstep v1's.
+    pub fn set_pipelined(&mut self, pacing: Pacing, baud: u32) {
+        self.pacing = mode_pacing_name(pacing, true).to_string();
+        self.wire_bytes_per_round_trip = wire_bytes_per_period(true);
+        if self.wire_limited_rate_hz.is_some() {
+            self.wire_limited_rate_hz = Some(wire_limited_rate_hz_in(true, baud));
+        }
+    }
 }
 
 /// The timing summary of a run as it goes: fed every sample row ([`TimingCheck::push`]),
