@@ -492,12 +492,18 @@ fn rust_controller_pipelined_real_time_at_500_hz_misses_nothing() {
     pipelined_real_time_at_500_hz_misses_nothing(Controller::Rust);
 }
 
+#[test]
+#[ignore = "needs the C controller: bash ci/build-c.sh, then cargo test --test link_timing -- --ignored"]
+fn c_controller_pipelined_real_time_at_500_hz_misses_nothing() {
+    pipelined_real_time_at_500_hz_misses_nothing(Controller::C);
+}
+
 /// Before anything runs: the pipelined mode's wire limit decides (1823 µs at 115200): 2 ms fits,
 /// 1.5 ms is refused with the fastest period that fits.
 #[test]
 fn pipelined_real_time_faster_than_its_wire_is_refused_before_the_run() {
     let dir = scratch_dir("link-pipelined-refused");
-    let too_fast = open_loop_scenario(&dir, "too_fast_pipelined", 0.0015, 0.1);
+    let too_fast = open_loop_scenario(&dir, "too_fast_pipelined", 0.0015, 0.105);
     let out = dir.join("out");
     let output = run(&[
         "--quiet",

@@ -81,9 +81,10 @@ pub struct PlantSession<S: ByteStream> {
     in_flight: VecDeque<(u64, u16, Instant)>,
     /// Pipelined lockstep: the command that waits one period.
     delayed: Option<Command>,
-    /// Pipelined real time: the newest command received (its sample's count, the command, its
-    /// latency from that sample's send).
-    pipelined_newest: Option<(u64, Command, Duration)>,
+    /// Pipelined real time: commands received and not applied yet (their sample's count, the
+    /// command, its latency from that sample's send), oldest first; and the command applied last.
+    pipelined_received: VecDeque<(u64, Command, Duration)>,
+    pipelined_held: Option<Command>,
 }
 
 /// True when sequence `k` is newer than `l` (modulo 2¹⁶, PROTOCOL.md §5.2).
@@ -121,7 +122,8 @@ impl<S: ByteStream> PlantSession<S> {
             pipelined_origin_um: None,
             in_flight: VecDeque::new(),
             delayed: None,
-            pipelined_newest: None,
+            pipelined_received: VecDeque::new(),
+            pipelined_held: None,
         }
     }
 
@@ -174,19 +176,31 @@ impl<S: ByteStream> PlantSession<S> {
                 timing,
             });
         }
+        // Command k−1 is what period k applies; a newer one waits for its own period.
         let awaited = count - 1;
         let deadline = scheduled + self.period;
         loop {
-            if let Some((j, command, latency)) = self.pipelined_newest {
+            while let Some(&(j, command, _)) = self.pipelined_received.front() {
                 if j >= awaited {
+                    break;
+                }
+                // A late command older than k−1: superseded, held only while nothing newer is.
+                self.pipelined_held = Some(command);
+                self.pipelined_received.pop_front();
+            }
+            match self.pipelined_received.front().copied() {
+                Some((j, command, latency)) if j == awaited => {
+                    self.pipelined_received.pop_front();
+                    self.pipelined_held = Some(command);
                     return Ok(Exchange {
                         command,
                         timing: self.timing(period_s, jitter_s, latency, &command),
                     });
                 }
-            }
-            if !self.take_one_compact_command(deadline, start)? {
-                break;
+                // Command k−1 was lost: a newer one came back instead.
+                Some(_) => break,
+                None if !self.take_one_compact_command(deadline, start)? => break,
+                None => {}
             }
         }
         self.counters.misses += 1;
@@ -210,9 +224,7 @@ impl<S: ByteStream> PlantSession<S> {
                 self.stream.failure_context()
             )));
         }
-        let held = self
-            .pipelined_newest
-            .map_or(zero, |(_, command, _)| command);
+        let held = self.pipelined_held.unwrap_or(zero);
         let mut timing = self.timing(period_s, jitter_s, Duration::ZERO, &held);
         timing.round_trip_s = f64::NAN;
         timing.compute_s = f64::NAN;
@@ -259,11 +271,13 @@ impl<S: ByteStream> PlantSession<S> {
                     self.counters.late_commands += 1;
                 }
                 if self
-                    .pipelined_newest
-                    .is_none_or(|(newest, _, _)| j > newest)
+                    .pipelined_received
+                    .back()
+                    .is_none_or(|&(newest, _, _)| j > newest)
                 {
                     let command = compact.to_command(plant_sequence);
-                    self.pipelined_newest = Some((j, command, arrived - sent_j));
+                    self.pipelined_received
+                        .push_back((j, command, arrived - sent_j));
                 } else {
                     self.counters.discarded += 1;
                 }
@@ -612,7 +626,8 @@ impl<S: ByteStream> ControllerLink for PlantSession<S> {
         self.backlog_bytes = 0;
         self.in_flight.clear();
         self.delayed = None;
-        self.pipelined_newest = None;
+        self.pipelined_received.clear();
+        self.pipelined_held = None;
         let message = match self.pipelined_origin_um {
             Some(leg_origin_um) => Message::PipelinedHandshake(PipelinedHandshake {
                 base: handshake.clone(),
@@ -737,6 +752,8 @@ mod tests {
         replies_received: usize,
         /// An undecodable frame (bad CRC) arrives just before every reply.
         garbage_before_replies: bool,
+        /// This reply (0 = the first one received) is lost on the way.
+        lose_reply: Option<usize>,
     }
 
     /// `delay` holds back the reply to one sample (by sequence), and with it every later reply.
@@ -768,8 +785,13 @@ mod tests {
                         now_us += 7;
                         now_us
                     };
-                    if let (Ok(Message::PlantSample(sample)), Some((k, pause))) = (&result, delay) {
-                        if sample.sequence == k {
+                    let sequence = match &result {
+                        Ok(Message::PlantSample(sample)) => Some(sample.sequence),
+                        Ok(Message::CompactSample(sample)) => Some(u16::from(sample.sequence)),
+                        _ => None,
+                    };
+                    if let (Some(sequence), Some((k, pause))) = (sequence, delay) {
+                        if sequence == k {
                             std::thread::sleep(pause);
                         }
                     }
@@ -798,6 +820,7 @@ mod tests {
             stall_reply: None,
             replies_received: 0,
             garbage_before_replies: false,
+            lose_reply: None,
         }
     }
 
@@ -820,6 +843,11 @@ mod tests {
                     Err(RecvTimeoutError::Disconnected) => {
                         return Err(io::ErrorKind::UnexpectedEof.into())
                     }
+                }
+                if self.lose_reply == Some(self.replies_received) {
+                    self.replies_received += 1;
+                    self.pending.clear();
+                    return Ok(0);
                 }
                 if let Some((n, pause)) = self.stall_reply {
                     if n == self.replies_received {
@@ -1045,6 +1073,88 @@ mod tests {
             assert_eq!(&exchange.command, expected, "sample {k}");
             assert_eq!(exchange.timing.misses, 0, "sample {k}");
         }
+    }
+
+    /// PROTOCOL.md §13.6 in real time: `set_up` spoils one reply; returns the commands
+    /// applied in periods 0..8 (by the plant's sequence; 65535 = the initial zero volts) and the
+    /// counters. Period 50 ms: the command of sample k is due before sample k+2 leaves.
+    fn pipelined_run(set_up: impl FnOnce(&mut Loopback)) -> (Vec<u16>, LinkCounters) {
+        let mut stream = loopback(|_| false, usize::MAX, None);
+        set_up(&mut stream);
+        let mut link = PlantSession::new(stream);
+        link.set_pipelined(Some(230_000));
+        link.handshake(&handshake(Pacing::RealTime, 50_000))
+            .unwrap();
+        let applied = (0..8)
+            .map(|k| link.exchange(&sample(k)).unwrap().command.sequence)
+            .collect();
+        (applied, link.counters())
+    }
+
+    #[test]
+    fn pipelined_applies_each_command_one_period_late() {
+        let (applied, counters) = pipelined_run(|_| {});
+        assert_eq!(applied, [65535, 0, 1, 2, 3, 4, 5, 6]);
+        assert_eq!(
+            (counters.misses, counters.late_commands),
+            (0, 0),
+            "{counters:?}"
+        );
+    }
+
+    /// Reply 3 (the ack is reply 0: command 2) lost: period 3 misses and holds command 1.
+    #[test]
+    fn pipelined_lost_command_is_a_miss_that_holds_the_newest() {
+        let (applied, counters) = pipelined_run(|s| s.lose_reply = Some(3));
+        assert_eq!(applied, [65535, 0, 1, 1, 3, 4, 5, 6]);
+        assert_eq!(
+            (counters.misses, counters.late_commands),
+            (1, 0),
+            "{counters:?}"
+        );
+        assert_eq!(counters.corrupt_frames, 0, "{counters:?}");
+    }
+
+    /// Reply 3 corrupted: counted as a corrupt frame, and period 3 misses as for a lost one.
+    #[test]
+    fn pipelined_corrupted_command_is_counted_and_missed() {
+        let stream = loopback(|i| i == 3, usize::MAX, None);
+        let mut link = PlantSession::new(stream);
+        link.set_pipelined(Some(230_000));
+        link.handshake(&handshake(Pacing::RealTime, 50_000))
+            .unwrap();
+        let applied: Vec<u16> = (0..8)
+            .map(|k| link.exchange(&sample(k)).unwrap().command.sequence)
+            .collect();
+        let counters = link.counters();
+        assert_eq!(applied, [65535, 0, 1, 1, 3, 4, 5, 6]);
+        assert_eq!(
+            (counters.misses, counters.corrupt_frames),
+            (1, 1),
+            "{counters:?}"
+        );
+    }
+
+    /// The controller holds sample 3 for 125 ms: command 3 arrives at ~275 ms, after its
+    /// deadline (sample 5 at 250 ms): period 4 misses (holds command 2), command 3 is counted
+    /// late, and command 4 (due at 300 ms) is in time for period 5.
+    #[test]
+    fn pipelined_late_command_is_counted_and_superseded() {
+        let delay = Some((3, Duration::from_millis(125)));
+        let mut link = PlantSession::new(loopback(|_| false, usize::MAX, delay));
+        link.set_pipelined(Some(230_000));
+        link.handshake(&handshake(Pacing::RealTime, 50_000))
+            .unwrap();
+        let applied: Vec<u16> = (0..8)
+            .map(|k| link.exchange(&sample(k)).unwrap().command.sequence)
+            .collect();
+        let counters = link.counters();
+        assert_eq!(applied, [65535, 0, 1, 2, 2, 4, 5, 6]);
+        assert_eq!(
+            (counters.misses, counters.late_commands),
+            (1, 1),
+            "{counters:?}"
+        );
     }
 
     #[test]
