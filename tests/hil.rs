@@ -200,11 +200,10 @@ fn qemu_pipelined_matches_sim_bit_for_bit() {
             "{name}: sim and qemu differ by up to {difference:e}"
         );
         assert!(n > 100, "{name}");
-        let (s, q) = (
-            scenario(&summary(&sim), name),
-            scenario(&summary(&qemu), name),
-        );
+        let (sim_summary, qemu_summary) = (summary(&sim), summary(&qemu));
+        let (s, q) = (scenario(&sim_summary, name), scenario(&qemu_summary, name));
         assert_eq!(s["metrics"], q["metrics"], "{name}: metrics differ");
+        assert_eq!(q["timing"]["pacing"], "pipelined-lockstep", "{name}");
     }
 }
 
