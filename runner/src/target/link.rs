@@ -148,8 +148,18 @@ impl<S: ByteStream> PlantSession<S> {
         let start = *self.schedule_start.get_or_insert(now);
         let scheduled = start + self.period.mul_f64(count as f64);
         self.samples_sent += 1;
-        // Until the sample is due: take the commands that come back meanwhile.
-        self.take_compact_commands(scheduled, start)?;
+        // Until the sample is due: take the commands that come back meanwhile. A port's read
+        // timeout counts whole milliseconds, so the blocking reads stop 1 ms early; what came in
+        // by then is drained and the last stretch is slept, to leave on time.
+        if let Some(early) = scheduled.checked_sub(Duration::from_millis(1)) {
+            if Instant::now() < early {
+                self.take_compact_commands(early, start)?;
+            }
+        }
+        self.take_compact_commands(Instant::now(), start)?;
+        if let Some(wait) = scheduled.checked_duration_since(Instant::now()) {
+            std::thread::sleep(wait);
+        }
         let compact = CompactSample::from_sample(sample, pipelined::sequence_of(count), origin_um);
         let bytes = self.send_messages(false, &[Message::CompactSample(compact)])?;
         let sent = Instant::now();
