@@ -25,6 +25,8 @@ pub struct RunOptions {
     pub pacing: Pacing,
     /// Serial baud rate: sets the wire-limited loop rate in the timing summary.
     pub baud: u32,
+    /// The pipelined mode (PROTOCOL.md §13): its frame sizes and name in the timing summary.
+    pub pipelined: bool,
 }
 
 /// A failure that prevents a run from completing (as opposed to a violated bound); the run's
@@ -269,13 +271,18 @@ pub fn run_scenario<'o>(
         supply_v: scenario.params.drive.supply_voltage_v,
         divergence,
     };
-    let judgement = judge.finish(
+    let mut judgement = judge.finish(
         &row,
         &context,
         options.pacing,
         options.baud,
         options.target_name != "sim",
     );
+    if options.pipelined {
+        if let Some(timing) = judgement.timing.as_mut() {
+            timing.set_pipelined(options.pacing, options.baud);
+        }
+    }
     let all_held = judgement.bounds.iter().all(|b| b.pass);
     Ok(ScenarioReport {
         name: scenario.name.clone(),

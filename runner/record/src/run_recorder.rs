@@ -38,7 +38,11 @@ impl RunRecorder {
             plant_step_s: scenario.plant_step_s,
             controller_period_s: scenario.controller_period_s,
             target: options.target_name.clone(),
-            pacing: stewart_exec::target::timing::pacing_name(options.pacing).to_string(),
+            pacing: stewart_exec::target::timing::mode_pacing_name(
+                options.pacing,
+                options.pipelined,
+            )
+            .to_string(),
         };
         let scene = SceneGeometry {
             base_joints_m: geometry.base_joints_m,

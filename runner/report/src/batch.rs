@@ -400,6 +400,7 @@ mod tests {
             target_name: "sim".to_string(),
             pacing: stewart_protocol::Pacing::Lockstep,
             baud: 115_200,
+            pipelined: false,
         };
         let mut link = SimLink::new(scenario.controller_period_s);
         let report = run_scenario(&scenario, &mut link, &options, || {

@@ -156,6 +156,7 @@ fn run_once(scenario: &Scenario, record: bool, out: &Path) -> Result<Timed, Stri
             target_name: "sim".to_string(),
             pacing: Pacing::Lockstep,
             baud: 115_200,
+            pipelined: false,
         },
         record,
         out_dir: out.to_path_buf(),

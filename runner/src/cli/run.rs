@@ -394,6 +394,7 @@ pub fn execute(args: &RunArgs) -> u8 {
             target_name: args.target.to_string(),
             pacing: args.pacing.pacing,
             baud: args.baud,
+            pipelined: args.pacing.pipelined,
         },
         record: !args.no_record,
         out_dir: args.out.clone(),
