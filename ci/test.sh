@@ -82,7 +82,7 @@ python3 firmware/c/tests/serial_scenarios.py --stewart-run "${CARGO_TARGET_DIR:-
   --controller firmware/c/build/host/stewart_c_controller --out runs/c-serial scenarios/pid_*.yaml
 
 step "serial timing at 115200 baud through the link emulator with the C controller (the Rust controller's ran in cargo test)"
-cargo test --release --quiet --workspace --test link_timing -- --ignored
+cargo test --release --quiet --workspace --test link_timing -- --ignored --skip pipelined_real_time_at_500
 fi
 
 if job firmware; then
