@@ -84,6 +84,8 @@ impl Rig {
                     .stderr(Stdio::null())
                     .spawn()
                     .expect("start the C controller");
+                // A board's controller is not descheduled (stewart_exec::scheduling).
+                stewart_exec::scheduling::make_process_real_time(child.id());
                 rig.c = Some(child);
             }
         }
@@ -201,6 +203,8 @@ fn lockstep_holds_the_wire_limit_and_latency_adds_to_the_round_trip(controller: 
         (timing["round_trips"].as_u64(), timing["misses"].as_u64()),
         (Some(501), Some(0))
     );
+    // Lockstep pacing asks for no real-time scheduling: its summary is unchanged.
+    assert!(timing.get("scheduling").is_none(), "{timing}");
     let rate = number(&timing["achieved_rate_hz"]);
     assert!((number(&timing["wire_limited_rate_hz"]) - WIRE_LIMIT_HZ).abs() < 1e-9);
     eprintln!(
@@ -462,12 +466,15 @@ fn pipelined_real_time_misses_nothing(controller: Controller, rate_hz: u32) {
     let rate = number(&timing["achieved_rate_hz"]);
     eprintln!(
         "pipelined at 115200, {rate_hz} Hz: {rate:.1} Hz achieved = {:.3} of the {PIPELINED_WIRE_LIMIT_HZ:.1} Hz \
-         wire limit; misses {}, late {}, latency median {:.3} ms max {:.3} ms; load before: {load}",
+         wire limit; misses {}, late {}, latency median {:.3} ms max {:.3} ms, jitter max {:.3} ms; \
+         scheduling {}; load before: {load}",
         rate / PIPELINED_WIRE_LIMIT_HZ,
         timing["misses"],
         timing["late_commands"],
         number(&timing["latency_s"]["median"]) * 1e3,
         number(&timing["latency_s"]["max"]) * 1e3,
+        number(&timing["jitter_s"]["max"]) * 1e3,
+        timing["scheduling"],
     );
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
     let load_1min: f64 = load
@@ -485,6 +492,11 @@ fn pipelined_real_time_misses_nothing(controller: Controller, rate_hz: u32) {
     assert_eq!(
         timing["round_trips"].as_u64(),
         Some(u64::from(rate_hz) + 1),
+        "{timing}"
+    );
+    // The plant's loop thread says how it was scheduled (real time only).
+    assert!(
+        matches!(timing["scheduling"].as_str(), Some("fifo-50" | "normal")),
         "{timing}"
     );
     assert_eq!(timing["misses"].as_u64(), Some(0), "{timing}");

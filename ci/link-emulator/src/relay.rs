@@ -40,6 +40,8 @@ impl Emulator {
         ] {
             let (stop, count) = (Arc::clone(&stop), Arc::clone(count));
             threads.push(std::thread::spawn(move || {
+                // A UART's bytes leave on time whatever the host does (stewart_exec::scheduling).
+                let _real_time = stewart_exec::scheduling::RealTimeThread::enter();
                 relay(from, to, Wire::new(config), &stop, &count)
             }));
         }

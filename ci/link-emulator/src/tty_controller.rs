@@ -151,6 +151,8 @@ impl EventLog for StderrLog {
 /// Opens `device` raw and runs the controller loop until the far end hangs up (`Ok`) or the tty
 /// fails (`Err`).
 pub fn serve(device: &Path, verbose: bool) -> io::Result<()> {
+    // A board's controller is not descheduled (stewart_exec::scheduling).
+    let _real_time = stewart_exec::scheduling::RealTimeThread::enter();
     let tty = OpenOptions::new()
         .read(true)
         .write(true)

@@ -111,6 +111,9 @@ pub fn run_scenario<'o>(
     let link = &mut faulty_link;
     let geometry = Geometry::from_params(&scenario.params);
     let period_s = scenario.controller_period_s;
+    // Real-time pacing on a hardware target: this thread paces the loop (crate::scheduling).
+    let real_time = (options.pacing == Pacing::RealTime && options.target_name != "sim")
+        .then(crate::scheduling::RealTimeThread::enter);
     link.handshake(&Handshake {
         period_us: (period_s * 1e6).round() as u32,
         pacing: options.pacing,
@@ -282,6 +285,9 @@ pub fn run_scenario<'o>(
         if let Some(timing) = judgement.timing.as_mut() {
             timing.set_pipelined(options.pacing, options.baud);
         }
+    }
+    if let (Some(timing), Some(real_time)) = (judgement.timing.as_mut(), &real_time) {
+        timing.scheduling = Some(real_time.scheduling().name());
     }
     let all_held = judgement.bounds.iter().all(|b| b.pass);
     Ok(ScenarioReport {

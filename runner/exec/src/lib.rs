@@ -12,4 +12,5 @@ pub mod observer;
 pub mod progress;
 pub mod replay;
 pub mod run_report;
+pub mod scheduling;
 pub mod target;

@@ -137,5 +137,6 @@ pub fn timing(trace: &Trace, pacing: Pacing, baud: u32, measured: bool) -> Optio
         wire_bytes_per_round_trip: wire_bytes_per_round_trip(),
         wire_limited_rate_hz: measured.then(|| wire_limited_rate_hz(baud)),
         achieved_rate_hz,
+        scheduling: None,
     })
 }

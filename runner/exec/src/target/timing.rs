@@ -186,6 +186,10 @@ pub struct TimingSummary {
     /// Round trips per second of wall time over the run (hardware targets; `null` for `sim`,
     /// whose timing columns are deterministic zeros).
     pub achieved_rate_hz: Option<f64>,
+    /// Real time on a hardware target: the plant loop thread's scheduling, `fifo-50` or
+    /// `normal` (crate::scheduling); absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scheduling: Option<String>,
 }
 
 impl TimingSummary {
@@ -252,6 +256,7 @@ impl TimingCheck {
             wire_bytes_per_round_trip: wire_bytes_per_round_trip(),
             wire_limited_rate_hz: measured.then(|| wire_limited_rate_hz(baud)),
             achieved_rate_hz,
+            scheduling: None,
         })
     }
 }
