@@ -522,16 +522,17 @@ fn c_controller_pipelined_real_time_at_250_hz_misses_nothing() {
 }
 
 /// 500 Hz, the issue's goal (0.911 of the wire limit): the 4 ms budget holds 3.47 ms of wire
-/// time, and the host's send jitter takes the rest often enough that these runs miss a few
-/// samples on this machine (issue #20 stays open). Run them with `--ignored pipelined_real_time_at_500`.
+/// time; a host stall longer than the rest (plant, relay or controller, even under SCHED_FIFO)
+/// costs a burst of misses while the backlog drains at 1 − 0.911 of the wire's rate, so these
+/// runs miss on a loaded 2-core VM (issue #20 stays open). Run them with `--ignored pipelined_real_time_at_500`.
 #[test]
-#[ignore = "misses on a 2-core VM (0.53 ms of slack per 4 ms budget): open work, run by hand"]
+#[ignore = "misses on a loaded 2-core VM, even under SCHED_FIFO (0.53 ms of slack per 4 ms budget): open work, run by hand"]
 fn rust_controller_pipelined_real_time_at_500_hz_misses_nothing() {
     pipelined_real_time_misses_nothing(Controller::Rust, 500);
 }
 
 #[test]
-#[ignore = "misses on a 2-core VM (0.53 ms of slack per 4 ms budget): open work, run by hand"]
+#[ignore = "misses on a loaded 2-core VM, even under SCHED_FIFO (0.53 ms of slack per 4 ms budget): open work, run by hand"]
 fn c_controller_pipelined_real_time_at_500_hz_misses_nothing() {
     pipelined_real_time_misses_nothing(Controller::C, 500);
 }
