@@ -84,6 +84,8 @@ impl Rig {
                     .stderr(Stdio::null())
                     .spawn()
                     .expect("start the C controller");
+                // A board's controller is not descheduled (stewart_exec::scheduling).
+                stewart_exec::scheduling::make_process_real_time(child.id());
                 rig.c = Some(child);
             }
         }
@@ -201,6 +203,8 @@ fn lockstep_holds_the_wire_limit_and_latency_adds_to_the_round_trip(controller: 
         (timing["round_trips"].as_u64(), timing["misses"].as_u64()),
         (Some(501), Some(0))
     );
+    // Lockstep pacing asks for no real-time scheduling: its summary is unchanged.
+    assert!(timing.get("scheduling").is_none(), "{timing}");
     let rate = number(&timing["achieved_rate_hz"]);
     assert!((number(&timing["wire_limited_rate_hz"]) - WIRE_LIMIT_HZ).abs() < 1e-9);
     eprintln!(
@@ -430,11 +434,6 @@ fn real_time_faster_than_the_wire_is_refused_before_the_run() {
 /// PROTOCOL.md §13.7: the pipelined mode's fuller direction is a 21-byte CompactSample.
 const PIPELINED_WIRE_LIMIT_HZ: f64 = 115_200.0 / 10.0 / 21.0;
 
-/// The pipelined mode at 500 Hz (91 % of its 548.6 Hz wire limit) in real time over the paced
-/// 115200-baud link: every command is back before the sample after next (§13.4), so the run has
-/// 0 misses and 0 late commands over its 501 samples. The plant, the relay and the controller
-/// need about 0.2 ms of the host per period; when the host is busier than its cores the test
-/// says so in its output with the load it saw, and still asserts the count.
 /// Pipelined real time at `rate_hz` (a whole number of 0.5 ms plant steps per period) on the
 /// 115200-baud paced link: every command in time over the whole run, in one of three attempts.
 /// CI gates at 100 Hz (20 ms budget per command for 3.47 ms of wire), the margin the lockstep
@@ -471,12 +470,14 @@ fn pipelined_real_time_misses_nothing(controller: Controller, rate_hz: u32) {
         let line = format!(
             "attempt {attempt}: pipelined at 115200, {rate_hz} Hz: {rate:.1} Hz achieved = {:.3} \
              of the {PIPELINED_WIRE_LIMIT_HZ:.1} Hz wire limit; misses {}, late {}, latency \
-             median {:.3} ms max {:.3} ms; load before: {}",
+             median {:.3} ms max {:.3} ms, jitter max {:.3} ms; scheduling {}; load before: {}",
             rate / PIPELINED_WIRE_LIMIT_HZ,
             timing["misses"],
             timing["late_commands"],
             number(&timing["latency_s"]["median"]) * 1e3,
             number(&timing["latency_s"]["max"]) * 1e3,
+            number(&timing["jitter_s"]["max"]) * 1e3,
+            timing["scheduling"],
             load.trim_end(),
         );
         eprintln!("{line}");
@@ -485,6 +486,11 @@ fn pipelined_real_time_misses_nothing(controller: Controller, rate_hz: u32) {
         assert_eq!(
             timing["round_trips"].as_u64(),
             Some(u64::from(rate_hz) + 1),
+            "{timing}"
+        );
+        // The plant's loop thread says how it was scheduled (real time only).
+        assert!(
+            matches!(timing["scheduling"].as_str(), Some("fifo-50" | "normal")),
             "{timing}"
         );
         // Physically bounded by the wire.
@@ -520,16 +526,17 @@ fn c_controller_pipelined_real_time_at_100_hz_misses_nothing() {
 }
 
 /// 500 Hz, the issue's goal (0.911 of the wire limit): the 4 ms budget holds 3.47 ms of wire
-/// time, and the host's send jitter takes the rest often enough that these runs miss a few
-/// samples on this machine (issue #20 stays open). Run them with `--ignored pipelined_real_time_at_500`.
+/// time; a host stall longer than the rest (plant, relay or controller, even under SCHED_FIFO)
+/// costs a burst of misses while the backlog drains at 1 − 0.911 of the wire's rate, so these
+/// runs miss on a loaded 2-core VM (issue #20 stays open). Run them with `--ignored pipelined_real_time_at_500`.
 #[test]
-#[ignore = "misses on a 2-core VM (0.53 ms of slack per 4 ms budget): open work, run by hand"]
+#[ignore = "misses on a loaded 2-core VM, even under SCHED_FIFO (0.53 ms of slack per 4 ms budget): open work, run by hand"]
 fn rust_controller_pipelined_real_time_at_500_hz_misses_nothing() {
     pipelined_real_time_misses_nothing(Controller::Rust, 500);
 }
 
 #[test]
-#[ignore = "misses on a 2-core VM (0.53 ms of slack per 4 ms budget): open work, run by hand"]
+#[ignore = "misses on a loaded 2-core VM, even under SCHED_FIFO (0.53 ms of slack per 4 ms budget): open work, run by hand"]
 fn c_controller_pipelined_real_time_at_500_hz_misses_nothing() {
     pipelined_real_time_misses_nothing(Controller::C, 500);
 }
