@@ -126,7 +126,10 @@ fn plant_effects(c: &mut Criterion<BenchTime>) {
         (
             "backlash",
             PlantOptions {
-                backlash: Backlash { width_m: [1e-4; 6] },
+                backlash: Backlash {
+                    width_m: [1e-4; 6],
+                    ..Backlash::default()
+                },
                 driver: Driver {
                     pwm_bits: [10; 6],
                     ..Driver::default()

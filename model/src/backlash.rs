@@ -17,6 +17,21 @@
 pub struct Backlash {
     /// Width `b` of the dead band along the leg, m; 0 is none.
     pub width_m: [f64; 6],
+    /// Which side of the dead band the leg-length sensor measures.
+    pub sensor: BacklashSensor,
+}
+
+/// Where the leg-length sensor sits relative to the [`Backlash`] dead band.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BacklashSensor {
+    /// An encoder on the motor (the default, the paper's): it reads the nut position the screw
+    /// sets, `s = L − d − b/2` (zeroed at the start, where `d = −b/2`); the loop is closed on
+    /// the motor side of the dead band.
+    #[default]
+    Motor,
+    /// A linear scale on the leg: it reads the leg length `L` itself (the platform side), with
+    /// the encoder's resolution; the loop is closed across the dead band.
+    Leg,
 }
 
 /// A [`Backlash`] value is out of range.

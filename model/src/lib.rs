@@ -61,7 +61,7 @@ pub mod params;
 pub mod plant;
 pub mod workspace;
 
-pub use backlash::{Backlash, BacklashError};
+pub use backlash::{Backlash, BacklashError, BacklashSensor};
 pub use driver::{Driver, DriverError, MAX_PWM_BITS};
 pub use dynamics::{ActuatorConstants, DynamicsTerms, Model};
 pub use friction::{ScrewFriction, ScrewFrictionError, STICK_VELOCITY_TOLERANCE_M_S};

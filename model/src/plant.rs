@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::backlash::{Backlash, BacklashError};
+use crate::backlash::{Backlash, BacklashError, BacklashSensor};
 use crate::driver::{Driver, DriverError};
 use crate::dynamics::{ActuatorConstants, DynamicsTerms, Model};
 use crate::friction::{solve_friction, ScrewFriction, ScrewFrictionError};
@@ -1816,14 +1816,14 @@ fn write_outputs(
         .zip(terms.leg_length_m.iter())
         .enumerate()
     {
-        // The encoder is on the motor: with backlash it reads the nut position
-        // `L − d`, zeroed at the start (`d = −b/2`).
-        let motor_side = if backlash_on {
+        // An encoder on the motor reads, with backlash, the nut position `L − d`, zeroed at
+        // the start (`d = −b/2`); a scale on the leg reads `L`.
+        let sensed = if backlash_on && backlash.sensor == BacklashSensor::Motor {
             l - (s.backlash.gap_m[i] + 0.5 * backlash.width_m[i])
         } else {
             l
         };
-        *m = model.measured_leg_length_m(motor_side);
+        *m = model.measured_leg_length_m(sensed);
     }
     outputs.current_a = s.current;
     let rotor_rate = if backlash_on {

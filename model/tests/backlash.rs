@@ -6,7 +6,10 @@ use stewart_model::{Backlash, Integrator, Params, Plant, PlantOptions};
 
 fn plant(params: &Params, h: f64, width_m: [f64; 6]) -> Plant {
     let options = PlantOptions {
-        backlash: Backlash { width_m },
+        backlash: Backlash {
+            width_m,
+            ..Backlash::default()
+        },
         ..PlantOptions::default()
     };
     let home = params.home.as_pose();
@@ -121,7 +124,10 @@ fn backlash_is_refused_where_it_is_not_modelled() {
     let params = Params::default();
     let home = params.home.as_pose();
     let options = |backlash| PlantOptions {
-        backlash: Backlash { width_m: backlash },
+        backlash: Backlash {
+            width_m: backlash,
+            ..Backlash::default()
+        },
         ..PlantOptions::default()
     };
     let e = Plant::with_options(

@@ -35,7 +35,9 @@ impl From<&Location> for Pos {
 
 use std::path::{Path, PathBuf};
 use stewart_control::{AnyController, ControllerConfig};
-use stewart_model::{Backlash, Driver, Integrator, Params, ScrewFriction, MAX_PWM_BITS};
+use stewart_model::{
+    Backlash, BacklashSensor, Driver, Integrator, Params, ScrewFriction, MAX_PWM_BITS,
+};
 
 /// Where to read about every key.
 const SCHEMA_HELP: &str = "see scenarios/README.md for every scenario key";
@@ -753,6 +755,10 @@ impl Resolver<'_> {
         for leg in legs {
             backlash.width_m[leg] = width_m;
         }
+        backlash.sensor = match s.sensor {
+            schema::BacklashSensorSpec::Motor => BacklashSensor::Motor,
+            schema::BacklashSensorSpec::Leg => BacklashSensor::Leg,
+        };
         if backlash.is_on() {
             if integrator != Integrator::Exponential {
                 return Err(self.needs_exponential(

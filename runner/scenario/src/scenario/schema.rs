@@ -86,6 +86,20 @@ pub struct BacklashSpec {
     pub legs: Option<Spanned<Vec<u8>>>,
     /// Width `b` of the dead band along the leg, m.
     pub width_m: Spanned<f64>,
+    /// Which side of the dead band the leg lengths are measured on; default `motor`.
+    #[serde(default)]
+    pub sensor: BacklashSensorSpec,
+}
+
+/// `model.backlash.sensor`: `stewart_model::BacklashSensor`.
+#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BacklashSensorSpec {
+    /// Encoders on the motors (the nut side).
+    #[default]
+    Motor,
+    /// Linear scales on the legs (the platform side).
+    Leg,
 }
 
 /// `model.driver`: a current limit and a PWM resolution on the legs' H-bridges.
