@@ -2,7 +2,7 @@
 //! motor makes when it reverses equals the band's width `b`, the energy balance holds with the
 //! inelastic impacts' Carnot loss booked, and a zero width is the rigid plant bit for bit.
 
-use stewart_model::{Backlash, Integrator, Params, Plant, PlantOptions};
+use stewart_model::{Backlash, BacklashSensor, Integrator, Params, Plant, PlantOptions};
 
 fn plant(params: &Params, h: f64, width_m: [f64; 6]) -> Plant {
     let options = PlantOptions {
@@ -152,4 +152,61 @@ fn backlash_is_refused_where_it_is_not_modelled() {
     )
     .unwrap_err();
     assert!(e.to_string().contains("leg 3"), "{e}");
+}
+
+/// A linear scale on the leg (`BacklashSensor::Leg`) reads the leg side: during leg 1's
+/// reversal it reads the quantised leg length `L` itself (the motor's dead travel across the
+/// band is invisible to it), while the motor encoder reads `L − (d + b/2)`; the sensor does
+/// not change the dynamics (states and energies bit-identical).
+#[test]
+fn a_leg_side_sensor_reads_the_leg_and_changes_nothing_else() {
+    let params = Params {
+        gravity_m_s2: 0.0,
+        ..Params::default()
+    };
+    let (h, b) = (1e-4, 2e-4);
+    let with_sensor = |sensor| {
+        let options = PlantOptions {
+            backlash: Backlash {
+                width_m: [b, 0.0, 0.0, 0.0, 0.0, 0.0],
+                sensor,
+            },
+            ..PlantOptions::default()
+        };
+        let home = params.home.as_pose();
+        Plant::with_options(&params, Integrator::Exponential, h, home, [0.0; 6], options).unwrap()
+    };
+    let mut motor = with_sensor(BacklashSensor::Motor);
+    let mut leg = with_sensor(BacklashSensor::Leg);
+    assert_eq!(Backlash::default().sensor, BacklashSensor::Motor);
+    let count = motor.model().encoder_resolution_m();
+    let mut largest_difference: f64 = 0.0;
+    for k in 0..3000 {
+        let v = if k < 1000 { -0.5 } else { 0.0 };
+        motor.step(&[v, 0.0, 0.0, 0.0, 0.0, 0.0], h).unwrap();
+        leg.step(&[v, 0.0, 0.0, 0.0, 0.0, 0.0], h).unwrap();
+        assert_eq!(motor.state(), leg.state(), "step {k}");
+        assert_eq!(motor.energy(), leg.energy(), "step {k}");
+        assert_eq!(motor.backlash_gap_m(), leg.backlash_gap_m(), "step {k}");
+        let (om, ol) = (motor.outputs(), leg.outputs());
+        let l = ol.leg_length_m[0];
+        assert_eq!(
+            ol.measured_leg_length_m[0],
+            leg.model().measured_leg_length_m(l)
+        );
+        assert!(l - ol.measured_leg_length_m[0] < count * (1.0 + 1e-9) + 1e-15);
+        let s = l - (motor.backlash_gap_m()[0] + 0.5 * b);
+        assert_eq!(
+            om.measured_leg_length_m[0],
+            motor.model().measured_leg_length_m(s)
+        );
+        assert_eq!(om.measured_leg_length_m[1..], ol.measured_leg_length_m[1..]);
+        largest_difference = largest_difference
+            .max((om.measured_leg_length_m[0] - ol.measured_leg_length_m[0]).abs());
+    }
+    // The encoder crossed the whole band while the scale did not move: they differ by ≈ b.
+    assert!(
+        (largest_difference - b).abs() <= 2.0 * count,
+        "largest difference {largest_difference} m for b = {b} m"
+    );
 }
