@@ -1167,7 +1167,8 @@ impl Plant {
             let step = self.rate_with_backlash(s, terms, voltage_v, h, start)?;
             (next.rate, leg_rate_next, next.backlash) = (step.rate, step.leg_rate, step.contacts);
         } else if self.options.screw_friction.is_on() {
-            let step = self.rate_with_friction(s, terms, (&leg_force, &leg_mass), h, start)?;
+            let step =
+                self.rate_with_friction(s, terms, (&leg_force, &leg_mass), h, start, &mut None)?;
             (next.rate, leg_rate_next, next.friction_force_n) =
                 (step.rate, step.leg_rate, step.force_n);
         } else {
@@ -1241,7 +1242,8 @@ impl Plant {
     /// Two cheaper cases are tried first, each exact when its condition holds: at rest with
     /// every leg stuck (`Ẋ⁺ = 0`, `λ = J⁻ᵀ(VẊ + G) − leg_force` within every static level), and
     /// every leg slipping on in its direction (`λ_i = −μ_i·sign(L̇_i)`, and `L̇⁺_i` keeps that
-    /// sign). With every leg stuck, `Ẋ⁺` is set to exactly zero (J is invertible).
+    /// sign). With every leg stuck, `Ẋ⁺` is set to exactly zero (J is invertible). `statics`
+    /// caches `J⁻ᵀ(VẊ + G)` across calls on the same state (`None`: not solved yet).
     fn rate_with_friction(
         &self,
         s: &FullState,
@@ -1249,6 +1251,7 @@ impl Plant {
         (leg_force, leg_mass): (&[f64; 6], &[f64; 6]),
         h: f64,
         start: Option<&StepFactor>,
+        statics: &mut Option<[f64; 6]>,
     ) -> Result<FrictionStep, DivergenceReason> {
         let friction = &self.options.screw_friction;
         let leg_rate = &terms.leg_rate_m_s;
@@ -1260,12 +1263,19 @@ impl Plant {
             }
         });
         if s.rate.iter().all(|&r| r == 0.0) && bound.iter().all(|&b| b > 0.0) {
-            let mut needed = [0.0; 6];
-            for i in 0..6 {
-                needed[i] = terms.bias[i] + terms.gravity[i];
-            }
-            let needed = lu_solve6_transposed(&terms.jacobian, &needed)
-                .map_err(|_| DivergenceReason::SingularJacobian)?;
+            let needed = match *statics {
+                Some(needed) => needed,
+                None => {
+                    let mut needed = [0.0; 6];
+                    for i in 0..6 {
+                        needed[i] = terms.bias[i] + terms.gravity[i];
+                    }
+                    let needed = lu_solve6_transposed(&terms.jacobian, &needed)
+                        .map_err(|_| DivergenceReason::SingularJacobian)?;
+                    *statics = Some(needed);
+                    needed
+                }
+            };
             let held: [f64; 6] = std::array::from_fn(|i| needed[i] - leg_force[i]);
             if (0..6).all(|i| held[i].abs() < bound[i]) {
                 return Ok(FrictionStep::stuck(held));
@@ -1424,6 +1434,8 @@ impl Plant {
             steady_a: [0.0; 6],
             friction_force_n: [0.0; 6],
         };
+        // The stuck test's statics `J⁻ᵀ(VẊ + G)` depend on the state only: solved once.
+        let mut statics = None;
         for _ in 0..LIMIT_ROUNDS {
             let mut force = *leg_force;
             let mut mass = leg_mass_kg;
@@ -1447,7 +1459,8 @@ impl Plant {
             }
             let start = start.filter(|f| f.leg_mass_kg == mass);
             if self.options.screw_friction.is_on() {
-                let friction = self.rate_with_friction(s, terms, (&force, &mass), h, start)?;
+                let friction =
+                    self.rate_with_friction(s, terms, (&force, &mass), h, start, &mut statics)?;
                 (step.rate, step.leg_rate, step.friction_force_n) =
                     (friction.rate, friction.leg_rate, friction.force_n);
             } else {
