@@ -747,10 +747,14 @@ impl Plant {
             steps += 1;
             self.check_state(&next)
                 .map_err(|reason| self.diverged(reason, &next, steps as f64 * h))?;
+            // Needed by the next plant step or, after the last one, by the outputs; a stuck
+            // platform's `(X, Ẋ)` is bit for bit the last one, whose terms these are.
+            let unchanged = same_bits(&next.pose, &full.pose) && same_bits(&next.rate, &full.rate);
             full = next;
-            // Needed by the next plant step or, after the last one, by the outputs.
-            self.model
-                .terms_into(&full.pose, &full.rate, &mut self.terms);
+            if !unchanged {
+                self.model
+                    .terms_into(&full.pose, &full.rate, &mut self.terms);
+            }
         }
         let t_s = steps as f64 * h;
         // Written in place; `step` factorises it again at the old state if this fails.
@@ -1652,6 +1656,11 @@ impl Plant {
         }
         Ok(step)
     }
+}
+
+/// Whether `a` and `b` are the same numbers bit for bit (`0.0` and `−0.0` differ).
+fn same_bits(a: &[f64; 6], b: &[f64; 6]) -> bool {
+    a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 /// Rounds of [`Plant::rate_with_backlash`]'s engaged-set search.
