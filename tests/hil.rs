@@ -736,7 +736,13 @@ fn qemu_killed_midway_is_an_error_and_the_next_scenario_runs() {
         .and_then(|rest| rest.split(' ').next())
         .and_then(|t| t.parse().ok())
         .unwrap_or_else(|| panic!("no cut time in: {error}"));
-    assert_eq!(rows.last().unwrap()["t"], kept_s);
+    // The message prints t in its shortest decimal (`seconds`): 0.237 for 237 · 0.001 =
+    // 0.23700000000000002, so the last sample is the cut to well below a period.
+    let last_t = rows.last().unwrap()["t"].as_f64().unwrap();
+    assert!(
+        (last_t - kept_s).abs() < 1e-9,
+        "last sample at {last_t} s, cut at {kept_s} s"
+    );
     assert_eq!(
         scenario_of(&dir.join("out"), "qemu_after_kill")["verdict"],
         "pass"
