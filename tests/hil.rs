@@ -738,7 +738,7 @@ fn qemu_killed_midway_is_an_error_and_the_next_scenario_runs() {
         .unwrap_or_else(|| panic!("no cut time in: {error}"));
     // The message prints t in its shortest decimal (`seconds`): 0.237 for 237 · 0.001 =
     // 0.23700000000000002, so the last sample is the cut to well below a period.
-    let last_t = rows.last().unwrap()["t"].as_f64().unwrap();
+    let last_t = rows.last().unwrap()["t"];
     assert!(
         (last_t - kept_s).abs() < 1e-9,
         "last sample at {last_t} s, cut at {kept_s} s"
