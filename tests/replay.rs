@@ -7,8 +7,8 @@
 mod common;
 use common::*;
 use re_log_encoding::DecoderApp;
-use rerun::log::{Chunk, LogMsg};
-use rerun::StoreKind;
+use stewart_viz::rerun::log::{Chunk, LogMsg};
+use stewart_viz::rerun::StoreKind;
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};

@@ -15,3 +15,8 @@ pub mod rerun_log;
 pub mod rerun_sink;
 #[cfg(feature = "rerun")]
 pub mod run_file;
+
+/// The Rerun SDK this crate logs with, for readers that must decode what it wrote with the same
+/// version (tests/replay.rs reads the `.rrd` files back).
+#[cfg(feature = "rerun")]
+pub use rerun;
