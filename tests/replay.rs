@@ -7,14 +7,14 @@
 mod common;
 use common::*;
 use re_log_encoding::DecoderApp;
-use stewart_viz::rerun::log::{Chunk, LogMsg};
-use stewart_viz::rerun::StoreKind;
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
+use stewart_viz::rerun::log::{Chunk, LogMsg};
+use stewart_viz::rerun::StoreKind;
 
 const SCENARIO: &str = "name: replay_check\nduration_s: 0.1\nmodel:\n  integrator: rk4\n  plant_step_s: 0.0001\ncontroller: {kind: open_loop, period_s: 0.002, source: constant, voltage_v: 1.0}\n";
 /// 0.1 s at 2 ms: samples k = 0..=50.
