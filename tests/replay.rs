@@ -9,6 +9,7 @@ use common::*;
 use re_log_encoding::DecoderApp;
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::{BufRead, BufReader};
+use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
@@ -271,13 +272,26 @@ impl Viewer {
             version.contains(" 0.36.3 "),
             "these tests need the Rerun viewer 0.36.3 on PATH (pip install rerun-sdk==0.36.3); found: {version:?}"
         );
-        let mut child = Command::new("rerun")
+        let mut command = Command::new("rerun");
+        command
             .args(["--bind", "127.0.0.1", "--port", &port.to_string(), "--save"])
             .arg(&rrd)
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
+            // pip's `rerun` is a launcher that runs the viewer as its child: a group of its own,
+            // signalled as a whole, as a terminal's Ctrl-C signals its foreground group.
+            .process_group(0);
+        // `stop` ends the viewer with SIGINT, as Ctrl-C does. A test run started in the
+        // background of a non-interactive shell (`cmd &`, nohup) inherits SIGINT ignored, and
+        // the viewer would keep it ignored: give it the default disposition.
+        // SAFETY: signal(2) is async-signal-safe; nothing else runs between fork and exec.
+        unsafe {
+            command.pre_exec(|| {
+                libc::signal(libc::SIGINT, libc::SIG_DFL);
+                Ok(())
+            });
+        }
+        let mut child = command.spawn().unwrap();
         // The viewer logs when it listens; the rest of its log is echoed.
         let log = BufReader::new(child.stderr.take().unwrap());
         let (listening_tx, listening_rx) = mpsc::channel();
@@ -301,25 +315,29 @@ impl Viewer {
 
     /// Stops the viewer as Ctrl-C does (it finishes the file) and reads what it received.
     fn stop(&mut self) -> RrdContents {
-        // SAFETY: kill(2) on our own child's pid; no memory is involved.
-        let sent = unsafe { libc::kill(self.child.id() as libc::pid_t, libc::SIGINT) };
-        assert_eq!(sent, 0, "SIGINT to the viewer");
+        assert_eq!(self.signal(libc::SIGINT), 0, "SIGINT to the viewer");
         let deadline = Instant::now() + STEP_TIMEOUT;
         while self.child.try_wait().unwrap().is_none() {
             if Instant::now() > deadline {
-                let _ = self.child.kill();
+                self.signal(libc::SIGKILL);
                 panic!("the viewer did not stop on SIGINT");
             }
             std::thread::sleep(Duration::from_millis(50));
         }
         read_rrd(&self.rrd)
     }
+
+    /// Sends `signal` to the viewer's process group (the launcher and the viewer it runs).
+    fn signal(&self, signal: libc::c_int) -> libc::c_int {
+        // SAFETY: killpg(2) on the group our own child leads; no memory is involved.
+        unsafe { libc::killpg(self.child.id() as libc::pid_t, signal) }
+    }
 }
 
-/// A failed test does not leave the viewer running.
+/// A failed test leaves neither the launcher nor the viewer running.
 impl Drop for Viewer {
     fn drop(&mut self) {
-        let _ = self.child.kill();
+        self.signal(libc::SIGKILL);
         let _ = self.child.wait();
     }
 }
