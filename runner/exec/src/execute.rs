@@ -8,6 +8,7 @@ use crate::fault::PlantFaults;
 use crate::judge::Judge;
 use crate::observer::{Cut, Observers};
 use crate::run_report::{ScenarioReport, Verdict};
+use crate::scheduling::Scheduling;
 use crate::target::{ControllerLink, Exchange, LinkError};
 use stewart_model::{inverse_kinematics, Geometry, ModelError, PlantError};
 use stewart_protocol::{Handshake, Pacing, PlantSample};
@@ -27,6 +28,18 @@ pub struct RunOptions {
     pub baud: u32,
     /// The pipelined mode (PROTOCOL.md §13): its frame sizes and name in the timing summary.
     pub pipelined: bool,
+}
+
+impl RunOptions {
+    /// The options of a run of `scenario` in a batch with these options: the pipelined mode
+    /// when the batch asks for it (`--pacing pipelined*`) or the scenario declares it
+    /// (`link.mode: pipelined`); the pacing within the mode is the batch's.
+    pub fn for_scenario(&self, scenario: &Scenario) -> RunOptions {
+        RunOptions {
+            pipelined: self.pipelined || scenario.declares_pipelined(),
+            ..self.clone()
+        }
+    }
 }
 
 /// A failure that prevents a run from completing (as opposed to a violated bound); the run's
@@ -92,12 +105,13 @@ fn set_group(row: &mut SampleRow, group: SignalGroup, values: &[f64]) {
 
 /// Runs the scenario to the end (or until the plant diverges) and judges it. The observers
 /// (recorder, live views, progress) are opened once the target answered the handshake, so that
-/// a run whose target does not answer leaves no recording.
+/// a run whose target does not answer leaves no recording; `open_observers` is told the loop
+/// thread's scheduling in real-time pacing on a hardware target (`None` otherwise).
 pub fn run_scenario<'o>(
     scenario: &Scenario,
     link: &mut dyn ControllerLink,
     options: &RunOptions,
-    open_observers: impl FnOnce() -> Result<Observers<'o>, RunError>,
+    open_observers: impl FnOnce(Option<Scheduling>) -> Result<Observers<'o>, RunError>,
 ) -> Result<ScenarioReport, RunError> {
     let mut plant = build_plant(scenario).map_err(RunError::Plant)?;
     let mut plant_faults = PlantFaults::new(&scenario.faults, &scenario.params, scenario.seed)
@@ -122,7 +136,7 @@ pub fn run_scenario<'o>(
     })
     .map_err(RunError::Handshake)?;
 
-    let mut observers = open_observers()?;
+    let mut observers = open_observers(real_time.as_ref().map(|r| r.scheduling()))?;
     let periods = scenario.period_count();
     let mut judge = Judge::new(
         &scenario.bounds,

@@ -57,8 +57,11 @@ pub struct RunMetadata {
     pub plant_step_s: f64,
     pub controller_period_s: f64,
     pub target: String,
-    /// `lockstep` or `realtime`.
+    /// `lockstep`, `realtime`, `pipelined` or `pipelined-lockstep`.
     pub pacing: String,
+    /// Real-time pacing on a hardware target: the loop thread's scheduling (`fifo-50` or
+    /// `normal`, summary.json's `timing.scheduling`); `None` (no key) otherwise.
+    pub scheduling: Option<String>,
 }
 
 /// Writes one run to `<out>/<scenario>.mcap`.
@@ -200,7 +203,7 @@ fn remove_earlier_recording(path: &Path) -> Result<(), String> {
 }
 
 fn metadata_map(metadata: &RunMetadata) -> BTreeMap<String, String> {
-    BTreeMap::from([
+    let mut map = BTreeMap::from([
         ("scenario".to_string(), metadata.scenario_name.clone()),
         ("scenario_yaml".to_string(), metadata.scenario_yaml.clone()),
         ("params_json".to_string(), metadata.params_json.clone()),
@@ -223,5 +226,9 @@ fn metadata_map(metadata: &RunMetadata) -> BTreeMap<String, String> {
             "git_revision".to_string(),
             stewart_scenario::build_info::GIT_REVISION.to_string(),
         ),
-    ])
+    ]);
+    if let Some(scheduling) = &metadata.scheduling {
+        map.insert("scheduling".to_string(), scheduling.clone());
+    }
+    map
 }

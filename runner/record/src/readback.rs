@@ -159,6 +159,7 @@ mod tests {
             controller_period_s: 0.001,
             target: "sim".to_string(),
             pacing: "lockstep".to_string(),
+            scheduling: None,
         };
         let geometry = SceneGeometry {
             base_joints_m: [[0.1, 0.0, 0.0]; 6],

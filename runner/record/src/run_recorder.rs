@@ -8,6 +8,7 @@ use std::path::Path;
 use stewart_exec::execute::{RunError, RunOptions};
 use stewart_exec::fault::FaultEvent;
 use stewart_exec::observer::{Cut, RunObserver};
+use stewart_exec::scheduling::Scheduling;
 use stewart_model::Geometry;
 use stewart_scenario::format::seconds;
 use stewart_scenario::plant::integrator_name;
@@ -23,11 +24,14 @@ pub struct RunRecorder {
 }
 
 impl RunRecorder {
-    /// Creates `<out_dir>/<scenario>.mcap` and writes its header records.
+    /// Creates `<out_dir>/<scenario>.mcap` and writes its header records; `scheduling` is the
+    /// run loop thread's in real-time pacing on a hardware target (summary.json's
+    /// `timing.scheduling`), `None` otherwise.
     pub fn open(
         scenario: &Scenario,
         out_dir: &Path,
         options: &RunOptions,
+        scheduling: Option<Scheduling>,
     ) -> Result<RunRecorder, RunError> {
         let geometry = Geometry::from_params(&scenario.params);
         let metadata = RunMetadata {
@@ -43,6 +47,7 @@ impl RunRecorder {
                 options.pipelined,
             )
             .to_string(),
+            scheduling: scheduling.map(Scheduling::name),
         };
         let scene = SceneGeometry {
             base_joints_m: geometry.base_joints_m,

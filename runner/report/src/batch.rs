@@ -403,8 +403,8 @@ mod tests {
             pipelined: false,
         };
         let mut link = SimLink::new(scenario.controller_period_s);
-        let report = run_scenario(&scenario, &mut link, &options, || {
-            let recorder = RunRecorder::open(&scenario, out, &options)?;
+        let report = run_scenario(&scenario, &mut link, &options, |scheduling| {
+            let recorder = RunRecorder::open(&scenario, out, &options, scheduling)?;
             Ok(vec![Box::new(recorder) as Box<dyn RunObserver>])
         })
         .unwrap();

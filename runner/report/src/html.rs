@@ -4,7 +4,9 @@
 
 use super::baseline::Severity;
 use super::batch::BatchReport;
-use super::markdown::{actual_label, baseline_label, expected_label, failed_bounds, totals};
+use super::markdown::{
+    actual_label, baseline_label, expected_label, failed_bounds, pacing_label, totals,
+};
 use super::paper::ClaimVerdict;
 use super::svg_plot::xml_escape as esc;
 use super::Verdict;
@@ -142,12 +144,13 @@ pub fn render(batch: &BatchReport) -> String {
         let _ = writeln!(html, "<h3 id=\"scenario-{0}\">{0}</h3>", esc(&r.name));
         let _ = writeln!(
             html,
-            "<p><span class=\"{}\">{}</span> (expected {}) · <code>{}</code> · target {} · integrator {} (h = {} s) · controller period {} s · simulated {} s of {} s · {} samples</p>",
+            "<p><span class=\"{}\">{}</span> (expected {}) · <code>{}</code> · target {}{} · integrator {} (h = {} s) · controller period {} s · simulated {} s of {} s · {} samples</p>",
             verdict_class(r.verdict),
             r.verdict.label(),
             expected_label(r),
             esc(&r.file),
             esc(&r.target),
+            esc(&pacing_label(r)),
             esc(&r.integrator),
             sig4(r.plant_step_s),
             sig4(r.controller_period_s),

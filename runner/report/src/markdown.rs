@@ -44,6 +44,15 @@ pub fn actual_label(bound: &stewart_scenario::bounds::BoundOutcome) -> String {
 }
 
 /// The baseline column of the summary for one scenario.
+/// ` · pacing <name>` for a run paced other than lockstep v1 in lockstep (its summary's
+/// `timing.pacing`: `realtime`, `pipelined`, `pipelined-lockstep`); empty for the default.
+pub fn pacing_label(report: &ScenarioReport) -> String {
+    match &report.timing {
+        Some(timing) if timing.pacing != "lockstep" => format!(" · pacing {}", timing.pacing),
+        _ => String::new(),
+    }
+}
+
 pub fn baseline_label(batch: &BatchReport, name: &str) -> String {
     let Some(b) = &batch.baseline else {
         return "—".to_string();
@@ -131,11 +140,12 @@ pub fn render(batch: &BatchReport) -> String {
         let _ = writeln!(md, "### {}\n", r.name);
         let _ = writeln!(
             md,
-            "**{}** (expected {}) · `{}` · target {} · integrator {} (h = {} s) · controller period {} s · simulated {} s of {} s · {} samples\n",
+            "**{}** (expected {}) · `{}` · target {}{} · integrator {} (h = {} s) · controller period {} s · simulated {} s of {} s · {} samples\n",
             r.verdict.label(),
             expected_label(r),
             r.file,
             r.target,
+            pacing_label(r),
             r.integrator,
             sig4(r.plant_step_s),
             sig4(r.controller_period_s),

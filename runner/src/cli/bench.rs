@@ -164,11 +164,16 @@ fn run_once(scenario: &Scenario, record: bool, out: &Path) -> Result<Timed, Stri
     };
     let progress = Progress::new(true, 1);
     let scenario_progress = progress.start(&scenario.name, scenario.period_count() + 1);
+    let run = options.run.for_scenario(scenario);
     let wall = Instant::now();
     let cpu = process_cpu_s();
-    let mut link = SimLink::new(scenario.controller_period_s);
-    run_scenario(scenario, &mut link, &options.run, || {
-        options.observers(scenario, &scenario_progress)
+    let mut link = SimLink::with_mode(
+        scenario.controller_period_s,
+        run.pipelined
+            .then(|| stewart_protocol::quant::um_from_m(scenario.params.leg.stroke_min_m)),
+    );
+    run_scenario(scenario, &mut link, &run, |scheduling| {
+        options.observers(scenario, &run, scheduling, &scenario_progress)
     })
     .map_err(|e| format!("{}: {e}", scenario.name))?;
     Ok(Timed {

@@ -11,12 +11,14 @@ use stewart_exec::observer::Observers;
 use stewart_exec::progress::Progress;
 use stewart_exec::progress::ScenarioProgress;
 use stewart_exec::run_report::Totals;
+use stewart_exec::scheduling::Scheduling;
 use stewart_exec::target::{self, TargetOptions, TargetSpec};
 use stewart_protocol::Pacing;
 use stewart_record::run_recorder::RunRecorder;
 use stewart_report::batch_output::BatchOutput;
 use stewart_report::{batch as report_batch, verdict_table, ScenarioReport, Verdict};
 use stewart_scenario::plant::integrator_name;
+use stewart_scenario::scenario::schema::LinkMode;
 use stewart_scenario::scenario::Scenario;
 use stewart_scenario::sweep::RunItem;
 use stewart_viz::live::{LiveOptions, LiveRun};
@@ -127,31 +129,109 @@ const MAX_JOBS: i64 = 1024;
 /// Scenarios named per message of [`check_wire_limit`].
 const NAMES_SHOWN: usize = 5;
 
+/// Before anything runs: `--pacing pipelined` and `pipelined-lockstep` run every scenario of the
+/// batch in the pipelined mode, so a scenario that declares `link.mode: lockstep_v1` is refused
+/// (one error per file, at its `link.mode`; a sweep's variants at its `sweep:`).
+fn check_link_modes(
+    args: &RunArgs,
+    runs: &crate::shard::ShardRuns,
+) -> Result<(), Vec<stewart_scenario::error::InputError>> {
+    if !args.pacing.pipelined {
+        return Ok(());
+    }
+    let pacing = target::timing::mode_pacing_name(args.pacing.pacing, true);
+    // Per file: its error and how many more of its runs declare it.
+    let mut refused: Vec<(stewart_scenario::error::InputError, u64)> = Vec::new();
+    for position in 0..runs.len() {
+        let item = runs.item(position);
+        // The scenarios were checked when planned; a variant that fails here fails its run.
+        let Ok(scenario) = item.materialize() else {
+            continue;
+        };
+        let Some(link) = scenario.link.filter(|l| l.mode == LinkMode::LockstepV1) else {
+            continue;
+        };
+        if let Some((_, more)) = refused.iter_mut().find(|(e, _)| e.file == scenario.file) {
+            *more += 1;
+            continue;
+        }
+        let who = match item.variant {
+            Some(_) => format!("sweep variant `{}`", item.name),
+            None => format!("scenario `{}`", item.name),
+        };
+        let error = stewart_scenario::error::InputError::new(
+            &scenario.file,
+            format!(
+                "{who} declares `link.mode: lockstep_v1`, but `--pacing {pacing}` runs every \
+                 scenario of the batch in the pipelined mode (PROTOCOL.md §13)"
+            ),
+        )
+        .at(link.line, link.column)
+        .help(
+            "run this scenario in a batch of its own with `--pacing lockstep` or `--pacing \
+             realtime` (lockstep v1 in either pacing), or declare `link.mode: pipelined` (or \
+             remove `link:`) to let --pacing choose its mode",
+        );
+        refused.push((error, 0));
+    }
+    if refused.is_empty() {
+        return Ok(());
+    }
+    Err(refused
+        .into_iter()
+        .map(|(mut error, more)| {
+            if more > 0 {
+                error
+                    .message
+                    .push_str(&format!(" (and {more} more of this file's variants)"));
+            }
+            error
+        })
+        .collect())
+}
+
 /// Before anything runs on a serial port: warns about every scenario whose period is shorter
-/// than one round trip on the wire at `--baud` (PROTOCOL.md §8: a sample and a command, 68
-/// bytes of 10 bit times at 8N1). Lockstep then runs slower than the period (same results, one
-/// round trip per sample); real time would miss every command, so it is refused (`Err`, exit 2)
-/// unless `--allow-overrun`. QEMU's UART is not paced at the baud rate, so only `serial` is
-/// checked.
+/// than one period's bytes on the wire at `--baud` in its mode (lockstep v1: a sample and a
+/// command, 68 bytes of 10 bit times at 8N1, PROTOCOL.md §8; pipelined: the 21-byte compact
+/// sample, §13.7). Lockstep then runs slower than the period (same results, one round trip per
+/// sample); real time would miss every command, so it is refused (`Err`, exit 2) unless
+/// `--allow-overrun`. QEMU's UART is not paced at the baud rate, so only `serial` is checked.
 fn check_wire_limit(args: &RunArgs, runs: &crate::shard::ShardRuns) -> Result<(), String> {
     if !matches!(args.target, TargetSpec::Serial(_)) {
         return Ok(());
     }
-    let pipelined = args.pacing.pipelined;
-    let fastest_us = target::timing::shortest_period_us_in(pipelined, args.baud);
-    let mut short: Vec<(String, f64)> = Vec::new();
+    // The scenarios too short for the wire, in lockstep v1 and in the pipelined mode.
+    let mut short: [Vec<(String, f64)>; 2] = [Vec::new(), Vec::new()];
     for position in 0..runs.len() {
         let item = runs.item(position);
         // The scenarios were checked when planned; a variant that fails here fails its run.
         if let Ok(scenario) = item.materialize() {
+            let pipelined = args.pacing.pipelined || scenario.declares_pipelined();
+            let fastest_us = target::timing::shortest_period_us_in(pipelined, args.baud);
             if scenario.controller_period_s * 1e6 < fastest_us as f64 {
-                short.push((item.name.clone(), scenario.controller_period_s));
+                short[usize::from(pipelined)]
+                    .push((item.name.clone(), scenario.controller_period_s));
             }
         }
     }
-    let Some(&(_, shortest_s)) = short.iter().min_by(|a, b| a.1.total_cmp(&b.1)) else {
-        return Ok(());
-    };
+    let mut refusals = Vec::new();
+    for (pipelined, short) in [false, true].into_iter().zip(&short) {
+        if let Some(refusal) = wire_limit_finding(args, pipelined, short) {
+            refusals.push(refusal);
+        }
+    }
+    if refusals.is_empty() {
+        Ok(())
+    } else {
+        Err(refusals.join("\n"))
+    }
+}
+
+/// What [`check_wire_limit`] says of the scenarios `short` of one mode: a warning (printed) in
+/// lockstep pacing or with `--allow-overrun`, else the refusal (returned).
+fn wire_limit_finding(args: &RunArgs, pipelined: bool, short: &[(String, f64)]) -> Option<String> {
+    let &(_, shortest_s) = short.iter().min_by(|a, b| a.1.total_cmp(&b.1))?;
+    let fastest_us = target::timing::shortest_period_us_in(pipelined, args.baud);
     let mut names: Vec<String> = short
         .iter()
         .take(NAMES_SHOWN)
@@ -182,16 +262,16 @@ fn check_wire_limit(args: &RunArgs, runs: &crate::shard::ShardRuns) -> Result<()
                  (the same results, only slower than their {} ms period)",
                 shortest_s * 1e3
             );
-            Ok(())
+            None
         }
         Pacing::RealTime if args.allow_overrun => {
             eprintln!(
                 "warning: {what}\n  --allow-overrun: real time sends them anyway; expect \
                  misses, late commands and a growing backlog"
             );
-            Ok(())
+            None
         }
-        Pacing::RealTime => Err(format!(
+        Pacing::RealTime => Some(format!(
             "error: {what}\n  in real-time pacing every sample would miss its command\n  \
              help: the fastest period that fits is {fastest_us} µs (controller.period_s: \
              {}); or raise --baud, use --pacing lockstep, or pass --allow-overrun to run \
@@ -310,8 +390,13 @@ pub fn execute(args: &RunArgs) -> u8 {
         baud: args.baud,
         firmware: args.firmware.clone(),
         log_dir: args.out.clone(),
-        pipelined: args.pacing.pipelined,
     };
+    if let Err(errors) = check_link_modes(args, &runs) {
+        for e in errors {
+            eprintln!("{e}");
+        }
+        return EXIT_BAD_INPUT;
+    }
     if let Err(message) = check_wire_limit(args, &runs) {
         eprintln!("{message}");
         return EXIT_BAD_INPUT;
@@ -593,10 +678,14 @@ pub struct BatchOptions {
 }
 
 impl BatchOptions {
-    /// The observers of one run, in this order: its recording, the live views, its progress.
+    /// The observers of one run (`run`: its options, [`RunOptions::for_scenario`]; `scheduling`:
+    /// its loop thread's in real time on a hardware target), in this order: its recording, the
+    /// live views, its progress.
     pub fn observers<'a>(
         &'a self,
         scenario: &Scenario,
+        run: &RunOptions,
+        scheduling: Option<Scheduling>,
         progress: &'a ScenarioProgress,
     ) -> Result<Observers<'a>, RunError> {
         let mut observers: Observers<'a> = Vec::with_capacity(3);
@@ -604,7 +693,8 @@ impl BatchOptions {
             observers.push(Box::new(RunRecorder::open(
                 scenario,
                 &self.out_dir,
-                &self.run,
+                run,
+                scheduling,
             )?));
         }
         let live = LiveRun::start(&self.live, scenario, &self.run.target_name)
@@ -654,16 +744,17 @@ fn run_isolated(
     }
     let scenario_progress = progress.start(&scenario.name, scenario.period_count() + 1);
     let started = Instant::now();
+    let run = options.run.for_scenario(&scenario);
     let result = catch_unwind(AssertUnwindSafe(|| {
         let mut link = target::connect(
             target,
             scenario.controller_period_s,
-            scenario.params.leg.stroke_min_m,
+            run.pipelined.then_some(scenario.params.leg.stroke_min_m),
             &scenario.name,
         )
         .map_err(RunError::Connect)?;
-        run_scenario(&scenario, link.as_mut(), &options.run, || {
-            options.observers(&scenario, &scenario_progress)
+        run_scenario(&scenario, link.as_mut(), &run, |scheduling| {
+            options.observers(&scenario, &run, scheduling, &scenario_progress)
         })
     }));
     let mut report = match result {

@@ -122,8 +122,6 @@ pub struct TargetOptions {
     pub firmware: Option<PathBuf>,
     /// Where `qemu` writes each run's firmware log (`<dir>/<scenario>.firmware.defmt`).
     pub log_dir: PathBuf,
-    /// The pipelined full-duplex mode (PROTOCOL.md §13) instead of lockstep v1.
-    pub pipelined: bool,
 }
 
 /// Checks, before any scenario runs, that the target can be used at all.
@@ -135,17 +133,16 @@ pub fn check_available(options: &TargetOptions) -> Result<(), LinkError> {
     }
 }
 
-/// Connects to the target for the scenario `run_name` with sampling period `period_s`; in the
-/// pipelined mode the compact leg fields count from `leg_origin_m` (the stroke's shortest leg).
+/// Connects to the target for the scenario `run_name` with sampling period `period_s`, in
+/// lockstep v1 (`pipelined_origin_m` is `None`) or in the pipelined mode (PROTOCOL.md §13),
+/// whose compact leg fields count from `pipelined_origin_m` (the stroke's shortest leg).
 pub fn connect(
     options: &TargetOptions,
     period_s: f64,
-    leg_origin_m: f64,
+    pipelined_origin_m: Option<f64>,
     run_name: &str,
 ) -> Result<Box<dyn ControllerLink>, LinkError> {
-    let origin_um = options
-        .pipelined
-        .then(|| stewart_protocol::quant::um_from_m(leg_origin_m));
+    let origin_um = pipelined_origin_m.map(stewart_protocol::quant::um_from_m);
     match &options.spec {
         TargetSpec::Sim => Ok(Box::new(sim::SimLink::with_mode(period_s, origin_um))),
         TargetSpec::Qemu => {

@@ -112,6 +112,16 @@ pub struct Scenario {
     /// What the reference asks of the hardware (`reference_check`); with
     /// `reference_checks: warn` it may hold a violation.
     pub reference_report: Option<crate::reference_check::ReferenceReport>,
+    /// `link.mode`, when the file declares it.
+    pub link: Option<DeclaredLinkMode>,
+}
+
+/// A scenario's `link.mode` and where the file declares it (for batch-level errors).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DeclaredLinkMode {
+    pub mode: schema::LinkMode,
+    pub line: u64,
+    pub column: u64,
 }
 
 /// A scenario's `compare:` task and where the file declares it (for batch-level errors).
@@ -153,6 +163,12 @@ impl Scenario {
     /// Number of controller periods in the run (samples recorded = this + 1).
     pub fn period_count(&self) -> u64 {
         (self.duration_s / self.controller_period_s).round() as u64
+    }
+
+    /// Whether the file declares `link.mode: pipelined` (PROTOCOL.md §13).
+    pub fn declares_pipelined(&self) -> bool {
+        self.link
+            .is_some_and(|link| link.mode == schema::LinkMode::Pipelined)
     }
 }
 
@@ -479,6 +495,11 @@ impl Resolver<'_> {
             seed: file.seed.as_ref().map_or(0, |s| s.value),
             faults,
             reference_report: None,
+            link: file.link.as_ref().map(|link| DeclaredLinkMode {
+                mode: link.mode.value,
+                line: link.mode.referenced.line(),
+                column: link.mode.referenced.column(),
+            }),
         };
         self.plant_accepts(&scenario, &file)?;
         self.reference_followable(scenario, &file)

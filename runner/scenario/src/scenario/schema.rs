@@ -43,6 +43,37 @@ pub struct ScenarioFile {
     /// `enforce` (default): refuse a reference the hardware cannot follow; `warn`: run anyway.
     #[serde(default)]
     pub reference_checks: crate::reference_check::ReferenceCheckMode,
+    /// How the plant and the controller share the wire (PROTOCOL.md §5, §13); default: as
+    /// `--pacing` says (lockstep v1 unless it asks for the pipelined mode).
+    pub link: Option<LinkSpec>,
+}
+
+/// `link:`: the protocol mode the scenario runs in on every target.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkSpec {
+    pub mode: Spanned<LinkMode>,
+}
+
+/// `link.mode`: the two modes of PROTOCOL.md.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LinkMode {
+    /// Version 1 (§5): a sample, then its command, applied during the sample's own period.
+    LockstepV1,
+    /// Version 2 (§13): compact frames both ways at once, each command applied one period
+    /// after its sample.
+    Pipelined,
+}
+
+impl LinkMode {
+    /// The name as written in YAML.
+    pub fn name(self) -> &'static str {
+        match self {
+            LinkMode::LockstepV1 => "lockstep_v1",
+            LinkMode::Pipelined => "pipelined",
+        }
+    }
 }
 
 /// `expect: pass` (default) or `expect: fail` (an expected failure: the run counts as passed

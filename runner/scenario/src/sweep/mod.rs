@@ -102,6 +102,10 @@ impl RunItem {
             )
         })?;
         resolved.name = self.name.clone();
+        // The variant's text is generated: its positions point at `sweep:`, as its errors do.
+        if let Some(link) = resolved.link.as_mut() {
+            (link.line, link.column) = source.sweep_at;
+        }
         if let Some(variant) = &self.variant {
             if let Some(seed) = variant.params.get("seed").and_then(Value::as_u64) {
                 resolved.seed = seed;
