@@ -59,6 +59,26 @@ fn unknown_key_lists_the_valid_keys() {
 }
 
 #[test]
+fn unknown_link_mode_lists_the_modes() {
+    let text = format!("duration_s: 1.0\n{OPEN_LOOP}link:\n  mode: pipelind\n");
+    let err = rejected("link_mode", &text, 4);
+    assert!(
+        err.contains("`pipelind`") && err.contains("`lockstep_v1`") && err.contains("`pipelined`"),
+        "{err}"
+    );
+}
+
+#[test]
+fn unknown_key_under_link_lists_mode() {
+    let text = format!("duration_s: 1.0\n{OPEN_LOOP}link: {{mode: pipelined, baud: 9600}}\n");
+    let err = rejected("link_key", &text, 3);
+    assert!(
+        err.contains("unknown field `baud`") && err.contains("`mode`"),
+        "{err}"
+    );
+}
+
+#[test]
 fn unknown_top_level_key() {
     let text = format!("duration_s: 1.0\n{OPEN_LOOP}durations: 2\n");
     let err = rejected("unknown_top", &text, 3);

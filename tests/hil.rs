@@ -124,8 +124,12 @@ fn qemu_lockstep_matches_sim_bit_for_bit() {
         .map(|s| s["name"].as_str().unwrap().to_string())
         .collect();
     assert!(
-        names.len() >= 7,
-        "the paper's 3 figures and 4 PID steps: {names:?}"
+        names.len() >= 8,
+        "the paper's 3 figures, 4 PID steps and the pipelined heave step: {names:?}"
+    );
+    assert!(
+        names.iter().any(|n| n == "pid_step_heave_pipelined"),
+        "{names:?}"
     );
     let mut samples = 0;
     for name in &names {
@@ -148,7 +152,17 @@ fn qemu_lockstep_matches_sim_bit_for_bit() {
             "{name}: {timing}"
         );
         assert!(timing["achieved_rate_hz"].as_f64().unwrap() > 0.0);
-        assert_eq!(timing["pacing"], "lockstep");
+        // A scenario that declares the pipelined mode runs it on both targets (bit for bit
+        // too); the others run lockstep v1.
+        let text = std::fs::read_to_string(repo_root().join(s["file"].as_str().unwrap())).unwrap();
+        let declared = text.lines().any(|l| l.trim() == "mode: pipelined");
+        let pacing = if declared {
+            "pipelined-lockstep"
+        } else {
+            "lockstep"
+        };
+        assert_eq!(timing["pacing"], pacing, "{name}");
+        assert_eq!(s["timing"]["pacing"], pacing, "{name}");
         assert_eq!(s["timing"]["latency_s"]["max"], 0.0);
         assert!(s["timing"]["achieved_rate_hz"].is_null());
     }
@@ -160,7 +174,8 @@ fn qemu_lockstep_matches_sim_bit_for_bit() {
 
 /// The pipelined mode (PROTOCOL.md §13) paced in lockstep: QEMU runs the compact frames, the
 /// reference round robin and the one-period delay exactly as `sim` emulates them, so every
-/// compared signal of the PID scenarios is bit-identical.
+/// compared signal of the PID scenarios is bit-identical; and `pid_step_heave_pipelined`, which
+/// declares the mode, is `pid_step_heave` under `--pacing pipelined-lockstep` on QEMU too.
 #[test]
 #[ignore = "boots the QEMU firmware: bash ci/build-firmware.sh, then cargo test --test hil -- --ignored"]
 fn qemu_pipelined_matches_sim_bit_for_bit() {
@@ -205,6 +220,11 @@ fn qemu_pipelined_matches_sim_bit_for_bit() {
         assert_eq!(s["metrics"], q["metrics"], "{name}: metrics differ");
         assert_eq!(q["timing"]["pacing"], "pipelined-lockstep", "{name}");
     }
+    let (difference, _) = max_difference(
+        &qemu.join("pid_step_heave.mcap"),
+        &qemu.join("pid_step_heave_pipelined.mcap"),
+    );
+    assert_eq!(difference, 0.0, "forced and declared pipelined on qemu");
 }
 
 /// A child process killed when the test ends (pass or panic).

@@ -166,3 +166,18 @@ pub fn telemetry_rows(path: &Path) -> Vec<std::collections::BTreeMap<String, f64
     }
     rows
 }
+
+/// The `stewart-run` metadata record of a finished recording (scenario, target, pacing, …).
+pub fn run_metadata(path: &Path) -> std::collections::BTreeMap<String, String> {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let summary = mcap::Summary::read(&bytes)
+        .expect("an MCAP file")
+        .expect("a finished file has a summary");
+    summary
+        .metadata_indexes
+        .iter()
+        .map(|index| mcap::read::metadata(&bytes, index).expect("a metadata record"))
+        .find(|m| m.name == "stewart-run")
+        .expect("the stewart-run metadata record")
+        .metadata
+}
