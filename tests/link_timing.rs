@@ -6,21 +6,35 @@
 //!
 //! The C controller's tests are `#[ignore]`d: they need `bash ci/build-c.sh` (or `make -C
 //! firmware/c host`); run them with `cargo test --release --test link_timing -- --ignored`.
-//! The tests take turns (one link at a time), and the rate figures are about the emulated wire:
-//! the only wall-clock expectations are the link's own figures (README, "Targets"), with their tolerances
-//! stated where they are checked.
+//! The tests take turns ([`take_turn`]: one rig or wire check at a time, so that no real-time run
+//! shares the host with another test's), and the rate figures are about the emulated wire: the
+//! only wall-clock expectations are the link's own figures (README, "Targets"), with their
+//! tolerances stated where they are checked.
 
 mod common;
 use common::*;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::sync::Mutex;
+use std::sync::{Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::Duration;
 use stewart_link_emulator::{tty_controller, Emulator, Framing, LineConfig};
 
 /// One link at a time: the runs measure the link, not each other.
 static ONE_LINK: Mutex<()> = Mutex::new(());
+
+/// This test's turn on the host: a [`Rig`] starts only with one, so two real-time rigs of this
+/// binary never run at once (cargo runs the tests of a binary on parallel threads).
+struct Turn {
+    _held: MutexGuard<'static, ()>,
+}
+
+/// Waits for the turn (a test that panicked while holding it passes it on).
+fn take_turn() -> Turn {
+    Turn {
+        _held: ONE_LINK.lock().unwrap_or_else(|p| p.into_inner()),
+    }
+}
 
 /// PROTOCOL.md §8 at 115200 8N1: 115200 / 10 / 68 round trips per second.
 const WIRE_LIMIT_HZ: f64 = 169.411_764_705_882_35;
@@ -60,7 +74,7 @@ struct Rig {
 }
 
 impl Rig {
-    fn start(controller: Controller, latency: Duration) -> Rig {
+    fn start(_turn: &Turn, controller: Controller, latency: Duration) -> Rig {
         let emulator = Emulator::start(line(latency)).expect("two ptys");
         let device = emulator.path_b().to_path_buf();
         let mut rig = Rig {
@@ -186,10 +200,10 @@ fn number(value: &serde_json::Value) -> f64 {
 /// Then +1 ms each way adds 2 ms to every round trip: the median moves by 2 ms, ± 0.3 ms for the
 /// host's scheduling of the two runs.
 fn lockstep_holds_the_wire_limit_and_latency_adds_to_the_round_trip(controller: Controller) {
-    let _turn = ONE_LINK.lock().unwrap_or_else(|p| p.into_inner());
+    let turn = take_turn();
     let dir = scratch_dir("link-lockstep");
     let scenario = pid_scenario(&dir, "lockstep_wire", 0.5, "");
-    let rig = Rig::start(controller, Duration::ZERO);
+    let rig = Rig::start(&turn, controller, Duration::ZERO);
     let (code, err, report) = run_on(&rig, &dir.join("direct"), &scenario, &[]);
     drop(rig);
     assert_eq!(code, Some(0), "{err}\n{report}");
@@ -203,8 +217,10 @@ fn lockstep_holds_the_wire_limit_and_latency_adds_to_the_round_trip(controller: 
         (timing["round_trips"].as_u64(), timing["misses"].as_u64()),
         (Some(501), Some(0))
     );
-    // Lockstep pacing asks for no real-time scheduling: its summary is unchanged.
+    // Lockstep pacing asks for no real-time scheduling: its summary and recording are unchanged.
     assert!(timing.get("scheduling").is_none(), "{timing}");
+    let metadata = run_metadata(&dir.join("direct/lockstep_wire.mcap"));
+    assert!(!metadata.contains_key("scheduling"), "{metadata:?}");
     let rate = number(&timing["achieved_rate_hz"]);
     assert!((number(&timing["wire_limited_rate_hz"]) - WIRE_LIMIT_HZ).abs() < 1e-9);
     eprintln!(
@@ -236,7 +252,7 @@ fn lockstep_holds_the_wire_limit_and_latency_adds_to_the_round_trip(controller: 
     }
 
     let scenario = pid_scenario(&dir, "lockstep_latency", 0.3, "");
-    let rig = Rig::start(controller, Duration::from_millis(1));
+    let rig = Rig::start(&turn, controller, Duration::from_millis(1));
     let (code, err, report) = run_on(&rig, &dir.join("latency"), &scenario, &[]);
     drop(rig);
     assert_eq!(code, Some(0), "{err}\n{report}");
@@ -257,10 +273,10 @@ fn lockstep_holds_the_wire_limit_and_latency_adds_to_the_round_trip(controller: 
 /// margin is for the host: at 10 ms, a host loaded to 3–6 times its cores here missed 1–16 of
 /// 51 samples (the plant, relay or controller descheduled for over 4 ms).
 fn real_time_above_the_round_trip_misses_nothing(controller: Controller) {
-    let _turn = ONE_LINK.lock().unwrap_or_else(|p| p.into_inner());
+    let turn = take_turn();
     let dir = scratch_dir("link-realtime-fits");
     let scenario = open_loop_scenario(&dir, "realtime_fits", 0.02, 1.0);
-    let rig = Rig::start(controller, Duration::ZERO);
+    let rig = Rig::start(&turn, controller, Duration::ZERO);
     let (code, err, report) = run_on(&rig, &dir.join("out"), &scenario, &["--pacing", "realtime"]);
     drop(rig);
     assert_eq!(code, Some(0), "{err}\n{report}");
@@ -270,6 +286,11 @@ fn real_time_above_the_round_trip_misses_nothing(controller: Controller) {
     assert_eq!(timing["misses"].as_u64(), Some(0), "{timing}");
     assert_eq!(timing["late_commands"].as_u64(), Some(0), "{timing}");
     assert_eq!(number(&timing["backlog_bytes"]["max"]), 0.0, "{timing}");
+    // Real time: the summary and the recording say how the plant's loop was scheduled.
+    let scheduling = timing["scheduling"].as_str();
+    assert!(matches!(scheduling, Some("fifo-50" | "normal")), "{timing}");
+    let metadata = run_metadata(&dir.join("out/realtime_fits.mcap"));
+    assert_eq!(metadata.get("scheduling").map(String::as_str), scheduling);
     let latency_s = number(&timing["latency_s"]["max"]);
     assert!(
         (68.0 * 10.0 / 115_200.0..0.02).contains(&latency_s),
@@ -284,11 +305,11 @@ fn real_time_above_the_round_trip_misses_nothing(controller: Controller) {
 /// misses fails: exit 1. How far behind the link fell is physical: by the last sample the wire
 /// can have carried at most 11 520 bytes/s of the 47-byte samples sent.
 fn real_time_at_1_khz_runs_to_the_end_and_counts_its_misses(controller: Controller) {
-    let _turn = ONE_LINK.lock().unwrap_or_else(|p| p.into_inner());
+    let turn = take_turn();
     let dir = scratch_dir("link-realtime-overrun");
     let bound = "  - max: {signal: timing.misses, value: 0}\n";
     let scenario = pid_scenario(&dir, "realtime_overrun", 1.0, bound);
-    let rig = Rig::start(controller, Duration::ZERO);
+    let rig = Rig::start(&turn, controller, Duration::ZERO);
     let out = dir.join("out");
     let (code, err, report) = run_on(
         &rig,
@@ -374,6 +395,7 @@ fn c_controller_real_time_at_1_khz_runs_to_the_end_and_counts_its_misses() {
 /// refused with the fastest period that fits (no port is opened: the path does not exist).
 #[test]
 fn real_time_faster_than_the_wire_is_refused_before_the_run() {
+    let _turn = take_turn();
     let dir = scratch_dir("link-refused");
     let scenario = open_loop_scenario(&dir, "too_fast", 0.001, 0.1);
     let fits = open_loop_scenario(&dir, "fits", 0.006, 0.1);
@@ -434,12 +456,66 @@ fn real_time_faster_than_the_wire_is_refused_before_the_run() {
 /// PROTOCOL.md §13.7: the pipelined mode's fuller direction is a 21-byte CompactSample.
 const PIPELINED_WIRE_LIMIT_HZ: f64 = 115_200.0 / 10.0 / 21.0;
 
+/// When a real-time run missed, from its recording: the samples whose command missed its
+/// deadline (where the cumulative `timing_misses` grows), as a count, bursts of consecutive
+/// samples, the first and last sample index; the latest send against the schedule
+/// (`timing_jitter`) and the longest command latency against the budget of two periods
+/// (PROTOCOL.md §13.4), each with its sample index.
+fn when_it_missed(mcap: &Path, period_s: f64) -> String {
+    let rows = telemetry_rows(mcap);
+    let mut missed: Vec<usize> = Vec::new();
+    let mut before = 0.0;
+    for (k, row) in rows.iter().enumerate() {
+        if row["timing_misses"] > before {
+            missed.push(k);
+        }
+        before = row["timing_misses"];
+    }
+    let latest = |column: &str| {
+        rows.iter()
+            .enumerate()
+            .filter(|(_, r)| r[column].is_finite())
+            .max_by(|a, b| a.1[column].total_cmp(&b.1[column]))
+            .map_or("none".to_string(), |(k, r)| {
+                format!("{:.3} ms (sample {k})", r[column] * 1e3)
+            })
+    };
+    let misses = match (missed.first(), missed.last()) {
+        (Some(first), Some(last)) => {
+            let bursts = 1 + missed.windows(2).filter(|w| w[1] != w[0] + 1).count();
+            let mut longest = 0;
+            let mut run = 0;
+            for (i, &k) in missed.iter().enumerate() {
+                run = if i > 0 && missed[i - 1] + 1 == k {
+                    run + 1
+                } else {
+                    1
+                };
+                longest = longest.max(run);
+            }
+            format!(
+                "{} samples missed in {bursts} burst(s) (longest {longest}), first at sample \
+                 {first}, last at sample {last}",
+                missed.len()
+            )
+        }
+        _ => "no sample missed".to_string(),
+    };
+    format!(
+        "{misses} of {}; latest send {}; longest command latency {} of the {:.3} ms budget",
+        rows.len(),
+        latest("timing_jitter"),
+        latest("timing_latency"),
+        2.0 * period_s * 1e3
+    )
+}
+
 /// Pipelined real time at `rate_hz` (a whole number of 0.5 ms plant steps per period) on the
 /// 115200-baud paced link: every command in time over the whole run, in one of three attempts.
 /// CI gates at 100 Hz (20 ms budget per command for 3.47 ms of wire), the margin the lockstep
 /// real-time test has too: on this 2-core VM, 250 Hz missed 15–38 samples per run at load 5.8.
 fn pipelined_real_time_misses_nothing(controller: Controller, rate_hz: u32) {
-    let _turn = ONE_LINK.lock().unwrap_or_else(|p| p.into_inner());
+    let turn = take_turn();
     let dir = scratch_dir(&format!("link-pipelined-{rate_hz}"));
     let name = format!("pid_step_heave_{rate_hz}hz");
     let text = format!(
@@ -455,32 +531,38 @@ fn pipelined_real_time_misses_nothing(controller: Controller, rate_hz: u32) {
     // every other property is asserted on every attempt.
     const ATTEMPTS: usize = 3;
     let mut attempts = Vec::new();
+    let mut clean = false;
     for attempt in 1..=ATTEMPTS {
         let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
-        let rig = Rig::start(controller, Duration::ZERO);
-        let (code, err, report) = run_on(
-            &rig,
-            &dir.join(format!("out-{attempt}")),
-            &scenario,
-            &["--pacing", "pipelined"],
-        );
+        let rig = Rig::start(&turn, controller, Duration::ZERO);
+        let out = dir.join(format!("out-{attempt}"));
+        let (code, err, report) = run_on(&rig, &out, &scenario, &["--pacing", "pipelined"]);
         drop(rig);
         let timing = &report["timing"];
         let rate = number(&timing["achieved_rate_hz"]);
+        let mcap = out.join(format!("{name}.mcap"));
         let line = format!(
             "attempt {attempt}: pipelined at 115200, {rate_hz} Hz: {rate:.1} Hz achieved = {:.3} \
-             of the {PIPELINED_WIRE_LIMIT_HZ:.1} Hz wire limit; misses {}, late {}, latency \
-             median {:.3} ms max {:.3} ms, jitter max {:.3} ms; scheduling {}; load before: {}",
+             of the {PIPELINED_WIRE_LIMIT_HZ:.1} Hz wire limit; misses {}, late commands {}, \
+             latency median {:.3} ms max {:.3} ms, jitter max {:.3} ms; {}; scheduling {}; load \
+             before: {}",
             rate / PIPELINED_WIRE_LIMIT_HZ,
             timing["misses"],
             timing["late_commands"],
             number(&timing["latency_s"]["median"]) * 1e3,
             number(&timing["latency_s"]["max"]) * 1e3,
             number(&timing["jitter_s"]["max"]) * 1e3,
+            when_it_missed(&mcap, 1.0 / f64::from(rate_hz)),
             timing["scheduling"],
             load.trim_end(),
         );
         eprintln!("{line}");
+        // The recording names the loop thread's scheduling as the summary does.
+        assert_eq!(
+            run_metadata(&mcap).get("scheduling").map(String::as_str),
+            timing["scheduling"].as_str(),
+            "{line}"
+        );
         // Exit 1 is the misses bound failing; anything else is not a timing matter.
         assert!(matches!(code, Some(0 | 1)), "{err}\n{report}");
         assert_eq!(
@@ -500,14 +582,14 @@ fn pipelined_real_time_misses_nothing(controller: Controller, rate_hz: u32) {
         );
         // `late_commands` (printed) also counts commands that were in the port's buffer by their
         // deadline but read later by a descheduled plant thread: not a miss (PROTOCOL.md §5.3).
-        let clean = code == Some(0) && timing["misses"].as_u64() == Some(0);
+        clean = code == Some(0) && timing["misses"].as_u64() == Some(0);
         attempts.push(line);
         if clean {
             break;
         }
     }
     assert!(
-        attempts.len() < ATTEMPTS || attempts.last().is_some_and(|l| l.contains("misses 0,")),
+        clean,
         "no attempt of {ATTEMPTS} ran without a miss:\n{}",
         attempts.join("\n")
     );
@@ -545,6 +627,7 @@ fn c_controller_pipelined_real_time_at_500_hz_misses_nothing() {
 /// 1.5 ms is refused with the fastest period that fits.
 #[test]
 fn pipelined_real_time_faster_than_its_wire_is_refused_before_the_run() {
+    let _turn = take_turn();
     let dir = scratch_dir("link-pipelined-refused");
     let too_fast = open_loop_scenario(&dir, "too_fast_pipelined", 0.0015, 0.105);
     let out = dir.join("out");

@@ -232,3 +232,37 @@ fn metadata_map(metadata: &RunMetadata) -> BTreeMap<String, String> {
     }
     map
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn metadata(scheduling: Option<&str>) -> RunMetadata {
+        RunMetadata {
+            scenario_name: "s".to_string(),
+            scenario_yaml: String::new(),
+            params_json: String::new(),
+            integrator: "exponential".to_string(),
+            plant_step_s: 0.001,
+            controller_period_s: 0.001,
+            target: "serial:/dev/ttyACM0".to_string(),
+            pacing: "pipelined".to_string(),
+            scheduling: scheduling.map(str::to_string),
+        }
+    }
+
+    /// The scheduling of a real-time run is a key of the record; without one (lockstep, sim)
+    /// the record has exactly the keys it had before there was one.
+    #[test]
+    fn the_scheduling_key_is_there_only_when_there_is_a_scheduling() {
+        let with = metadata_map(&metadata(Some("fifo-50")));
+        assert_eq!(with["scheduling"], "fifo-50");
+        assert_eq!(with["pacing"], "pipelined");
+        let without = metadata_map(&metadata(None));
+        assert!(!without.contains_key("scheduling"));
+        let mut keys: Vec<&str> = with.keys().map(String::as_str).collect();
+        keys.retain(|k| *k != "scheduling");
+        assert_eq!(keys, without.keys().map(String::as_str).collect::<Vec<_>>());
+        assert_eq!(without.len(), 10);
+    }
+}
