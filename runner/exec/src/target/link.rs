@@ -22,6 +22,22 @@ pub const MAX_RETRANSMISSIONS: u32 = 3;
 /// The shortest lockstep wait for a Command (§5.4: `max(200 ms, 20 · period)`).
 pub const MIN_COMMAND_TIMEOUT: Duration = Duration::from_millis(200);
 
+/// Real time: how long before a sample is due the plant stops sleeping (or waiting for bytes)
+/// and spins, so that the sample leaves when it is due. A sleeping thread wakes after its
+/// deadline, by a host's timer latency, and that lateness comes out of the command's budget.
+pub const SEND_SPIN: Duration = Duration::from_micros(200);
+
+/// Sleeps until [`SEND_SPIN`] before `due`, then spins until `due`.
+fn wait_until(due: Instant) {
+    let spin_from = due.checked_sub(SEND_SPIN).unwrap_or(due);
+    if let Some(wait) = spin_from.checked_duration_since(Instant::now()) {
+        std::thread::sleep(wait);
+    }
+    while Instant::now() < due {
+        std::hint::spin_loop();
+    }
+}
+
 /// A bidirectional byte stream to the controller (a socket or a serial port).
 pub trait ByteStream: Send {
     /// Writes every byte and flushes.
@@ -148,18 +164,15 @@ impl<S: ByteStream> PlantSession<S> {
         let start = *self.schedule_start.get_or_insert(now);
         let scheduled = start + self.period.mul_f64(count as f64);
         self.samples_sent += 1;
-        // Until the sample is due: take the commands that come back meanwhile. A port's read
-        // timeout counts whole milliseconds, so the blocking reads stop 1 ms early; what came in
-        // by then is drained and the last stretch is slept, to leave on time.
-        if let Some(early) = scheduled.checked_sub(Duration::from_millis(1)) {
-            if Instant::now() < early {
-                self.take_compact_commands(early, start)?;
+        // Until the sample is due: take the commands that come back meanwhile, up to the spin
+        // before the send; what came in by then is drained, and the sample leaves on time.
+        if let Some(spin_from) = scheduled.checked_sub(SEND_SPIN) {
+            if Instant::now() < spin_from {
+                self.take_compact_commands(spin_from, start)?;
             }
         }
         self.take_compact_commands(Instant::now(), start)?;
-        if let Some(wait) = scheduled.checked_duration_since(Instant::now()) {
-            std::thread::sleep(wait);
-        }
+        wait_until(scheduled);
         let compact = CompactSample::from_sample(sample, pipelined::sequence_of(count), origin_um);
         let bytes = self.send_messages(false, &[Message::CompactSample(compact)])?;
         let sent = Instant::now();
@@ -505,9 +518,7 @@ impl<S: ByteStream> PlantSession<S> {
         let start = *self.schedule_start.get_or_insert(now);
         let scheduled = start + self.period.mul_f64(self.samples_sent as f64);
         self.samples_sent += 1;
-        if let Some(wait) = scheduled.checked_duration_since(Instant::now()) {
-            std::thread::sleep(wait);
-        }
+        wait_until(scheduled);
         let bytes = self.send_messages(false, &[Message::PlantSample(*sample)])?;
         let sent = Instant::now();
         self.unanswered.push_back((k, bytes as u32));
@@ -1165,6 +1176,25 @@ mod tests {
             (1, 1),
             "{counters:?}"
         );
+    }
+
+    /// A real-time sample leaves when it is due, not a timer's latency later: the median
+    /// lateness of 50 waits is below 20 µs (a plain sleep is later than that by the kernel's
+    /// 50 µs timer slack alone under the normal scheduler, and by the wake-up latency of a VM's
+    /// timer under SCHED_FIFO).
+    #[test]
+    fn a_wait_for_the_next_sample_ends_when_it_is_due() {
+        let mut late: Vec<Duration> = (0..50)
+            .map(|_| {
+                let due = Instant::now() + Duration::from_micros(700);
+                wait_until(due);
+                let now = Instant::now();
+                assert!(now >= due);
+                now - due
+            })
+            .collect();
+        late.sort();
+        assert!(late[25] < Duration::from_micros(20), "{late:?}");
     }
 
     #[test]
