@@ -853,10 +853,18 @@ fn qemu_real_time_pacing_keeps_the_schedule() {
         }
     }
     assert!(commanded, "no command ever arrived");
-    let mcap = std::fs::read(out.join("realtime_open_loop.mcap")).unwrap();
-    let metadata_text = String::from_utf8_lossy(&mcap);
-    assert!(
-        metadata_text.contains("realtime"),
+    let metadata = run_metadata(&out.join("realtime_open_loop.mcap"));
+    assert_eq!(
+        metadata["pacing"], "realtime",
         "pacing in the MCAP metadata"
+    );
+    // The loop thread's scheduling, as summary.json says it.
+    assert!(
+        matches!(timing["scheduling"].as_str(), Some("fifo-50" | "normal")),
+        "{timing}"
+    );
+    assert_eq!(
+        metadata.get("scheduling").map(String::as_str),
+        timing["scheduling"].as_str()
     );
 }
