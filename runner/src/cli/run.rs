@@ -48,7 +48,10 @@ pub struct RunArgs {
     /// the newest command applied, late ones counted as misses), in lockstep v1; `pipelined`
     /// (real time in the pipelined full-duplex mode of PROTOCOL.md §13: compact frames, each
     /// command applied one period after its sample) or `pipelined-lockstep` (the same mode and
-    /// delay, paced in lockstep: reproducible bit for bit, on sim too).
+    /// delay, paced in lockstep: reproducible bit for bit, on sim too). A scenario that declares
+    /// `link: {mode: pipelined}` runs in that mode with `lockstep` or `realtime` as its pacing;
+    /// `pipelined` and `pipelined-lockstep` force the mode on every scenario (one that declares
+    /// `lockstep_v1` is then refused).
     #[arg(long, default_value = "lockstep", value_name = "PACING", value_parser = parse_pacing)]
     pub pacing: PacingChoice,
 
