@@ -57,8 +57,11 @@ pub struct RunMetadata {
     pub plant_step_s: f64,
     pub controller_period_s: f64,
     pub target: String,
-    /// `lockstep` or `realtime`.
+    /// `lockstep`, `realtime`, `pipelined` or `pipelined-lockstep`.
     pub pacing: String,
+    /// Real-time pacing on a hardware target: the loop thread's scheduling (`fifo-50` or
+    /// `normal`, summary.json's `timing.scheduling`); `None` (no key) otherwise.
+    pub scheduling: Option<String>,
 }
 
 /// Writes one run to `<out>/<scenario>.mcap`.
@@ -200,7 +203,7 @@ fn remove_earlier_recording(path: &Path) -> Result<(), String> {
 }
 
 fn metadata_map(metadata: &RunMetadata) -> BTreeMap<String, String> {
-    BTreeMap::from([
+    let mut map = BTreeMap::from([
         ("scenario".to_string(), metadata.scenario_name.clone()),
         ("scenario_yaml".to_string(), metadata.scenario_yaml.clone()),
         ("params_json".to_string(), metadata.params_json.clone()),
@@ -223,5 +226,43 @@ fn metadata_map(metadata: &RunMetadata) -> BTreeMap<String, String> {
             "git_revision".to_string(),
             stewart_scenario::build_info::GIT_REVISION.to_string(),
         ),
-    ])
+    ]);
+    if let Some(scheduling) = &metadata.scheduling {
+        map.insert("scheduling".to_string(), scheduling.clone());
+    }
+    map
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn metadata(scheduling: Option<&str>) -> RunMetadata {
+        RunMetadata {
+            scenario_name: "s".to_string(),
+            scenario_yaml: String::new(),
+            params_json: String::new(),
+            integrator: "exponential".to_string(),
+            plant_step_s: 0.001,
+            controller_period_s: 0.001,
+            target: "serial:/dev/ttyACM0".to_string(),
+            pacing: "pipelined".to_string(),
+            scheduling: scheduling.map(str::to_string),
+        }
+    }
+
+    /// The scheduling of a real-time run is a key of the record; without one (lockstep, sim)
+    /// the record has exactly the keys it had before there was one.
+    #[test]
+    fn the_scheduling_key_is_there_only_when_there_is_a_scheduling() {
+        let with = metadata_map(&metadata(Some("fifo-50")));
+        assert_eq!(with["scheduling"], "fifo-50");
+        assert_eq!(with["pacing"], "pipelined");
+        let without = metadata_map(&metadata(None));
+        assert!(!without.contains_key("scheduling"));
+        let mut keys: Vec<&str> = with.keys().map(String::as_str).collect();
+        keys.retain(|k| *k != "scheduling");
+        assert_eq!(keys, without.keys().map(String::as_str).collect::<Vec<_>>());
+        assert_eq!(without.len(), 10);
+    }
 }
