@@ -13,7 +13,7 @@
 //!   the plant (or the link) stalled, which is counted and reported.
 //! - `Reset` drops the session and the controller state; the next handshake starts afresh.
 
-use stewart_protocol::{encode_frame, FrameDecoder, Message, Pacing, MAX_FRAME_BYTES};
+use stewart_protocol::{encode_frame, FrameDecoder, Handshake, Message, Pacing, MAX_FRAME_BYTES};
 use stewart_protocol::{ControllerSession, ErrorCode, ErrorReport};
 
 use crate::ports::{ByteUart, MicrosClock, PeriodOutOfRange, TickSource};
@@ -149,26 +149,10 @@ impl ControllerLoop {
         L: EventLog,
     {
         match &message {
-            Message::Handshake(handshake) => {
-                self.close(clock);
-                let reply = self.session.handle(&message, || 0);
-                if !self.session.is_running() {
-                    log.record(LoopEvent::HandshakeRefused);
-                    return reply;
-                }
-                if let Err(out_of_range) =
-                    start_pacing(clock, handshake.pacing, handshake.period_us)
-                {
-                    self.session.handle(&Message::Reset, || 0);
-                    log.record(LoopEvent::PeriodRefused(out_of_range));
-                    return Some(period_refused(out_of_range));
-                }
-                self.pacing = handshake.pacing;
-                log.record(LoopEvent::HandshakeAccepted {
-                    period_us: handshake.period_us,
-                    pacing: handshake.pacing,
-                });
-                reply
+            Message::Handshake(handshake) => self.open(&message, handshake, clock, log),
+            // Version 2 (PROTOCOL.md §13.2): the same period and pacing, paced the same way.
+            Message::PipelinedHandshake(handshake) => {
+                self.open(&message, &handshake.base, clock, log)
             }
             Message::Reset => {
                 self.session.handle(&message, || 0);
@@ -176,13 +160,45 @@ impl ControllerLoop {
                 log.record(LoopEvent::Reset);
                 None
             }
-            Message::PlantSample(_) => {
+            Message::PlantSample(_) | Message::CompactSample(_) => {
                 self.last_sample_tick = clock.ticks();
                 self.stall_counted = false;
                 self.session.handle(&message, || clock.now_us())
             }
             _ => self.session.handle(&message, || clock.now_us()),
         }
+    }
+
+    /// A handshake of either version (`message`, whose period and pacing are `handshake`'s):
+    /// restarts the session and programs the tick source, or refuses a period it cannot count.
+    fn open<C, L>(
+        &mut self,
+        message: &Message,
+        handshake: &Handshake,
+        clock: &mut C,
+        log: &mut L,
+    ) -> Option<Message>
+    where
+        C: MicrosClock + TickSource,
+        L: EventLog,
+    {
+        self.close(clock);
+        let reply = self.session.handle(message, || 0);
+        if !self.session.is_running() {
+            log.record(LoopEvent::HandshakeRefused);
+            return reply;
+        }
+        if let Err(out_of_range) = start_pacing(clock, handshake.pacing, handshake.period_us) {
+            self.session.handle(&Message::Reset, || 0);
+            log.record(LoopEvent::PeriodRefused(out_of_range));
+            return Some(period_refused(out_of_range));
+        }
+        self.pacing = handshake.pacing;
+        log.record(LoopEvent::HandshakeAccepted {
+            period_us: handshake.period_us,
+            pacing: handshake.pacing,
+        });
+        reply
     }
 
     /// Real time: counts (once each) the stretches of [`STALL_PERIODS`] whole periods without a

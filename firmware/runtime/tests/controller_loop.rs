@@ -8,8 +8,8 @@ use std::collections::VecDeque;
 use stewart_protocol::stewart_control::pid::PidConfig;
 use stewart_protocol::stewart_control::ControllerConfig;
 use stewart_protocol::{
-    encode_frame, ControllerSession, ErrorCode, FrameDecoder, Handshake, Message, Pacing,
-    PlantSample, MAX_FRAME_BYTES,
+    encode_frame, CompactSample, ControllerSession, ErrorCode, FrameDecoder, Handshake, Message,
+    Pacing, PipelinedHandshake, PlantSample, MAX_FRAME_BYTES,
 };
 use stewart_runtime::{
     ByteUart, ControllerLoop, EventLog, LoopEvent, MicrosClock, PeriodOutOfRange, TickSource,
@@ -289,6 +289,54 @@ fn real_time_counts_two_silent_periods_as_one_stall() {
         [LoopEvent::Stall {
             silent_periods: 3,
             stalls: 2
+        }]
+    );
+}
+
+/// Sample k in the pipelined mode (PROTOCOL.md §13.3): legs a few mm above the origin.
+fn compact_sample(k: u8) -> Message {
+    Message::CompactSample(CompactSample {
+        sequence: k,
+        measured_offset_um: std::array::from_fn(|leg| 10_000 + 100 * leg as u32 + u32::from(k)),
+        reference_offset_um: 20_000,
+    })
+}
+
+#[test]
+fn a_pipelined_real_time_handshake_paces_the_loop_and_counts_stalls() {
+    let mut bench = Bench::new(0);
+    let Message::Handshake(base) = handshake(Pacing::RealTime, PERIOD_US) else {
+        unreachable!("handshake() builds a version-1 handshake")
+    };
+    let opening = Message::PipelinedHandshake(PipelinedHandshake {
+        base,
+        leg_origin_um: 230_000,
+    });
+    let replies = bench.exchange(&opening);
+    assert!(
+        matches!(replies.as_slice(), [Message::PipelinedAck(_)]),
+        "{replies:?}"
+    );
+    assert!(bench.events.0.contains(&LoopEvent::HandshakeAccepted {
+        period_us: PERIOD_US,
+        pacing: Pacing::RealTime,
+    }));
+    for k in 0..5 {
+        assert!(matches!(
+            bench.exchange(&compact_sample(k)).as_slice(),
+            [Message::CompactCommand(_)]
+        ));
+        bench.clock.advance_us(PERIOD_US);
+        bench.poll();
+    }
+    assert_eq!(bench.stalls(), [], "a compact sample every period");
+    bench.clock.advance_us(PERIOD_US);
+    bench.poll();
+    assert_eq!(
+        bench.stalls(),
+        [LoopEvent::Stall {
+            silent_periods: 2,
+            stalls: 1
         }]
     );
 }
