@@ -1,6 +1,6 @@
 //! Plant effects from a scenario file (`model.screw_friction`, `model.driver`, `model.backlash`): zero levels give the same
-//! telemetry bit for bit as no friction at all; friction changes the run; bad values, bad legs
-//! and a wrong integrator are refused with exit 2 at their line.
+//! telemetry bit for bit as no friction at all; friction changes the run; the effects run
+//! together; bad values, bad legs and a wrong integrator are refused with exit 2 at their line.
 
 mod common;
 use common::*;
@@ -225,6 +225,32 @@ fn zero_backlash_is_bit_identical_and_backlash_changes_the_run() {
     assert!(with != plain);
 }
 
+/// Backlash together with screw friction and the current limit (the model's tests prove the
+/// physics): the run passes a bound that the current stays within the limit, every leg's
+/// current reaches it, and the backlash changes the run against the same friction and limit.
+#[test]
+fn backlash_runs_with_screw_friction_and_the_current_limit() {
+    let effects = "  screw_friction: {coulomb_n: 10, static_n: 20, stribeck_velocity_m_s: 0.001}\n  driver: {current_limit_a: 0.5, pwm_bits: 10}\n";
+    let bounds = "bounds:\n  - max_abs: {signal: current.*, value: 0.5}\n";
+    let (rigid, _) = run_recorded("friction-driver", &format!("model:\n{effects}{bounds}"));
+    let (with, summary) = run_recorded(
+        "backlash-friction-driver",
+        &format!("model:\n{effects}  backlash: {{width_m: 0.0002}}\n{bounds}"),
+    );
+    assert_eq!(with.len(), rigid.len());
+    assert!(with != rigid, "backlash did not change the run");
+    let bounds = summary["bounds"].as_array().unwrap();
+    for leg in 1..=6 {
+        let bound = bounds
+            .iter()
+            .find(|b| b["name"] == format!("max_abs current.{leg}"))
+            .unwrap();
+        let peak = bound["actual"].as_f64().unwrap();
+        assert!(bound["pass"].as_bool().unwrap());
+        assert!((peak - 0.5).abs() < 1e-12, "leg {leg}: peak {peak} A");
+    }
+}
+
 #[test]
 fn bad_backlash_is_refused_at_its_line() {
     refused(
@@ -238,12 +264,6 @@ fn bad_backlash_is_refused_at_its_line() {
         "model:\n  integrator: rk4\n  plant_step_s: 0.0001\n  backlash: {width_m: 0.0001}\n",
         2,
         "model.backlash needs the exponential integrator, not rk4",
-    );
-    refused(
-        "backlash_with_friction",
-        "model:\n  screw_friction: {coulomb_n: 10, static_n: 20, stribeck_velocity_m_s: 0.001}\n  backlash: {width_m: 0.0001}\n",
-        3,
-        "model.backlash cannot be combined with model.screw_friction",
     );
     refused(
         "backlash_unknown_key",

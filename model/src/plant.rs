@@ -120,7 +120,8 @@ pub struct PlantOptions {
     /// needs the `exponential` integrator; it works together with `screw_friction`.
     pub driver: Driver,
     /// A dead band in each leg's screw–nut contact (default: none). Needs the `exponential`
-    /// integrator, no screw friction and no current limit.
+    /// integrator; it works together with `screw_friction` (on the motor side of the band)
+    /// and `driver`.
     pub backlash: Backlash,
 }
 
@@ -355,12 +356,6 @@ pub enum ModelError {
         /// The integrator asked for.
         integrator: Integrator,
     },
-    /// Backlash together with screw friction or a driver current limit.
-    #[error(
-        "backlash cannot be combined with screw friction or a driver current limit yet (each \
-         is solved in the exponential step on its own); drop one of them"
-    )]
-    BacklashWithOtherEffects,
 }
 
 /// Bound on |current|: ten times the stall current at the supply voltage.
@@ -589,13 +584,8 @@ impl Plant {
             return Err(ModelError::CurrentLimitNeedsExponential { integrator });
         }
         options.backlash.validate()?;
-        if options.backlash.is_on() {
-            if integrator != Integrator::Exponential {
-                return Err(ModelError::BacklashNeedsExponential { integrator });
-            }
-            if options.screw_friction.is_on() || options.driver.limits_current() {
-                return Err(ModelError::BacklashWithOtherEffects);
-            }
+        if options.backlash.is_on() && integrator != Integrator::Exponential {
+            return Err(ModelError::BacklashNeedsExponential { integrator });
         }
         let mut full = FullState {
             pose: initial_pose,
@@ -894,6 +884,12 @@ impl Plant {
         self.full.backlash.gap_m
     }
 
+    /// The [`Backlash`] motor-side rate `u` of each leg along the leg (`θ̇_m = (2πn/p)·u`, what
+    /// the back-EMF sees), m/s; zero without backlash.
+    pub fn backlash_motor_rate_m_s(&self) -> [f64; 6] {
+        self.full.backlash.motor_rate_m_s
+    }
+
     /// Whether [`Driver`]'s current limit held each leg's current in the last plant step.
     pub fn current_limiting(&self) -> [bool; 6] {
         self.full.limited.limiting
@@ -1166,10 +1162,12 @@ impl Plant {
             let step = self.rate_with_current_limit(s, terms, &leg_force, voltage_v, h, start)?;
             (next.rate, leg_rate_next, next.limited) = (step.rate, step.leg_rate, step.limited);
             limited_steady = step.steady_a;
-            next.friction_force_n = step.friction_force_n;
+            (next.friction_force_n, next.backlash) = (step.friction_force_n, step.contacts);
         } else if self.options.backlash.is_on() {
-            let step = self.rate_with_backlash(s, terms, voltage_v, h, start)?;
-            (next.rate, leg_rate_next, next.backlash) = (step.rate, step.leg_rate, step.contacts);
+            let drive = self.backlash_drive(s, voltage_v);
+            let step = self.rate_with_backlash(s, terms, &drive, h, start, &mut None)?;
+            (next.rate, leg_rate_next) = (step.rate, step.leg_rate);
+            (next.backlash, next.friction_force_n) = (step.contacts, step.friction_force_n);
         } else if self.options.screw_friction.is_on() {
             let step =
                 self.rate_with_friction(s, terms, (&leg_force, &leg_mass), h, start, &mut None)?;
@@ -1232,7 +1230,8 @@ impl Plant {
         next.energy[2] += h * flows[2];
         next.energy[3] += h * flows[3];
         if self.options.screw_friction.is_on() {
-            next.energy[4] -= h * crate::linalg::dot6(&next.friction_force_n, &leg_rate_next);
+            // With backlash the friction acts on the motor side.
+            next.energy[4] -= h * crate::linalg::dot6(&next.friction_force_n, motor_rate_next);
         }
         Ok(next)
     }
@@ -1402,7 +1401,10 @@ impl Plant {
     /// voltage it needs is beyond it. At most [`LIMIT_ROUNDS`] rounds. With [`ScrewFriction`],
     /// each round's `Ẋ⁺` is [`Plant::rate_with_friction`]'s for that round's forces and matrix
     /// (the limited legs' current is then fixed, so the friction problem is the same linear
-    /// complementarity problem in the leg rates).
+    /// complementarity problem in the leg rates). With [`Backlash`], each round's is
+    /// [`Plant::rate_with_backlash`]'s for that round's [`LegDrive`] (a limited leg's motor side
+    /// driven by `(K_t/K_a)((1 − φ)I_ss + φI₀)` without back-EMF damping), and the back-EMF of
+    /// the limit's tests and voltages is the motor side's, `K_b(2πn/p)·u⁺`.
     fn rate_with_current_limit(
         &self,
         s: &FullState,
@@ -1437,7 +1439,9 @@ impl Plant {
             limited: LimitedVoltage::default(),
             steady_a: [0.0; 6],
             friction_force_n: [0.0; 6],
+            contacts: s.backlash,
         };
+        let backlash = self.options.backlash.is_on();
         // The stuck test's statics `J⁻ᵀ(VẊ + G)` depend on the state only: solved once.
         let mut statics = None;
         for _ in 0..LIMIT_ROUNDS {
@@ -1462,7 +1466,29 @@ impl Plant {
                 }
             }
             let start = start.filter(|f| f.leg_mass_kg == mass);
-            if self.options.screw_friction.is_on() {
+            if backlash {
+                let mut drive = self.backlash_drive(s, &command);
+                for (i, a) in legs.iter().enumerate() {
+                    if let LegLimit::Limited(_) = state[i] {
+                        drive.electrical[i] = a.force_per_current_n_per_a
+                            * ((1.0 - phi) * step.steady_a[i] + phi * s.current[i]);
+                        drive.damping[i] = a.reflected_damping_n_s_per_m;
+                    }
+                }
+                drive.mass = mass;
+                let contact = self.rate_with_backlash(s, terms, &drive, h, start, &mut statics)?;
+                (
+                    step.rate,
+                    step.leg_rate,
+                    step.friction_force_n,
+                    step.contacts,
+                ) = (
+                    contact.rate,
+                    contact.leg_rate,
+                    contact.friction_force_n,
+                    contact.contacts,
+                );
+            } else if self.options.screw_friction.is_on() {
                 let friction =
                     self.rate_with_friction(s, terms, (&force, &mass), h, start, &mut statics)?;
                 (step.rate, step.leg_rate, step.friction_force_n) =
@@ -1481,8 +1507,14 @@ impl Plant {
                 step.leg_rate = mat6_vec(&terms.jacobian, &step.rate);
             }
             let mut changed = false;
+            // The back-EMF follows the motor side.
+            let motor_rate = if backlash {
+                step.contacts.motor_rate_m_s
+            } else {
+                step.leg_rate
+            };
             for (i, a) in legs.iter().enumerate() {
-                let back_emf = a.back_emf_v_s_per_m * step.leg_rate[i];
+                let back_emf = a.back_emf_v_s_per_m * motor_rate[i];
                 step.limited.voltage_v[i] = command[i];
                 match state[i] {
                     LegLimit::Free if limit[i] > 0.0 => {
@@ -1519,16 +1551,57 @@ impl Plant {
     }
 }
 
+/// The electrical drive of each leg over one exponential step, as [`Plant::rate_with_backlash`]
+/// takes it: the force the current pushes the motor side with, `electrical` (N, without the
+/// back-EMF term), the damping on the motor side's end-of-step rate, `damping` (N·s/m: the
+/// back-EMF's `(1 − φ)(K_t/K_a)(K_b 2πn/p)/R`, none for a leg held at the current limit, plus
+/// `N_a/K_a`), and the motor side's mass with it, `mass = M_a/K_a + h·damping` (kg).
+struct LegDrive {
+    electrical: [f64; 6],
+    damping: [f64; 6],
+    mass: [f64; 6],
+}
+
 impl Plant {
-    /// The exponential step's `Ẋ⁺` with [`Backlash`] (see `src/backlash.rs`), and the contacts
-    /// at the end of the step. Per leg `i`, with `μ_i = M_a/K_a + h·c_i` (the motor side's mass
-    /// with its implicit damping, as in [`Plant::exponential_step`]) and
-    /// `F_i = (K_t/K_a)((1 − φ)V_i/R + φI_i)`:
+    /// [`LegDrive`] at the voltages `voltage_v` (no current limit):
+    /// `F_i = (K_t/K_a)((1 − φ)V_i/R + φI_i)`, `c_i`, `M_a/K_a + h·c_i`.
+    fn backlash_drive(&self, s: &FullState, voltage_v: &[f64; 6]) -> LegDrive {
+        let phi = self.current_decay.phi;
+        let mut drive = LegDrive {
+            electrical: [0.0; 6],
+            damping: [0.0; 6],
+            mass: self.current_decay.leg_mass_kg,
+        };
+        for (i, a) in self.model.leg_actuators().iter().enumerate() {
+            let k = a.force_per_current_n_per_a;
+            if self.driven() {
+                drive.electrical[i] =
+                    k * ((1.0 - phi) * voltage_v[i] / a.resistance_ohm + phi * s.current[i]);
+                drive.damping[i] = (1.0 - phi) * k * a.back_emf_v_s_per_m / a.resistance_ohm;
+            }
+            drive.damping[i] += a.reflected_damping_n_s_per_m;
+        }
+        drive
+    }
+
+    /// The exponential step's `Ẋ⁺` with [`Backlash`] (see `src/backlash.rs`), the contacts at
+    /// the end of the step and, with [`ScrewFriction`], its forces `λ`. Per leg `i`, with the
+    /// drive `F_i`, `c_i` and `μ_i = M_a/K_a + h·c_i` of [`LegDrive`]:
     /// - a free leg (inside the band) passes no force; its motor side moves on its own,
-    ///   `μ_i·u⁺ = (M_a/K_a)·u + h·F_i`, and its gap by `d⁺ = d + h(L̇⁺ − u⁺)`;
+    ///   `μ_i·u⁺ = (M_a/K_a)·u + h·(F_i + λ_i)`, and its gap by `d⁺ = d + h(L̇⁺ − u⁺)`;
     /// - an engaged leg moves its motor with it (`u⁺ = L̇⁺`): it adds `μ_i` to the step's
-    ///   matrix like a rigid leg and the force `F_i − c_i·L̇ − (M_a/K_a)J̇Ẋ + (M_a/K_a)(u − L̇)/h`
-    ///   (the last term is the motor's momentum when it engages; zero while it stays engaged).
+    ///   matrix like a rigid leg and the force
+    ///   `F_i + λ_i − c_i·L̇ − (M_a/K_a)J̇Ẋ + (M_a/K_a)(u − L̇)/h` (the last term is the motor's
+    ///   momentum when it engages; zero while it stays engaged).
+    ///
+    /// The screw–nut friction `λ_i` acts on the motor side, against its rate `u` (the screw
+    /// turning in the nut), with the Stribeck bound at the start-of-step `u`: for a fixed engaged
+    /// set the motor rates are linear in `λ`, `u⁺ = u⁺_free + W·λ`, `W = h·J_E·A⁻¹·J_Eᵀ` on the
+    /// engaged legs and `h/μ_i` on the diagonal of the free ones (decoupled), and `λ` is the
+    /// box-constrained solution of [`solve_friction`]. At rest with every leg engaged and held
+    /// (`λ = J⁻ᵀ(VẊ + G) − force` within every static level; `statics` caches `J⁻ᵀ(VẊ + G)`),
+    /// nothing is solved and `Ẋ⁺ = 0`; every engaged leg stuck is `Ẋ⁺ = 0` exactly too, and a
+    /// free leg's stuck motor `u⁺ = 0`.
     ///
     /// The engaged set is found by rounds: a free leg whose gap would leave the band engages at
     /// that end (the gap is set to the end: the motor side's position moves by less than
@@ -1540,33 +1613,29 @@ impl Plant {
         &self,
         s: &FullState,
         terms: &DynamicsTerms,
-        voltage_v: &[f64; 6],
+        drive: &LegDrive,
         h: f64,
         start: Option<&StepFactor>,
+        statics: &mut Option<[f64; 6]>,
     ) -> Result<BacklashStep, DivergenceReason> {
         let width = &self.options.backlash.width_m;
         let legs = self.model.leg_actuators();
-        let CurrentDecay {
-            phi, leg_mass_kg, ..
-        } = self.current_decay;
-        let driven = self.driven();
+        let friction = &self.options.screw_friction;
         let old = &s.backlash;
         let leg_rate = &terms.leg_rate_m_s;
         let mut motor_rate = old.motor_rate_m_s;
-        let mut electrical = [0.0; 6];
-        let mut damping = [0.0; 6];
-        for (i, a) in legs.iter().enumerate() {
+        for i in 0..6 {
             if old.side[i] != 0.0 {
                 motor_rate[i] = leg_rate[i];
             }
-            let k = a.force_per_current_n_per_a;
-            if driven {
-                electrical[i] =
-                    k * ((1.0 - phi) * voltage_v[i] / a.resistance_ohm + phi * s.current[i]);
-                damping[i] = (1.0 - phi) * k * a.back_emf_v_s_per_m / a.resistance_ohm;
-            }
-            damping[i] += a.reflected_damping_n_s_per_m;
         }
+        let bound: [f64; 6] = std::array::from_fn(|i| {
+            if friction.static_n[i] > 0.0 {
+                friction.level_n(i, motor_rate[i])
+            } else {
+                0.0
+            }
+        });
         let inv_h = 1.0 / h;
         let mut side = old.side;
         let mut factor = Ldlt6::ZERO;
@@ -1574,6 +1643,7 @@ impl Plant {
             rate: s.rate,
             leg_rate: *leg_rate,
             contacts: *old,
+            friction_force_n: [0.0; 6],
         };
         for _ in 0..BACKLASH_ROUNDS {
             let mut force = [0.0; 6];
@@ -1581,32 +1651,63 @@ impl Plant {
             for (i, a) in legs.iter().enumerate() {
                 if side[i] != 0.0 {
                     let m = a.reflected_mass_kg;
-                    force[i] = electrical[i]
-                        - damping[i] * leg_rate[i]
+                    force[i] = drive.electrical[i]
+                        - drive.damping[i] * leg_rate[i]
                         - m * terms.jacobian_dot_times_rate[i]
                         + m * (motor_rate[i] - leg_rate[i]) * inv_h;
-                    mass[i] = leg_mass_kg[i];
+                    mass[i] = drive.mass[i];
                 }
             }
-            let rigid = side.iter().all(|&x| x != 0.0) && motor_rate == *leg_rate;
-            let acceleration = match start {
-                Some(start) if rigid => start
-                    .result()
-                    .map(|f| self.model.solve_factored(terms, f, &force)),
+            let engaged = side.iter().all(|&x| x != 0.0);
+            let rigid = engaged && motor_rate == *leg_rate;
+            let held = if rigid {
+                self.held_by_friction(s, terms, &force, &bound, statics)?
+            } else {
+                None
+            };
+            let (acceleration, lambda) = match held {
+                Some(held) => {
+                    step.rate = [0.0; 6];
+                    ([0.0; 6], held)
+                }
                 _ => {
-                    let [positive_definite] =
-                        self.model.factor_loaded_mass(terms, [&mass], [&mut factor]);
-                    if positive_definite {
-                        Ok(self.model.solve_factored(terms, &factor, &force))
-                    } else {
-                        Err(SingularMatrix)
+                    let factor = match start {
+                        Some(start) if rigid && start.leg_mass_kg == mass => start.result(),
+                        _ => {
+                            let [positive_definite] =
+                                self.model.factor_loaded_mass(terms, [&mass], [&mut factor]);
+                            if positive_definite {
+                                Ok(&factor)
+                            } else {
+                                Err(SingularMatrix)
+                            }
+                        }
                     }
+                    .map_err(|_| DivergenceReason::SingularMassMatrix)?;
+                    let mut acceleration = self.model.solve_factored(terms, factor, &force);
+                    let mut lambda = [0.0; 6];
+                    let mut all_stuck = false;
+                    if friction.is_on() {
+                        (lambda, all_stuck) = self.backlash_friction(
+                            s,
+                            terms,
+                            (&side, &motor_rate, &bound),
+                            drive,
+                            (factor, &mut acceleration),
+                            h,
+                        );
+                    }
+                    if engaged && all_stuck {
+                        step.rate = [0.0; 6];
+                    } else {
+                        for i in 0..6 {
+                            step.rate[i] = s.rate[i] + h * acceleration[i];
+                        }
+                    }
+                    (acceleration, lambda)
                 }
-            }
-            .map_err(|_| DivergenceReason::SingularMassMatrix)?;
-            for i in 0..6 {
-                step.rate[i] = s.rate[i] + h * acceleration[i];
-            }
+            };
+            step.friction_force_n = lambda;
             step.leg_rate = mat6_vec(&terms.jacobian, &step.rate);
             let leg_acceleration = mat6_vec(&terms.jacobian, &acceleration);
             let mut changed = false;
@@ -1615,7 +1716,10 @@ impl Plant {
             for (i, a) in legs.iter().enumerate() {
                 let half = 0.5 * width[i];
                 if side[i] != 0.0 {
-                    let contact = force[i] - mass[i] * leg_acceleration[i];
+                    let mut contact = force[i] - mass[i] * leg_acceleration[i];
+                    if friction.is_on() {
+                        contact += lambda[i];
+                    }
                     next.contact_force_n[i] = contact;
                     next.motor_rate_m_s[i] = step.leg_rate[i];
                     next.gap_m[i] = side[i] * half;
@@ -1625,8 +1729,16 @@ impl Plant {
                         changed = true;
                     }
                 } else {
-                    let u =
-                        (a.reflected_mass_kg * motor_rate[i] + h * electrical[i]) / leg_mass_kg[i];
+                    let u = if !friction.is_on() {
+                        (a.reflected_mass_kg * motor_rate[i] + h * drive.electrical[i])
+                            / drive.mass[i]
+                    } else if bound[i] > 0.0 && lambda[i].abs() < bound[i] {
+                        0.0
+                    } else {
+                        (a.reflected_mass_kg * motor_rate[i]
+                            + h * (drive.electrical[i] + lambda[i]))
+                            / drive.mass[i]
+                    };
                     let gap = old.gap_m[i] + h * (step.leg_rate[i] - u);
                     next.contact_force_n[i] = 0.0;
                     next.motor_rate_m_s[i] = u;
@@ -1649,12 +1761,92 @@ impl Plant {
                 // (the step is not `rigid`).
                 let column = factor.solve(&terms.jacobian[i]);
                 let q = crate::linalg::dot6(&terms.jacobian[i], &column);
-                let w = q / (1.0 - leg_mass_kg[i] * q);
+                let w = q / (1.0 - drive.mass[i] * q);
                 let effective_mass = 1.0 / (1.0 / a.reflected_mass_kg + w);
                 step.contacts.impact_loss_j += 0.5 * effective_mass * closing * closing;
             }
         }
         Ok(step)
+    }
+
+    /// With [`ScrewFriction`], at rest: the forces `λ = J⁻ᵀ(VẊ + G) − force` that hold every leg
+    /// where each is within its static level `bound` (`statics` caches `J⁻ᵀ(VẊ + G)` of the
+    /// state); `None` otherwise.
+    fn held_by_friction(
+        &self,
+        s: &FullState,
+        terms: &DynamicsTerms,
+        force: &[f64; 6],
+        bound: &[f64; 6],
+        statics: &mut Option<[f64; 6]>,
+    ) -> Result<Option<[f64; 6]>, DivergenceReason> {
+        if !(s.rate.iter().all(|&r| r == 0.0) && bound.iter().all(|&b| b > 0.0)) {
+            return Ok(None);
+        }
+        let needed = match *statics {
+            Some(needed) => needed,
+            None => {
+                let mut needed = [0.0; 6];
+                for i in 0..6 {
+                    needed[i] = terms.bias[i] + terms.gravity[i];
+                }
+                let needed = lu_solve6_transposed(&terms.jacobian, &needed)
+                    .map_err(|_| DivergenceReason::SingularJacobian)?;
+                *statics = Some(needed);
+                needed
+            }
+        };
+        let held: [f64; 6] = std::array::from_fn(|i| needed[i] - force[i]);
+        Ok((0..6).all(|i| held[i].abs() < bound[i]).then_some(held))
+    }
+
+    /// [`Plant::rate_with_backlash`]'s friction for one engaged set (`side`): the forces `λ` of
+    /// [`solve_friction`] on the motor rates `u⁺ = u⁺_free + W·λ`, and whether every leg is
+    /// stuck; `acceleration` (`factor`'s solve without friction) gets `A⁻¹J_Eᵀλ_E` added.
+    fn backlash_friction(
+        &self,
+        s: &FullState,
+        terms: &DynamicsTerms,
+        (side, motor_rate, bound): (&[f64; 6], &[f64; 6], &[f64; 6]),
+        drive: &LegDrive,
+        (factor, acceleration): (&Ldlt6, &mut [f64; 6]),
+        h: f64,
+    ) -> ([f64; 6], bool) {
+        let legs = self.model.leg_actuators();
+        // Column j of A⁻¹J_Eᵀ is A⁻¹ times row j of J.
+        let mut columns = [[0.0; 6]; 6];
+        for j in 0..6 {
+            if side[j] != 0.0 && bound[j] > 0.0 {
+                columns[j] = factor.solve(&terms.jacobian[j]);
+            }
+        }
+        let rate_free: [f64; 6] = std::array::from_fn(|k| s.rate[k] + h * acceleration[k]);
+        let leg_rate_free = mat6_vec(&terms.jacobian, &rate_free);
+        let mut w = [[0.0; 6]; 6];
+        let mut v_free = [0.0; 6];
+        for (i, a) in legs.iter().enumerate() {
+            if side[i] != 0.0 {
+                v_free[i] = leg_rate_free[i];
+                for j in 0..6 {
+                    if side[j] != 0.0 {
+                        w[i][j] = h * crate::linalg::dot6(&terms.jacobian[i], &columns[j]);
+                    }
+                }
+            } else {
+                v_free[i] =
+                    (a.reflected_mass_kg * motor_rate[i] + h * drive.electrical[i]) / drive.mass[i];
+                w[i][i] = h / drive.mass[i];
+            }
+        }
+        let (lambda, all_stuck) = solve_friction(&w, &v_free, bound, &s.friction_force_n);
+        for j in 0..6 {
+            if side[j] != 0.0 {
+                for k in 0..6 {
+                    acceleration[k] += columns[j][k] * lambda[j];
+                }
+            }
+        }
+        (lambda, all_stuck)
     }
 }
 
@@ -1666,11 +1858,14 @@ fn same_bits(a: &[f64; 6], b: &[f64; 6]) -> bool {
 /// Rounds of [`Plant::rate_with_backlash`]'s engaged-set search.
 const BACKLASH_ROUNDS: usize = 8;
 
-/// [`Plant::rate_with_backlash`]'s result: `Ẋ⁺`, `L̇⁺ = J·Ẋ⁺` and the contacts after the step.
+/// [`Plant::rate_with_backlash`]'s result: `Ẋ⁺`, `L̇⁺ = J·Ẋ⁺`, the contacts after the step and
+/// the friction forces.
 struct BacklashStep {
     rate: [f64; 6],
     leg_rate: [f64; 6],
     contacts: BacklashState,
+    /// The screw friction forces `λ` on the motor sides (zero without [`ScrewFriction`]), N.
+    friction_force_n: [f64; 6],
 }
 
 /// What a leg limited by [`Driver`]'s current limit takes off its mass in the exponential
@@ -1720,6 +1915,8 @@ struct LimitedStep {
     steady_a: [f64; 6],
     /// The screw friction forces `λ` of the step (zero without [`ScrewFriction`]), N.
     friction_force_n: [f64; 6],
+    /// The [`Backlash`] contacts after the step (the start's without backlash).
+    contacts: BacklashState,
 }
 
 /// [`Plant::rate_with_friction`]'s result: `Ẋ⁺`, `L̇⁺ = J·Ẋ⁺` and the friction forces `λ`, N.

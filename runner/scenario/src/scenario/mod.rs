@@ -440,7 +440,7 @@ impl Resolver<'_> {
             self.plant_step(&file.model, integrator, controller_period_s, &params)?;
         let screw_friction = self.screw_friction(&file.model, integrator)?;
         let driver = self.driver(&file.model, integrator)?;
-        let backlash = self.backlash(&file.model, integrator, &screw_friction, &driver)?;
+        let backlash = self.backlash(&file.model, integrator)?;
         let home = params.home.as_pose();
         let initial_pose = match &file.initial.pose {
             Some(pose) => {
@@ -728,14 +728,11 @@ impl Resolver<'_> {
         Ok(driver)
     }
 
-    /// `model.backlash` on its legs, checked (a width ≥ 0, integrator exponential, no screw
-    /// friction or current limit).
+    /// `model.backlash` on its legs, checked (a width ≥ 0, integrator exponential).
     fn backlash(
         &self,
         model: &schema::ModelSpec,
         integrator: Integrator,
-        friction: &ScrewFriction,
-        driver: &Driver,
     ) -> Result<Backlash, InputError> {
         let mut backlash = Backlash::default();
         let Some(spec) = &model.backlash else {
@@ -759,24 +756,14 @@ impl Resolver<'_> {
             schema::BacklashSensorSpec::Motor => BacklashSensor::Motor,
             schema::BacklashSensorSpec::Leg => BacklashSensor::Leg,
         };
-        if backlash.is_on() {
-            if integrator != Integrator::Exponential {
-                return Err(self.needs_exponential(
-                    model,
-                    spec.referenced,
-                    "model.backlash",
-                    integrator,
-                    "the contact state is solved in that step",
-                ));
-            }
-            if friction.is_on() || driver.limits_current() {
-                return Err(self
-                    .error(
-                        spec.referenced,
-                        "model.backlash cannot be combined with model.screw_friction or model.driver.current_limit_a yet",
-                    )
-                    .help("run the backlash and the other effect in separate scenarios"));
-            }
+        if backlash.is_on() && integrator != Integrator::Exponential {
+            return Err(self.needs_exponential(
+                model,
+                spec.referenced,
+                "model.backlash",
+                integrator,
+                "the contact state is solved in that step",
+            ));
         }
         Ok(backlash)
     }
