@@ -1,17 +1,18 @@
 name: backlash_limit_cycle
 description: >
-  backlash_unloaded_legs with the loop closed across the dead band: the leg lengths the PID
-  sees come from linear scales on the legs (model.backlash.sensor: leg) instead of the motor
-  encoders. The platform is held 80 mm off-centre (x = -0.08 m), where legs 1 and 2 carry
-  almost no load, so their nuts float in the 0.2 mm band. The integral action winds the motor
-  across the band until it catches the nut, the leg overshoots, the error changes sign and the
-  motor crosses back: a limit cycle that never settles. Legs 1 and 2 swing between +0.12 mm and
-  -0.14 mm (peak to peak 1.3 b, about four cycles a second) in every half second from t = 1 s
-  on; the platform wobbles ±0.18 mm in x. Without backlash the same loop settles to 0.6 µm.
-  The loaded legs stay on their lower flanks, so the heave step itself is unchanged. Marked
-  `expect: fail`: its one bound asks leg 1 to settle within ±b/2 of its target (held for
-  0.5 s) by t = 2.5 s, which the limit cycle never does; without backlash it passes.
-expect: fail
+  backlash_unloaded_legs with the loop closed across the dead band: the leg lengths the PID sees
+  come from linear scales on the legs (model.backlash.sensor: leg) instead of the motor
+  encoders. The platform is held 80 mm off-centre (x = -0.08 m), where legs 1 and 2 carry almost
+  no load, so their nuts float in the 0.2 mm band. The integral action winds the motor across
+  the band until it catches the nut, the leg overshoots, the error changes sign and the motor
+  crosses back: a limit cycle that never settles. From t = 1 s legs 1 and 2 swing between +0.127
+  mm and -0.139 mm (peak to peak 0.266 mm = 1.33 b, a period of 47 ms: 21 cycles a second), and
+  in every half second from t = 1 s the swing is 0.260-0.266 mm; the platform wobbles 0.35 mm
+  peak to peak in x (|error.x| up to 0.18 mm). Without backlash the same loop settles to 0.6 µm.
+  The loaded legs stay on their lower flanks, so the heave step itself is unchanged (overshoot
+  3.0 %, rise 0.059 s, settled into 2 % in 0.10 s, final z within 2.4 µm). The bounds pin the
+  swing of legs 1 and 2 within 1.1-1.5 b from t = 1 s and above b in the last half second (it
+  keeps swinging), the x wobble and the heave step.
 duration_s: 3.0
 initial: {pose: [-0.08, 0, 0.25, 0, 0, 0]}
 model:
@@ -27,4 +28,14 @@ reference:
   add:
     - step: {axis: z, amplitude: 0.005, at_s: 0.1}
 bounds:
-  - settling_time: {signal: leg_error.1, target: 0.0, band: 1.0e-4, hold_s: 0.5, start_s: 1.0, max_s: 1.5}
+  - peak_to_peak: {signal: leg_error.1, min: 2.2e-4, max: 3.0e-4, from_s: 1.0}   # 1.1-1.5 b
+  - peak_to_peak: {signal: leg_error.2, min: 2.2e-4, max: 3.0e-4, from_s: 1.0}
+  - peak_to_peak: {signal: leg_error.1, min: 2.0e-4, from_s: 2.5}   # still swinging by b at the end
+  - peak_to_peak: {signal: leg_error.2, min: 2.0e-4, from_s: 2.5}
+  - peak_to_peak: {signal: pose.x, max: 4.5e-4, from_s: 1.0}        # the platform's wobble in x
+  - max_abs: {signal: error.x, value: 2.5e-4, from_s: 1.0}
+  - overshoot: {signal: pose.z, max_percent: 5, start_s: 0.1}
+  - rise_time: {signal: pose.z, max_s: 0.08, start_s: 0.1}
+  - settling_time: {signal: pose.z, max_s: 0.15, band_percent: 2, start_s: 0.1}
+  - final: {signal: pose.z, value: 0.255, tolerance: 2.0e-5}
+  - leg_stroke: {}

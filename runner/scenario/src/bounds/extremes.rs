@@ -1,6 +1,7 @@
 //! Extremes and the final value of one signal: `max`, `min` (in a window, or at the last sample
 //! with `at_end`), `max_abs` (|signal| in a window: the max tracking error with `error.*` /
-//! `leg_error.*`) and `final` (the last value within `value ± tolerance`).
+//! `leg_error.*`), `peak_to_peak` (the swing max − min in a window within `[min, max]`: a limit
+//! cycle's amplitude) and `final` (the last value within `value ± tolerance`).
 
 use super::{
     empty_window, outcome, BoundContext, BoundOutcome, Family, FinalReference, SpecAt, Window,
@@ -41,6 +42,15 @@ pub enum BoundSpec {
         from_s: Option<f64>,
         to_s: Option<f64>,
     },
+    /// The swing `max − min` of the signal in the window within `[min, max]` (either may be
+    /// left out, not both).
+    PeakToPeak {
+        signal: String,
+        min: Option<f64>,
+        max: Option<f64>,
+        from_s: Option<f64>,
+        to_s: Option<f64>,
+    },
     /// Final value within `value ± tolerance`.
     Final {
         signal: String,
@@ -69,6 +79,12 @@ pub enum Bound {
         value: f64,
         window: Window,
     },
+    PeakToPeak {
+        signal: SignalId,
+        min: Option<f64>,
+        max: Option<f64>,
+        window: Window,
+    },
     Final {
         signal: SignalId,
         value: f64,
@@ -94,6 +110,14 @@ pub enum Check {
         column: usize,
         window: Window,
         best: Option<(f64, f64)>,
+    },
+    /// `peak_to_peak`: the window's lowest and highest samples `(t_s, value)`, the first of
+    /// equals.
+    Range {
+        column: usize,
+        window: Window,
+        lowest: Option<(f64, f64)>,
+        highest: Option<(f64, f64)>,
     },
 }
 
@@ -150,6 +174,42 @@ impl Family for Bound {
                     window,
                 })
             }
+            BoundSpec::PeakToPeak {
+                ref signal,
+                min,
+                max,
+                from_s,
+                to_s,
+            } => {
+                at.finite(&[("min", min), ("max", max)])?;
+                for (key, v) in [("min", min), ("max", max)] {
+                    if let Some(v) = v {
+                        at.non_negative(key, v)?;
+                    }
+                }
+                match (min, max) {
+                    (None, None) => {
+                        return Err(at
+                            .error("bound `peak_to_peak` needs `min`, `max` or both")
+                            .help("give the swing's lower bound `min`, its upper bound `max`, or both, in the signal's unit"));
+                    }
+                    (Some(low), Some(high)) if high < low => {
+                        return Err(at
+                            .error(format!(
+                                "bound `peak_to_peak`: `max` = {high} is below `min` = {low}"
+                            ))
+                            .help("make max ≥ min"));
+                    }
+                    _ => {}
+                }
+                let window = at.window(from_s, to_s)?;
+                at.each(signal, |signal| Bound::PeakToPeak {
+                    signal,
+                    min,
+                    max,
+                    window,
+                })
+            }
             BoundSpec::Final {
                 ref signal,
                 value,
@@ -171,6 +231,7 @@ impl Family for Bound {
             Bound::Max { signal, .. } => format!("max {signal}"),
             Bound::Min { signal, .. } => format!("min {signal}"),
             Bound::MaxAbs { signal, .. } => format!("max_abs {signal}"),
+            Bound::PeakToPeak { signal, .. } => format!("peak_to_peak {signal}"),
             Bound::Final { signal, .. } => format!("final {signal}"),
         }
     }
@@ -204,6 +265,12 @@ impl Family for Bound {
                 column: signal.column(),
                 window,
                 best: None,
+            },
+            Bound::PeakToPeak { signal, window, .. } => Check::Range {
+                column: signal.column(),
+                window,
+                lowest: None,
+                highest: None,
             },
         }
     }
@@ -240,6 +307,22 @@ impl Family for Bound {
                         .is_none_or(|(_, b)| b.abs().total_cmp(&value.abs()) != Ordering::Greater)
                     {
                         *best = Some((t_s, value));
+                    }
+                }
+            }
+            Check::Range {
+                column,
+                window,
+                lowest,
+                highest,
+            } => {
+                if window.contains(t_s) {
+                    let value = row[*column];
+                    if lowest.is_none_or(|(_, low)| value < low) {
+                        *lowest = Some((t_s, value));
+                    }
+                    if highest.is_none_or(|(_, high)| value > high) {
+                        *highest = Some((t_s, value));
                     }
                 }
             }
@@ -286,6 +369,17 @@ impl Family for Bound {
                     }
                 }
             }
+            (
+                Bound::PeakToPeak {
+                    signal,
+                    min,
+                    max,
+                    window,
+                },
+                Check::Range {
+                    lowest, highest, ..
+                },
+            ) => peak_to_peak(name, signal, (min, max), window, lowest.zip(highest)),
             (
                 Bound::Final {
                     signal,
@@ -380,6 +474,17 @@ impl Family for Bound {
                     }
                 }
             }
+            Bound::PeakToPeak {
+                signal,
+                min,
+                max,
+                window,
+            } => {
+                let samples: Vec<(f64, f64)> = windowed(trace, signal, window).collect();
+                let lowest = samples.iter().copied().reduce(|a, b| if b.1 < a.1 { b } else { a });
+                let highest = samples.iter().copied().reduce(|a, b| if b.1 > a.1 { b } else { a });
+                peak_to_peak(name, signal, (min, max), window, lowest.zip(highest))
+            }
             Bound::Final {
                 signal,
                 value,
@@ -412,6 +517,24 @@ impl Family for Bound {
                         value: 1.0,
                         window,
                     },
+                    Bound::PeakToPeak {
+                        signal,
+                        min: Some(0.01),
+                        max: Some(1.0),
+                        window,
+                    },
+                    Bound::PeakToPeak {
+                        signal,
+                        min: Some(0.5),
+                        max: None,
+                        window,
+                    },
+                    Bound::PeakToPeak {
+                        signal,
+                        min: None,
+                        max: Some(0.001),
+                        window,
+                    },
                 ]);
             }
         }
@@ -442,6 +565,41 @@ impl Family for Bound {
         ]);
         bounds
     }
+}
+
+/// `peak_to_peak`: the swing between the window's `(lowest, highest)` samples `(t_s, value)`
+/// within `[min, max]`.
+fn peak_to_peak(
+    name: String,
+    signal: SignalId,
+    (min, max): (Option<f64>, Option<f64>),
+    window: Window,
+    extremes: Option<((f64, f64), (f64, f64))>,
+) -> BoundOutcome {
+    let unit = signal.unit();
+    let expected = match (min, max) {
+        (Some(low), Some(high)) => {
+            format!("in [{}, {}]", sig4(low), with_unit(high, unit))
+        }
+        (Some(low), None) => format!("≥ {}", with_unit(low, unit)),
+        (None, Some(high)) => format!("≤ {}", with_unit(high, unit)),
+        (None, None) => "any".to_string(),
+    };
+    let Some(((t_low, low), (t_high, high))) = extremes else {
+        return empty_window(name, expected, window);
+    };
+    let swing = high - low;
+    let pass = min.is_none_or(|m| swing >= m) && max.is_none_or(|m| swing <= m);
+    let message = format!(
+        "{signal} peak to peak = {} (min {} at t = {} s, max {} at t = {} s){}, expected {expected}",
+        with_unit(swing, unit),
+        with_unit(low, unit),
+        sig4(t_low),
+        with_unit(high, unit),
+        sig4(t_high),
+        window.describe()
+    );
+    outcome(name, Some(swing), &expected, pass, message)
 }
 
 /// `final`: the last value `actual` within `value ± tolerance`.
@@ -538,4 +696,129 @@ fn extreme_at_end(
         kind.holds(actual, value),
         message,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Bound as AnyBound, BoundSpec as AnySpec};
+    use super::*;
+    use crate::signals::{SignalGroup, SIGNAL_COUNT};
+    use std::path::Path;
+
+    const Z: SignalId = SignalId {
+        group: SignalGroup::Pose,
+        component: 2,
+    };
+
+    fn context() -> BoundContext {
+        BoundContext {
+            stroke_min_m: 0.0,
+            stroke_max_m: 1.0,
+            supply_v: 12.0,
+            divergence: None,
+        }
+    }
+
+    /// z = 0 until t = 1 s, then 0.3 m + 2 mm·sin(2π·5 Hz·t), sampled every 1 ms to 3 s (the
+    /// sine's peaks and troughs fall on samples).
+    fn rows() -> Vec<SampleRow> {
+        (0..=3000)
+            .map(|k| {
+                let t = k as f64 * 1e-3;
+                let mut row = [0.0; SIGNAL_COUNT];
+                row[0] = t;
+                if t >= 1.0 {
+                    row[Z.column()] = 0.3 + 0.002 * (2.0 * std::f64::consts::PI * 5.0 * t).sin();
+                }
+                row
+            })
+            .collect()
+    }
+
+    fn swing(min: Option<f64>, max: Option<f64>, from_s: Option<f64>) -> BoundOutcome {
+        let window = Window { from_s, to_s: None };
+        AnyBound::from(Bound::PeakToPeak {
+            signal: Z,
+            min,
+            max,
+            window,
+        })
+        .judged(&rows(), &context())
+    }
+
+    /// The swing of a sine is twice its amplitude; `min` and `max` each bound it on their side,
+    /// and the window leaves the step at t = 1 s out.
+    #[test]
+    fn peak_to_peak_of_a_sine_is_twice_its_amplitude() {
+        let late = Some(1.0);
+        let inside = swing(Some(0.0039), Some(0.0041), late);
+        assert!(inside.pass, "{inside:?}");
+        assert!((inside.actual.unwrap() - 0.004).abs() < 1e-12, "{inside:?}");
+        assert_eq!(inside.name, "peak_to_peak pose.z");
+        assert_eq!(inside.expected, "in [0.003900, 0.004100 m]");
+        assert_eq!(
+            inside.message,
+            "pose.z peak to peak = 0.004000 m (min 0.2980 m at t = 1.150 s, max 0.3020 m at \
+             t = 1.050 s) in [1.000, end] s, expected in [0.003900, 0.004100 m]"
+        );
+        assert!(swing(Some(0.0039), None, late).pass);
+        assert!(!swing(Some(0.0041), None, late).pass);
+        assert!(swing(None, Some(0.0041), late).pass);
+        assert!(!swing(None, Some(0.0039), late).pass);
+        // Over the whole run the swing includes the step from 0 to 0.3 m.
+        let whole = swing(None, Some(0.0041), None);
+        assert!(!whole.pass && (whole.actual.unwrap() - 0.302).abs() < 1e-12);
+        let after_end = swing(Some(0.0), None, Some(10.0));
+        assert!(!after_end.pass && after_end.actual.is_none());
+        assert!(after_end.message.contains("no samples in [10.00, end] s"));
+    }
+
+    fn resolved(yaml: &str) -> Result<Vec<AnyBound>, String> {
+        let spec: AnySpec = serde_saphyr::from_str(yaml).map_err(|e| e.to_string())?;
+        let at = super::super::SpecAt {
+            file: Path::new("s.yaml"),
+            line: 3,
+            column: 5,
+        };
+        spec.resolve(&at).map_err(|e| e.to_string())
+    }
+
+    /// Patterns expand to one bound per signal; bad fields are errors that name the place
+    /// and what to do.
+    #[test]
+    fn peak_to_peak_resolution_checks_its_fields() {
+        let bounds = resolved("peak_to_peak: {signal: leg_error.*, min: 0.0001, from_s: 2}")
+            .unwrap();
+        assert_eq!(bounds.len(), 6);
+        assert_eq!(bounds[0].name(), "peak_to_peak leg_error.1");
+        for (yaml, message) in [
+            (
+                "peak_to_peak: {signal: pose.z}",
+                "s.yaml:3:5: error: bound `peak_to_peak` needs `min`, `max` or both",
+            ),
+            (
+                "peak_to_peak: {signal: pose.z, min: 0.2, max: 0.1}",
+                "`max` = 0.1 is below `min` = 0.2",
+            ),
+            (
+                "peak_to_peak: {signal: pose.z, min: -0.1}",
+                "bound `min` must not be negative, got -0.1",
+            ),
+            (
+                "peak_to_peak: {signal: pose.z, max: .nan}",
+                "bound `max` is NaN, not a finite number",
+            ),
+            (
+                "peak_to_peak: {signal: pose.z, max: 1, from_s: 2, to_s: 1}",
+                "window ends (to_s = 1) before it starts (from_s = 2)",
+            ),
+            ("peak_to_peak: {signal: pose.w, max: 1}", "pose.w"),
+        ] {
+            let error = resolved(yaml).unwrap_err();
+            assert!(error.contains(message), "{yaml}: {error}");
+            assert!(error.contains("help:"), "{yaml}: {error}");
+        }
+        let unknown = resolved("peak_to_peak: {signal: pose.z, max: 1, start_s: 2}").unwrap_err();
+        assert!(unknown.contains("unknown field `start_s`"), "{unknown}");
+    }
 }
