@@ -76,11 +76,11 @@ fn plant_step(c: &mut Criterion<BenchTime>) {
 /// The cost of the plant effects per 1 ms exponential plant step, each against the same run
 /// without them: held at home by the hold voltages (with screw friction every leg is stuck), and
 /// a closed loop tracking a 2 mm, 2 Hz sine on every leg (the legs slip, stop and reverse; with
-/// the driver the 0.1 A current limit holds the legs in 56 % of the periods). All effects on:
-/// `friction_and_driver`, with a 0.2 A limit (0.1 A is below the friction's breakaway current,
-/// so the legs would stay stuck; at 0.2 A they slip in 97 % of the periods and the limit holds
-/// in 27 %); backlash is not combined with those two: `backlash` has 0.1 mm on every leg with
-/// the 10-bit PWM.
+/// the driver the 0.1 A current limit holds the legs in 56 % of the periods). Friction with the
+/// driver: `friction_and_driver`, with a 0.2 A limit (0.1 A is below the friction's breakaway
+/// current, so the legs would stay stuck; at 0.2 A they slip in 97 % of the periods and the
+/// limit holds in 27 %); `backlash` has 0.1 mm on every leg with the 10-bit PWM; `all_on` is
+/// `friction_and_driver` with that backlash.
 fn plant_effects(c: &mut Criterion<BenchTime>) {
     let params = Params::default();
     let home = params.home.as_pose();
@@ -133,6 +133,21 @@ fn plant_effects(c: &mut Criterion<BenchTime>) {
                 driver: Driver {
                     pwm_bits: [10; 6],
                     ..Driver::default()
+                },
+                ..PlantOptions::default()
+            },
+        ),
+        (
+            "all_on",
+            PlantOptions {
+                screw_friction: friction,
+                driver: Driver {
+                    current_limit_a: [0.2; 6],
+                    ..driver
+                },
+                backlash: Backlash {
+                    width_m: [1e-4; 6],
+                    ..Backlash::default()
                 },
                 ..PlantOptions::default()
             },

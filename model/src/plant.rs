@@ -9,7 +9,9 @@ use crate::dynamics::{ActuatorConstants, DynamicsTerms, Model};
 use crate::friction::{solve_friction, ScrewFriction, ScrewFrictionError};
 use crate::integrator::Integrator;
 use crate::kinematics::{check_stroke, inverse_kinematics, StrokeViolation};
-use crate::linalg::{lu_singular6, lu_solve6_transposed, mat6_vec, Ldlt6, SingularMatrix};
+use crate::linalg::{
+    lu_singular6, lu_solve6_transposed, mat6_t_vec, mat6_vec, Ldlt6, SingularMatrix,
+};
 use crate::params::{ParamError, Params};
 
 /// The integrated state of the plant.
@@ -1803,6 +1805,8 @@ impl Plant {
     /// [`Plant::rate_with_backlash`]'s friction for one engaged set (`side`): the forces `λ` of
     /// [`solve_friction`] on the motor rates `u⁺ = u⁺_free + W·λ`, and whether every leg is
     /// stuck; `acceleration` (`factor`'s solve without friction) gets `A⁻¹J_Eᵀλ_E` added.
+    /// Every leg slipping on in its direction (`λ_i = −μ_i·sign(u_i)` and `u⁺_i` keeps the sign
+    /// of `u_i`) is tried first: it is then the solution, with one solve instead of seven.
     fn backlash_friction(
         &self,
         s: &FullState,
@@ -1813,6 +1817,35 @@ impl Plant {
         h: f64,
     ) -> ([f64; 6], bool) {
         let legs = self.model.leg_actuators();
+        let free_motor_rate = |i: usize, lambda: f64| {
+            (legs[i].reflected_mass_kg * motor_rate[i] + h * (drive.electrical[i] + lambda))
+                / drive.mass[i]
+        };
+        let guess: [f64; 6] = std::array::from_fn(|i| {
+            if bound[i] > 0.0 && motor_rate[i] != 0.0 {
+                -bound[i] * motor_rate[i].signum()
+            } else {
+                0.0
+            }
+        });
+        let engaged_guess: [f64; 6] =
+            std::array::from_fn(|i| if side[i] != 0.0 { guess[i] } else { 0.0 });
+        let shift = factor.solve(&mat6_t_vec(&terms.jacobian, &engaged_guess));
+        let slipping: [f64; 6] = std::array::from_fn(|k| acceleration[k] + shift[k]);
+        let rate: [f64; 6] = std::array::from_fn(|k| s.rate[k] + h * slipping[k]);
+        let leg_rate = mat6_vec(&terms.jacobian, &rate);
+        let slips_on = (0..6).all(|i| {
+            let u = if side[i] != 0.0 {
+                leg_rate[i]
+            } else {
+                free_motor_rate(i, guess[i])
+            };
+            bound[i] == 0.0 || u * motor_rate[i] > 0.0
+        });
+        if slips_on {
+            *acceleration = slipping;
+            return (guess, false);
+        }
         // Column j of A⁻¹J_Eᵀ is A⁻¹ times row j of J.
         let mut columns = [[0.0; 6]; 6];
         for j in 0..6 {
@@ -1824,7 +1857,7 @@ impl Plant {
         let leg_rate_free = mat6_vec(&terms.jacobian, &rate_free);
         let mut w = [[0.0; 6]; 6];
         let mut v_free = [0.0; 6];
-        for (i, a) in legs.iter().enumerate() {
+        for i in 0..6 {
             if side[i] != 0.0 {
                 v_free[i] = leg_rate_free[i];
                 for j in 0..6 {
@@ -1833,8 +1866,7 @@ impl Plant {
                     }
                 }
             } else {
-                v_free[i] =
-                    (a.reflected_mass_kg * motor_rate[i] + h * drive.electrical[i]) / drive.mass[i];
+                v_free[i] = free_motor_rate(i, 0.0);
                 w[i][i] = h / drive.mass[i];
             }
         }
