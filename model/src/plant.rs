@@ -1602,8 +1602,8 @@ impl Plant {
     /// engaged legs and `h/μ_i` on the diagonal of the free ones (decoupled), and `λ` is the
     /// box-constrained solution of [`solve_friction`]. At rest with every leg engaged and held
     /// (`λ = J⁻ᵀ(VẊ + G) − force` within every static level; `statics` caches `J⁻ᵀ(VẊ + G)`),
-    /// nothing is solved and `Ẋ⁺ = 0`; every engaged leg stuck is `Ẋ⁺ = 0` exactly too, and a
-    /// free leg's stuck motor `u⁺ = 0`.
+    /// nothing is solved and `Ẋ⁺ = 0`; every leg engaged and stuck gives `Ẋ⁺ = 0` exactly too,
+    /// and a free leg's stuck motor `u⁺ = 0`.
     ///
     /// The engaged set is found by rounds: a free leg whose gap would leave the band engages at
     /// that end (the gap is set to the end: the motor side's position moves by less than
