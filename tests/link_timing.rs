@@ -612,15 +612,15 @@ fn c_controller_pipelined_real_time_at_100_hz_misses_nothing() {
 /// 500 Hz, the issue's goal (0.911 of the wire limit): the 4 ms budget holds 3.47 ms of wire
 /// time; a host stall longer than the rest (plant, relay or controller, even under SCHED_FIFO)
 /// costs a burst of misses while the backlog drains at 1 − 0.911 of the wire's rate, so these
-/// runs miss on a loaded 2-core VM (issue #20 stays open). Run them with `--ignored pipelined_real_time_at_500`.
+/// runs miss on the 2-vCPU development VM even with nothing else running (README, "Scheduling"). Run them with `--ignored pipelined_real_time_at_500`.
 #[test]
-#[ignore = "misses on a loaded 2-core VM, even under SCHED_FIFO (0.53 ms of slack per 4 ms budget): open work, run by hand"]
+#[ignore = "needs a host that wakes a SCHED_FIFO thread within ~0.3 ms every time (0.53 ms of slack per 4 ms budget); the 2-vCPU CI VM misses even idle: run by hand"]
 fn rust_controller_pipelined_real_time_at_500_hz_misses_nothing() {
     pipelined_real_time_misses_nothing(Controller::Rust, 500);
 }
 
 #[test]
-#[ignore = "misses on a loaded 2-core VM, even under SCHED_FIFO (0.53 ms of slack per 4 ms budget): open work, run by hand"]
+#[ignore = "needs a host that wakes a SCHED_FIFO thread within ~0.3 ms every time (0.53 ms of slack per 4 ms budget); the 2-vCPU CI VM misses even idle: run by hand"]
 fn c_controller_pipelined_real_time_at_500_hz_misses_nothing() {
     pipelined_real_time_misses_nothing(Controller::C, 500);
 }
