@@ -233,9 +233,18 @@ impl fmt::Display for SignalId {
     }
 }
 
+/// A signal name or pattern that names no signal; its message lists the valid names.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "unknown signal `{pattern}`; valid signals are {}",
+    valid_signal_summary()
+)]
+pub struct UnknownSignal {
+    pub pattern: String,
+}
+
 /// Parses a signal name or a `group.*` pattern into the signals it names.
-/// On failure returns a message listing the valid names.
-pub fn parse_signal_pattern(pattern: &str) -> Result<Vec<SignalId>, String> {
+pub fn parse_signal_pattern(pattern: &str) -> Result<Vec<SignalId>, UnknownSignal> {
     if let Some(prefix) = pattern.strip_suffix(".*") {
         if let Some(group) = SignalGroup::ALL
             .into_iter()
@@ -248,10 +257,9 @@ pub fn parse_signal_pattern(pattern: &str) -> Result<Vec<SignalId>, String> {
     } else if let Some(id) = SignalId::parse(pattern) {
         return Ok(vec![id]);
     }
-    Err(format!(
-        "unknown signal `{pattern}`; valid signals are {}",
-        valid_signal_summary()
-    ))
+    Err(UnknownSignal {
+        pattern: pattern.to_string(),
+    })
 }
 
 /// A compact list of every valid signal name, e.g. `t, pose.{x,y,z,roll,pitch,yaw}, ...`,
@@ -433,7 +441,7 @@ mod tests {
     #[test]
     fn patterns_expand_and_unknown_names_list_valid_ones() {
         assert_eq!(parse_signal_pattern("voltage.*").unwrap().len(), 6);
-        let err = parse_signal_pattern("pose.q").unwrap_err();
+        let err = parse_signal_pattern("pose.q").unwrap_err().to_string();
         assert!(err.contains("pose.{x,y,z,roll,pitch,yaw}"), "{err}");
         assert!(parse_signal_pattern("t.*").is_err());
     }

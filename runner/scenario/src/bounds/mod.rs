@@ -348,8 +348,8 @@ impl SpecAt<'_> {
 
     /// One bound per signal of `pattern` (a name or `group.*`).
     fn each<B>(&self, pattern: &str, build: impl Fn(SignalId) -> B) -> Result<Vec<B>, InputError> {
-        let signals = parse_signal_pattern(pattern).map_err(|message| {
-            self.error(message)
+        let signals = parse_signal_pattern(pattern).map_err(|unknown| {
+            self.error(unknown.to_string())
                 .help("use one of the signal names listed")
         })?;
         Ok(signals.into_iter().map(build).collect())

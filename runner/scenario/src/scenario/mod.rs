@@ -128,14 +128,22 @@ pub struct CompareTask {
 /// `<name>.mcap` 5).
 pub const MAX_NAME_BYTES: usize = 233;
 
+/// A run name too long for the files named after it.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("the scenario name is {bytes} bytes long, more than the limit of {MAX_NAME_BYTES} (files named after it, such as plots/<name>_error_orientation.svg, must fit 255 bytes): `{start}…`")]
+pub struct NameTooLong {
+    pub bytes: usize,
+    /// The name's first 40 characters.
+    pub start: String,
+}
+
 /// Checks that the files named after the run `name` have valid names (≤ 255 bytes).
-pub fn check_name_length(name: &str) -> Result<(), String> {
+pub fn check_name_length(name: &str) -> Result<(), NameTooLong> {
     if name.len() > MAX_NAME_BYTES {
-        Err(format!(
-            "the scenario name is {} bytes long, more than the limit of {MAX_NAME_BYTES} (files named after it, such as plots/<name>_error_orientation.svg, must fit 255 bytes): `{}…`",
-            name.len(),
-            name.chars().take(40).collect::<String>()
-        ))
+        Err(NameTooLong {
+            bytes: name.len(),
+            start: name.chars().take(40).collect(),
+        })
     } else {
         Ok(())
     }
@@ -404,12 +412,12 @@ impl Resolver<'_> {
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "scenario".to_string()),
         };
-        if let Err(message) = check_name_length(&name) {
+        if let Err(too_long) = check_name_length(&name) {
             let at = file
                 .name
                 .as_ref()
                 .map_or(Pos { line: 1, column: 1 }, |n| n.referenced.into());
-            return Err(self.error(at, message).help(format!(
+            return Err(self.error(at, too_long.to_string()).help(format!(
                 "give the scenario a shorter `name:` (at most {MAX_NAME_BYTES} bytes)"
             )));
         }
