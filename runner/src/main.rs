@@ -8,6 +8,7 @@
 extern crate stewart_scenario;
 
 mod cli;
+mod exit;
 mod out_lock;
 mod shard;
 mod shard_manifest;
@@ -17,6 +18,5 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     let cli = cli::Cli::parse();
-    let code = cli::dispatch(cli);
-    ExitCode::from(code)
+    ExitCode::from(exit::code(cli::dispatch(cli)))
 }

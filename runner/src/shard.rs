@@ -18,28 +18,57 @@ pub enum ShardArg {
     Auto,
 }
 
+/// A `--shard` that names no shard, or an environment that does not say which.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ShardError {
+    #[error("`{text}` is not K/N with 1 ≤ K ≤ N (e.g. 1/4), nor `auto`")]
+    NotKn { text: String },
+    #[error("`{text}`: the shard count N is at least 1 (e.g. 1/4)")]
+    NoShards { text: String },
+    #[error("`{text}`: there is no shard {k} of {n}; K runs from 1 to N: --shard 1/{n} … {n}/{n}")]
+    NoSuchShard { text: String, k: usize, n: usize },
+    #[error("STEWART_SHARD: {0}")]
+    StewartShard(Box<ShardError>),
+    #[error("{name}={value} is not a whole number")]
+    NotANumber { name: String, value: String },
+    #[error("SLURM_ARRAY_TASK_ID is set but neither SLURM_ARRAY_TASK_COUNT nor SLURM_ARRAY_TASK_MAX is; give --shard-count N")]
+    SlurmCount,
+    #[error("SLURM_ARRAY_TASK_ID={id} is outside the array ({n} tasks from {min}); use a contiguous array such as --array=0-{}", n.saturating_sub(1))]
+    SlurmOutside { id: usize, n: usize, min: usize },
+    #[error("JOB_COMPLETION_INDEX is set but the shard count is not: give --shard-count N (the Job's `completions`) or set STEWART_SHARD_COUNT")]
+    JobCount,
+    #[error("JOB_COMPLETION_INDEX={index} is not below the shard count {n}")]
+    JobIndex { index: usize, n: usize },
+    #[error("--shard auto: no shard index in the environment; set STEWART_SHARD=K/N (e.g. in a GitHub Actions matrix), or run as a Slurm job array (SLURM_ARRAY_TASK_ID) or a Kubernetes Indexed Job (JOB_COMPLETION_INDEX with --shard-count N); or give --shard K/N")]
+    NoIndex,
+}
+
 /// Parses `K/N` (1 ≤ K ≤ N) or `auto`.
-pub fn parse_shard_arg(text: &str) -> Result<ShardArg, String> {
+pub fn parse_shard_arg(text: &str) -> Result<ShardArg, ShardError> {
     if text == "auto" {
         return Ok(ShardArg::Auto);
     }
     parse_fixed(text).map(|(k, n)| ShardArg::Fixed { k, n })
 }
 
-fn parse_fixed(text: &str) -> Result<(usize, usize), String> {
-    let usage = || format!("`{text}` is not K/N with 1 ≤ K ≤ N (e.g. 1/4), nor `auto`");
+fn parse_fixed(text: &str) -> Result<(usize, usize), ShardError> {
+    let usage = || ShardError::NotKn {
+        text: text.to_string(),
+    };
     let (k, n) = text.split_once('/').ok_or_else(usage)?;
     let k: usize = k.trim().parse().map_err(|_| usage())?;
     let n: usize = n.trim().parse().map_err(|_| usage())?;
     if n == 0 {
-        return Err(format!(
-            "`{text}`: the shard count N is at least 1 (e.g. 1/4)"
-        ));
+        return Err(ShardError::NoShards {
+            text: text.to_string(),
+        });
     }
     if k == 0 || k > n {
-        return Err(format!(
-            "`{text}`: there is no shard {k} of {n}; K runs from 1 to N: --shard 1/{n} … {n}/{n}"
-        ));
+        return Err(ShardError::NoSuchShard {
+            text: text.to_string(),
+            k,
+            n,
+        });
     }
     Ok((k, n))
 }
@@ -50,48 +79,53 @@ pub fn resolve(
     arg: ShardArg,
     count: Option<usize>,
     env: impl Fn(&str) -> Option<String>,
-) -> Result<(usize, usize), String> {
+) -> Result<(usize, usize), ShardError> {
     if let ShardArg::Fixed { k, n } = arg {
         return Ok((k, n));
     }
-    let number = |name: &str| -> Result<Option<usize>, String> {
+    let number = |name: &str| -> Result<Option<usize>, ShardError> {
         match env(name) {
             None => Ok(None),
             Some(v) => v
                 .trim()
                 .parse()
                 .map(Some)
-                .map_err(|_| format!("{name}={v} is not a whole number")),
+                .map_err(|_| ShardError::NotANumber {
+                    name: name.to_string(),
+                    value: v,
+                }),
         }
     };
     if let Some(text) = env("STEWART_SHARD") {
-        return parse_fixed(&text).map_err(|e| format!("STEWART_SHARD: {e}"));
+        return parse_fixed(&text).map_err(|e| ShardError::StewartShard(Box::new(e)));
     }
     if let Some(id) = number("SLURM_ARRAY_TASK_ID")? {
         let min = number("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
-        let n = match (count, number("SLURM_ARRAY_TASK_COUNT")?, number("SLURM_ARRAY_TASK_MAX")?) {
+        let n = match (
+            count,
+            number("SLURM_ARRAY_TASK_COUNT")?,
+            number("SLURM_ARRAY_TASK_MAX")?,
+        ) {
             (Some(n), _, _) | (None, Some(n), _) => n,
             (None, None, Some(max)) if max >= min => max - min + 1,
-            _ => return Err("SLURM_ARRAY_TASK_ID is set but neither SLURM_ARRAY_TASK_COUNT nor SLURM_ARRAY_TASK_MAX is; give --shard-count N".to_string()),
+            _ => return Err(ShardError::SlurmCount),
         };
         if id < min || id - min >= n {
-            return Err(format!("SLURM_ARRAY_TASK_ID={id} is outside the array ({n} tasks from {min}); use a contiguous array such as --array=0-{}", n.saturating_sub(1)));
+            return Err(ShardError::SlurmOutside { id, n, min });
         }
         return Ok((id - min + 1, n));
     }
     if let Some(index) = number("JOB_COMPLETION_INDEX")? {
         let n = match count.or(number("STEWART_SHARD_COUNT")?) {
             Some(n) if n > 0 => n,
-            _ => return Err("JOB_COMPLETION_INDEX is set but the shard count is not: give --shard-count N (the Job's `completions`) or set STEWART_SHARD_COUNT".to_string()),
+            _ => return Err(ShardError::JobCount),
         };
         if index >= n {
-            return Err(format!(
-                "JOB_COMPLETION_INDEX={index} is not below the shard count {n}"
-            ));
+            return Err(ShardError::JobIndex { index, n });
         }
         return Ok((index + 1, n));
     }
-    Err("--shard auto: no shard index in the environment; set STEWART_SHARD=K/N (e.g. in a GitHub Actions matrix), or run as a Slurm job array (SLURM_ARRAY_TASK_ID) or a Kubernetes Indexed Job (JOB_COMPLETION_INDEX with --shard-count N); or give --shard K/N".to_string())
+    Err(ShardError::NoIndex)
 }
 
 /// Whether run `index` (0-based, in run order) belongs to shard `k` of `n`.
@@ -193,16 +227,23 @@ mod tests {
         );
         assert!(auto(&[("JOB_COMPLETION_INDEX", "3")], Some(3))
             .unwrap_err()
+            .to_string()
             .contains("not below"));
         assert!(auto(&[("JOB_COMPLETION_INDEX", "0")], None)
             .unwrap_err()
+            .to_string()
             .contains("--shard-count"));
         assert!(auto(&[("SLURM_ARRAY_TASK_ID", "1")], None)
             .unwrap_err()
+            .to_string()
             .contains("SLURM_ARRAY_TASK_COUNT"));
-        assert!(auto(&[], None).unwrap_err().contains("no shard index"));
+        assert!(auto(&[], None)
+            .unwrap_err()
+            .to_string()
+            .contains("no shard index"));
         assert!(auto(&[("SLURM_ARRAY_TASK_ID", "x")], None)
             .unwrap_err()
+            .to_string()
             .contains("whole number"));
     }
 }

@@ -4,9 +4,9 @@
 //! one period (zero-order hold) while the plant integrates with its own step h.
 
 use crate::fault::link::FaultyLink;
-use crate::fault::PlantFaults;
+use crate::fault::{FaultError, PlantFaults};
 use crate::judge::Judge;
-use crate::observer::{Cut, Observers};
+use crate::observer::{Cut, ObserverError, Observers};
 use crate::run_report::{ScenarioReport, Verdict};
 use crate::target::{ControllerLink, Exchange, LinkError};
 use stewart_model::{inverse_kinematics, Geometry, ModelError, PlantError};
@@ -31,12 +31,12 @@ pub struct RunOptions {
 
 /// A failure that prevents a run from completing (as opposed to a violated bound); the run's
 /// verdict is then `error` with this message.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub enum RunError {
     /// The model refused the scenario's plant.
     Plant(ModelError),
     /// A fault could not be set up or applied.
-    Fault(String),
+    Fault(FaultError),
     /// The target could not be reached.
     Connect(LinkError),
     /// The target did not answer the handshake.
@@ -56,14 +56,15 @@ pub enum RunError {
         kept: String,
     },
     /// An observer (the recording, a live view) failed.
-    Observer(String),
+    Observer(ObserverError),
 }
 
 impl std::fmt::Display for RunError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             RunError::Plant(e) => write!(f, "{e}"),
-            RunError::Fault(message) | RunError::Observer(message) => f.write_str(message),
+            RunError::Fault(e) => write!(f, "{e}"),
+            RunError::Observer(e) => write!(f, "{e}"),
             RunError::Connect(e) => write!(f, "{e}"),
             RunError::Handshake(e) => write!(f, "handshake failed: {e}"),
             RunError::Target { t_s, error, kept } => {
@@ -85,6 +86,18 @@ impl std::fmt::Display for RunError {
 
 impl std::error::Error for RunError {}
 
+impl From<FaultError> for RunError {
+    fn from(error: FaultError) -> Self {
+        RunError::Fault(error)
+    }
+}
+
+impl From<ObserverError> for RunError {
+    fn from(error: ObserverError) -> Self {
+        RunError::Observer(error)
+    }
+}
+
 fn set_group(row: &mut SampleRow, group: SignalGroup, values: &[f64]) {
     let offset = SignalId::new(group, 0).column();
     row[offset..offset + values.len()].copy_from_slice(values);
@@ -100,8 +113,7 @@ pub fn run_scenario<'o>(
     open_observers: impl FnOnce() -> Result<Observers<'o>, RunError>,
 ) -> Result<ScenarioReport, RunError> {
     let mut plant = build_plant(scenario).map_err(RunError::Plant)?;
-    let mut plant_faults = PlantFaults::new(&scenario.faults, &scenario.params, scenario.seed)
-        .map_err(RunError::Fault)?;
+    let mut plant_faults = PlantFaults::new(&scenario.faults, &scenario.params, scenario.seed)?;
     let mut faulty_link = FaultyLink::new(
         link,
         &scenario.faults.link,
@@ -135,9 +147,7 @@ pub fn run_scenario<'o>(
     let mut row: SampleRow = [0.0; SIGNAL_COUNT];
     for k in 0..=periods {
         let t_s = sample_time_s(k, period_s);
-        plant_faults
-            .change_plant(t_s, &mut plant)
-            .map_err(RunError::Fault)?;
+        plant_faults.change_plant(t_s, &mut plant)?;
         plant_faults.note_actuator_starts(t_s, period_s);
         let mut outputs = plant.outputs();
         outputs.measured_leg_length_m = plant_faults.sense(&outputs.measured_leg_length_m);

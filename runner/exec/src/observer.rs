@@ -15,6 +15,28 @@ pub enum Cut {
     Interrupted { signal: &'static str, t_s: f64 },
 }
 
+/// An observer (the recording, a live view) failed: its own error, which names what failed.
+#[derive(Debug, Clone)]
+pub struct ObserverError(std::sync::Arc<dyn std::error::Error + Send + Sync>);
+
+impl ObserverError {
+    pub fn new(error: impl std::error::Error + Send + Sync + 'static) -> Self {
+        ObserverError(std::sync::Arc::new(error))
+    }
+}
+
+impl std::fmt::Display for ObserverError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+impl std::error::Error for ObserverError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.0.source()
+    }
+}
+
 /// A sink of one run's sample rows.
 pub trait RunObserver {
     /// The row of sample `k` and the faults that fired at it.

@@ -22,6 +22,20 @@ pub struct ReplayDifference {
     pub replay_pose: Vec<(f64, [f64; 6])>,
 }
 
+/// Why a run could not be replayed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ReplayError {
+    /// The model refused the scenario's plant.
+    #[error(transparent)]
+    Plant(#[from] stewart_model::ModelError),
+    /// The replay's plant step failed after the sample at `t_s`.
+    #[error("the replay diverged at t = {t_s} s: {source}")]
+    Diverged {
+        t_s: f64,
+        source: stewart_model::PlantError,
+    },
+}
+
 /// Every signal [`replay`] reads besides `t`: the voltages it applies and the poses it
 /// compares.
 pub fn signals_read() -> impl Iterator<Item = SignalId> {
@@ -31,8 +45,8 @@ pub fn signals_read() -> impl Iterator<Item = SignalId> {
 }
 
 /// Replays the recorded voltages of `trace` through a new plant of `scenario`.
-pub fn replay(scenario: &Scenario, trace: &Trace) -> Result<ReplayDifference, String> {
-    let mut plant = build_plant(scenario).map_err(|e| e.to_string())?;
+pub fn replay(scenario: &Scenario, trace: &Trace) -> Result<ReplayDifference, ReplayError> {
+    let mut plant = build_plant(scenario)?;
     let column = |group, i| -> Vec<f64> { trace.column(SignalId::new(group, i)).collect() };
     let time_s: Vec<f64> = trace.column(SignalId::new(SignalGroup::Time, 0)).collect();
     let voltages_v: Vec<Vec<f64>> = (0..6)
@@ -51,7 +65,10 @@ pub fn replay(scenario: &Scenario, trace: &Trace) -> Result<ReplayDifference, St
             let held_v: [f64; 6] = std::array::from_fn(|leg| voltages_v[leg][k - 1]);
             plant
                 .step(&held_v, scenario.controller_period_s)
-                .map_err(|e| format!("the replay diverged at t = {} s: {e}", time_s[k - 1]))?;
+                .map_err(|source| ReplayError::Diverged {
+                    t_s: time_s[k - 1],
+                    source,
+                })?;
         }
         let pose = plant.outputs().pose;
         for axis in 0..6 {

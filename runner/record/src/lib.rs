@@ -11,6 +11,7 @@
 //! encoded straight into the open chunk. Nothing from the wall clock goes into the file on `sim`; the
 //! `timing.*` telemetry of the `qemu` and `serial` targets is measured on the host's wall clock.
 
+pub mod error;
 pub mod faults;
 pub mod mcap_file;
 pub mod plots;
@@ -22,6 +23,7 @@ pub mod sample_messages;
 pub mod scene;
 pub mod telemetry;
 
+use error::RecordError;
 use mcap_file::McapFile;
 use sample_messages::{MessageSink, SampleEncoder, Topic};
 use scene::SceneGeometry;
@@ -105,15 +107,21 @@ impl Recorder {
         metadata: &RunMetadata,
         geometry: SceneGeometry,
         robot_description: &str,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, RecordError> {
         remove_earlier_recording(path)?;
         // A new file: never through a link planted at the path after it was removed.
         let file = std::fs::OpenOptions::new()
             .write(true)
             .create_new(true)
             .open(path)
-            .map_err(|e| format!("{}: cannot create: {e}", path.display()))?;
-        let write_error = |e: std::io::Error| format!("{}: cannot write MCAP: {e}", path.display());
+            .map_err(|source| RecordError::Create {
+                path: path.to_path_buf(),
+                source,
+            })?;
+        let write_error = |source| RecordError::Header {
+            path: path.to_path_buf(),
+            source,
+        };
         let mut writer =
             McapFile::create(file, "", LIBRARY, CHUNK_SIZE_BYTES as usize).map_err(write_error)?;
         writer
@@ -189,12 +197,12 @@ impl Recorder {
 /// that one truncated: ext4 writes a file that was truncated to zero and rewritten back to disk
 /// when it is closed (`auto_da_alloc`), in the closing process, which cost each 100 s recording
 /// ≈ 5 ms of CPU; the kernel's flusher threads write a new file back on their own.
-fn remove_earlier_recording(path: &Path) -> Result<(), String> {
+fn remove_earlier_recording(path: &Path) -> Result<(), RecordError> {
     match std::fs::remove_file(path) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(format!(
-            "{}: cannot replace the earlier recording: {e}",
-            path.display()
-        )),
+        Err(source) if source.kind() != std::io::ErrorKind::NotFound => Err(RecordError::Replace {
+            path: path.to_path_buf(),
+            source,
+        }),
         _ => Ok(()),
     }
 }

@@ -5,6 +5,7 @@
 //! trace is sized from the file's length and keeps only the signals asked for, so reading back
 //! a 100 s run allocates no 100 MB copy, regrows no column and stores no column nobody reads.
 
+use crate::error::ReadbackError;
 use crate::telemetry::encoded_len;
 use crate::{CHUNK_SIZE_BYTES, METADATA_NAME, TELEMETRY_TOPIC};
 use mcap::records::{op, Record};
@@ -73,12 +74,21 @@ fn max_samples(file_len: u64) -> usize {
 
 /// Reads `path`, keeping `t` and `signals` of its samples. Errors name the file and what is
 /// wrong with it.
-pub fn read(path: &Path, signals: impl IntoIterator<Item = SignalId>) -> Result<Recording, String> {
+pub fn read(
+    path: &Path,
+    signals: impl IntoIterator<Item = SignalId>,
+) -> Result<Recording, ReadbackError> {
     let signals: Vec<SignalId> = signals.into_iter().collect();
-    let cannot_read = |e: std::io::Error| format!("{}: cannot read: {e}", path.display());
+    let cannot_read = |source| ReadbackError::Read {
+        path: path.to_path_buf(),
+        source,
+    };
     let mut file = std::fs::File::open(path).map_err(cannot_read)?;
     let file_len = file.metadata().map_err(cannot_read)?.len();
-    let bad = |e: mcap::McapError| format!("{}: not a readable MCAP file: {e}", path.display());
+    let bad = |source| ReadbackError::NotMcap {
+        path: path.to_path_buf(),
+        source,
+    };
     let mut recording = Recording {
         metadata: BTreeMap::new(),
         trace: Trace::keeping(0, signals.iter().copied()),
@@ -112,12 +122,10 @@ pub fn read(path: &Path, signals: impl IntoIterator<Item = SignalId>) -> Result<
                 telemetry_channels.insert(channel.id);
             }
             Record::Message { header, data } if telemetry_channels.contains(&header.channel_id) => {
-                let row = decode_row(&data).map_err(|e| {
-                    format!(
-                        "{}: /telemetry message at log time {} ns: {e}",
-                        path.display(),
-                        header.log_time
-                    )
+                let row = decode_row(&data).map_err(|reason| ReadbackError::Telemetry {
+                    path: path.to_path_buf(),
+                    log_time_ns: header.log_time,
+                    reason,
                 })?;
                 recording.trace.push(&row);
             }
@@ -198,7 +206,7 @@ mod tests {
         let bytes = std::fs::read(&path).unwrap();
         let cut = dir.join("cut.mcap");
         std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
-        let error = read(&cut, SignalId::all()).unwrap_err();
+        let error = read(&cut, SignalId::all()).unwrap_err().to_string();
         assert!(
             error.contains("cut.mcap") && error.contains("not a readable MCAP"),
             "{error}"

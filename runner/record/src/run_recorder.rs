@@ -2,12 +2,13 @@
 //! metadata, the scenario's URDF and scene, every row and every fault that fired; finished at
 //! the run's end or at its cut, so that a stopped run keeps what it recorded.
 
+use crate::error::RecordError;
 use crate::scene::SceneGeometry;
 use crate::{Recorder, RunMetadata};
 use std::path::Path;
 use stewart_exec::execute::{RunError, RunOptions};
 use stewart_exec::fault::FaultEvent;
-use stewart_exec::observer::{Cut, RunObserver};
+use stewart_exec::observer::{Cut, ObserverError, RunObserver};
 use stewart_model::Geometry;
 use stewart_scenario::format::seconds;
 use stewart_scenario::plant::integrator_name;
@@ -51,7 +52,7 @@ impl RunRecorder {
         let path = out_dir.join(format!("{}.mcap", scenario.name));
         let robot_description = crate::robot::urdf(&scenario.params);
         let recorder = Recorder::create(&path, &metadata, scene, &robot_description)
-            .map_err(RunError::Observer)?;
+            .map_err(ObserverError::new)?;
         Ok(RunRecorder {
             recorder: Some(recorder),
             last_t_s: None,
@@ -64,7 +65,7 @@ impl RunObserver for RunRecorder {
         let Some(recorder) = self.recorder.as_mut() else {
             return Ok(());
         };
-        let write_error = |e| RunError::Observer(format!("cannot write the MCAP recording: {e}"));
+        let write_error = |e| ObserverError::new(RecordError::Sample(e));
         recorder.record(row).map_err(write_error)?;
         for event in faults {
             recorder.record_fault(event).map_err(write_error)?;
@@ -77,7 +78,7 @@ impl RunObserver for RunRecorder {
         match self.recorder.take() {
             Some(recorder) => recorder
                 .finish()
-                .map_err(|e| RunError::Observer(format!("cannot finish the MCAP recording: {e}"))),
+                .map_err(|e| ObserverError::new(RecordError::Finish(e)).into()),
             None => Ok(()),
         }
     }

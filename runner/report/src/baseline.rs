@@ -15,6 +15,7 @@
 
 use super::trace_compare::{self, TraceDeviation};
 use super::ScenarioReport;
+use crate::error::{BaselineError, ReportError};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -252,21 +253,16 @@ fn lookup(map: &BTreeMap<String, Tolerance>, metric: &str) -> Option<Tolerance> 
 
 impl BaselineFile {
     /// Reads and checks a baseline file; errors name the file, line and what to do.
-    pub fn load(path: &Path) -> Result<BaselineFile, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            format!(
-                "{}: cannot read the baseline: {e}\n  help: create it with --update-baseline",
-                path.display()
-            )
+    pub fn load(path: &Path) -> Result<BaselineFile, BaselineError> {
+        let text = std::fs::read_to_string(path).map_err(|source| BaselineError::Read {
+            path: path.to_path_buf(),
+            source,
         })?;
-        let file: BaselineFile = serde_json::from_str(&text).map_err(|e| {
-            format!(
-                "{}:{}:{}: error: not a valid baseline file: {e}\n  help: fix the JSON, or regenerate it with --update-baseline",
-                path.display(),
-                e.line(),
-                e.column()
-            )
-        })?;
+        let file: BaselineFile =
+            serde_json::from_str(&text).map_err(|source| BaselineError::Json {
+                path: path.to_path_buf(),
+                source,
+            })?;
         let all_tolerances =
             std::iter::once(("tolerances.default".to_string(), file.tolerances.default))
                 .chain(
@@ -282,30 +278,29 @@ impl BaselineFile {
                 }));
         for (key, t) in all_tolerances {
             if !(t.abs >= 0.0 && t.rel >= 0.0 && t.abs.is_finite() && t.rel.is_finite()) {
-                return Err(format!(
-                    "{}: error: `{key}` must have finite abs ≥ 0 and rel ≥ 0, got abs {} rel {}",
-                    path.display(),
-                    t.abs,
-                    t.rel
-                ));
+                return Err(BaselineError::Tolerance {
+                    path: path.to_path_buf(),
+                    key,
+                    abs: t.abs,
+                    rel: t.rel,
+                });
             }
         }
         for (name, scenario) in &file.scenarios {
             for trace in &scenario.traces {
                 if SignalId::parse(&trace.signal).is_none() {
-                    return Err(format!(
-                        "{}: error: scenarios.{name}.traces: unknown signal `{}`; valid signals are {}",
-                        path.display(),
-                        trace.signal,
-                        stewart_scenario::signals::valid_signal_summary()
-                    ));
+                    return Err(BaselineError::TraceSignal {
+                        path: path.to_path_buf(),
+                        scenario: name.clone(),
+                        signal: trace.signal.clone(),
+                    });
                 }
                 if !(trace.tolerance >= 0.0 && trace.max_lag_s >= 0.0) {
-                    return Err(format!(
-                        "{}: error: scenarios.{name}.traces ({}): tolerance and max_lag_s must be ≥ 0",
-                        path.display(),
-                        trace.signal
-                    ));
+                    return Err(BaselineError::TraceTolerance {
+                        path: path.to_path_buf(),
+                        scenario: name.clone(),
+                        signal: trace.signal.clone(),
+                    });
                 }
             }
         }
@@ -516,7 +511,7 @@ pub fn check_traces(
             let run: Vec<(f64, f64)> = trace.series(signal).collect();
             let path = trace_path(baseline_path, spec);
             let (deviation, pass, message) = match trace_compare::read_csv(&path) {
-                Err(e) => (None, false, e),
+                Err(e) => (None, false, e.to_string()),
                 Ok(reference) => match trace_compare::compare(&run, &reference, spec.max_lag_s) {
                     None => (
                         None,
@@ -585,7 +580,7 @@ pub fn write_traces(
     baseline_path: &Path,
     scenario: &str,
     trace: &Trace,
-) -> Result<(), String> {
+) -> Result<(), ReportError> {
     let Some(expected) = baseline.scenarios.get(scenario) else {
         return Ok(());
     };
@@ -594,11 +589,10 @@ pub fn write_traces(
         let series: Vec<(f64, f64)> = trace.series(signal).collect();
         let path = trace_path(baseline_path, spec);
         if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir)
-                .map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
+            std::fs::create_dir_all(dir).map_err(ReportError::create_dir(dir))?;
         }
         stewart_scenario::atomic_file::write(&path, trace_compare::csv_text(&spec.signal, &series))
-            .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+            .map_err(ReportError::write(&path))?;
     }
     Ok(())
 }

@@ -6,6 +6,7 @@
 //! [`write_outputs`].
 
 use super::baseline::{self, BaselineComparison, BaselineFile, TraceCheck};
+use super::error::{InputsError, NoClaims, ReportError};
 use super::figures::{self, scenario_plots, DrawnPlot};
 use super::paper::{self, ClaimData, ClaimOutcome, ClaimsFile};
 use super::{html, junit, markdown, summary_json, ScenarioReport};
@@ -25,7 +26,7 @@ pub struct ReportInputs {
     pub baseline: Option<(PathBuf, BaselineFile)>,
     pub update_baseline: bool,
     /// The claims file and its content, or why there is none.
-    pub claims: Result<(PathBuf, ClaimsFile), String>,
+    pub claims: Result<(PathBuf, ClaimsFile), NoClaims>,
 }
 
 /// Per scenario: its plots (their files written), or why it has none.
@@ -45,7 +46,7 @@ pub struct RunShare {
     /// What the paper claims need of this run.
     pub claim_data: ClaimData,
     /// Files that could not be written: its plots, its reference traces (`--update-baseline`).
-    pub errors: Vec<String>,
+    pub errors: Vec<ReportError>,
 }
 
 /// Every signal the share of run `scenario` reads from its recording besides `t` — the
@@ -113,7 +114,7 @@ impl RunShare {
         let signals = signals_read(&report.name, inputs);
         let recording = match readback::read(&path, signals) {
             Ok(r) => r,
-            Err(why) => return RunShare::without_recording(report, &why, inputs),
+            Err(why) => return RunShare::without_recording(report, &why.to_string(), inputs),
         };
         let mut share = RunShare::default();
         if let Some((baseline_path, file)) = &inputs.baseline {
@@ -143,7 +144,7 @@ impl RunShare {
         }
         let plots_dir = inputs.out_dir.join("plots");
         let drawn = stewart_scenario::atomic_file::create_dir(&plots_dir)
-            .map_err(|e| format!("{}: cannot create: {e}", plots_dir.display()))
+            .map_err(ReportError::create_dir(&plots_dir))
             .and_then(|()| {
                 scenario_plots(&report.name, &recording.trace)
                     .iter()
@@ -195,7 +196,7 @@ pub struct BatchReport<'a> {
     /// Aligned with `reports`.
     pub figures: Vec<ScenarioFigures>,
     /// The claims file as given and the claims' outcomes, or why there are none.
-    pub paper: Result<(String, Vec<ClaimOutcome>), String>,
+    pub paper: Result<(String, Vec<ClaimOutcome>), NoClaims>,
     pub baseline: Option<BaselineComparison>,
 }
 
@@ -215,7 +216,7 @@ pub fn build<'a>(
     reports: &'a [ScenarioReport],
     shares: Vec<RunShare>,
     inputs: &ReportInputs,
-) -> (BatchReport<'a>, Vec<String>) {
+) -> (BatchReport<'a>, Vec<ReportError>) {
     let mut figures = Vec::with_capacity(reports.len());
     let mut claim_data = ClaimData::default();
     let mut traces = Vec::new();
@@ -253,14 +254,13 @@ pub fn build<'a>(
     (batch, errors)
 }
 
-fn write(path: &Path, text: &str) -> Result<(), String> {
-    stewart_scenario::atomic_file::write(path, text)
-        .map_err(|e| format!("{}: cannot write: {e}", path.display()))
+fn write(path: &Path, text: &str) -> Result<(), ReportError> {
+    stewart_scenario::atomic_file::write(path, text).map_err(ReportError::write(path))
 }
 
 /// Writes `summary.json`, `junit.xml`, `report.md`, `report.html` and the claims' plots to
 /// the output directory, and the baseline file when it is being updated.
-pub fn write_outputs(batch: &BatchReport, inputs: &ReportInputs) -> Result<(), String> {
+pub fn write_outputs(batch: &BatchReport, inputs: &ReportInputs) -> Result<(), ReportError> {
     let out = &inputs.out_dir;
     write(
         &out.join("summary.json"),
@@ -277,7 +277,7 @@ pub fn write_outputs(batch: &BatchReport, inputs: &ReportInputs) -> Result<(), S
     // The scenarios' plots were written with their shares; the claims' plots span runs.
     let plots_dir = out.join("plots");
     stewart_scenario::atomic_file::create_dir(&plots_dir)
-        .map_err(|e| format!("{}: cannot create: {e}", plots_dir.display()))?;
+        .map_err(ReportError::create_dir(&plots_dir))?;
     if let Ok((_, claims)) = &batch.paper {
         for plot in claims.iter().flat_map(|c| c.plots.iter()) {
             plot.write_svg(&plots_dir)?;
@@ -304,7 +304,7 @@ pub fn load_inputs(
     baseline: Option<&Path>,
     update_baseline: bool,
     claims: Option<&Path>,
-) -> Result<ReportInputs, String> {
+) -> Result<ReportInputs, InputsError> {
     let baseline = match baseline {
         None => None,
         Some(path) if update_baseline && !path.exists() => {
@@ -319,9 +319,7 @@ pub fn load_inputs(
             if path.exists() {
                 Ok((path.to_path_buf(), ClaimsFile::load(path)?))
             } else {
-                Err(format!(
-                    "No paper claims: {DEFAULT_CLAIMS_FILE} not found (run from the repository root or pass --paper-claims)."
-                ))
+                Err(NoClaims)
             }
         }
     };
@@ -341,7 +339,7 @@ pub fn report_batch(
     reports: &[ScenarioReport],
     shares: Vec<RunShare>,
     inputs: &ReportInputs,
-) -> Result<bool, String> {
+) -> Result<bool, ReportError> {
     let (batch, mut errors) = build(reports, shares, inputs);
     if let Err(e) = write_outputs(&batch, inputs) {
         errors.push(e);
@@ -370,7 +368,7 @@ pub fn report_batch(
     if errors.is_empty() {
         Ok(batch.baseline_failed())
     } else {
-        Err(errors.join("\n"))
+        Err(ReportError::Several(errors))
     }
 }
 
@@ -587,7 +585,7 @@ mod tests {
                 baseline_with_trace(&report.name, "z.csv"),
             )),
             update_baseline: false,
-            claims: Err("none".into()),
+            claims: Err(NoClaims),
         };
         let share = RunShare::isolated(&report, &inputs, || panic!("plot of nothing"));
         let note = share.figures.note.as_deref().unwrap();
@@ -613,11 +611,11 @@ mod tests {
             target: "sim".into(),
             baseline: Some((out.join("baseline.json"), file)),
             update_baseline: true,
-            claims: Err("none".into()),
+            claims: Err(NoClaims),
         };
         let share = RunShare::of(&report, Some(&scenario), &inputs(file.clone()));
         assert_eq!(share.errors.len(), 1, "{share:?}");
-        assert!(share.errors[0].contains("blocked"), "{share:?}");
+        assert!(share.errors[0].to_string().contains("blocked"), "{share:?}");
         assert_eq!(share.figures.plots.len(), 5);
         // Written where it can be: the CSV has the recorded pose.z, one row per sample.
         file.scenarios.get_mut(&report.name).unwrap().traces[0].file = good_csv.into();

@@ -2,6 +2,7 @@
 //! pose vs reference per moving axis, leg lengths, currents, voltages and tracking error.
 
 use super::svg_plot::{decimate_min_max, DrawnSvg, LinePlot, LineStyle, Series};
+use crate::error::ReportError;
 use std::path::Path;
 use stewart_scenario::signals::{SignalGroup, SignalId, Trace, POSE_AXES};
 
@@ -33,18 +34,18 @@ impl NamedPlot {
     }
 
     /// Writes the plot to `<plots_dir>/<stem>.svg`.
-    pub fn write_svg(&self, plots_dir: &Path) -> Result<(), String> {
+    pub fn write_svg(&self, plots_dir: &Path) -> Result<(), ReportError> {
         self.write_drawn(plots_dir, &self.plot.draw())
     }
 
-    fn write_drawn(&self, plots_dir: &Path, drawn: &DrawnSvg) -> Result<(), String> {
+    fn write_drawn(&self, plots_dir: &Path, drawn: &DrawnSvg) -> Result<(), ReportError> {
         let path = plots_dir.join(format!("{}.svg", self.file_stem));
         stewart_scenario::atomic_file::write(&path, drawn.document())
-            .map_err(|e| format!("{}: cannot write: {e}", path.display()))
+            .map_err(ReportError::write(&path))
     }
 
     /// Writes the plot's file and keeps what the reports show of it (drawn once for both).
-    pub fn draw(&self, plots_dir: &Path) -> Result<DrawnPlot, String> {
+    pub fn draw(&self, plots_dir: &Path) -> Result<DrawnPlot, ReportError> {
         let drawn = self.plot.draw();
         self.write_drawn(plots_dir, &drawn)?;
         Ok(DrawnPlot {

@@ -199,7 +199,7 @@ fn render_paper(batch: &BatchReport, html: &mut String) {
     let (file, claims) = match &batch.paper {
         Ok(p) => p,
         Err(why) => {
-            let _ = writeln!(html, "<p class=\"note\">{}</p>", prose(why));
+            let _ = writeln!(html, "<p class=\"note\">{}</p>", prose(&why.to_string()));
             return;
         }
     };

@@ -9,6 +9,7 @@ extern crate stewart_scenario;
 pub mod baseline;
 pub mod batch;
 pub mod batch_output;
+pub mod error;
 pub mod figures;
 pub mod html;
 pub mod junit;

@@ -181,7 +181,7 @@ fn render_paper(batch: &BatchReport, md: &mut String) {
     let (file, claims) = match &batch.paper {
         Ok(p) => p,
         Err(why) => {
-            let _ = writeln!(md, "_{}_\n", cell(why));
+            let _ = writeln!(md, "_{}_\n", cell(&why.to_string()));
             return;
         }
     };

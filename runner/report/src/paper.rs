@@ -5,10 +5,11 @@
 
 use super::figures::NamedPlot;
 use super::svg_plot::{decimate_min_max, LinePlot, LineStyle, Series};
+use crate::error::ClaimsError;
 use serde::Deserialize;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
-use stewart_exec::replay::ReplayDifference;
+use stewart_exec::replay::{ReplayDifference, ReplayError};
 use stewart_scenario::format::sig4;
 use stewart_scenario::scenario::schema::Direction;
 use stewart_scenario::signals::{SignalId, Trace};
@@ -174,7 +175,7 @@ pub struct ClaimOutcome {
 #[derive(Debug, Default)]
 pub struct ClaimData {
     pub series: BTreeMap<(String, String), Vec<(f64, f64)>>,
-    pub replays: BTreeMap<String, Result<ReplayDifference, String>>,
+    pub replays: BTreeMap<String, Result<ReplayDifference, ReplayError>>,
     /// The target recorded in each scenario's MCAP metadata.
     pub targets: BTreeMap<String, String>,
 }
@@ -191,19 +192,18 @@ impl ClaimData {
 
 impl ClaimsFile {
     /// Reads and checks the claims file; errors name the file, the position and what to do.
-    pub fn load(path: &Path) -> Result<ClaimsFile, String> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("{}: cannot read the paper claims: {e}", path.display()))?;
-        let file: ClaimsFile = serde_saphyr::from_str(&text).map_err(|e| {
-            let at = e
+    pub fn load(path: &Path) -> Result<ClaimsFile, ClaimsError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ClaimsError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let file: ClaimsFile = serde_saphyr::from_str(&text).map_err(|e| ClaimsError::Yaml {
+            path: path.to_path_buf(),
+            at: e
                 .location()
                 .map(|l| format!(":{}:{}", l.line(), l.column()))
-                .unwrap_or_default();
-            format!(
-                "{}{at}: error: {}\n  help: see the comment at the top of the file for the keys",
-                path.display(),
-                e.without_snippet()
-            )
+                .unwrap_or_default(),
+            message: e.without_snippet().to_string(),
         })?;
         for claim in &file.claims {
             let mut signals = claim.checks.iter().filter_map(|c| c.signal_name());
@@ -213,21 +213,19 @@ impl ClaimsFile {
                 .chain(&mut signals)
                 .find(|s| SignalId::parse(s).is_none())
             {
-                return Err(format!(
-                    "{}: error: claim `{}`: unknown signal `{bad}`; valid signals are {}",
-                    path.display(),
-                    claim.id,
-                    stewart_scenario::signals::valid_signal_summary()
-                ));
+                return Err(ClaimsError::Signal {
+                    path: path.to_path_buf(),
+                    claim: claim.id.clone(),
+                    signal: bad.to_string(),
+                });
             }
             for check in &claim.checks {
                 if check.kinds() != 1 {
-                    return Err(format!(
-                        "{}: error: claim `{}`, check `{}`: give exactly one of monotonic, change, difference, terminal_rate, replay",
-                        path.display(),
-                        claim.id,
-                        check.criterion
-                    ));
+                    return Err(ClaimsError::CheckKinds {
+                        path: path.to_path_buf(),
+                        claim: claim.id.clone(),
+                        criterion: check.criterion.clone(),
+                    });
                 }
             }
         }
@@ -329,7 +327,7 @@ pub fn gather(
     scenario: &str,
     target: &str,
     trace: &Trace,
-    replay: impl FnOnce() -> Result<ReplayDifference, String>,
+    replay: impl FnOnce() -> Result<ReplayDifference, ReplayError>,
 ) {
     for (s, signal) in claims.needed_series() {
         if s == scenario {
@@ -769,7 +767,9 @@ mod tests {
                 trace.push(&std::array::from_fn(|c| k as f64 * (c + 1) as f64));
             }
             gather(&claims, &mut data, scenario, "sim", &trace, || {
-                Err("not replayed here".into())
+                Err(ReplayError::Plant(
+                    stewart_model::ModelError::InvalidPlantStep { plant_step_s: 0.0 },
+                ))
             });
         }
         let mut gathered: Vec<(&str, &str)> = data

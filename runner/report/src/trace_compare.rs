@@ -6,6 +6,7 @@
 //! reference, with `r` interpolated linearly. The best shift is the one with the smallest
 //! deviation; the comparison passes when that deviation is within the tolerance.
 
+use crate::error::TraceCsvError;
 use std::fmt::Write as _;
 use std::path::Path;
 use stewart_scenario::format::sig4;
@@ -106,12 +107,10 @@ pub fn describe(d: &TraceDeviation, unit: &str, tolerance: f64) -> String {
 
 /// Reads a reference trace CSV (`t_s,<signal>` header, then rows). Errors name the file and
 /// line.
-pub fn read_csv(path: &Path) -> Result<Vec<(f64, f64)>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        format!(
-            "{}: cannot read the reference trace: {e} (create it with --update-baseline)",
-            path.display()
-        )
+pub fn read_csv(path: &Path) -> Result<Vec<(f64, f64)>, TraceCsvError> {
+    let text = std::fs::read_to_string(path).map_err(|source| TraceCsvError::Read {
+        path: path.to_path_buf(),
+        source,
     })?;
     let mut rows = Vec::new();
     for (index, line) in text.lines().enumerate().skip(1) {
@@ -124,19 +123,18 @@ pub fn read_csv(path: &Path) -> Result<Vec<(f64, f64)>, String> {
         match (parse(fields.next()), parse(fields.next())) {
             (Some(t), Some(v)) => rows.push((t, v)),
             _ => {
-                return Err(format!(
-                    "{}:{}: expected `t_s,value` (two numbers), got `{line}`",
-                    path.display(),
-                    index + 1
-                ))
+                return Err(TraceCsvError::Row {
+                    path: path.to_path_buf(),
+                    line: index + 1,
+                    text: line.to_string(),
+                })
             }
         }
     }
     if rows.windows(2).any(|w| w[1].0 < w[0].0) {
-        return Err(format!(
-            "{}: times must not decrease (regenerate it with --update-baseline)",
-            path.display()
-        ));
+        return Err(TraceCsvError::Decreasing {
+            path: path.to_path_buf(),
+        });
     }
     Ok(rows)
 }
@@ -202,7 +200,7 @@ mod tests {
         std::fs::write(&path, csv_text("pose.z", &series)).unwrap();
         assert_eq!(read_csv(&path).unwrap(), series);
         std::fs::write(&path, "t_s,pose.z\n0,1\n0.1,x\n").unwrap();
-        let err = read_csv(&path).unwrap_err();
+        let err = read_csv(&path).unwrap_err().to_string();
         assert!(err.contains("z.csv:3:"), "{err}");
     }
 }

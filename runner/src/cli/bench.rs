@@ -12,6 +12,7 @@
 //! 3. parallel speed-up: the suite's batch wall time (`stewart-run --no-record --jobs N`, as
 //!    printed by the batch) with `--jobs 1` over `--jobs 2`.
 
+use crate::exit::{CliError, Outcome};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use stewart_exec::execute::{run_scenario, RunOptions};
@@ -160,7 +161,7 @@ fn run_once(scenario: &Scenario, record: bool, out: &Path) -> Result<Timed, Stri
         },
         record,
         out_dir: out.to_path_buf(),
-        live: stewart_viz::live::LiveOptions::from_args(None, None)?,
+        live: stewart_viz::live::LiveOptions::from_args(None, None).map_err(|e| e.to_string())?,
     };
     let progress = Progress::new(true, 1);
     let scenario_progress = progress.start(&scenario.name, scenario.period_count() + 1);
@@ -179,7 +180,7 @@ fn run_once(scenario: &Scenario, record: bool, out: &Path) -> Result<Timed, Stri
 
 /// The suite's scenarios, resolved (sweeps expanded).
 fn load_suite(patterns: &[String]) -> Result<Vec<std::sync::Arc<Scenario>>, String> {
-    let files = super::expand_scenario_args(patterns)?;
+    let files = super::expand_scenario_args(patterns).map_err(|e| e.to_string())?;
     let items = stewart_scenario::sweep::plan(&files).map_err(|errors| {
         errors
             .iter()
@@ -219,14 +220,9 @@ fn batch_wall_s(suite: &[String], jobs: u32, record: bool, out: &Path) -> Result
         })
 }
 
-pub fn execute(args: &BenchArgs) -> u8 {
-    match bench(args) {
-        Ok(()) => super::EXIT_PASSED,
-        Err(message) => {
-            eprintln!("error: {message}");
-            super::EXIT_BAD_INPUT
-        }
-    }
+pub fn execute(args: &BenchArgs) -> Result<Outcome, CliError> {
+    bench(args).map_err(CliError::Bench)?;
+    Ok(Outcome::Passed)
 }
 
 fn bench(args: &BenchArgs) -> Result<(), String> {

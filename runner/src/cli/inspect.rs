@@ -2,7 +2,7 @@
 //! leg lengths (eq. 7), Jacobian J (eq. 5), mass matrix M, Coriolis/centrifugal term V·Ẋ and
 //! gravity G (eq. 1), and the voltages that hold the platform still.
 
-use super::{EXIT_BAD_INPUT, EXIT_FAILED, EXIT_PASSED};
+use crate::exit::{CliError, Outcome};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -85,21 +85,14 @@ struct Inspection {
 
 /// Exit code 0, or 1 when the pose puts a leg outside its stroke (the numbers are printed
 /// either way), 2 on bad input.
-pub fn execute(args: &InspectArgs) -> u8 {
-    match inspect(args) {
-        Ok((text, within_stroke)) => {
-            out!("{text}");
-            if within_stroke {
-                EXIT_PASSED
-            } else {
-                EXIT_FAILED
-            }
-        }
-        Err(message) => {
-            eprintln!("{message}");
-            EXIT_BAD_INPUT
-        }
-    }
+pub fn execute(args: &InspectArgs) -> Result<Outcome, CliError> {
+    let (text, within_stroke) = inspect(args).map_err(CliError::Inspect)?;
+    out!("{text}");
+    Ok(if within_stroke {
+        Outcome::Passed
+    } else {
+        Outcome::Failed
+    })
 }
 
 /// The text (or JSON) to print, and whether the pose is within the stroke (`--workspace`:

@@ -8,7 +8,7 @@
 //! shard 1..N once, each finished and holding the runs it says; otherwise it names the missing,
 //! unfinished or foreign shard and exits 2.
 
-use super::{EXIT_BAD_INPUT, EXIT_FAILED, EXIT_PASSED};
+use crate::exit::{CliError, Outcome};
 use rayon::prelude::*;
 use serde::Deserialize;
 use serde_json::value::RawValue;
@@ -61,17 +61,22 @@ fn read(path: &Path) -> Result<String, String> {
     })
 }
 
-pub fn execute(args: &MergeArgs) -> u8 {
-    match merge(args) {
-        Ok(code) => code,
-        Err(message) => {
-            eprintln!("{message}");
-            EXIT_BAD_INPUT
-        }
+/// A merged batch with errors among its runs fails with them (counted in the line it prints).
+pub fn execute(args: &MergeArgs) -> Result<Outcome, CliError> {
+    let (totals, baseline_failed) = merge(args).map_err(CliError::Merge)?;
+    if totals.errors > 0 {
+        Err(CliError::Reported {
+            count: totals.errors,
+        })
+    } else if totals.failed > 0 || baseline_failed {
+        Ok(Outcome::Failed)
+    } else {
+        Ok(Outcome::Passed)
     }
 }
 
-fn merge(args: &MergeArgs) -> Result<u8, String> {
+/// The merged totals and whether the baseline comparison failed.
+fn merge(args: &MergeArgs) -> Result<(Totals, bool), String> {
     // Every shard of one batch, each once and finished (shard.json), before any file is read.
     let mut manifests = Vec::new();
     for dir in &args.dirs {
@@ -217,7 +222,7 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
 
     std::fs::create_dir_all(&args.out)
         .map_err(|e| format!("{}: error: cannot create: {e}", args.out.display()))?;
-    let _lock = crate::out_lock::lock(&args.out)?;
+    let _lock = crate::out_lock::lock(&args.out).map_err(|e| e.to_string())?;
     for (name, text) in [
         ("summary.json", &summary[..]),
         ("junit.xml", junit.as_bytes()),
@@ -242,13 +247,7 @@ fn merge(args: &MergeArgs) -> Result<u8, String> {
         totals.errors,
         args.out.display()
     );
-    Ok(if totals.errors > 0 {
-        EXIT_BAD_INPUT
-    } else if totals.failed > 0 || baseline_failed {
-        EXIT_FAILED
-    } else {
-        EXIT_PASSED
-    })
+    Ok((totals, baseline_failed))
 }
 
 /// Puts each shard's recording of `name` into `out` (a hard link, or a copy across file
@@ -329,7 +328,8 @@ fn write_reports(args: &MergeArgs, reports: Vec<ScenarioReport>) -> Result<bool,
         args.baseline.as_deref(),
         false,
         args.paper_claims.as_deref(),
-    )?;
+    )
+    .map_err(|e| e.to_string())?;
     // Each run's share of the report (readback, plots, trace checks, claim data) in parallel.
     let shares: Vec<_> = scenarios
         .par_iter()
@@ -338,5 +338,5 @@ fn write_reports(args: &MergeArgs, reports: Vec<ScenarioReport>) -> Result<bool,
             stewart_report::batch::RunShare::of(report, Some(scenario), &inputs)
         })
         .collect();
-    stewart_report::batch::report_batch(&reports, shares, &inputs)
+    stewart_report::batch::report_batch(&reports, shares, &inputs).map_err(|e| e.to_string())
 }

@@ -10,12 +10,7 @@ pub mod workspace;
 
 use clap::{Parser, Subcommand};
 
-/// Exit code: every scenario passed.
-pub const EXIT_PASSED: u8 = 0;
-/// Exit code: a scenario failed its bounds (or an `expect: fail` scenario passed).
-pub const EXIT_FAILED: u8 = 1;
-/// Exit code: bad input (scenario, parameters, options) or a target error.
-pub const EXIT_BAD_INPUT: u8 = 2;
+use crate::exit::{CliError, Outcome};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -65,8 +60,8 @@ pub enum Command {
     Bench(bench::BenchArgs),
 }
 
-/// Runs the selected command and returns the process exit code.
-pub fn dispatch(cli: Cli) -> u8 {
+/// Runs the selected command; [`crate::exit::code`] makes the exit code of what it returns.
+pub fn dispatch(cli: Cli) -> Result<Outcome, CliError> {
     match cli.command {
         Some(Command::Validate(args)) => validate::execute(&args),
         Some(Command::Inspect(args)) => inspect::execute(&args),
@@ -77,9 +72,26 @@ pub fn dispatch(cli: Cli) -> u8 {
     }
 }
 
+/// A scenario argument that names no file.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioArgsError {
+    #[error("{arg}: invalid glob pattern: {source}")]
+    Pattern {
+        arg: String,
+        source: glob::PatternError,
+    },
+    #[error("{arg}: {source}")]
+    Entry {
+        arg: String,
+        source: glob::GlobError,
+    },
+    #[error("{arg}: no such file, and no file matches it as a pattern (give a scenario .yaml file or a glob such as 'scenarios/*.yaml')")]
+    NoMatch { arg: String },
+}
+
 /// Expands files and glob patterns into a sorted, de-duplicated list of files. A pattern that
-/// matches nothing, or a file that does not exist, is an error message.
-pub fn expand_scenario_args(args: &[String]) -> Result<Vec<std::path::PathBuf>, String> {
+/// matches nothing, or a file that does not exist, is an error.
+pub fn expand_scenario_args(args: &[String]) -> Result<Vec<std::path::PathBuf>, ScenarioArgsError> {
     let mut files = Vec::new();
     for arg in args {
         let path = std::path::Path::new(arg);
@@ -87,18 +99,22 @@ pub fn expand_scenario_args(args: &[String]) -> Result<Vec<std::path::PathBuf>, 
             files.push(path.to_path_buf());
             continue;
         }
-        let matches = glob::glob(arg).map_err(|e| format!("{arg}: invalid glob pattern: {e}"))?;
+        let matches = glob::glob(arg).map_err(|source| ScenarioArgsError::Pattern {
+            arg: arg.clone(),
+            source,
+        })?;
         let before = files.len();
         for entry in matches {
-            let entry = entry.map_err(|e| format!("{arg}: {e}"))?;
+            let entry = entry.map_err(|source| ScenarioArgsError::Entry {
+                arg: arg.clone(),
+                source,
+            })?;
             if entry.is_file() {
                 files.push(entry);
             }
         }
         if files.len() == before {
-            return Err(format!(
-                "{arg}: no such file, and no file matches it as a pattern (give a scenario .yaml file or a glob such as 'scenarios/*.yaml')"
-            ));
+            return Err(ScenarioArgsError::NoMatch { arg: arg.clone() });
         }
     }
     files.sort();

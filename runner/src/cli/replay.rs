@@ -1,6 +1,6 @@
 //! `stewart-run replay <run.mcap> [--save out.rrd | --connect [ADDR]]`: a recorded run in Rerun.
 
-use super::{EXIT_BAD_INPUT, EXIT_PASSED};
+use crate::exit::{CliError, Outcome};
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
@@ -28,18 +28,12 @@ pub struct ReplayArgs {
 }
 
 #[cfg(feature = "rerun")]
-pub fn execute(args: &ReplayArgs) -> u8 {
+pub fn execute(args: &ReplayArgs) -> Result<Outcome, CliError> {
     use stewart_viz::rerun_log::RerunLogger;
     use stewart_viz::rerun_sink::{close, RerunSink};
     use stewart_viz::run_file::read_run_file;
 
-    let run = match read_run_file(&args.run) {
-        Ok(run) => run,
-        Err(message) => {
-            eprintln!("{message}");
-            return EXIT_BAD_INPUT;
-        }
-    };
+    let run = read_run_file(&args.run).map_err(CliError::Replay)?;
     if let Some(reason) = &run.truncated {
         eprintln!(
             "{}: warning: the recording ends early ({reason}); replaying its {} complete samples",
@@ -52,13 +46,9 @@ pub fn execute(args: &ReplayArgs) -> u8 {
         (None, Some(addr)) => RerunSink::Connect(addr.clone()),
         (None, None) => RerunSink::Spawn,
     };
-    let rec = match sink.open(run.scenario_name()) {
-        Ok(rec) => rec,
-        Err(message) => {
-            eprintln!("error: {message}");
-            return EXIT_BAD_INPUT;
-        }
-    };
+    let rec = sink
+        .open(run.scenario_name())
+        .map_err(|message| CliError::Replay(format!("error: {message}")))?;
     let logger = RerunLogger::new(run.scene_geometry(), &run.params);
     let metadata: Vec<(String, String)> = run
         .metadata
@@ -70,10 +60,10 @@ pub fn execute(args: &ReplayArgs) -> u8 {
             .iter()
             .try_for_each(|row| logger.log_sample(&rec, row))
     });
-    if let Err(e) = logged.map_err(|e| e.to_string()).and_then(|()| close(rec)) {
-        eprintln!("error: {e}");
-        return EXIT_BAD_INPUT;
-    }
+    logged
+        .map_err(|e| e.to_string())
+        .and_then(|()| close(rec))
+        .map_err(|e| CliError::Replay(format!("error: {e}")))?;
     match &sink {
         RerunSink::Save(path) => outln!(
             "wrote {} ({} samples of `{}`); open it with `rerun {}`",
@@ -88,12 +78,11 @@ pub fn execute(args: &ReplayArgs) -> u8 {
             run.scenario_name()
         ),
     }
-    EXIT_PASSED
+    Ok(Outcome::Passed)
 }
 
 #[cfg(not(feature = "rerun"))]
-pub fn execute(args: &ReplayArgs) -> u8 {
-    let _ = (&args.run, &args.save, &args.connect, EXIT_PASSED);
-    eprintln!("error: {}", stewart_viz::live::rerun_not_built());
-    EXIT_BAD_INPUT
+pub fn execute(args: &ReplayArgs) -> Result<Outcome, CliError> {
+    let _ = (&args.run, &args.save, &args.connect);
+    Err(stewart_viz::live::LiveError::RerunNotBuilt.into())
 }

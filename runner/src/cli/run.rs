@@ -1,13 +1,14 @@
 //! `stewart-run [OPTIONS] <SCENARIO>...`: run scenarios in parallel, record them, judge them.
 
-use super::{expand_scenario_args, EXIT_BAD_INPUT, EXIT_FAILED, EXIT_PASSED};
+use super::expand_scenario_args;
+use crate::exit::{CliError, Outcome};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 use stewart_exec::execute::{run_scenario, RunError, RunOptions};
-use stewart_exec::observer::Observers;
+use stewart_exec::observer::{ObserverError, Observers};
 use stewart_exec::progress::Progress;
 use stewart_exec::progress::ScenarioProgress;
 use stewart_exec::run_report::Totals;
@@ -133,7 +134,7 @@ const NAMES_SHOWN: usize = 5;
 /// round trip per sample); real time would miss every command, so it is refused (`Err`, exit 2)
 /// unless `--allow-overrun`. QEMU's UART is not paced at the baud rate, so only `serial` is
 /// checked.
-fn check_wire_limit(args: &RunArgs, runs: &crate::shard::ShardRuns) -> Result<(), String> {
+fn check_wire_limit(args: &RunArgs, runs: &crate::shard::ShardRuns) -> Result<(), CliError> {
     if !matches!(args.target, TargetSpec::Serial(_)) {
         return Ok(());
     }
@@ -191,13 +192,13 @@ fn check_wire_limit(args: &RunArgs, runs: &crate::shard::ShardRuns) -> Result<()
             );
             Ok(())
         }
-        Pacing::RealTime => Err(format!(
+        Pacing::RealTime => Err(CliError::WireLimit(format!(
             "error: {what}\n  in real-time pacing every sample would miss its command\n  \
              help: the fastest period that fits is {fastest_us} µs (controller.period_s: \
              {}); or raise --baud, use --pacing lockstep, or pass --allow-overrun to run \
              anyway and count the misses",
             fastest_us as f64 * 1e-6
-        )),
+        ))),
     }
 }
 
@@ -228,82 +229,44 @@ fn parse_pacing(text: &str) -> Result<PacingChoice, String> {
     Ok(PacingChoice { pacing, pipelined })
 }
 
-pub fn execute(args: &RunArgs) -> u8 {
+/// Errors found while the batch still writes its files (a report, the sweep section, the
+/// shard manifest) are reported as they are found, and the batch ends with them.
+pub fn execute(args: &RunArgs) -> Result<Outcome, CliError> {
     // The batch wall time covers everything from here: reading and checking the scenarios,
     // the runs and the reports.
     let started = Instant::now();
     stewart_exec::interrupt::install();
-    let files = match expand_scenario_args(&args.scenarios) {
-        Ok(files) => files,
-        Err(message) => {
-            eprintln!("error: {message}");
-            return EXIT_BAD_INPUT;
-        }
-    };
+    let files = expand_scenario_args(&args.scenarios)?;
     // Check everything (every sweep variant too) before running anything, on --jobs threads
     // (checking is pure computation, whatever the target: no more threads than cores).
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let check_jobs = args.jobs.map_or(cores, |n| usize::from(n).min(cores));
-    let check_pool = match rayon::ThreadPoolBuilder::new()
-        .num_threads(check_jobs)
-        .build()
-    {
-        Ok(pool) => pool,
-        Err(e) => {
-            eprintln!("error: cannot start {check_jobs} worker threads: {e}");
-            return EXIT_BAD_INPUT;
-        }
-    };
-    let plan = match check_pool.install(|| stewart_scenario::sweep::plan(&files)) {
-        Ok(plan) => plan,
-        Err(errors) => {
-            for e in errors {
-                eprintln!("{e}");
-            }
-            return EXIT_BAD_INPUT;
-        }
-    };
+    let check_pool = worker_pool(check_jobs)?;
+    let plan = check_pool
+        .install(|| stewart_scenario::sweep::plan(&files))
+        .map_err(CliError::Input)?;
     let (k, n) = match args.shard {
         None => (1, 1),
         Some(shard) => {
             let count = args.shard_count.map(|n| n as usize);
-            match crate::shard::resolve(shard, count, |name| std::env::var(name).ok()) {
-                Ok(kn) => kn,
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    return EXIT_BAD_INPUT;
-                }
-            }
+            crate::shard::resolve(shard, count, |name| std::env::var(name).ok())?
         }
     };
     let runs = crate::shard::ShardRuns::new(&plan, k, n);
     if !args.stream_summary {
-        if let Err(errors) = check_pool.install(|| check_compare_tasks(&plan)) {
-            for e in errors {
-                eprintln!("{e}");
-            }
-            return EXIT_BAD_INPUT;
-        }
+        check_pool
+            .install(|| check_compare_tasks(&plan))
+            .map_err(CliError::Input)?;
     }
-    let report_inputs = match report_batch::load_inputs(
+    let report_inputs = report_batch::load_inputs(
         &args.out,
         &args.target.to_string(),
         args.baseline.as_deref(),
         args.update_baseline,
         args.paper_claims.as_deref(),
-    ) {
-        Ok(inputs) => Some(inputs),
-        Err(e) => {
-            eprintln!("{e}");
-            None
-        }
-    };
-    let Some(report_inputs) = report_inputs else {
-        return EXIT_BAD_INPUT;
-    };
+    )?;
     if args.stream_summary && args.baseline.is_some() {
-        eprintln!("error: --stream-summary writes summary.json and junit.xml only; the --baseline comparison needs every report at the end\n  help: drop one of them");
-        return EXIT_BAD_INPUT;
+        return Err(CliError::StreamSummaryWithBaseline);
     }
     let target_options = TargetOptions {
         spec: args.target.clone(),
@@ -312,55 +275,26 @@ pub fn execute(args: &RunArgs) -> u8 {
         log_dir: args.out.clone(),
         pipelined: args.pacing.pipelined,
     };
-    if let Err(message) = check_wire_limit(args, &runs) {
-        eprintln!("{message}");
-        return EXIT_BAD_INPUT;
-    }
-    if let Err(e) = target::check_available(&target_options) {
-        eprintln!("error: {e}");
-        return EXIT_BAD_INPUT;
-    }
-    if let Err(e) = std::fs::create_dir_all(&args.out) {
-        eprintln!(
-            "{}: error: {}",
-            args.out.display(),
-            stewart_scenario::error::out_dir_problem(&args.out, &e)
-        );
-        return EXIT_BAD_INPUT;
-    }
-    let _lock = match crate::out_lock::lock(&args.out) {
-        Ok(lock) => lock,
-        Err(message) => {
-            eprintln!("{message}");
-            return EXIT_BAD_INPUT;
-        }
-    };
+    check_wire_limit(args, &runs)?;
+    target::check_available(&target_options).map_err(CliError::Target)?;
+    std::fs::create_dir_all(&args.out).map_err(|source| CliError::OutDir {
+        out: args.out.clone(),
+        source,
+    })?;
+    let _lock = crate::out_lock::lock(&args.out)?;
     // A shard says which batch and shard it is, and when it has finished, for `merge`.
-    let manifest = match args
+    let manifest_path = args.out.join(crate::shard_manifest::FILE);
+    let manifest = args
         .shard
         .map(|_| start_manifest(args, &files, &plan, (k, n), &runs))
-    {
-        None => None,
-        Some(Ok(manifest)) => Some(manifest),
-        Some(Err(e)) => {
-            eprintln!(
-                "{}: error: cannot write: {e}",
-                args.out.join(crate::shard_manifest::FILE).display()
-            );
-            return EXIT_BAD_INPUT;
-        }
-    };
+        .transpose()
+        .map_err(|source| CliError::Write {
+            path: manifest_path.clone(),
+            source,
+        })?;
 
-    let live = match stewart_viz::live::LiveOptions::from_args(
-        args.rerun_live.as_deref(),
-        args.foxglove_live,
-    ) {
-        Ok(live) => live,
-        Err(message) => {
-            eprintln!("error: {message}");
-            return EXIT_BAD_INPUT;
-        }
-    };
+    let live =
+        stewart_viz::live::LiveOptions::from_args(args.rerun_live.as_deref(), args.foxglove_live)?;
     let jobs = if args.target.is_parallel() && !live.needs_sequential_runs() {
         // No more workers than runs.
         let work = usize::try_from(runs.len()).unwrap_or(usize::MAX).max(1);
@@ -374,20 +308,14 @@ pub fn execute(args: &RunArgs) -> u8 {
         }
         1
     };
-    let pool = match rayon::ThreadPoolBuilder::new().num_threads(jobs).build() {
-        Ok(pool) => pool,
-        Err(e) => {
-            eprintln!("error: cannot start {jobs} worker threads: {e}");
-            return EXIT_BAD_INPUT;
-        }
-    };
+    let pool = worker_pool(jobs)?;
     if let Some(signal) = stewart_exec::interrupt::requested() {
         eprintln!(
             "interrupted by {} before any run started; nothing was written to {}",
             signal.name(),
             args.out.display()
         );
-        return signal.exit_code();
+        return Ok(Outcome::Interrupted(signal));
     }
     let options = BatchOptions {
         run: RunOptions {
@@ -404,19 +332,17 @@ pub fn execute(args: &RunArgs) -> u8 {
         args.quiet,
         usize::try_from(runs.len()).unwrap_or(usize::MAX),
     );
-    let mut exit = EXIT_PASSED;
+    // Errors of the batch's files, each reported as found while the others are still written.
+    let mut late_errors = 0;
     let mut baseline_failed = false;
     // --stream-summary: runs go in run order, each run's summary entry and test case go to
     // disk as it ends and nothing of it stays; otherwise the full reports go to the report
     // writer at the end.
     let (totals, sweeps, table) = if args.stream_summary {
-        let output = match BatchOutput::create(&args.out) {
-            Ok(output) => output,
-            Err(e) => {
-                eprintln!("{}: error: cannot write: {e}", args.out.display());
-                return EXIT_BAD_INPUT;
-            }
-        };
+        let output = BatchOutput::create(&args.out).map_err(|source| CliError::Write {
+            path: args.out.clone(),
+            source,
+        })?;
         let spool_error = Mutex::new(None);
         run_in_order(&pool, jobs, &runs, |position, item| {
             let (report, _) = run_isolated(item, &target_options, &options, &progress);
@@ -429,16 +355,11 @@ pub fn execute(args: &RunArgs) -> u8 {
             Some(e) => Err(e),
             None => output.finish(),
         };
-        match finished {
-            Ok(finished) => (finished.totals, finished.sweeps, finished.table),
-            Err(e) => {
-                eprintln!(
-                    "{}: error: cannot write summary.json / junit.xml: {e}",
-                    args.out.display()
-                );
-                return EXIT_BAD_INPUT;
-            }
-        }
+        let finished = finished.map_err(|source| CliError::StreamedSummary {
+            out: args.out.clone(),
+            source,
+        })?;
+        (finished.totals, finished.sweeps, finished.table)
     } else {
         let items: Vec<RunItem> = (0..runs.len()).map(|j| runs.item(j)).collect();
         // Each run's share of the report (readback, plots, trace checks, claim data) is built
@@ -457,10 +378,7 @@ pub fn execute(args: &RunArgs) -> u8 {
         progress.close();
         match report_batch::report_batch(&reports, shares, &report_inputs) {
             Ok(failed) => baseline_failed = failed,
-            Err(e) => {
-                eprintln!("error: {e}");
-                exit = EXIT_BAD_INPUT;
-            }
+            Err(e) => report_late(&mut late_errors, e.into()),
         }
         (
             Totals::of(reports.iter().map(|r| r.verdict)),
@@ -469,22 +387,26 @@ pub fn execute(args: &RunArgs) -> u8 {
         )
     };
     let batch_wall_s = started.elapsed().as_secs_f64();
-    if let Err(e) = stewart_report::sweep_aggregate::write_report_section(&args.out, &sweeps) {
-        eprintln!(
-            "{}: error: cannot write the sweep section: {e}",
-            args.out.display()
+    if let Err(source) = stewart_report::sweep_aggregate::write_report_section(&args.out, &sweeps) {
+        report_late(
+            &mut late_errors,
+            CliError::SweepSection {
+                out: args.out.clone(),
+                source,
+            },
         );
-        exit = EXIT_BAD_INPUT;
     }
     // An interrupted shard is not finished: `merge` must refuse it, not merge a smaller result.
-    let finished = exit == EXIT_PASSED && stewart_exec::interrupt::requested().is_none();
+    let finished = late_errors == 0 && stewart_exec::interrupt::requested().is_none();
     if let Some(manifest) = manifest.filter(|_| finished) {
-        if let Err(e) = manifest.finish() {
-            eprintln!(
-                "{}: error: cannot write: {e}",
-                args.out.join(crate::shard_manifest::FILE).display()
+        if let Err(source) = manifest.finish() {
+            report_late(
+                &mut late_errors,
+                CliError::Write {
+                    path: manifest_path,
+                    source,
+                },
             );
-            exit = EXIT_BAD_INPUT;
         }
     }
     out!("{table}");
@@ -506,15 +428,36 @@ pub fn execute(args: &RunArgs) -> u8 {
             },
             args.out.display()
         );
-        return signal.exit_code();
+        return Ok(Outcome::Interrupted(signal));
     }
-    if exit != EXIT_PASSED || totals.errors > 0 {
-        EXIT_BAD_INPUT
+    if late_errors > 0 || totals.errors > 0 {
+        // The runs' errors are in the verdict table and the batch's files.
+        Err(CliError::Reported {
+            count: late_errors + totals.errors,
+        })
     } else if totals.passed == totals.scenarios && !baseline_failed {
-        EXIT_PASSED
+        Ok(Outcome::Passed)
     } else {
-        EXIT_FAILED
+        Ok(Outcome::Failed)
     }
+}
+
+/// Reports an error of the batch's files at once (the other files are still written) and counts
+/// it.
+fn report_late(count: &mut usize, error: CliError) {
+    eprintln!("{error}");
+    *count += 1;
+}
+
+/// A pool of `threads` workers.
+fn worker_pool(threads: usize) -> Result<rayon::ThreadPool, CliError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|source| CliError::Threads {
+            count: threads,
+            source,
+        })
 }
 
 /// Writes the shard's manifest (`running`) into the output directory.
@@ -608,7 +551,7 @@ impl BatchOptions {
             )?));
         }
         let live = LiveRun::start(&self.live, scenario, &self.run.target_name)
-            .map_err(RunError::Observer)?;
+            .map_err(ObserverError::new)?;
         observers.push(Box::new(live));
         observers.push(Box::new(progress));
         Ok(observers)

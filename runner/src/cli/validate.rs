@@ -1,6 +1,7 @@
 //! `stewart-run validate <SCENARIO>...`: parse and check scenarios without running them.
 
-use super::{expand_scenario_args, EXIT_BAD_INPUT, EXIT_PASSED};
+use super::expand_scenario_args;
+use crate::exit::{CliError, Outcome};
 
 #[derive(Debug, clap::Args)]
 pub struct ValidateArgs {
@@ -9,14 +10,9 @@ pub struct ValidateArgs {
     pub scenarios: Vec<String>,
 }
 
-pub fn execute(args: &ValidateArgs) -> u8 {
-    let files = match expand_scenario_args(&args.scenarios) {
-        Ok(files) => files,
-        Err(message) => {
-            eprintln!("error: {message}");
-            return EXIT_BAD_INPUT;
-        }
-    };
+/// Each file's errors are reported as it is checked, with its `ok`/`error` line.
+pub fn execute(args: &ValidateArgs) -> Result<Outcome, CliError> {
+    let files = expand_scenario_args(&args.scenarios)?;
     let mut bad = 0;
     for file in &files {
         // A sweep is checked variant by variant.
@@ -52,8 +48,8 @@ pub fn execute(args: &ValidateArgs) -> u8 {
     }
     outln!("{} valid, {bad} invalid", files.len() - bad);
     if bad == 0 {
-        EXIT_PASSED
+        Ok(Outcome::Passed)
     } else {
-        EXIT_BAD_INPUT
+        Err(CliError::Reported { count: bad })
     }
 }

@@ -6,7 +6,7 @@
 use std::sync::Arc;
 use stewart_exec::execute::RunError;
 use stewart_exec::fault::FaultEvent;
-use stewart_exec::observer::{Cut, RunObserver};
+use stewart_exec::observer::{Cut, ObserverError, RunObserver};
 use stewart_scenario::scenario::Scenario;
 use stewart_scenario::signals::SampleRow;
 
@@ -21,22 +21,30 @@ pub struct LiveOptions {
     sequential_runs: bool,
 }
 
-/// The error for `replay` / `--rerun-live` in a build without Rerun.
-#[cfg(not(feature = "rerun"))]
-pub fn rerun_not_built() -> String {
-    "this stewart-run was built without Rerun support (cargo feature `rerun`)\n  help: rebuild with the feature: cargo install --path runner --features rerun (then pip install rerun-sdk==0.36.3 for the viewer)".to_string()
-}
-
-/// The error for `--foxglove-live` in a build without the WebSocket server.
-#[cfg(not(feature = "foxglove-live"))]
-pub fn foxglove_not_built() -> String {
-    "this stewart-run was built without the Foxglove live server (cargo feature `foxglove-live`)\n  help: rebuild with the feature: cargo install --path runner --features foxglove-live".to_string()
+/// A live view could not be set up or fed: the batch's error (exit 2) or the run's.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LiveError {
+    /// `replay` or `--rerun-live` in a build without Rerun.
+    #[error("this stewart-run was built without Rerun support (cargo feature `rerun`)\n  help: rebuild with the feature: cargo install --path runner --features rerun (then pip install rerun-sdk==0.36.3 for the viewer)")]
+    RerunNotBuilt,
+    /// `--foxglove-live` in a build without the WebSocket server.
+    #[error("this stewart-run was built without the Foxglove live server (cargo feature `foxglove-live`)\n  help: rebuild with the feature: cargo install --path runner --features foxglove-live")]
+    FoxgloveNotBuilt,
+    /// The Rerun viewer could not be reached or fed; the message says which and what to do.
+    #[error("{0}")]
+    Rerun(String),
+    /// The Foxglove server could not start; the message says why and what to do.
+    #[error("{0}")]
+    Foxglove(String),
 }
 
 impl LiveOptions {
     /// From the command line: `rerun_live` is `spawn` or a viewer address, `foxglove_port` the
     /// WebSocket port. Starts the Foxglove server and waits for a client to subscribe.
-    pub fn from_args(rerun_live: Option<&str>, foxglove_port: Option<u16>) -> Result<Self, String> {
+    pub fn from_args(
+        rerun_live: Option<&str>,
+        foxglove_port: Option<u16>,
+    ) -> Result<Self, LiveError> {
         #[allow(unused_mut)]
         let mut options = LiveOptions::default();
         if let Some(addr) = rerun_live {
@@ -52,13 +60,14 @@ impl LiveOptions {
             #[cfg(not(feature = "rerun"))]
             {
                 let _ = addr;
-                return Err(rerun_not_built());
+                return Err(LiveError::RerunNotBuilt);
             }
         }
         if let Some(port) = foxglove_port {
             #[cfg(feature = "foxglove-live")]
             {
-                let server = super::foxglove_live::FoxgloveServer::start(port)?;
+                let server = super::foxglove_live::FoxgloveServer::start(port)
+                    .map_err(LiveError::Foxglove)?;
                 eprintln!(
                     "Foxglove live: in Foxglove choose Open connection → Foxglove WebSocket → ws://{}:{} (layout: runner/assets/foxglove-layout.json); waiting for it to subscribe...",
                     super::foxglove_live::BIND_HOST,
@@ -71,7 +80,7 @@ impl LiveOptions {
             #[cfg(not(feature = "foxglove-live"))]
             {
                 let _ = port;
-                return Err(foxglove_not_built());
+                return Err(LiveError::FoxgloveNotBuilt);
             }
         }
         Ok(options)
@@ -109,7 +118,7 @@ impl<'a> LiveRun<'a> {
         options: &'a LiveOptions,
         scenario: &Scenario,
         target_name: &str,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, LiveError> {
         #[cfg(any(feature = "rerun", feature = "foxglove-live"))]
         let geometry = {
             let geometry = stewart_model::Geometry::from_params(&scenario.params);
@@ -126,7 +135,7 @@ impl<'a> LiveRun<'a> {
             #[cfg(feature = "rerun")]
             rerun: match &options.rerun {
                 Some(sink) => {
-                    let rec = sink.open(&scenario.name)?;
+                    let rec = sink.open(&scenario.name).map_err(LiveError::Rerun)?;
                     let logger =
                         super::rerun_log::RerunLogger::new(geometry.clone(), &scenario.params);
                     let metadata = [
@@ -141,7 +150,7 @@ impl<'a> LiveRun<'a> {
                     .map(|(k, v)| (k.to_string(), v));
                     logger
                         .log_static(&rec, &metadata)
-                        .map_err(|e| format!("Rerun: {e}"))?;
+                        .map_err(|e| LiveError::Rerun(format!("Rerun: {e}")))?;
                     Some((rec, logger))
                 }
                 None => None,
@@ -156,12 +165,12 @@ impl<'a> LiveRun<'a> {
     }
 
     /// Sends one sample to every live view.
-    pub fn record(&mut self, row: &SampleRow) -> Result<(), String> {
+    pub fn record(&mut self, row: &SampleRow) -> Result<(), LiveError> {
         #[cfg(feature = "rerun")]
         if let Some((rec, logger)) = &self.rerun {
             logger
                 .log_sample(rec, row)
-                .map_err(|e| format!("Rerun: {e}"))?;
+                .map_err(|e| LiveError::Rerun(format!("Rerun: {e}")))?;
         }
         #[cfg(feature = "foxglove-live")]
         if let Some(run) = &mut self.foxglove {
@@ -173,10 +182,10 @@ impl<'a> LiveRun<'a> {
     }
 
     /// Delivers what is still buffered.
-    pub fn finish(&mut self) -> Result<(), String> {
+    pub fn finish(&mut self) -> Result<(), LiveError> {
         #[cfg(feature = "rerun")]
         if let Some((rec, _)) = self.rerun.take() {
-            super::rerun_sink::close(rec)?;
+            super::rerun_sink::close(rec).map_err(LiveError::Rerun)?;
         }
         Ok(())
     }
@@ -184,17 +193,17 @@ impl<'a> LiveRun<'a> {
 
 impl RunObserver for LiveRun<'_> {
     fn sample(&mut self, _: u64, row: &SampleRow, _: &[FaultEvent]) -> Result<(), RunError> {
-        self.record(row).map_err(RunError::Observer)
+        Ok(self.record(row).map_err(ObserverError::new)?)
     }
 
     fn complete(&mut self) -> Result<(), RunError> {
-        self.finish().map_err(RunError::Observer)
+        Ok(self.finish().map_err(ObserverError::new)?)
     }
 
     /// A run stopped by a signal delivers what it sent; one cut by its target does not.
     fn cut(&mut self, cut: Cut) -> Result<String, RunError> {
         if let Cut::Interrupted { .. } = cut {
-            self.finish().map_err(RunError::Observer)?;
+            self.finish().map_err(ObserverError::new)?;
         }
         Ok(String::new())
     }

@@ -126,6 +126,23 @@ impl PlantChange<'_> {
     }
 }
 
+/// A fault that could not be set up or applied: that run's error.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FaultError {
+    /// The delayed sensor readings cannot be allocated.
+    #[error("cannot hold {delay_samples} delayed sensor readings: {source}")]
+    DelayBuffer {
+        delay_samples: u32,
+        source: std::collections::TryReserveError,
+    },
+    /// The model refused the parameters of a plant change at `t_s`.
+    #[error("fault injection at t = {} s: {source}", stewart_scenario::format::seconds(*t_s))]
+    PlantChange {
+        t_s: f64,
+        source: stewart_model::ModelError,
+    },
+}
+
 /// The plant-side faults while a run goes: measurement noise and delay, actuator voltage
 /// faults, and the model changes (supply, payload, motor constants) at their times.
 pub struct PlantFaults<'a> {
@@ -142,15 +159,13 @@ pub struct PlantFaults<'a> {
 
 impl<'a> PlantFaults<'a> {
     /// Fails (that run's error) when the delayed readings cannot be allocated.
-    pub fn new(plan: &'a FaultPlan, nominal: &Params, seed: u64) -> Result<Self, String> {
+    pub fn new(plan: &'a FaultPlan, nominal: &Params, seed: u64) -> Result<Self, FaultError> {
         let mut history = VecDeque::new();
         history
             .try_reserve(plan.delay_samples as usize + 1)
-            .map_err(|e| {
-                format!(
-                    "cannot hold {} delayed sensor readings: {e}",
-                    plan.delay_samples
-                )
+            .map_err(|source| FaultError::DelayBuffer {
+                delay_samples: plan.delay_samples,
+                source,
             })?;
         let mut changes: Vec<(f64, PlantChange<'a>)> = Vec::new();
         changes.extend(
@@ -191,7 +206,7 @@ impl<'a> PlantFaults<'a> {
     }
 
     /// Applies the model changes due at `t_s` (supply, payload, motor constants).
-    pub fn change_plant(&mut self, t_s: f64, plant: &mut Plant) -> Result<(), String> {
+    pub fn change_plant(&mut self, t_s: f64, plant: &mut Plant) -> Result<(), FaultError> {
         let due = self.changes[self.next_change..]
             .iter()
             .take_while(|c| c.0 <= t_s + 1e-12)
@@ -215,12 +230,9 @@ impl<'a> PlantFaults<'a> {
                 value,
             });
         }
-        plant.set_params(&params).map_err(|e| {
-            format!(
-                "fault injection at t = {} s: {e}",
-                stewart_scenario::format::seconds(t_s)
-            )
-        })
+        plant
+            .set_params(&params)
+            .map_err(|source| FaultError::PlantChange { t_s, source })
     }
 
     /// What the controller receives for the measured leg lengths: delayed, then noisy.

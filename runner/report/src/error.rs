@@ -1,0 +1,144 @@
+//! What can go wrong reading the report's inputs (the baseline, the paper claims, reference
+//! traces) and writing its files; every message names the file and what to do.
+
+use std::path::PathBuf;
+
+/// A report file could not be written, or several could not.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    #[error("{}: cannot write: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}: cannot create: {source}", path.display())]
+    CreateDir {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// Every file that could not be written, one message a line.
+    #[error("{}", lines(.0))]
+    Several(Vec<ReportError>),
+}
+
+fn lines(errors: &[ReportError]) -> String {
+    errors
+        .iter()
+        .map(ReportError::to_string)
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+impl ReportError {
+    pub(crate) fn write(path: &std::path::Path) -> impl FnOnce(std::io::Error) -> Self + '_ {
+        |source| ReportError::Write {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+
+    pub(crate) fn create_dir(path: &std::path::Path) -> impl FnOnce(std::io::Error) -> Self + '_ {
+        |source| ReportError::CreateDir {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}
+
+/// The report's inputs could not be read before the batch: exit 2.
+#[derive(Debug, thiserror::Error)]
+pub enum InputsError {
+    #[error(transparent)]
+    Baseline(#[from] BaselineError),
+    #[error(transparent)]
+    Claims(#[from] ClaimsError),
+}
+
+/// A baseline file that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum BaselineError {
+    #[error("{}: cannot read the baseline: {source}\n  help: create it with --update-baseline", path.display())]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}:{}:{}: error: not a valid baseline file: {source}\n  help: fix the JSON, or regenerate it with --update-baseline", path.display(), source.line(), source.column())]
+    Json {
+        path: PathBuf,
+        source: serde_json::Error,
+    },
+    #[error("{}: error: `{key}` must have finite abs ≥ 0 and rel ≥ 0, got abs {abs} rel {rel}", path.display())]
+    Tolerance {
+        path: PathBuf,
+        key: String,
+        abs: f64,
+        rel: f64,
+    },
+    #[error("{}: error: scenarios.{scenario}.traces: unknown signal `{signal}`; valid signals are {}", path.display(), stewart_scenario::signals::valid_signal_summary())]
+    TraceSignal {
+        path: PathBuf,
+        scenario: String,
+        signal: String,
+    },
+    #[error("{}: error: scenarios.{scenario}.traces ({signal}): tolerance and max_lag_s must be ≥ 0", path.display())]
+    TraceTolerance {
+        path: PathBuf,
+        scenario: String,
+        signal: String,
+    },
+}
+
+/// A paper claims file that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ClaimsError {
+    #[error("{}: cannot read the paper claims: {source}", path.display())]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// The YAML does not parse; `at` is `:line:column` when known.
+    #[error("{}{at}: error: {message}\n  help: see the comment at the top of the file for the keys", path.display())]
+    Yaml {
+        path: PathBuf,
+        at: String,
+        message: String,
+    },
+    #[error("{}: error: claim `{claim}`: unknown signal `{signal}`; valid signals are {}", path.display(), stewart_scenario::signals::valid_signal_summary())]
+    Signal {
+        path: PathBuf,
+        claim: String,
+        signal: String,
+    },
+    #[error("{}: error: claim `{claim}`, check `{criterion}`: give exactly one of monotonic, change, difference, terminal_rate, replay", path.display())]
+    CheckKinds {
+        path: PathBuf,
+        claim: String,
+        criterion: String,
+    },
+}
+
+/// Why a batch has no paper section: no claims file was given and the default one is missing.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "No paper claims: {} not found (run from the repository root or pass --paper-claims).",
+    crate::batch::DEFAULT_CLAIMS_FILE
+)]
+pub struct NoClaims;
+
+/// A reference trace CSV that cannot be read.
+#[derive(Debug, thiserror::Error)]
+pub enum TraceCsvError {
+    #[error("{}: cannot read the reference trace: {source} (create it with --update-baseline)", path.display())]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}:{line}: expected `t_s,value` (two numbers), got `{text}`", path.display())]
+    Row {
+        path: PathBuf,
+        line: usize,
+        text: String,
+    },
+    #[error("{}: times must not decrease (regenerate it with --update-baseline)", path.display())]
+    Decreasing { path: PathBuf },
+}
