@@ -19,6 +19,8 @@ pub mod paper;
 pub mod summary;
 pub mod svg_plot;
 pub mod sweep_aggregate;
+#[cfg(test)]
+mod test_fixture;
 pub mod trace_compare;
 
 use std::fmt::Write as _;

@@ -203,38 +203,8 @@ pub fn summary_json(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_fixture::report;
     use stewart_exec::run_report::Verdict;
-    use stewart_scenario::scenario::schema::Expectation;
-
-    fn report(name: &str, verdict: Verdict, variant: bool) -> ScenarioReport {
-        ScenarioReport {
-            name: name.to_string(),
-            file: format!("scenarios/{name}.yaml"),
-            description: "a \"quoted\"\nline".to_string(),
-            expect: Expectation::Pass,
-            verdict,
-            error: None,
-            target: "sim".to_string(),
-            integrator: "rk4".to_string(),
-            plant_step_s: 1e-4,
-            controller_period_s: 1e-3,
-            duration_s: 0.5,
-            simulated_s: 0.5,
-            samples: 501,
-            bounds: vec![],
-            metrics: None,
-            variant: variant.then(|| stewart_scenario::sweep::VariantInfo {
-                sweep: "s".to_string(),
-                index: 0,
-                params: [("controller.kp".to_string(), serde_json::json!(100))].into(),
-                metric: "peak_current_a".to_string(),
-            }),
-            compare: None,
-            faults: None,
-            timing: None,
-            wall_time_s: 1.0,
-        }
-    }
 
     /// The document in one struct, pretty-printed in one go.
     #[derive(Serialize)]
