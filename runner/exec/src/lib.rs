@@ -3,6 +3,7 @@
 //! of bounds, metrics and timing ([`judge`], [`metrics`]), and what a run produces
 //! ([`run_report`]).
 
+pub mod baseline;
 pub mod execute;
 pub mod fault;
 pub mod interrupt;
@@ -14,3 +15,4 @@ pub mod replay;
 pub mod run_report;
 pub mod scheduling;
 pub mod target;
+pub mod trace_compare;

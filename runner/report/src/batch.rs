@@ -5,13 +5,14 @@
 //! compares the metrics with the baseline and checks the claims. Writing the files is
 //! [`write_outputs`].
 
-use super::baseline::{self, BaselineComparison, BaselineFile, TraceCheck};
 use super::error::{InputsError, NoClaims, ReportError};
 use super::figures::{self, scenario_plots, DrawnPlot};
 use super::paper::{self, ClaimData, ClaimOutcome, ClaimsFile};
+use super::reference_traces;
 use super::{html, junit, markdown, summary_json, ScenarioReport};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
+use stewart_exec::baseline::{self, BaselineComparison, BaselineFile, TraceCheck};
 use stewart_exec::replay;
 use stewart_record::readback;
 use stewart_scenario::scenario::Scenario;
@@ -120,8 +121,13 @@ impl RunShare {
         if let Some((baseline_path, file)) = &inputs.baseline {
             if inputs.update_baseline {
                 share.errors.extend(
-                    baseline::write_traces(file, baseline_path, &report.name, &recording.trace)
-                        .err(),
+                    reference_traces::write_traces(
+                        file,
+                        baseline_path,
+                        &report.name,
+                        &recording.trace,
+                    )
+                    .err(),
                 );
             } else {
                 share.traces =
@@ -201,11 +207,11 @@ pub struct BatchReport<'a> {
 }
 
 impl BatchReport<'_> {
-    /// Whether the baseline comparison failed (drift, missing metric or trace).
+    /// Whether the baseline comparison failed ([`BaselineComparison::failed`]).
     pub fn baseline_failed(&self) -> bool {
         self.baseline
             .as_ref()
-            .is_some_and(|b| !b.updated && (b.has_failures() || b.traces.iter().any(|t| !t.pass)))
+            .is_some_and(BaselineComparison::failed)
     }
 }
 
@@ -621,7 +627,7 @@ mod tests {
         file.scenarios.get_mut(&report.name).unwrap().traces[0].file = good_csv.into();
         let share = RunShare::of(&report, Some(&scenario), &inputs(file));
         assert!(share.errors.is_empty(), "{share:?}");
-        let reference = super::super::trace_compare::read_csv(&out.join(good_csv)).unwrap();
+        let reference = stewart_exec::trace_compare::read_csv(&out.join(good_csv)).unwrap();
         let recorded =
             readback::read(&out.join("fig4_constant_voltage.mcap"), SignalId::all()).unwrap();
         let z: Vec<(f64, f64)> = recorded

@@ -1,5 +1,5 @@
-//! What can go wrong reading the report's inputs (the baseline, the paper claims, reference
-//! traces) and writing its files; every message names the file and what to do.
+//! What can go wrong reading the report's inputs (the baseline, the paper claims) and writing
+//! its files; every message names the file and what to do.
 
 use std::path::PathBuf;
 
@@ -49,43 +49,9 @@ impl ReportError {
 #[derive(Debug, thiserror::Error)]
 pub enum InputsError {
     #[error(transparent)]
-    Baseline(#[from] BaselineError),
+    Baseline(#[from] stewart_exec::baseline::BaselineError),
     #[error(transparent)]
     Claims(#[from] ClaimsError),
-}
-
-/// A baseline file that cannot be used.
-#[derive(Debug, thiserror::Error)]
-pub enum BaselineError {
-    #[error("{}: cannot read the baseline: {source}\n  help: create it with --update-baseline", path.display())]
-    Read {
-        path: PathBuf,
-        source: std::io::Error,
-    },
-    #[error("{}:{}:{}: error: not a valid baseline file: {source}\n  help: fix the JSON, or regenerate it with --update-baseline", path.display(), source.line(), source.column())]
-    Json {
-        path: PathBuf,
-        source: serde_json::Error,
-    },
-    #[error("{}: error: `{key}` must have finite abs ≥ 0 and rel ≥ 0, got abs {abs} rel {rel}", path.display())]
-    Tolerance {
-        path: PathBuf,
-        key: String,
-        abs: f64,
-        rel: f64,
-    },
-    #[error("{}: error: scenarios.{scenario}.traces: unknown signal `{signal}`; valid signals are {}", path.display(), stewart_scenario::signals::valid_signal_summary())]
-    TraceSignal {
-        path: PathBuf,
-        scenario: String,
-        signal: String,
-    },
-    #[error("{}: error: scenarios.{scenario}.traces ({signal}): tolerance and max_lag_s must be ≥ 0", path.display())]
-    TraceTolerance {
-        path: PathBuf,
-        scenario: String,
-        signal: String,
-    },
 }
 
 /// A paper claims file that cannot be used.
@@ -124,21 +90,3 @@ pub enum ClaimsError {
     crate::batch::DEFAULT_CLAIMS_FILE
 )]
 pub struct NoClaims;
-
-/// A reference trace CSV that cannot be read.
-#[derive(Debug, thiserror::Error)]
-pub enum TraceCsvError {
-    #[error("{}: cannot read the reference trace: {source} (create it with --update-baseline)", path.display())]
-    Read {
-        path: PathBuf,
-        source: std::io::Error,
-    },
-    #[error("{}:{line}: expected `t_s,value` (two numbers), got `{text}`", path.display())]
-    Row {
-        path: PathBuf,
-        line: usize,
-        text: String,
-    },
-    #[error("{}: times must not decrease (regenerate it with --update-baseline)", path.display())]
-    Decreasing { path: PathBuf },
-}

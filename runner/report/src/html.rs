@@ -2,13 +2,13 @@
 //! SVG plots inline, no scripts, fonts or links to fetch), so it opens offline from a CI
 //! artifact.
 
-use super::baseline::Severity;
 use super::batch::BatchReport;
 use super::markdown::{actual_label, baseline_label, expected_label, failed_bounds, totals};
 use super::paper::ClaimVerdict;
 use super::svg_plot::xml_escape as esc;
 use super::Verdict;
 use std::fmt::Write as _;
+use stewart_exec::baseline::Severity;
 use stewart_scenario::format::sig4;
 
 const STYLE: &str = "body{font-family:DejaVu Sans,Arial,Helvetica,sans-serif;margin:24px;color:#222;max-width:1100px}\

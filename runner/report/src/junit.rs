@@ -7,10 +7,10 @@
 //! are those of the Jenkins `junit-4.xsd` (errors before failures inside a testcase), which the
 //! other readers accept too.
 
-use super::baseline::BaselineComparison;
 use super::svg_plot::xml_escape;
 use super::{ScenarioReport, Verdict};
 use std::fmt::Write as _;
+use stewart_exec::baseline::BaselineComparison;
 
 /// The bound that records a diverged plant (`bounds::hardware::Bound::NoDivergence`).
 const DIVERGENCE_BOUND: &str = "no_divergence";

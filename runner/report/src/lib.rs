@@ -6,7 +6,6 @@
 #[macro_use]
 extern crate stewart_scenario;
 
-pub mod baseline;
 pub mod batch;
 pub mod batch_output;
 pub mod error;
@@ -16,12 +15,12 @@ pub mod junit;
 pub mod law_comparison;
 pub mod markdown;
 pub mod paper;
+pub mod reference_traces;
 pub mod summary;
 pub mod svg_plot;
 pub mod sweep_aggregate;
 #[cfg(test)]
 mod test_fixture;
-pub mod trace_compare;
 
 use std::fmt::Write as _;
 pub use stewart_exec::run_report::{ScenarioReport, Verdict};

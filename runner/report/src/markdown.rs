@@ -2,11 +2,11 @@
 //! scenario, its bounds (actual vs expected) and plots (`plots/*.svg`). Deterministic: no wall
 //! times, no absolute paths beyond what the command line gave.
 
-use super::baseline::{FindingKind, Severity};
 use super::batch::BatchReport;
 use super::paper::ClaimVerdict;
 use super::{ScenarioReport, Verdict};
 use std::fmt::Write as _;
+use stewart_exec::baseline::{FindingKind, Severity};
 use stewart_scenario::format::sig4;
 
 /// Escapes `|` so text can sit in a table cell, and keeps it on one line.

@@ -13,13 +13,12 @@
 //! `--update-baseline` rewrites the file (sorted keys, fixed float format) keeping tolerances,
 //! trace specifications and scenarios that were not run.
 
-use super::trace_compare::{self, TraceDeviation};
-use super::ScenarioReport;
-use crate::error::{BaselineError, ReportError};
+use crate::metrics::Metrics;
+use crate::run_report::ScenarioReport;
+use crate::trace_compare::{self, TraceDeviation};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use stewart_exec::metrics::Metrics;
 use stewart_scenario::format::sig4;
 use stewart_scenario::signals::{SignalId, Trace, LEG_NUMBERS, POSE_AXES};
 
@@ -202,6 +201,12 @@ impl BaselineComparison {
     pub fn has_failures(&self) -> bool {
         self.failures().next().is_some()
     }
+
+    /// Whether the batch fails on the baseline (exit 1): a failing finding (drift, a missing
+    /// metric or trace) or a failed trace check. A rewritten baseline never fails.
+    pub fn failed(&self) -> bool {
+        !self.updated && (self.has_failures() || self.traces.iter().any(|t| !t.pass))
+    }
 }
 
 /// The flat metric map of a run: `final_pose.z`, `rms_error_leg_m.3`, `settling_time_s.z`,
@@ -249,6 +254,40 @@ fn lookup(map: &BTreeMap<String, Tolerance>, metric: &str) -> Option<Tolerance> 
         let group = metric.split_once('.')?.0;
         map.get(&format!("{group}.*")).copied()
     })
+}
+
+/// A baseline file that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum BaselineError {
+    #[error("{}: cannot read the baseline: {source}\n  help: create it with --update-baseline", path.display())]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}:{}:{}: error: not a valid baseline file: {source}\n  help: fix the JSON, or regenerate it with --update-baseline", path.display(), source.line(), source.column())]
+    Json {
+        path: PathBuf,
+        source: serde_json::Error,
+    },
+    #[error("{}: error: `{key}` must have finite abs ≥ 0 and rel ≥ 0, got abs {abs} rel {rel}", path.display())]
+    Tolerance {
+        path: PathBuf,
+        key: String,
+        abs: f64,
+        rel: f64,
+    },
+    #[error("{}: error: scenarios.{scenario}.traces: unknown signal `{signal}`; valid signals are {}", path.display(), stewart_scenario::signals::valid_signal_summary())]
+    TraceSignal {
+        path: PathBuf,
+        scenario: String,
+        signal: String,
+    },
+    #[error("{}: error: scenarios.{scenario}.traces ({signal}): tolerance and max_lag_s must be ≥ 0", path.display())]
+    TraceTolerance {
+        path: PathBuf,
+        scenario: String,
+        signal: String,
+    },
 }
 
 impl BaselineFile {
@@ -574,29 +613,6 @@ pub fn unchecked_traces(
         .collect()
 }
 
-/// Writes the reference CSVs of the scenario's trace specifications from this run.
-pub fn write_traces(
-    baseline: &BaselineFile,
-    baseline_path: &Path,
-    scenario: &str,
-    trace: &Trace,
-) -> Result<(), ReportError> {
-    let Some(expected) = baseline.scenarios.get(scenario) else {
-        return Ok(());
-    };
-    for spec in &expected.traces {
-        let signal = SignalId::parse(&spec.signal).expect("checked when loading");
-        let series: Vec<(f64, f64)> = trace.series(signal).collect();
-        let path = trace_path(baseline_path, spec);
-        if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir).map_err(ReportError::create_dir(dir))?;
-        }
-        stewart_scenario::atomic_file::write(&path, trace_compare::csv_text(&spec.signal, &series))
-            .map_err(ReportError::write(&path))?;
-    }
-    Ok(())
-}
-
 /// The baseline after this batch: every scenario that ran (without error) gets this run's
 /// metrics and target; tolerances, trace specifications and other scenarios are kept.
 pub fn updated(
@@ -724,7 +740,15 @@ mod tests {
             trace
         };
         let path = dir.join("baseline.json");
-        write_traces(&file, &path, "a", &trace_with(0.0)).unwrap();
+        // The references are this run's own signals (as --update-baseline writes them).
+        let reference = trace_with(0.0);
+        for spec in &file.scenarios["a"].traces {
+            let signal = SignalId::parse(&spec.signal).unwrap();
+            let series: Vec<(f64, f64)> = reference.series(signal).collect();
+            let csv = trace_path(&path, spec);
+            std::fs::create_dir_all(csv.parent().unwrap()).unwrap();
+            std::fs::write(&csv, trace_compare::csv_text(&spec.signal, &series)).unwrap();
+        }
         let checks = check_traces(&file, &path, "a", &trace_with(0.0));
         assert_eq!(checks.len(), 2);
         assert!(checks.iter().all(|c| c.pass), "{checks:?}");

@@ -6,9 +6,8 @@
 //! reference, with `r` interpolated linearly. The best shift is the one with the smallest
 //! deviation; the comparison passes when that deviation is within the tolerance.
 
-use crate::error::TraceCsvError;
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use stewart_scenario::format::sig4;
 
 /// Largest number of rows written to a reference trace (uniformly subsampled beyond that;
@@ -103,6 +102,24 @@ pub fn describe(d: &TraceDeviation, unit: &str, tolerance: f64) -> String {
         sig4(tolerance),
         d.compared_samples
     )
+}
+
+/// A reference trace CSV that cannot be read.
+#[derive(Debug, thiserror::Error)]
+pub enum TraceCsvError {
+    #[error("{}: cannot read the reference trace: {source} (create it with --update-baseline)", path.display())]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}:{line}: expected `t_s,value` (two numbers), got `{text}`", path.display())]
+    Row {
+        path: PathBuf,
+        line: usize,
+        text: String,
+    },
+    #[error("{}: times must not decrease (regenerate it with --update-baseline)", path.display())]
+    Decreasing { path: PathBuf },
 }
 
 /// Reads a reference trace CSV (`t_s,<signal>` header, then rows). Errors name the file and
