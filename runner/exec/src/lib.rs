@@ -10,6 +10,7 @@ pub mod interrupt;
 pub mod judge;
 pub mod metrics;
 pub mod observer;
+pub mod paper_claims;
 pub mod progress;
 pub mod replay;
 pub mod run_report;

@@ -5,14 +5,16 @@
 //! compares the metrics with the baseline and checks the claims. Writing the files is
 //! [`write_outputs`].
 
+use super::batch_report::{BatchReport, PaperSection, ScenarioFigures};
 use super::error::{InputsError, NoClaims, ReportError};
-use super::figures::{self, scenario_plots, DrawnPlot};
-use super::paper::{self, ClaimData, ClaimOutcome, ClaimsFile};
+use super::figures::{self, scenario_plots};
+use super::paper;
 use super::reference_traces;
 use super::{html, junit, markdown, summary_json, ScenarioReport};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 use stewart_exec::baseline::{self, BaselineComparison, BaselineFile, TraceCheck};
+use stewart_exec::paper_claims::{self, ClaimData, ClaimsFile, DEFAULT_CLAIMS_FILE};
 use stewart_exec::replay;
 use stewart_record::readback;
 use stewart_scenario::scenario::Scenario;
@@ -28,13 +30,6 @@ pub struct ReportInputs {
     pub update_baseline: bool,
     /// The claims file and its content, or why there is none.
     pub claims: Result<(PathBuf, ClaimsFile), NoClaims>,
-}
-
-/// Per scenario: its plots (their files written), or why it has none.
-#[derive(Debug, Default)]
-pub struct ScenarioFigures {
-    pub plots: Vec<DrawnPlot>,
-    pub note: Option<String>,
 }
 
 /// One run's share of the report: only its small products (drawn plots, whose files are
@@ -139,7 +134,7 @@ impl RunShare {
                 .metadata
                 .get("target")
                 .map_or(report.target.as_str(), String::as_str);
-            paper::gather(
+            paper_claims::gather(
                 claims,
                 &mut share.claim_data,
                 &report.name,
@@ -194,27 +189,6 @@ impl RunShare {
     }
 }
 
-/// Everything the markdown and HTML reports show.
-#[derive(Debug)]
-pub struct BatchReport<'a> {
-    pub reports: &'a [ScenarioReport],
-    pub target: String,
-    /// Aligned with `reports`.
-    pub figures: Vec<ScenarioFigures>,
-    /// The claims file as given and the claims' outcomes, or why there are none.
-    pub paper: Result<(String, Vec<ClaimOutcome>), NoClaims>,
-    pub baseline: Option<BaselineComparison>,
-}
-
-impl BatchReport<'_> {
-    /// Whether the baseline comparison failed ([`BaselineComparison::failed`]).
-    pub fn baseline_failed(&self) -> bool {
-        self.baseline
-            .as_ref()
-            .is_some_and(BaselineComparison::failed)
-    }
-}
-
 /// The cross-run part of the report: joins the runs' shares (aligned with `reports`), compares
 /// the metrics with the baseline and checks the paper claims. Returns the report and the
 /// shares' errors.
@@ -244,10 +218,11 @@ pub fn build<'a>(
         }
     });
     let paper = match &inputs.claims {
-        Ok((path, claims)) => Ok((
-            path.display().to_string(),
-            paper::evaluate(claims, &claim_data, &inputs.target),
-        )),
+        Ok((path, claims)) => Ok(PaperSection {
+            file: path.display().to_string(),
+            claims: paper_claims::evaluate(claims, &claim_data, &inputs.target),
+            plots: paper::plots(claims, &claim_data),
+        }),
         Err(why) => Err(why.clone()),
     };
     let batch = BatchReport {
@@ -273,7 +248,7 @@ pub fn write_outputs(batch: &BatchReport, inputs: &ReportInputs) -> Result<(), R
         &summary_json(
             batch.reports,
             batch.baseline.as_ref(),
-            batch.paper.as_ref().ok().map(|p| p.1.as_slice()),
+            batch.paper.as_ref().ok().map(|p| p.claims.as_slice()),
         ),
     )?;
     write(
@@ -284,8 +259,8 @@ pub fn write_outputs(batch: &BatchReport, inputs: &ReportInputs) -> Result<(), R
     let plots_dir = out.join("plots");
     stewart_scenario::atomic_file::create_dir(&plots_dir)
         .map_err(ReportError::create_dir(&plots_dir))?;
-    if let Ok((_, claims)) = &batch.paper {
-        for plot in claims.iter().flat_map(|c| c.plots.iter()) {
+    if let Ok(paper) = &batch.paper {
+        for plot in paper.plots.iter().flatten() {
             plot.write_svg(&plots_dir)?;
         }
     }
@@ -297,9 +272,6 @@ pub fn write_outputs(batch: &BatchReport, inputs: &ReportInputs) -> Result<(), R
     }
     Ok(())
 }
-
-/// Where the paper claims are read from when `--paper-claims` is not given.
-pub const DEFAULT_CLAIMS_FILE: &str = "reports/paper_claims.yaml";
 
 /// Reads the baseline and the claims file before anything runs, so that bad input stops the
 /// batch early. A missing baseline is an error unless it is being created
@@ -515,8 +487,12 @@ mod tests {
             batch.baseline_failed(),
             "the unchecked trace fails the baseline"
         );
-        let (_, claims) = batch.paper.as_ref().unwrap();
-        assert_eq!(claims[0].verdict, paper::ClaimVerdict::Holds, "{claims:?}");
+        let claims = &batch.paper.as_ref().unwrap().claims;
+        assert_eq!(
+            claims[0].verdict,
+            paper_claims::ClaimVerdict::Holds,
+            "{claims:?}"
+        );
         let _ = std::fs::remove_dir_all(&out);
     }
 

@@ -51,42 +51,13 @@ pub enum InputsError {
     #[error(transparent)]
     Baseline(#[from] stewart_exec::baseline::BaselineError),
     #[error(transparent)]
-    Claims(#[from] ClaimsError),
-}
-
-/// A paper claims file that cannot be used.
-#[derive(Debug, thiserror::Error)]
-pub enum ClaimsError {
-    #[error("{}: cannot read the paper claims: {source}", path.display())]
-    Read {
-        path: PathBuf,
-        source: std::io::Error,
-    },
-    /// The YAML does not parse; `at` is `:line:column` when known.
-    #[error("{}{at}: error: {message}\n  help: see the comment at the top of the file for the keys", path.display())]
-    Yaml {
-        path: PathBuf,
-        at: String,
-        message: String,
-    },
-    #[error("{}: error: claim `{claim}`: unknown signal `{signal}`; valid signals are {}", path.display(), stewart_scenario::signals::valid_signal_summary())]
-    Signal {
-        path: PathBuf,
-        claim: String,
-        signal: String,
-    },
-    #[error("{}: error: claim `{claim}`, check `{criterion}`: give exactly one of monotonic, change, difference, terminal_rate, replay", path.display())]
-    CheckKinds {
-        path: PathBuf,
-        claim: String,
-        criterion: String,
-    },
+    Claims(#[from] stewart_exec::paper_claims::ClaimsError),
 }
 
 /// Why a batch has no paper section: no claims file was given and the default one is missing.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error(
     "No paper claims: {} not found (run from the repository root or pass --paper-claims).",
-    crate::batch::DEFAULT_CLAIMS_FILE
+    stewart_exec::paper_claims::DEFAULT_CLAIMS_FILE
 )]
 pub struct NoClaims;

@@ -2,13 +2,13 @@
 //! SVG plots inline, no scripts, fonts or links to fetch), so it opens offline from a CI
 //! artifact.
 
-use super::batch::BatchReport;
+use super::batch_report::BatchReport;
 use super::markdown::{actual_label, baseline_label, expected_label, failed_bounds, totals};
-use super::paper::ClaimVerdict;
 use super::svg_plot::xml_escape as esc;
 use super::Verdict;
 use std::fmt::Write as _;
 use stewart_exec::baseline::Severity;
+use stewart_exec::paper_claims::ClaimVerdict;
 use stewart_scenario::format::sig4;
 
 const STYLE: &str = "body{font-family:DejaVu Sans,Arial,Helvetica,sans-serif;margin:24px;color:#222;max-width:1100px}\
@@ -196,7 +196,7 @@ fn render_paper(batch: &BatchReport, html: &mut String) {
         html,
         "<h2 id=\"paper\">Paper comparison (Section IV, Figs. 4–6, HIL)</h2>"
     );
-    let (file, claims) = match &batch.paper {
+    let paper = match &batch.paper {
         Ok(p) => p,
         Err(why) => {
             let _ = writeln!(html, "<p class=\"note\">{}</p>", prose(&why.to_string()));
@@ -206,10 +206,10 @@ fn render_paper(batch: &BatchReport, html: &mut String) {
     let _ = writeln!(
         html,
         "<p>Claims and criteria from <code>{}</code>.</p>",
-        esc(file)
+        esc(&paper.file)
     );
     open_table(html, " id=\"paper-table\"", &["claim", "verdict"]);
-    for c in claims {
+    for c in &paper.claims {
         let _ = writeln!(
             html,
             "<tr><td><a href=\"#claim-{}\">{}</a></td><td class=\"{}\">{}</td></tr>",
@@ -220,7 +220,7 @@ fn render_paper(batch: &BatchReport, html: &mut String) {
         );
     }
     let _ = writeln!(html, "</tbody>\n</table>");
-    for c in claims {
+    for (c, plots) in paper.claims_with_plots() {
         let _ = writeln!(
             html,
             "<h3 id=\"claim-{}\">{}</h3>",
@@ -253,7 +253,7 @@ fn render_paper(batch: &BatchReport, html: &mut String) {
             }
             let _ = writeln!(html, "</tbody>\n</table>");
         }
-        for plot in &c.plots {
+        for plot in plots {
             figure(html, &plot.file_stem, &plot.html_svg_element());
         }
     }

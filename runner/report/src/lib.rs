@@ -8,6 +8,7 @@ extern crate stewart_scenario;
 
 pub mod batch;
 pub mod batch_output;
+pub mod batch_report;
 pub mod error;
 pub mod figures;
 pub mod html;

@@ -2,11 +2,11 @@
 //! scenario, its bounds (actual vs expected) and plots (`plots/*.svg`). Deterministic: no wall
 //! times, no absolute paths beyond what the command line gave.
 
-use super::batch::BatchReport;
-use super::paper::ClaimVerdict;
+use super::batch_report::BatchReport;
 use super::{ScenarioReport, Verdict};
 use std::fmt::Write as _;
 use stewart_exec::baseline::{FindingKind, Severity};
+use stewart_exec::paper_claims::ClaimVerdict;
 use stewart_scenario::format::sig4;
 
 /// Escapes `|` so text can sit in a table cell, and keeps it on one line.
@@ -178,20 +178,20 @@ pub fn render(batch: &BatchReport) -> String {
 
 fn render_paper(batch: &BatchReport, md: &mut String) {
     let _ = writeln!(md, "## Paper comparison (Section IV, Figs. 4–6, HIL)\n");
-    let (file, claims) = match &batch.paper {
+    let paper = match &batch.paper {
         Ok(p) => p,
         Err(why) => {
             let _ = writeln!(md, "_{}_\n", cell(&why.to_string()));
             return;
         }
     };
-    let _ = writeln!(md, "Claims and criteria from `{file}`.\n");
+    let _ = writeln!(md, "Claims and criteria from `{}`.\n", paper.file);
     let _ = writeln!(md, "| claim | verdict |\n|---|---|");
-    for c in claims {
+    for c in &paper.claims {
         let _ = writeln!(md, "| {} | {} |", cell(&c.title), verdict_md(c.verdict));
     }
     md.push('\n');
-    for c in claims {
+    for (c, plots) in paper.claims_with_plots() {
         let _ = writeln!(md, "### {}\n", c.title);
         let _ = writeln!(md, "> {}\n", c.paper.replace('\n', " "));
         let _ = writeln!(md, "| criterion | measured | verdict |\n|---|---|---|");
@@ -212,7 +212,7 @@ fn render_paper(batch: &BatchReport, md: &mut String) {
             }
             md.push('\n');
         }
-        for plot in &c.plots {
+        for plot in plots {
             let _ = writeln!(md, "![{}](plots/{}.svg)\n", plot.plot.title, plot.file_stem);
         }
     }

@@ -6,12 +6,12 @@
 //! byte `serde_json::to_string_pretty` of the whole.
 
 use crate::law_comparison::{self, TaskComparison};
-use crate::paper::{ClaimOutcome, ClaimVerdict};
 use crate::sweep_aggregate::SweepAggregate;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::io::Write;
 use stewart_exec::baseline::BaselineComparison;
+use stewart_exec::paper_claims::{ClaimOutcome, ClaimVerdict};
 use stewart_exec::run_report::{ScenarioReport, Totals};
 use stewart_scenario::build_info::{GIT_REVISION, TOOL_VERSION};
 
