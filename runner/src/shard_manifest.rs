@@ -156,20 +156,30 @@ fn write(dir: &Path, manifest: &Manifest) -> std::io::Result<()> {
     stewart_scenario::atomic_file::write(&dir.join(FILE), text)
 }
 
-pub fn read(dir: &Path) -> Result<Manifest, String> {
-    let path = dir.join(FILE);
-    let text = std::fs::read_to_string(&path).map_err(|e| {
-        format!(
-            "{}: error: cannot read: {e}\n  help: {} is not the output of a `stewart-run --shard` run, or its shard never started; rerun that shard",
-            path.display(),
-            dir.display()
-        )
+/// A shard directory's manifest that cannot be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ManifestError {
+    #[error("{}: error: cannot read: {source}\n  help: {} is not the output of a `stewart-run --shard` run, or its shard never started; rerun that shard", dir.join(FILE).display(), dir.display())]
+    Read {
+        dir: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}: error: not a stewart-run shard.json: {source}", dir.join(FILE).display())]
+    Parse {
+        dir: PathBuf,
+        source: serde_json::Error,
+    },
+}
+
+/// Reads `dir/shard.json`.
+pub fn read(dir: &Path) -> Result<Manifest, ManifestError> {
+    let text = std::fs::read_to_string(dir.join(FILE)).map_err(|source| ManifestError::Read {
+        dir: dir.to_path_buf(),
+        source,
     })?;
-    serde_json::from_str(&text).map_err(|e| {
-        format!(
-            "{}: error: not a stewart-run shard.json: {e}",
-            path.display()
-        )
+    serde_json::from_str(&text).map_err(|source| ManifestError::Parse {
+        dir: dir.to_path_buf(),
+        source,
     })
 }
 

@@ -80,7 +80,10 @@ fn merge(args: &MergeArgs) -> Result<(Totals, bool), String> {
     // Every shard of one batch, each once and finished (shard.json), before any file is read.
     let mut manifests = Vec::new();
     for dir in &args.dirs {
-        manifests.push((dir.clone(), crate::shard_manifest::read(dir)?));
+        manifests.push((
+            dir.clone(),
+            crate::shard_manifest::read(dir).map_err(|e| e.to_string())?,
+        ));
     }
     for note in crate::shard_manifest::check_batch(&manifests)? {
         eprintln!("{note}");
