@@ -112,6 +112,16 @@ pub struct Scenario {
     /// What the reference asks of the hardware (`reference_check`); with
     /// `reference_checks: warn` it may hold a violation.
     pub reference_report: Option<crate::reference_check::ReferenceReport>,
+    /// `link.mode`, when the file declares it.
+    pub link: Option<DeclaredLinkMode>,
+}
+
+/// A scenario's `link.mode` and where the file declares it (for batch-level errors).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DeclaredLinkMode {
+    pub mode: schema::LinkMode,
+    pub line: u64,
+    pub column: u64,
 }
 
 /// A scenario's `compare:` task and where the file declares it (for batch-level errors).
@@ -161,6 +171,12 @@ impl Scenario {
     /// Number of controller periods in the run (samples recorded = this + 1).
     pub fn period_count(&self) -> u64 {
         (self.duration_s / self.controller_period_s).round() as u64
+    }
+
+    /// Whether the file declares `link.mode: pipelined` (PROTOCOL.md §13).
+    pub fn declares_pipelined(&self) -> bool {
+        self.link
+            .is_some_and(|link| link.mode == schema::LinkMode::Pipelined)
     }
 }
 
@@ -448,7 +464,7 @@ impl Resolver<'_> {
             self.plant_step(&file.model, integrator, controller_period_s, &params)?;
         let screw_friction = self.screw_friction(&file.model, integrator)?;
         let driver = self.driver(&file.model, integrator)?;
-        let backlash = self.backlash(&file.model, integrator, &screw_friction, &driver)?;
+        let backlash = self.backlash(&file.model, integrator)?;
         let home = params.home.as_pose();
         let initial_pose = match &file.initial.pose {
             Some(pose) => {
@@ -487,6 +503,11 @@ impl Resolver<'_> {
             seed: file.seed.as_ref().map_or(0, |s| s.value),
             faults,
             reference_report: None,
+            link: file.link.as_ref().map(|link| DeclaredLinkMode {
+                mode: link.mode.value,
+                line: link.mode.referenced.line(),
+                column: link.mode.referenced.column(),
+            }),
         };
         self.plant_accepts(&scenario, &file)?;
         self.reference_followable(scenario, &file)
@@ -736,14 +757,11 @@ impl Resolver<'_> {
         Ok(driver)
     }
 
-    /// `model.backlash` on its legs, checked (a width ≥ 0, integrator exponential, no screw
-    /// friction or current limit).
+    /// `model.backlash` on its legs, checked (a width ≥ 0, integrator exponential).
     fn backlash(
         &self,
         model: &schema::ModelSpec,
         integrator: Integrator,
-        friction: &ScrewFriction,
-        driver: &Driver,
     ) -> Result<Backlash, InputError> {
         let mut backlash = Backlash::default();
         let Some(spec) = &model.backlash else {
@@ -767,24 +785,14 @@ impl Resolver<'_> {
             schema::BacklashSensorSpec::Motor => BacklashSensor::Motor,
             schema::BacklashSensorSpec::Leg => BacklashSensor::Leg,
         };
-        if backlash.is_on() {
-            if integrator != Integrator::Exponential {
-                return Err(self.needs_exponential(
-                    model,
-                    spec.referenced,
-                    "model.backlash",
-                    integrator,
-                    "the contact state is solved in that step",
-                ));
-            }
-            if friction.is_on() || driver.limits_current() {
-                return Err(self
-                    .error(
-                        spec.referenced,
-                        "model.backlash cannot be combined with model.screw_friction or model.driver.current_limit_a yet",
-                    )
-                    .help("run the backlash and the other effect in separate scenarios"));
-            }
+        if backlash.is_on() && integrator != Integrator::Exponential {
+            return Err(self.needs_exponential(
+                model,
+                spec.referenced,
+                "model.backlash",
+                integrator,
+                "the contact state is solved in that step",
+            ));
         }
         Ok(backlash)
     }
