@@ -243,12 +243,60 @@ impl ShardManifest {
     }
 }
 
+/// Why the shards given to `merge` are not every shard of one batch, each once and finished; the
+/// message names the shard and what to do. A shard is described as `DIR (shard K/N of batch
+/// FINGERPRINT)`; `rerun` is the command that reruns it.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum BatchError {
+    #[error("error: no shard directories given")]
+    NoShards,
+    /// `which` says which shards differ, `difference` how their batches do.
+    #[error("error: {which} ({difference})\n  help: merge the shards of one batch only: run every shard on the same scenario files and target")]
+    MixedBatches { which: String, difference: String },
+    #[error("error: the shards disagree on the count: {first} and {other}\n  help: run every shard of a batch with the same N: --shard K/N, the Slurm --array size (SLURM_ARRAY_TASK_COUNT), the matrix size in STEWART_SHARD=K/N, or --shard-count N; then merge the N directories")]
+    CountDisagrees { first: String, other: String },
+    #[error("error: more than one shard directory holds shard {k}/{n}: {} and {}\n  help: merge each shard once", first.display(), second.display())]
+    DuplicateShard {
+        k: usize,
+        n: usize,
+        first: PathBuf,
+        second: PathBuf,
+    },
+    /// `job` is empty or `, job ID`.
+    #[error("{}: error: shard {k}/{n} (attempt {attempt}{job}) did not finish: it failed, was cancelled or requeued and stopped, or is still running\n  help: {rerun}", dir.display())]
+    NotFinished {
+        dir: PathBuf,
+        k: usize,
+        n: usize,
+        attempt: u32,
+        job: String,
+        rerun: String,
+    },
+    #[error("{}: error: shard {k}/{n} was written by two attempts at once (attempts {}{job}); its files may mix them\n  help: {rerun}", dir.display(), attempts.iter().map(u32::to_string).collect::<Vec<_>>().join(" and "))]
+    Overlapped {
+        dir: PathBuf,
+        k: usize,
+        n: usize,
+        attempts: Vec<u32>,
+        job: String,
+        rerun: String,
+    },
+    /// `missing` lists the absent shards as `K/N`; `files` is the batch's number of scenario files.
+    #[error("error: shard {} missing: the {given} directories given hold {given} of the {n} shards of batch {fingerprint}\n  help: a task that never ran leaves no directory; run each missing shard with the other shards' options, e.g. `stewart-run --shard {} --out DIR FILES` (FILES: the {files} scenario file(s) in any shard.json; on Slurm inside `sbatch --wrap`), and merge all {n} directories", missing.join(", "), missing.first().map_or("K/N", String::as_str))]
+    Missing {
+        missing: Vec<String>,
+        given: usize,
+        n: usize,
+        fingerprint: String,
+        files: usize,
+    },
+}
+
 /// Checks that `shards` (directory, manifest) are every shard of one batch, each once and
-/// finished. Returns notes (shards that ran more than once) or the first problem, naming the
-/// shard and what to do.
-pub fn check_batch(shards: &[(PathBuf, Manifest)]) -> Result<Vec<String>, String> {
+/// finished. Returns notes (shards that ran more than once) or the first problem.
+pub fn check_batch(shards: &[(PathBuf, Manifest)]) -> Result<Vec<String>, BatchError> {
     let Some(_) = shards.first() else {
-        return Err("error: no shard directories given".to_string());
+        return Err(BatchError::NoShards);
     };
     let describe = |(dir, m): &(PathBuf, Manifest)| {
         format!(
@@ -289,32 +337,31 @@ pub fn check_batch(shards: &[(PathBuf, Manifest)]) -> Result<Vec<String>, String
                 describe(foreign[0])
             )
         };
-        return Err(format!(
-            "error: {which} ({})\n  help: merge the shards of one batch only: run every shard on the same scenario files and target",
-            batch.difference(
+        return Err(BatchError::MixedBatches {
+            which,
+            difference: batch.difference(
                 other,
                 &members[0].0.display().to_string(),
-                &foreign[0].0.display().to_string()
-            )
-        ));
+                &foreign[0].0.display().to_string(),
+            ),
+        });
     }
     let n = shards[0].1.n;
     if let Some(other) = shards.iter().find(|s| s.1.n != n) {
-        return Err(format!(
-            "error: the shards disagree on the count: {} and {}\n  help: run every shard of a batch with the same N: --shard K/N, the Slurm --array size (SLURM_ARRAY_TASK_COUNT), the matrix size in STEWART_SHARD=K/N, or --shard-count N; then merge the N directories",
-            describe(&shards[0]),
-            describe(other)
-        ));
+        return Err(BatchError::CountDisagrees {
+            first: describe(&shards[0]),
+            other: describe(other),
+        });
     }
     let mut by_k: BTreeMap<usize, &(PathBuf, Manifest)> = BTreeMap::new();
     for shard in shards {
         if let Some(first) = by_k.insert(shard.1.k, shard) {
-            return Err(format!(
-                "error: more than one shard directory holds shard {}/{n}: {} and {}\n  help: merge each shard once",
-                shard.1.k,
-                first.0.display(),
-                shard.0.display()
-            ));
+            return Err(BatchError::DuplicateShard {
+                k: shard.1.k,
+                n,
+                first: first.0.clone(),
+                second: shard.0.clone(),
+            });
         }
     }
     let mut notes = Vec::new();
@@ -331,24 +378,24 @@ pub fn check_batch(shards: &[(PathBuf, Manifest)]) -> Result<Vec<String>, String
         );
         match m.state {
             State::Running => {
-                return Err(format!(
-                    "{}: error: shard {}/{n} (attempt {}{job}) did not finish: it failed, was cancelled or requeued and stopped, or is still running\n  help: {rerun}",
-                    dir.display(),
-                    m.k,
-                    m.attempt
-                ))
+                return Err(BatchError::NotFinished {
+                    dir: dir.clone(),
+                    k: m.k,
+                    n,
+                    attempt: m.attempt,
+                    job,
+                    rerun,
+                })
             }
             State::Overlapped => {
-                return Err(format!(
-                    "{}: error: shard {}/{n} was written by two attempts at once (attempts {}{job}); its files may mix them\n  help: {rerun}",
-                    dir.display(),
-                    m.k,
-                    m.overlapping
-                        .iter()
-                        .map(u32::to_string)
-                        .collect::<Vec<_>>()
-                        .join(" and ")
-                ))
+                return Err(BatchError::Overlapped {
+                    dir: dir.clone(),
+                    k: m.k,
+                    n,
+                    attempts: m.overlapping.clone(),
+                    job,
+                    rerun,
+                })
             }
             State::Complete if m.attempt > 1 => notes.push(format!(
                 "note: {}: shard {}/{n} ran {} times (requeued or re-run{job}); its last attempt finished and is merged",
@@ -364,15 +411,13 @@ pub fn check_batch(shards: &[(PathBuf, Manifest)]) -> Result<Vec<String>, String
         .map(|k| format!("{k}/{n}"))
         .collect();
     if !missing.is_empty() {
-        return Err(format!(
-            "error: shard {} missing: the {} directories given hold {} of the {n} shards of batch {}\n  help: a task that never ran leaves no directory; run each missing shard with the other shards' options, e.g. `stewart-run --shard {} --out DIR FILES` (FILES: the {} scenario file(s) in any shard.json; on Slurm inside `sbatch --wrap`), and merge all {n} directories",
-            missing.join(", "),
-            shards.len(),
-            shards.len(),
-            shards[0].1.batch.fingerprint(),
-            missing[0],
-            shards[0].1.batch.files.len()
-        ));
+        return Err(BatchError::Missing {
+            missing,
+            given: shards.len(),
+            n,
+            fingerprint: shards[0].1.batch.fingerprint(),
+            files: shards[0].1.batch.files.len(),
+        });
     }
     Ok(notes)
 }
@@ -400,6 +445,45 @@ mod tests {
             "SLURM_RESTART_COUNT" => Some(restarts.to_string()),
             _ => None,
         }
+    }
+
+    fn shard(dir: &str, k: usize, n: usize) -> (PathBuf, Manifest) {
+        let path = std::env::temp_dir().join(format!("check-batch-{}-{dir}", std::process::id()));
+        std::fs::create_dir_all(&path).unwrap();
+        ShardManifest::start(&path, batch(), (k, n), 2, attempt("0"))
+            .unwrap()
+            .finish()
+            .unwrap();
+        let manifest = read(&path).unwrap();
+        let _ = std::fs::remove_dir_all(&path);
+        (path, manifest)
+    }
+
+    #[test]
+    fn check_batch_names_the_missing_and_the_duplicated_shards() {
+        let (one, two, three) = (shard("a", 1, 3), shard("b", 2, 3), shard("c", 3, 3));
+        assert_eq!(
+            check_batch(&[one.clone(), two.clone(), three.clone()]),
+            Ok(vec![])
+        );
+        match check_batch(&[one.clone(), three.clone()]) {
+            Err(BatchError::Missing {
+                missing, given, n, ..
+            }) => {
+                assert_eq!((missing, given, n), (vec!["2/3".to_string()], 2, 3));
+            }
+            other => panic!("not a missing shard: {other:?}"),
+        }
+        let again = (std::env::temp_dir().join("another-dir"), one.1.clone());
+        match check_batch(&[one.clone(), two, again.clone(), three]) {
+            Err(BatchError::DuplicateShard {
+                k, first, second, ..
+            }) => {
+                assert_eq!((k, first, second), (1, one.0, again.0));
+            }
+            other => panic!("not a duplicated shard: {other:?}"),
+        }
+        assert_eq!(check_batch(&[]), Err(BatchError::NoShards));
     }
 
     #[test]

@@ -85,7 +85,7 @@ fn merge(args: &MergeArgs) -> Result<(Totals, bool), String> {
             crate::shard_manifest::read(dir).map_err(|e| e.to_string())?,
         ));
     }
-    for note in crate::shard_manifest::check_batch(&manifests)? {
+    for note in crate::shard_manifest::check_batch(&manifests).map_err(|e| e.to_string())? {
         eprintln!("{note}");
     }
     let mut texts = Vec::new();
