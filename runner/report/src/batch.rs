@@ -5,12 +5,16 @@
 //! compares the metrics with the baseline and checks the claims. Writing the files is
 //! [`write_outputs`].
 
-use super::baseline::{self, BaselineComparison, BaselineFile, TraceCheck};
-use super::figures::{self, scenario_plots, DrawnPlot};
-use super::paper::{self, ClaimData, ClaimOutcome, ClaimsFile};
+use super::batch_report::{BatchReport, PaperSection, ScenarioFigures};
+use super::error::{InputsError, NoClaims, ReportError};
+use super::figures::{self, scenario_plots};
+use super::paper;
+use super::reference_traces;
 use super::{html, junit, markdown, summary_json, ScenarioReport};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
+use stewart_exec::baseline::{self, BaselineComparison, BaselineFile, TraceCheck};
+use stewart_exec::paper_claims::{self, ClaimData, ClaimsFile, DEFAULT_CLAIMS_FILE};
 use stewart_exec::replay;
 use stewart_record::readback;
 use stewart_scenario::scenario::Scenario;
@@ -25,14 +29,7 @@ pub struct ReportInputs {
     pub baseline: Option<(PathBuf, BaselineFile)>,
     pub update_baseline: bool,
     /// The claims file and its content, or why there is none.
-    pub claims: Result<(PathBuf, ClaimsFile), String>,
-}
-
-/// Per scenario: its plots (their files written), or why it has none.
-#[derive(Debug, Default)]
-pub struct ScenarioFigures {
-    pub plots: Vec<DrawnPlot>,
-    pub note: Option<String>,
+    pub claims: Result<(PathBuf, ClaimsFile), NoClaims>,
 }
 
 /// One run's share of the report: only its small products (drawn plots, whose files are
@@ -45,7 +42,7 @@ pub struct RunShare {
     /// What the paper claims need of this run.
     pub claim_data: ClaimData,
     /// Files that could not be written: its plots, its reference traces (`--update-baseline`).
-    pub errors: Vec<String>,
+    pub errors: Vec<ReportError>,
 }
 
 /// Every signal the share of run `scenario` reads from its recording besides `t` — the
@@ -113,14 +110,19 @@ impl RunShare {
         let signals = signals_read(&report.name, inputs);
         let recording = match readback::read(&path, signals) {
             Ok(r) => r,
-            Err(why) => return RunShare::without_recording(report, &why, inputs),
+            Err(why) => return RunShare::without_recording(report, &why.to_string(), inputs),
         };
         let mut share = RunShare::default();
         if let Some((baseline_path, file)) = &inputs.baseline {
             if inputs.update_baseline {
                 share.errors.extend(
-                    baseline::write_traces(file, baseline_path, &report.name, &recording.trace)
-                        .err(),
+                    reference_traces::write_traces(
+                        file,
+                        baseline_path,
+                        &report.name,
+                        &recording.trace,
+                    )
+                    .err(),
                 );
             } else {
                 share.traces =
@@ -132,7 +134,7 @@ impl RunShare {
                 .metadata
                 .get("target")
                 .map_or(report.target.as_str(), String::as_str);
-            paper::gather(
+            paper_claims::gather(
                 claims,
                 &mut share.claim_data,
                 &report.name,
@@ -143,7 +145,7 @@ impl RunShare {
         }
         let plots_dir = inputs.out_dir.join("plots");
         let drawn = stewart_scenario::atomic_file::create_dir(&plots_dir)
-            .map_err(|e| format!("{}: cannot create: {e}", plots_dir.display()))
+            .map_err(ReportError::create_dir(&plots_dir))
             .and_then(|()| {
                 scenario_plots(&report.name, &recording.trace)
                     .iter()
@@ -187,27 +189,6 @@ impl RunShare {
     }
 }
 
-/// Everything the markdown and HTML reports show.
-#[derive(Debug)]
-pub struct BatchReport<'a> {
-    pub reports: &'a [ScenarioReport],
-    pub target: String,
-    /// Aligned with `reports`.
-    pub figures: Vec<ScenarioFigures>,
-    /// The claims file as given and the claims' outcomes, or why there are none.
-    pub paper: Result<(String, Vec<ClaimOutcome>), String>,
-    pub baseline: Option<BaselineComparison>,
-}
-
-impl BatchReport<'_> {
-    /// Whether the baseline comparison failed (drift, missing metric or trace).
-    pub fn baseline_failed(&self) -> bool {
-        self.baseline
-            .as_ref()
-            .is_some_and(|b| !b.updated && (b.has_failures() || b.traces.iter().any(|t| !t.pass)))
-    }
-}
-
 /// The cross-run part of the report: joins the runs' shares (aligned with `reports`), compares
 /// the metrics with the baseline and checks the paper claims. Returns the report and the
 /// shares' errors.
@@ -215,7 +196,7 @@ pub fn build<'a>(
     reports: &'a [ScenarioReport],
     shares: Vec<RunShare>,
     inputs: &ReportInputs,
-) -> (BatchReport<'a>, Vec<String>) {
+) -> (BatchReport<'a>, Vec<ReportError>) {
     let mut figures = Vec::with_capacity(reports.len());
     let mut claim_data = ClaimData::default();
     let mut traces = Vec::new();
@@ -237,10 +218,11 @@ pub fn build<'a>(
         }
     });
     let paper = match &inputs.claims {
-        Ok((path, claims)) => Ok((
-            path.display().to_string(),
-            paper::evaluate(claims, &claim_data, &inputs.target),
-        )),
+        Ok((path, claims)) => Ok(PaperSection {
+            file: path.display().to_string(),
+            claims: paper_claims::evaluate(claims, &claim_data, &inputs.target),
+            plots: paper::plots(claims, &claim_data),
+        }),
         Err(why) => Err(why.clone()),
     };
     let batch = BatchReport {
@@ -253,21 +235,20 @@ pub fn build<'a>(
     (batch, errors)
 }
 
-fn write(path: &Path, text: &str) -> Result<(), String> {
-    stewart_scenario::atomic_file::write(path, text)
-        .map_err(|e| format!("{}: cannot write: {e}", path.display()))
+fn write(path: &Path, text: &str) -> Result<(), ReportError> {
+    stewart_scenario::atomic_file::write(path, text).map_err(ReportError::write(path))
 }
 
 /// Writes `summary.json`, `junit.xml`, `report.md`, `report.html` and the claims' plots to
 /// the output directory, and the baseline file when it is being updated.
-pub fn write_outputs(batch: &BatchReport, inputs: &ReportInputs) -> Result<(), String> {
+pub fn write_outputs(batch: &BatchReport, inputs: &ReportInputs) -> Result<(), ReportError> {
     let out = &inputs.out_dir;
     write(
         &out.join("summary.json"),
         &summary_json(
             batch.reports,
             batch.baseline.as_ref(),
-            batch.paper.as_ref().ok().map(|p| p.1.as_slice()),
+            batch.paper.as_ref().ok().map(|p| p.claims.as_slice()),
         ),
     )?;
     write(
@@ -277,9 +258,9 @@ pub fn write_outputs(batch: &BatchReport, inputs: &ReportInputs) -> Result<(), S
     // The scenarios' plots were written with their shares; the claims' plots span runs.
     let plots_dir = out.join("plots");
     stewart_scenario::atomic_file::create_dir(&plots_dir)
-        .map_err(|e| format!("{}: cannot create: {e}", plots_dir.display()))?;
-    if let Ok((_, claims)) = &batch.paper {
-        for plot in claims.iter().flat_map(|c| c.plots.iter()) {
+        .map_err(ReportError::create_dir(&plots_dir))?;
+    if let Ok(paper) = &batch.paper {
+        for plot in paper.plots.iter().flatten() {
             plot.write_svg(&plots_dir)?;
         }
     }
@@ -292,9 +273,6 @@ pub fn write_outputs(batch: &BatchReport, inputs: &ReportInputs) -> Result<(), S
     Ok(())
 }
 
-/// Where the paper claims are read from when `--paper-claims` is not given.
-pub const DEFAULT_CLAIMS_FILE: &str = "reports/paper_claims.yaml";
-
 /// Reads the baseline and the claims file before anything runs, so that bad input stops the
 /// batch early. A missing baseline is an error unless it is being created
 /// (`--update-baseline`); a missing default claims file only leaves the paper section empty.
@@ -304,7 +282,7 @@ pub fn load_inputs(
     baseline: Option<&Path>,
     update_baseline: bool,
     claims: Option<&Path>,
-) -> Result<ReportInputs, String> {
+) -> Result<ReportInputs, InputsError> {
     let baseline = match baseline {
         None => None,
         Some(path) if update_baseline && !path.exists() => {
@@ -319,9 +297,7 @@ pub fn load_inputs(
             if path.exists() {
                 Ok((path.to_path_buf(), ClaimsFile::load(path)?))
             } else {
-                Err(format!(
-                    "No paper claims: {DEFAULT_CLAIMS_FILE} not found (run from the repository root or pass --paper-claims)."
-                ))
+                Err(NoClaims)
             }
         }
     };
@@ -341,7 +317,7 @@ pub fn report_batch(
     reports: &[ScenarioReport],
     shares: Vec<RunShare>,
     inputs: &ReportInputs,
-) -> Result<bool, String> {
+) -> Result<bool, ReportError> {
     let (batch, mut errors) = build(reports, shares, inputs);
     if let Err(e) = write_outputs(&batch, inputs) {
         errors.push(e);
@@ -370,7 +346,7 @@ pub fn report_batch(
     if errors.is_empty() {
         Ok(batch.baseline_failed())
     } else {
-        Err(errors.join("\n"))
+        Err(ReportError::Several(errors))
     }
 }
 
@@ -511,8 +487,12 @@ mod tests {
             batch.baseline_failed(),
             "the unchecked trace fails the baseline"
         );
-        let (_, claims) = batch.paper.as_ref().unwrap();
-        assert_eq!(claims[0].verdict, paper::ClaimVerdict::Holds, "{claims:?}");
+        let claims = &batch.paper.as_ref().unwrap().claims;
+        assert_eq!(
+            claims[0].verdict,
+            paper_claims::ClaimVerdict::Holds,
+            "{claims:?}"
+        );
         let _ = std::fs::remove_dir_all(&out);
     }
 
@@ -587,7 +567,7 @@ mod tests {
                 baseline_with_trace(&report.name, "z.csv"),
             )),
             update_baseline: false,
-            claims: Err("none".into()),
+            claims: Err(NoClaims),
         };
         let share = RunShare::isolated(&report, &inputs, || panic!("plot of nothing"));
         let note = share.figures.note.as_deref().unwrap();
@@ -613,17 +593,17 @@ mod tests {
             target: "sim".into(),
             baseline: Some((out.join("baseline.json"), file)),
             update_baseline: true,
-            claims: Err("none".into()),
+            claims: Err(NoClaims),
         };
         let share = RunShare::of(&report, Some(&scenario), &inputs(file.clone()));
         assert_eq!(share.errors.len(), 1, "{share:?}");
-        assert!(share.errors[0].contains("blocked"), "{share:?}");
+        assert!(share.errors[0].to_string().contains("blocked"), "{share:?}");
         assert_eq!(share.figures.plots.len(), 5);
         // Written where it can be: the CSV has the recorded pose.z, one row per sample.
         file.scenarios.get_mut(&report.name).unwrap().traces[0].file = good_csv.into();
         let share = RunShare::of(&report, Some(&scenario), &inputs(file));
         assert!(share.errors.is_empty(), "{share:?}");
-        let reference = super::super::trace_compare::read_csv(&out.join(good_csv)).unwrap();
+        let reference = stewart_exec::trace_compare::read_csv(&out.join(good_csv)).unwrap();
         let recorded =
             readback::read(&out.join("fig4_constant_voltage.mcap"), SignalId::all()).unwrap();
         let z: Vec<(f64, f64)> = recorded

@@ -6,19 +6,22 @@
 #[macro_use]
 extern crate stewart_scenario;
 
-pub mod baseline;
 pub mod batch;
 pub mod batch_output;
+pub mod batch_report;
+pub mod error;
 pub mod figures;
 pub mod html;
 pub mod junit;
 pub mod law_comparison;
 pub mod markdown;
 pub mod paper;
+pub mod reference_traces;
 pub mod summary;
 pub mod svg_plot;
 pub mod sweep_aggregate;
-pub mod trace_compare;
+#[cfg(test)]
+mod test_fixture;
 
 use std::fmt::Write as _;
 pub use stewart_exec::run_report::{ScenarioReport, Verdict};

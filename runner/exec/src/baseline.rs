@@ -13,12 +13,12 @@
 //! `--update-baseline` rewrites the file (sorted keys, fixed float format) keeping tolerances,
 //! trace specifications and scenarios that were not run.
 
-use super::trace_compare::{self, TraceDeviation};
-use super::ScenarioReport;
+use crate::metrics::Metrics;
+use crate::run_report::ScenarioReport;
+use crate::trace_compare::{self, TraceDeviation};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use stewart_exec::metrics::Metrics;
 use stewart_scenario::format::sig4;
 use stewart_scenario::signals::{SignalId, Trace, LEG_NUMBERS, POSE_AXES};
 
@@ -201,6 +201,12 @@ impl BaselineComparison {
     pub fn has_failures(&self) -> bool {
         self.failures().next().is_some()
     }
+
+    /// Whether the batch fails on the baseline (exit 1): a failing finding (drift, a missing
+    /// metric or trace) or a failed trace check. A rewritten baseline never fails.
+    pub fn failed(&self) -> bool {
+        !self.updated && (self.has_failures() || self.traces.iter().any(|t| !t.pass))
+    }
 }
 
 /// The flat metric map of a run: `final_pose.z`, `rms_error_leg_m.3`, `settling_time_s.z`,
@@ -250,23 +256,52 @@ fn lookup(map: &BTreeMap<String, Tolerance>, metric: &str) -> Option<Tolerance> 
     })
 }
 
+/// A baseline file that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum BaselineError {
+    #[error("{}: cannot read the baseline: {source}\n  help: create it with --update-baseline", path.display())]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}:{}:{}: error: not a valid baseline file: {source}\n  help: fix the JSON, or regenerate it with --update-baseline", path.display(), source.line(), source.column())]
+    Json {
+        path: PathBuf,
+        source: serde_json::Error,
+    },
+    #[error("{}: error: `{key}` must have finite abs ≥ 0 and rel ≥ 0, got abs {abs} rel {rel}", path.display())]
+    Tolerance {
+        path: PathBuf,
+        key: String,
+        abs: f64,
+        rel: f64,
+    },
+    #[error("{}: error: scenarios.{scenario}.traces: unknown signal `{signal}`; valid signals are {}", path.display(), stewart_scenario::signals::valid_signal_summary())]
+    TraceSignal {
+        path: PathBuf,
+        scenario: String,
+        signal: String,
+    },
+    #[error("{}: error: scenarios.{scenario}.traces ({signal}): tolerance and max_lag_s must be ≥ 0", path.display())]
+    TraceTolerance {
+        path: PathBuf,
+        scenario: String,
+        signal: String,
+    },
+}
+
 impl BaselineFile {
     /// Reads and checks a baseline file; errors name the file, line and what to do.
-    pub fn load(path: &Path) -> Result<BaselineFile, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            format!(
-                "{}: cannot read the baseline: {e}\n  help: create it with --update-baseline",
-                path.display()
-            )
+    pub fn load(path: &Path) -> Result<BaselineFile, BaselineError> {
+        let text = std::fs::read_to_string(path).map_err(|source| BaselineError::Read {
+            path: path.to_path_buf(),
+            source,
         })?;
-        let file: BaselineFile = serde_json::from_str(&text).map_err(|e| {
-            format!(
-                "{}:{}:{}: error: not a valid baseline file: {e}\n  help: fix the JSON, or regenerate it with --update-baseline",
-                path.display(),
-                e.line(),
-                e.column()
-            )
-        })?;
+        let file: BaselineFile =
+            serde_json::from_str(&text).map_err(|source| BaselineError::Json {
+                path: path.to_path_buf(),
+                source,
+            })?;
         let all_tolerances =
             std::iter::once(("tolerances.default".to_string(), file.tolerances.default))
                 .chain(
@@ -282,30 +317,29 @@ impl BaselineFile {
                 }));
         for (key, t) in all_tolerances {
             if !(t.abs >= 0.0 && t.rel >= 0.0 && t.abs.is_finite() && t.rel.is_finite()) {
-                return Err(format!(
-                    "{}: error: `{key}` must have finite abs ≥ 0 and rel ≥ 0, got abs {} rel {}",
-                    path.display(),
-                    t.abs,
-                    t.rel
-                ));
+                return Err(BaselineError::Tolerance {
+                    path: path.to_path_buf(),
+                    key,
+                    abs: t.abs,
+                    rel: t.rel,
+                });
             }
         }
         for (name, scenario) in &file.scenarios {
             for trace in &scenario.traces {
                 if SignalId::parse(&trace.signal).is_none() {
-                    return Err(format!(
-                        "{}: error: scenarios.{name}.traces: unknown signal `{}`; valid signals are {}",
-                        path.display(),
-                        trace.signal,
-                        stewart_scenario::signals::valid_signal_summary()
-                    ));
+                    return Err(BaselineError::TraceSignal {
+                        path: path.to_path_buf(),
+                        scenario: name.clone(),
+                        signal: trace.signal.clone(),
+                    });
                 }
                 if !(trace.tolerance >= 0.0 && trace.max_lag_s >= 0.0) {
-                    return Err(format!(
-                        "{}: error: scenarios.{name}.traces ({}): tolerance and max_lag_s must be ≥ 0",
-                        path.display(),
-                        trace.signal
-                    ));
+                    return Err(BaselineError::TraceTolerance {
+                        path: path.to_path_buf(),
+                        scenario: name.clone(),
+                        signal: trace.signal.clone(),
+                    });
                 }
             }
         }
@@ -516,7 +550,7 @@ pub fn check_traces(
             let run: Vec<(f64, f64)> = trace.series(signal).collect();
             let path = trace_path(baseline_path, spec);
             let (deviation, pass, message) = match trace_compare::read_csv(&path) {
-                Err(e) => (None, false, e),
+                Err(e) => (None, false, e.to_string()),
                 Ok(reference) => match trace_compare::compare(&run, &reference, spec.max_lag_s) {
                     None => (
                         None,
@@ -577,30 +611,6 @@ pub fn unchecked_traces(
             ),
         })
         .collect()
-}
-
-/// Writes the reference CSVs of the scenario's trace specifications from this run.
-pub fn write_traces(
-    baseline: &BaselineFile,
-    baseline_path: &Path,
-    scenario: &str,
-    trace: &Trace,
-) -> Result<(), String> {
-    let Some(expected) = baseline.scenarios.get(scenario) else {
-        return Ok(());
-    };
-    for spec in &expected.traces {
-        let signal = SignalId::parse(&spec.signal).expect("checked when loading");
-        let series: Vec<(f64, f64)> = trace.series(signal).collect();
-        let path = trace_path(baseline_path, spec);
-        if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir)
-                .map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
-        }
-        stewart_scenario::atomic_file::write(&path, trace_compare::csv_text(&spec.signal, &series))
-            .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
-    }
-    Ok(())
 }
 
 /// The baseline after this batch: every scenario that ran (without error) gets this run's
@@ -730,7 +740,15 @@ mod tests {
             trace
         };
         let path = dir.join("baseline.json");
-        write_traces(&file, &path, "a", &trace_with(0.0)).unwrap();
+        // The references are this run's own signals (as --update-baseline writes them).
+        let reference = trace_with(0.0);
+        for spec in &file.scenarios["a"].traces {
+            let signal = SignalId::parse(&spec.signal).unwrap();
+            let series: Vec<(f64, f64)> = reference.series(signal).collect();
+            let csv = trace_path(&path, spec);
+            std::fs::create_dir_all(csv.parent().unwrap()).unwrap();
+            std::fs::write(&csv, trace_compare::csv_text(&spec.signal, &series)).unwrap();
+        }
         let checks = check_traces(&file, &path, "a", &trace_with(0.0));
         assert_eq!(checks.len(), 2);
         assert!(checks.iter().all(|c| c.pass), "{checks:?}");
