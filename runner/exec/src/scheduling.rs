@@ -9,7 +9,8 @@
 //! What it asks for: SCHED_FIFO at [`FIFO_PRIORITY`] (50 of 1–99: above every normal thread,
 //! below the kernel's own real-time threads), and `mlockall(MCL_CURRENT | MCL_FUTURE)` so that
 //! a page fault does not stall the loop — the memory lock only where the lock cannot make a
-//! later allocation fail (CAP_IPC_LOCK, or an unlimited RLIMIT_MEMLOCK).
+//! later allocation fail (CAP_IPC_LOCK, or an unlimited RLIMIT_MEMLOCK) — and a CPU wake-up
+//! latency of 0 (`/dev/cpu_dma_latency`, as cyclictest does) so that no CPU sleeps deeply.
 //!
 //! The fallback: without the permission (root, CAP_SYS_NICE, or an RLIMIT_RTPRIO of at least
 //! 50) the thread stays under the normal scheduler and the run goes on; [`Scheduling::name`]
@@ -49,6 +50,7 @@ impl RealTimeThread {
     /// memory where permitted; falls back to the normal scheduler otherwise.
     pub fn enter() -> RealTimeThread {
         lock_memory();
+        hold_cpus_awake();
         let thread = unsafe { libc::pthread_self() };
         let mut policy: libc::c_int = 0;
         let mut earlier = libc::sched_param { sched_priority: 0 };
@@ -99,6 +101,27 @@ pub fn make_process_real_time(pid: u32) -> Scheduling {
     } else {
         Scheduling::Normal
     }
+}
+
+/// The process's PM QoS request for a CPU wake-up latency of 0 µs (`/dev/cpu_dma_latency`),
+/// held from the first real-time thread until the process exits; `None` where not permitted.
+static CPU_LATENCY_REQUEST: std::sync::OnceLock<Option<std::fs::File>> = std::sync::OnceLock::new();
+
+/// Asks the kernel to keep the CPUs out of idle states that are slow to leave, for as long as the
+/// process lives: the request (`0` µs written to `/dev/cpu_dma_latency`) holds while its file
+/// stays open. Why: in a virtual machine an idle vCPU halts and waits for the host to resume
+/// it, milliseconds at times, so a quiet machine delays every byte a sleeping reader waits for.
+/// Without the permission (root) nothing changes.
+fn hold_cpus_awake() {
+    CPU_LATENCY_REQUEST.get_or_init(|| {
+        use std::io::Write as _;
+        let mut file = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/cpu_dma_latency")
+            .ok()?;
+        file.write_all(&0i32.to_ne_bytes()).ok()?;
+        Some(file)
+    });
 }
 
 /// `mlockall(MCL_CURRENT | MCL_FUTURE)` when the lock cannot make a later allocation fail: with
@@ -159,6 +182,26 @@ mod tests {
         })
         .join()
         .unwrap();
+    }
+
+    /// Where the request is permitted (root, as CI runs), the kernel's CPU latency target is 0.
+    #[test]
+    fn a_real_time_thread_keeps_the_cpus_awake_where_permitted() {
+        let _guard = RealTimeThread::enter();
+        let held = CPU_LATENCY_REQUEST.get().expect("enter asks").is_some();
+        assert_eq!(
+            held,
+            std::fs::File::open("/dev/cpu_dma_latency").is_ok() && is_root()
+        );
+        if held {
+            let value = std::fs::read("/dev/cpu_dma_latency").unwrap();
+            assert_eq!(value.get(..4), Some(&0i32.to_ne_bytes()[..]), "{value:?}");
+        }
+    }
+
+    fn is_root() -> bool {
+        // SAFETY: geteuid has no preconditions.
+        unsafe { libc::geteuid() == 0 }
     }
 
     #[test]
