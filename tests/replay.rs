@@ -315,6 +315,18 @@ impl Viewer {
 
     /// Stops the viewer as Ctrl-C does (it finishes the file) and reads what it received.
     fn stop(&mut self) -> RrdContents {
+        // The sender has finished, but the viewer may still be taking in what it sent: wait
+        // until its file has not grown for a second, so that Ctrl-C cuts nothing.
+        let size = |path: &Path| std::fs::metadata(path).map_or(0, |m| m.len());
+        let deadline = Instant::now() + STEP_TIMEOUT;
+        let (mut last, mut since) = (size(&self.rrd), Instant::now());
+        while since.elapsed() < Duration::from_secs(1) && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(100));
+            let now = size(&self.rrd);
+            if now != last {
+                (last, since) = (now, Instant::now());
+            }
+        }
         assert_eq!(self.signal(libc::SIGINT), 0, "SIGINT to the viewer");
         let deadline = Instant::now() + STEP_TIMEOUT;
         while self.child.try_wait().unwrap().is_none() {
