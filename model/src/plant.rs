@@ -1267,24 +1267,8 @@ impl Plant {
                 0.0
             }
         });
-        if s.rate.iter().all(|&r| r == 0.0) && bound.iter().all(|&b| b > 0.0) {
-            let needed = match *statics {
-                Some(needed) => needed,
-                None => {
-                    let mut needed = [0.0; 6];
-                    for i in 0..6 {
-                        needed[i] = terms.bias[i] + terms.gravity[i];
-                    }
-                    let needed = lu_solve6_transposed(&terms.jacobian, &needed)
-                        .map_err(|_| DivergenceReason::SingularJacobian)?;
-                    *statics = Some(needed);
-                    needed
-                }
-            };
-            let held: [f64; 6] = std::array::from_fn(|i| needed[i] - leg_force[i]);
-            if (0..6).all(|i| held[i].abs() < bound[i]) {
-                return Ok(FrictionStep::stuck(held));
-            }
+        if let Some(held) = self.held_by_friction(s, terms, leg_force, &bound, statics)? {
+            return Ok(FrictionStep::stuck(held));
         }
         let mut local = Ldlt6::ZERO;
         let factor = match start {
