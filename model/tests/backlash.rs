@@ -2,6 +2,9 @@
 //! motor makes when it reverses equals the band's width `b`, the energy balance holds with the
 //! inelastic impacts' Carnot loss booked, and a zero width is the rigid plant bit for bit.
 
+mod common;
+
+use common::effects::{plant_at_home, reverse_leg_1};
 use stewart_model::{Backlash, BacklashSensor, Integrator, Params, Plant, PlantOptions};
 
 fn plant(params: &Params, h: f64, width_m: [f64; 6]) -> Plant {
@@ -12,36 +15,17 @@ fn plant(params: &Params, h: f64, width_m: [f64; 6]) -> Plant {
         },
         ..PlantOptions::default()
     };
-    let home = params.home.as_pose();
-    Plant::with_options(params, Integrator::Exponential, h, home, [0.0; 6], options).unwrap()
+    plant_at_home(params, h, options)
 }
 
-/// Without gravity the platform rests with leg 1's nut on its lower flank; −0.5 V on leg 1
-/// reverses its drive: the motor (the encoder) travels back across the band before the leg
-/// moves. Then 0 V: the motor brakes, the leg side coasts across the band and hits the lower
-/// flank. Returns the plant and the encoder travel at which the leg first moved (> 1 nm).
-/// A width of 0 is the rigid plant.
-fn reverse_leg_1(h: f64, width_m: f64) -> (Plant, f64) {
+/// [`reverse_leg_1`] at −0.5 V; a width of 0 is the rigid plant.
+fn reverse_leg_1_at(h: f64, width_m: f64) -> (Plant, f64) {
     let params = Params {
         gravity_m_s2: 0.0,
         ..Params::default()
     };
-    let mut p = plant(&params, h, [width_m, 0.0, 0.0, 0.0, 0.0, 0.0]);
-    let leg_0 = p.outputs().leg_length_m[0];
-    let encoder_0 = p.outputs().measured_leg_length_m[0];
-    let n = (0.3 / h).round() as usize;
-    let mut travel = None;
-    for k in 0..n {
-        let v = if k < n / 3 { -0.5 } else { 0.0 };
-        p.step(&[v, 0.0, 0.0, 0.0, 0.0, 0.0], h).unwrap();
-        let o = p.outputs();
-        let gap = p.backlash_gap_m()[0];
-        assert!(gap.abs() <= 0.5 * width_m, "gap {gap} outside the band");
-        if travel.is_none() && (o.leg_length_m[0] - leg_0).abs() > 1e-9 {
-            travel = Some(encoder_0 - o.measured_leg_length_m[0]);
-        }
-    }
-    (p, travel.expect("the leg never moved"))
+    let p = plant(&params, h, [width_m, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    reverse_leg_1(p, h, -0.5, width_m)
 }
 
 #[test]
@@ -50,7 +34,7 @@ fn the_dead_travel_on_reversal_equals_the_band_width() {
     let encoder_count =
         d.screw.lead_m / (d.drive.gear_ratio * f64::from(d.drive.encoder_counts_per_motor_rev));
     for (h, b, counts) in [(1e-4, 1e-4, 2.0), (1e-5, 1e-4, 1.0), (1e-4, 2e-4, 2.0)] {
-        let (_, travel) = reverse_leg_1(h, b);
+        let (_, travel) = reverse_leg_1_at(h, b);
         // Within an encoder count and the motor's travel in one plant step (< 0.3 µm here).
         assert!(
             (travel - b).abs() <= counts * encoder_count,
@@ -66,8 +50,8 @@ fn the_dead_travel_on_reversal_equals_the_band_width() {
 #[test]
 fn the_energy_balance_holds_with_the_impact_loss() {
     let h = 1e-5;
-    let (backlash, _) = reverse_leg_1(h, 1e-4);
-    let (rigid, _) = reverse_leg_1(h, 0.0);
+    let (backlash, _) = reverse_leg_1_at(h, 1e-4);
+    let (rigid, _) = reverse_leg_1_at(h, 0.0);
     let with = backlash.energy();
     let scheme = rigid.energy().balance_residual_j();
     assert!(with.backlash_impact_loss_j > 1e-5, "{with:?}");

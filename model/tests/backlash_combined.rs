@@ -7,26 +7,18 @@
 // Index loops over 6-element arrays mirror the formulas.
 #![allow(clippy::needless_range_loop)]
 
-use stewart_model::{
-    hold_voltages, ActuatorConstants, Backlash, Driver, Integrator, Params, Plant, PlantOptions,
-    ScrewFriction,
+mod common;
+
+use common::effects::{
+    plant_at_home, reverse_leg_1, screw_friction_on_every_leg, CurrentLimitCheck, STATIC_N,
 };
-
-const STATIC_N: f64 = 20.0;
-const COULOMB_N: f64 = 12.0;
-const STRIBECK_M_S: f64 = 1e-3;
-
-fn friction() -> ScrewFriction {
-    ScrewFriction {
-        coulomb_n: [COULOMB_N; 6],
-        static_n: [STATIC_N; 6],
-        stribeck_velocity_m_s: [STRIBECK_M_S; 6],
-    }
-}
+use stewart_model::{
+    hold_voltages, ActuatorConstants, Backlash, Driver, Params, Plant, PlantOptions,
+};
 
 fn plant(params: &Params, h: f64, width_m: [f64; 6], limit_a: f64) -> Plant {
     let options = PlantOptions {
-        screw_friction: friction(),
+        screw_friction: screw_friction_on_every_leg(),
         driver: Driver {
             current_limit_a: [limit_a; 6],
             ..Driver::default()
@@ -37,35 +29,19 @@ fn plant(params: &Params, h: f64, width_m: [f64; 6], limit_a: f64) -> Plant {
         },
         ..PlantOptions::default()
     };
-    let home = params.home.as_pose();
-    Plant::with_options(params, Integrator::Exponential, h, home, [0.0; 6], options).unwrap()
+    plant_at_home(params, h, options)
 }
 
-/// Without gravity, with friction on every leg (and a current limit `limit_a`, 0 for none):
-/// −1 V on leg 1 for 0.1 s reverses it (its motor crosses the band against its friction
-/// before the leg moves), then 0 V (the motor sticks, the leg side coasts across the band).
-/// Returns the plant and the encoder travel at which the leg first moved (> 1 nm).
-fn reverse_leg_1(h: f64, width_m: f64, limit_a: f64) -> (Plant, f64) {
+/// [`reverse_leg_1`] at −1 V with friction on every leg and a current limit `limit_a` (0 for
+/// none): its motor crosses the band against its friction before the leg moves, then at 0 V
+/// it sticks while the leg side coasts across the band.
+fn reverse_leg_1_at(h: f64, width_m: f64, limit_a: f64) -> (Plant, f64) {
     let params = Params {
         gravity_m_s2: 0.0,
         ..Params::default()
     };
-    let mut p = plant(&params, h, [width_m, 0.0, 0.0, 0.0, 0.0, 0.0], limit_a);
-    let leg_0 = p.outputs().leg_length_m[0];
-    let encoder_0 = p.outputs().measured_leg_length_m[0];
-    let n = (0.3 / h).round() as usize;
-    let mut travel = None;
-    for k in 0..n {
-        let v = if k < n / 3 { -1.0 } else { 0.0 };
-        p.step(&[v, 0.0, 0.0, 0.0, 0.0, 0.0], h).unwrap();
-        let o = p.outputs();
-        let gap = p.backlash_gap_m()[0];
-        assert!(gap.abs() <= 0.5 * width_m, "gap {gap} outside the band");
-        if travel.is_none() && (o.leg_length_m[0] - leg_0).abs() > 1e-9 {
-            travel = Some(encoder_0 - o.measured_leg_length_m[0]);
-        }
-    }
-    (p, travel.expect("the leg never moved"))
+    let p = plant(&params, h, [width_m, 0.0, 0.0, 0.0, 0.0, 0.0], limit_a);
+    reverse_leg_1(p, h, -1.0, width_m)
 }
 
 /// With friction the motor must overcome its Coulomb level to cross the band, and the leg
@@ -82,7 +58,7 @@ fn the_dead_travel_is_the_band_width_with_friction() {
         (1e-4, 2e-4, 0.0, 2.0),
         (1e-4, 2e-4, 0.15, 2.0),
     ] {
-        let (p, travel) = reverse_leg_1(h, b, limit_a);
+        let (p, travel) = reverse_leg_1_at(h, b, limit_a);
         assert!(
             (travel - b).abs() <= counts * encoder_count,
             "h {h}, limit {limit_a} A: dead travel {travel} m for b = {b} m"
@@ -100,8 +76,8 @@ fn the_dead_travel_is_the_band_width_with_friction() {
 fn the_energy_balance_holds_with_friction_and_the_current_limit() {
     for limit_a in [0.0, 0.15] {
         let deficit = |h: f64| {
-            let (backlash, _) = reverse_leg_1(h, 1e-4, limit_a);
-            let (rigid, _) = reverse_leg_1(h, 0.0, limit_a);
+            let (backlash, _) = reverse_leg_1_at(h, 1e-4, limit_a);
+            let (rigid, _) = reverse_leg_1_at(h, 0.0, limit_a);
             let with = backlash.energy();
             let scheme = rigid.energy().balance_residual_j();
             assert!(with.backlash_impact_loss_j > 1e-5, "{with:?}");
@@ -150,7 +126,7 @@ fn the_current_limit_holds_with_backlash_and_friction() {
     let limit_a = 0.1 * supply / a.resistance_ohm;
     let b = 2e-4;
     let mut p = plant(&params, h, [b; 6], limit_a);
-    let decay = (-h * a.resistance_ohm / a.inductance_h).exp();
+    let eq8 = CurrentLimitCheck::new(&params, h, limit_a);
     let pattern = [supply, supply, -supply, supply, supply, 0.5 * supply];
     let (mut limiting_steps, mut free_steps, mut crossings) = (0, 0, 0);
     let mut last_flank = p.backlash_gap_m();
@@ -163,21 +139,11 @@ fn the_current_limit_holds_with_backlash_and_friction() {
         let applied = p.applied_voltages_v();
         let motor_rate = p.backlash_motor_rate_m_s();
         let gap = p.backlash_gap_m();
+        let limiting = p.current_limiting();
         for i in 0..6 {
-            let current = after.current_a[i];
-            assert!(
-                current.abs() <= limit_a * (1.0 + 1e-12),
-                "leg {i}: {current} A"
-            );
-            let steady = (applied[i] - a.back_emf_v_s_per_m * motor_rate[i]) / a.resistance_ohm;
-            let closed_form = steady + (before.current_a[i] - steady) * decay;
-            assert!(
-                (closed_form - current).abs() < 1e-9 * limit_a,
-                "leg {i}: {current} A, closed form {closed_form} A"
-            );
-            if p.current_limiting()[i] {
+            let currents = (before.current_a[i], after.current_a[i]);
+            if eq8.assert_step(i, currents, applied[i], motor_rate[i], limiting[i]) {
                 limiting_steps += 1;
-                assert!((current.abs() - limit_a).abs() < 1e-12 * limit_a);
             }
             assert!(gap[i].abs() <= 0.5 * b);
             if gap[i].abs() < 0.5 * b {

@@ -4,6 +4,9 @@
 // Index loops over 6-element arrays mirror the formulas.
 #![allow(clippy::needless_range_loop)]
 
+mod common;
+
+use common::effects::CurrentLimitCheck;
 use stewart_model::{
     ActuatorConstants, Driver, Integrator, ModelError, Params, Plant, PlantOptions,
 };
@@ -52,7 +55,7 @@ fn current_never_exceeds_the_limit_and_equals_it_while_limiting() {
     let limit_a = 0.1 * stall_a;
     let mut plant = plant_with(limited(limit_a), Integrator::Exponential).unwrap();
     let model = plant.model().clone();
-    let decay = (-H * a.resistance_ohm / a.inductance_h).exp();
+    let eq8 = CurrentLimitCheck::new(&params, H, limit_a);
     let command = [supply, supply, -supply, supply, supply, 0.5 * supply];
     let (mut limiting_steps, mut free_steps) = (0, 0);
     for _ in 0..300 {
@@ -63,20 +66,9 @@ fn current_never_exceeds_the_limit_and_equals_it_while_limiting() {
         let applied = plant.applied_voltages_v();
         let limiting = plant.current_limiting();
         for i in 0..6 {
-            let current = after.current_a[i];
-            assert!(
-                current.abs() <= limit_a * (1.0 + 1e-12),
-                "leg {i}: {current} A beyond {limit_a} A"
-            );
-            let steady = (applied[i] - a.back_emf_v_s_per_m * leg_rate_next[i]) / a.resistance_ohm;
-            let closed_form = steady + (before.current_a[i] - steady) * decay;
-            assert!(
-                (closed_form - current).abs() < 1e-9 * limit_a,
-                "leg {i}: eq. 8 gives {closed_form} A, the plant {current} A"
-            );
-            if limiting[i] {
+            let currents = (before.current_a[i], after.current_a[i]);
+            if eq8.assert_step(i, currents, applied[i], leg_rate_next[i], limiting[i]) {
                 limiting_steps += 1;
-                assert!((current.abs() - limit_a).abs() < 1e-12 * limit_a);
                 assert!(applied[i].abs() < command[i].abs());
             } else {
                 free_steps += 1;

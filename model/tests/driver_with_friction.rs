@@ -5,36 +5,22 @@
 // Index loops over 6-element arrays mirror the formulas.
 #![allow(clippy::needless_range_loop)]
 
-use stewart_model::{
-    hold_voltages, ActuatorConstants, Driver, Integrator, Params, Plant, PlantOptions,
-    ScrewFriction,
-};
+mod common;
+
+use common::effects::{plant_at_home, screw_friction_on_every_leg, CurrentLimitCheck, STATIC_N};
+use stewart_model::{hold_voltages, ActuatorConstants, Driver, Params, Plant, PlantOptions};
 
 const H: f64 = 1e-3;
-const STATIC_N: f64 = 20.0;
-const COULOMB_N: f64 = 12.0;
-const STRIBECK_M_S: f64 = 1e-3;
-
-fn friction() -> ScrewFriction {
-    ScrewFriction {
-        coulomb_n: [COULOMB_N; 6],
-        static_n: [STATIC_N; 6],
-        stribeck_velocity_m_s: [STRIBECK_M_S; 6],
-    }
-}
-
 fn plant(limit_a: f64) -> Plant {
-    let params = Params::default();
     let options = PlantOptions {
-        screw_friction: friction(),
+        screw_friction: screw_friction_on_every_leg(),
         driver: Driver {
             current_limit_a: [limit_a; 6],
             ..Driver::default()
         },
         ..PlantOptions::default()
     };
-    let home = params.home.as_pose();
-    Plant::with_options(&params, Integrator::Exponential, H, home, [0.0; 6], options).unwrap()
+    plant_at_home(&Params::default(), H, options)
 }
 
 /// Full-supply commands on every leg (two of them braking): every plant step's current is
@@ -49,8 +35,8 @@ fn the_limit_holds_and_the_friction_sticks_and_slips_by_its_rules() {
     let limit_a = 0.1 * supply / a.resistance_ohm;
     let mut plant = plant(limit_a);
     let model = plant.model().clone();
-    let levels = friction();
-    let decay = (-H * a.resistance_ohm / a.inductance_h).exp();
+    let levels = screw_friction_on_every_leg();
+    let eq8 = CurrentLimitCheck::new(&params, H, limit_a);
     let command = [supply, supply, -supply, supply, supply, 0.5 * supply];
     let (mut limiting_steps, mut slipping_steps) = (0, 0);
     for _ in 0..300 {
@@ -63,17 +49,9 @@ fn the_limit_holds_and_the_friction_sticks_and_slips_by_its_rules() {
         let limiting = plant.current_limiting();
         let lambda = plant.screw_friction_force_n();
         for i in 0..6 {
-            let current = after.current_a[i];
-            assert!(
-                current.abs() <= limit_a * (1.0 + 1e-12),
-                "leg {i}: {current} A"
-            );
-            let steady = (applied[i] - a.back_emf_v_s_per_m * leg_rate_next[i]) / a.resistance_ohm;
-            let closed_form = steady + (before.current_a[i] - steady) * decay;
-            assert!((closed_form - current).abs() < 1e-9 * limit_a);
-            if limiting[i] {
+            let currents = (before.current_a[i], after.current_a[i]);
+            if eq8.assert_step(i, currents, applied[i], leg_rate_next[i], limiting[i]) {
                 limiting_steps += 1;
-                assert!((current.abs() - limit_a).abs() < 1e-12 * limit_a);
             }
             let level = levels.level_n(i, rate_before[i]);
             assert!(lambda[i].abs() <= level * (1.0 + 1e-12));
@@ -136,7 +114,7 @@ fn dead_time_reduces_the_voltage_by_its_closed_form() {
     let home = params.home.as_pose();
     let (dead_time_s, frequency_hz) = (1e-6, 20e3);
     let options = PlantOptions {
-        screw_friction: friction(),
+        screw_friction: screw_friction_on_every_leg(),
         driver: Driver {
             dead_time_s: [dead_time_s; 6],
             pwm_frequency_hz: [frequency_hz; 6],
@@ -144,8 +122,7 @@ fn dead_time_reduces_the_voltage_by_its_closed_form() {
         },
         ..PlantOptions::default()
     };
-    let mut p =
-        Plant::with_options(&params, Integrator::Exponential, H, home, [0.0; 6], options).unwrap();
+    let mut p = plant_at_home(&params, H, options);
     let hold = hold_voltages(&params, &home).unwrap();
     let loss_v = 2.0 * dead_time_s * frequency_hz * supply;
     assert!((loss_v - 0.48).abs() < 1e-12);

@@ -8,31 +8,13 @@
 
 mod common;
 
-use common::{max_rel_diff, reachable};
+use common::{max_rel_diff, reachable, Random};
 use nalgebra::{Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 use stewart_model::linalg::{
     cholesky_solve6, cross3, lu_singular6, lu_solve6, lu_solve6_transposed, mat3_vec, mat6_t_vec,
     mat6_vec, Mat6,
 };
 use stewart_model::{inverse_kinematics, orientation_quaternion, rotation_matrix, Model, Params};
-
-/// Deterministic uniform numbers (SplitMix64).
-struct Random(u64);
-
-impl Random {
-    fn uniform(&mut self, low: f64, high: f64) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        low + (high - low) * (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn six(&mut self, half_widths: [f64; 6], centre: [f64; 6]) -> [f64; 6] {
-        std::array::from_fn(|i| centre[i] + self.uniform(-half_widths[i], half_widths[i]))
-    }
-}
 
 fn matrix6(m: &Mat6) -> Matrix6<f64> {
     Matrix6::from_fn(|i, j| m[i][j])

@@ -9,7 +9,7 @@
 
 mod common;
 
-use common::{flatten, max_rel_diff, reachable};
+use common::{flatten, max_rel_diff, reachable, Random};
 use nalgebra::{Matrix6, Vector6};
 use stewart_model::{
     check_pose, euler_rate_matrix, motor_force_needed_n, pose_clearances, rotation_matrix,
@@ -59,23 +59,7 @@ fn solve(a: &M6, b: &[f64; 6]) -> Option<[f64; 6]> {
     matrix6(a).lu().solve(&Vector6::from(*b)).map(Into::into)
 }
 
-/// Deterministic uniform numbers (SplitMix64).
-struct Random(u64);
-
 impl Random {
-    fn uniform(&mut self, low: f64, high: f64) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        low + (high - low) * (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn six(&mut self, half_widths: [f64; 6], centre: [f64; 6]) -> [f64; 6] {
-        std::array::from_fn(|i| centre[i] + self.uniform(-half_widths[i], half_widths[i]))
-    }
-
     fn pose(&mut self, params: &Params) -> [f64; 6] {
         loop {
             let pose = self.six(

@@ -4,39 +4,24 @@
 // Index loops over 6-element arrays mirror the formulas.
 #![allow(clippy::needless_range_loop)]
 
+mod common;
+
+use common::effects::{
+    plant_at_home, screw_friction_on_every_leg, COULOMB_N, STATIC_N, STRIBECK_M_S,
+};
 use stewart_model::{
     hold_voltages, ActuatorConstants, Integrator, ModelError, Params, Plant, PlantOptions,
     ScrewFriction,
 };
 
 const H: f64 = 1e-3;
-const STATIC_N: f64 = 20.0;
-const COULOMB_N: f64 = 12.0;
-const STRIBECK_M_S: f64 = 1e-3;
-
-fn friction_on_every_leg() -> ScrewFriction {
-    ScrewFriction {
-        coulomb_n: [COULOMB_N; 6],
-        static_n: [STATIC_N; 6],
-        stribeck_velocity_m_s: [STRIBECK_M_S; 6],
-    }
-}
 
 fn plant_with(friction: ScrewFriction, h: f64) -> Plant {
-    let params = Params::default();
     let options = PlantOptions {
         screw_friction: friction,
         ..PlantOptions::default()
     };
-    Plant::with_options(
-        &params,
-        Integrator::Exponential,
-        h,
-        params.home.as_pose(),
-        [0.0; 6],
-        options,
-    )
-    .unwrap()
+    plant_at_home(&Params::default(), h, options)
 }
 
 /// `R·F/(K_t/K_a)`: the steady voltage whose stall current pushes a leg with force F.
@@ -58,7 +43,7 @@ fn stiction_holds_the_platform_exactly_without_chattering() {
     let hold = hold_voltages(&Params::default(), &Params::default().home.as_pose()).unwrap();
     let hold_force_n = hold[0] / volts_for_force(1.0);
     for volts in [[0.0; 6], hold] {
-        let mut plant = plant_with(friction_on_every_leg(), H);
+        let mut plant = plant_with(screw_friction_on_every_leg(), H);
         plant.step(&volts, 0.1).unwrap();
         let settled = plant.screw_friction_force_n();
         for _ in 0..100 {
@@ -90,7 +75,7 @@ fn breakaway_voltage_equals_the_closed_form() {
             for (offset_v, should_move) in [(-1e-3, false), (1e-3, true)] {
                 let mut volts = hold;
                 volts[leg] = breakaway_v + direction * offset_v;
-                let mut plant = plant_with(friction_on_every_leg(), H);
+                let mut plant = plant_with(screw_friction_on_every_leg(), H);
                 let periods = if should_move { 10 } else { 100 };
                 for _ in 0..periods {
                     plant.step(&volts, 0.01).unwrap();
@@ -152,7 +137,7 @@ fn slow_ramp_sticks_and_slips_at_the_predicted_forces() {
     let params = Params::default();
     let hold = hold_voltages(&params, &params.home.as_pose()).unwrap();
     let per_newton_v = volts_for_force(1.0);
-    let mut plant = plant_with(friction_on_every_leg(), H);
+    let mut plant = plant_with(screw_friction_on_every_leg(), H);
     let period = 0.001;
     let step_v = 0.2 * period;
     let up_v = hold[0] + per_newton_v * STATIC_N;
@@ -213,7 +198,7 @@ fn slow_ramp_sticks_and_slips_at_the_predicted_forces() {
 /// h = 10 µs on this run, with or without friction).
 #[test]
 fn dry_friction_loss_closes_the_energy_balance() {
-    let mut plant = plant_with(friction_on_every_leg(), 1e-6);
+    let mut plant = plant_with(screw_friction_on_every_leg(), 1e-6);
     let hold = hold_voltages(&Params::default(), &Params::default().home.as_pose()).unwrap();
     for k in 0..60 {
         let (volts, sixth) = if k < 40 {
@@ -256,7 +241,7 @@ fn zero_friction_is_bit_identical_and_legs_are_independent() {
     };
     let reference = run(ScrewFriction::default());
     assert_eq!(run(ScrewFriction::default()), reference);
-    let mut zero = friction_on_every_leg();
+    let mut zero = screw_friction_on_every_leg();
     zero.coulomb_n = [0.0; 6];
     zero.static_n = [0.0; 6];
     assert_eq!(run(zero), reference);
@@ -273,7 +258,7 @@ fn zero_friction_is_bit_identical_and_legs_are_independent() {
 fn friction_is_refused_for_other_integrators_and_bad_levels() {
     let params = Params::default();
     let options = PlantOptions {
-        screw_friction: friction_on_every_leg(),
+        screw_friction: screw_friction_on_every_leg(),
         ..PlantOptions::default()
     };
     let home = params.home.as_pose();

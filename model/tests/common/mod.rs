@@ -1,5 +1,8 @@
-//! Helpers shared by the integration tests: workspace poses for proptest, finite differences.
+//! Helpers shared by the integration tests: workspace poses for proptest, finite differences,
+//! and the effect tests' set-ups ([`effects`]).
 #![allow(dead_code)]
+
+pub mod effects;
 
 use proptest::prelude::*;
 use stewart_model::{check_stroke, inverse_kinematics, Geometry, Params};
@@ -70,4 +73,23 @@ pub fn max_rel_diff(value: &[f64], reference: &[f64]) -> f64 {
 
 pub fn flatten(m: &[[f64; 6]; 6]) -> Vec<f64> {
     m.iter().flat_map(|r| r.iter().copied()).collect()
+}
+
+/// Deterministic uniform numbers (SplitMix64).
+pub struct Random(pub u64);
+
+impl Random {
+    pub fn uniform(&mut self, low: f64, high: f64) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        low + (high - low) * (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Six numbers, each uniform within `centre ± half_widths`.
+    pub fn six(&mut self, half_widths: [f64; 6], centre: [f64; 6]) -> [f64; 6] {
+        std::array::from_fn(|i| centre[i] + self.uniform(-half_widths[i], half_widths[i]))
+    }
 }
