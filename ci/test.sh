@@ -19,7 +19,34 @@ if [ $# -gt 0 ]; then
   JOBS=("$@")
 fi
 job() { [[ " ${JOBS[*]} " == *" $1 "* ]]; }
-step() { printf '\n==> %s\n' "$*"; }
+# Each step's wall time and the CPU time of its finished processes (user + system), printed as
+# a table at the end: what a CI run's minutes go to.
+TICKS="$(getconf CLK_TCK)"
+STEP_LOG="$(mktemp)"
+step_name=""; step_wall=0; step_cpu=0
+children_cpu() { awk -v t="$TICKS" '{ printf "%.1f", ($16 + $17) / t }' "/proc/$$/stat"; }
+end_step() {
+  [ -n "$step_name" ] || return 0
+  local cpu; cpu="$(children_cpu)"
+  awk -v w="$((SECONDS - step_wall))" -v c="$cpu" -v c0="$step_cpu" -v n="$step_name" \
+    'BEGIN { printf "%6d s %8.1f CPU-s  %s\n", w, c - c0, n }' >> "$STEP_LOG"
+}
+step() {
+  end_step
+  step_name="$*"; step_wall=$SECONDS; step_cpu="$(children_cpu)"
+  printf '\n==> %s\n' "$*"
+}
+report_steps() {
+  local status=$?
+  end_step
+  printf '\n==> time per step (wall, CPU of its finished processes; %s CPUs, load %s)\n' \
+    "$(nproc)" "$(cut -d' ' -f1-3 /proc/loadavg)"
+  cat "$STEP_LOG"
+  printf '%6d s in all\n' "$SECONDS"
+  rm -f "$STEP_LOG"
+  return "$status"
+}
+trap report_steps EXIT
 
 step "system packages (ci/install-system-packages.sh; nothing to do when they are installed)"
 bash ci/install-system-packages.sh
@@ -36,7 +63,7 @@ step "cargo clippy (host crates; meanwhile the shard examples' validators instal
 shard_log="$(mktemp)"
 bash ci/validate-shard-examples.sh > "$shard_log" 2>&1 &
 shard_pid=$!
-trap 'kill "$shard_pid" 2>/dev/null || true' EXIT
+trap 'kill "$shard_pid" 2>/dev/null || true; report_steps' EXIT
 cargo clippy --workspace --all-targets -- -D warnings
 
 step "shard examples: the GitHub matrix with actionlint, the Kubernetes Indexed Job with its schema"
