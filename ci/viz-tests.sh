@@ -2,10 +2,10 @@
 # The viewer features (README "Viewing a run"): builds stewart-run with `--features
 # rerun,foxglove-live` in the profile `viewer-tests` (the dev profile without debug info, root
 # Cargo.toml; target/viewer-tests), lints it with clippy in that same build, and runs
-# tests/replay.rs and tests/foxglove_live.rs, including their QEMU cases (the firmware must be
-# built: ci/build-firmware.sh). The Rerun tests talk to the real viewer: `rerun` 0.36.3 from PATH,
-# or else one installed here with pip into target/rerun-viewer (PyPI: rerun-sdk==0.36.3). Prints
-# each part's wall time.
+# stewart-viz's unit tests of those features, tests/replay.rs and tests/foxglove_live.rs,
+# including their QEMU cases (the firmware must be built: ci/build-firmware.sh). The Rerun tests
+# talk to the real viewer: `rerun` 0.36.3 from PATH, or else one installed here with pip into
+# target/rerun-viewer (PyPI: rerun-sdk==0.36.3). Prints each part's wall time.
 #
 #   ci/viz-tests.sh
 set -euo pipefail
@@ -39,6 +39,8 @@ CLIPPY_DRIVER="$(dirname "$(command -v cargo)")/clippy-driver"
 [ -x "$CLIPPY_DRIVER" ] \
   || { echo "viz-tests: no clippy-driver beside $(command -v cargo) (rustup component add clippy)" >&2; exit 2; }
 export RUSTC_WORKSPACE_WRAPPER="$CLIPPY_DRIVER" CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"
-timed cargo test --profile viewer-tests -p stewart-runner --all-targets --features "$FEATURES" --no-run
+timed cargo test --profile viewer-tests -p stewart-runner -p stewart-viz --all-targets --features "$FEATURES" --no-run
+# stewart-viz's own tests of its feature-gated modules (the Rerun scene, the run file, the blueprint).
+timed cargo test --profile viewer-tests -p stewart-viz --features "$FEATURES" --lib
 timed cargo test --profile viewer-tests -p stewart-runner --features "$FEATURES" \
   --test replay --test foxglove_live -- --include-ignored
