@@ -285,7 +285,7 @@ fn wire_limit_finding(args: &RunArgs, pipelined: bool, short: &[(String, f64)]) 
     }
 }
 
-fn parse_target(text: &str) -> Result<TargetSpec, String> {
+fn parse_target(text: &str) -> Result<TargetSpec, stewart_exec::target::UnknownTarget> {
     text.parse()
 }
 

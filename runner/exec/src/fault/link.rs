@@ -126,7 +126,7 @@ impl<'a> FaultyLink<'a> {
             }
         }
         let len = encode_frame(message, &mut self.frame).map_err(|e| {
-            LinkError(format!(
+            LinkError::Codec(format!(
                 "cannot encode a 0x{:02x} frame: {e}",
                 message.type_byte()
             ))
@@ -178,7 +178,7 @@ impl<'a> FaultyLink<'a> {
         }
         match arrived {
             Some(Ok(m)) => Ok(Transit::Arrived(Box::new(m), late_s)),
-            other => Err(LinkError(format!(
+            other => Err(LinkError::Timeout(format!(
                 "an intact frame failed to decode: {other:?}"
             ))),
         }
@@ -251,7 +251,7 @@ impl ControllerLink for FaultyLink<'_> {
         let k = self.sample_index;
         self.sample_index += 1;
         result.ok_or_else(|| {
-            LinkError(format!(
+            LinkError::Timeout(format!(
                 "sample {k}: no valid Command after {MAX_RETRANSMISSIONS} retransmissions (injected link faults; PROTOCOL.md §5.4 fails the run here)"
             ))
         })

@@ -239,7 +239,7 @@ impl<S: ByteStream> PlantSession<S> {
                     u32::from(k),
                 ))],
             );
-            return Err(LinkError(format!(
+            return Err(LinkError::Timeout(format!(
                 "the controller stopped answering in the pipelined mode: no Command for {} ms \
                  up to sample {k}; {} samples missed so far{}",
                 timeout.as_millis(),
@@ -309,7 +309,7 @@ impl<S: ByteStream> PlantSession<S> {
                 self.counters.corrupt_frames += 1;
             }
             Ok(Message::Error(report)) => {
-                return Err(LinkError(format!(
+                return Err(LinkError::Protocol(format!(
                     "the controller answered a pipelined sample with error {}",
                     describe_report(&report)
                 )));
@@ -325,9 +325,12 @@ impl<S: ByteStream> PlantSession<S> {
         self.counters
     }
 
-    fn stream_error(&mut self, what: &str, error: io::Error) -> LinkError {
-        let context = self.stream.failure_context();
-        LinkError(format!("{what}: {error}{context}"))
+    fn stream_error(&mut self, what: &'static str, error: io::Error) -> LinkError {
+        LinkError::Stream {
+            what,
+            source: std::sync::Arc::new(error),
+            context: self.stream.failure_context(),
+        }
     }
 
     /// Encodes `messages` one after the other (each with its delimiter), after a lone 0x00 when
@@ -343,7 +346,7 @@ impl<S: ByteStream> PlantSession<S> {
         }
         for message in messages {
             let len = encode_frame(message, &mut self.frame).map_err(|e| {
-                LinkError(format!(
+                LinkError::Codec(format!(
                     "cannot encode a 0x{:02x} frame: {e}",
                     message.type_byte()
                 ))
@@ -476,7 +479,7 @@ impl<S: ByteStream> PlantSession<S> {
                         break;
                     }
                     Ok(Message::Error(report)) => {
-                        return Err(LinkError(format!(
+                        return Err(LinkError::Protocol(format!(
                             "the controller answered sample {k} with error {}",
                             describe_report(&report)
                         )));
@@ -497,7 +500,7 @@ impl<S: ByteStream> PlantSession<S> {
                 u32::from(k),
             ))],
         );
-        Err(LinkError(format!(
+        Err(LinkError::Timeout(format!(
             "no valid command for sample {k} after {MAX_RETRANSMISSIONS} retransmissions: of \
              the {} sends, {timeouts} got no valid Command within {} ms and {decode_failed} \
              were answered with Error 6 (the controller received the sample corrupted); {} \
@@ -554,7 +557,7 @@ impl<S: ByteStream> PlantSession<S> {
                     self.counters.corrupt_frames += 1;
                 }
                 Ok(Message::Error(report)) => {
-                    return Err(LinkError(format!(
+                    return Err(LinkError::Protocol(format!(
                         "the controller answered sample {k} with error {}",
                         describe_report(&report)
                     )));
@@ -578,7 +581,7 @@ impl<S: ByteStream> PlantSession<S> {
                     u32::from(k),
                 ))],
             );
-            return Err(LinkError(format!(
+            return Err(LinkError::Timeout(format!(
                 "the controller stopped answering in real time: no Command for {} ms (the \
                  lockstep timeout max(200 ms, 20 · period)) up to sample {k}; {} samples missed \
                  so far{}",
@@ -676,7 +679,7 @@ impl<S: ByteStream> ControllerLink for PlantSession<S> {
                             && report.code == ErrorCode::UNSUPPORTED_VERSION
                             && report.detail == u32::from(pipelined::PIPELINED_VERSION) =>
                     {
-                        return Err(LinkError(
+                        return Err(LinkError::Handshake(
                             "the controller does not offer the pipelined mode (it answered the \
                              version-2 handshake with Error 1, detail 2: it speaks lockstep v1 \
                              only, PROTOCOL.md §13.1); run with --pacing lockstep or realtime"
@@ -690,7 +693,7 @@ impl<S: ByteStream> ControllerLink for PlantSession<S> {
                         return Ok(ack);
                     }
                     Ok(Message::HandshakeAck(ack)) => {
-                        return Err(LinkError(format!(
+                        return Err(LinkError::Handshake(format!(
                             "the controller acknowledged the handshake with controller kind \
                              {:?}, not the {:?} that was asked for: does the firmware speak \
                              this protocol version?",
@@ -703,7 +706,7 @@ impl<S: ByteStream> ControllerLink for PlantSession<S> {
                             && report.detail == u32::from(handshake.controller.kind() as u8) =>
                     {
                         let kind = handshake.controller.kind();
-                        return Err(LinkError(format!(
+                        return Err(LinkError::Handshake(format!(
                             "the controller does not implement controller kind {} ({}): \
                              kinds 3 to 5 are optional (PROTOCOL.md §6); run this scenario on \
                              `sim` or `qemu`, or on a controller that implements `{}`",
@@ -720,7 +723,7 @@ impl<S: ByteStream> ControllerLink for PlantSession<S> {
                                 | ErrorCode::INVALID_CONFIG
                         ) =>
                     {
-                        return Err(LinkError(format!(
+                        return Err(LinkError::Handshake(format!(
                             "the controller rejected the handshake: {}",
                             describe_report(&report)
                         )))
@@ -731,7 +734,7 @@ impl<S: ByteStream> ControllerLink for PlantSession<S> {
                 }
             }
         }
-        Err(LinkError(format!(
+        Err(LinkError::Timeout(format!(
             "the controller did not answer the handshake ({HANDSHAKE_ATTEMPTS} attempts, {} ms \
              each; {} corrupt frames received): is the firmware flashed and running, and the \
              baud rate right?{}",
@@ -963,13 +966,16 @@ mod tests {
         link.handshake(&handshake(Pacing::Lockstep, 1000)).unwrap();
         let error = link.exchange(&sample(0)).unwrap_err();
         assert!(
-            error.0.contains(
+            error.to_string().contains(
                 "of the 4 sends, 4 got no valid Command within 200 ms and 0 were answered with \
                  Error 6"
             ),
             "{error}"
         );
-        assert!(error.0.contains("4 undecodable frames received"), "{error}");
+        assert!(
+            error.to_string().contains("4 undecodable frames received"),
+            "{error}"
+        );
     }
 
     /// PROTOCOL.md §5.3: in real time, a controller silent for max(200 ms, 20 · period) has
@@ -988,7 +994,7 @@ mod tests {
             }
         };
         assert!(
-            error.0.contains("stopped answering in real time"),
+            error.to_string().contains("stopped answering in real time"),
             "{error}"
         );
         assert!(started.elapsed() >= MIN_COMMAND_TIMEOUT);
@@ -1007,7 +1013,10 @@ mod tests {
         }
         let started = Instant::now();
         let error = link.exchange(&sample(3)).unwrap_err();
-        assert!(error.0.contains("after 3 retransmissions"), "{error}");
+        assert!(
+            error.to_string().contains("after 3 retransmissions"),
+            "{error}"
+        );
         assert_eq!(link.counters().retransmissions, 3);
         // Four waits of max(200 ms, 20 · 1 ms).
         assert!(started.elapsed() >= MIN_COMMAND_TIMEOUT * 4);
@@ -1019,8 +1028,11 @@ mod tests {
         let error = link
             .handshake(&handshake(Pacing::Lockstep, 6667))
             .unwrap_err();
-        assert!(error.0.contains("did not answer the handshake"), "{error}");
-        assert!(error.0.contains("11 attempts"), "{error}");
+        assert!(
+            error.to_string().contains("did not answer the handshake"),
+            "{error}"
+        );
+        assert!(error.to_string().contains("11 attempts"), "{error}");
     }
 
     #[test]

@@ -10,8 +10,10 @@ pub mod sim;
 pub mod timing;
 
 use std::fmt;
+use std::io;
 use std::path::PathBuf;
 use std::str::FromStr;
+use std::sync::Arc;
 use stewart_protocol::{Command, Handshake, HandshakeAck, PlantSample};
 
 /// `--target` as given on the command line.
@@ -25,8 +27,13 @@ pub enum TargetSpec {
     Serial(PathBuf),
 }
 
+/// A `--target` that names no target (the text given).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown target `{0}`: use `sim`, `qemu` or `serial:<path>` (e.g. serial:/dev/ttyACM0)")]
+pub struct UnknownTarget(pub String);
+
 impl FromStr for TargetSpec {
-    type Err = String;
+    type Err = UnknownTarget;
 
     fn from_str(text: &str) -> Result<Self, Self::Err> {
         match text {
@@ -34,9 +41,7 @@ impl FromStr for TargetSpec {
             "qemu" => Ok(TargetSpec::Qemu),
             _ => match text.strip_prefix("serial:") {
                 Some(path) if !path.is_empty() => Ok(TargetSpec::Serial(PathBuf::from(path))),
-                _ => Err(format!(
-                    "unknown target `{text}`: use `sim`, `qemu` or `serial:<path>` (e.g. serial:/dev/ttyACM0)"
-                )),
+                _ => Err(UnknownTarget(text.to_string())),
             },
         }
     }
@@ -93,13 +98,50 @@ pub struct Exchange {
     pub timing: ExchangeTiming,
 }
 
-/// A failure of the link or the controller behind it (a target error: exit code 2).
-#[derive(Debug, Clone, PartialEq)]
-pub struct LinkError(pub String);
+/// A failure of the link or the controller behind it (a target error: exit code 2). Each
+/// message names the target and what to do.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum LinkError {
+    /// The target cannot be used or did not start: QEMU or the firmware missing, the serial
+    /// port absent, busy or refusing the settings, QEMU exiting at startup.
+    #[error("{0}")]
+    Unavailable(String),
+    /// An OS call while setting the target up failed; `what` names it and the file.
+    #[error("{what}: {source}")]
+    Os {
+        what: String,
+        source: Arc<io::Error>,
+    },
+    /// The byte stream to the controller failed; `context` is the target's state (how QEMU
+    /// ended, whether the serial port is still there).
+    #[error("{what}: {source}{context}")]
+    Stream {
+        what: &'static str,
+        source: Arc<io::Error>,
+        context: String,
+    },
+    /// The controller did not answer within the protocol's timeouts (PROTOCOL.md §5.4).
+    #[error("{0}")]
+    Timeout(String),
+    /// The handshake was refused or answered for another controller kind or protocol version.
+    #[error("{0}")]
+    Handshake(String),
+    /// The controller answered a sample with an error report or a reply the protocol does not
+    /// allow there.
+    #[error("{0}")]
+    Protocol(String),
+    /// A message did not survive the frame codec.
+    #[error("{0}")]
+    Codec(String),
+}
 
-impl fmt::Display for LinkError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
+impl LinkError {
+    /// An OS call `what` failed with `source`.
+    pub fn os(what: String, source: impl Into<io::Error>) -> Self {
+        LinkError::Os {
+            what,
+            source: Arc::new(source.into()),
+        }
     }
 }
 
@@ -175,6 +217,7 @@ mod tests {
         assert!("board"
             .parse::<TargetSpec>()
             .unwrap_err()
+            .to_string()
             .contains("serial:<path>"));
     }
 }

@@ -41,14 +41,14 @@ fn find_on_path(program: &str) -> Option<PathBuf> {
 /// installed. Errors say what to run.
 pub fn check_available(firmware: Option<&Path>) -> Result<PathBuf, LinkError> {
     if find_on_path(QEMU_PROGRAM).is_none() {
-        return Err(LinkError(format!(
+        return Err(LinkError::Unavailable(format!(
             "`{QEMU_PROGRAM}` is not on PATH: install QEMU's Arm system emulator \
              (Debian: `apt-get install qemu-system-arm`, or `bash ci/install-system-packages.sh`)"
         )));
     }
     let elf = match firmware {
         Some(elf) if elf.is_file() => Ok(elf.to_path_buf()),
-        Some(elf) => Err(LinkError(format!(
+        Some(elf) => Err(LinkError::Unavailable(format!(
             "{}: firmware ELF not found (given with --firmware); build it with \
              `bash ci/build-firmware.sh qemu-an505`",
             elf.display()
@@ -62,7 +62,7 @@ pub fn check_available(firmware: Option<&Path>) -> Result<PathBuf, LinkError> {
                 .chain(in_checkout)
                 .find(|candidate| candidate.is_file())
                 .ok_or_else(|| {
-                    LinkError(format!(
+                    LinkError::Unavailable(format!(
                         "{DEFAULT_FIRMWARE}: the QEMU firmware is not built: run \
                          `bash ci/build-firmware.sh qemu-an505` in the repository root, or give \
                          the ELF with --firmware <elf>"
@@ -76,7 +76,7 @@ pub fn check_available(firmware: Option<&Path>) -> Result<PathBuf, LinkError> {
         .is_ok()
         && magic == *b"\x7fELF";
     if !is_elf {
-        return Err(LinkError(format!(
+        return Err(LinkError::Unavailable(format!(
             "{}: not an ELF file: give the firmware ELF that `bash ci/build-firmware.sh \
              qemu-an505` prints (not a .bin or .hex)",
             elf.display()
@@ -110,10 +110,13 @@ fn private_dir() -> io::Result<PathBuf> {
 /// Starts QEMU with `firmware`, its defmt log in `log`, and connects to its UART.
 pub fn connect(firmware: &Path, log: &Path) -> Result<QemuLink, LinkError> {
     let work_dir = private_dir().map_err(|e| {
-        LinkError(format!(
-            "cannot create a directory for QEMU's socket in {}: {e}",
-            std::env::temp_dir().display()
-        ))
+        LinkError::os(
+            format!(
+                "cannot create a directory for QEMU's socket in {}",
+                std::env::temp_dir().display()
+            ),
+            e,
+        )
     })?;
     let socket_path = work_dir.join("uart.sock");
     // A new file, never written through a link planted in the output directory.
@@ -123,13 +126,13 @@ pub fn connect(firmware: &Path, log: &Path) -> Result<QemuLink, LinkError> {
         .create_new(true)
         .open(log)
         .map_err(|e| {
-            LinkError(format!(
-                "{}: cannot create the firmware log: {e}",
-                log.display()
-            ))
+            LinkError::os(
+                format!("{}: cannot create the firmware log", log.display()),
+                e,
+            )
         })?;
     let stderr = File::create(work_dir.join("qemu-stderr.txt"))
-        .map_err(|e| LinkError(format!("cannot create QEMU's stderr file: {e}")))?;
+        .map_err(|e| LinkError::os("cannot create QEMU's stderr file".to_string(), e))?;
     let mut command = Command::new(QEMU_PROGRAM);
     command
         .args(["-machine", "mps2-an505", "-cpu", "cortex-m33"])
@@ -159,7 +162,7 @@ pub fn connect(firmware: &Path, log: &Path) -> Result<QemuLink, LinkError> {
     }
     let child = command
         .spawn()
-        .map_err(|e| LinkError(format!("cannot start {QEMU_PROGRAM}: {e}")))?;
+        .map_err(|e| LinkError::os(format!("cannot start {QEMU_PROGRAM}"), e))?;
     let mut process = Process {
         child: Some(child),
         work_dir: work_dir.clone(),
@@ -170,7 +173,7 @@ pub fn connect(firmware: &Path, log: &Path) -> Result<QemuLink, LinkError> {
             Ok(socket) => break socket,
             Err(_) if started.elapsed() < STARTUP_TIMEOUT => {
                 if let Some(status) = process.exited()? {
-                    return Err(LinkError(format!(
+                    return Err(LinkError::Unavailable(format!(
                         "{QEMU_PROGRAM} exited with {status} before opening its UART socket: {}",
                         read_stderr(&work_dir)
                     )));
@@ -178,11 +181,14 @@ pub fn connect(firmware: &Path, log: &Path) -> Result<QemuLink, LinkError> {
                 std::thread::sleep(Duration::from_millis(5));
             }
             Err(e) => {
-                return Err(LinkError(format!(
-                    "{QEMU_PROGRAM} did not open its UART socket {} within {} s: {e}",
-                    socket_path.display(),
-                    STARTUP_TIMEOUT.as_secs()
-                )))
+                return Err(LinkError::os(
+                    format!(
+                        "{QEMU_PROGRAM} did not open its UART socket {} within {} s",
+                        socket_path.display(),
+                        STARTUP_TIMEOUT.as_secs()
+                    ),
+                    e,
+                ))
             }
         }
     };
@@ -206,7 +212,7 @@ impl Process {
     fn exited(&mut self) -> Result<Option<std::process::ExitStatus>, LinkError> {
         match self.child.as_mut().map(Child::try_wait) {
             Some(Ok(status)) => Ok(status),
-            Some(Err(e)) => Err(LinkError(format!("cannot query {QEMU_PROGRAM}: {e}"))),
+            Some(Err(e)) => Err(LinkError::os(format!("cannot query {QEMU_PROGRAM}"), e)),
             None => Ok(None),
         }
     }

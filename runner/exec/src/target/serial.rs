@@ -37,7 +37,7 @@ pub fn check_available(path: &Path) -> Result<(), LinkError> {
 }
 
 fn missing(path: &Path) -> LinkError {
-    LinkError(format!(
+    LinkError::Unavailable(format!(
         "{}: no such serial port: is the board plugged in and powered? (list the ports with \
          `ls /dev/ttyACM* /dev/ttyUSB*`; the FRDM-MCXN947's MCU-Link is usually /dev/ttyACM0)",
         path.display()
@@ -63,16 +63,19 @@ pub fn connect(path: &Path, baud: u32) -> Result<SerialLink, LinkError> {
         .open_native()
         .map_err(|e| open_error(path, baud, &e))?;
     port.clear(ClearBuffer::All).map_err(|e| {
-        LinkError(format!(
-            "{}: cannot flush the serial port: {e}",
-            path.display()
-        ))
+        LinkError::os(
+            format!("{}: cannot flush the serial port", path.display()),
+            e,
+        )
     })?;
     set_nonblocking(&port).map_err(|e| {
-        LinkError(format!(
-            "{}: cannot make the serial port non-blocking: {e}",
-            path.display()
-        ))
+        LinkError::os(
+            format!(
+                "{}: cannot make the serial port non-blocking",
+                path.display()
+            ),
+            e,
+        )
     })?;
     Ok(PlantSession::new(SerialStream { port, path: name }))
 }
@@ -85,18 +88,18 @@ fn open_error(path: &Path, baud: u32, error: &serialport::Error) -> LinkError {
     if !path.exists() {
         missing(path)
     } else if busy {
-        LinkError(format!(
+        LinkError::Unavailable(format!(
             "{}: the serial port is busy ({text}): another program has it open (a serial \
              monitor, probe-rs, another stewart-run); close it and run again",
             path.display()
         ))
     } else if error.kind() == serialport::ErrorKind::InvalidInput {
-        LinkError(format!(
+        LinkError::Unavailable(format!(
             "{}: cannot open at {baud} baud ({text}): check --baud and that the path is a tty",
             path.display()
         ))
     } else {
-        LinkError(format!(
+        LinkError::Unavailable(format!(
             "{}: cannot open the serial port ({text}): check its permissions (the `dialout` \
              group) and that it is a tty",
             path.display()

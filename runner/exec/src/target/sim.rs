@@ -60,7 +60,7 @@ impl SimLink {
         let command = match self.round_trip(&Message::CompactSample(compact))? {
             Some(Message::CompactCommand(command)) => command.to_command(sample.sequence),
             Some(Message::Error(report)) => {
-                return Err(LinkError(format!(
+                return Err(LinkError::Protocol(format!(
                     "controller error on sample {}: {} ({})",
                     sample.sequence,
                     report.code.name(),
@@ -68,7 +68,7 @@ impl SimLink {
                 )))
             }
             other => {
-                return Err(LinkError(format!(
+                return Err(LinkError::Protocol(format!(
                     "unexpected reply to sample {}: {other:?}",
                     sample.sequence
                 )))
@@ -84,14 +84,14 @@ impl SimLink {
     /// Sends `message` through the wire format and returns what arrives on the other side.
     fn through_wire(&mut self, message: &Message) -> Result<Message, LinkError> {
         let len = encode_frame(message, &mut self.frame).map_err(|e| {
-            LinkError(format!(
+            LinkError::Codec(format!(
                 "cannot encode {:?} frame: {e}",
                 message.type_byte()
             ))
         })?;
         // The frame ends with its 0x00 delimiter; the decoder takes the bytes before it.
         decode_frame_in_place(&mut self.frame[..len - 1])
-            .map_err(|e| LinkError(format!("frame failed to decode: {e}")))
+            .map_err(|e| LinkError::Codec(format!("frame failed to decode: {e}")))
     }
 
     /// One message to the controller, its reply (if any) back to the plant.
@@ -118,12 +118,12 @@ impl ControllerLink for SimLink {
         };
         match self.round_trip(&message)? {
             Some(Message::HandshakeAck(ack)) | Some(Message::PipelinedAck(ack)) => Ok(ack),
-            Some(Message::Error(report)) => Err(LinkError(format!(
+            Some(Message::Error(report)) => Err(LinkError::Handshake(format!(
                 "controller rejected the handshake: {} ({})",
                 report.code.name(),
                 report.text()
             ))),
-            other => Err(LinkError(format!(
+            other => Err(LinkError::Handshake(format!(
                 "unexpected reply to the handshake: {other:?}"
             ))),
         }
@@ -153,13 +153,13 @@ impl ControllerLink for SimLink {
                     ..ExchangeTiming::default()
                 },
             }),
-            Some(Message::Error(report)) => Err(LinkError(format!(
+            Some(Message::Error(report)) => Err(LinkError::Protocol(format!(
                 "controller error on sample {}: {} ({})",
                 sample.sequence,
                 report.code.name(),
                 report.text()
             ))),
-            other => Err(LinkError(format!(
+            other => Err(LinkError::Protocol(format!(
                 "unexpected reply to sample {}: {other:?}",
                 sample.sequence
             ))),
