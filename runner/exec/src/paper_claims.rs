@@ -8,8 +8,8 @@ use crate::replay::{ReplayDifference, ReplayError};
 use serde::Deserialize;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
+use stewart_scenario::bounds::monotonic::Direction;
 use stewart_scenario::format::sig4;
-use stewart_scenario::scenario::schema::Direction;
 use stewart_scenario::signals::{SignalId, Trace};
 
 /// Where the paper claims are read from when `--paper-claims` is not given.

@@ -17,13 +17,13 @@
 //! checked for reachability, but no speed or force is asked across it (the controller's
 //! saturation takes over); the report counts the samples so exempted.
 
-use crate::scenario::reference::{Offset, ReferenceTrajectory};
-use crate::scenario::Scenario;
+use crate::reference::{Offset, ReferenceTrajectory};
 use serde::Deserialize;
 use std::fmt;
+use std::path::Path;
 use stewart_model::{
     check_motion, check_pose, inverse_kinematics, motor_force_needed_n, ActuatorCapability,
-    Geometry, MechanismLimits, Model, MotionViolation, PoseViolation,
+    Geometry, MechanismLimits, Model, MotionViolation, Params, PoseViolation,
 };
 
 /// `reference_checks:` in a scenario: what a reference the hardware cannot follow does.
@@ -167,13 +167,19 @@ fn jump_times_s(reference: &ReferenceTrajectory) -> Vec<f64> {
         .collect()
 }
 
-/// Checks every sample `t = k·T`, `k = 0..=N`, of the scenario's reference.
-pub fn check_reference(scenario: &Scenario, settings: &ReferenceCheckSettings) -> ReferenceReport {
-    let params = &scenario.params;
+/// Checks every sample `t = k·T`, `k = 0..=N`, of `reference` for the parameter set `params`
+/// at the controller period `period_s` (T) over `periods` (N) periods.
+pub fn check_reference(
+    params: &Params,
+    reference: &ReferenceTrajectory,
+    period_s: f64,
+    periods: u64,
+    settings: &ReferenceCheckSettings,
+) -> ReferenceReport {
     let geometry = Geometry::from_params(params);
     let capability = ActuatorCapability::from_params(params);
     let mut report = ReferenceReport {
-        samples: scenario.period_count() + 1,
+        samples: periods + 1,
         peak_leg_speed_m_s: 0.0,
         no_load_speed_m_s: capability.no_load_speed_m_s,
         peak_motor_force_n: 0.0,
@@ -186,15 +192,14 @@ pub fn check_reference(scenario: &Scenario, settings: &ReferenceCheckSettings) -
     let Ok(model) = Model::new(params) else {
         return report;
     };
-    let period_s = scenario.controller_period_s;
     let window_s = settings.acceleration_window_s.max(period_s);
-    let jumps = jump_times_s(&scenario.reference);
+    let jumps = jump_times_s(reference);
     let straddles = |t_s: f64, half_width_s: f64| {
         jumps
             .iter()
             .any(|&j| j > t_s - half_width_s - 1e-12 && j <= t_s + half_width_s + 1e-12)
     };
-    let pose_at = |t_s: f64| scenario.reference.pose_at(t_s);
+    let pose_at = |t_s: f64| reference.pose_at(t_s);
     let legs_at = |pose: &[f64; 6]| inverse_kinematics(&geometry, pose).length_m;
     let fail = |mut report: ReferenceReport, t_s, kind| {
         report.violation = Some(ReferenceViolation { t_s, kind });
@@ -264,24 +269,20 @@ pub fn check_reference(scenario: &Scenario, settings: &ReferenceCheckSettings) -
     report
 }
 
-/// `validate`'s line about the reference (and its warning, if any).
-pub fn print_report(scenario: &Scenario) {
-    if let Some(report) = &scenario.reference_report {
+/// `validate`'s line about the reference of the scenario `file` (and its warning, if any).
+pub fn print_report(report: Option<&ReferenceReport>, file: &Path) {
+    if let Some(report) = report {
         outln!("      reference: {report}");
     }
-    print_warning(scenario);
+    print_warning(report, file);
 }
 
-/// The violation a `reference_checks: warn` scenario runs with, on stderr.
-pub fn print_warning(scenario: &Scenario) {
-    if let Some(v) = scenario
-        .reference_report
-        .as_ref()
-        .and_then(|r| r.violation.as_ref())
-    {
+/// The violation a `reference_checks: warn` scenario (`file`) runs with, on stderr.
+pub fn print_warning(report: Option<&ReferenceReport>, file: &Path) {
+    if let Some(v) = report.and_then(|r| r.violation.as_ref()) {
         eprintln!(
             "{}: warning: {v} (running anyway: `reference_checks: warn`)",
-            scenario.file.display()
+            file.display()
         );
     }
 }

@@ -677,7 +677,10 @@ fn run_isolated(
             return (report, None);
         }
     };
-    stewart_scenario::reference_check::print_warning(&scenario);
+    stewart_scenario::reference_check::print_warning(
+        scenario.reference_report.as_ref(),
+        &scenario.file,
+    );
     if options.record {
         // A run that fails before it records must not leave an earlier batch's recording
         // under its name for the report to read (not there: nothing to remove).

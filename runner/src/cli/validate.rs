@@ -21,7 +21,10 @@ pub fn execute(args: &ValidateArgs) -> Result<Outcome, CliError> {
                 let item = plan.item(0);
                 outln!("ok    {} ({})", file.display(), item.name);
                 if let Ok(scenario) = item.materialize() {
-                    stewart_scenario::reference_check::print_report(&scenario);
+                    stewart_scenario::reference_check::print_report(
+                        scenario.reference_report.as_ref(),
+                        &scenario.file,
+                    );
                 }
             }
             Ok(plan) => outln!("ok    {} ({} sweep variants)", file.display(), plan.len()),

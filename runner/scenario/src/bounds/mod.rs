@@ -610,10 +610,10 @@ mod tests {
     use super::extremes::Bound as Extreme;
     use super::hardware::Bound as Hardware;
     use super::monotonic::Bound as Monotonic;
+    use super::monotonic::Direction;
     use super::rms::Bound as Rms;
     use super::step::{Bound as Step, SettlingBand};
     use super::*;
-    use crate::scenario::schema::Direction;
     use crate::signals::SIGNAL_COUNT;
 
     const Z: SignalId = SignalId {

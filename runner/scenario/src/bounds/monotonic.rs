@@ -6,9 +6,16 @@ use super::{
 };
 use crate::error::InputError;
 use crate::format::{sig4, with_unit};
-use crate::scenario::schema::Direction;
 use crate::signals::{SampleRow, SignalId};
 use serde::Deserialize;
+
+/// Direction of a `monotonic` bound.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Direction {
+    Increasing,
+    Decreasing,
+}
 
 /// The kind as written; the window `from_s`/`to_s` defaults to the whole run.
 #[derive(Debug, Deserialize)]

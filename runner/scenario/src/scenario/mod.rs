@@ -2,13 +2,12 @@
 //! [`Scenario`] ready to run: parameters with overrides, integrator, initial state,
 //! controller, reference and bounds, all checked.
 
-pub mod reference;
 pub mod schema;
 
 use crate::bounds::Bound;
 use crate::error::InputError;
-use reference::{BaseReference, Offset, Pose, ReferenceTrajectory};
-use schema::{Expectation, Interpolation, OffsetSpec, ScenarioFile};
+use crate::reference::{BaseReference, Interpolation, Offset, Pose, ReferenceTrajectory};
+use schema::{Expectation, OffsetSpec, ScenarioFile};
 use serde_saphyr::{Location, Spanned};
 
 /// A 1-based line and column in the scenario text.
@@ -1210,7 +1209,13 @@ impl Resolver<'_> {
         file: &ScenarioFile,
     ) -> Result<Scenario, InputError> {
         use crate::reference_check::{check_reference, ReferenceCheckMode, ReferenceCheckSettings};
-        let report = check_reference(&scenario, &ReferenceCheckSettings::default());
+        let report = check_reference(
+            &scenario.params,
+            &scenario.reference,
+            scenario.controller_period_s,
+            scenario.period_count(),
+            &ReferenceCheckSettings::default(),
+        );
         if let (Some(v), ReferenceCheckMode::Enforce) = (&report.violation, file.reference_checks) {
             let at = self.key_location(Pos { line: 1, column: 1 }, "reference");
             return Err(self.error(at, v.to_string()).help(format!(

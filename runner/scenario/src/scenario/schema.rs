@@ -1,6 +1,7 @@
 //! The scenario file as written in YAML (serde types). Every struct denies unknown keys, so a
 //! typo is an error that lists the valid keys. Semantic checks live in `scenario::resolve`.
 
+use crate::reference::{Axis, Interpolation};
 use serde::Deserialize;
 use serde_saphyr::Spanned;
 use std::collections::BTreeMap;
@@ -39,7 +40,7 @@ pub struct ScenarioFile {
     #[serde(default)]
     pub faults: crate::fault::schema::FaultsSpec,
     /// Variants of this scenario (`crate::sweep`); expanded before the scenario is resolved.
-    pub sweep: Option<Spanned<crate::sweep::schema::SweepSpec>>,
+    pub sweep: Option<Spanned<crate::sweep_schema::SweepSpec>>,
     /// `enforce` (default): refuse a reference the hardware cannot follow; `warn`: run anyway.
     #[serde(default)]
     pub reference_checks: crate::reference_check::ReferenceCheckMode,
@@ -205,38 +206,6 @@ pub struct WaypointSpec {
     pub pose: [f64; 6],
 }
 
-/// How waypoints are joined.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Interpolation {
-    /// Minimum-jerk quintic per segment: zero velocity and acceleration at every waypoint.
-    #[default]
-    MinimumJerk,
-    /// Cubic Hermite with Catmull–Rom tangents (zero at the ends): passes through waypoints
-    /// without stopping.
-    CubicHermite,
-    /// Straight lines (velocity jumps at waypoints).
-    Linear,
-}
-
-/// Pose axis names used by offsets and pose-shaped signals.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Axis {
-    X,
-    Y,
-    Z,
-    Roll,
-    Pitch,
-    Yaw,
-}
-
-impl Axis {
-    pub fn index(self) -> usize {
-        self as usize
-    }
-}
-
 /// One offset on the reference; `amplitude`/`rate` are in m (m/s) for x, y, z and rad (rad/s)
 /// for roll, pitch, yaw.
 #[derive(Debug, Deserialize)]
@@ -275,12 +244,4 @@ pub enum OffsetSpec {
         #[serde(default)]
         start_s: f64,
     },
-}
-
-/// Direction of a `monotonic` bound.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Direction {
-    Increasing,
-    Decreasing,
 }

@@ -7,12 +7,11 @@
 //! section of summary.json.
 
 pub mod metric;
-pub mod schema;
 
 use crate::error::InputError;
 use crate::fault::rng::{derived_seed, Rng, Stream};
 use crate::scenario::{self, Scenario};
-use schema::{Distribution, SweepSpec};
+use crate::sweep_schema::{Distribution, SweepSpec};
 use serde::Serialize;
 use serde_json::Value;
 use std::collections::BTreeMap;

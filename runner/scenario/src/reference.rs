@@ -1,9 +1,41 @@
 //! The reference pose as a function of simulation time: an absolute source plus offsets.
 
-use super::schema::{Axis, Interpolation};
+use serde::Deserialize;
 use std::f64::consts::TAU;
 
 pub type Pose = [f64; 6];
+
+/// How waypoints are joined.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Interpolation {
+    /// Minimum-jerk quintic per segment: zero velocity and acceleration at every waypoint.
+    #[default]
+    MinimumJerk,
+    /// Cubic Hermite with Catmull–Rom tangents (zero at the ends): passes through waypoints
+    /// without stopping.
+    CubicHermite,
+    /// Straight lines (velocity jumps at waypoints).
+    Linear,
+}
+
+/// Pose axis names used by offsets and pose-shaped signals.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Axis {
+    X,
+    Y,
+    Z,
+    Roll,
+    Pitch,
+    Yaw,
+}
+
+impl Axis {
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
 
 /// A resolved reference trajectory, evaluated at controller sampling instants.
 #[derive(Debug, Clone)]
