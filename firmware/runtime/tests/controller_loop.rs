@@ -238,11 +238,70 @@ fn a_frame_split_across_polls_is_answered_once_complete() {
     );
 }
 
-#[test]
-fn real_time_counts_two_silent_periods_as_one_stall() {
+/// Sample k in the pipelined mode (PROTOCOL.md §13.3): legs a few mm above the origin.
+fn compact_sample(k: u8) -> Message {
+    Message::CompactSample(CompactSample {
+        sequence: k,
+        measured_offset_um: std::array::from_fn(|leg| 10_000 + 100 * leg as u32 + u32::from(k)),
+        reference_offset_um: 20_000,
+    })
+}
+
+/// The protocol a real-time session speaks: lockstep v1 messages or the pipelined mode's
+/// (PROTOCOL.md §13).
+#[derive(Debug, Clone, Copy)]
+enum Protocol {
+    V1,
+    Pipelined,
+}
+
+impl Protocol {
+    /// The opening of a real-time session at `PERIOD_US`.
+    fn handshake(self) -> Message {
+        let v1 = handshake(Pacing::RealTime, PERIOD_US);
+        match (self, v1) {
+            (Protocol::V1, v1) => v1,
+            (Protocol::Pipelined, Message::Handshake(base)) => {
+                Message::PipelinedHandshake(PipelinedHandshake {
+                    base,
+                    leg_origin_um: 230_000,
+                })
+            }
+            (Protocol::Pipelined, _) => unreachable!("handshake() builds a version-1 handshake"),
+        }
+    }
+
+    fn sample(self, k: u8) -> Message {
+        match self {
+            Protocol::V1 => sample(u16::from(k)),
+            Protocol::Pipelined => compact_sample(k),
+        }
+    }
+
+    /// Whether `replies` is the acknowledgement of [`Protocol::handshake`] alone.
+    fn acknowledged(self, replies: &[Message]) -> bool {
+        match self {
+            Protocol::V1 => matches!(replies, [Message::HandshakeAck(_)]),
+            Protocol::Pipelined => matches!(replies, [Message::PipelinedAck(_)]),
+        }
+    }
+
+    /// Whether `replies` is one command of this protocol.
+    fn commanded(self, replies: &[Message]) -> bool {
+        match self {
+            Protocol::V1 => matches!(replies, [Message::Command(_)]),
+            Protocol::Pipelined => matches!(replies, [Message::CompactCommand(_)]),
+        }
+    }
+}
+
+/// Real time in `protocol`: fewer than two whole periods without a sample is no stall, two are
+/// one stall however long the silence lasts, and the next silence after the plant resumes is the
+/// session's second.
+fn two_silent_periods_are_one_stall(protocol: Protocol) {
     let mut bench = Bench::new(0);
-    let replies = bench.exchange(&handshake(Pacing::RealTime, PERIOD_US));
-    assert!(matches!(replies.as_slice(), [Message::HandshakeAck(_)]));
+    let replies = bench.exchange(&protocol.handshake());
+    assert!(protocol.acknowledged(&replies), "{protocol:?}: {replies:?}");
     assert!(bench.events.0.contains(&LoopEvent::HandshakeAccepted {
         period_us: PERIOD_US,
         pacing: Pacing::RealTime,
@@ -250,19 +309,17 @@ fn real_time_counts_two_silent_periods_as_one_stall() {
 
     // On time: a sample every period, no stall.
     for k in 0..5 {
-        assert!(matches!(
-            bench.exchange(&sample(k)).as_slice(),
-            [Message::Command(_)]
-        ));
+        let replies = bench.exchange(&protocol.sample(k));
+        assert!(protocol.commanded(&replies), "{protocol:?}: {replies:?}");
         bench.clock.advance_us(PERIOD_US);
         bench.poll();
     }
-    assert_eq!(bench.stalls(), []);
+    assert_eq!(bench.stalls(), [], "{protocol:?}");
 
     // One and a half periods late: still no stall (fewer than two whole periods of silence).
     bench.clock.advance_us(PERIOD_US / 2);
     bench.poll();
-    assert_eq!(bench.stalls(), []);
+    assert_eq!(bench.stalls(), [], "{protocol:?}");
 
     // Two whole periods since the last sample: one stall, counted once however long it lasts.
     bench.clock.advance_us(PERIOD_US / 2);
@@ -274,14 +331,13 @@ fn real_time_counts_two_silent_periods_as_one_stall() {
         [LoopEvent::Stall {
             silent_periods: 2,
             stalls: 1
-        }]
+        }],
+        "{protocol:?}"
     );
 
     // The plant resumes; the next silence is the second stall of the session.
-    assert!(matches!(
-        bench.exchange(&sample(5)).as_slice(),
-        [Message::Command(_)]
-    ));
+    let replies = bench.exchange(&protocol.sample(5));
+    assert!(protocol.commanded(&replies), "{protocol:?}: {replies:?}");
     bench.clock.advance_us(3 * PERIOD_US);
     bench.poll();
     assert_eq!(
@@ -289,56 +345,19 @@ fn real_time_counts_two_silent_periods_as_one_stall() {
         [LoopEvent::Stall {
             silent_periods: 3,
             stalls: 2
-        }]
+        }],
+        "{protocol:?}"
     );
 }
 
-/// Sample k in the pipelined mode (PROTOCOL.md §13.3): legs a few mm above the origin.
-fn compact_sample(k: u8) -> Message {
-    Message::CompactSample(CompactSample {
-        sequence: k,
-        measured_offset_um: std::array::from_fn(|leg| 10_000 + 100 * leg as u32 + u32::from(k)),
-        reference_offset_um: 20_000,
-    })
+#[test]
+fn real_time_counts_two_silent_periods_as_one_stall() {
+    two_silent_periods_are_one_stall(Protocol::V1);
 }
 
 #[test]
 fn a_pipelined_real_time_handshake_paces_the_loop_and_counts_stalls() {
-    let mut bench = Bench::new(0);
-    let Message::Handshake(base) = handshake(Pacing::RealTime, PERIOD_US) else {
-        unreachable!("handshake() builds a version-1 handshake")
-    };
-    let opening = Message::PipelinedHandshake(PipelinedHandshake {
-        base,
-        leg_origin_um: 230_000,
-    });
-    let replies = bench.exchange(&opening);
-    assert!(
-        matches!(replies.as_slice(), [Message::PipelinedAck(_)]),
-        "{replies:?}"
-    );
-    assert!(bench.events.0.contains(&LoopEvent::HandshakeAccepted {
-        period_us: PERIOD_US,
-        pacing: Pacing::RealTime,
-    }));
-    for k in 0..5 {
-        assert!(matches!(
-            bench.exchange(&compact_sample(k)).as_slice(),
-            [Message::CompactCommand(_)]
-        ));
-        bench.clock.advance_us(PERIOD_US);
-        bench.poll();
-    }
-    assert_eq!(bench.stalls(), [], "a compact sample every period");
-    bench.clock.advance_us(PERIOD_US);
-    bench.poll();
-    assert_eq!(
-        bench.stalls(),
-        [LoopEvent::Stall {
-            silent_periods: 2,
-            stalls: 1
-        }]
-    );
+    two_silent_periods_are_one_stall(Protocol::Pipelined);
 }
 
 #[test]
