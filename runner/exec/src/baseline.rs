@@ -539,47 +539,32 @@ pub fn check_traces(
     scenario: &str,
     trace: &Trace,
 ) -> Vec<TraceCheck> {
-    let Some(expected) = baseline.scenarios.get(scenario) else {
-        return vec![];
-    };
-    expected
-        .traces
-        .iter()
-        .map(|spec| {
-            let signal = SignalId::parse(&spec.signal).expect("checked when loading");
-            let run: Vec<(f64, f64)> = trace.series(signal).collect();
-            let path = trace_path(baseline_path, spec);
-            let (deviation, pass, message) = match trace_compare::read_csv(&path) {
-                Err(e) => (None, false, e.to_string()),
-                Ok(reference) => match trace_compare::compare(&run, &reference, spec.max_lag_s) {
-                    None => (
-                        None,
-                        false,
-                        format!("no sample of the run overlaps {} in time", path.display()),
-                    ),
-                    Some(d) => {
-                        let pass = d.max_deviation <= spec.tolerance;
-                        let text = trace_compare::describe(&d, signal.unit(), spec.tolerance);
-                        (Some(d), pass, text)
-                    }
-                },
-            };
-            TraceCheck {
-                scenario: scenario.to_string(),
-                signal: spec.signal.clone(),
-                file: spec.file.clone(),
-                tolerance: spec.tolerance,
-                max_lag_s: spec.max_lag_s,
-                deviation,
-                pass,
-                message: format!(
-                    "{scenario}: trace {} vs {}: {message}",
-                    spec.signal, spec.file
+    each_trace(baseline, scenario, |spec| {
+        let signal = SignalId::parse(&spec.signal).expect("checked when loading");
+        let run: Vec<(f64, f64)> = trace.series(signal).collect();
+        let path = trace_path(baseline_path, spec);
+        let (deviation, pass, detail) = match trace_compare::read_csv(&path) {
+            Err(e) => (None, false, e.to_string()),
+            Ok(reference) => match trace_compare::compare(&run, &reference, spec.max_lag_s) {
+                None => (
+                    None,
+                    false,
+                    format!("no sample of the run overlaps {} in time", path.display()),
                 ),
-                detail: message,
-            }
-        })
-        .collect()
+                Some(d) => {
+                    let pass = d.max_deviation <= spec.tolerance;
+                    let text = trace_compare::describe(&d, signal.unit(), spec.tolerance);
+                    (Some(d), pass, text)
+                }
+            },
+        };
+        TraceOutcome {
+            deviation,
+            pass,
+            detail,
+            shown_file: spec.file.clone(),
+        }
+    })
 }
 
 /// The scenario's trace checks as failures when there is no recording to compare (`why`).
@@ -589,26 +574,57 @@ pub fn unchecked_traces(
     scenario: &str,
     why: &str,
 ) -> Vec<TraceCheck> {
+    each_trace(baseline, scenario, |spec| TraceOutcome {
+        deviation: None,
+        pass: false,
+        detail: format!("not compared: {why}"),
+        shown_file: trace_path(baseline_path, spec).display().to_string(),
+    })
+}
+
+/// What became of one reference trace: its measurement, verdict and detail, and the name its
+/// message gives the file.
+struct TraceOutcome {
+    deviation: Option<TraceDeviation>,
+    pass: bool,
+    detail: String,
+    shown_file: String,
+}
+
+/// One [`TraceCheck`] per reference trace the baseline lists for `scenario` (none when it lists
+/// no scenario of that name), each from its `outcome`.
+fn each_trace(
+    baseline: &BaselineFile,
+    scenario: &str,
+    mut outcome: impl FnMut(&TraceSpec) -> TraceOutcome,
+) -> Vec<TraceCheck> {
     let Some(expected) = baseline.scenarios.get(scenario) else {
         return vec![];
     };
     expected
         .traces
         .iter()
-        .map(|spec| TraceCheck {
-            scenario: scenario.to_string(),
-            signal: spec.signal.clone(),
-            file: spec.file.clone(),
-            tolerance: spec.tolerance,
-            max_lag_s: spec.max_lag_s,
-            deviation: None,
-            pass: false,
-            detail: format!("not compared: {why}"),
-            message: format!(
-                "{scenario}: trace {} vs {}: not compared: {why}",
-                spec.signal,
-                trace_path(baseline_path, spec).display()
-            ),
+        .map(|spec| {
+            let TraceOutcome {
+                deviation,
+                pass,
+                detail,
+                shown_file,
+            } = outcome(spec);
+            TraceCheck {
+                scenario: scenario.to_string(),
+                signal: spec.signal.clone(),
+                file: spec.file.clone(),
+                tolerance: spec.tolerance,
+                max_lag_s: spec.max_lag_s,
+                deviation,
+                pass,
+                message: format!(
+                    "{scenario}: trace {} vs {shown_file}: {detail}",
+                    spec.signal
+                ),
+                detail,
+            }
         })
         .collect()
 }
