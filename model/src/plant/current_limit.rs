@@ -1,0 +1,216 @@
+//! The driver's current limit in the exponential step: a limited leg's end-of-step current held
+//! at `±I_max` through eq. 8's closed form, the limited set found by rounds.
+
+use super::cache::StepFactor;
+use super::exponential::CurrentDecay;
+use super::setup::StepSetup;
+use super::state::{BacklashState, LimitedVoltage, State};
+use super::DivergenceReason;
+use crate::dynamics::{ActuatorConstants, DynamicsTerms};
+
+/// What a leg limited by [`Driver`]'s current limit takes off its mass in the exponential
+/// step's matrix: its back-EMF damping `h·(1 − φ)(K_t/K_a)(K_b 2πn/p)/R`, kg.
+fn limited_mass_change_kg(a: &ActuatorConstants, phi: f64, h: f64) -> f64 {
+    h * (1.0 - phi) * a.force_per_current_n_per_a * a.back_emf_v_s_per_m / a.resistance_ohm
+}
+
+impl StepSetup {
+    /// The leg masses of the exponential step's matrix for the next step: `M_a/K_a + h·c_i`,
+    /// and with a current limit, for the legs in `limiting`, without their back-EMF damping
+    /// (the set [`StepSetup::rate_with_current_limit`] starts from).
+    pub(super) fn step_leg_masses(&self, limiting: &[bool; 6]) -> [f64; 6] {
+        let mut mass = self.current_decay.leg_mass_kg;
+        if self.driven() && self.options.driver.limits_current() {
+            let (phi, h) = (self.current_decay.phi, self.plant_step_s);
+            for (i, a) in self.model.leg_actuators().iter().enumerate() {
+                if limiting[i] {
+                    mass[i] -= limited_mass_change_kg(a, phi, h);
+                }
+            }
+        }
+        mass
+    }
+}
+
+/// Rounds of [`StepSetup::rate_with_current_limit`]'s limited-set search.
+const LIMIT_ROUNDS: usize = 8;
+
+/// A leg's state in [`StepSetup::rate_with_current_limit`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum LegLimit {
+    /// Driven at the commanded voltage.
+    Free,
+    /// Held at `I⁺ = sign·I_max`.
+    Limited(f64),
+    /// The limit needs more than the supply: driven at the rail.
+    Rail,
+}
+
+/// [`StepSetup::rate_with_current_limit`]'s result: `Ẋ⁺`, `L̇⁺`, the voltages and limited legs,
+/// each limited leg's steady current `I_ss`, A, and the friction forces.
+pub(super) struct LimitedStep {
+    pub(super) rate: [f64; 6],
+    pub(super) leg_rate: [f64; 6],
+    pub(super) limited: LimitedVoltage,
+    pub(super) steady_a: [f64; 6],
+    /// The screw friction forces `λ` of the step (zero without [`ScrewFriction`]), N.
+    pub(super) friction_force_n: [f64; 6],
+    /// The [`Backlash`] contacts after the step (the start's without backlash).
+    pub(super) contacts: BacklashState,
+}
+
+impl StepSetup {
+    /// The exponential step's `Ẋ⁺` under [`Driver`]'s current limit (`leg_force` as in
+    /// [`StepSetup::exponential_step`], for the commanded `voltage_v`). A limited leg's steady
+    /// current is fixed at `I_ss = (±I_max − I₀e^{−a})/(1 − e^{−a})`, so that `I⁺ = ±I_max`:
+    /// its electrical force becomes `K_t/K_a·((1 − φ)I_ss + φI₀)` and its back-EMF term leaves
+    /// the step's matrix (`c_i` without `(1 − φ)(K_t/K_a)(K_b 2πn/p)/R`); its voltage is then
+    /// `V = R·I_ss + K_b(2πn/p)·L̇⁺`. The limited set is found by rounds, starting from the
+    /// legs the last step limited (whose matrix `start` holds, factorised at the outputs with
+    /// the next step's: a step that limits the same legs as the last factorises nothing): a free leg whose
+    /// `|I⁺|` would pass `I_max` is limited; a limited leg is released when its voltage would
+    /// drive harder than commanded, or put on the supply rail (free, no longer exact) when the
+    /// voltage it needs is beyond it. At most [`LIMIT_ROUNDS`] rounds. With [`ScrewFriction`],
+    /// each round's `Ẋ⁺` is [`StepSetup::rate_with_friction`]'s for that round's forces and matrix
+    /// (the limited legs' current is then fixed, so the friction problem is the same linear
+    /// complementarity problem in the leg rates). With [`Backlash`], each round's is
+    /// [`StepSetup::rate_with_backlash`]'s for that round's [`LegDrive`] (a limited leg's motor
+    /// side driven by `(K_t/K_a)((1 − φ)I_ss + φI₀)` without back-EMF damping), and the
+    /// back-EMF of the limit's tests and voltages is the motor side's, `K_b(2πn/p)·u⁺`.
+    pub(super) fn rate_with_current_limit(
+        &self,
+        s: &State,
+        terms: &DynamicsTerms,
+        leg_force: &[f64; 6],
+        voltage_v: &[f64; 6],
+        h: f64,
+        start: Option<&StepFactor>,
+    ) -> Result<LimitedStep, DivergenceReason> {
+        let legs = self.model.leg_actuators();
+        let limit = &self.options.driver.current_limit_a;
+        let supply = self.model.params().drive.supply_voltage_v;
+        let CurrentDecay {
+            decay,
+            phi,
+            leg_mass_kg,
+            ..
+        } = self.current_decay;
+        // The search starts from the legs the last step limited (usually the answer, whose
+        // matrix `start` holds then).
+        let mut state: [LegLimit; 6] = std::array::from_fn(|i| {
+            if s.limited.limiting[i] {
+                LegLimit::Limited(s.shown.current_a[i].signum())
+            } else {
+                LegLimit::Free
+            }
+        });
+        let mut command = *voltage_v;
+        let mut step = LimitedStep {
+            rate: s.shown.pose_rate,
+            leg_rate: terms.leg_rate_m_s,
+            limited: LimitedVoltage::default(),
+            steady_a: [0.0; 6],
+            friction_force_n: [0.0; 6],
+            contacts: s.backlash,
+        };
+        let backlash = self.options.backlash.is_on();
+        // The stuck test's statics `J⁻ᵀ(VẊ + G)` depend on the state only: solved once.
+        let mut statics = None;
+        for _ in 0..LIMIT_ROUNDS {
+            let mut force = *leg_force;
+            let mut mass = leg_mass_kg;
+            for (i, a) in legs.iter().enumerate() {
+                let k = a.force_per_current_n_per_a;
+                let free_steady = (voltage_v[i] - a.back_emf_v_s_per_m * terms.leg_rate_m_s[i])
+                    / a.resistance_ohm;
+                match state[i] {
+                    LegLimit::Free => {}
+                    LegLimit::Rail => {
+                        force[i] +=
+                            k * (1.0 - phi) * (command[i] - voltage_v[i]) / a.resistance_ohm;
+                    }
+                    LegLimit::Limited(sign) => {
+                        let steady =
+                            (sign * limit[i] - s.shown.current_a[i] * decay) / (1.0 - decay);
+                        step.steady_a[i] = steady;
+                        force[i] += k * (1.0 - phi) * (steady - free_steady);
+                        mass[i] -= limited_mass_change_kg(a, phi, h);
+                    }
+                }
+            }
+            let start = start.filter(|f| f.leg_mass_kg == mass);
+            if backlash {
+                let mut drive = self.backlash_drive(s, &command);
+                for (i, a) in legs.iter().enumerate() {
+                    if let LegLimit::Limited(_) = state[i] {
+                        drive.electrical[i] = a.force_per_current_n_per_a
+                            * ((1.0 - phi) * step.steady_a[i] + phi * s.shown.current_a[i]);
+                        drive.damping[i] = a.reflected_damping_n_s_per_m;
+                    }
+                }
+                drive.mass = mass;
+                let contact = self.rate_with_backlash(s, terms, &drive, h, start, &mut statics)?;
+                (
+                    step.rate,
+                    step.leg_rate,
+                    step.friction_force_n,
+                    step.contacts,
+                ) = (
+                    contact.rate,
+                    contact.leg_rate,
+                    contact.friction_force_n,
+                    contact.contacts,
+                );
+            } else if self.options.screw_friction.is_on() {
+                let friction =
+                    self.rate_with_friction(s, terms, (&force, &mass), h, start, &mut statics)?;
+                (step.rate, step.leg_rate, step.friction_force_n) =
+                    (friction.rate, friction.leg_rate, friction.force_n);
+            } else {
+                (step.rate, step.leg_rate) =
+                    self.frictionless_rate(s, terms, (&force, &mass), h, start)?;
+            }
+            let mut changed = false;
+            // The back-EMF follows the motor side.
+            let motor_rate = if backlash {
+                step.contacts.motor_rate_m_s
+            } else {
+                step.leg_rate
+            };
+            for (i, a) in legs.iter().enumerate() {
+                let back_emf = a.back_emf_v_s_per_m * motor_rate[i];
+                step.limited.voltage_v[i] = command[i];
+                match state[i] {
+                    LegLimit::Free if limit[i] > 0.0 => {
+                        let steady = (command[i] - back_emf) / a.resistance_ohm;
+                        let end = steady + (s.shown.current_a[i] - steady) * decay;
+                        if end.abs() > limit[i] {
+                            state[i] = LegLimit::Limited(end.signum());
+                            changed = true;
+                        }
+                    }
+                    LegLimit::Limited(sign) => {
+                        let v = a.resistance_ohm * step.steady_a[i] + back_emf;
+                        step.limited.voltage_v[i] = v;
+                        if sign * v > sign * voltage_v[i] {
+                            state[i] = LegLimit::Free;
+                            changed = true;
+                        } else if v.abs() > supply {
+                            state[i] = LegLimit::Rail;
+                            command[i] = supply.copysign(v);
+                            changed = true;
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        for i in 0..6 {
+            step.limited.limiting[i] = matches!(state[i], LegLimit::Limited(_));
+        }
+        Ok(step)
+    }
+}
