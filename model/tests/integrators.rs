@@ -355,3 +355,60 @@ fn a_singular_jacobian_is_refused_by_the_plant() {
     )
     .is_ok());
 }
+
+/// A period that fails part-way leaves nothing behind: the plant then steps bit for bit like a
+/// twin that never tried it (the terms and the factorisation it starts the next period from are
+/// those of its own state, not of the states the failed period reached).
+#[test]
+fn a_period_that_fails_part_way_leaves_no_trace() {
+    let params = Params::default();
+    let home = params.home.as_pose();
+    let open_circuit = PlantOptions {
+        motor_circuit: MotorCircuit::OpenCircuit,
+        ..PlantOptions::default()
+    };
+    let unstable = PlantOptions {
+        allow_unstable_step: true,
+        ..PlantOptions::default()
+    };
+    let mut kick = hold_voltages(&params, &home).unwrap();
+    kick[0] += 1.0;
+    let h = 1e-3;
+    for (integrator, rate, options, command) in [
+        // Thrown upwards: the legs leave the envelope within the second 100 ms period.
+        (
+            Integrator::Exponential,
+            [0.0, 0.0, 2.0, 0.0, 0.0, 0.0],
+            open_circuit,
+            [0.0; 6],
+        ),
+        // h ≈ 9·L/R: the current error grows ~8× per plant step past the bound.
+        (Integrator::Euler, [0.0; 6], unstable, kick),
+    ] {
+        let mut tried = Plant::with_options(&params, integrator, h, home, rate, options).unwrap();
+        let mut twin = tried.clone();
+        let mut plant_steps_before_failure = 0.0;
+        for _ in 0..100 {
+            match tried.step(&command, 100.0 * h) {
+                Ok(()) => twin.step(&command, 100.0 * h).unwrap(),
+                Err(PlantError::Diverged { t_s, .. }) => {
+                    plant_steps_before_failure = (t_s - tried.state().t_s) / h;
+                    break;
+                }
+                Err(error) => panic!("{integrator}: {error}"),
+            }
+        }
+        assert!(plant_steps_before_failure > 1.5, "{integrator}");
+        tried.step(&command, h).unwrap();
+        twin.step(&command, h).unwrap();
+        let bits = |plant: &Plant| {
+            format!(
+                "{:?} {:?} {:?}",
+                plant.state(),
+                plant.outputs(),
+                plant.energy()
+            )
+        };
+        assert_eq!(bits(&tried), bits(&twin), "{integrator}");
+    }
+}
