@@ -26,7 +26,7 @@ pub enum Outcome {
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
     #[error("error: {0}")]
-    ScenarioArgs(#[from] crate::cli::ScenarioArgsError),
+    ScenarioArgs(#[from] crate::scenario_args::ScenarioArgsError),
     /// Scenario files that do not resolve, one message each.
     #[error("{}", lines(.0))]
     Input(Vec<InputError>),

@@ -10,6 +10,7 @@ extern crate stewart_scenario;
 mod cli;
 mod exit;
 mod out_lock;
+mod scenario_args;
 mod shard;
 mod shard_manifest;
 

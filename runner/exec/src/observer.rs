@@ -2,7 +2,6 @@
 //! (stewart-record), the live views (stewart-viz) and the progress bar all see the same rows
 //! through [`RunObserver`], in the order they were opened.
 
-use crate::execute::RunError;
 use crate::fault::FaultEvent;
 use stewart_scenario::signals::SampleRow;
 
@@ -40,16 +39,21 @@ impl std::error::Error for ObserverError {
 /// A sink of one run's sample rows.
 pub trait RunObserver {
     /// The row of sample `k` and the faults that fired at it.
-    fn sample(&mut self, k: u64, row: &SampleRow, faults: &[FaultEvent]) -> Result<(), RunError>;
+    fn sample(
+        &mut self,
+        k: u64,
+        row: &SampleRow,
+        faults: &[FaultEvent],
+    ) -> Result<(), ObserverError>;
 
     /// The run reached its end: its last sample, or the last one before the plant diverged.
-    fn complete(&mut self) -> Result<(), RunError> {
+    fn complete(&mut self) -> Result<(), ObserverError> {
         Ok(())
     }
 
     /// The run was cut short: keep what can be kept. Returns what was kept, appended to the
     /// run's error (`"; recording kept up to t = … s"`), or an empty text.
-    fn cut(&mut self, cut: Cut) -> Result<String, RunError> {
+    fn cut(&mut self, cut: Cut) -> Result<String, ObserverError> {
         let _ = cut;
         Ok(String::new())
     }
@@ -59,7 +63,7 @@ pub trait RunObserver {
 pub type Observers<'a> = Vec<Box<dyn RunObserver + 'a>>;
 
 impl RunObserver for &crate::progress::ScenarioProgress {
-    fn sample(&mut self, k: u64, _: &SampleRow, _: &[FaultEvent]) -> Result<(), RunError> {
+    fn sample(&mut self, k: u64, _: &SampleRow, _: &[FaultEvent]) -> Result<(), ObserverError> {
         crate::progress::ScenarioProgress::sample(self, k);
         Ok(())
     }

@@ -66,7 +66,12 @@ impl RunRecorder {
 }
 
 impl RunObserver for RunRecorder {
-    fn sample(&mut self, _: u64, row: &SampleRow, faults: &[FaultEvent]) -> Result<(), RunError> {
+    fn sample(
+        &mut self,
+        _: u64,
+        row: &SampleRow,
+        faults: &[FaultEvent],
+    ) -> Result<(), ObserverError> {
         let Some(recorder) = self.recorder.as_mut() else {
             return Ok(());
         };
@@ -79,16 +84,16 @@ impl RunObserver for RunRecorder {
         Ok(())
     }
 
-    fn complete(&mut self) -> Result<(), RunError> {
+    fn complete(&mut self) -> Result<(), ObserverError> {
         match self.recorder.take() {
             Some(recorder) => recorder
                 .finish()
-                .map_err(|e| ObserverError::new(RecordError::Finish(e)).into()),
+                .map_err(|e| ObserverError::new(RecordError::Finish(e))),
             None => Ok(()),
         }
     }
 
-    fn cut(&mut self, cut: Cut) -> Result<String, RunError> {
+    fn cut(&mut self, cut: Cut) -> Result<String, ObserverError> {
         let Some(recorder) = self.recorder.take() else {
             return Ok(String::new());
         };

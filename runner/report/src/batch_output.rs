@@ -9,38 +9,16 @@
 
 use crate::junit::{self, JunitCounts, TestCase};
 use crate::summary::{self, Head, Tail};
-use crate::sweep_aggregate::{aggregate, SweepAggregate, SweepAggregator, VariantResult};
+use crate::sweep_aggregate::{variant_result, SweepAggregate, SweepAggregator, VariantResult};
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use stewart_exec::run_report::{ScenarioReport, Totals, Verdict};
-use stewart_scenario::sweep::metric::metric_value;
 
 const SUMMARY_SPOOL: &str = ".summary.json.spool";
 const JUNIT_SPOOL: &str = ".junit.xml.spool";
-
-/// The sweep result of one report (None when it is not a sweep variant).
-fn variant_result(report: &ScenarioReport) -> Option<VariantResult<'_>> {
-    let variant = report.variant.as_ref()?;
-    let value = report
-        .metrics
-        .as_ref()
-        .and_then(|m| serde_json::to_value(m).ok())
-        .and_then(|m| metric_value(&m, &variant.metric));
-    Some(VariantResult {
-        name: &report.name,
-        passed: report.verdict.is_success(),
-        variant,
-        value,
-    })
-}
-
-/// The `sweeps` aggregation of `reports`.
-pub fn sweeps_of(reports: &[ScenarioReport]) -> Vec<SweepAggregate> {
-    aggregate(reports.iter().filter_map(variant_result))
-}
 
 /// What is written for one finished run, waiting for its turn.
 struct Pending {

@@ -175,7 +175,7 @@ pub fn summary_json(
 ) -> String {
     let mut out = Vec::new();
     let head = Head::of_this_build(Totals::of(reports.iter().map(|r| r.verdict)));
-    let sweeps = crate::batch_output::sweeps_of(reports);
+    let sweeps = crate::sweep_aggregate::sweeps_of(reports);
     let law_comparison = law_comparison::of_reports(reports);
     let written = write_head(&mut out, &head)
         .and_then(|()| {
@@ -236,7 +236,7 @@ mod tests {
                 git_revision: GIT_REVISION,
                 totals: Totals::of(reports.iter().map(|r| r.verdict)),
                 scenarios: &reports,
-                sweeps: crate::batch_output::sweeps_of(&reports),
+                sweeps: crate::sweep_aggregate::sweeps_of(&reports),
             };
             assert!(reports.is_empty() || !whole.sweeps.is_empty());
             let expected = serde_json::to_string_pretty(&whole).unwrap() + "\n";

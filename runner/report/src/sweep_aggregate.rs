@@ -6,6 +6,8 @@
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use stewart_exec::run_report::ScenarioReport;
+use stewart_scenario::sweep::metric::metric_value;
 use stewart_scenario::sweep::VariantInfo;
 
 /// The worst variant of a sweep (largest metric).
@@ -129,6 +131,27 @@ fn file_safe(text: &str) -> String {
 }
 
 /// An SVG scatter plot of one series (metric over the swept parameter).
+/// The sweep result of one report (None when it is not a sweep variant).
+pub fn variant_result(report: &ScenarioReport) -> Option<VariantResult<'_>> {
+    let variant = report.variant.as_ref()?;
+    let value = report
+        .metrics
+        .as_ref()
+        .and_then(|m| serde_json::to_value(m).ok())
+        .and_then(|m| metric_value(&m, &variant.metric));
+    Some(VariantResult {
+        name: &report.name,
+        passed: report.verdict.is_success(),
+        variant,
+        value,
+    })
+}
+
+/// The `sweeps` aggregation of `reports`.
+pub fn sweeps_of(reports: &[ScenarioReport]) -> Vec<SweepAggregate> {
+    aggregate(reports.iter().filter_map(variant_result))
+}
+
 #[cfg(test)]
 fn series_svg(series: &Series) -> String {
     let mut svg = Vec::new();

@@ -185,7 +185,7 @@ fn run_once(scenario: &Scenario, record: bool, out: &Path) -> Result<Timed, Stri
 
 /// The suite's scenarios, resolved (sweeps expanded).
 fn load_suite(patterns: &[String]) -> Result<Vec<std::sync::Arc<Scenario>>, String> {
-    let files = super::expand_scenario_args(patterns).map_err(|e| e.to_string())?;
+    let files = crate::scenario_args::expand_scenario_args(patterns).map_err(|e| e.to_string())?;
     let items = stewart_scenario::sweep::plan(&files).map_err(|errors| {
         errors
             .iter()

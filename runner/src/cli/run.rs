@@ -1,7 +1,7 @@
 //! `stewart-run [OPTIONS] <SCENARIO>...`: run scenarios in parallel, record them, judge them.
 
-use super::expand_scenario_args;
 use crate::exit::{CliError, Outcome};
+use crate::scenario_args::expand_scenario_args;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -465,7 +465,7 @@ pub fn execute(args: &RunArgs) -> Result<Outcome, CliError> {
         }
         (
             Totals::of(reports.iter().map(|r| r.verdict)),
-            stewart_report::batch_output::sweeps_of(&reports),
+            stewart_report::sweep_aggregate::sweeps_of(&reports),
             verdict_table(&reports),
         )
     };

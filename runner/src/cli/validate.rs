@@ -1,7 +1,7 @@
 //! `stewart-run validate <SCENARIO>...`: parse and check scenarios without running them.
 
-use super::expand_scenario_args;
 use crate::exit::{CliError, Outcome};
+use crate::scenario_args::expand_scenario_args;
 
 #[derive(Debug, clap::Args)]
 pub struct ValidateArgs {

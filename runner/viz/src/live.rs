@@ -4,7 +4,6 @@
 
 #[cfg(feature = "foxglove-live")]
 use std::sync::Arc;
-use stewart_exec::execute::RunError;
 use stewart_exec::fault::FaultEvent;
 use stewart_exec::observer::{Cut, ObserverError, RunObserver};
 use stewart_scenario::scenario::Scenario;
@@ -192,16 +191,16 @@ impl<'a> LiveRun<'a> {
 }
 
 impl RunObserver for LiveRun<'_> {
-    fn sample(&mut self, _: u64, row: &SampleRow, _: &[FaultEvent]) -> Result<(), RunError> {
-        Ok(self.record(row).map_err(ObserverError::new)?)
+    fn sample(&mut self, _: u64, row: &SampleRow, _: &[FaultEvent]) -> Result<(), ObserverError> {
+        self.record(row).map_err(ObserverError::new)
     }
 
-    fn complete(&mut self) -> Result<(), RunError> {
-        Ok(self.finish().map_err(ObserverError::new)?)
+    fn complete(&mut self) -> Result<(), ObserverError> {
+        self.finish().map_err(ObserverError::new)
     }
 
     /// A run stopped by a signal delivers what it sent; one cut by its target does not.
-    fn cut(&mut self, cut: Cut) -> Result<String, RunError> {
+    fn cut(&mut self, cut: Cut) -> Result<String, ObserverError> {
         if let Cut::Interrupted { .. } = cut {
             self.finish().map_err(ObserverError::new)?;
         }
