@@ -437,3 +437,133 @@ fn bad_shard_values_say_what_to_set() {
     );
     assert!(!dir.join("o").join("shard.json").exists());
 }
+
+/// A scratch directory `name` with a sweep of two runs sharded in two, into `s1` and `s2`;
+/// returns the directory and the sweep's file.
+fn two_shards(name: &str) -> (PathBuf, PathBuf) {
+    let dir = scratch_dir(name);
+    let file = sweep(&dir, "sw", 2, 0.02, 3);
+    for k in 1..=2 {
+        let shard = format!("{k}/2");
+        let out = dir.join(format!("s{k}")).display().to_string();
+        let args = shard_args(&out, &[file.to_str().unwrap()], &["--shard", &shard]);
+        ran(&run_in(&dir, &args, &[]));
+    }
+    (dir, file)
+}
+
+/// Makes `path` `len` bytes long (sparse: nothing is written).
+fn grow(path: &Path, len: u64) {
+    std::fs::File::options()
+        .write(true)
+        .open(path)
+        .unwrap()
+        .set_len(len)
+        .unwrap();
+}
+
+/// The files of `dir` (names and bytes), to see that a refused merge wrote nothing there.
+fn contents(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_file())
+        .map(|p| {
+            let bytes = std::fs::read(&p).unwrap();
+            (p, bytes)
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn an_out_among_the_shards_is_refused_before_anything_is_written() {
+    let (dir, _) = two_shards("shard-merge-out");
+    let out = |name: &str| dir.join(name);
+    let before = contents(&out("s1"));
+    let shards = [&out("s1"), &out("s2")];
+    // --out a shard directory, one inside it, and one around both.
+    for (target, relation) in [
+        (out("s1"), "is the shard directory"),
+        (out("s1").join("merged"), "is inside the shard directory"),
+        (dir.clone(), "contains the shard directory"),
+    ] {
+        let merged = merge(&dir, &shards, &target);
+        refused(
+            &merged,
+            &[
+                &format!("{}: error: --out {relation}", target.display()),
+                "help: give --out a directory apart from every shard directory",
+                &format!("--out {}", out("merged").display()),
+            ],
+        );
+        assert_eq!(contents(&out("s1")), before, "{relation}: s1 untouched");
+    }
+    assert!(!out("s1").join("merged").exists(), "nothing created");
+    assert!(!dir.join("summary.json").exists(), "nothing written");
+    // Through a symbolic link to the shard directory: the same directory.
+    std::os::unix::fs::symlink(out("s2"), out("s2-link")).unwrap();
+    refused(
+        &merge(&dir, &shards, &out("s2-link")),
+        &["--out is the shard directory"],
+    );
+    // Apart from the shards it merges.
+    ran(&merge(&dir, &shards, &out("merged")));
+    assert!(out("merged").join("summary.json").is_file());
+}
+
+#[test]
+fn oversized_shard_files_and_too_many_shards_are_refused() {
+    let (dir, file) = two_shards("shard-merge-limits");
+    let f = file.to_str().unwrap();
+    let out = |name: &str| dir.join(name);
+    let shards = [&out("s1"), &out("s2")];
+    // A summary.json over 1 GiB, then also a shard.json over 256 MiB (read first): each grown
+    // sparse, so refused by its size, not read.
+    for (path, len, limit, what) in [
+        (
+            out("s2").join("summary.json"),
+            (1 << 30) + 1,
+            "1024 MiB",
+            "a shard's summary.json",
+        ),
+        (
+            out("s1").join("shard.json"),
+            (256 << 20) + 1,
+            "256 MiB",
+            "a shard.json",
+        ),
+    ] {
+        grow(&path, len);
+        let said = format!(
+            "{}: error: cannot read: the file is larger than {limit}, the most {what} may be",
+            path.display()
+        );
+        refused(&merge(&dir, &shards, &out("m")), &[&said]);
+        assert!(!out("m").exists(), "nothing written");
+    }
+    // More directories than a batch may have shards, and a --shard count above it.
+    let many: Vec<PathBuf> = (0..=10_000).map(|i| out(&format!("x{i}"))).collect();
+    let many: Vec<&PathBuf> = many.iter().collect();
+    refused(
+        &merge(&dir, &many, &out("m3")),
+        &[
+            "10001 shard directories, more than the limit of 10000",
+            "help:",
+        ],
+    );
+    let too_many = run_in(
+        &dir,
+        &shard_args(
+            &out("t").display().to_string(),
+            &[f],
+            &["--shard", "1/10001"],
+        ),
+        &[],
+    );
+    refused(
+        &too_many,
+        &["the shard count 10001 is more than the limit of 10000"],
+    );
+}

@@ -37,6 +37,8 @@ pub enum ShardError {
     SlurmOutside { id: usize, n: usize, min: usize },
     #[error("JOB_COMPLETION_INDEX is set but the shard count is not: give --shard-count N (the Job's `completions`) or set STEWART_SHARD_COUNT")]
     JobCount,
+    #[error("the shard count {n} is more than the limit of {MAX_SHARDS} (scenarios/README.md, \"Limits\"): `stewart-run merge` takes at most {MAX_SHARDS} shard directories; shard the batch into fewer parts")]
+    TooMany { n: usize },
     #[error("JOB_COMPLETION_INDEX={index} is not below the shard count {n}")]
     JobIndex { index: usize, n: usize },
     #[error("--shard auto: no shard index in the environment; set STEWART_SHARD=K/N (e.g. in a GitHub Actions matrix), or run as a Slurm job array (SLURM_ARRAY_TASK_ID) or a Kubernetes Indexed Job (JOB_COMPLETION_INDEX with --shard-count N); or give --shard K/N")]
@@ -73,9 +75,25 @@ fn parse_fixed(text: &str) -> Result<(usize, usize), ShardError> {
     Ok((k, n))
 }
 
+/// The most shards one batch may be cut into: `merge` reads every shard's directory.
+pub const MAX_SHARDS: usize = 10_000;
+
 /// Resolves `auto` with `env` (a lookup such as `std::env::var`); `count` is `--shard-count`.
-/// Returns `(K, N)`, 1-based.
+/// Returns `(K, N)`, 1-based, N at most [`MAX_SHARDS`].
 pub fn resolve(
+    arg: ShardArg,
+    count: Option<usize>,
+    env: impl Fn(&str) -> Option<String>,
+) -> Result<(usize, usize), ShardError> {
+    let (k, n) = resolve_index(arg, count, env)?;
+    if n > MAX_SHARDS {
+        return Err(ShardError::TooMany { n });
+    }
+    Ok((k, n))
+}
+
+/// [`resolve`] before the count limit.
+fn resolve_index(
     arg: ShardArg,
     count: Option<usize>,
     env: impl Fn(&str) -> Option<String>,

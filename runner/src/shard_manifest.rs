@@ -171,9 +171,18 @@ pub enum ManifestError {
     },
 }
 
-/// Reads `dir/shard.json`.
+/// The largest shard.json, bytes (256 MiB: it lists the batch's scenario files, up to one per
+/// run).
+pub const MAX_MANIFEST_BYTES: u64 = 256 << 20;
+
+/// Reads `dir/shard.json` (at most [`MAX_MANIFEST_BYTES`]).
 pub fn read(dir: &Path) -> Result<Manifest, ManifestError> {
-    let text = std::fs::read_to_string(dir.join(FILE)).map_err(|source| ManifestError::Read {
+    let text = stewart_scenario::input_file::read_text(
+        &dir.join(FILE),
+        MAX_MANIFEST_BYTES,
+        "a shard.json",
+    )
+    .map_err(|source| ManifestError::Read {
         dir: dir.to_path_buf(),
         source,
     })?;

@@ -47,6 +47,27 @@ pub fn write_with(
     written
 }
 
+/// Replaces `path` with a hard link to `source`, or a copy of it when the two are on different
+/// file systems.
+pub fn link_or_copy(source: &Path, path: &Path) -> std::io::Result<()> {
+    let temporary = temporary_path(path);
+    let placed = std::fs::hard_link(source, &temporary)
+        .or_else(|_| {
+            // `create_new` never follows a link planted at the temporary name.
+            let mut to = OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&temporary)?;
+            std::io::copy(&mut File::open(source)?, &mut to)?;
+            to.sync_all()
+        })
+        .and_then(|()| std::fs::rename(&temporary, path));
+    if placed.is_err() {
+        let _ = std::fs::remove_file(&temporary);
+    }
+    placed
+}
+
 /// Creates the directory `path` inside the output directory (and its parents); a link planted
 /// at `path` is removed first, so that nothing is written through it.
 pub fn create_dir(path: &Path) -> std::io::Result<()> {

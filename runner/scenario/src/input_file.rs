@@ -14,18 +14,25 @@ pub const MAX_CSV_BYTES: u64 = 64 << 20;
 
 /// Reads the UTF-8 text of `path`, or fails when it has more than `limit` bytes; `what` names
 /// the kind of file in that error ("a scenario file").
+/// A regular file larger than the limit is refused from its size, before any byte is read.
 pub fn read_text(path: &Path, limit: u64, what: &str) -> std::io::Result<String> {
-    let file = std::fs::File::open(path)?;
-    let mut bytes = Vec::new();
-    file.take(limit + 1).read_to_end(&mut bytes)?;
-    if bytes.len() as u64 > limit {
-        return Err(std::io::Error::new(
+    let too_large = || {
+        std::io::Error::new(
             std::io::ErrorKind::InvalidData,
             format!(
                 "the file is larger than {} MiB, the most {what} may be (scenarios/README.md, \"Limits\"); give a smaller file",
                 limit >> 20
             ),
-        ));
+        )
+    };
+    let file = std::fs::File::open(path)?;
+    if file.metadata()?.len() > limit {
+        return Err(too_large());
+    }
+    let mut bytes = Vec::new();
+    file.take(limit + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > limit {
+        return Err(too_large());
     }
     String::from_utf8(bytes).map_err(|_| {
         std::io::Error::new(

@@ -6,9 +6,12 @@
 //! verdicts and the baseline (0 all passed, 1 a failure, 2 an error or bad input). Before
 //! reading anything it checks the shards' shard.json files (`shard_manifest`): one batch, every
 //! shard 1..N once, each finished and holding the runs it says; otherwise it names the missing,
-//! unfinished or foreign shard and exits 2.
+//! unfinished or foreign shard and exits 2. At most [`MAX_SHARDS`] directories, each summary.json
+//! at most [`MAX_SUMMARY_BYTES`], and `--out` apart from every shard directory (exit 2 otherwise,
+//! before anything is written).
 
 use crate::exit::{CliError, Outcome};
+use crate::shard::MAX_SHARDS;
 use rayon::prelude::*;
 use serde::Deserialize;
 use serde_json::value::RawValue;
@@ -52,13 +55,17 @@ struct Entry<'a> {
     name: String,
 }
 
+/// The largest summary.json of one shard, bytes (1 GiB): merge holds every shard's in memory.
+pub const MAX_SUMMARY_BYTES: u64 = 1 << 30;
+
 fn read(path: &Path) -> Result<String, String> {
-    std::fs::read_to_string(path).map_err(|e| {
-        format!(
+    stewart_scenario::input_file::read_text(path, MAX_SUMMARY_BYTES, "a shard's summary.json")
+        .map_err(|e| {
+            format!(
             "{}: error: cannot read: {e}\n  help: give the --out directories of finished shards",
             path.display()
         )
-    })
+        })
 }
 
 /// A merged batch with errors among its runs fails with them (counted in the line it prints).
@@ -77,6 +84,13 @@ pub fn execute(args: &MergeArgs) -> Result<Outcome, CliError> {
 
 /// The merged totals and whether the baseline comparison failed.
 fn merge(args: &MergeArgs) -> Result<(Totals, bool), String> {
+    if args.dirs.len() > MAX_SHARDS {
+        return Err(format!(
+            "error: {} shard directories, more than the limit of {MAX_SHARDS} (scenarios/README.md, \"Limits\")\n  help: shard the batch into at most {MAX_SHARDS} parts (--shard K/N, N ≤ {MAX_SHARDS})",
+            args.dirs.len()
+        ));
+    }
+    out_apart_from_shards(&args.out, &args.dirs)?;
     // Every shard of one batch, each once and finished (shard.json), before any file is read.
     let mut manifests = Vec::new();
     for dir in &args.dirs {
@@ -253,8 +267,67 @@ fn merge(args: &MergeArgs) -> Result<(Totals, bool), String> {
     Ok((totals, baseline_failed))
 }
 
+/// `path` absolute with its symbolic links resolved, also when its last components do not exist
+/// yet (they are kept as written).
+fn resolved(path: &Path) -> PathBuf {
+    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    let mut existing = absolute.as_path();
+    let mut missing = Vec::new();
+    loop {
+        if let Ok(real) = std::fs::canonicalize(existing) {
+            return missing
+                .iter()
+                .rev()
+                .fold(real, |path, name| path.join(name));
+        }
+        match (existing.parent(), existing.file_name()) {
+            (Some(parent), Some(name)) => {
+                missing.push(name.to_os_string());
+                existing = parent;
+            }
+            _ => return absolute,
+        }
+    }
+}
+
+/// Refuses an `--out` that is a shard directory, inside one or around one: the merged files
+/// would replace the shard's own (its summary.json, junit.xml, reports) or mix with them.
+fn out_apart_from_shards(out: &Path, dirs: &[PathBuf]) -> Result<(), String> {
+    let out_real = resolved(out);
+    let real_dirs: Vec<PathBuf> = dirs.iter().map(|d| resolved(d)).collect();
+    let overlaps = |candidate: &Path| {
+        real_dirs
+            .iter()
+            .any(|d| candidate.starts_with(d) || d.starts_with(candidate))
+    };
+    for (dir, dir_real) in dirs.iter().zip(&real_dirs) {
+        let relation = if out_real == *dir_real {
+            "is"
+        } else if out_real.starts_with(dir_real) {
+            "is inside"
+        } else if dir_real.starts_with(&out_real) {
+            "contains"
+        } else {
+            continue;
+        };
+        let example = dir_real
+            .parent()
+            .map(|parent| parent.join("merged"))
+            .filter(|merged| !overlaps(merged))
+            .map_or(String::new(), |merged| {
+                format!(", e.g. --out {}", merged.display())
+            });
+        return Err(format!(
+            "{}: error: --out {relation} the shard directory {}: the merged files would replace or mix with the shard's own\n  help: give --out a directory apart from every shard directory{example}",
+            out.display(),
+            dir.display()
+        ));
+    }
+    Ok(())
+}
+
 /// Puts each shard's recording of `name` into `out` (a hard link, or a copy across file
-/// systems); returns whether one was found.
+/// systems, replacing the file there atomically); returns whether one was found.
 fn link_recording(dirs: &[PathBuf], out: &Path, name: &str) -> Result<bool, String> {
     let file = format!("{name}.mcap");
     let Some(source) = dirs.iter().map(|d| d.join(&file)).find(|p| p.exists()) else {
@@ -265,16 +338,13 @@ fn link_recording(dirs: &[PathBuf], out: &Path, name: &str) -> Result<bool, Stri
     {
         return Ok(true);
     }
-    let _ = std::fs::remove_file(&target);
-    std::fs::hard_link(&source, &target)
-        .or_else(|_| std::fs::copy(&source, &target).map(|_| ()))
-        .map_err(|e| {
-            format!(
-                "{}: error: cannot copy to {}: {e}",
-                source.display(),
-                target.display()
-            )
-        })?;
+    stewart_scenario::atomic_file::link_or_copy(&source, &target).map_err(|e| {
+        format!(
+            "{}: error: cannot copy to {}: {e}",
+            source.display(),
+            target.display()
+        )
+    })?;
     Ok(true)
 }
 
