@@ -21,6 +21,10 @@ pub const HANDSHAKE_ATTEMPTS: u32 = 11;
 pub const MAX_RETRANSMISSIONS: u32 = 3;
 /// The shortest lockstep wait for a Command (§5.4: `max(200 ms, 20 · period)`).
 pub const MIN_COMMAND_TIMEOUT: Duration = Duration::from_millis(200);
+/// On a serial wire the wait for a Command is also at least this many round trips' wire time
+/// (sample and command at the baud rate, 8N1), so that a slow baud rate is not taken for a
+/// silent controller (one v1 round trip takes 567 ms at 1200 baud).
+pub const COMMAND_TIMEOUT_ROUND_TRIPS: u32 = 4;
 
 /// Real time: how long before a sample is due the plant stops sleeping (or waiting for bytes)
 /// and spins, so that the sample leaves when it is due. A sleeping thread wakes after its
@@ -93,6 +97,8 @@ pub struct PlantSession<S: ByteStream> {
     backlog_bytes: u32,
     /// The pipelined mode (PROTOCOL.md §13): the leg origin, µm.
     pipelined_origin_um: Option<i32>,
+    /// The serial wire's baud rate (8N1), when the stream is one (`None`: a socket, no wire).
+    baud: Option<u32>,
     /// Pipelined: the samples in flight (count since the handshake, plant sequence, send time).
     in_flight: VecDeque<(u64, u16, Instant)>,
     /// Pipelined lockstep: the command that waits one period.
@@ -136,6 +142,7 @@ impl<S: ByteStream> PlantSession<S> {
             unanswered: VecDeque::new(),
             backlog_bytes: 0,
             pipelined_origin_um: None,
+            baud: None,
             in_flight: VecDeque::new(),
             delayed: None,
             pipelined_received: VecDeque::new(),
@@ -146,6 +153,11 @@ impl<S: ByteStream> PlantSession<S> {
     /// Lockstep v1 (`None`) or the pipelined mode with the leg origin in µm.
     pub fn set_pipelined(&mut self, origin_um: Option<i32>) {
         self.pipelined_origin_um = origin_um;
+    }
+
+    /// The stream is a serial wire at `baud` 8N1: the command wait covers its round trips.
+    pub fn set_baud(&mut self, baud: u32) {
+        self.baud = Some(baud);
     }
 
     /// Pipelined, real time (PROTOCOL.md §13.4, §13.6): sample k leaves at `start + kT` as a
@@ -407,8 +419,15 @@ impl<S: ByteStream> PlantSession<S> {
         self.send_messages(true, &[Message::Reset]).map(|_| ())
     }
 
+    /// `max(200 ms, 20 · period)` (§5.4), and on a serial wire at least
+    /// [`COMMAND_TIMEOUT_ROUND_TRIPS`] round trips' wire time.
     fn command_timeout(&self) -> Duration {
-        MIN_COMMAND_TIMEOUT.max(self.period * 20)
+        let wire = self.baud.map_or(Duration::ZERO, |baud| {
+            let pipelined = self.pipelined_origin_um.is_some();
+            Duration::from_micros(super::timing::shortest_period_us_in(pipelined, baud))
+                * COMMAND_TIMEOUT_ROUND_TRIPS
+        });
+        MIN_COMMAND_TIMEOUT.max(self.period * 20).max(wire)
     }
 
     /// Lockstep (PROTOCOL.md §5.4): send sample k, wait for Command k; retransmit only on a
@@ -583,7 +602,7 @@ impl<S: ByteStream> PlantSession<S> {
             );
             return Err(LinkError::Timeout(format!(
                 "the controller stopped answering in real time: no Command for {} ms (the \
-                 lockstep timeout max(200 ms, 20 · period)) up to sample {k}; {} samples missed \
+                 lockstep timeout max(200 ms, 20 · period, 4 round trips on a serial wire)) up to sample {k}; {} samples missed \
                  so far{}",
                 timeout.as_millis(),
                 self.counters.misses,
@@ -976,6 +995,31 @@ mod tests {
             error.to_string().contains("4 undecodable frames received"),
             "{error}"
         );
+    }
+
+    /// At 1200 baud a lockstep v1 round trip takes 567 ms on the wire (68 bytes of 10 bits), longer
+    /// than the 200 ms floor of the wait: with the baud known, a command that comes back after
+    /// 300 ms is taken without a retransmission; without it (a socket), the sample is sent again.
+    #[test]
+    fn the_lockstep_command_wait_covers_the_wire_time_at_a_low_baud() {
+        let slow = || loopback(|_| false, usize::MAX, Some((0, Duration::from_millis(300))));
+        let mut link = PlantSession::new(slow());
+        link.set_baud(1200);
+        link.handshake(&handshake(Pacing::Lockstep, 1000)).unwrap();
+        let wire_s = super::super::timing::wire_bytes_per_round_trip() as f64 * 10.0 / 1200.0;
+        assert!(wire_s > 0.3, "the reply comes back within the wire time");
+        assert!(link.command_timeout().as_secs_f64() >= 4.0 * wire_s);
+        let exchange = link.exchange(&sample(0)).unwrap();
+        assert_eq!(link.counters().retransmissions, 0, "{exchange:?}");
+        assert!(exchange.timing.round_trip_s >= 0.3, "{exchange:?}");
+
+        let mut socket = PlantSession::new(slow());
+        socket
+            .handshake(&handshake(Pacing::Lockstep, 1000))
+            .unwrap();
+        assert_eq!(socket.command_timeout(), MIN_COMMAND_TIMEOUT);
+        socket.exchange(&sample(0)).unwrap();
+        assert_eq!(socket.counters().retransmissions, 1);
     }
 
     /// PROTOCOL.md §5.3: in real time, a controller silent for max(200 ms, 20 · period) has

@@ -77,7 +77,9 @@ pub fn connect(path: &Path, baud: u32) -> Result<SerialLink, LinkError> {
             e,
         )
     })?;
-    Ok(PlantSession::new(SerialStream { port, path: name }))
+    let mut session = PlantSession::new(SerialStream { port, path: name });
+    session.set_baud(baud);
+    Ok(session)
 }
 
 fn open_error(path: &Path, baud: u32, error: &serialport::Error) -> LinkError {
