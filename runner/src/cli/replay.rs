@@ -60,10 +60,8 @@ pub fn execute(args: &ReplayArgs) -> Result<Outcome, CliError> {
             .iter()
             .try_for_each(|row| logger.log_sample(&rec, row))
     });
-    logged
-        .map_err(|e| e.to_string())
-        .and_then(|()| close(rec))
-        .map_err(|e| CliError::Replay(format!("error: {e}")))?;
+    logged.map_err(|e| CliError::Replay(format!("error: {e}")))?;
+    close(rec).map_err(|e| CliError::Replay(format!("error: {e}")))?;
     match &sink {
         RerunSink::Save(path) => outln!(
             "wrote {} ({} samples of `{}`); open it with `rerun {}`",

@@ -21,7 +21,7 @@ pub struct LiveOptions {
 }
 
 /// A live view could not be set up or fed: the batch's error (exit 2) or the run's.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 pub enum LiveError {
     /// `replay` or `--rerun-live` in a build without Rerun.
     #[error("this stewart-run was built without Rerun support (cargo feature `rerun`)\n  help: rebuild with the feature: cargo install --path runner --features rerun (then pip install rerun-sdk==0.36.3 for the viewer)")]
@@ -30,8 +30,9 @@ pub enum LiveError {
     #[error("this stewart-run was built without the Foxglove live server (cargo feature `foxglove-live`)\n  help: rebuild with the feature: cargo install --path runner --features foxglove-live")]
     FoxgloveNotBuilt,
     /// The Rerun viewer could not be reached or fed; the message says which and what to do.
-    #[error("{0}")]
-    Rerun(String),
+    #[cfg(feature = "rerun")]
+    #[error(transparent)]
+    Rerun(#[from] super::rerun_sink::RerunError),
     /// The Foxglove server could not start; the message says why and what to do.
     #[error("{0}")]
     Foxglove(String),
@@ -134,7 +135,7 @@ impl<'a> LiveRun<'a> {
             #[cfg(feature = "rerun")]
             rerun: match &options.rerun {
                 Some(sink) => {
-                    let rec = sink.open(&scenario.name).map_err(LiveError::Rerun)?;
+                    let rec = sink.open(&scenario.name)?;
                     let logger =
                         super::rerun_log::RerunLogger::new(geometry.clone(), &scenario.params);
                     let metadata = [
@@ -149,7 +150,7 @@ impl<'a> LiveRun<'a> {
                     .map(|(k, v)| (k.to_string(), v));
                     logger
                         .log_static(&rec, &metadata)
-                        .map_err(|e| LiveError::Rerun(format!("Rerun: {e}")))?;
+                        .map_err(super::rerun_sink::RerunError::Log)?;
                     Some((rec, logger))
                 }
                 None => None,
@@ -169,7 +170,7 @@ impl<'a> LiveRun<'a> {
         if let Some((rec, logger)) = &self.rerun {
             logger
                 .log_sample(rec, row)
-                .map_err(|e| LiveError::Rerun(format!("Rerun: {e}")))?;
+                .map_err(super::rerun_sink::RerunError::Log)?;
         }
         #[cfg(feature = "foxglove-live")]
         if let Some(run) = &mut self.foxglove {
@@ -184,7 +185,7 @@ impl<'a> LiveRun<'a> {
     pub fn finish(&mut self) -> Result<(), LiveError> {
         #[cfg(feature = "rerun")]
         if let Some((rec, _)) = self.rerun.take() {
-            super::rerun_sink::close(rec).map_err(LiveError::Rerun)?;
+            super::rerun_sink::close(rec)?;
         }
         Ok(())
     }

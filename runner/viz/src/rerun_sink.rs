@@ -2,7 +2,7 @@
 //! file. One recording per run, with the layout of [`super::blueprint`].
 
 use super::blueprint::run_blueprint;
-use rerun::RecordingStream;
+use rerun::{RecordingStream, RecordingStreamError};
 use std::path::PathBuf;
 
 /// Application id of every stewart-run recording (the viewer groups recordings by it).
@@ -17,6 +17,30 @@ pub enum RerunSink {
     Connect(String),
     /// Write an `.rrd` file.
     Save(PathBuf),
+}
+
+/// Why a recording could not be opened, fed or delivered; each message says what to do.
+#[derive(Debug, thiserror::Error)]
+pub enum RerunError {
+    #[error("the Rerun viewer `rerun` is not on PATH\n  help: {help}", help = install_viewer_help())]
+    ViewerNotOnPath,
+    #[error("cannot start the Rerun viewer: {0}\n  help: {help}", help = install_viewer_help())]
+    Spawn(#[source] RecordingStreamError),
+    #[error("cannot connect to the Rerun viewer at {url}: {source}\n  help: start one with `rerun` ({help})", help = install_viewer_help())]
+    Connect {
+        url: String,
+        source: RecordingStreamError,
+    },
+    #[error("{path}: error: cannot write the .rrd file: {source}", path = path.display())]
+    Save {
+        path: PathBuf,
+        source: RecordingStreamError,
+    },
+    /// A sample or the run's static data could not be logged.
+    #[error("Rerun: {0}")]
+    Log(#[source] RecordingStreamError),
+    #[error("cannot deliver the Rerun recording: {0}")]
+    Deliver(#[source] rerun::sink::SinkFlushError),
 }
 
 /// The Rerun version this binary speaks; the viewer must match it.
@@ -52,40 +76,59 @@ fn executable_on_path(name: &str) -> bool {
 
 impl RerunSink {
     /// Opens a recording named `recording_name` with the run layout.
-    pub fn open(&self, recording_name: &str) -> Result<RecordingStream, String> {
+    pub fn open(&self, recording_name: &str) -> Result<RecordingStream, RerunError> {
         let builder = rerun::RecordingStreamBuilder::new(APPLICATION_ID)
             .recording_name(recording_name)
             .with_blueprint(run_blueprint());
         match self {
             RerunSink::Spawn => {
                 if !executable_on_path("rerun") {
-                    return Err(format!(
-                        "the Rerun viewer `rerun` is not on PATH\n  help: {}",
-                        install_viewer_help()
-                    ));
+                    return Err(RerunError::ViewerNotOnPath);
                 }
-                builder.spawn().map_err(|e| {
-                    format!(
-                        "cannot start the Rerun viewer: {e}\n  help: {}",
-                        install_viewer_help()
-                    )
-                })
+                builder.spawn().map_err(RerunError::Spawn)
             }
             RerunSink::Connect(addr) => {
                 let url = viewer_url(addr);
-                builder.connect_grpc_opts(url.clone()).map_err(|e| {
-                    format!("cannot connect to the Rerun viewer at {url}: {e}\n  help: start one with `rerun` ({})", install_viewer_help())
-                })
+                builder
+                    .connect_grpc_opts(url.clone())
+                    .map_err(|source| RerunError::Connect { url, source })
             }
-            RerunSink::Save(path) => builder
-                .save(path)
-                .map_err(|e| format!("{}: error: cannot write the .rrd file: {e}", path.display())),
+            RerunSink::Save(path) => builder.save(path).map_err(|source| RerunError::Save {
+                path: path.clone(),
+                source,
+            }),
         }
     }
 }
 
 /// Flushes a finished recording (to the file or over the network).
-pub fn close(rec: RecordingStream) -> Result<(), String> {
-    rec.flush_blocking()
-        .map_err(|e| format!("cannot deliver the Rerun recording: {e}"))
+pub fn close(rec: RecordingStream) -> Result<(), RerunError> {
+    rec.flush_blocking().map_err(RerunError::Deliver)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_rrd_file_that_cannot_be_written_is_named() {
+        let path = PathBuf::from("/nonexistent-stewart-dir/run.rrd");
+        let text = RerunSink::Save(path).open("run").unwrap_err().to_string();
+        assert!(
+            text.starts_with(
+                "/nonexistent-stewart-dir/run.rrd: error: cannot write the .rrd file: "
+            ),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn a_missing_viewer_says_how_to_install_the_matching_one() {
+        let text = RerunError::ViewerNotOnPath.to_string();
+        let install = format!("pip install rerun-sdk=={}", sdk_version());
+        assert!(
+            text.contains("`rerun` is not on PATH") && text.contains(&install),
+            "{text}"
+        );
+    }
 }
