@@ -108,6 +108,13 @@ impl StepSetup {
                 0.0
             }
         });
+        if old.side.iter().all(|&x| x != 0.0) {
+            if let Some(step) =
+                self.rate_staying_engaged(s, terms, drive, (h, &bound), start, statics)?
+            {
+                return Ok(step);
+            }
+        }
         let inv_h = 1.0 / h;
         let mut side = old.side;
         let mut factor = Ldlt6::ZERO;
@@ -143,19 +150,8 @@ impl StepSetup {
                     ([0.0; 6], held)
                 }
                 _ => {
-                    let factor = match start {
-                        Some(start) if rigid && start.leg_mass_kg == mass => start.result(),
-                        _ => {
-                            let [positive_definite] =
-                                self.model.factor_loaded_mass(terms, [&mass], [&mut factor]);
-                            if positive_definite {
-                                Ok(&factor)
-                            } else {
-                                Err(SingularMatrix)
-                            }
-                        }
-                    }
-                    .map_err(|_| DivergenceReason::SingularMassMatrix)?;
+                    let factor =
+                        self.factor_for(terms, start.filter(|_| rigid), &mass, &mut factor)?;
                     let mut acceleration = self.model.solve_factored(terms, factor, &force);
                     let mut lambda = [0.0; 6];
                     let mut all_stuck = false;
@@ -239,6 +235,104 @@ impl StepSetup {
             }
         }
         Ok(step)
+    }
+
+    /// [`StepSetup::rate_with_backlash`]'s first round when every leg starts engaged (the step
+    /// is rigid: `u = L̇`, the momentum term and the impact losses vanish): the rigid step's
+    /// matrix with the masses `μ_i`, the forces `F_i + λ_i − c_i·L̇ − (M_a/K_a)J̇Ẋ` (`bound`: the
+    /// Stribeck levels at `L̇`), or `None` when a contact force pulls (a leg is released and the
+    /// rounds take over).
+    fn rate_staying_engaged(
+        &self,
+        s: &State,
+        terms: &DynamicsTerms,
+        drive: &LegDrive,
+        (h, bound): (f64, &[f64; 6]),
+        start: Option<&StepFactor>,
+        statics: &mut Option<[f64; 6]>,
+    ) -> Result<Option<BacklashStep>, DivergenceReason> {
+        let old = &s.backlash;
+        let legs = self.model.leg_actuators();
+        let leg_rate = &terms.leg_rate_m_s;
+        let friction_on = self.options.screw_friction.is_on();
+        let force: [f64; 6] = std::array::from_fn(|i| {
+            drive.electrical[i]
+                - drive.damping[i] * leg_rate[i]
+                - legs[i].reflected_mass_kg * terms.jacobian_dot_times_rate[i]
+        });
+        let (rate, acceleration, lambda) =
+            match self.held_by_friction(s, terms, &force, bound, statics)? {
+                Some(held) => ([0.0; 6], [0.0; 6], held),
+                None => {
+                    let mut local = Ldlt6::ZERO;
+                    let factor = self.factor_for(terms, start, &drive.mass, &mut local)?;
+                    let mut acceleration = self.model.solve_factored(terms, factor, &force);
+                    let mut lambda = [0.0; 6];
+                    let mut all_stuck = false;
+                    if friction_on {
+                        (lambda, all_stuck) = self.backlash_friction(
+                            s,
+                            terms,
+                            (&old.side, leg_rate, bound),
+                            drive,
+                            (factor, &mut acceleration),
+                            h,
+                        );
+                    }
+                    let rate = if all_stuck {
+                        [0.0; 6]
+                    } else {
+                        std::array::from_fn(|k| s.shown.pose_rate[k] + h * acceleration[k])
+                    };
+                    (rate, acceleration, lambda)
+                }
+            };
+        let leg_rate_next = mat6_vec(&terms.jacobian, &rate);
+        let leg_acceleration = mat6_vec(&terms.jacobian, &acceleration);
+        let width = &self.options.backlash.width_m;
+        let mut contacts = *old;
+        for i in 0..6 {
+            let mut contact = force[i] - drive.mass[i] * leg_acceleration[i];
+            if friction_on {
+                contact += lambda[i];
+            }
+            if width[i] > 0.0 && old.side[i] * contact > 0.0 {
+                return Ok(None);
+            }
+            contacts.contact_force_n[i] = contact;
+            contacts.motor_rate_m_s[i] = leg_rate_next[i];
+            contacts.gap_m[i] = old.side[i] * (0.5 * width[i]);
+        }
+        Ok(Some(BacklashStep {
+            rate,
+            leg_rate: leg_rate_next,
+            contacts,
+            friction_force_n: lambda,
+        }))
+    }
+
+    /// The step's matrix for the leg masses `mass`: `start`'s factorisation if it was made with
+    /// them, else `mass`'s factorised into `local`.
+    fn factor_for<'a>(
+        &self,
+        terms: &DynamicsTerms,
+        start: Option<&'a StepFactor>,
+        mass: &[f64; 6],
+        local: &'a mut Ldlt6,
+    ) -> Result<&'a Ldlt6, DivergenceReason> {
+        match start {
+            Some(start) if start.leg_mass_kg == *mass => start.result(),
+            _ => {
+                let [positive_definite] =
+                    self.model.factor_loaded_mass(terms, [mass], [&mut *local]);
+                if positive_definite {
+                    Ok(&*local)
+                } else {
+                    Err(SingularMatrix)
+                }
+            }
+        }
+        .map_err(|_| DivergenceReason::SingularMassMatrix)
     }
 
     /// [`StepSetup::rate_with_backlash`]'s friction for one engaged set (`side`): the forces `λ` of
