@@ -24,6 +24,9 @@ pub(super) struct LegDrive {
 /// Rounds of [`StepSetup::rate_with_backlash`]'s engaged-set search.
 const BACKLASH_ROUNDS: usize = 8;
 
+/// A step's `(Ẋ⁺, L̇⁺ = J·Ẋ⁺)`.
+type RateAndLegRate = ([f64; 6], [f64; 6]);
+
 /// [`StepSetup::rate_with_backlash`]'s result: `Ẋ⁺`, `L̇⁺ = J·Ẋ⁺`, the contacts after the step and
 /// the friction forces.
 pub(super) struct BacklashStep {
@@ -156,7 +159,7 @@ impl StepSetup {
                     let mut lambda = [0.0; 6];
                     let mut all_stuck = false;
                     if friction.is_on() {
-                        (lambda, all_stuck) = self.backlash_friction(
+                        (lambda, all_stuck, _) = self.backlash_friction(
                             s,
                             terms,
                             (&side, &motor_rate, &bound),
@@ -260,17 +263,19 @@ impl StepSetup {
                 - drive.damping[i] * leg_rate[i]
                 - legs[i].reflected_mass_kg * terms.jacobian_dot_times_rate[i]
         });
-        let (rate, acceleration, lambda) =
+        let (rate, leg_rate_next, acceleration, lambda) =
             match self.held_by_friction(s, terms, &force, bound, statics)? {
-                Some(held) => ([0.0; 6], [0.0; 6], held),
+                Some(held) => {
+                    let rate = [0.0; 6];
+                    (rate, mat6_vec(&terms.jacobian, &rate), [0.0; 6], held)
+                }
                 None => {
                     let mut local = Ldlt6::ZERO;
                     let factor = self.factor_for(terms, start, &drive.mass, &mut local)?;
                     let mut acceleration = self.model.solve_factored(terms, factor, &force);
-                    let mut lambda = [0.0; 6];
-                    let mut all_stuck = false;
+                    let (mut lambda, mut all_stuck, mut slipping) = ([0.0; 6], false, None);
                     if friction_on {
-                        (lambda, all_stuck) = self.backlash_friction(
+                        (lambda, all_stuck, slipping) = self.backlash_friction(
                             s,
                             terms,
                             (&old.side, leg_rate, bound),
@@ -279,15 +284,17 @@ impl StepSetup {
                             h,
                         );
                     }
-                    let rate = if all_stuck {
-                        [0.0; 6]
-                    } else {
-                        std::array::from_fn(|k| s.shown.pose_rate[k] + h * acceleration[k])
-                    };
-                    (rate, acceleration, lambda)
+                    let (rate, leg_rate_next) = slipping.unwrap_or_else(|| {
+                        let rate = if all_stuck {
+                            [0.0; 6]
+                        } else {
+                            std::array::from_fn(|k| s.shown.pose_rate[k] + h * acceleration[k])
+                        };
+                        (rate, mat6_vec(&terms.jacobian, &rate))
+                    });
+                    (rate, leg_rate_next, acceleration, lambda)
                 }
             };
-        let leg_rate_next = mat6_vec(&terms.jacobian, &rate);
         let leg_acceleration = mat6_vec(&terms.jacobian, &acceleration);
         let width = &self.options.backlash.width_m;
         let mut contacts = *old;
@@ -339,7 +346,8 @@ impl StepSetup {
     /// [`solve_friction`] on the motor rates `u⁺ = u⁺_free + W·λ`, and whether every leg is
     /// stuck; `acceleration` (`factor`'s solve without friction) gets `A⁻¹J_Eᵀλ_E` added.
     /// Every leg slipping on in its direction (`λ_i = −μ_i·sign(u_i)` and `u⁺_i` keeps the sign
-    /// of `u_i`) is tried first: it is then the solution, with one solve instead of seven.
+    /// of `u_i`) is tried first: it is then the solution, with one solve instead of seven, and
+    /// its `(Ẋ⁺, L̇⁺)` are returned too.
     pub(super) fn backlash_friction(
         &self,
         s: &State,
@@ -348,7 +356,7 @@ impl StepSetup {
         drive: &LegDrive,
         (factor, acceleration): (&Ldlt6, &mut [f64; 6]),
         h: f64,
-    ) -> ([f64; 6], bool) {
+    ) -> ([f64; 6], bool, Option<RateAndLegRate>) {
         let legs = self.model.leg_actuators();
         let free_motor_rate = |i: usize, lambda: f64| {
             (legs[i].reflected_mass_kg * motor_rate[i] + h * (drive.electrical[i] + lambda))
@@ -377,7 +385,7 @@ impl StepSetup {
         });
         if slips_on {
             *acceleration = slipping;
-            return (guess, false);
+            return (guess, false, Some((rate, leg_rate)));
         }
         // Column j of A⁻¹J_Eᵀ is A⁻¹ times row j of J.
         let mut columns = [[0.0; 6]; 6];
@@ -412,6 +420,6 @@ impl StepSetup {
                 }
             }
         }
-        (lambda, all_stuck)
+        (lambda, all_stuck, None)
     }
 }

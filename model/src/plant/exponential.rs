@@ -80,19 +80,24 @@ impl StepSetup {
             leg_mass_kg: leg_mass,
         } = self.current_decay;
         let driven = self.driven();
+        let backlash = self.options.backlash.is_on();
+        // With backlash the step's forces are `LegDrive`'s.
         let mut leg_force = [0.0; 6];
-        for (i, a) in legs.iter().enumerate() {
-            let k = a.force_per_current_n_per_a;
-            let electrical = if driven {
-                k * ((1.0 - phi) * (voltage_v[i] - a.back_emf_v_s_per_m * terms.leg_rate_m_s[i])
-                    / a.resistance_ohm
-                    + phi * s.shown.current_a[i])
-            } else {
-                0.0
-            };
-            leg_force[i] = electrical
-                - a.reflected_mass_kg * terms.jacobian_dot_times_rate[i]
-                - a.reflected_damping_n_s_per_m * terms.leg_rate_m_s[i];
+        if !backlash {
+            for (i, a) in legs.iter().enumerate() {
+                let k = a.force_per_current_n_per_a;
+                let electrical = if driven {
+                    k * ((1.0 - phi)
+                        * (voltage_v[i] - a.back_emf_v_s_per_m * terms.leg_rate_m_s[i])
+                        / a.resistance_ohm
+                        + phi * s.shown.current_a[i])
+                } else {
+                    0.0
+                };
+                leg_force[i] = electrical
+                    - a.reflected_mass_kg * terms.jacobian_dot_times_rate[i]
+                    - a.reflected_damping_n_s_per_m * terms.leg_rate_m_s[i];
+            }
         }
         let mut next = s.clone();
         let leg_rate_next;
@@ -103,7 +108,7 @@ impl StepSetup {
                 (step.rate, step.leg_rate, step.limited);
             limited_steady = step.steady_a;
             (next.friction_force_n, next.backlash) = (step.friction_force_n, step.contacts);
-        } else if self.options.backlash.is_on() {
+        } else if backlash {
             let drive = self.backlash_drive(s, voltage_v);
             let step = self.rate_with_backlash(s, terms, &drive, h, start, &mut None)?;
             (next.shown.pose_rate, leg_rate_next) = (step.rate, step.leg_rate);
@@ -121,7 +126,7 @@ impl StepSetup {
             next.shown.pose[i] = s.shown.pose[i] + h * next.shown.pose_rate[i];
         }
         // The back-EMF and the motor's viscous friction follow the motor side.
-        let motor_rate_next = if self.options.backlash.is_on() {
+        let motor_rate_next = if backlash {
             &next.backlash.motor_rate_m_s
         } else {
             &leg_rate_next
