@@ -61,8 +61,7 @@ pub(super) struct LimitedStep {
 
 impl StepSetup {
     /// The exponential step's `Ẋ⁺` under [`Driver`]'s current limit (`leg_force` as in
-    /// [`StepSetup::exponential_step`], for the commanded `voltage_v`; unread with [`Backlash`],
-    /// whose forces are [`LegDrive`]'s). A limited leg's steady
+    /// [`StepSetup::exponential_step`], for the commanded `voltage_v`). A limited leg's steady
     /// current is fixed at `I_ss = (±I_max − I₀e^{−a})/(1 − e^{−a})`, so that `I⁺ = ±I_max`:
     /// its electrical force becomes `K_t/K_a·((1 − φ)I_ss + φI₀)` and its back-EMF term leaves
     /// the step's matrix (`c_i` without `(1 − φ)(K_t/K_a)(K_b 2πn/p)/R`); its voltage is then
@@ -122,23 +121,19 @@ impl StepSetup {
             let mut mass = leg_mass_kg;
             for (i, a) in legs.iter().enumerate() {
                 let k = a.force_per_current_n_per_a;
+                let free_steady = (voltage_v[i] - a.back_emf_v_s_per_m * terms.leg_rate_m_s[i])
+                    / a.resistance_ohm;
                 match state[i] {
                     LegLimit::Free => {}
-                    LegLimit::Rail if !backlash => {
+                    LegLimit::Rail => {
                         force[i] +=
                             k * (1.0 - phi) * (command[i] - voltage_v[i]) / a.resistance_ohm;
                     }
-                    LegLimit::Rail => {}
                     LegLimit::Limited(sign) => {
                         let steady =
                             (sign * limit[i] - s.shown.current_a[i] * decay) / (1.0 - decay);
                         step.steady_a[i] = steady;
-                        if !backlash {
-                            let free_steady = (voltage_v[i]
-                                - a.back_emf_v_s_per_m * terms.leg_rate_m_s[i])
-                                / a.resistance_ohm;
-                            force[i] += k * (1.0 - phi) * (steady - free_steady);
-                        }
+                        force[i] += k * (1.0 - phi) * (steady - free_steady);
                         mass[i] -= limited_mass_change_kg(a, phi, h);
                     }
                 }
