@@ -40,7 +40,8 @@ CLIPPY_DRIVER="$(dirname "$(command -v cargo)")/clippy-driver"
   || { echo "viz-tests: no clippy-driver beside $(command -v cargo) (rustup component add clippy)" >&2; exit 2; }
 export RUSTC_WORKSPACE_WRAPPER="$CLIPPY_DRIVER" CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"
 timed cargo test --profile viewer-tests -p stewart-runner -p stewart-viz --all-targets --features "$FEATURES" --no-run
-# stewart-viz's own tests of its feature-gated modules (the Rerun scene, the run file, the blueprint).
-timed cargo test --profile viewer-tests -p stewart-viz --features "$FEATURES" --lib
-timed cargo test --profile viewer-tests -p stewart-runner --features "$FEATURES" \
+# With stewart-viz's own tests of its feature-gated modules (the Rerun scene, the run file, the
+# blueprint). The same package selection as the build: `-p stewart-viz` alone resolves other
+# features and compiles ~25 crates again.
+timed cargo test --profile viewer-tests -p stewart-runner -p stewart-viz --features "$FEATURES" --lib \
   --test replay --test foxglove_live -- --include-ignored
