@@ -114,6 +114,35 @@ impl Driver {
         Ok(())
     }
 
+    /// The voltages the six bridges apply for the commanded `command_v` with the motor currents
+    /// `current_a`, before any current limit: each command clamped to ±`supply_v`, put on the
+    /// PWM grid ([`Driver::pwm_voltage_v`]), then reduced by the dead time's loss against the
+    /// current's sign (0 V for a command within the loss).
+    pub fn bridge_voltages_v(
+        &self,
+        command_v: &[f64; 6],
+        current_a: &[f64; 6],
+        supply_v: f64,
+    ) -> [f64; 6] {
+        let mut applied = command_v.map(|v| v.clamp(-supply_v, supply_v));
+        if self.quantises() {
+            for (leg, a) in applied.iter_mut().enumerate() {
+                *a = self.pwm_voltage_v(leg, *a, supply_v);
+            }
+        }
+        if self.has_dead_time() {
+            for (leg, a) in applied.iter_mut().enumerate() {
+                let loss = self.dead_time_loss_v(leg, supply_v);
+                if a.abs() <= loss {
+                    *a = 0.0;
+                } else if current_a[leg] != 0.0 {
+                    *a = (*a - loss.copysign(current_a[leg])).clamp(-supply_v, supply_v);
+                }
+            }
+        }
+        applied
+    }
+
     /// The voltage leg `leg`'s bridge applies for `voltage_v` (already within ±`supply_v`):
     /// on the grid `supply_v·n/2^N` with the count rounded to nearest, or unchanged for `N = 0`.
     pub fn pwm_voltage_v(&self, leg: usize, voltage_v: f64, supply_v: f64) -> f64 {

@@ -85,6 +85,18 @@ impl ScrewFriction {
         Ok(())
     }
 
+    /// The six legs' bounds on their friction force at the rates `v`: each leg's Stribeck level
+    /// ([`ScrewFriction::level_n`]), 0 on a leg without friction, N.
+    pub fn bounds_n(&self, v: &[f64; 6]) -> [f64; 6] {
+        std::array::from_fn(|i| {
+            if self.static_n[i] > 0.0 {
+                self.level_n(i, v[i])
+            } else {
+                0.0
+            }
+        })
+    }
+
     /// The Stribeck level `F_c + (F_s − F_c)·exp(−(v/v_s)²)` of `leg` at rate `v`, N; beyond
     /// `|v| = √40·v_s` the exponential (below 4.3e-18) is left out.
     pub fn level_n(&self, leg: usize, v: f64) -> f64 {

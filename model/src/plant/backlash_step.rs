@@ -104,13 +104,7 @@ impl StepSetup {
                 motor_rate[i] = leg_rate[i];
             }
         }
-        let bound: [f64; 6] = std::array::from_fn(|i| {
-            if friction.static_n[i] > 0.0 {
-                friction.level_n(i, motor_rate[i])
-            } else {
-                0.0
-            }
-        });
+        let bound = friction.bounds_n(&motor_rate);
         if old.side.iter().all(|&x| x != 0.0) {
             if let Some(step) =
                 self.rate_staying_engaged(s, terms, drive, (h, &bound), start, statics)?

@@ -51,13 +51,7 @@ impl StepSetup {
     ) -> Result<FrictionStep, DivergenceReason> {
         let friction = &self.options.screw_friction;
         let leg_rate = &terms.leg_rate_m_s;
-        let bound: [f64; 6] = std::array::from_fn(|i| {
-            if friction.static_n[i] > 0.0 {
-                friction.level_n(i, leg_rate[i])
-            } else {
-                0.0
-            }
-        });
+        let bound = friction.bounds_n(leg_rate);
         if let Some(held) = self.held_by_friction(s, terms, leg_force, &bound, statics)? {
             return Ok(FrictionStep::stuck(held));
         }

@@ -173,28 +173,12 @@ impl Plant {
             }
         }
         let substeps = self.substeps(period_s)?;
-        let (model, options) = (&self.setup.model, &self.setup.options);
-        let supply = model.params().drive.supply_voltage_v;
-        let mut applied = [0.0; 6];
-        for (a, v) in applied.iter_mut().zip(voltages_v.iter()) {
-            *a = v.clamp(-supply, supply);
-        }
-        if options.driver.quantises() {
-            for (leg, a) in applied.iter_mut().enumerate() {
-                *a = options.driver.pwm_voltage_v(leg, *a, supply);
-            }
-        }
-        if options.driver.has_dead_time() {
-            for (leg, a) in applied.iter_mut().enumerate() {
-                let current = self.state.shown.current_a[leg];
-                let loss = options.driver.dead_time_loss_v(leg, supply);
-                if a.abs() <= loss {
-                    *a = 0.0;
-                } else if current != 0.0 {
-                    *a = (*a - loss.copysign(current)).clamp(-supply, supply);
-                }
-            }
-        }
+        let supply = self.setup.model.params().drive.supply_voltage_v;
+        let applied = self.setup.options.driver.bridge_voltages_v(
+            voltages_v,
+            &self.state.shown.current_a,
+            supply,
+        );
         let state = self.setup.period(
             (&self.state, &self.cache),
             &applied,
