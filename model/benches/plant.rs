@@ -20,6 +20,8 @@ use stewart_model::{
 };
 
 const SUBSTEPS: u64 = 100;
+/// The controller periods of one cycle of the closed-loop benchmark's 2 Hz sine at 1 kHz.
+const SINE_PERIODS: u64 = 500;
 
 fn plant_step(c: &mut Criterion<BenchTime>) {
     let params = Params::default();
@@ -75,7 +77,8 @@ fn plant_step(c: &mut Criterion<BenchTime>) {
 
 /// The cost of the plant effects per 1 ms exponential plant step, each against the same run
 /// without them: held at home by the hold voltages (with screw friction every leg is stuck), and
-/// a closed loop tracking a 2 mm, 2 Hz sine on every leg (the legs slip, stop and reverse; with
+/// a closed loop tracking a 2 mm, 2 Hz sine on every leg, one iteration per cycle of the sine,
+/// i.e. 500 periods, so the time per period is the median / 500 (the legs slip, stop and reverse; with
 /// the driver the 0.1 A current limit holds the legs in 56 % of the periods). Friction with the
 /// driver: `friction_and_driver`, with a 0.2 A limit (0.1 A is below the friction's breakaway
 /// current, so the legs would stay stuck; at 0.2 A they slip in 97 % of the periods and the
@@ -173,19 +176,24 @@ fn plant_effects(c: &mut Criterion<BenchTime>) {
                 BatchSize::SmallInput,
             )
         });
-        let mut running = plant();
-        let home_legs = running.outputs().leg_length_m;
-        let mut k = 0u64;
-        group.bench_function(format!("sine_closed_loop/{name}"), |b| {
-            b.iter(|| {
-                let legs = running.outputs().measured_leg_length_m;
+        // One iteration is one whole cycle of the sine (500 periods) from the same state, the
+        // plant after a first cycle: every sample runs the same mix of slipping, sticking and
+        // reversing legs, so runs compare.
+        let mut warm = plant();
+        let home_legs = warm.outputs().leg_length_m;
+        let track = |plant: &mut Plant| {
+            for k in 0..SINE_PERIODS {
+                let legs = plant.outputs().measured_leg_length_m;
                 let target = 0.002 * (2.0 * std::f64::consts::PI * 2.0 * 1e-3 * k as f64).sin();
-                k += 1;
                 let command: [f64; 6] = std::array::from_fn(|i| {
                     (volts[i] + 2000.0 * (home_legs[i] + target - legs[i])).clamp(-12.0, 12.0)
                 });
-                running.step(black_box(&command), black_box(1e-3)).unwrap();
-            })
+                plant.step(black_box(&command), black_box(1e-3)).unwrap();
+            }
+        };
+        track(&mut warm);
+        group.bench_function(format!("sine_closed_loop/{name}"), |b| {
+            b.iter_batched_ref(|| warm.clone(), track, BatchSize::SmallInput)
         });
     }
     group.finish();
