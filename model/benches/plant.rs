@@ -8,6 +8,7 @@
 //! `STEWART_BENCH_WALL_CLOCK=1` to measure wall-clock time instead.
 
 mod common;
+mod effects;
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -15,13 +16,11 @@ use std::time::Duration;
 use common::BenchTime;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use stewart_model::{
-    check_pose, hold_voltages, jacobian, motor_force_needed_n, pose_clearances, Backlash, Driver,
-    Integrator, MechanismLimits, Model, Params, Plant, PlantOptions, ScrewFriction,
+    check_pose, hold_voltages, jacobian, motor_force_needed_n, pose_clearances, Integrator,
+    MechanismLimits, Model, Params, Plant,
 };
 
 const SUBSTEPS: u64 = 100;
-/// The controller periods of one cycle of the closed-loop benchmark's 2 Hz sine at 1 kHz.
-const SINE_PERIODS: u64 = 500;
 
 fn plant_step(c: &mut Criterion<BenchTime>) {
     let params = Params::default();
@@ -75,99 +74,19 @@ fn plant_step(c: &mut Criterion<BenchTime>) {
     period_group.finish();
 }
 
-/// The cost of the plant effects per 1 ms exponential plant step, each against the same run
-/// without them: held at home by the hold voltages (with screw friction every leg is stuck), and
-/// a closed loop tracking a 2 mm, 2 Hz sine on every leg, one iteration per cycle of the sine,
-/// i.e. 500 periods, so the time per period is the median / 500 (the legs slip, stop and reverse; with
-/// the driver the 0.1 A current limit holds the legs in 56 % of the periods). Friction with the
-/// driver: `friction_and_driver`, with a 0.2 A limit (0.1 A is below the friction's breakaway
-/// current, so the legs would stay stuck; at 0.2 A they slip in 97 % of the periods and the
-/// limit holds in 27 %); `backlash` has 0.1 mm on every leg with the 10-bit PWM; `all_on` is
-/// `friction_and_driver` with that backlash.
+/// The cost of the plant effects per 1 ms exponential plant step, each case of
+/// `effects::cases` against `off`: held at home by the hold voltages for 100 plant steps (with
+/// screw friction every leg is stuck), and `effects::SineLoop`'s closed loop, one iteration per
+/// cycle of the sine, i.e. 500 periods, so the time per period is the median / 500 (the legs
+/// slip, stop and reverse). Every iteration starts from the same state, the plant after a first
+/// cycle. `effects_ratio.rs` measures the same cycles' ratios against `off` pair by pair.
 fn plant_effects(c: &mut Criterion<BenchTime>) {
     let params = Params::default();
     let home = params.home.as_pose();
     let volts = hold_voltages(&params, &home).unwrap();
-    let friction = ScrewFriction {
-        coulomb_n: [15.0; 6],
-        static_n: [25.0; 6],
-        stribeck_velocity_m_s: [5e-4; 6],
-    };
-    let driver = Driver {
-        current_limit_a: [0.1; 6],
-        pwm_bits: [10; 6],
-        ..Driver::default()
-    };
     let mut group = c.benchmark_group("plant_effects");
-    for (name, options) in [
-        ("off", PlantOptions::default()),
-        (
-            "screw_friction",
-            PlantOptions {
-                screw_friction: friction,
-                ..PlantOptions::default()
-            },
-        ),
-        (
-            "driver",
-            PlantOptions {
-                driver,
-                ..PlantOptions::default()
-            },
-        ),
-        (
-            "friction_and_driver",
-            PlantOptions {
-                screw_friction: friction,
-                driver: Driver {
-                    current_limit_a: [0.2; 6],
-                    ..driver
-                },
-                ..PlantOptions::default()
-            },
-        ),
-        (
-            "backlash",
-            PlantOptions {
-                backlash: Backlash {
-                    width_m: [1e-4; 6],
-                    ..Backlash::default()
-                },
-                driver: Driver {
-                    pwm_bits: [10; 6],
-                    ..Driver::default()
-                },
-                ..PlantOptions::default()
-            },
-        ),
-        (
-            "all_on",
-            PlantOptions {
-                screw_friction: friction,
-                driver: Driver {
-                    current_limit_a: [0.2; 6],
-                    ..driver
-                },
-                backlash: Backlash {
-                    width_m: [1e-4; 6],
-                    ..Backlash::default()
-                },
-                ..PlantOptions::default()
-            },
-        ),
-    ] {
-        let plant = || {
-            Plant::with_options(
-                &params,
-                Integrator::Exponential,
-                1e-3,
-                home,
-                [0.0; 6],
-                options,
-            )
-            .unwrap()
-        };
-        let fresh = plant();
+    for (name, options) in effects::cases() {
+        let fresh = effects::plant_at_home(&params, options);
         let period = SUBSTEPS as f64 * 1e-3;
         group.bench_function(format!("held_x100/{name}"), |b| {
             b.iter_batched_ref(
@@ -176,24 +95,13 @@ fn plant_effects(c: &mut Criterion<BenchTime>) {
                 BatchSize::SmallInput,
             )
         });
-        // One iteration is one whole cycle of the sine (500 periods) from the same state, the
-        // plant after a first cycle: every sample runs the same mix of slipping, sticking and
-        // reversing legs, so runs compare.
-        let mut warm = plant();
-        let home_legs = warm.outputs().leg_length_m;
-        let track = |plant: &mut Plant| {
-            for k in 0..SINE_PERIODS {
-                let legs = plant.outputs().measured_leg_length_m;
-                let target = 0.002 * (2.0 * std::f64::consts::PI * 2.0 * 1e-3 * k as f64).sin();
-                let command: [f64; 6] = std::array::from_fn(|i| {
-                    (volts[i] + 2000.0 * (home_legs[i] + target - legs[i])).clamp(-12.0, 12.0)
-                });
-                plant.step(black_box(&command), black_box(1e-3)).unwrap();
-            }
-        };
-        track(&mut warm);
+        let (sine, warm) = effects::SineLoop::warmed(&params, options);
         group.bench_function(format!("sine_closed_loop/{name}"), |b| {
-            b.iter_batched_ref(|| warm.clone(), track, BatchSize::SmallInput)
+            b.iter_batched_ref(
+                || warm.clone(),
+                |plant| sine.cycle(plant),
+                BatchSize::SmallInput,
+            )
         });
     }
     group.finish();

@@ -2,6 +2,9 @@
 //! that time while the thread is preempted on the shared machine is not counted, or wall-clock
 //! time when `STEWART_BENCH_WALL_CLOCK` is set.
 
+#[path = "../cpu_clock/mod.rs"]
+mod cpu_clock;
+
 use std::time::Duration;
 
 use criterion::measurement::{Measurement, ValueFormatter, WallTime};
@@ -20,14 +23,7 @@ impl BenchTime {
         if self.wall_clock {
             return self.origin.elapsed();
         }
-        let mut ts = libc::timespec {
-            tv_sec: 0,
-            tv_nsec: 0,
-        };
-        // SAFETY: `ts` is a valid, writable timespec; CLOCK_THREAD_CPUTIME_ID exists on Linux.
-        let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-        assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
-        Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32)
+        cpu_clock::thread_cpu_time()
     }
 }
 

@@ -8,7 +8,7 @@ use super::state::{BacklashState, State};
 use super::DivergenceReason;
 use crate::dynamics::DynamicsTerms;
 use crate::friction::solve_friction;
-use crate::linalg::{mat6_t_vec, mat6_vec, Ldlt6, SingularMatrix};
+use crate::linalg::{mat6_vec, Ldlt6, SingularMatrix};
 
 /// The electrical drive of each leg over one exponential step, as [`StepSetup::rate_with_backlash`]
 /// takes it: the force the current pushes the motor side with, `electrical` (N, without the
@@ -44,17 +44,14 @@ impl StepSetup {
         let phi = self.current_decay.phi;
         let mut drive = LegDrive {
             electrical: [0.0; 6],
-            damping: [0.0; 6],
+            damping: self.current_decay.leg_damping_n_s_per_m,
             mass: self.current_decay.leg_mass_kg,
         };
-        for (i, a) in self.model.leg_actuators().iter().enumerate() {
-            let k = a.force_per_current_n_per_a;
-            if self.driven() {
-                drive.electrical[i] = k
+        if self.driven() {
+            for (i, a) in self.model.leg_actuators().iter().enumerate() {
+                drive.electrical[i] = a.force_per_current_n_per_a
                     * ((1.0 - phi) * voltage_v[i] / a.resistance_ohm + phi * s.shown.current_a[i]);
-                drive.damping[i] = (1.0 - phi) * k * a.back_emf_v_s_per_m / a.resistance_ohm;
             }
-            drive.damping[i] += a.reflected_damping_n_s_per_m;
         }
         drive
     }
@@ -149,19 +146,23 @@ impl StepSetup {
                 _ => {
                     let factor =
                         self.factor_for(terms, start.filter(|_| rigid), &mass, &mut factor)?;
-                    let mut acceleration = self.model.solve_factored(terms, factor, &force);
-                    let mut lambda = [0.0; 6];
-                    let mut all_stuck = false;
-                    if friction.is_on() {
-                        (lambda, all_stuck, _) = self.backlash_friction(
+                    let BacklashFriction {
+                        acceleration,
+                        lambda,
+                        all_stuck,
+                        ..
+                    } = if friction.is_on() {
+                        self.backlash_friction(
                             s,
                             terms,
                             (&side, &motor_rate, &bound),
                             drive,
-                            (factor, &mut acceleration),
+                            (factor, &force),
                             h,
-                        );
-                    }
+                        )
+                    } else {
+                        BacklashFriction::none(self.model.solve_factored(terms, factor, &force))
+                    };
                     if engaged && all_stuck {
                         step.rate = [0.0; 6];
                     } else {
@@ -266,18 +267,23 @@ impl StepSetup {
                 None => {
                     let mut local = Ldlt6::ZERO;
                     let factor = self.factor_for(terms, start, &drive.mass, &mut local)?;
-                    let mut acceleration = self.model.solve_factored(terms, factor, &force);
-                    let (mut lambda, mut all_stuck, mut slipping) = ([0.0; 6], false, None);
-                    if friction_on {
-                        (lambda, all_stuck, slipping) = self.backlash_friction(
+                    let BacklashFriction {
+                        acceleration,
+                        lambda,
+                        all_stuck,
+                        slipping,
+                    } = if friction_on {
+                        self.backlash_friction(
                             s,
                             terms,
                             (&old.side, leg_rate, bound),
                             drive,
-                            (factor, &mut acceleration),
+                            (factor, &force),
                             h,
-                        );
-                    }
+                        )
+                    } else {
+                        BacklashFriction::none(self.model.solve_factored(terms, factor, &force))
+                    };
                     let (rate, leg_rate_next) = slipping.unwrap_or_else(|| {
                         let rate = if all_stuck {
                             [0.0; 6]
@@ -336,21 +342,21 @@ impl StepSetup {
         .map_err(|_| DivergenceReason::SingularMassMatrix)
     }
 
-    /// [`StepSetup::rate_with_backlash`]'s friction for one engaged set (`side`): the forces `λ` of
-    /// [`solve_friction`] on the motor rates `u⁺ = u⁺_free + W·λ`, and whether every leg is
-    /// stuck; `acceleration` (`factor`'s solve without friction) gets `A⁻¹J_Eᵀλ_E` added.
-    /// Every leg slipping on in its direction (`λ_i = −μ_i·sign(u_i)` and `u⁺_i` keeps the sign
-    /// of `u_i`) is tried first: it is then the solution, with one solve instead of seven, and
-    /// its `(Ẋ⁺, L̇⁺)` are returned too.
+    /// [`StepSetup::rate_with_backlash`]'s friction for one engaged set (`side`) and the step's
+    /// matrix `factor` and forces `force` without it: the forces `λ` of [`solve_friction`] on
+    /// the motor rates `u⁺ = u⁺_free + W·λ`, and the acceleration with them. Every leg slipping
+    /// on in its direction (`λ_i = −μ_i·sign(u_i)` and `u⁺_i` keeps the sign of `u_i`) is tried
+    /// first: it is then the solution, from one solve for `force + λ` (the box solver's path
+    /// takes up to eight).
     pub(super) fn backlash_friction(
         &self,
         s: &State,
         terms: &DynamicsTerms,
         (side, motor_rate, bound): (&[f64; 6], &[f64; 6], &[f64; 6]),
         drive: &LegDrive,
-        (factor, acceleration): (&Ldlt6, &mut [f64; 6]),
+        (factor, force): (&Ldlt6, &[f64; 6]),
         h: f64,
-    ) -> ([f64; 6], bool, Option<RateAndLegRate>) {
+    ) -> BacklashFriction {
         let legs = self.model.leg_actuators();
         let free_motor_rate = |i: usize, lambda: f64| {
             (legs[i].reflected_mass_kg * motor_rate[i] + h * (drive.electrical[i] + lambda))
@@ -363,10 +369,9 @@ impl StepSetup {
                 0.0
             }
         });
-        let engaged_guess: [f64; 6] =
-            std::array::from_fn(|i| if side[i] != 0.0 { guess[i] } else { 0.0 });
-        let shift = factor.solve(&mat6_t_vec(&terms.jacobian, &engaged_guess));
-        let slipping: [f64; 6] = std::array::from_fn(|k| acceleration[k] + shift[k]);
+        let slipping_force: [f64; 6] =
+            std::array::from_fn(|i| force[i] + if side[i] != 0.0 { guess[i] } else { 0.0 });
+        let slipping = self.model.solve_factored(terms, factor, &slipping_force);
         let rate: [f64; 6] = std::array::from_fn(|k| s.shown.pose_rate[k] + h * slipping[k]);
         let leg_rate = mat6_vec(&terms.jacobian, &rate);
         let slips_on = (0..6).all(|i| {
@@ -378,9 +383,14 @@ impl StepSetup {
             bound[i] == 0.0 || u * motor_rate[i] > 0.0
         });
         if slips_on {
-            *acceleration = slipping;
-            return (guess, false, Some((rate, leg_rate)));
+            return BacklashFriction {
+                acceleration: slipping,
+                lambda: guess,
+                all_stuck: false,
+                slipping: Some((rate, leg_rate)),
+            };
         }
+        let mut acceleration = self.model.solve_factored(terms, factor, force);
         // Column j of A⁻¹J_Eᵀ is A⁻¹ times row j of J.
         let mut columns = [[0.0; 6]; 6];
         for j in 0..6 {
@@ -414,6 +424,32 @@ impl StepSetup {
                 }
             }
         }
-        (lambda, all_stuck, None)
+        BacklashFriction {
+            acceleration,
+            lambda,
+            all_stuck,
+            slipping: None,
+        }
+    }
+}
+
+/// [`StepSetup::backlash_friction`]'s result: `Ẍ` with the friction forces `λ`, whether every
+/// leg is stuck, and when every leg slips on, the step's `(Ẋ⁺, L̇⁺)`.
+pub(super) struct BacklashFriction {
+    acceleration: [f64; 6],
+    lambda: [f64; 6],
+    all_stuck: bool,
+    slipping: Option<RateAndLegRate>,
+}
+
+impl BacklashFriction {
+    /// Without screw friction: `acceleration` as solved.
+    fn none(acceleration: [f64; 6]) -> BacklashFriction {
+        BacklashFriction {
+            acceleration,
+            lambda: [0.0; 6],
+            all_stuck: false,
+            slipping: None,
+        }
     }
 }

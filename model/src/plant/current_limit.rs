@@ -119,21 +119,28 @@ impl StepSetup {
         for _ in 0..LIMIT_ROUNDS {
             let mut force = *leg_force;
             let mut mass = leg_mass_kg;
+            // With backlash the forces are `LegDrive`'s, made below from `command` and
+            // `steady_a`.
             for (i, a) in legs.iter().enumerate() {
                 let k = a.force_per_current_n_per_a;
-                let free_steady = (voltage_v[i] - a.back_emf_v_s_per_m * terms.leg_rate_m_s[i])
-                    / a.resistance_ohm;
                 match state[i] {
                     LegLimit::Free => {}
                     LegLimit::Rail => {
-                        force[i] +=
-                            k * (1.0 - phi) * (command[i] - voltage_v[i]) / a.resistance_ohm;
+                        if !backlash {
+                            force[i] +=
+                                k * (1.0 - phi) * (command[i] - voltage_v[i]) / a.resistance_ohm;
+                        }
                     }
                     LegLimit::Limited(sign) => {
                         let steady =
                             (sign * limit[i] - s.shown.current_a[i] * decay) / (1.0 - decay);
                         step.steady_a[i] = steady;
-                        force[i] += k * (1.0 - phi) * (steady - free_steady);
+                        if !backlash {
+                            let free_steady = (voltage_v[i]
+                                - a.back_emf_v_s_per_m * terms.leg_rate_m_s[i])
+                                / a.resistance_ohm;
+                            force[i] += k * (1.0 - phi) * (steady - free_steady);
+                        }
                         mass[i] -= limited_mass_change_kg(a, phi, h);
                     }
                 }

@@ -13,12 +13,14 @@ use crate::linalg::mat6_vec;
 
 /// What the exponential integrator's step keeps constant for a plant step, a model and a motor
 /// circuit (computed once, not every plant step): `e^{−hR/L}`, `φ = (1 − e^{−hR/L})/(hR/L)`,
-/// `τ = L/R`, and the mass each leg adds along its axis, `M_a/K_a + h·c_i`.
+/// `τ = L/R`, each leg's damping along its axis `c_i` and the mass it adds there,
+/// `M_a/K_a + h·c_i`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct CurrentDecay {
     pub(super) decay: f64,
     pub(super) phi: f64,
     pub(super) time_constant_s: f64,
+    pub(super) leg_damping_n_s_per_m: [f64; 6],
     pub(super) leg_mass_kg: [f64; 6],
 }
 
@@ -28,20 +30,23 @@ impl CurrentDecay {
         let actuator = model.actuator();
         let exponent = h * actuator.resistance_ohm / actuator.inductance_h;
         let phi = -(-exponent).exp_m1() / exponent;
+        let mut leg_damping_n_s_per_m = [0.0; 6];
         let mut leg_mass_kg = [0.0; 6];
-        for (m, a) in leg_mass_kg.iter_mut().zip(model.leg_actuators()) {
+        for (i, a) in model.leg_actuators().iter().enumerate() {
             // c_i = (1 − φ)(K_t/K_a)(K_b 2πn/p)/R + N_a/K_a (see `StepSetup::exponential_step`).
             let electrical_damping = if driven {
                 (1.0 - phi) * a.force_per_current_n_per_a * a.back_emf_v_s_per_m / a.resistance_ohm
             } else {
                 0.0
             };
-            *m = a.reflected_mass_kg + h * (electrical_damping + a.reflected_damping_n_s_per_m);
+            leg_damping_n_s_per_m[i] = electrical_damping + a.reflected_damping_n_s_per_m;
+            leg_mass_kg[i] = a.reflected_mass_kg + h * leg_damping_n_s_per_m[i];
         }
         CurrentDecay {
             decay: (-exponent).exp(),
             phi,
             time_constant_s: actuator.electrical_time_constant_s(),
+            leg_damping_n_s_per_m,
             leg_mass_kg,
         }
     }
@@ -78,6 +83,7 @@ impl StepSetup {
             phi,
             time_constant_s: tau,
             leg_mass_kg: leg_mass,
+            ..
         } = self.current_decay;
         let driven = self.driven();
         let backlash = self.options.backlash.is_on();
