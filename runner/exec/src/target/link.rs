@@ -13,7 +13,8 @@ use stewart_protocol::{
     HandshakeAck, Message, Pacing, PlantSample, MAX_FRAME_BYTES,
 };
 
-/// How long the plant waits for a HandshakeAck (or Error) per attempt (§5.4).
+/// How long the plant waits for a HandshakeAck (or Error) per attempt (§5.4); on a serial wire
+/// at least [`COMMAND_TIMEOUT_ROUND_TRIPS`] times the attempt's wire time.
 pub const HANDSHAKE_TIMEOUT: Duration = Duration::from_millis(500);
 /// Handshake attempts: the first one and 10 retries (§5.4: a board may be booting).
 pub const HANDSHAKE_ATTEMPTS: u32 = 11;
@@ -414,9 +415,24 @@ impl<S: ByteStream> PlantSession<S> {
         Ok(())
     }
 
-    /// Sends Reset (the controller drops its session; no reply, PROTOCOL.md §3.7).
-    fn reset(&mut self) -> Result<(), LinkError> {
-        self.send_messages(true, &[Message::Reset]).map(|_| ())
+    /// Sends Reset (the controller drops its session; no reply, PROTOCOL.md §3.7); the bytes
+    /// sent.
+    fn reset(&mut self) -> Result<usize, LinkError> {
+        self.send_messages(true, &[Message::Reset])
+    }
+
+    /// How long one handshake attempt that sent `bytes` waits for the answer:
+    /// [`HANDSHAKE_TIMEOUT`], and on a serial wire at least [`COMMAND_TIMEOUT_ROUND_TRIPS`] times
+    /// the wire time of those bytes and an answer as long (8N1; the answer, a HandshakeAck or
+    /// an Error, is shorter), so that a slow baud rate is not taken for a silent board (the
+    /// largest handshake takes 0.42 s at 9600 baud).
+    fn handshake_timeout(&self, bytes: usize) -> Duration {
+        let wire = self.baud.map_or(Duration::ZERO, |baud| {
+            let bits = 2 * bytes as u64 * u64::from(super::timing::BITS_PER_BYTE_8N1);
+            Duration::from_micros((bits * 1_000_000).div_ceil(u64::from(baud.max(1))))
+                * COMMAND_TIMEOUT_ROUND_TRIPS
+        });
+        HANDSHAKE_TIMEOUT.max(wire)
     }
 
     /// `max(200 ms, 20 · period)` (§5.4), and on a serial wire at least
@@ -679,12 +695,13 @@ impl<S: ByteStream> ControllerLink for PlantSession<S> {
             None => Message::Handshake(handshake.clone()),
         };
         let pipelined = self.pipelined_origin_um.is_some();
+        let mut timeout = HANDSHAKE_TIMEOUT;
         for _ in 0..HANDSHAKE_ATTEMPTS {
             self.discard_input()?;
             // Reset first: a board left running by an earlier run starts from scratch.
-            self.reset()?;
-            self.send_messages(true, std::slice::from_ref(&message))?;
-            let deadline = Instant::now() + HANDSHAKE_TIMEOUT;
+            let sent = self.reset()? + self.send_messages(true, std::slice::from_ref(&message))?;
+            timeout = self.handshake_timeout(sent);
+            let deadline = Instant::now() + timeout;
             while let Some(frame) = self.next_frame(deadline)? {
                 match frame {
                     Ok(Message::PipelinedAck(ack))
@@ -757,7 +774,7 @@ impl<S: ByteStream> ControllerLink for PlantSession<S> {
             "the controller did not answer the handshake ({HANDSHAKE_ATTEMPTS} attempts, {} ms \
              each; {} corrupt frames received): is the firmware flashed and running, and the \
              baud rate right?{}",
-            HANDSHAKE_TIMEOUT.as_millis(),
+            timeout.as_millis(),
             self.counters.corrupt_frames,
             self.stream.failure_context()
         )))
@@ -995,6 +1012,64 @@ mod tests {
             error.to_string().contains("4 undecodable frames received"),
             "{error}"
         );
+    }
+
+    /// Bytes from the controller arrive `latency` after the plant's last send, as over a slow
+    /// wire; `sends` counts the plant's writes.
+    struct SlowWire {
+        inner: Loopback,
+        latency: Duration,
+        sent_at: Instant,
+        sends: usize,
+    }
+
+    impl ByteStream for SlowWire {
+        fn send(&mut self, bytes: &[u8]) -> io::Result<()> {
+            self.sent_at = Instant::now();
+            self.sends += 1;
+            self.inner.send(bytes)
+        }
+        fn receive(&mut self, buffer: &mut [u8], timeout: Duration) -> io::Result<usize> {
+            let start = Instant::now();
+            let arrives = self.sent_at + self.latency;
+            if start + timeout < arrives {
+                std::thread::sleep(timeout);
+                return Ok(0);
+            }
+            std::thread::sleep(arrives.saturating_duration_since(start));
+            self.inner
+                .receive(buffer, timeout.saturating_sub(start.elapsed()))
+        }
+        fn discard_input(&mut self) -> io::Result<()> {
+            self.inner.discard_input()
+        }
+    }
+
+    /// At 1200 baud the Reset and handshake bytes and an answer as long take longer on the wire
+    /// than the 500 ms floor of the wait: with the baud known, an answer 700 ms after the
+    /// handshake is taken at the first attempt (with the fixed 500 ms, every attempt gave up
+    /// and sent Reset and the handshake again, and after eleven the run failed). A socket keeps
+    /// the floor.
+    #[test]
+    fn the_handshake_wait_covers_the_wire_time_at_a_low_baud() {
+        let latency = Duration::from_millis(700);
+        let mut link = PlantSession::new(SlowWire {
+            inner: loopback(|_| false, usize::MAX, None),
+            latency,
+            sent_at: Instant::now(),
+            sends: 0,
+        });
+        link.set_baud(1200);
+        let started = Instant::now();
+        link.handshake(&handshake(Pacing::Lockstep, 1000)).unwrap();
+        assert!(started.elapsed() >= latency);
+        assert_eq!(
+            link.stream.sends, 2,
+            "one attempt: Reset, then the handshake"
+        );
+
+        let socket = PlantSession::new(loopback(|_| false, usize::MAX, None));
+        assert_eq!(socket.handshake_timeout(1000), HANDSHAKE_TIMEOUT);
     }
 
     /// At 1200 baud a lockstep v1 round trip takes 567 ms on the wire (68 bytes of 10 bits), longer
