@@ -8,7 +8,6 @@
 extern crate stewart_scenario;
 
 mod cli;
-mod exit;
 mod out_lock;
 mod scenario_args;
 mod shard;
@@ -19,5 +18,5 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     let cli = cli::Cli::parse();
-    ExitCode::from(exit::code(cli::dispatch(cli)))
+    ExitCode::from(cli::exit::code(cli::dispatch(cli)))
 }

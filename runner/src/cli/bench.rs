@@ -12,7 +12,7 @@
 //! 3. parallel speed-up: the suite's batch wall time (`stewart-run --no-record --jobs N`, as
 //!    printed by the batch) with `--jobs 1` over `--jobs 2`.
 
-use crate::exit::{CliError, Outcome};
+use crate::cli::exit::{CliError, Outcome};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use stewart_exec::execute::{run_scenario, RunOptions};

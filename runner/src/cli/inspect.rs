@@ -2,7 +2,7 @@
 //! leg lengths (eq. 7), Jacobian J (eq. 5), mass matrix M, Coriolis/centrifugal term V·Ẋ and
 //! gravity G (eq. 1), and the voltages that hold the platform still.
 
-use crate::exit::{CliError, Outcome};
+use crate::cli::exit::{CliError, Outcome};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::PathBuf;

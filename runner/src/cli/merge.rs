@@ -10,7 +10,7 @@
 //! at most [`MAX_SUMMARY_BYTES`], and `--out` apart from every shard directory (exit 2 otherwise,
 //! before anything is written).
 
-use crate::exit::{CliError, Outcome};
+use crate::cli::exit::{CliError, Outcome};
 use crate::shard::MAX_SHARDS;
 use rayon::prelude::*;
 use serde::Deserialize;

@@ -1,6 +1,7 @@
 //! Command line (ARCHITECTURE.md, "Command line"). One module per subcommand; the default command runs scenarios.
 
 pub mod bench;
+pub mod exit;
 pub mod inspect;
 pub mod merge;
 pub mod replay;
@@ -10,7 +11,7 @@ pub mod workspace;
 
 use clap::{Parser, Subcommand};
 
-use crate::exit::{CliError, Outcome};
+use exit::{CliError, Outcome};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -60,7 +61,7 @@ pub enum Command {
     Bench(bench::BenchArgs),
 }
 
-/// Runs the selected command; [`crate::exit::code`] makes the exit code of what it returns.
+/// Runs the selected command; [`exit::code`] makes the exit code of what it returns.
 pub fn dispatch(cli: Cli) -> Result<Outcome, CliError> {
     match cli.command {
         Some(Command::Validate(args)) => validate::execute(&args),

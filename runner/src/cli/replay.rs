@@ -1,6 +1,6 @@
 //! `stewart-run replay <run.mcap> [--save out.rrd | --connect [ADDR]]`: a recorded run in Rerun.
 
-use crate::exit::{CliError, Outcome};
+use crate::cli::exit::{CliError, Outcome};
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]

@@ -1,6 +1,6 @@
 //! `stewart-run [OPTIONS] <SCENARIO>...`: run scenarios in parallel, record them, judge them.
 
-use crate::exit::{CliError, Outcome};
+use crate::cli::exit::{CliError, Outcome};
 use crate::scenario_args::expand_scenario_args;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;

@@ -1,6 +1,6 @@
 //! `stewart-run validate <SCENARIO>...`: parse and check scenarios without running them.
 
-use crate::exit::{CliError, Outcome};
+use crate::cli::exit::{CliError, Outcome};
 use crate::scenario_args::expand_scenario_args;
 
 #[derive(Debug, clap::Args)]
