@@ -84,8 +84,8 @@ pub enum CliError {
     Bench(String),
     /// `replay`: an unreadable recording or an unreachable viewer.
     #[cfg(feature = "rerun")]
-    #[error("{0}")]
-    Replay(String),
+    #[error(transparent)]
+    Replay(#[from] super::replay::ReplayError),
     /// Errors already reported where they were found, while the command went on: `validate`'s
     /// report of each file, a batch that wrote its other files.
     #[error("{count} error(s), reported above")]

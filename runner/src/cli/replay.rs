@@ -27,13 +27,28 @@ pub struct ReplayArgs {
     pub connect: Option<String>,
 }
 
+/// Why a replay stopped: an unreadable recording, an unreachable viewer, or logging that failed.
+#[cfg(feature = "rerun")]
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    /// The recording could not be read or is not one of ours (the message names the file).
+    #[error(transparent)]
+    RunFile(#[from] stewart_viz::run_file::RunFileError),
+    /// The viewer could not be opened or the recording not delivered.
+    #[error("error: {0}")]
+    Viewer(#[from] stewart_viz::rerun_sink::RerunError),
+    /// A sample or the run's static data could not be logged.
+    #[error("error: {0}")]
+    Log(#[source] stewart_viz::rerun::RecordingStreamError),
+}
+
 #[cfg(feature = "rerun")]
 pub fn execute(args: &ReplayArgs) -> Result<Outcome, CliError> {
     use stewart_viz::rerun_log::RerunLogger;
     use stewart_viz::rerun_sink::{close, RerunSink};
     use stewart_viz::run_file::read_run_file;
 
-    let run = read_run_file(&args.run).map_err(CliError::Replay)?;
+    let run = read_run_file(&args.run).map_err(ReplayError::from)?;
     if let Some(reason) = &run.truncated {
         eprintln!(
             "{}: warning: the recording ends early ({reason}); replaying its {} complete samples",
@@ -46,9 +61,7 @@ pub fn execute(args: &ReplayArgs) -> Result<Outcome, CliError> {
         (None, Some(addr)) => RerunSink::Connect(addr.clone()),
         (None, None) => RerunSink::Spawn,
     };
-    let rec = sink
-        .open(run.scenario_name())
-        .map_err(|message| CliError::Replay(format!("error: {message}")))?;
+    let rec = sink.open(run.scenario_name()).map_err(ReplayError::from)?;
     let logger = RerunLogger::new(run.scene_geometry(), &run.params);
     let metadata: Vec<(String, String)> = run
         .metadata
@@ -60,8 +73,8 @@ pub fn execute(args: &ReplayArgs) -> Result<Outcome, CliError> {
             .iter()
             .try_for_each(|row| logger.log_sample(&rec, row))
     });
-    logged.map_err(|e| CliError::Replay(format!("error: {e}")))?;
-    close(rec).map_err(|e| CliError::Replay(format!("error: {e}")))?;
+    logged.map_err(ReplayError::Log)?;
+    close(rec).map_err(ReplayError::from)?;
     match &sink {
         RerunSink::Save(path) => outln!(
             "wrote {} ({} samples of `{}`); open it with `rerun {}`",
@@ -83,4 +96,30 @@ pub fn execute(args: &ReplayArgs) -> Result<Outcome, CliError> {
 pub fn execute(args: &ReplayArgs) -> Result<Outcome, CliError> {
     let _ = (&args.run, &args.save, &args.connect);
     Err(stewart_viz::live::LiveError::RerunNotBuilt.into())
+}
+
+#[cfg(all(test, feature = "rerun"))]
+mod tests {
+    use super::*;
+    use stewart_viz::rerun::RecordingStreamError;
+    use stewart_viz::rerun_sink::{install_viewer_help, RerunError};
+
+    #[test]
+    fn viewer_and_logging_errors_are_prefixed_as_errors() {
+        assert_eq!(
+            ReplayError::Viewer(RerunError::ViewerNotOnPath).to_string(),
+            format!(
+                "error: the Rerun viewer `rerun` is not on PATH\n  help: {}",
+                install_viewer_help()
+            )
+        );
+        let logging = RecordingStreamError::SpawnThread {
+            name: "batcher".to_string(),
+            err: std::io::Error::other("no threads"),
+        };
+        assert_eq!(
+            ReplayError::Log(logging).to_string(),
+            "error: Failed to spawn background thread 'batcher': no threads"
+        );
+    }
 }

@@ -8,7 +8,7 @@ use mcap::records::Record;
 use prost::encoding::{decode_key, skip_field, DecodeContext, WireType};
 use prost::Message;
 use std::collections::{BTreeMap, HashMap};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use stewart_model::{Geometry, Params};
 use stewart_record::scene::SceneGeometry;
 use stewart_record::telemetry::TELEMETRY_SCHEMA_NAME;
@@ -49,42 +49,88 @@ impl RunFile {
 const NOT_OURS_HELP: &str =
     "give a recording written by `stewart-run` (runs/<scenario>.mcap); record one with `stewart-run scenarios/<x>.yaml`";
 
+/// Why [`read_run_file`] refused a file: the message names it and says what to do.
+#[derive(Debug, thiserror::Error)]
+pub enum RunFileError {
+    /// The file could not be read.
+    #[error("{path}: error: cannot read the recording: {source}\n  help: {help}", path = path.display(), help = NOT_OURS_HELP)]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// The file was read but is not a recording of ours.
+    #[error("{path}: error: {source}\n  help: {help}", path = path.display(), help = NOT_OURS_HELP)]
+    Decode { path: PathBuf, source: DecodeError },
+}
+
+/// Why bytes are not a `stewart-run` recording that can be replayed ([`decode_run`]).
+#[derive(Debug, thiserror::Error)]
+pub enum DecodeError {
+    /// The MCAP magic bytes are missing.
+    #[error("not an MCAP file (it does not start with the MCAP magic bytes)")]
+    NotMcap,
+    /// The MCAP reader refused the file.
+    #[error("cannot read MCAP: {0}")]
+    Mcap(#[source] mcap::McapError),
+    /// No `stewart-run` metadata record: someone else's MCAP.
+    #[error("no `{name}` metadata record: not a stewart-run recording", name = METADATA_NAME)]
+    NoMetadata,
+    /// The metadata record lacks the parameter set.
+    #[error("the metadata record has no `params_json`")]
+    NoParams,
+    /// The metadata's parameter set does not parse.
+    #[error("the metadata `params_json` is not a parameter set: {0}")]
+    BadParams(#[source] serde_json::Error),
+    /// The telemetry channel has another schema or encoding.
+    #[error("`{topic}` does not carry the protobuf `{schema}` schema", topic = TELEMETRY_TOPIC, schema = TELEMETRY_SCHEMA_NAME)]
+    NotTelemetrySchema,
+    /// The telemetry schema's bytes do not decode.
+    #[error("the `{schema}` schema is not a FileDescriptorSet: {0}", schema = TELEMETRY_SCHEMA_NAME)]
+    SchemaNotDescriptorSet(#[source] prost::DecodeError),
+    /// The schema defines no telemetry message.
+    #[error("the schema does not define `{schema}`", schema = TELEMETRY_SCHEMA_NAME)]
+    SchemaWithoutMessage,
+    /// The schema lacks a field every replay needs (the time or a pose coordinate).
+    #[error("the `{schema}` schema has no `{field}` field", schema = TELEMETRY_SCHEMA_NAME)]
+    SchemaWithoutField { field: String },
+    /// A telemetry message does not decode.
+    #[error("a `{topic}` message at log time {log_time_ns} ns does not decode: {source}", topic = TELEMETRY_TOPIC)]
+    BadMessage {
+        log_time_ns: u64,
+        source: prost::DecodeError,
+    },
+    /// The recording has no telemetry at all.
+    #[error("no `{topic}` messages", topic = TELEMETRY_TOPIC)]
+    NoTelemetry,
+}
+
 /// Opens and decodes `path`. The error names the file and says what to do.
-pub fn read_run_file(path: &Path) -> Result<RunFile, String> {
-    let bytes = std::fs::read(path).map_err(|e| {
-        format!(
-            "{}: error: cannot read the recording: {e}\n  help: {NOT_OURS_HELP}",
-            path.display()
-        )
+pub fn read_run_file(path: &Path) -> Result<RunFile, RunFileError> {
+    let bytes = std::fs::read(path).map_err(|source| RunFileError::Read {
+        path: path.to_path_buf(),
+        source,
     })?;
-    decode_run(&bytes).map_err(|message| {
-        format!(
-            "{}: error: {message}\n  help: {NOT_OURS_HELP}",
-            path.display()
-        )
+    decode_run(&bytes).map_err(|source| RunFileError::Decode {
+        path: path.to_path_buf(),
+        source,
     })
 }
 
 /// Decodes an in-memory recording.
-pub fn decode_run(bytes: &[u8]) -> Result<RunFile, String> {
+pub fn decode_run(bytes: &[u8]) -> Result<RunFile, DecodeError> {
     if !bytes.starts_with(mcap::MAGIC) {
-        return Err("not an MCAP file (it does not start with the MCAP magic bytes)".to_string());
+        return Err(DecodeError::NotMcap);
     }
-    let metadata = read_metadata(bytes)?.ok_or_else(|| {
-        format!("no `{METADATA_NAME}` metadata record: not a stewart-run recording")
-    })?;
-    let params_json = metadata
-        .get("params_json")
-        .ok_or("the metadata record has no `params_json`")?;
-    let params: Params = serde_json::from_str(params_json)
-        .map_err(|e| format!("the metadata `params_json` is not a parameter set: {e}"))?;
+    let metadata = read_metadata(bytes)?.ok_or(DecodeError::NoMetadata)?;
+    let params_json = metadata.get("params_json").ok_or(DecodeError::NoParams)?;
+    let params: Params = serde_json::from_str(params_json).map_err(DecodeError::BadParams)?;
 
     let mut columns: Option<HashMap<u32, usize>> = None;
     let mut rows = Vec::new();
     let mut truncated = None;
     let stream =
         mcap::MessageStream::new_with_options(bytes, mcap::read::Options::IgnoreEndMagic.into())
-            .map_err(|e| format!("cannot read MCAP: {e}"))?;
+            .map_err(DecodeError::Mcap)?;
     for message in stream {
         let message = match message {
             Ok(message) => message,
@@ -102,22 +148,19 @@ pub fn decode_run(bytes: &[u8]) -> Result<RunFile, String> {
                 .schema
                 .as_ref()
                 .filter(|s| s.name == TELEMETRY_SCHEMA_NAME && s.encoding == "protobuf")
-                .ok_or_else(|| {
-                    format!("`{TELEMETRY_TOPIC}` does not carry the protobuf `{TELEMETRY_SCHEMA_NAME}` schema")
-                })?;
+                .ok_or(DecodeError::NotTelemetrySchema)?;
             columns = Some(field_columns(&schema.data)?);
         }
         let columns = columns.as_ref().expect("set above");
-        let row = decode_telemetry(&message.data, columns).map_err(|e| {
-            format!(
-                "a `{TELEMETRY_TOPIC}` message at log time {} ns does not decode: {e}",
-                message.log_time
-            )
-        })?;
+        let row =
+            decode_telemetry(&message.data, columns).map_err(|source| DecodeError::BadMessage {
+                log_time_ns: message.log_time,
+                source,
+            })?;
         rows.push(row);
     }
     if columns.is_none() {
-        return Err(format!("no `{TELEMETRY_TOPIC}` messages"));
+        return Err(DecodeError::NoTelemetry);
     }
     Ok(RunFile {
         metadata,
@@ -129,12 +172,12 @@ pub fn decode_run(bytes: &[u8]) -> Result<RunFile, String> {
 
 /// The `stewart-run` metadata record, read from the data section (so a killed run without a
 /// summary still has it).
-fn read_metadata(bytes: &[u8]) -> Result<Option<BTreeMap<String, String>>, String> {
+fn read_metadata(bytes: &[u8]) -> Result<Option<BTreeMap<String, String>>, DecodeError> {
     let reader = mcap::read::LinearReader::new_with_options(
         bytes,
         mcap::read::Options::IgnoreEndMagic.into(),
     )
-    .map_err(|e| format!("cannot read MCAP: {e}"))?;
+    .map_err(DecodeError::Mcap)?;
     for record in reader {
         match record {
             Ok(Record::Metadata(m)) if m.name == METADATA_NAME => return Ok(Some(m.metadata)),
@@ -147,17 +190,15 @@ fn read_metadata(bytes: &[u8]) -> Result<Option<BTreeMap<String, String>>, Strin
 
 /// Field number → row column, from the telemetry schema (a `FileDescriptorSet`). Fields this
 /// runner does not know are skipped; the time and pose fields must be there.
-fn field_columns(schema: &[u8]) -> Result<HashMap<u32, usize>, String> {
-    let set = FileDescriptorSet::decode(schema).map_err(|e| {
-        format!("the `{TELEMETRY_SCHEMA_NAME}` schema is not a FileDescriptorSet: {e}")
-    })?;
+fn field_columns(schema: &[u8]) -> Result<HashMap<u32, usize>, DecodeError> {
+    let set = FileDescriptorSet::decode(schema).map_err(DecodeError::SchemaNotDescriptorSet)?;
     let message = set
         .file
         .iter()
         .flat_map(|f| f.message_type.iter().map(move |m| (f.package(), m)))
         .find(|(package, m)| format!("{package}.{}", m.name()) == TELEMETRY_SCHEMA_NAME)
         .map(|(_, m)| m)
-        .ok_or_else(|| format!("the schema does not define `{TELEMETRY_SCHEMA_NAME}`"))?;
+        .ok_or(DecodeError::SchemaWithoutMessage)?;
     let by_name: HashMap<String, usize> = SignalId::all()
         .map(|id| (telemetry_field_name(id), id.column()))
         .collect();
@@ -170,10 +211,9 @@ fn field_columns(schema: &[u8]) -> Result<HashMap<u32, usize>, String> {
         .chain((0..6).map(|i| SignalId::new(SignalGroup::Pose, i)));
     for id in required {
         if !columns.values().any(|c| *c == id.column()) {
-            return Err(format!(
-                "the `{TELEMETRY_SCHEMA_NAME}` schema has no `{}` field",
-                telemetry_field_name(id)
-            ));
+            return Err(DecodeError::SchemaWithoutField {
+                field: telemetry_field_name(id),
+            });
         }
     }
     Ok(columns)
@@ -233,14 +273,64 @@ mod tests {
 
     #[test]
     fn other_files_are_refused_with_the_reason() {
-        assert!(decode_run(b"hello")
-            .unwrap_err()
-            .contains("not an MCAP file"));
+        assert!(matches!(decode_run(b"hello"), Err(DecodeError::NotMcap)));
         let mut cursor = std::io::Cursor::new(Vec::new());
         let mut writer = mcap::Writer::new(&mut cursor).unwrap();
         writer.finish().unwrap();
         drop(writer);
         let err = decode_run(cursor.get_ref()).unwrap_err();
-        assert!(err.contains("metadata record"), "{err}");
+        assert!(matches!(err, DecodeError::NoMetadata), "{err}");
+    }
+
+    #[test]
+    fn a_refused_file_is_named_with_the_reason_and_what_to_do() {
+        let help = "\n  help: give a recording written by `stewart-run` (runs/<scenario>.mcap); record one with `stewart-run scenarios/<x>.yaml`";
+        let path = PathBuf::from("runs/x.mcap");
+        let read = RunFileError::Read {
+            path: path.clone(),
+            source: std::io::Error::new(std::io::ErrorKind::NotFound, "gone"),
+        };
+        assert_eq!(
+            read.to_string(),
+            format!("runs/x.mcap: error: cannot read the recording: gone{help}")
+        );
+        let no_metadata = RunFileError::Decode {
+            path: path.clone(),
+            source: DecodeError::NoMetadata,
+        };
+        assert_eq!(
+            no_metadata.to_string(),
+            format!(
+                "runs/x.mcap: error: no `stewart-run` metadata record: not a stewart-run recording{help}"
+            )
+        );
+        let no_field = RunFileError::Decode {
+            path,
+            source: DecodeError::SchemaWithoutField {
+                field: "pose_x".to_string(),
+            },
+        };
+        assert_eq!(
+            no_field.to_string(),
+            format!(
+                "runs/x.mcap: error: the `stewart.Telemetry` schema has no `pose_x` field{help}"
+            )
+        );
+        // A varint cut after its first byte.
+        let source = decode_telemetry(&[0x80], &HashMap::new()).unwrap_err();
+        let expected = format!("a `/telemetry` message at log time 7 ns does not decode: {source}");
+        let bad_message = DecodeError::BadMessage {
+            log_time_ns: 7,
+            source,
+        };
+        assert_eq!(bad_message.to_string(), expected);
+        assert_eq!(
+            DecodeError::NotTelemetrySchema.to_string(),
+            "`/telemetry` does not carry the protobuf `stewart.Telemetry` schema"
+        );
+        assert_eq!(
+            DecodeError::NoTelemetry.to_string(),
+            "no `/telemetry` messages"
+        );
     }
 }
