@@ -71,9 +71,26 @@ impl ServerListener for Subscriptions {
     }
 }
 
+/// Why the Foxglove server could not start; the message says what to do.
+#[derive(Debug, thiserror::Error)]
+pub enum FoxgloveStartError {
+    /// The channel of a topic could not be created.
+    #[error("cannot create the Foxglove channel {topic}: {source}")]
+    Channel {
+        topic: &'static str,
+        source: foxglove::FoxgloveError,
+    },
+    /// The WebSocket server could not listen on the port.
+    #[error("cannot serve Foxglove on {host}:{port}: {source}\n  help: give another port, e.g. --foxglove-live=8766", host = BIND_HOST)]
+    Serve {
+        port: u16,
+        source: foxglove::FoxgloveError,
+    },
+}
+
 impl FoxgloveServer {
     /// Starts the server on `127.0.0.1:port` (0 picks a free port).
-    pub fn start(port: u16) -> Result<Self, String> {
+    pub fn start(port: u16) -> Result<Self, FoxgloveStartError> {
         let context = Context::new();
         let channels = Topic::ALL
             .iter()
@@ -84,8 +101,9 @@ impl FoxgloveServer {
                     .message_encoding(topic.message_encoding())
                     .schema(Schema::new(name, encoding, data))
                     .build_raw()
-                    .map_err(|e| {
-                        format!("cannot create the Foxglove channel {}: {e}", topic.name())
+                    .map_err(|source| FoxgloveStartError::Channel {
+                        topic: topic.name(),
+                        source,
                     })
             })
             .collect::<Result<Vec<_>, _>>()?;
@@ -101,9 +119,7 @@ impl FoxgloveServer {
             .context(&context)
             .listener(subscriptions.clone())
             .start_blocking()
-            .map_err(|e| {
-                format!("cannot serve Foxglove on {BIND_HOST}:{port}: {e}\n  help: give another port, e.g. --foxglove-live=8766")
-            })?;
+            .map_err(|source| FoxgloveStartError::Serve { port, source })?;
         Ok(FoxgloveServer {
             server,
             channels,
@@ -191,5 +207,38 @@ impl FoxgloveRun<'_> {
                 Ok(())
             });
         let Ok(()) = published;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_port_in_use_is_refused_with_what_to_do() {
+        let taken = std::net::TcpListener::bind((BIND_HOST, 0)).unwrap();
+        let port = taken.local_addr().unwrap().port();
+        let error = FoxgloveServer::start(port).unwrap_err();
+        let FoxgloveStartError::Serve { source, .. } = &error else {
+            panic!("{error}")
+        };
+        assert_eq!(
+            error.to_string(),
+            format!(
+                "cannot serve Foxglove on 127.0.0.1:{port}: {source}\n  help: give another port, e.g. --foxglove-live=8766"
+            )
+        );
+    }
+
+    #[test]
+    fn a_channel_that_cannot_be_created_is_named() {
+        let error = FoxgloveStartError::Channel {
+            topic: Topic::Scene.name(),
+            source: foxglove::FoxgloveError::SchemaRequired,
+        };
+        assert_eq!(
+            error.to_string(),
+            "cannot create the Foxglove channel /scene: Schema is required"
+        );
     }
 }

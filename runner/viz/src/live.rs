@@ -34,8 +34,9 @@ pub enum LiveError {
     #[error(transparent)]
     Rerun(#[from] super::rerun_sink::RerunError),
     /// The Foxglove server could not start; the message says why and what to do.
-    #[error("{0}")]
-    Foxglove(String),
+    #[cfg(feature = "foxglove-live")]
+    #[error(transparent)]
+    Foxglove(#[from] super::foxglove_live::FoxgloveStartError),
 }
 
 impl LiveOptions {
@@ -66,8 +67,7 @@ impl LiveOptions {
         if let Some(port) = foxglove_port {
             #[cfg(feature = "foxglove-live")]
             {
-                let server = super::foxglove_live::FoxgloveServer::start(port)
-                    .map_err(LiveError::Foxglove)?;
+                let server = super::foxglove_live::FoxgloveServer::start(port)?;
                 eprintln!(
                     "Foxglove live: in Foxglove choose Open connection → Foxglove WebSocket → ws://{}:{} (layout: runner/assets/foxglove-layout.json); waiting for it to subscribe...",
                     super::foxglove_live::BIND_HOST,
