@@ -74,8 +74,8 @@ pub enum CliError {
         source: std::io::Error,
     },
     /// `merge`: the shards do not make one batch, or its files cannot be read or written.
-    #[error("{0}")]
-    Merge(String),
+    #[error(transparent)]
+    Merge(#[from] super::merge::MergeError),
     /// `inspect`: a bad pose, parameter file or workspace option.
     #[error("{0}")]
     Inspect(String),

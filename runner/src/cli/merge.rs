@@ -58,19 +58,120 @@ struct Entry<'a> {
 /// The largest summary.json of one shard, bytes (1 GiB): merge holds every shard's in memory.
 pub const MAX_SUMMARY_BYTES: u64 = 1 << 30;
 
-fn read(path: &Path) -> Result<String, String> {
+/// Why `merge` stopped: the shards do not make one batch, or a file cannot be read or written.
+/// Each message names the file or shard and, where there is one, what to do.
+#[derive(Debug, thiserror::Error)]
+pub enum MergeError {
+    /// More shard directories than a batch can have.
+    #[error("error: {count} shard directories, more than the limit of {limit} (scenarios/README.md, \"Limits\")\n  help: shard the batch into at most {limit} parts (--shard K/N, N ≤ {limit})")]
+    TooManyShards { count: usize, limit: usize },
+    /// `--out` is, is inside or contains a shard directory; `apart` is a directory to suggest.
+    #[error("{}: error: --out {relation} the shard directory {}: the merged files would replace or mix with the shard's own\n  help: give --out a directory apart from every shard directory{}", out.display(), dir.display(), example(apart.as_deref()))]
+    OutOverlapsShard {
+        out: PathBuf,
+        relation: &'static str,
+        dir: PathBuf,
+        apart: Option<PathBuf>,
+    },
+    /// A shard's shard.json cannot be read.
+    #[error(transparent)]
+    Manifest(#[from] crate::shard_manifest::ManifestError),
+    /// The shards are not every shard of one batch, each once and finished.
+    #[error(transparent)]
+    Batch(#[from] crate::shard_manifest::BatchError),
+    /// A shard's summary.json cannot be read.
+    #[error("{}: error: cannot read: {source}\n  help: give the --out directories of finished shards", path.display())]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// A shard's summary.json does not parse.
+    #[error("{}: error: not a stewart-run summary.json: {source}", path.display())]
+    NotASummary {
+        path: PathBuf,
+        source: serde_json::Error,
+    },
+    /// A summary.json holds another number of scenarios than its shard ran.
+    #[error("{}: error: {found} scenarios, but its shard.json says shard {k}/{n} has {runs}\n  help: the directory was changed after its shard finished; rerun that shard", path.display())]
+    RunsChanged {
+        path: PathBuf,
+        found: usize,
+        k: usize,
+        n: usize,
+        runs: u64,
+    },
+    /// A scenario entry of a summary.json is not a JSON value.
+    #[error("{0}")]
+    EntryJson(#[source] serde_json::Error),
+    /// One scenario is in two shards.
+    #[error("error: scenario `{name}` is in more than one shard\n  help: merge the outputs of one sharded batch (--shard 1/N … N/N), each once")]
+    DuplicateScenario { name: String },
+    /// A scenario entry is not a report.
+    #[error("error: scenario `{name}`: unreadable summary entry: {source}")]
+    UnreadableEntry {
+        name: String,
+        source: serde_json::Error,
+    },
+    /// A scenario entry's `variant` is not a sweep variant.
+    #[error("error: scenario `{name}`: unreadable `variant`: {source}")]
+    UnreadableVariant {
+        name: String,
+        source: serde_json::Error,
+    },
+    /// `--out` cannot be created.
+    #[error("{}: error: cannot create: {source}", out.display())]
+    CreateOut {
+        out: PathBuf,
+        source: std::io::Error,
+    },
+    /// `--out` is locked by another run.
+    #[error(transparent)]
+    Lock(#[from] crate::out_lock::LockError),
+    /// summary.json or junit.xml cannot be written.
+    #[error("{}: error: cannot write: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// A shard's recording cannot be linked or copied into `--out`.
+    #[error("{}: error: cannot copy to {}: {source}", from.display(), to.display())]
+    CopyRecording {
+        from: PathBuf,
+        to: PathBuf,
+        source: std::io::Error,
+    },
+    /// The baseline or the paper claims cannot be loaded.
+    #[error(transparent)]
+    ReportInputs(#[from] stewart_report::error::InputsError),
+    /// A report file cannot be written.
+    #[error(transparent)]
+    Report(#[from] stewart_report::error::ReportError),
+    /// sweeps.md cannot be written.
+    #[error("{}: error: cannot write the sweep section: {source}", out.display())]
+    SweepSection {
+        out: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+/// `, e.g. --out DIR` for a suggested directory, else nothing.
+fn example(apart: Option<&Path>) -> String {
+    apart.map_or(String::new(), |dir| {
+        format!(", e.g. --out {}", dir.display())
+    })
+}
+
+fn read(path: &Path) -> Result<String, MergeError> {
     stewart_scenario::input_file::read_text(path, MAX_SUMMARY_BYTES, "a shard's summary.json")
-        .map_err(|e| {
-            format!(
-            "{}: error: cannot read: {e}\n  help: give the --out directories of finished shards",
-            path.display()
-        )
+        .map_err(|source| MergeError::Read {
+            path: path.to_path_buf(),
+            source,
         })
 }
 
 /// A merged batch with errors among its runs fails with them (counted in the line it prints).
 pub fn execute(args: &MergeArgs) -> Result<Outcome, CliError> {
-    let (totals, baseline_failed) = merge(args).map_err(CliError::Merge)?;
+    let (totals, baseline_failed) = merge(args)?;
     if totals.errors > 0 {
         Err(CliError::Reported {
             count: totals.errors,
@@ -83,23 +184,20 @@ pub fn execute(args: &MergeArgs) -> Result<Outcome, CliError> {
 }
 
 /// The merged totals and whether the baseline comparison failed.
-fn merge(args: &MergeArgs) -> Result<(Totals, bool), String> {
+fn merge(args: &MergeArgs) -> Result<(Totals, bool), MergeError> {
     if args.dirs.len() > MAX_SHARDS {
-        return Err(format!(
-            "error: {} shard directories, more than the limit of {MAX_SHARDS} (scenarios/README.md, \"Limits\")\n  help: shard the batch into at most {MAX_SHARDS} parts (--shard K/N, N ≤ {MAX_SHARDS})",
-            args.dirs.len()
-        ));
+        return Err(MergeError::TooManyShards {
+            count: args.dirs.len(),
+            limit: MAX_SHARDS,
+        });
     }
     out_apart_from_shards(&args.out, &args.dirs)?;
     // Every shard of one batch, each once and finished (shard.json), before any file is read.
     let mut manifests = Vec::new();
     for dir in &args.dirs {
-        manifests.push((
-            dir.clone(),
-            crate::shard_manifest::read(dir).map_err(|e| e.to_string())?,
-        ));
+        manifests.push((dir.clone(), crate::shard_manifest::read(dir)?));
     }
-    for note in crate::shard_manifest::check_batch(&manifests).map_err(|e| e.to_string())? {
+    for note in crate::shard_manifest::check_batch(&manifests)? {
         eprintln!("{note}");
     }
     let mut texts = Vec::new();
@@ -108,22 +206,20 @@ fn merge(args: &MergeArgs) -> Result<(Totals, bool), String> {
     }
     let mut summaries = Vec::new();
     for (path, text) in &texts {
-        let summary: ShardSummary = serde_json::from_str(text).map_err(|e| {
-            format!(
-                "{}: error: not a stewart-run summary.json: {e}",
-                path.display()
-            )
-        })?;
+        let summary: ShardSummary =
+            serde_json::from_str(text).map_err(|source| MergeError::NotASummary {
+                path: path.clone(),
+                source,
+            })?;
         let manifest = &manifests[summaries.len()].1;
         if summary.scenarios.len() as u64 != manifest.runs {
-            return Err(format!(
-                "{}: error: {} scenarios, but its shard.json says shard {}/{} has {}\n  help: the directory was changed after its shard finished; rerun that shard",
-                path.display(),
-                summary.scenarios.len(),
-                manifest.k,
-                manifest.n,
-                manifest.runs
-            ));
+            return Err(MergeError::RunsChanged {
+                path: path.clone(),
+                found: summary.scenarios.len(),
+                k: manifest.k,
+                n: manifest.n,
+                runs: manifest.runs,
+            });
         }
         summaries.push(summary);
     }
@@ -131,7 +227,7 @@ fn merge(args: &MergeArgs) -> Result<(Totals, bool), String> {
     for summary in &summaries {
         for raw in &summary.scenarios {
             let value: serde_json::Value =
-                serde_json::from_str(raw.get()).map_err(|e| e.to_string())?;
+                serde_json::from_str(raw.get()).map_err(MergeError::EntryJson)?;
             let field = |k: &str| {
                 value
                     .get(k)
@@ -156,10 +252,9 @@ fn merge(args: &MergeArgs) -> Result<(Totals, bool), String> {
     }
     entries.sort_by(|a, b| a.order.cmp(&b.order));
     if let Some(pair) = entries.windows(2).find(|p| p[0].order == p[1].order) {
-        return Err(format!(
-            "error: scenario `{}` is in more than one shard\n  help: merge the outputs of one sharded batch (--shard 1/N … N/N), each once",
-            pair[0].name
-        ));
+        return Err(MergeError::DuplicateScenario {
+            name: pair[0].name.clone(),
+        });
     }
     let first = &summaries[0];
     if let Some(other) = summaries
@@ -173,12 +268,11 @@ fn merge(args: &MergeArgs) -> Result<(Totals, bool), String> {
     }
     let mut reports = Vec::with_capacity(entries.len());
     for e in &entries {
-        let report: ScenarioReport = serde_json::from_str(e.raw.get()).map_err(|err| {
-            format!(
-                "error: scenario `{}`: unreadable summary entry: {err}",
-                e.name
-            )
-        })?;
+        let report: ScenarioReport =
+            serde_json::from_str(e.raw.get()).map_err(|source| MergeError::UnreadableEntry {
+                name: e.name.clone(),
+                source,
+            })?;
         reports.push(report);
     }
     let totals = Totals::of(reports.iter().map(|r| r.verdict));
@@ -186,8 +280,9 @@ fn merge(args: &MergeArgs) -> Result<(Totals, bool), String> {
     for e in &entries {
         if let Some(v) = e.value.get("variant") {
             let info: stewart_scenario::sweep::VariantInfo = serde_json::from_value(v.clone())
-                .map_err(|err| {
-                    format!("error: scenario `{}`: unreadable `variant`: {err}", e.name)
+                .map_err(|source| MergeError::UnreadableVariant {
+                    name: e.name.clone(),
+                    source,
                 })?;
             let value = e
                 .value
@@ -237,24 +332,26 @@ fn merge(args: &MergeArgs) -> Result<(Totals, bool), String> {
     cases.iter().for_each(|case| junit.push_str(&case.xml));
     junit.push_str(junit::TAIL);
 
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| format!("{}: error: cannot create: {e}", args.out.display()))?;
-    let _lock = crate::out_lock::lock(&args.out).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(&args.out).map_err(|source| MergeError::CreateOut {
+        out: args.out.clone(),
+        source,
+    })?;
+    let _lock = crate::out_lock::lock(&args.out)?;
     for (name, text) in [
         ("summary.json", &summary[..]),
         ("junit.xml", junit.as_bytes()),
     ] {
         let path = args.out.join(name);
         stewart_scenario::atomic_file::write(&path, text)
-            .map_err(|e| format!("{}: error: cannot write: {e}", path.display()))?;
+            .map_err(|source| MergeError::Write { path, source })?;
     }
     let baseline_failed = write_reports(args, reports)?;
-    stewart_report::sweep_aggregate::write_report_section(&args.out, &sweeps).map_err(|e| {
-        format!(
-            "{}: error: cannot write the sweep section: {e}",
-            args.out.display()
-        )
-    })?;
+    stewart_report::sweep_aggregate::write_report_section(&args.out, &sweeps).map_err(
+        |source| MergeError::SweepSection {
+            out: args.out.clone(),
+            source,
+        },
+    )?;
     outln!(
         "merged {} shard(s): {} scenarios, {} passed, {} failed, {} errors → {}",
         args.dirs.len(),
@@ -292,7 +389,7 @@ fn resolved(path: &Path) -> PathBuf {
 
 /// Refuses an `--out` that is a shard directory, inside one or around one: the merged files
 /// would replace the shard's own (its summary.json, junit.xml, reports) or mix with them.
-fn out_apart_from_shards(out: &Path, dirs: &[PathBuf]) -> Result<(), String> {
+fn out_apart_from_shards(out: &Path, dirs: &[PathBuf]) -> Result<(), MergeError> {
     let out_real = resolved(out);
     let real_dirs: Vec<PathBuf> = dirs.iter().map(|d| resolved(d)).collect();
     let overlaps = |candidate: &Path| {
@@ -310,25 +407,22 @@ fn out_apart_from_shards(out: &Path, dirs: &[PathBuf]) -> Result<(), String> {
         } else {
             continue;
         };
-        let example = dir_real
-            .parent()
-            .map(|parent| parent.join("merged"))
-            .filter(|merged| !overlaps(merged))
-            .map_or(String::new(), |merged| {
-                format!(", e.g. --out {}", merged.display())
-            });
-        return Err(format!(
-            "{}: error: --out {relation} the shard directory {}: the merged files would replace or mix with the shard's own\n  help: give --out a directory apart from every shard directory{example}",
-            out.display(),
-            dir.display()
-        ));
+        return Err(MergeError::OutOverlapsShard {
+            out: out.to_path_buf(),
+            relation,
+            dir: dir.clone(),
+            apart: dir_real
+                .parent()
+                .map(|parent| parent.join("merged"))
+                .filter(|merged| !overlaps(merged)),
+        });
     }
     Ok(())
 }
 
 /// Puts each shard's recording of `name` into `out` (a hard link, or a copy across file
 /// systems, replacing the file there atomically); returns whether one was found.
-fn link_recording(dirs: &[PathBuf], out: &Path, name: &str) -> Result<bool, String> {
+fn link_recording(dirs: &[PathBuf], out: &Path, name: &str) -> Result<bool, MergeError> {
     let file = format!("{name}.mcap");
     let Some(source) = dirs.iter().map(|d| d.join(&file)).find(|p| p.exists()) else {
         return Ok(false);
@@ -339,11 +433,11 @@ fn link_recording(dirs: &[PathBuf], out: &Path, name: &str) -> Result<bool, Stri
         return Ok(true);
     }
     stewart_scenario::atomic_file::link_or_copy(&source, &target).map_err(|e| {
-        format!(
-            "{}: error: cannot copy to {}: {e}",
-            source.display(),
-            target.display()
-        )
+        MergeError::CopyRecording {
+            from: source,
+            to: target,
+            source: e,
+        }
     })?;
     Ok(true)
 }
@@ -354,7 +448,7 @@ fn link_recording(dirs: &[PathBuf], out: &Path, name: &str) -> Result<bool, Stri
 /// the scenarios planned again from their files. Returns whether the baseline comparison
 /// failed. Without the scenario files (merge run elsewhere) the reports are skipped with a
 /// warning.
-fn write_reports(args: &MergeArgs, reports: Vec<ScenarioReport>) -> Result<bool, String> {
+fn write_reports(args: &MergeArgs, reports: Vec<ScenarioReport>) -> Result<bool, MergeError> {
     let mut files: Vec<PathBuf> = reports.iter().map(|r| PathBuf::from(&r.file)).collect();
     files.sort();
     files.dedup();
@@ -401,8 +495,7 @@ fn write_reports(args: &MergeArgs, reports: Vec<ScenarioReport>) -> Result<bool,
         args.baseline.as_deref(),
         false,
         args.paper_claims.as_deref(),
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     // Each run's share of the report (readback, plots, trace checks, claim data) in parallel.
     let shares: Vec<_> = scenarios
         .par_iter()
@@ -411,5 +504,74 @@ fn write_reports(args: &MergeArgs, reports: Vec<ScenarioReport>) -> Result<bool,
             stewart_report::batch::RunShare::of(report, Some(scenario), &inputs)
         })
         .collect();
-    stewart_report::batch::report_batch(&reports, shares, &inputs).map_err(|e| e.to_string())
+    Ok(stewart_report::batch::report_batch(
+        &reports, shares, &inputs,
+    )?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn merge_errors_name_the_shard_and_what_to_do() {
+        assert_eq!(
+            MergeError::TooManyShards {
+                count: 10_001,
+                limit: 10_000
+            }
+            .to_string(),
+            "error: 10001 shard directories, more than the limit of 10000 (scenarios/README.md, \"Limits\")\n  help: shard the batch into at most 10000 parts (--shard K/N, N ≤ 10000)"
+        );
+        let overlap = |apart: Option<PathBuf>| {
+            MergeError::OutOverlapsShard {
+                out: PathBuf::from("runs/s1/m"),
+                relation: "is inside",
+                dir: PathBuf::from("runs/s1"),
+                apart,
+            }
+            .to_string()
+        };
+        let said = "runs/s1/m: error: --out is inside the shard directory runs/s1: the merged files would replace or mix with the shard's own\n  help: give --out a directory apart from every shard directory";
+        assert_eq!(overlap(None), said);
+        assert_eq!(
+            overlap(Some(PathBuf::from("/w/runs/merged"))),
+            format!("{said}, e.g. --out /w/runs/merged")
+        );
+        assert_eq!(
+            MergeError::RunsChanged {
+                path: PathBuf::from("s3/summary.json"),
+                found: 1,
+                k: 3,
+                n: 3,
+                runs: 2
+            }
+            .to_string(),
+            "s3/summary.json: error: 1 scenarios, but its shard.json says shard 3/3 has 2\n  help: the directory was changed after its shard finished; rerun that shard"
+        );
+        assert_eq!(
+            MergeError::DuplicateScenario {
+                name: "step".to_string()
+            }
+            .to_string(),
+            "error: scenario `step` is in more than one shard\n  help: merge the outputs of one sharded batch (--shard 1/N … N/N), each once"
+        );
+        assert_eq!(
+            MergeError::CopyRecording {
+                from: PathBuf::from("s1/step.mcap"),
+                to: PathBuf::from("m/step.mcap"),
+                source: std::io::Error::other("disk full"),
+            }
+            .to_string(),
+            "s1/step.mcap: error: cannot copy to m/step.mcap: disk full"
+        );
+        assert_eq!(
+            MergeError::Read {
+                path: PathBuf::from("s1/summary.json"),
+                source: std::io::Error::other("gone"),
+            }
+            .to_string(),
+            "s1/summary.json: error: cannot read: gone\n  help: give the --out directories of finished shards"
+        );
+    }
 }
