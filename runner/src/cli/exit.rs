@@ -77,8 +77,8 @@ pub enum CliError {
     #[error(transparent)]
     Merge(#[from] super::merge::MergeError),
     /// `inspect`: a bad pose, parameter file or workspace option.
-    #[error("{0}")]
-    Inspect(String),
+    #[error(transparent)]
+    Inspect(#[from] super::inspect::InspectError),
     /// `bench`: a bad option or a run that failed.
     #[error("error: {0}")]
     Bench(String),

@@ -6,8 +6,9 @@ use crate::cli::exit::{CliError, Outcome};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::PathBuf;
-use stewart_model::{hold_voltages, inverse_kinematics, jacobian, Geometry, Model, Params};
-use stewart_scenario::error::InputError;
+use stewart_model::{
+    hold_voltages, inverse_kinematics, jacobian, Geometry, Model, ParamError, Params,
+};
 
 #[derive(Debug, clap::Args)]
 pub struct InspectArgs {
@@ -64,6 +65,39 @@ fn parse_six(text: &str) -> Result<[f64; 6], String> {
         .map_err(|_| format!("expected 6 comma-separated numbers, got {}", values.len()))
 }
 
+/// Why `inspect` printed nothing: a missing or misplaced option, a bad parameter file, or an SVG
+/// that could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum InspectError {
+    /// `--svg` or `--extent` without `--workspace`.
+    #[error("error: --svg and --extent belong to --workspace\n  help: add --workspace, or drop them to inspect one pose")]
+    WorkspaceOptionsAlone,
+    /// Neither `--pose` nor `--workspace`.
+    #[error("error: give --pose x,y,z,roll,pitch,yaw or --workspace")]
+    NoPose,
+    /// The `--params` file cannot be read.
+    #[error("{}: error: cannot read: {source}", path.display())]
+    ReadParams {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// The `--params` file is not a parameter set.
+    #[error("{}: error: {source}", path.display())]
+    ParamsFile { path: PathBuf, source: ParamError },
+    /// The parameter set does not make a model.
+    #[error("error: invalid parameter set: {0}")]
+    InvalidParams(#[source] ParamError),
+    /// The `--svg` file cannot be written.
+    #[error("{}: error: cannot write the SVG: {source}\n  help: check that the directory exists", path.display())]
+    WriteSvg {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// The JSON output could not be made.
+    #[error("{0}")]
+    Json(#[source] serde_json::Error),
+}
+
 /// Everything `inspect` prints.
 #[derive(Debug, Serialize)]
 struct Inspection {
@@ -86,7 +120,7 @@ struct Inspection {
 /// Exit code 0, or 1 when the pose puts a leg outside its stroke (the numbers are printed
 /// either way), 2 on bad input.
 pub fn execute(args: &InspectArgs) -> Result<Outcome, CliError> {
-    let (text, within_stroke) = inspect(args).map_err(CliError::Inspect)?;
+    let (text, within_stroke) = inspect(args)?;
     out!("{text}");
     Ok(if within_stroke {
         Outcome::Passed
@@ -97,18 +131,18 @@ pub fn execute(args: &InspectArgs) -> Result<Outcome, CliError> {
 
 /// The text (or JSON) to print, and whether the pose is within the stroke (`--workspace`:
 /// always true, the map reports each cell).
-fn inspect(args: &InspectArgs) -> Result<(String, bool), String> {
+fn inspect(args: &InspectArgs) -> Result<(String, bool), InspectError> {
     let params = load_params(args)?;
     if args.workspace {
         return workspace(args, &params).map(|text| (text, true));
     }
     if args.svg.is_some() || args.extent.is_some() {
-        return Err("error: --svg and --extent belong to --workspace\n  help: add --workspace, or drop them to inspect one pose".to_string());
+        return Err(InspectError::WorkspaceOptionsAlone);
     }
     let Some(pose) = args.pose else {
-        return Err("error: give --pose x,y,z,roll,pitch,yaw or --workspace".to_string());
+        return Err(InspectError::NoPose);
     };
-    let model = Model::new(&params).map_err(|e| format!("error: invalid parameter set: {e}"))?;
+    let model = Model::new(&params).map_err(InspectError::InvalidParams)?;
     let geometry = Geometry::from_params(&params);
     let pose_rate = args.rate.unwrap_or([0.0; 6]);
     let legs = inverse_kinematics(&geometry, &pose);
@@ -134,7 +168,7 @@ fn inspect(args: &InspectArgs) -> Result<(String, bool), String> {
     };
     let within_stroke = inspection.within_stroke;
     if args.json {
-        let mut text = serde_json::to_string_pretty(&inspection).map_err(|e| e.to_string())?;
+        let mut text = serde_json::to_string_pretty(&inspection).map_err(InspectError::Json)?;
         text.push('\n');
         return Ok((text, within_stroke));
     }
@@ -142,24 +176,27 @@ fn inspect(args: &InspectArgs) -> Result<(String, bool), String> {
 }
 
 /// The parameter set from `--params`, or the built-in one.
-fn load_params(args: &InspectArgs) -> Result<Params, String> {
+fn load_params(args: &InspectArgs) -> Result<Params, InspectError> {
     let params = match &args.params {
         None => Params::default(),
         Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| InputError::new(path, format!("cannot read: {e}")).to_string())?;
-            Params::from_yaml_str(&text)
-                .map_err(|e| InputError::new(path, e.to_string()).to_string())?
+            let text =
+                std::fs::read_to_string(path).map_err(|source| InspectError::ReadParams {
+                    path: path.clone(),
+                    source,
+                })?;
+            Params::from_yaml_str(&text).map_err(|source| InspectError::ParamsFile {
+                path: path.clone(),
+                source,
+            })?
         }
     };
-    params
-        .validate()
-        .map_err(|e| format!("error: invalid parameter set: {e}"))?;
+    params.validate().map_err(InspectError::InvalidParams)?;
     Ok(params)
 }
 
 /// `--workspace`: the map as a table or JSON, and the SVG if asked.
-fn workspace(args: &InspectArgs, params: &Params) -> Result<String, String> {
+fn workspace(args: &InspectArgs, params: &Params) -> Result<String, InspectError> {
     use super::workspace::{render_svg, render_table, workspace_map};
     let extent = args.extent.unwrap_or_else(|| args.plane.default_extent());
     let map = workspace_map(
@@ -170,15 +207,15 @@ fn workspace(args: &InspectArgs, params: &Params) -> Result<String, String> {
         usize::from(args.cells),
     );
     if let Some(path) = &args.svg {
-        stewart_scenario::atomic_file::write(path, render_svg(&map)).map_err(|e| {
-            format!(
-                "{}: error: cannot write the SVG: {e}\n  help: check that the directory exists",
-                path.display()
-            )
+        stewart_scenario::atomic_file::write(path, render_svg(&map)).map_err(|source| {
+            InspectError::WriteSvg {
+                path: path.clone(),
+                source,
+            }
         })?;
     }
     if args.json {
-        let mut text = serde_json::to_string_pretty(&map).map_err(|e| e.to_string())?;
+        let mut text = serde_json::to_string_pretty(&map).map_err(InspectError::Json)?;
         text.push('\n');
         return Ok(text);
     }
@@ -257,4 +294,53 @@ fn render_text(i: &Inspection) -> String {
         (None, None) => {}
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inspect_errors_name_the_file_or_option_and_what_to_do() {
+        assert_eq!(
+            InspectError::WorkspaceOptionsAlone.to_string(),
+            "error: --svg and --extent belong to --workspace\n  help: add --workspace, or drop them to inspect one pose"
+        );
+        assert_eq!(
+            InspectError::NoPose.to_string(),
+            "error: give --pose x,y,z,roll,pitch,yaw or --workspace"
+        );
+        let path = PathBuf::from("p.yaml");
+        assert_eq!(
+            InspectError::ReadParams {
+                path: path.clone(),
+                source: std::io::Error::other("gone"),
+            }
+            .to_string(),
+            "p.yaml: error: cannot read: gone"
+        );
+        let not_params = Params::from_yaml_str("leg: [").unwrap_err();
+        let said = format!("p.yaml: error: {not_params}");
+        assert_eq!(
+            InspectError::ParamsFile {
+                path: path.clone(),
+                source: not_params,
+            }
+            .to_string(),
+            said
+        );
+        let mut params = Params::default();
+        params.leg.stroke_max_m = params.leg.stroke_min_m;
+        let invalid = params.validate().unwrap_err();
+        let said = format!("error: invalid parameter set: {invalid}");
+        assert_eq!(InspectError::InvalidParams(invalid).to_string(), said);
+        assert_eq!(
+            InspectError::WriteSvg {
+                path: PathBuf::from("no/map.svg"),
+                source: std::io::Error::other("no directory"),
+            }
+            .to_string(),
+            "no/map.svg: error: cannot write the SVG: no directory\n  help: check that the directory exists"
+        );
+    }
 }
