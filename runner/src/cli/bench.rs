@@ -15,10 +15,11 @@
 use crate::cli::exit::{CliError, Outcome};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use stewart_exec::execute::{run_scenario, RunOptions};
+use stewart_exec::execute::{run_scenario, RunError, RunOptions};
 use stewart_exec::progress::Progress;
 use stewart_exec::target::sim::SimLink;
 use stewart_protocol::Pacing;
+use stewart_scenario::error::InputError;
 use stewart_scenario::scenario::Scenario;
 
 #[derive(Debug, clap::Args)]
@@ -43,6 +44,77 @@ pub struct BenchArgs {
     /// and the child batches' outputs (removed at the end); default: the system's temp dir.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+}
+
+/// Why `bench` measured nothing: a bad option, a file it cannot read or write, or a run or child
+/// batch that failed. `CliError::Bench` prints it after `error: `.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    /// `--duration-s` is not a positive number.
+    #[error("--duration-s {duration_s} must be a positive number of seconds")]
+    BadDuration { duration_s: f64 },
+    /// The scratch folder cannot be created.
+    #[error("{}: cannot create: {source}", dir.display())]
+    CreateScratch {
+        dir: PathBuf,
+        source: std::io::Error,
+    },
+    /// The scratch folder cannot be removed at the end.
+    #[error("{}: cannot remove: {source}", dir.display())]
+    RemoveScratch {
+        dir: PathBuf,
+        source: std::io::Error,
+    },
+    /// `--scenario` cannot be read.
+    #[error("{}: cannot read: {source}", path.display())]
+    ReadScenario {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// `--scenario`, or a scenario of the suite, does not resolve.
+    #[error("{0}")]
+    Scenario(#[from] InputError),
+    /// `--scenario` has no top-level `duration_s:` line to replace.
+    #[error("{}: no top-level `duration_s:` line to stretch", file.display())]
+    NoDuration { file: PathBuf },
+    /// The stretched scenario cannot be written to the scratch folder.
+    #[error("{}: cannot write: {source}", path.display())]
+    WriteScenario {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// The path of this executable is unknown.
+    #[error("cannot find stewart-run: {0}")]
+    FindSelf(#[source] std::io::Error),
+    /// A child `stewart-run` did not start.
+    #[error("cannot start stewart-run: {0}")]
+    StartSelf(#[source] std::io::Error),
+    /// The whole-process run of `file` failed; `stderr` is what it printed.
+    #[error("{} did not pass (exit {code:?}): {stderr}", file.display())]
+    RunFailed {
+        file: PathBuf,
+        code: Option<i32>,
+        stderr: String,
+    },
+    /// A child batch printed no `batch wall time` line; `stderr` is what it printed.
+    #[error("the --jobs {jobs} batch printed no batch wall time (exit {code:?}): {stderr}")]
+    NoBatchWallTime {
+        jobs: u32,
+        code: Option<i32>,
+        stderr: String,
+    },
+    /// The (empty) live views could not be set up.
+    #[error("{0}")]
+    Live(#[from] stewart_viz::live::LiveError),
+    /// An in-process run stopped with an error.
+    #[error("{scenario}: {source}")]
+    Run { scenario: String, source: RunError },
+    /// `--suite` names no scenario files.
+    #[error("{0}")]
+    SuiteArgs(#[from] crate::scenario_args::ScenarioArgsError),
+    /// Scenario files of the suite that do not resolve, one message each.
+    #[error("{}", super::exit::lines(.0))]
+    Suite(Vec<InputError>),
 }
 
 /// CPU time consumed by this process (all its threads), s.
@@ -72,7 +144,7 @@ fn children_cpu_s() -> f64 {
 }
 
 /// `text` with its top-level `duration_s:` set to `duration_s`.
-fn with_duration(text: &str, duration_s: f64, file: &Path) -> Result<String, String> {
+fn with_duration(text: &str, duration_s: f64, file: &Path) -> Result<String, BenchError> {
     let mut found = false;
     let lines: Vec<String> = text
         .lines()
@@ -86,32 +158,30 @@ fn with_duration(text: &str, duration_s: f64, file: &Path) -> Result<String, Str
         })
         .collect();
     if !found {
-        return Err(format!(
-            "{}: no top-level `duration_s:` line to stretch",
-            file.display()
-        ));
+        return Err(BenchError::NoDuration {
+            file: file.to_path_buf(),
+        });
     }
     Ok(lines.join("\n") + "\n")
 }
 
 /// CPU time of a whole `stewart-run --no-record --quiet --jobs 1 <file>` process (reading and
 /// checking the scenario, the run, the report), s.
-fn process_run_cpu_s(file: &Path, out: &Path) -> Result<f64, String> {
-    let exe = std::env::current_exe().map_err(|e| format!("cannot find stewart-run: {e}"))?;
+fn process_run_cpu_s(file: &Path, out: &Path) -> Result<f64, BenchError> {
+    let exe = std::env::current_exe().map_err(BenchError::FindSelf)?;
     let before = children_cpu_s();
     let output = std::process::Command::new(exe)
         .args(["--no-record", "--quiet", "--jobs", "1", "--out"])
         .arg(out)
         .arg(file)
         .output()
-        .map_err(|e| format!("cannot start stewart-run: {e}"))?;
+        .map_err(BenchError::StartSelf)?;
     if !output.status.success() {
-        return Err(format!(
-            "{} did not pass (exit {:?}): {}",
-            file.display(),
-            output.status.code(),
-            String::from_utf8_lossy(&output.stderr)
-        ));
+        return Err(BenchError::RunFailed {
+            file: file.to_path_buf(),
+            code: output.status.code(),
+            stderr: String::from_utf8_lossy(&output.stderr).into_owned(),
+        });
     }
     Ok(children_cpu_s() - before)
 }
@@ -151,7 +221,7 @@ impl Timed {
     }
 }
 
-fn run_once(scenario: &Scenario, record: bool, out: &Path) -> Result<Timed, String> {
+fn run_once(scenario: &Scenario, record: bool, out: &Path) -> Result<Timed, BenchError> {
     let options = super::run::BatchOptions {
         run: RunOptions {
             target_name: "sim".to_string(),
@@ -161,7 +231,7 @@ fn run_once(scenario: &Scenario, record: bool, out: &Path) -> Result<Timed, Stri
         },
         record,
         out_dir: out.to_path_buf(),
-        live: stewart_viz::live::LiveOptions::from_args(None, None).map_err(|e| e.to_string())?,
+        live: stewart_viz::live::LiveOptions::from_args(None, None)?,
     };
     let progress = Progress::new(true, 1);
     let scenario_progress = progress.start(&scenario.name, scenario.period_count() + 1);
@@ -176,7 +246,10 @@ fn run_once(scenario: &Scenario, record: bool, out: &Path) -> Result<Timed, Stri
     run_scenario(scenario, &mut link, &run, |scheduling| {
         options.observers(scenario, &run, scheduling, &scenario_progress)
     })
-    .map_err(|e| format!("{}: {e}", scenario.name))?;
+    .map_err(|source| BenchError::Run {
+        scenario: scenario.name.clone(),
+        source,
+    })?;
     Ok(Timed {
         cpu_s: process_cpu_s() - cpu,
         wall_s: wall.elapsed().as_secs_f64(),
@@ -184,30 +257,24 @@ fn run_once(scenario: &Scenario, record: bool, out: &Path) -> Result<Timed, Stri
 }
 
 /// The suite's scenarios, resolved (sweeps expanded).
-fn load_suite(patterns: &[String]) -> Result<Vec<std::sync::Arc<Scenario>>, String> {
-    let files = crate::scenario_args::expand_scenario_args(patterns).map_err(|e| e.to_string())?;
-    let items = stewart_scenario::sweep::plan(&files).map_err(|errors| {
-        errors
-            .iter()
-            .map(ToString::to_string)
-            .collect::<Vec<_>>()
-            .join("\n")
-    })?;
+fn load_suite(patterns: &[String]) -> Result<Vec<std::sync::Arc<Scenario>>, BenchError> {
+    let files = crate::scenario_args::expand_scenario_args(patterns)?;
+    let items = stewart_scenario::sweep::plan(&files).map_err(BenchError::Suite)?;
     (0..items.len())
-        .map(|index| items.item(index).materialize().map_err(|e| e.to_string()))
+        .map(|index| Ok(items.item(index).materialize()?))
         .collect()
 }
 
 /// Batch wall time of `stewart-run [--no-record] --jobs <jobs>` on the suite, as it prints it.
-fn batch_wall_s(suite: &[String], jobs: u32, record: bool, out: &Path) -> Result<f64, String> {
-    let exe = std::env::current_exe().map_err(|e| format!("cannot find stewart-run: {e}"))?;
+fn batch_wall_s(suite: &[String], jobs: u32, record: bool, out: &Path) -> Result<f64, BenchError> {
+    let exe = std::env::current_exe().map_err(BenchError::FindSelf)?;
     let output = std::process::Command::new(exe)
         .args((!record).then_some("--no-record"))
         .args(["--quiet", "--jobs", &jobs.to_string(), "--out"])
         .arg(out)
         .args(suite)
         .output()
-        .map_err(|e| format!("cannot start stewart-run: {e}"))?;
+        .map_err(BenchError::StartSelf)?;
     let stdout = String::from_utf8_lossy(&output.stdout);
     stdout
         .lines()
@@ -216,26 +283,23 @@ fn batch_wall_s(suite: &[String], jobs: u32, record: bool, out: &Path) -> Result
                 .and_then(|rest| rest.split_whitespace().next())
                 .and_then(|s| s.parse().ok())
         })
-        .ok_or_else(|| {
-            format!(
-                "the --jobs {jobs} batch printed no batch wall time (exit {:?}): {}",
-                output.status.code(),
-                String::from_utf8_lossy(&output.stderr)
-            )
+        .ok_or_else(|| BenchError::NoBatchWallTime {
+            jobs,
+            code: output.status.code(),
+            stderr: String::from_utf8_lossy(&output.stderr).into_owned(),
         })
 }
 
 pub fn execute(args: &BenchArgs) -> Result<Outcome, CliError> {
-    bench(args).map_err(CliError::Bench)?;
+    bench(args)?;
     Ok(Outcome::Passed)
 }
 
-fn bench(args: &BenchArgs) -> Result<(), String> {
+fn bench(args: &BenchArgs) -> Result<(), BenchError> {
     if !(args.duration_s.is_finite() && args.duration_s > 0.0) {
-        return Err(format!(
-            "--duration-s {} must be a positive number of seconds",
-            args.duration_s
-        ));
+        return Err(BenchError::BadDuration {
+            duration_s: args.duration_s,
+        });
     }
     let runs = args.runs as usize;
     let scratch = args
@@ -243,20 +307,26 @@ fn bench(args: &BenchArgs) -> Result<(), String> {
         .clone()
         .unwrap_or_else(std::env::temp_dir)
         .join(format!("stewart-run-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&scratch)
-        .map_err(|e| format!("{}: cannot create: {e}", scratch.display()))?;
+    std::fs::create_dir_all(&scratch).map_err(|source| BenchError::CreateScratch {
+        dir: scratch.clone(),
+        source,
+    })?;
     let result = measure(args, runs, &scratch);
-    let removed = std::fs::remove_dir_all(&scratch)
-        .map_err(|e| format!("{}: cannot remove: {e}", scratch.display()));
+    let removed = std::fs::remove_dir_all(&scratch).map_err(|source| BenchError::RemoveScratch {
+        dir: scratch.clone(),
+        source,
+    });
     result.and(removed)
 }
 
-fn measure(args: &BenchArgs, runs: usize, scratch: &Path) -> Result<(), String> {
+fn measure(args: &BenchArgs, runs: usize, scratch: &Path) -> Result<(), BenchError> {
     let load_before = load_average();
-    let text = std::fs::read_to_string(&args.scenario)
-        .map_err(|e| format!("{}: cannot read: {e}", args.scenario.display()))?;
-    let mut scenario =
-        stewart_scenario::scenario::load_text(&args.scenario, &text).map_err(|e| e.to_string())?;
+    let text =
+        std::fs::read_to_string(&args.scenario).map_err(|source| BenchError::ReadScenario {
+            path: args.scenario.clone(),
+            source,
+        })?;
+    let mut scenario = stewart_scenario::scenario::load_text(&args.scenario, &text)?;
     scenario.duration_s = args.duration_s;
     scenario.name = format!("bench_{}", scenario.name);
     outln!(
@@ -308,7 +378,10 @@ fn measure(args: &BenchArgs, runs: usize, scratch: &Path) -> Result<(), String> 
         &stretched,
         with_duration(&text, args.duration_s, &args.scenario)?,
     )
-    .map_err(|e| format!("{}: cannot write: {e}", stretched.display()))?;
+    .map_err(|source| BenchError::WriteScenario {
+        path: stretched.clone(),
+        source,
+    })?;
     let mut whole = (0..runs)
         .map(|_| process_run_cpu_s(&stretched, &scratch.join("process")))
         .collect::<Result<Vec<_>, _>>()?;
@@ -379,4 +452,51 @@ fn measure(args: &BenchArgs, runs: usize, scratch: &Path) -> Result<(), String> 
         std::thread::available_parallelism().map_or(1, |n| n.get())
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bench_errors_are_printed_after_error() {
+        let said = |e: BenchError| CliError::from(e).to_string();
+        assert_eq!(
+            said(BenchError::BadDuration { duration_s: -1.5 }),
+            "error: --duration-s -1.5 must be a positive number of seconds"
+        );
+        assert_eq!(
+            said(with_duration("t: 1\n", 2.0, Path::new("s.yaml")).unwrap_err()),
+            "error: s.yaml: no top-level `duration_s:` line to stretch"
+        );
+        assert_eq!(
+            said(BenchError::RunFailed {
+                file: PathBuf::from("s.yaml"),
+                code: Some(2),
+                stderr: "bad\n".to_string(),
+            }),
+            "error: s.yaml did not pass (exit Some(2)): bad\n"
+        );
+        assert_eq!(
+            said(BenchError::NoBatchWallTime {
+                jobs: 2,
+                code: None,
+                stderr: String::new(),
+            }),
+            "error: the --jobs 2 batch printed no batch wall time (exit None): "
+        );
+        let suite = BenchError::Suite(vec![
+            InputError::new(Path::new("a.yaml"), "one"),
+            InputError::new(Path::new("b.yaml"), "two"),
+        ]);
+        assert_eq!(said(suite), "error: a.yaml: error: one\nb.yaml: error: two");
+    }
+
+    #[test]
+    fn the_duration_line_is_replaced() {
+        assert_eq!(
+            with_duration("name: x\nduration_s: 1.0\n", 100.0, Path::new("s.yaml")).unwrap(),
+            "name: x\nduration_s: 100\n"
+        );
+    }
 }

@@ -81,7 +81,7 @@ pub enum CliError {
     Inspect(#[from] super::inspect::InspectError),
     /// `bench`: a bad option or a run that failed.
     #[error("error: {0}")]
-    Bench(String),
+    Bench(#[from] super::bench::BenchError),
     /// `replay`: an unreadable recording or an unreachable viewer.
     #[cfg(feature = "rerun")]
     #[error(transparent)]
@@ -92,7 +92,8 @@ pub enum CliError {
     Reported { count: usize },
 }
 
-fn lines(errors: &[InputError]) -> String {
+/// One message per line.
+pub(super) fn lines(errors: &[InputError]) -> String {
     errors
         .iter()
         .map(InputError::to_string)
