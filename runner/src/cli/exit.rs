@@ -41,9 +41,10 @@ pub enum CliError {
     ReportInputs(#[from] InputsError),
     #[error("error: --stream-summary writes summary.json and junit.xml only; the --baseline comparison needs every report at the end\n  help: drop one of them")]
     StreamSummaryWithBaseline,
-    /// Real-time scenarios faster than the serial wire (the message says which and what to do).
-    #[error("{0}")]
-    WireLimit(String),
+    /// Real-time scenarios faster than the serial wire, one message per protocol mode (each
+    /// says which and what to do).
+    #[error("{}", lines(.0))]
+    WireLimit(Vec<super::run::WireLimitError>),
     #[error("error: {0}")]
     Target(LinkError),
     #[error("{}: error: {}", out.display(), stewart_scenario::error::out_dir_problem(out, source))]
@@ -93,10 +94,10 @@ pub enum CliError {
 }
 
 /// One message per line.
-pub(super) fn lines(errors: &[InputError]) -> String {
+pub(super) fn lines(errors: &[impl std::fmt::Display]) -> String {
     errors
         .iter()
-        .map(InputError::to_string)
+        .map(ToString::to_string)
         .collect::<Vec<_>>()
         .join("\n")
 }

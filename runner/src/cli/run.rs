@@ -219,69 +219,113 @@ fn check_wire_limit(args: &RunArgs, runs: &crate::shard::ShardRuns) -> Result<()
         }
     }
     let mut refusals = Vec::new();
-    for (pipelined, short) in [false, true].into_iter().zip(&short) {
-        if let Some(refusal) = wire_limit_finding(args, pipelined, short) {
+    for (pipelined, scenarios) in [false, true].into_iter().zip(short) {
+        if scenarios.is_empty() {
+            continue;
+        }
+        let short = ShortForWire {
+            pipelined,
+            baud: args.baud,
+            scenarios,
+        };
+        if let Some(refusal) = wire_limit_finding(args, short) {
             refusals.push(refusal);
         }
     }
     if refusals.is_empty() {
         Ok(())
     } else {
-        Err(CliError::WireLimit(refusals.join("\n")))
+        Err(CliError::WireLimit(refusals))
     }
 }
 
+/// The scenarios of one protocol mode whose period is shorter than one period's bytes on the
+/// serial wire at `baud`.
+#[derive(Debug)]
+pub struct ShortForWire {
+    pipelined: bool,
+    baud: u32,
+    /// Name and controller period (s) of each, in run order; at least one.
+    scenarios: Vec<(String, f64)>,
+}
+
+impl ShortForWire {
+    /// The shortest period that fits on the wire, µs.
+    fn fastest_us(&self) -> u64 {
+        target::timing::shortest_period_us_in(self.pipelined, self.baud)
+    }
+}
+
+/// `N scenario(s) with a period shorter than … : name (period), …`.
+impl std::fmt::Display for ShortForWire {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut names: Vec<String> = self
+            .scenarios
+            .iter()
+            .take(NAMES_SHOWN)
+            .map(|(name, period_s)| format!("{name} ({} ms)", period_s * 1e3))
+            .collect();
+        if self.scenarios.len() > NAMES_SHOWN {
+            names.push(format!("and {} more", self.scenarios.len() - NAMES_SHOWN));
+        }
+        write!(
+            f,
+            "{} scenario(s) with a period shorter than {} on the wire at {} baud 8N1 \
+             ({} bytes = {:.3} ms, at most {:.1} Hz): {}",
+            self.scenarios.len(),
+            if self.pipelined {
+                "one pipelined frame (PROTOCOL.md §13.7)"
+            } else {
+                "one round trip"
+            },
+            self.baud,
+            target::timing::wire_bytes_per_period(self.pipelined),
+            self.fastest_us() as f64 * 1e-3,
+            target::timing::wire_limited_rate_hz_in(self.pipelined, self.baud),
+            names.join(", ")
+        )
+    }
+}
+
+/// Real-time pacing of scenarios too short for the serial wire: refused (exit 2) unless
+/// `--allow-overrun`.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "error: {0}\n  in real-time pacing every sample would miss its command\n  \
+     help: the fastest period that fits is {fastest_us} µs (controller.period_s: \
+     {period_s}); or raise --baud, use --pacing lockstep, or pass --allow-overrun to run \
+     anyway and count the misses",
+    fastest_us = .0.fastest_us(),
+    period_s = .0.fastest_us() as f64 * 1e-6
+)]
+pub struct WireLimitError(ShortForWire);
+
 /// What [`check_wire_limit`] says of the scenarios `short` of one mode: a warning (printed) in
 /// lockstep pacing or with `--allow-overrun`, else the refusal (returned).
-fn wire_limit_finding(args: &RunArgs, pipelined: bool, short: &[(String, f64)]) -> Option<String> {
-    let &(_, shortest_s) = short.iter().min_by(|a, b| a.1.total_cmp(&b.1))?;
-    let fastest_us = target::timing::shortest_period_us_in(pipelined, args.baud);
-    let mut names: Vec<String> = short
-        .iter()
-        .take(NAMES_SHOWN)
-        .map(|(name, period_s)| format!("{name} ({} ms)", period_s * 1e3))
-        .collect();
-    if short.len() > NAMES_SHOWN {
-        names.push(format!("and {} more", short.len() - NAMES_SHOWN));
-    }
-    let rate_hz = target::timing::wire_limited_rate_hz_in(pipelined, args.baud);
-    let what = format!(
-        "{} scenario(s) with a period shorter than {} on the wire at {} baud 8N1 \
-         ({} bytes = {:.3} ms, at most {rate_hz:.1} Hz): {}",
-        short.len(),
-        if pipelined {
-            "one pipelined frame (PROTOCOL.md §13.7)"
-        } else {
-            "one round trip"
-        },
-        args.baud,
-        target::timing::wire_bytes_per_period(pipelined),
-        fastest_us as f64 * 1e-3,
-        names.join(", ")
-    );
+fn wire_limit_finding(args: &RunArgs, short: ShortForWire) -> Option<WireLimitError> {
     match args.pacing.pacing {
         Pacing::Lockstep => {
+            let shortest_s = short
+                .scenarios
+                .iter()
+                .map(|&(_, period_s)| period_s)
+                .fold(f64::INFINITY, f64::min);
             eprintln!(
-                "warning: {what}\n  lockstep runs them at most at {rate_hz:.1} round trips/s \
+                "warning: {short}\n  lockstep runs them at most at {:.1} round trips/s \
                  (the same results, only slower than their {} ms period)",
+                target::timing::wire_limited_rate_hz_in(short.pipelined, short.baud),
                 shortest_s * 1e3
             );
             None
         }
         Pacing::RealTime if args.allow_overrun => {
             eprintln!(
-                "warning: {what}\n  --allow-overrun: real time sends them anyway; expect \
+                "warning: {short}\n  --allow-overrun: real time sends them anyway; expect \
                  misses, late commands and a growing backlog"
             );
             None
         }
-        Pacing::RealTime => Some(format!(
-            "error: {what}\n  in real-time pacing every sample would miss its command\n  \
-             help: the fastest period that fits is {fastest_us} µs (controller.period_s: \
-             {}); or raise --baud, use --pacing lockstep, or pass --allow-overrun to run \
-             anyway and count the misses",
-            fastest_us as f64 * 1e-6
-        )),
+        Pacing::RealTime => Some(WireLimitError(short)),
     }
 }
 
@@ -786,5 +830,33 @@ fn error_report(scenario: &Scenario, options: &BatchOptions, error: String) -> S
         faults: None,
         timing: None,
         wall_time_s: 0.0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_wire_limit_refusal_names_the_scenarios_and_the_fastest_period() {
+        let lockstep = ShortForWire {
+            pipelined: false,
+            baud: 115_200,
+            scenarios: (1..=6).map(|i| (format!("s{i}"), 0.001)).collect(),
+        };
+        let pipelined = ShortForWire {
+            pipelined: true,
+            baud: 115_200,
+            scenarios: vec![("p".to_string(), 0.0015)],
+        };
+        let error = CliError::WireLimit(vec![WireLimitError(lockstep), WireLimitError(pipelined)]);
+        let help = "or raise --baud, use --pacing lockstep, or pass --allow-overrun to run anyway and count the misses";
+        assert_eq!(
+            error.to_string(),
+            format!(
+                "error: 6 scenario(s) with a period shorter than one round trip on the wire at 115200 baud 8N1 (68 bytes = 5.903 ms, at most 169.4 Hz): s1 (1 ms), s2 (1 ms), s3 (1 ms), s4 (1 ms), s5 (1 ms), and 1 more\n  in real-time pacing every sample would miss its command\n  help: the fastest period that fits is 5903 µs (controller.period_s: 0.005902999999999999); {help}\n\
+                 error: 1 scenario(s) with a period shorter than one pipelined frame (PROTOCOL.md §13.7) on the wire at 115200 baud 8N1 (21 bytes = 1.823 ms, at most 548.6 Hz): p (1.5 ms)\n  in real-time pacing every sample would miss its command\n  help: the fastest period that fits is 1823 µs (controller.period_s: 0.001823); {help}"
+            )
+        );
     }
 }
