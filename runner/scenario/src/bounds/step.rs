@@ -560,7 +560,7 @@ fn overshoot(
     name: String,
     signal: SignalId,
     max_percent: f64,
-    measured: Result<(StepResponse, f64), String>,
+    measured: Result<(StepResponse, f64), Unmeasurable>,
 ) -> BoundOutcome {
     let expected = format!("≤ {}%", sig4(max_percent));
     match measured {
@@ -590,7 +590,7 @@ fn rise_time(
     max_s: f64,
     low_percent: f64,
     high_percent: f64,
-    measured: Result<(StepResponse, Option<f64>), String>,
+    measured: Result<(StepResponse, Option<f64>), Unmeasurable>,
 ) -> BoundOutcome {
     let expected = format!("≤ {} s", sig4(max_s));
     let label = format!("{low_percent}–{high_percent}% rise time");
@@ -623,7 +623,7 @@ fn settling_time(
     max_s: f64,
     band: SettlingBand,
     hold_s: Option<f64>,
-    measured: Result<(StepResponse, Option<f64>), String>,
+    measured: Result<(StepResponse, Option<f64>), Unmeasurable>,
 ) -> BoundOutcome {
     let expected = format!("≤ {} s", sig4(max_s));
     match measured {
@@ -690,12 +690,23 @@ impl StepStart {
     }
 
     /// The step to `target`, or why there is none to measure.
-    fn step_to(&self, target: f64) -> Result<StepResponse, String> {
-        let start = self
-            .value
-            .ok_or_else(|| format!("no samples after start_s = {} s", sig4(self.start_s)))?;
+    fn step_to(&self, target: f64) -> Result<StepResponse, Unmeasurable> {
+        let start = self.value.ok_or(Unmeasurable::NoSamples {
+            start_s: self.start_s,
+        })?;
         self.response(start, target).measurable()
     }
+}
+
+/// Why a step response cannot be measured: the bound fails with this reason.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+enum Unmeasurable {
+    /// The run has no sample at or after the step's `start_s`.
+    #[error("no samples after start_s = {} s", sig4(*start_s))]
+    NoSamples { start_s: f64 },
+    /// The signal starts at its target: the step has no size.
+    #[error("no step to measure: start {} equals target {} (set `target` or `start_s`)", sig4(*start), sig4(*target))]
+    NoStep { start: f64, target: f64 },
 }
 
 /// A step from `start` (the signal at `start_s`) to `target`.
@@ -711,13 +722,12 @@ impl StepResponse {
     }
 
     /// The step, unless it has no size to measure against.
-    fn measurable(self) -> Result<StepResponse, String> {
+    fn measurable(self) -> Result<StepResponse, Unmeasurable> {
         if self.size().abs() < 1e-12 {
-            return Err(format!(
-                "no step to measure: start {} equals target {} (set `target` or `start_s`)",
-                sig4(self.start),
-                sig4(self.target)
-            ));
+            return Err(Unmeasurable::NoStep {
+                start: self.start,
+                target: self.target,
+            });
         }
         Ok(self)
     }
@@ -852,9 +862,8 @@ fn reference_of(signal: SignalId) -> Option<SignalId> {
 /// The step response measured on the whole trace, as the runner did before judging online.
 #[cfg(any(test, feature = "trace-oracle"))]
 mod oracle {
-    use super::{reference_of, StepResponse};
+    use super::{reference_of, StepResponse, Unmeasurable};
     use crate::bounds::oracle::final_value;
-    use crate::format::sig4;
     use crate::signals::{SignalId, Trace};
 
     pub fn step_response(
@@ -862,12 +871,12 @@ mod oracle {
         signal: SignalId,
         target: Option<f64>,
         start_s: f64,
-    ) -> Result<StepResponse, String> {
+    ) -> Result<StepResponse, Unmeasurable> {
         let start = trace
             .series(signal)
             .find(|(t, _)| *t >= start_s - 1e-12)
             .map(|(_, v)| v)
-            .ok_or_else(|| format!("no samples after start_s = {} s", sig4(start_s)))?;
+            .ok_or(Unmeasurable::NoSamples { start_s })?;
         let target = target
             .or_else(|| reference_of(signal).map(|r| final_value(trace, r)))
             .unwrap_or_else(|| final_value(trace, signal));
@@ -928,5 +937,35 @@ mod oracle {
             (None, Some(entered)) if entered <= last_t => Some(entered - start_s),
             _ => None,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_unmeasurable_step_says_why() {
+        let no_samples = StepStart::at(1.5).step_to(0.3).err();
+        assert_eq!(no_samples, Some(Unmeasurable::NoSamples { start_s: 1.5 }));
+        assert_eq!(
+            no_samples.unwrap().to_string(),
+            "no samples after start_s = 1.500 s"
+        );
+        let mut start = StepStart::at(0.0);
+        assert_eq!(start.sample(0.0, 0.25), Some(0.25));
+        let no_step = start.step_to(0.25).err();
+        assert_eq!(
+            no_step,
+            Some(Unmeasurable::NoStep {
+                start: 0.25,
+                target: 0.25
+            })
+        );
+        assert_eq!(
+            no_step.unwrap().to_string(),
+            "no step to measure: start 0.2500 equals target 0.2500 (set `target` or `start_s`)"
+        );
+        assert!(start.step_to(0.3).is_ok());
     }
 }
