@@ -41,9 +41,10 @@ pub enum CliError {
     ReportInputs(#[from] InputsError),
     #[error("error: --stream-summary writes summary.json and junit.xml only; the --baseline comparison needs every report at the end\n  help: drop one of them")]
     StreamSummaryWithBaseline,
-    /// Real-time scenarios faster than the serial wire (the message says which and what to do).
-    #[error("{0}")]
-    WireLimit(String),
+    /// Real-time scenarios faster than the serial wire, one message per protocol mode (each
+    /// says which and what to do).
+    #[error("{}", lines(.0))]
+    WireLimit(Vec<super::run::WireLimitError>),
     #[error("error: {0}")]
     Target(LinkError),
     #[error("{}: error: {}", out.display(), stewart_scenario::error::out_dir_problem(out, source))]
@@ -74,28 +75,29 @@ pub enum CliError {
         source: std::io::Error,
     },
     /// `merge`: the shards do not make one batch, or its files cannot be read or written.
-    #[error("{0}")]
-    Merge(String),
+    #[error(transparent)]
+    Merge(#[from] super::merge::MergeError),
     /// `inspect`: a bad pose, parameter file or workspace option.
-    #[error("{0}")]
-    Inspect(String),
+    #[error(transparent)]
+    Inspect(#[from] super::inspect::InspectError),
     /// `bench`: a bad option or a run that failed.
     #[error("error: {0}")]
-    Bench(String),
+    Bench(#[from] super::bench::BenchError),
     /// `replay`: an unreadable recording or an unreachable viewer.
     #[cfg(feature = "rerun")]
-    #[error("{0}")]
-    Replay(String),
+    #[error(transparent)]
+    Replay(#[from] super::replay::ReplayError),
     /// Errors already reported where they were found, while the command went on: `validate`'s
     /// report of each file, a batch that wrote its other files.
     #[error("{count} error(s), reported above")]
     Reported { count: usize },
 }
 
-fn lines(errors: &[InputError]) -> String {
+/// One message per line.
+pub(super) fn lines(errors: &[impl std::fmt::Display]) -> String {
     errors
         .iter()
-        .map(InputError::to_string)
+        .map(ToString::to_string)
         .collect::<Vec<_>>()
         .join("\n")
 }
