@@ -228,6 +228,28 @@ fn oversized_input_files_are_refused() {
     // The scenario file itself on /dev/zero.
     let err = refused_without_line(Path::new("/dev/zero"));
     assert!(err.contains("larger than 16 MiB"), "{err}");
+    // The files of `inspect --params` and `bench --scenario`.
+    for (args, limit) in [
+        (
+            [
+                "inspect",
+                "--pose",
+                "0,0,0.25,0,0,0",
+                "--params",
+                "/dev/zero",
+            ],
+            "larger than 1 MiB",
+        ),
+        (
+            ["bench", "--runs", "1", "--scenario", "/dev/zero"],
+            "larger than 16 MiB",
+        ),
+    ] {
+        let output = run_within(&args, Duration::from_secs(60));
+        let err = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("/dev/zero") && err.contains(limit), "{err}");
+    }
 }
 
 /// `refused` for a file whose error has no line (the whole file is refused).

@@ -321,11 +321,15 @@ fn bench(args: &BenchArgs) -> Result<(), BenchError> {
 
 fn measure(args: &BenchArgs, runs: usize, scratch: &Path) -> Result<(), BenchError> {
     let load_before = load_average();
-    let text =
-        std::fs::read_to_string(&args.scenario).map_err(|source| BenchError::ReadScenario {
-            path: args.scenario.clone(),
-            source,
-        })?;
+    let text = stewart_scenario::input_file::read_text(
+        &args.scenario,
+        stewart_scenario::input_file::MAX_SCENARIO_BYTES,
+        "a scenario file",
+    )
+    .map_err(|source| BenchError::ReadScenario {
+        path: args.scenario.clone(),
+        source,
+    })?;
     let mut scenario = stewart_scenario::scenario::load_text(&args.scenario, &text)?;
     scenario.duration_s = args.duration_s;
     scenario.name = format!("bench_{}", scenario.name);

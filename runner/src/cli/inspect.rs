@@ -180,11 +180,15 @@ fn load_params(args: &InspectArgs) -> Result<Params, InspectError> {
     let params = match &args.params {
         None => Params::default(),
         Some(path) => {
-            let text =
-                std::fs::read_to_string(path).map_err(|source| InspectError::ReadParams {
-                    path: path.clone(),
-                    source,
-                })?;
+            let text = stewart_scenario::input_file::read_text(
+                path,
+                stewart_scenario::input_file::MAX_PARAMS_BYTES,
+                "a parameter file",
+            )
+            .map_err(|source| InspectError::ReadParams {
+                path: path.clone(),
+                source,
+            })?;
             Params::from_yaml_str(&text).map_err(|source| InspectError::ParamsFile {
                 path: path.clone(),
                 source,
