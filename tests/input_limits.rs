@@ -228,27 +228,46 @@ fn oversized_input_files_are_refused() {
     // The scenario file itself on /dev/zero.
     let err = refused_without_line(Path::new("/dev/zero"));
     assert!(err.contains("larger than 16 MiB"), "{err}");
-    // The files of `inspect --params` and `bench --scenario`.
-    for (args, limit) in [
+    // The files of `--baseline` (a sparse file past 1 GiB, refused from its size), of
+    // `--paper-claims`, `inspect --params` and `bench --scenario`.
+    let baseline = dir.join("huge_baseline.json");
+    std::fs::File::create(&baseline)
+        .unwrap()
+        .set_len((1 << 30) + 1)
+        .unwrap();
+    let baseline = baseline.to_str().unwrap();
+    let out = dir.join("runs");
+    let out = out.to_str().unwrap();
+    let scenario = "scenarios/pid_step_heave.yaml";
+    let params = [
+        "inspect",
+        "--pose",
+        "0,0,0.25,0,0,0",
+        "--params",
+        "/dev/zero",
+    ];
+    for (args, file, limit) in [
         (
-            [
-                "inspect",
-                "--pose",
-                "0,0,0.25,0,0,0",
-                "--params",
-                "/dev/zero",
-            ],
-            "larger than 1 MiB",
+            &["--baseline", baseline, "--out", out, scenario][..],
+            baseline,
+            "larger than 1024 MiB",
         ),
         (
-            ["bench", "--runs", "1", "--scenario", "/dev/zero"],
+            &["--paper-claims", "/dev/zero", "--out", out, scenario],
+            "/dev/zero",
+            "larger than 16 MiB",
+        ),
+        (&params, "/dev/zero", "larger than 1 MiB"),
+        (
+            &["bench", "--runs", "1", "--scenario", "/dev/zero"],
+            "/dev/zero",
             "larger than 16 MiB",
         ),
     ] {
-        let output = run_within(&args, Duration::from_secs(60));
+        let output = run_within(args, Duration::from_secs(60));
         let err = String::from_utf8_lossy(&output.stderr);
         assert_eq!(output.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains("/dev/zero") && err.contains(limit), "{err}");
+        assert!(err.contains(file) && err.contains(limit), "{err}");
     }
 }
 

@@ -293,7 +293,12 @@ pub enum BaselineError {
 impl BaselineFile {
     /// Reads and checks a baseline file; errors name the file, line and what to do.
     pub fn load(path: &Path) -> Result<BaselineFile, BaselineError> {
-        let text = std::fs::read_to_string(path).map_err(|source| BaselineError::Read {
+        let text = stewart_scenario::input_file::read_text(
+            path,
+            stewart_scenario::input_file::MAX_BASELINE_BYTES,
+            "a baseline file",
+        )
+        .map_err(|source| BaselineError::Read {
             path: path.to_path_buf(),
             source,
         })?;

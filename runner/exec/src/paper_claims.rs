@@ -222,7 +222,12 @@ pub enum ClaimsError {
 impl ClaimsFile {
     /// Reads and checks the claims file; errors name the file, the position and what to do.
     pub fn load(path: &Path) -> Result<ClaimsFile, ClaimsError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ClaimsError::Read {
+        let text = stewart_scenario::input_file::read_text(
+            path,
+            stewart_scenario::input_file::MAX_CLAIMS_BYTES,
+            "a paper-claims file",
+        )
+        .map_err(|source| ClaimsError::Read {
             path: path.to_path_buf(),
             source,
         })?;

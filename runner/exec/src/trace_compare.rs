@@ -125,7 +125,12 @@ pub enum TraceCsvError {
 /// Reads a reference trace CSV (`t_s,<signal>` header, then rows). Errors name the file and
 /// line.
 pub fn read_csv(path: &Path) -> Result<Vec<(f64, f64)>, TraceCsvError> {
-    let text = std::fs::read_to_string(path).map_err(|source| TraceCsvError::Read {
+    let text = stewart_scenario::input_file::read_text(
+        path,
+        stewart_scenario::input_file::MAX_CSV_BYTES,
+        "a reference trace",
+    )
+    .map_err(|source| TraceCsvError::Read {
         path: path.to_path_buf(),
         source,
     })?;

@@ -9,13 +9,29 @@ use std::path::Path;
 pub const MAX_SCENARIO_BYTES: u64 = 16 << 20;
 /// The largest `model.params_file`, bytes (1 MiB; the full parameter set is about 2 kB).
 pub const MAX_PARAMS_BYTES: u64 = 1 << 20;
-/// The largest `reference.csv` file, bytes (64 MiB: about a million rows).
+/// The largest `reference.csv` file, bytes (64 MiB: about a million rows); also a baseline's
+/// reference trace.
 pub const MAX_CSV_BYTES: u64 = 64 << 20;
+/// The largest `--baseline` file, bytes (1 GiB, as a shard's summary.json: the metrics of every
+/// run of a batch).
+pub const MAX_BASELINE_BYTES: u64 = 1 << 30;
+/// The largest `--paper-claims` file, bytes (16 MiB; the shipped one is about 5 kB).
+pub const MAX_CLAIMS_BYTES: u64 = 16 << 20;
 
 /// Reads the UTF-8 text of `path`, or fails when it has more than `limit` bytes; `what` names
 /// the kind of file in that error ("a scenario file").
 /// A regular file larger than the limit is refused from its size, before any byte is read.
 pub fn read_text(path: &Path, limit: u64, what: &str) -> std::io::Result<String> {
+    String::from_utf8(read_bytes(path, limit, what)?).map_err(|_| {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            "stream did not contain valid UTF-8",
+        )
+    })
+}
+
+/// The bytes of `path`, refused as [`read_text`] refuses a file over `limit`.
+pub fn read_bytes(path: &Path, limit: u64, what: &str) -> std::io::Result<Vec<u8>> {
     let too_large = || {
         std::io::Error::new(
             std::io::ErrorKind::InvalidData,
@@ -34,10 +50,5 @@ pub fn read_text(path: &Path, limit: u64, what: &str) -> std::io::Result<String>
     if bytes.len() as u64 > limit {
         return Err(too_large());
     }
-    String::from_utf8(bytes).map_err(|_| {
-        std::io::Error::new(
-            std::io::ErrorKind::InvalidData,
-            "stream did not contain valid UTF-8",
-        )
-    })
+    Ok(bytes)
 }

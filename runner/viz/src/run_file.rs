@@ -106,7 +106,7 @@ pub enum DecodeError {
 
 /// Opens and decodes `path`. The error names the file and says what to do.
 pub fn read_run_file(path: &Path) -> Result<RunFile, RunFileError> {
-    let bytes = std::fs::read(path).map_err(|source| RunFileError::Read {
+    let bytes = read_recording(path).map_err(|source| RunFileError::Read {
         path: path.to_path_buf(),
         source,
     })?;
@@ -114,6 +114,22 @@ pub fn read_run_file(path: &Path) -> Result<RunFile, RunFileError> {
         path: path.to_path_buf(),
         source,
     })
+}
+
+/// The largest recording `replay` reads, bytes (8 GiB; a run at the duration limit records
+/// about 4.0 GB).
+pub const MAX_RECORDING_BYTES: u64 = 8 << 30;
+
+/// The bytes of the recording `path`: a regular file of at most [`MAX_RECORDING_BYTES`] (a
+/// device such as /dev/zero is refused before any byte is read).
+fn read_recording(path: &Path) -> std::io::Result<Vec<u8>> {
+    if !std::fs::metadata(path)?.is_file() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a regular file",
+        ));
+    }
+    stewart_scenario::input_file::read_bytes(path, MAX_RECORDING_BYTES, "a recording")
 }
 
 /// Decodes an in-memory recording.
@@ -248,6 +264,29 @@ fn decode_telemetry(
 mod tests {
     use super::*;
     use stewart_record::telemetry::{encode_row, schema_descriptor_set};
+
+    /// A device (here /dev/zero, which never ends) is refused from its kind, and a file past
+    /// the limit from its size (sparse: nothing is written), before any byte is read.
+    #[test]
+    fn a_device_or_an_oversized_file_is_refused_unread() {
+        let error = read_run_file(Path::new("/dev/zero")).unwrap_err();
+        assert_eq!(
+            error.to_string(),
+            format!(
+                "/dev/zero: error: cannot read the recording: not a regular file\n  help: {NOT_OURS_HELP}"
+            )
+        );
+        let dir = std::env::temp_dir().join(format!("stewart-viz-run-file-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let huge = dir.join("huge.mcap");
+        std::fs::File::create(&huge)
+            .unwrap()
+            .set_len(MAX_RECORDING_BYTES + 1)
+            .unwrap();
+        let error = read_run_file(&huge).unwrap_err().to_string();
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert!(error.contains("larger than 8192 MiB"), "{error}");
+    }
 
     #[test]
     fn a_row_survives_encoding_and_decoding_by_field_name() {

@@ -182,7 +182,12 @@ impl Scenario {
 /// Reads, parses and checks one scenario file (one without `sweep:`; sweeps go through
 /// `crate::sweep::plan`; the runner itself goes through that).
 pub fn load(file: &Path) -> Result<Scenario, InputError> {
-    let text = std::fs::read_to_string(file).map_err(|e| {
+    let text = crate::input_file::read_text(
+        file,
+        crate::input_file::MAX_SCENARIO_BYTES,
+        "a scenario file",
+    )
+    .map_err(|e| {
         InputError::new(file, format!("cannot read the scenario: {e}")).help(read_help(&e))
     })?;
     load_text(file, &text)
