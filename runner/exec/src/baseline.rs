@@ -256,10 +256,20 @@ fn lookup(map: &BTreeMap<String, Tolerance>, metric: &str) -> Option<Tolerance> 
     })
 }
 
+/// `help` for a file that does not exist (`--update-baseline` writes it), nothing for one that
+/// cannot be read otherwise (too large, no permission: the error says what to do).
+pub(crate) fn create_help(error: &std::io::Error, help: &'static str) -> &'static str {
+    if error.kind() == std::io::ErrorKind::NotFound {
+        help
+    } else {
+        ""
+    }
+}
+
 /// A baseline file that cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum BaselineError {
-    #[error("{}: cannot read the baseline: {source}\n  help: create it with --update-baseline", path.display())]
+    #[error("{}: cannot read the baseline: {source}{}", path.display(), create_help(source, "\n  help: create it with --update-baseline"))]
     Read {
         path: PathBuf,
         source: std::io::Error,
@@ -689,6 +699,29 @@ fn relative_to(path: &Path, base: &Path) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A missing baseline says how to create it; a file too large says only its limit (it
+    /// exists: writing it anew is not the answer).
+    #[test]
+    fn only_a_missing_baseline_is_told_to_create_it() {
+        let missing = BaselineFile::load(Path::new("/nonexistent/baseline.json"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            missing.ends_with("help: create it with --update-baseline"),
+            "{missing}"
+        );
+        let sparse =
+            std::env::temp_dir().join(format!("stewart-huge-baseline-{}", std::process::id()));
+        std::fs::File::create(&sparse)
+            .unwrap()
+            .set_len(stewart_scenario::input_file::MAX_BASELINE_BYTES + 1)
+            .unwrap();
+        let too_large = BaselineFile::load(&sparse).unwrap_err().to_string();
+        std::fs::remove_file(&sparse).unwrap();
+        assert!(too_large.contains("larger than 1024 MiB"), "{too_large}");
+        assert!(!too_large.contains("--update-baseline"), "{too_large}");
+    }
 
     #[test]
     fn tolerance_lookup_goes_from_specific_to_default() {
