@@ -256,20 +256,10 @@ fn lookup(map: &BTreeMap<String, Tolerance>, metric: &str) -> Option<Tolerance> 
     })
 }
 
-/// `help` for a file that does not exist (`--update-baseline` writes it), nothing for one that
-/// cannot be read otherwise (too large, no permission: the error says what to do).
-pub(crate) fn create_help(error: &std::io::Error, help: &'static str) -> &'static str {
-    if error.kind() == std::io::ErrorKind::NotFound {
-        help
-    } else {
-        ""
-    }
-}
-
 /// A baseline file that cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum BaselineError {
-    #[error("{}: cannot read the baseline: {source}{}", path.display(), create_help(source, "\n  help: create it with --update-baseline"))]
+    #[error("{}: cannot read the baseline: {source}{}", path.display(), stewart_scenario::input_file::help_if_missing(source, "\n  help: create it with --update-baseline"))]
     Read {
         path: PathBuf,
         source: std::io::Error,

@@ -107,7 +107,7 @@ pub fn describe(d: &TraceDeviation, unit: &str, tolerance: f64) -> String {
 /// A reference trace CSV that cannot be read.
 #[derive(Debug, thiserror::Error)]
 pub enum TraceCsvError {
-    #[error("{}: cannot read the reference trace: {source}{}", path.display(), crate::baseline::create_help(source, " (create it with --update-baseline)"))]
+    #[error("{}: cannot read the reference trace: {source}{}", path.display(), stewart_scenario::input_file::help_if_missing(source, " (create it with --update-baseline)"))]
     Read {
         path: PathBuf,
         source: std::io::Error,

@@ -52,3 +52,13 @@ pub fn read_bytes(path: &Path, limit: u64, what: &str) -> std::io::Result<Vec<u8
     }
     Ok(bytes)
 }
+
+/// `help` for a file that does not exist (a command can create it), nothing for one that cannot
+/// be read otherwise (too large, no permission: the error says what to do).
+pub fn help_if_missing(error: &std::io::Error, help: &'static str) -> &'static str {
+    if error.kind() == std::io::ErrorKind::NotFound {
+        help
+    } else {
+        ""
+    }
+}
