@@ -1,18 +1,32 @@
 #!/usr/bin/env python3
-"""Fails when the top-level modules of a runner crate import one another in a cycle.
+"""Fails when the top-level modules of a crate import one another in a cycle.
 
 The crates' layering is enforced by cargo; inside a crate nothing stops `a` from using `b` while
 `b` uses `a`. For each crate's src/, a top-level module (a file or folder under src/) depends on
 another when one of its files names `crate::<other>` outside comments and strings. Prints each
 crate's verdict and, for a cycle, the modules on it.
 
-    python3 ci/check-module-cycles.py [CRATE_DIR...]   (default: the runner crates)
+    python3 ci/check-module-cycles.py [CRATE_DIR...]   (default: the runner crates, the model,
+                                                         the control and runtime crates)
+
+firmware/protocol is not in the default list yet: its `message` (the lockstep messages and the
+`Message` enum) and `pipelined` (whose handshake wraps the lockstep one) use each other.
 """
 import os
 import re
 import sys
 
-DEFAULT = ["runner", "runner/scenario", "runner/exec", "runner/record", "runner/report", "runner/viz"]
+DEFAULT = [
+    "runner",
+    "runner/scenario",
+    "runner/exec",
+    "runner/record",
+    "runner/report",
+    "runner/viz",
+    "model",
+    "firmware/control",
+    "firmware/runtime",
+]
 
 
 def strip(text):

@@ -58,7 +58,7 @@ cargo fmt --all -- --check
 step "rust-version in Cargo.toml and the README = what the locked dependencies need"
 bash ci/check-rust-version.sh
 
-step "the runner crates' modules import one another without a cycle"
+step "the runner crates', the model's and the control and runtime crates' modules import one another without a cycle"
 python3 ci/check-module-cycles.py
 
 step "cargo clippy (host crates; meanwhile the shard examples' validators install and run, see the next step)"

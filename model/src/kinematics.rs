@@ -7,7 +7,6 @@
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 use crate::linalg::{lu_solve6, Mat3, Mat6, Vec3};
-use crate::params::Params;
 
 /// Joint positions: base joints in the base frame, platform joints in the platform frame, m.
 #[derive(Debug, Clone, PartialEq)]
@@ -16,37 +15,6 @@ pub struct Geometry {
     pub base_joints_m: [Vec3; 6],
     /// `p_i` (the paper's `GT_i`), platform frame (z = 0).
     pub platform_joints_m: [Vec3; 6],
-}
-
-impl Geometry {
-    /// The joint layout described in [`crate::params::GeometryParams`].
-    pub fn from_params(params: &Params) -> Geometry {
-        let g = &params.geometry;
-        let mut base_joints_m = [[0.0; 3]; 6];
-        let mut platform_joints_m = [[0.0; 3]; 6];
-        for leg in 0..6 {
-            let pair_center_deg = 120.0 * (leg / 2) as f64;
-            let (base_deg, platform_deg) = if leg % 2 == 0 {
-                (
-                    pair_center_deg - g.base_pair_separation_deg / 2.0,
-                    pair_center_deg - 60.0 + g.platform_pair_separation_deg / 2.0,
-                )
-            } else {
-                (
-                    pair_center_deg + g.base_pair_separation_deg / 2.0,
-                    pair_center_deg + 60.0 - g.platform_pair_separation_deg / 2.0,
-                )
-            };
-            let (sb, cb) = base_deg.to_radians().sin_cos();
-            let (sp, cp) = platform_deg.to_radians().sin_cos();
-            base_joints_m[leg] = [g.base_radius_m * cb, g.base_radius_m * sb, 0.0];
-            platform_joints_m[leg] = [g.platform_radius_m * cp, g.platform_radius_m * sp, 0.0];
-        }
-        Geometry {
-            base_joints_m,
-            platform_joints_m,
-        }
-    }
 }
 
 /// `R = Rz(yaw)·Ry(pitch)·Rx(roll)`: platform frame → base frame.
@@ -281,37 +249,6 @@ pub fn forward_kinematics(
         iterations: options.max_iterations,
         residual_m,
     })
-}
-
-/// A leg length outside the stroke.
-#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
-/// Messages number legs 1..6, as everywhere users see them; `leg` is the index 0..6.
-#[error("leg {} length {length_m:.6} m is outside the stroke [{min_m}, {max_m}] m", .leg + 1)]
-pub struct StrokeViolation {
-    /// Leg index 0..6.
-    pub leg: usize,
-    /// Its length, m.
-    pub length_m: f64,
-    /// Stroke minimum, m.
-    pub min_m: f64,
-    /// Stroke maximum, m.
-    pub max_m: f64,
-}
-
-/// Check every leg length against the stroke `[stroke_min_m, stroke_max_m]`.
-pub fn check_stroke(params: &Params, lengths_m: &[f64; 6]) -> Result<(), StrokeViolation> {
-    let (min_m, max_m) = (params.leg.stroke_min_m, params.leg.stroke_max_m);
-    for (leg, &length_m) in lengths_m.iter().enumerate() {
-        if !(length_m >= min_m && length_m <= max_m) {
-            return Err(StrokeViolation {
-                leg,
-                length_m,
-                min_m,
-                max_m,
-            });
-        }
-    }
-    Ok(())
 }
 
 #[cfg(test)]

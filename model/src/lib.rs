@@ -59,6 +59,7 @@ pub mod limits;
 pub mod linalg;
 pub mod params;
 pub mod plant;
+pub mod stroke;
 pub mod workspace;
 
 pub use backlash::{Backlash, BacklashError, BacklashSensor};
@@ -67,9 +68,8 @@ pub use dynamics::{ActuatorConstants, DynamicsTerms, Model};
 pub use friction::{ScrewFriction, ScrewFrictionError, STICK_VELOCITY_TOLERANCE_M_S};
 pub use integrator::{Integrator, UnknownIntegrator};
 pub use kinematics::{
-    check_stroke, euler_rate_matrix, forward_kinematics, inverse_kinematics, jacobian,
-    jacobian_dot, orientation_quaternion, rotation_matrix, FkError, FkOptions, Geometry,
-    LegKinematics, StrokeViolation,
+    euler_rate_matrix, forward_kinematics, inverse_kinematics, jacobian, jacobian_dot,
+    orientation_quaternion, rotation_matrix, FkError, FkOptions, Geometry, LegKinematics,
 };
 pub use limits::{
     check_motion, check_pose, motor_force_needed_n, pose_clearances, segment_distance_m,
@@ -82,4 +82,5 @@ pub use plant::{
     hold_voltages, DivergenceReason, EnergyLedger, ModelError, MotorCircuit, Plant, PlantError,
     PlantOptions, PlantOutputs, PlantState,
 };
+pub use stroke::{check_stroke, StrokeViolation};
 pub use workspace::{heave_interval, HeaveInterval, HeaveSearch};

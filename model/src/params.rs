@@ -9,6 +9,37 @@ use serde::{Deserialize, Serialize};
 use crate::kinematics::{inverse_kinematics, jacobian, Geometry};
 use crate::linalg::lu_solve6;
 
+impl Geometry {
+    /// The joint layout described in [`GeometryParams`].
+    pub fn from_params(params: &Params) -> Geometry {
+        let g = &params.geometry;
+        let mut base_joints_m = [[0.0; 3]; 6];
+        let mut platform_joints_m = [[0.0; 3]; 6];
+        for leg in 0..6 {
+            let pair_center_deg = 120.0 * (leg / 2) as f64;
+            let (base_deg, platform_deg) = if leg % 2 == 0 {
+                (
+                    pair_center_deg - g.base_pair_separation_deg / 2.0,
+                    pair_center_deg - 60.0 + g.platform_pair_separation_deg / 2.0,
+                )
+            } else {
+                (
+                    pair_center_deg + g.base_pair_separation_deg / 2.0,
+                    pair_center_deg + 60.0 - g.platform_pair_separation_deg / 2.0,
+                )
+            };
+            let (sb, cb) = base_deg.to_radians().sin_cos();
+            let (sp, cp) = platform_deg.to_radians().sin_cos();
+            base_joints_m[leg] = [g.base_radius_m * cb, g.base_radius_m * sb, 0.0];
+            platform_joints_m[leg] = [g.platform_radius_m * cp, g.platform_radius_m * sp, 0.0];
+        }
+        Geometry {
+            base_joints_m,
+            platform_joints_m,
+        }
+    }
+}
+
 /// Where the six joints sit on the base and on the platform.
 ///
 /// Joints come in three pairs at 120°. Base pair `k` is centred on `120°·k`, its two joints

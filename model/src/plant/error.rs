@@ -5,8 +5,8 @@ use crate::backlash::BacklashError;
 use crate::driver::DriverError;
 use crate::friction::ScrewFrictionError;
 use crate::integrator::Integrator;
-use crate::kinematics::StrokeViolation;
 use crate::params::ParamError;
+use crate::stroke::StrokeViolation;
 
 /// A plant step failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

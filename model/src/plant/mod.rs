@@ -36,8 +36,9 @@ use state::State;
 
 use crate::dynamics::Model;
 use crate::integrator::Integrator;
-use crate::kinematics::{check_stroke, inverse_kinematics};
+use crate::kinematics::inverse_kinematics;
 use crate::params::Params;
+use crate::stroke::check_stroke;
 #[cfg(doc)]
 use crate::{Backlash, Driver, ScrewFriction};
 
