@@ -428,8 +428,7 @@ impl<S: ByteStream> PlantSession<S> {
     /// largest handshake takes 0.42 s at 9600 baud).
     fn handshake_timeout(&self, bytes: usize) -> Duration {
         let wire = self.baud.map_or(Duration::ZERO, |baud| {
-            let bits = 2 * bytes as u64 * u64::from(super::timing::BITS_PER_BYTE_8N1);
-            Duration::from_micros((bits * 1_000_000).div_ceil(u64::from(baud.max(1))))
+            Duration::from_micros(super::timing::wire_time_us(2 * bytes, baud))
                 * COMMAND_TIMEOUT_ROUND_TRIPS
         });
         HANDSHAKE_TIMEOUT.max(wire)

@@ -152,7 +152,12 @@ pub fn wire_limited_rate_hz_in(pipelined: bool, baud: u32) -> f64 {
 /// The shortest period, whole µs, that fits the mode's bytes per period at `baud` 8N1 (5903 µs
 /// for lockstep v1, 1823 µs pipelined, at 115200).
 pub fn shortest_period_us_in(pipelined: bool, baud: u32) -> u64 {
-    let bits = wire_bytes_per_period(pipelined) as u64 * u64::from(BITS_PER_BYTE_8N1);
+    wire_time_us(wire_bytes_per_period(pipelined), baud)
+}
+
+/// The time `bytes` take on a UART at `baud` 8N1, whole µs rounded up.
+pub fn wire_time_us(bytes: usize, baud: u32) -> u64 {
+    let bits = bytes as u64 * u64::from(BITS_PER_BYTE_8N1);
     (bits * 1_000_000).div_ceil(u64::from(baud.max(1)))
 }
 
