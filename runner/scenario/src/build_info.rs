@@ -24,5 +24,17 @@ mod tests {
             .nth(2)
             .unwrap();
         assert_eq!(GIT_REVISION, git_revision::revision(repo));
+        // Independently of `git_revision.rs`: it names HEAD's commit.
+        let head = std::process::Command::new("git")
+            .args(["rev-parse", "HEAD"])
+            .current_dir(repo)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8(o.stdout).unwrap());
+        match head {
+            Some(head) => assert!(GIT_REVISION.contains(&head[..12]), "{GIT_REVISION} {head}"),
+            None => assert_eq!(GIT_REVISION, "unknown"),
+        }
     }
 }
