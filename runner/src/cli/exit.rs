@@ -54,11 +54,9 @@ pub enum CliError {
     },
     #[error("{0}")]
     Lock(#[from] crate::out_lock::LockError),
-    #[error("{}: error: cannot write: {source}", path.display())]
-    Write {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    /// An output file that could not be written.
+    #[error(transparent)]
+    Output(#[from] super::output_error::OutputError),
     #[error("error: {0}")]
     Live(#[from] LiveError),
     #[error("{}: error: cannot write summary.json / junit.xml: {source}", out.display())]
@@ -69,11 +67,6 @@ pub enum CliError {
     /// Report files that could not be written.
     #[error("error: {0}")]
     Report(#[from] ReportError),
-    #[error("{}: error: cannot write the sweep section: {source}", out.display())]
-    SweepSection {
-        out: PathBuf,
-        source: std::io::Error,
-    },
     /// `merge`: the shards do not make one batch, or its files cannot be read or written.
     #[error(transparent)]
     Merge(#[from] super::merge::MergeError),

@@ -11,6 +11,7 @@
 //! before anything is written).
 
 use crate::cli::exit::{CliError, Outcome};
+use crate::cli::output_error::OutputError;
 use crate::shard::MAX_SHARDS;
 use rayon::prelude::*;
 use serde::Deserialize;
@@ -127,12 +128,9 @@ pub enum MergeError {
     /// `--out` is locked by another run.
     #[error(transparent)]
     Lock(#[from] crate::out_lock::LockError),
-    /// summary.json or junit.xml cannot be written.
-    #[error("{}: error: cannot write: {source}", path.display())]
-    Write {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    /// summary.json, junit.xml or the sweep section cannot be written.
+    #[error(transparent)]
+    Output(#[from] super::output_error::OutputError),
     /// A shard's recording cannot be linked or copied into `--out`.
     #[error("{}: error: cannot copy to {}: {source}", from.display(), to.display())]
     CopyRecording {
@@ -146,12 +144,6 @@ pub enum MergeError {
     /// A report file cannot be written.
     #[error(transparent)]
     Report(#[from] stewart_report::error::ReportError),
-    /// sweeps.md cannot be written.
-    #[error("{}: error: cannot write the sweep section: {source}", out.display())]
-    SweepSection {
-        out: PathBuf,
-        source: std::io::Error,
-    },
 }
 
 /// `, e.g. --out DIR` for a suggested directory, else nothing.
@@ -343,11 +335,11 @@ fn merge(args: &MergeArgs) -> Result<(Totals, bool), MergeError> {
     ] {
         let path = args.out.join(name);
         stewart_scenario::atomic_file::write(&path, text)
-            .map_err(|source| MergeError::Write { path, source })?;
+            .map_err(|source| OutputError::Write { path, source })?;
     }
     let baseline_failed = write_reports(args, reports)?;
     stewart_report::sweep_aggregate::write_report_section(&args.out, &sweeps).map_err(
-        |source| MergeError::SweepSection {
+        |source| OutputError::SweepSection {
             out: args.out.clone(),
             source,
         },

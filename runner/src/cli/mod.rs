@@ -4,6 +4,7 @@ pub mod bench;
 pub mod exit;
 pub mod inspect;
 pub mod merge;
+pub mod output_error;
 pub mod replay;
 pub mod run;
 pub mod validate;

@@ -1,6 +1,7 @@
 //! `stewart-run [OPTIONS] <SCENARIO>...`: run scenarios in parallel, record them, judge them.
 
 use crate::cli::exit::{CliError, Outcome};
+use crate::cli::output_error::OutputError;
 use crate::scenario_args::expand_scenario_args;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
@@ -415,7 +416,7 @@ pub fn execute(args: &RunArgs) -> Result<Outcome, CliError> {
         .shard
         .map(|_| start_manifest(args, &files, &plan, (k, n), &runs))
         .transpose()
-        .map_err(|source| CliError::Write {
+        .map_err(|source| OutputError::Write {
             path: manifest_path.clone(),
             source,
         })?;
@@ -466,7 +467,7 @@ pub fn execute(args: &RunArgs) -> Result<Outcome, CliError> {
     // disk as it ends and nothing of it stays; otherwise the full reports go to the report
     // writer at the end.
     let (totals, sweeps, table) = if args.stream_summary {
-        let output = BatchOutput::create(&args.out).map_err(|source| CliError::Write {
+        let output = BatchOutput::create(&args.out).map_err(|source| OutputError::Write {
             path: args.out.clone(),
             source,
         })?;
@@ -517,10 +518,11 @@ pub fn execute(args: &RunArgs) -> Result<Outcome, CliError> {
     if let Err(source) = stewart_report::sweep_aggregate::write_report_section(&args.out, &sweeps) {
         report_late(
             &mut late_errors,
-            CliError::SweepSection {
+            OutputError::SweepSection {
                 out: args.out.clone(),
                 source,
-            },
+            }
+            .into(),
         );
     }
     // An interrupted shard is not finished: `merge` must refuse it, not merge a smaller result.
@@ -529,10 +531,11 @@ pub fn execute(args: &RunArgs) -> Result<Outcome, CliError> {
         if let Err(source) = manifest.finish() {
             report_late(
                 &mut late_errors,
-                CliError::Write {
+                OutputError::Write {
                     path: manifest_path,
                     source,
-                },
+                }
+                .into(),
             );
         }
     }
