@@ -151,8 +151,25 @@ impl Driver {
             return voltage_v;
         }
         let counts = f64::from(1u32 << bits);
-        let count = (voltage_v.abs() / supply_v * counts).round().min(counts);
-        voltage_v.signum() * count / counts * supply_v
+        let count = round_half_away(voltage_v.abs() / supply_v * counts).min(counts);
+        // `counts` is a power of two: multiplying by its reciprocal is dividing by it, exactly.
+        count.copysign(voltage_v) * (1.0 / counts) * supply_v
+    }
+}
+
+/// `2^52`: adding it to `0 ≤ x < 2^52` leaves no bit below the units, so the sum is `x` rounded
+/// to the nearest integer, ties to even.
+const TWO_POW_52: f64 = 4_503_599_627_370_496.0;
+
+/// `x.round()` for `0 ≤ x < 2^52` (nearest integer, ties away from zero), without the library
+/// call `f64::round` compiles to on baseline x86-64: `(x + 2^52) − 2^52` rounds ties to even,
+/// and the one tie it rounds down, `x − n = ½`, is moved up (the difference is exact).
+fn round_half_away(x: f64) -> f64 {
+    let nearest = (x + TWO_POW_52) - TWO_POW_52;
+    if x - nearest == 0.5 {
+        nearest + 1.0
+    } else {
+        nearest
     }
 }
 
@@ -185,5 +202,34 @@ mod tests {
         assert!(d.validate().is_ok() && d.has_dead_time());
         // 2 × 1 µs × 20 kHz × 24 V = 0.96 V.
         assert!((d.dead_time_loss_v(0, 24.0) - 0.96).abs() < 1e-12);
+    }
+
+    /// The PWM count rounds as `f64::round` does (nearest, ties away from zero): every count of
+    /// the finest resolution, its quarters and ties, and their neighbours two ulps either side.
+    #[test]
+    fn the_count_is_rounded_as_f64_round() {
+        for count in 0u32..=1 << MAX_PWM_BITS {
+            for offset in [-0.5, -0.25, 0.0, 0.25, 0.5] {
+                let x = f64::from(count) + offset;
+                for ulps in -2i64..=2 {
+                    let x = f64::from_bits((x.to_bits() as i64 + ulps).max(0) as u64);
+                    assert_eq!(round_half_away(x).to_bits(), x.round().to_bits(), "{x:e}");
+                }
+            }
+        }
+    }
+
+    proptest::proptest! {
+        /// The voltage is the one of the duty's formula with `f64::round`, bit for bit, for
+        /// every resolution.
+        #[test]
+        fn the_voltage_is_the_duty_formulas(bits in 1u32..=16, v in -24.0f64..=24.0) {
+            let mut d = Driver::default();
+            d.pwm_bits[2] = bits;
+            let counts = f64::from(1u32 << bits);
+            let count = (v.abs() / 24.0 * counts).round().min(counts);
+            let expected = v.signum() * count / counts * 24.0;
+            proptest::prop_assert_eq!(d.pwm_voltage_v(2, v, 24.0).to_bits(), expected.to_bits());
+        }
     }
 }

@@ -43,6 +43,8 @@ pub struct ScrewFrictionError {
 pub const STICK_VELOCITY_TOLERANCE_M_S: f64 = 1e-12;
 /// `(v/v_s)²` beyond which the Stribeck term `exp(−(v/v_s)²)` (< 4.3e-18) is left out.
 const STRIBECK_EXPONENT_CUTOFF: f64 = 40.0;
+/// `√40·(1 + 10⁻⁹)`: a rate above this many Stribeck velocities is past the cutoff.
+const CUTOFF_SPEED_PER_STRIBECK_VELOCITY: f64 = 6.324_555_326_661_315;
 /// Projected Gauss–Seidel sweeps between attempts to solve the stick set exactly.
 const SWEEPS_PER_ROUND: usize = 4;
 /// Attempts before the projected Gauss–Seidel result is taken as it is.
@@ -101,9 +103,14 @@ impl ScrewFriction {
     /// `|v| = √40·v_s` the exponential (below 4.3e-18) is left out.
     pub fn level_n(&self, leg: usize, v: f64) -> f64 {
         let (c, s) = (self.coulomb_n[leg], self.static_n[leg]);
-        let x = v / self.stribeck_velocity_m_s[leg];
+        let stribeck_velocity = self.stribeck_velocity_m_s[leg];
+        // Past the cutoff without the division: the margin over √40 is far beyond rounding.
+        if s == c || v.abs() > CUTOFF_SPEED_PER_STRIBECK_VELOCITY * stribeck_velocity {
+            return c;
+        }
+        let x = v / stribeck_velocity;
         let exponent = x * x;
-        if s == c || exponent > STRIBECK_EXPONENT_CUTOFF {
+        if exponent > STRIBECK_EXPONENT_CUTOFF {
             return c;
         }
         c + (s - c) * (-exponent).exp()
@@ -218,6 +225,46 @@ fn solve_stick_set(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The level without the early exit past the cutoff speed: `F_c` once `(v/v_s)² > 40`.
+    fn level_by_the_exponent(f: &ScrewFriction, leg: usize, v: f64) -> f64 {
+        let (c, s) = (f.coulomb_n[leg], f.static_n[leg]);
+        let x = v / f.stribeck_velocity_m_s[leg];
+        if s == c || x * x > STRIBECK_EXPONENT_CUTOFF {
+            return c;
+        }
+        c + (s - c) * (-x * x).exp()
+    }
+
+    #[test]
+    fn the_cutoff_speed_gives_the_levels_of_the_exponent_cutoff() {
+        // Beyond the cutoff the exponential term is left out for any levels, even F_c = 0.
+        let f = ScrewFriction {
+            coulomb_n: [0.0, 15.0, 1e-3, 0.0, 2.0, 0.5],
+            static_n: [25.0, 25.0, 1e3, 1e-9, 2.0, 0.7],
+            stribeck_velocity_m_s: [5e-4, 1e-3, 3e-7, 1.0, 0.0, 0.1],
+        };
+        for leg in 0..6 {
+            let threshold = CUTOFF_SPEED_PER_STRIBECK_VELOCITY * f.stribeck_velocity_m_s[leg];
+            let cutoff = STRIBECK_EXPONENT_CUTOFF.sqrt() * f.stribeck_velocity_m_s[leg];
+            let mut rates = vec![0.0, threshold, cutoff, 2.0 * threshold, 1e3];
+            for k in 0..=2000 {
+                rates.push(cutoff * (0.999 + 1e-6 * f64::from(k)));
+            }
+            for ulps in -64i64..=64 {
+                for edge in [threshold, cutoff] {
+                    rates.push(f64::from_bits((edge.to_bits() as i64 + ulps) as u64));
+                }
+            }
+            for v in rates.into_iter().flat_map(|v| [v, -v]) {
+                assert_eq!(
+                    f.level_n(leg, v).to_bits(),
+                    level_by_the_exponent(&f, leg, v).to_bits(),
+                    "leg {leg}, v = {v:e}"
+                );
+            }
+        }
+    }
 
     /// A symmetric positive-definite W with off-diagonal coupling, from a seed.
     fn compliance(seed: u64) -> Mat6 {

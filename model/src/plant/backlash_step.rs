@@ -111,7 +111,7 @@ impl StepSetup {
         }
         let inv_h = 1.0 / h;
         let mut side = old.side;
-        let mut factor = Ldlt6::ZERO;
+        let mut factor = None;
         let mut step = BacklashStep {
             rate: s.shown.pose_rate,
             leg_rate: *leg_rate,
@@ -223,8 +223,9 @@ impl StepSetup {
         for (i, a) in legs.iter().enumerate() {
             let closing = leg_rate[i] - old.motor_rate_m_s[i];
             if old.side[i] == 0.0 && step.contacts.side[i] != 0.0 && closing != 0.0 {
-                // `factor` is the step's matrix whenever a leg engages with a closing speed
+                // `factor` holds the step's matrix whenever a leg engages with a closing speed
                 // (the step is not `rigid`).
+                let Some(factor) = &factor else { continue };
                 let column = factor.solve(&terms.jacobian[i]);
                 let q = crate::linalg::dot6(&terms.jacobian[i], &column);
                 let w = q / (1.0 - drive.mass[i] * q);
@@ -265,7 +266,7 @@ impl StepSetup {
                     (rate, mat6_vec(&terms.jacobian, &rate), [0.0; 6], held)
                 }
                 None => {
-                    let mut local = Ldlt6::ZERO;
+                    let mut local = None;
                     let factor = self.factor_for(terms, start, &drive.mass, &mut local)?;
                     let BacklashFriction {
                         acceleration,
@@ -319,17 +320,18 @@ impl StepSetup {
     }
 
     /// The step's matrix for the leg masses `mass`: `start`'s factorisation if it was made with
-    /// them, else `mass`'s factorised into `local`.
+    /// them, else `mass`'s factorised into `local` (left as it is in the first case).
     fn factor_for<'a>(
         &self,
         terms: &DynamicsTerms,
         start: Option<&'a StepFactor>,
         mass: &[f64; 6],
-        local: &'a mut Ldlt6,
+        local: &'a mut Option<Ldlt6>,
     ) -> Result<&'a Ldlt6, DivergenceReason> {
         match start {
             Some(start) if start.leg_mass_kg == *mass => start.result(),
             _ => {
+                let local = local.insert(Ldlt6::ZERO);
                 let [positive_definite] =
                     self.model.factor_loaded_mass(terms, [mass], [&mut *local]);
                 if positive_definite {

@@ -32,6 +32,34 @@ impl StepSetup {
     }
 }
 
+impl StepSetup {
+    /// Each leg's steady current `I_ss = (V − K_b(2πn/p)·u⁺)/R` of a step made at `voltage_v`
+    /// without the current limit, with the motor sides' end-of-step rates `motor_rate`, if no
+    /// leg's end-of-step current `I_ss + (I − I_ss)e^{−a}` passes its limit (the test of
+    /// [`StepSetup::rate_with_current_limit`]'s first round for legs that start free); `None`
+    /// if one does.
+    pub(super) fn steady_currents_within_limit(
+        &self,
+        s: &State,
+        voltage_v: &[f64; 6],
+        motor_rate: &[f64; 6],
+    ) -> Option<[f64; 6]> {
+        let limit = &self.options.driver.current_limit_a;
+        let decay = self.current_decay.decay;
+        let mut steady_a = [0.0; 6];
+        for (i, a) in self.model.leg_actuators().iter().enumerate() {
+            let back_emf = a.back_emf_v_s_per_m * motor_rate[i];
+            let steady = (voltage_v[i] - back_emf) / a.resistance_ohm;
+            if limit[i] > 0.0 && (steady + (s.shown.current_a[i] - steady) * decay).abs() > limit[i]
+            {
+                return None;
+            }
+            steady_a[i] = steady;
+        }
+        Some(steady_a)
+    }
+}
+
 /// Rounds of [`StepSetup::rate_with_current_limit`]'s limited-set search.
 const LIMIT_ROUNDS: usize = 8;
 
@@ -47,12 +75,14 @@ enum LegLimit {
 }
 
 /// [`StepSetup::rate_with_current_limit`]'s result: `Ẋ⁺`, `L̇⁺`, the voltages and limited legs,
-/// each limited leg's steady current `I_ss`, A, and the friction forces.
+/// each limited leg's steady current `I_ss`, each other leg's `(V − K_b(2πn/p)·L̇⁺)/R` at its
+/// voltage `V` (A), and the friction forces.
 pub(super) struct LimitedStep {
     pub(super) rate: [f64; 6],
     pub(super) leg_rate: [f64; 6],
     pub(super) limited: LimitedVoltage,
     pub(super) steady_a: [f64; 6],
+    pub(super) free_steady_a: [f64; 6],
     /// The screw friction forces `λ` of the step (zero without [`ScrewFriction`]), N.
     pub(super) friction_force_n: [f64; 6],
     /// The [`Backlash`] contacts after the step (the start's without backlash).
@@ -110,6 +140,7 @@ impl StepSetup {
             leg_rate: terms.leg_rate_m_s,
             limited: LimitedVoltage::default(),
             steady_a: [0.0; 6],
+            free_steady_a: [0.0; 6],
             friction_force_n: [0.0; 6],
             contacts: s.backlash,
         };
@@ -187,6 +218,7 @@ impl StepSetup {
             for (i, a) in legs.iter().enumerate() {
                 let back_emf = a.back_emf_v_s_per_m * motor_rate[i];
                 step.limited.voltage_v[i] = command[i];
+                let mut free_steady = None;
                 match state[i] {
                     LegLimit::Free if limit[i] > 0.0 => {
                         let steady = (command[i] - back_emf) / a.resistance_ohm;
@@ -194,6 +226,8 @@ impl StepSetup {
                         if end.abs() > limit[i] {
                             state[i] = LegLimit::Limited(end.signum());
                             changed = true;
+                        } else {
+                            free_steady = Some(steady);
                         }
                     }
                     LegLimit::Limited(sign) => {
@@ -209,6 +243,11 @@ impl StepSetup {
                         }
                     }
                     _ => {}
+                }
+                if !matches!(state[i], LegLimit::Limited(_)) {
+                    step.free_steady_a[i] = free_steady.unwrap_or_else(|| {
+                        (step.limited.voltage_v[i] - back_emf) / a.resistance_ohm
+                    });
                 }
             }
             if !changed {

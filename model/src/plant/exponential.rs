@@ -106,27 +106,41 @@ impl StepSetup {
             }
         }
         let mut next = s.clone();
-        let leg_rate_next;
+        let limits = driven && self.options.driver.limits_current();
         let mut limited_steady = [0.0; 6];
-        if driven && self.options.driver.limits_current() {
+        // With a current limit, every leg's steady current as the limit found it.
+        let mut free_steady = None;
+        // Without a leg limited at the start, the step is made at the commanded voltages first;
+        // the limit's rounds, whose first round is that step, run only if it passes the limit.
+        let mut leg_rate_next = [0.0; 6];
+        let mut limit_rounds = limits && s.limited.limiting.contains(&true);
+        if !limit_rounds {
+            leg_rate_next = self.unlimited_rate(
+                s,
+                terms,
+                voltage_v,
+                (&leg_force, &leg_mass),
+                start,
+                &mut next,
+            )?;
+            if limits {
+                let motor_rate = if backlash {
+                    &next.backlash.motor_rate_m_s
+                } else {
+                    &leg_rate_next
+                };
+                free_steady = self.steady_currents_within_limit(s, voltage_v, motor_rate);
+                limit_rounds = free_steady.is_none();
+                next.limited.voltage_v = *voltage_v;
+            }
+        }
+        if limit_rounds {
             let step = self.rate_with_current_limit(s, terms, &leg_force, voltage_v, h, start)?;
             (next.shown.pose_rate, leg_rate_next, next.limited) =
                 (step.rate, step.leg_rate, step.limited);
             limited_steady = step.steady_a;
+            free_steady = Some(step.free_steady_a);
             (next.friction_force_n, next.backlash) = (step.friction_force_n, step.contacts);
-        } else if backlash {
-            let drive = self.backlash_drive(s, voltage_v);
-            let step = self.rate_with_backlash(s, terms, &drive, h, start, &mut None)?;
-            (next.shown.pose_rate, leg_rate_next) = (step.rate, step.leg_rate);
-            (next.backlash, next.friction_force_n) = (step.contacts, step.friction_force_n);
-        } else if self.options.screw_friction.is_on() {
-            let step =
-                self.rate_with_friction(s, terms, (&leg_force, &leg_mass), h, start, &mut None)?;
-            (next.shown.pose_rate, leg_rate_next, next.friction_force_n) =
-                (step.rate, step.leg_rate, step.force_n);
-        } else {
-            (next.shown.pose_rate, leg_rate_next) =
-                self.frictionless_rate(s, terms, (&leg_force, &leg_mass), h, start)?;
         }
         for i in 0..6 {
             next.shown.pose[i] = s.shown.pose[i] + h * next.shown.pose_rate[i];
@@ -148,10 +162,12 @@ impl StepSetup {
         for (i, a) in legs.iter().enumerate() {
             if driven {
                 let limiting = next.limited.limiting[i];
-                let steady = if limiting {
-                    limited_steady[i]
-                } else {
-                    (applied[i] - a.back_emf_v_s_per_m * motor_rate_next[i]) / a.resistance_ohm
+                let steady = match free_steady {
+                    _ if limiting => limited_steady[i],
+                    Some(free) => free[i],
+                    None => {
+                        (applied[i] - a.back_emf_v_s_per_m * motor_rate_next[i]) / a.resistance_ohm
+                    }
                 };
                 let excess = s.shown.current_a[i] - steady;
                 mean_current[i] = steady + phi * excess;
@@ -176,6 +192,39 @@ impl StepSetup {
             next.energy[4] -= h * crate::linalg::dot6(&next.friction_force_n, motor_rate_next);
         }
         Ok(next)
+    }
+
+    /// The end-of-step leg rates `L̇⁺` of the step at `voltage_v` without the driver's current
+    /// limit, its `Ẋ⁺`, friction forces and backlash contacts written into `next`: with
+    /// [`Backlash`] [`StepSetup::rate_with_backlash`]'s, with [`ScrewFriction`]
+    /// [`StepSetup::rate_with_friction`]'s, else [`StepSetup::frictionless_rate`]'s (`leg_force`
+    /// and `leg_mass` as in [`StepSetup::exponential_step`]).
+    fn unlimited_rate(
+        &self,
+        s: &State,
+        terms: &DynamicsTerms,
+        voltage_v: &[f64; 6],
+        forces: (&[f64; 6], &[f64; 6]),
+        start: Option<&StepFactor>,
+        next: &mut State,
+    ) -> Result<[f64; 6], DivergenceReason> {
+        let h = self.plant_step_s;
+        if self.options.backlash.is_on() {
+            let drive = self.backlash_drive(s, voltage_v);
+            let step = self.rate_with_backlash(s, terms, &drive, h, start, &mut None)?;
+            (next.shown.pose_rate, next.backlash, next.friction_force_n) =
+                (step.rate, step.contacts, step.friction_force_n);
+            Ok(step.leg_rate)
+        } else if self.options.screw_friction.is_on() {
+            let step = self.rate_with_friction(s, terms, forces, h, start, &mut None)?;
+            (next.shown.pose_rate, next.friction_force_n) = (step.rate, step.force_n);
+            Ok(step.leg_rate)
+        } else {
+            let leg_rate;
+            (next.shown.pose_rate, leg_rate) =
+                self.frictionless_rate(s, terms, forces, h, start)?;
+            Ok(leg_rate)
+        }
     }
 
     /// The end-of-step rate without friction or backlash: `Ẋ⁺ = Ẋ + hẌ` with `Ẍ` solved in the

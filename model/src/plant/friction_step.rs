@@ -55,15 +55,16 @@ impl StepSetup {
         if let Some(held) = self.held_by_friction(s, terms, leg_force, &bound, statics)? {
             return Ok(FrictionStep::stuck(held));
         }
-        let mut local = Ldlt6::ZERO;
+        let mut local = None;
         let factor = match start {
             Some(factor) => factor.result(),
             None => {
+                let local = local.insert(Ldlt6::ZERO);
                 let [positive_definite] =
                     self.model
-                        .factor_loaded_mass(terms, [leg_mass], [&mut local]);
+                        .factor_loaded_mass(terms, [leg_mass], [&mut *local]);
                 if positive_definite {
-                    Ok(&local)
+                    Ok(&*local)
                 } else {
                     Err(SingularMatrix)
                 }
