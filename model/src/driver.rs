@@ -114,33 +114,23 @@ impl Driver {
         Ok(())
     }
 
-    /// The voltages the six bridges apply for the commanded `command_v` with the motor currents
-    /// `current_a`, before any current limit: each command clamped to ±`supply_v`, put on the
-    /// PWM grid ([`Driver::pwm_voltage_v`]), then reduced by the dead time's loss against the
-    /// current's sign (0 V for a command within the loss).
-    pub fn bridge_voltages_v(
-        &self,
-        command_v: &[f64; 6],
-        current_a: &[f64; 6],
-        supply_v: f64,
-    ) -> [f64; 6] {
-        let mut applied = command_v.map(|v| v.clamp(-supply_v, supply_v));
-        if self.quantises() {
-            for (leg, a) in applied.iter_mut().enumerate() {
-                *a = self.pwm_voltage_v(leg, *a, supply_v);
-            }
+    /// The six bridges at the supply voltage `supply_v`, with what their voltages need computed
+    /// once ([`Bridges::voltages_v`]).
+    pub(crate) fn bridges(&self, supply_v: f64) -> Bridges {
+        let counts = self.pwm_bits.map(|bits| match bits {
+            0 => 0.0,
+            bits => f64::from(1u32 << bits),
+        });
+        Bridges {
+            supply_v,
+            counts,
+            // Exact: each count is a power of two.
+            inverse_counts: counts.map(|c| if c > 0.0 { 1.0 / c } else { 0.0 }),
+            quantises: self.quantises(),
+            dead_time_loss_v: self
+                .has_dead_time()
+                .then(|| std::array::from_fn(|leg| self.dead_time_loss_v(leg, supply_v))),
         }
-        if self.has_dead_time() {
-            for (leg, a) in applied.iter_mut().enumerate() {
-                let loss = self.dead_time_loss_v(leg, supply_v);
-                if a.abs() <= loss {
-                    *a = 0.0;
-                } else if current_a[leg] != 0.0 {
-                    *a = (*a - loss.copysign(current_a[leg])).clamp(-supply_v, supply_v);
-                }
-            }
-        }
-        applied
     }
 
     /// The voltage leg `leg`'s bridge applies for `voltage_v` (already within ±`supply_v`):
@@ -151,10 +141,58 @@ impl Driver {
             return voltage_v;
         }
         let counts = f64::from(1u32 << bits);
-        let count = round_half_away(voltage_v.abs() / supply_v * counts).min(counts);
-        // `counts` is a power of two: multiplying by its reciprocal is dividing by it, exactly.
-        count.copysign(voltage_v) * (1.0 / counts) * supply_v
+        on_pwm_grid(voltage_v, supply_v, counts, 1.0 / counts)
     }
+}
+
+/// A [`Driver`]'s six bridges at one supply voltage ([`Driver::bridges`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Bridges {
+    supply_v: f64,
+    /// `2^N` of each leg, 0 for a continuous duty.
+    counts: [f64; 6],
+    /// `2^−N` of each leg (0 for a continuous duty).
+    inverse_counts: [f64; 6],
+    quantises: bool,
+    /// [`Driver::dead_time_loss_v`] of each leg, with a dead time.
+    dead_time_loss_v: Option<[f64; 6]>,
+}
+
+impl Bridges {
+    /// The voltages the six bridges apply for the commanded `command_v` with the motor currents
+    /// `current_a`, before any current limit: each command clamped to ±supply, put on the PWM
+    /// grid ([`Driver::pwm_voltage_v`]), then reduced by the dead time's loss against the
+    /// current's sign (0 V for a command within the loss).
+    pub(crate) fn voltages_v(&self, command_v: &[f64; 6], current_a: &[f64; 6]) -> [f64; 6] {
+        let supply_v = self.supply_v;
+        let mut applied = command_v.map(|v| v.clamp(-supply_v, supply_v));
+        if self.quantises {
+            for (leg, a) in applied.iter_mut().enumerate() {
+                if self.counts[leg] > 0.0 {
+                    *a = on_pwm_grid(*a, supply_v, self.counts[leg], self.inverse_counts[leg]);
+                }
+            }
+        }
+        if let Some(loss_v) = &self.dead_time_loss_v {
+            for (leg, a) in applied.iter_mut().enumerate() {
+                let loss = loss_v[leg];
+                if a.abs() <= loss {
+                    *a = 0.0;
+                } else if current_a[leg] != 0.0 {
+                    *a = (*a - loss.copysign(current_a[leg])).clamp(-supply_v, supply_v);
+                }
+            }
+        }
+        applied
+    }
+}
+
+/// `voltage_v` (within ±`supply_v`) on the grid of `counts = 2^N` counts over the supply
+/// (`inverse_counts = 2^−N`): `sign(V)·(n/2^N)·V_supply`, `n = round(|V|/V_supply·2^N)`.
+fn on_pwm_grid(voltage_v: f64, supply_v: f64, counts: f64, inverse_counts: f64) -> f64 {
+    let count = round_half_away(voltage_v.abs() / supply_v * counts).min(counts);
+    // Multiplying by `2^−N` is dividing by `2^N`, exactly.
+    count.copysign(voltage_v) * inverse_counts * supply_v
 }
 
 /// `2^52`: adding it to `0 ≤ x < 2^52` leaves no bit below the units, so the sum is `x` rounded

@@ -4,7 +4,7 @@
 use super::cache::StepFactor;
 use super::exponential::CurrentDecay;
 use super::setup::StepSetup;
-use super::state::{BacklashState, LimitedVoltage, State};
+use super::state::State;
 use super::DivergenceReason;
 use crate::dynamics::{ActuatorConstants, DynamicsTerms};
 
@@ -74,19 +74,13 @@ enum LegLimit {
     Rail,
 }
 
-/// [`StepSetup::rate_with_current_limit`]'s result: `Ẋ⁺`, `L̇⁺`, the voltages and limited legs,
-/// each limited leg's steady current `I_ss`, each other leg's `(V − K_b(2πn/p)·L̇⁺)/R` at its
-/// voltage `V` (A), and the friction forces.
-pub(super) struct LimitedStep {
-    pub(super) rate: [f64; 6],
+/// [`StepSetup::rate_with_current_limit`]'s result besides what it writes into the next state:
+/// `L̇⁺`, each limited leg's steady current `I_ss`, and each other leg's
+/// `(V − K_b(2πn/p)·L̇⁺)/R` at its voltage `V` (A).
+pub(super) struct LimitedCurrents {
     pub(super) leg_rate: [f64; 6],
-    pub(super) limited: LimitedVoltage,
     pub(super) steady_a: [f64; 6],
     pub(super) free_steady_a: [f64; 6],
-    /// The screw friction forces `λ` of the step (zero without [`ScrewFriction`]), N.
-    pub(super) friction_force_n: [f64; 6],
-    /// The [`Backlash`] contacts after the step (the start's without backlash).
-    pub(super) contacts: BacklashState,
 }
 
 impl StepSetup {
@@ -107,15 +101,17 @@ impl StepSetup {
     /// [`StepSetup::rate_with_backlash`]'s for that round's [`LegDrive`] (a limited leg's motor
     /// side driven by `(K_t/K_a)((1 − φ)I_ss + φI₀)` without back-EMF damping), and the
     /// back-EMF of the limit's tests and voltages is the motor side's, `K_b(2πn/p)·u⁺`.
+    /// Writes `Ẋ⁺`, the voltages and limited legs, the friction forces and the backlash contacts
+    /// into `next` (`s` with, at most, a step's results written in).
     pub(super) fn rate_with_current_limit(
         &self,
         s: &State,
         terms: &DynamicsTerms,
-        leg_force: &[f64; 6],
-        voltage_v: &[f64; 6],
+        (leg_force, voltage_v): (&[f64; 6], &[f64; 6]),
         h: f64,
         start: Option<&StepFactor>,
-    ) -> Result<LimitedStep, DivergenceReason> {
+        next: &mut State,
+    ) -> Result<LimitedCurrents, DivergenceReason> {
         let legs = self.model.leg_actuators();
         let limit = &self.options.driver.current_limit_a;
         let supply = self.model.params().drive.supply_voltage_v;
@@ -135,14 +131,10 @@ impl StepSetup {
             }
         });
         let mut command = *voltage_v;
-        let mut step = LimitedStep {
-            rate: s.shown.pose_rate,
+        let mut step = LimitedCurrents {
             leg_rate: terms.leg_rate_m_s,
-            limited: LimitedVoltage::default(),
             steady_a: [0.0; 6],
             free_steady_a: [0.0; 6],
-            friction_force_n: [0.0; 6],
-            contacts: s.backlash,
         };
         let backlash = self.options.backlash.is_on();
         // The stuck test's statics `J⁻ᵀ(VẊ + G)` depend on the state only: solved once.
@@ -189,10 +181,10 @@ impl StepSetup {
                 drive.mass = mass;
                 let contact = self.rate_with_backlash(s, terms, &drive, h, start, &mut statics)?;
                 (
-                    step.rate,
+                    next.shown.pose_rate,
                     step.leg_rate,
-                    step.friction_force_n,
-                    step.contacts,
+                    next.friction_force_n,
+                    next.backlash,
                 ) = (
                     contact.rate,
                     contact.leg_rate,
@@ -202,22 +194,22 @@ impl StepSetup {
             } else if self.options.screw_friction.is_on() {
                 let friction =
                     self.rate_with_friction(s, terms, (&force, &mass), h, start, &mut statics)?;
-                (step.rate, step.leg_rate, step.friction_force_n) =
+                (next.shown.pose_rate, step.leg_rate, next.friction_force_n) =
                     (friction.rate, friction.leg_rate, friction.force_n);
             } else {
-                (step.rate, step.leg_rate) =
+                (next.shown.pose_rate, step.leg_rate) =
                     self.frictionless_rate(s, terms, (&force, &mass), h, start)?;
             }
             let mut changed = false;
             // The back-EMF follows the motor side.
             let motor_rate = if backlash {
-                step.contacts.motor_rate_m_s
+                next.backlash.motor_rate_m_s
             } else {
                 step.leg_rate
             };
             for (i, a) in legs.iter().enumerate() {
                 let back_emf = a.back_emf_v_s_per_m * motor_rate[i];
-                step.limited.voltage_v[i] = command[i];
+                next.limited.voltage_v[i] = command[i];
                 let mut free_steady = None;
                 match state[i] {
                     LegLimit::Free if limit[i] > 0.0 => {
@@ -232,7 +224,7 @@ impl StepSetup {
                     }
                     LegLimit::Limited(sign) => {
                         let v = a.resistance_ohm * step.steady_a[i] + back_emf;
-                        step.limited.voltage_v[i] = v;
+                        next.limited.voltage_v[i] = v;
                         if sign * v > sign * voltage_v[i] {
                             state[i] = LegLimit::Free;
                             changed = true;
@@ -246,7 +238,7 @@ impl StepSetup {
                 }
                 if !matches!(state[i], LegLimit::Limited(_)) {
                     step.free_steady_a[i] = free_steady.unwrap_or_else(|| {
-                        (step.limited.voltage_v[i] - back_emf) / a.resistance_ohm
+                        (next.limited.voltage_v[i] - back_emf) / a.resistance_ohm
                     });
                 }
             }
@@ -255,7 +247,7 @@ impl StepSetup {
             }
         }
         for i in 0..6 {
-            step.limited.limiting[i] = matches!(state[i], LegLimit::Limited(_));
+            next.limited.limiting[i] = matches!(state[i], LegLimit::Limited(_));
         }
         Ok(step)
     }

@@ -135,12 +135,17 @@ impl StepSetup {
             }
         }
         if limit_rounds {
-            let step = self.rate_with_current_limit(s, terms, &leg_force, voltage_v, h, start)?;
-            (next.shown.pose_rate, leg_rate_next, next.limited) =
-                (step.rate, step.leg_rate, step.limited);
+            let step = self.rate_with_current_limit(
+                s,
+                terms,
+                (&leg_force, voltage_v),
+                h,
+                start,
+                &mut next,
+            )?;
+            leg_rate_next = step.leg_rate;
             limited_steady = step.steady_a;
             free_steady = Some(step.free_steady_a);
-            (next.friction_force_n, next.backlash) = (step.friction_force_n, step.contacts);
         }
         for i in 0..6 {
             next.shown.pose[i] = s.shown.pose[i] + h * next.shown.pose_rate[i];

@@ -174,12 +174,10 @@ impl Plant {
             }
         }
         let substeps = self.substeps(period_s)?;
-        let supply = self.setup.model.params().drive.supply_voltage_v;
-        let applied = self.setup.options.driver.bridge_voltages_v(
-            voltages_v,
-            &self.state.shown.current_a,
-            supply,
-        );
+        let applied = self
+            .setup
+            .bridges
+            .voltages_v(voltages_v, &self.state.shown.current_a);
         let state = self.setup.period(
             (&self.state, &self.cache),
             &applied,

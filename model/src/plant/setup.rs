@@ -4,6 +4,7 @@
 
 use super::exponential::CurrentDecay;
 use super::{MotorCircuit, PlantOptions};
+use crate::driver::Bridges;
 use crate::dynamics::Model;
 use crate::integrator::Integrator;
 
@@ -23,6 +24,8 @@ pub(super) struct StepSetup {
     /// The bound on |current| of the divergence check, A.
     pub(super) current_bound_a: f64,
     pub(super) current_decay: CurrentDecay,
+    /// The driver's bridges at the parameters' supply voltage.
+    pub(super) bridges: Bridges,
 }
 
 impl StepSetup {
@@ -42,6 +45,7 @@ impl StepSetup {
             / params.motor.resistance_ohm;
         let driven = options.motor_circuit == MotorCircuit::Driven;
         let current_decay = CurrentDecay::new(&model, driven, plant_step_s);
+        let bridges = options.driver.bridges(params.drive.supply_voltage_v);
         StepSetup {
             model,
             integrator,
@@ -50,6 +54,7 @@ impl StepSetup {
             envelope_m,
             current_bound_a,
             current_decay,
+            bridges,
         }
     }
 
