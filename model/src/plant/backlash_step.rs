@@ -4,7 +4,7 @@
 
 use super::cache::StepFactor;
 use super::setup::StepSetup;
-use super::state::{BacklashState, State};
+use super::state::State;
 use super::DivergenceReason;
 use crate::dynamics::DynamicsTerms;
 use crate::friction::solve_friction;
@@ -27,16 +27,6 @@ const BACKLASH_ROUNDS: usize = 8;
 /// A step's `(Ẋ⁺, L̇⁺ = J·Ẋ⁺)`.
 type RateAndLegRate = ([f64; 6], [f64; 6]);
 
-/// [`StepSetup::rate_with_backlash`]'s result: `Ẋ⁺`, `L̇⁺ = J·Ẋ⁺`, the contacts after the step and
-/// the friction forces.
-pub(super) struct BacklashStep {
-    pub(super) rate: [f64; 6],
-    pub(super) leg_rate: [f64; 6],
-    pub(super) contacts: BacklashState,
-    /// The screw friction forces `λ` on the motor sides (zero without [`ScrewFriction`]), N.
-    pub(super) friction_force_n: [f64; 6],
-}
-
 impl StepSetup {
     /// [`LegDrive`] at the voltages `voltage_v` (no current limit):
     /// `F_i = (K_t/K_a)((1 − φ)V_i/R + φI_i)`, `c_i`, `M_a/K_a + h·c_i`.
@@ -56,8 +46,9 @@ impl StepSetup {
         drive
     }
 
-    /// The exponential step's `Ẋ⁺` with [`Backlash`] (see `src/backlash.rs`), the contacts at
-    /// the end of the step and, with [`ScrewFriction`], its forces `λ`. Per leg `i`, with the
+    /// The exponential step's `L̇⁺` with [`Backlash`] (see `src/backlash.rs`); its `Ẋ⁺`, the
+    /// contacts at the end of the step and, with [`ScrewFriction`], its forces `λ` are written
+    /// into `next` (whose contacts the step replaces). Per leg `i`, with the
     /// drive `F_i`, `c_i` and `μ_i = M_a/K_a + h·c_i` of [`LegDrive`]:
     /// - a free leg (inside the band) passes no force; its motor side moves on its own,
     ///   `μ_i·u⁺ = (M_a/K_a)·u + h·(F_i + λ_i)`, and its gap by `d⁺ = d + h(L̇⁺ − u⁺)`;
@@ -87,9 +78,9 @@ impl StepSetup {
         terms: &DynamicsTerms,
         drive: &LegDrive,
         h: f64,
-        start: Option<&StepFactor>,
-        statics: &mut Option<[f64; 6]>,
-    ) -> Result<BacklashStep, DivergenceReason> {
+        (start, statics): (Option<&StepFactor>, &mut Option<[f64; 6]>),
+        next: &mut State,
+    ) -> Result<[f64; 6], DivergenceReason> {
         let width = &self.options.backlash.width_m;
         let legs = self.model.leg_actuators();
         let friction = &self.options.screw_friction;
@@ -102,22 +93,18 @@ impl StepSetup {
             }
         }
         let bound = friction.bounds_n(&motor_rate);
+        next.backlash = *old;
         if old.side.iter().all(|&x| x != 0.0) {
-            if let Some(step) =
-                self.rate_staying_engaged(s, terms, drive, (h, &bound), start, statics)?
+            if let Some(leg_rate_next) =
+                self.rate_staying_engaged(s, terms, drive, (h, &bound), (start, statics), next)?
             {
-                return Ok(step);
+                return Ok(leg_rate_next);
             }
         }
         let inv_h = 1.0 / h;
         let mut side = old.side;
         let mut factor = None;
-        let mut step = BacklashStep {
-            rate: s.shown.pose_rate,
-            leg_rate: *leg_rate,
-            contacts: *old,
-            friction_force_n: [0.0; 6],
-        };
+        let mut leg_rate_next = *leg_rate;
         for _ in 0..BACKLASH_ROUNDS {
             let mut force = [0.0; 6];
             let mut mass = [0.0; 6];
@@ -140,7 +127,7 @@ impl StepSetup {
             };
             let (acceleration, lambda) = match held {
                 Some(held) => {
-                    step.rate = [0.0; 6];
+                    next.shown.pose_rate = [0.0; 6];
                     ([0.0; 6], held)
                 }
                 _ => {
@@ -164,21 +151,21 @@ impl StepSetup {
                         BacklashFriction::none(self.model.solve_factored(terms, factor, &force))
                     };
                     if engaged && all_stuck {
-                        step.rate = [0.0; 6];
+                        next.shown.pose_rate = [0.0; 6];
                     } else {
                         for i in 0..6 {
-                            step.rate[i] = s.shown.pose_rate[i] + h * acceleration[i];
+                            next.shown.pose_rate[i] = s.shown.pose_rate[i] + h * acceleration[i];
                         }
                     }
                     (acceleration, lambda)
                 }
             };
-            step.friction_force_n = lambda;
-            step.leg_rate = mat6_vec(&terms.jacobian, &step.rate);
+            next.friction_force_n = lambda;
+            leg_rate_next = mat6_vec(&terms.jacobian, &next.shown.pose_rate);
             let leg_acceleration = mat6_vec(&terms.jacobian, &acceleration);
             let mut changed = false;
             // Every leg's entries are written below (the impact losses stay `old`'s).
-            let next = &mut step.contacts;
+            let contacts = &mut next.backlash;
             for (i, a) in legs.iter().enumerate() {
                 let half = 0.5 * width[i];
                 if side[i] != 0.0 {
@@ -186,10 +173,10 @@ impl StepSetup {
                     if friction.is_on() {
                         contact += lambda[i];
                     }
-                    next.contact_force_n[i] = contact;
-                    next.motor_rate_m_s[i] = step.leg_rate[i];
-                    next.gap_m[i] = side[i] * half;
-                    next.side[i] = side[i];
+                    contacts.contact_force_n[i] = contact;
+                    contacts.motor_rate_m_s[i] = leg_rate_next[i];
+                    contacts.gap_m[i] = side[i] * half;
+                    contacts.side[i] = side[i];
                     if width[i] > 0.0 && side[i] * contact > 0.0 {
                         side[i] = 0.0;
                         changed = true;
@@ -205,11 +192,11 @@ impl StepSetup {
                             + h * (drive.electrical[i] + lambda[i]))
                             / drive.mass[i]
                     };
-                    let gap = old.gap_m[i] + h * (step.leg_rate[i] - u);
-                    next.contact_force_n[i] = 0.0;
-                    next.motor_rate_m_s[i] = u;
-                    next.gap_m[i] = gap.clamp(-half, half);
-                    next.side[i] = 0.0;
+                    let gap = old.gap_m[i] + h * (leg_rate_next[i] - u);
+                    contacts.contact_force_n[i] = 0.0;
+                    contacts.motor_rate_m_s[i] = u;
+                    contacts.gap_m[i] = gap.clamp(-half, half);
+                    contacts.side[i] = 0.0;
                     if gap.abs() > half {
                         side[i] = gap.signum();
                         changed = true;
@@ -222,7 +209,7 @@ impl StepSetup {
         }
         for (i, a) in legs.iter().enumerate() {
             let closing = leg_rate[i] - old.motor_rate_m_s[i];
-            if old.side[i] == 0.0 && step.contacts.side[i] != 0.0 && closing != 0.0 {
+            if old.side[i] == 0.0 && next.backlash.side[i] != 0.0 && closing != 0.0 {
                 // `factor` holds the step's matrix whenever a leg engages with a closing speed
                 // (the step is not `rigid`).
                 let Some(factor) = &factor else { continue };
@@ -230,26 +217,27 @@ impl StepSetup {
                 let q = crate::linalg::dot6(&terms.jacobian[i], &column);
                 let w = q / (1.0 - drive.mass[i] * q);
                 let effective_mass = 1.0 / (1.0 / a.reflected_mass_kg + w);
-                step.contacts.impact_loss_j += 0.5 * effective_mass * closing * closing;
+                next.backlash.impact_loss_j += 0.5 * effective_mass * closing * closing;
             }
         }
-        Ok(step)
+        Ok(leg_rate_next)
     }
 
     /// [`StepSetup::rate_with_backlash`]'s first round when every leg starts engaged (the step
     /// is rigid: `u = L̇`, the momentum term and the impact losses vanish): the rigid step's
     /// matrix with the masses `μ_i`, the forces `F_i + λ_i − c_i·L̇ − (M_a/K_a)J̇Ẋ` (`bound`: the
-    /// Stribeck levels at `L̇`), or `None` when a contact force pulls (a leg is released and the
-    /// rounds take over).
+    /// Stribeck levels at `L̇`): `L̇⁺` with `Ẋ⁺`, the contacts and `λ` written into `next` (whose
+    /// contacts are the start's), or `None` when a contact force pulls (a leg is released and
+    /// the rounds take over; `next`'s contacts are then partly written).
     fn rate_staying_engaged(
         &self,
         s: &State,
         terms: &DynamicsTerms,
         drive: &LegDrive,
         (h, bound): (f64, &[f64; 6]),
-        start: Option<&StepFactor>,
-        statics: &mut Option<[f64; 6]>,
-    ) -> Result<Option<BacklashStep>, DivergenceReason> {
+        (start, statics): (Option<&StepFactor>, &mut Option<[f64; 6]>),
+        next: &mut State,
+    ) -> Result<Option<[f64; 6]>, DivergenceReason> {
         let old = &s.backlash;
         let legs = self.model.leg_actuators();
         let leg_rate = &terms.leg_rate_m_s;
@@ -298,7 +286,7 @@ impl StepSetup {
             };
         let leg_acceleration = mat6_vec(&terms.jacobian, &acceleration);
         let width = &self.options.backlash.width_m;
-        let mut contacts = *old;
+        let contacts = &mut next.backlash;
         for i in 0..6 {
             let mut contact = force[i] - drive.mass[i] * leg_acceleration[i];
             if friction_on {
@@ -311,12 +299,8 @@ impl StepSetup {
             contacts.motor_rate_m_s[i] = leg_rate_next[i];
             contacts.gap_m[i] = old.side[i] * (0.5 * width[i]);
         }
-        Ok(Some(BacklashStep {
-            rate,
-            leg_rate: leg_rate_next,
-            contacts,
-            friction_force_n: lambda,
-        }))
+        (next.shown.pose_rate, next.friction_force_n) = (rate, lambda);
+        Ok(Some(leg_rate_next))
     }
 
     /// The step's matrix for the leg masses `mass`: `start`'s factorisation if it was made with

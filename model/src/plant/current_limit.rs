@@ -179,18 +179,8 @@ impl StepSetup {
                     }
                 }
                 drive.mass = mass;
-                let contact = self.rate_with_backlash(s, terms, &drive, h, start, &mut statics)?;
-                (
-                    next.shown.pose_rate,
-                    step.leg_rate,
-                    next.friction_force_n,
-                    next.backlash,
-                ) = (
-                    contact.rate,
-                    contact.leg_rate,
-                    contact.friction_force_n,
-                    contact.contacts,
-                );
+                step.leg_rate =
+                    self.rate_with_backlash(s, terms, &drive, h, (start, &mut statics), next)?;
             } else if self.options.screw_friction.is_on() {
                 let friction =
                     self.rate_with_friction(s, terms, (&force, &mass), h, start, &mut statics)?;

@@ -216,10 +216,7 @@ impl StepSetup {
         let h = self.plant_step_s;
         if self.options.backlash.is_on() {
             let drive = self.backlash_drive(s, voltage_v);
-            let step = self.rate_with_backlash(s, terms, &drive, h, start, &mut None)?;
-            (next.shown.pose_rate, next.backlash, next.friction_force_n) =
-                (step.rate, step.contacts, step.friction_force_n);
-            Ok(step.leg_rate)
+            self.rate_with_backlash(s, terms, &drive, h, (start, &mut None), next)
         } else if self.options.screw_friction.is_on() {
             let step = self.rate_with_friction(s, terms, forces, h, start, &mut None)?;
             (next.shown.pose_rate, next.friction_force_n) = (step.rate, step.force_n);
