@@ -12,6 +12,9 @@ use crate::dynamics::DynamicsTerms;
 use crate::integrator::Integrator;
 use crate::linalg::{lu_singular6, mat6_vec, Ldlt6, SingularMatrix};
 
+/// Eq. 19's pose acceleration `Ẍ` at a state and the `Φ` it was solved with.
+type Eq19 = ([f64; 6], [f64; 6]);
+
 /// The cache of one state `s`.
 #[derive(Debug, Clone)]
 pub(super) struct StepCache {
@@ -82,8 +85,8 @@ impl StepCache {
     /// checks of `s` (envelope, singular J, singular M), the step's factorised matrix, the
     /// outputs and the stored energies.
     pub(super) fn derive(&mut self, setup: &StepSetup, s: &State) -> Result<(), DivergenceReason> {
-        let (acceleration, phi) = self.output_dynamics(setup, s)?;
-        self.write_outputs(setup, s, (&acceleration, &phi));
+        let eq19 = self.output_dynamics(setup, s)?;
+        self.write_outputs(setup, s, eq19.as_ref().map(|(a, phi)| (a, phi)));
         Ok(())
     }
 
@@ -91,12 +94,14 @@ impl StepCache {
     /// with the Φ it was solved with, which the actuator force of eq. 14 needs. For
     /// `exponential`, the next step's matrix is factorised into `step_factor` together with
     /// eq. 19's (the same operations as one after the other, but their chains of dependent
-    /// operations overlap).
+    /// operations overlap). With [`Backlash`](crate::Backlash) the actuator forces are the
+    /// contact forces and eq. 19 is not needed (`None`): only the step's matrix is factorised,
+    /// and it is the one whose positive definiteness is checked.
     fn output_dynamics(
         &mut self,
         setup: &StepSetup,
         s: &State,
-    ) -> Result<([f64; 6], [f64; 6]), DivergenceReason> {
+    ) -> Result<Option<Eq19>, DivergenceReason> {
         let (model, terms) = (&setup.model, &self.terms);
         check_envelope(setup.envelope_m, terms)?;
         if lu_singular6(&terms.jacobian) {
@@ -107,33 +112,44 @@ impl StepCache {
         if setup.integrator != Integrator::Exponential {
             return model
                 .pose_acceleration_and_phi(terms, current)
+                .map(Some)
                 .map_err(singular_mass);
         }
         let step_leg_mass_kg = setup.step_leg_masses(&s.limited.limiting);
+        let step_factor = &mut self.step_factor;
+        step_factor.leg_mass_kg = step_leg_mass_kg;
+        if setup.options.backlash.is_on() {
+            let [step_positive_definite] =
+                model.factor_loaded_mass(terms, [&step_leg_mass_kg], [&mut step_factor.factor]);
+            step_factor.positive_definite = step_positive_definite;
+            return if step_positive_definite {
+                Ok(None)
+            } else {
+                Err(DivergenceReason::SingularMassMatrix)
+            };
+        }
         let eq19_leg_mass = [model.actuator().reflected_mass_kg; 6];
         let mut eq19 = Ldlt6::ZERO;
-        let step_factor = &mut self.step_factor;
         let [eq19_positive_definite, step_positive_definite] = model.factor_loaded_mass(
             terms,
             [&eq19_leg_mass, &step_leg_mass_kg],
             [&mut eq19, &mut step_factor.factor],
         );
         step_factor.positive_definite = step_positive_definite;
-        step_factor.leg_mass_kg = step_leg_mass_kg;
         if !eq19_positive_definite {
             return Err(DivergenceReason::SingularMassMatrix);
         }
         let phi = model.leg_force_without_acceleration(terms, current);
-        Ok((model.solve_factored(terms, &eq19, &phi), phi))
+        Ok(Some((model.solve_factored(terms, &eq19, &phi), phi)))
     }
 
     /// Writes the outputs and `[kinetic, potential, magnetic]` energies at `s` (`self.terms` =
-    /// `Model::terms` at `s`, `(acceleration, phi)` its eq. 19 acceleration and Φ).
+    /// `Model::terms` at `s`, `eq19` its eq. 19 acceleration and Φ, `None` with backlash).
     fn write_outputs(
         &mut self,
         setup: &StepSetup,
         s: &State,
-        (acceleration, phi): (&[f64; 6], &[f64; 6]),
+        eq19: Option<(&[f64; 6], &[f64; 6])>,
     ) {
         let (model, backlash) = (&setup.model, &setup.options.backlash);
         let (terms, outputs) = (&self.terms, &mut self.outputs);
@@ -159,12 +175,17 @@ impl StepCache {
             *m = model.measured_leg_length_m(sensed);
         }
         outputs.current_a = s.shown.current_a;
-        let rotor_rate = if backlash_on {
-            outputs.actuator_force_n = s.backlash.contact_force_n;
-            &s.backlash.motor_rate_m_s
-        } else {
-            outputs.actuator_force_n = model.actuator_force_from_phi_n(terms, phi, acceleration);
-            &terms.leg_rate_m_s
+        // `eq19` is `None` exactly with backlash, which needs the exponential integrator.
+        let rotor_rate = match eq19 {
+            Some((acceleration, phi)) => {
+                outputs.actuator_force_n =
+                    model.actuator_force_from_phi_n(terms, phi, acceleration);
+                &terms.leg_rate_m_s
+            }
+            None => {
+                outputs.actuator_force_n = s.backlash.contact_force_n;
+                &s.backlash.motor_rate_m_s
+            }
         };
         let rigid_j = 0.5
             * crate::linalg::dot6(

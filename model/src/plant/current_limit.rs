@@ -6,25 +6,19 @@ use super::exponential::CurrentDecay;
 use super::setup::StepSetup;
 use super::state::State;
 use super::DivergenceReason;
-use crate::dynamics::{ActuatorConstants, DynamicsTerms};
-
-/// What a leg limited by [`Driver`]'s current limit takes off its mass in the exponential
-/// step's matrix: its back-EMF damping `h·(1 − φ)(K_t/K_a)(K_b 2πn/p)/R`, kg.
-fn limited_mass_change_kg(a: &ActuatorConstants, phi: f64, h: f64) -> f64 {
-    h * (1.0 - phi) * a.force_per_current_n_per_a * a.back_emf_v_s_per_m / a.resistance_ohm
-}
+use crate::dynamics::DynamicsTerms;
 
 impl StepSetup {
     /// The leg masses of the exponential step's matrix for the next step: `M_a/K_a + h·c_i`,
     /// and with a current limit, for the legs in `limiting`, without their back-EMF damping
     /// (the set [`StepSetup::rate_with_current_limit`] starts from).
     pub(super) fn step_leg_masses(&self, limiting: &[bool; 6]) -> [f64; 6] {
-        let mut mass = self.current_decay.leg_mass_kg;
+        let decay = &self.current_decay;
+        let mut mass = decay.leg_mass_kg;
         if self.driven() && self.options.driver.limits_current() {
-            let (phi, h) = (self.current_decay.phi, self.plant_step_s);
-            for (i, a) in self.model.leg_actuators().iter().enumerate() {
+            for i in 0..6 {
                 if limiting[i] {
-                    mass[i] -= limited_mass_change_kg(a, phi, h);
+                    mass[i] = decay.limited_leg_mass_kg[i];
                 }
             }
         }
@@ -119,6 +113,7 @@ impl StepSetup {
             decay,
             phi,
             leg_mass_kg,
+            limited_leg_mass_kg,
             ..
         } = self.current_decay;
         // The search starts from the legs the last step limited (usually the answer, whose
@@ -164,7 +159,7 @@ impl StepSetup {
                                 / a.resistance_ohm;
                             force[i] += k * (1.0 - phi) * (steady - free_steady);
                         }
-                        mass[i] -= limited_mass_change_kg(a, phi, h);
+                        mass[i] = limited_leg_mass_kg[i];
                     }
                 }
             }

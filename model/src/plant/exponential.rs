@@ -14,7 +14,8 @@ use crate::linalg::mat6_vec;
 /// What the exponential integrator's step keeps constant for a plant step, a model and a motor
 /// circuit (computed once, not every plant step): `e^{−hR/L}`, `φ = (1 − e^{−hR/L})/(hR/L)`,
 /// `τ = L/R`, each leg's damping along its axis `c_i` and the mass it adds there,
-/// `M_a/K_a + h·c_i`.
+/// `M_a/K_a + h·c_i`, and that mass for a leg held at the driver's current limit, without the
+/// back-EMF damping: `M_a/K_a + h·c_i − h(1 − φ)(K_t/K_a)(K_b 2πn/p)/R`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct CurrentDecay {
     pub(super) decay: f64,
@@ -22,6 +23,7 @@ pub(super) struct CurrentDecay {
     pub(super) time_constant_s: f64,
     pub(super) leg_damping_n_s_per_m: [f64; 6],
     pub(super) leg_mass_kg: [f64; 6],
+    pub(super) limited_leg_mass_kg: [f64; 6],
 }
 
 impl CurrentDecay {
@@ -32,6 +34,7 @@ impl CurrentDecay {
         let phi = -(-exponent).exp_m1() / exponent;
         let mut leg_damping_n_s_per_m = [0.0; 6];
         let mut leg_mass_kg = [0.0; 6];
+        let mut limited_leg_mass_kg = [0.0; 6];
         for (i, a) in model.leg_actuators().iter().enumerate() {
             // c_i = (1 − φ)(K_t/K_a)(K_b 2πn/p)/R + N_a/K_a (see `StepSetup::exponential_step`).
             let electrical_damping = if driven {
@@ -41,6 +44,9 @@ impl CurrentDecay {
             };
             leg_damping_n_s_per_m[i] = electrical_damping + a.reflected_damping_n_s_per_m;
             leg_mass_kg[i] = a.reflected_mass_kg + h * leg_damping_n_s_per_m[i];
+            limited_leg_mass_kg[i] = leg_mass_kg[i]
+                - h * (1.0 - phi) * a.force_per_current_n_per_a * a.back_emf_v_s_per_m
+                    / a.resistance_ohm;
         }
         CurrentDecay {
             decay: (-exponent).exp(),
@@ -48,6 +54,7 @@ impl CurrentDecay {
             time_constant_s: actuator.electrical_time_constant_s(),
             leg_damping_n_s_per_m,
             leg_mass_kg,
+            limited_leg_mass_kg,
         }
     }
 }
