@@ -177,10 +177,14 @@ impl StepSetup {
                 step.leg_rate =
                     self.rate_with_backlash(s, terms, &drive, h, (start, &mut statics), next)?;
             } else if self.options.screw_friction.is_on() {
-                let friction =
-                    self.rate_with_friction(s, terms, (&force, &mass), h, start, &mut statics)?;
-                (next.shown.pose_rate, step.leg_rate, next.friction_force_n) =
-                    (friction.rate, friction.leg_rate, friction.force_n);
+                step.leg_rate = self.rate_with_friction(
+                    s,
+                    terms,
+                    (&force, &mass),
+                    h,
+                    (start, &mut statics),
+                    next,
+                )?;
             } else {
                 (next.shown.pose_rate, step.leg_rate) =
                     self.frictionless_rate(s, terms, (&force, &mass), h, start)?;

@@ -225,9 +225,7 @@ impl StepSetup {
             let drive = self.backlash_drive(s, voltage_v);
             self.rate_with_backlash(s, terms, &drive, h, (start, &mut None), next)
         } else if self.options.screw_friction.is_on() {
-            let step = self.rate_with_friction(s, terms, forces, h, start, &mut None)?;
-            (next.shown.pose_rate, next.friction_force_n) = (step.rate, step.force_n);
-            Ok(step.leg_rate)
+            self.rate_with_friction(s, terms, forces, h, (start, &mut None), next)
         } else {
             let leg_rate;
             (next.shown.pose_rate, leg_rate) =

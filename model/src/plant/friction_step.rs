@@ -10,27 +10,16 @@ use crate::dynamics::DynamicsTerms;
 use crate::friction::solve_friction;
 use crate::linalg::{lu_solve6_transposed, mat6_vec, Ldlt6, SingularMatrix};
 
-/// [`StepSetup::rate_with_friction`]'s result: `Ẋ⁺`, `L̇⁺ = J·Ẋ⁺` and the friction forces `λ`, N.
-pub(super) struct FrictionStep {
-    pub(super) rate: [f64; 6],
-    pub(super) leg_rate: [f64; 6],
-    pub(super) force_n: [f64; 6],
-}
-
-impl FrictionStep {
-    /// Every leg stuck: the platform at rest (`Ẋ⁺ = 0` exactly), held by `force_n`.
-    pub(super) fn stuck(force_n: [f64; 6]) -> FrictionStep {
-        FrictionStep {
-            rate: [0.0; 6],
-            leg_rate: [0.0; 6],
-            force_n,
-        }
-    }
+/// Every leg stuck: the platform at rest (`Ẋ⁺ = 0` exactly, written into `next`), held by
+/// `force_n`; returns `L̇⁺ = 0`.
+fn stuck(next: &mut State, force_n: [f64; 6]) -> [f64; 6] {
+    (next.shown.pose_rate, next.friction_force_n) = ([0.0; 6], force_n);
+    [0.0; 6]
 }
 
 impl StepSetup {
-    /// The exponential step's end-of-step rate `Ẋ⁺` with the screw friction forces `λ` of
-    /// [`ScrewFriction`], the leg rates `L̇⁺ = J·Ẋ⁺` and `λ` (`leg_force`: every other leg
+    /// The exponential step's end-of-step leg rates `L̇⁺ = J·Ẋ⁺` with the screw friction forces
+    /// `λ` of [`ScrewFriction`], `Ẋ⁺` and `λ` written into `next` (`leg_force`: every other leg
     /// force of the step). The step is
     /// linear in `λ`: `Ẋ⁺ = Ẋ⁺_free + h·A⁻¹Jᵀλ` with `A = M + Jᵀ·diag(leg_mass)·J`, so
     /// `L̇⁺ = L̇⁺_free + W·λ`, `W = h·J·A⁻¹·Jᵀ`, and `λ` is the box-constrained solution of
@@ -46,14 +35,14 @@ impl StepSetup {
         terms: &DynamicsTerms,
         (leg_force, leg_mass): (&[f64; 6], &[f64; 6]),
         h: f64,
-        start: Option<&StepFactor>,
-        statics: &mut Option<[f64; 6]>,
-    ) -> Result<FrictionStep, DivergenceReason> {
+        (start, statics): (Option<&StepFactor>, &mut Option<[f64; 6]>),
+        next: &mut State,
+    ) -> Result<[f64; 6], DivergenceReason> {
         let friction = &self.options.screw_friction;
         let leg_rate = &terms.leg_rate_m_s;
         let bound = friction.bounds_n(leg_rate);
         if let Some(held) = self.held_by_friction(s, terms, leg_force, &bound, statics)? {
-            return Ok(FrictionStep::stuck(held));
+            return Ok(stuck(next, held));
         }
         let mut local = None;
         let factor = match start {
@@ -87,11 +76,8 @@ impl StepSetup {
             std::array::from_fn(|i| s.shown.pose_rate[i] + h * acceleration[i]);
         let rate_after = mat6_vec(&terms.jacobian, &rate);
         if (0..6).all(|i| bound[i] == 0.0 || rate_after[i] * leg_rate[i] > 0.0) {
-            return Ok(FrictionStep {
-                rate,
-                leg_rate: rate_after,
-                force_n: guess,
-            });
+            (next.shown.pose_rate, next.friction_force_n) = (rate, guess);
+            return Ok(rate_after);
         }
         // Column j of h·A⁻¹Jᵀ is h·A⁻¹ times row j of J.
         let mut columns = [[0.0; 6]; 6];
@@ -113,7 +99,7 @@ impl StepSetup {
         }
         let (lambda, all_stuck) = solve_friction(&w, &v_free, &bound, &s.friction_force_n);
         if all_stuck {
-            return Ok(FrictionStep::stuck(lambda));
+            return Ok(stuck(next, lambda));
         }
         for j in 0..6 {
             let change = lambda[j] - guess[j];
@@ -121,11 +107,8 @@ impl StepSetup {
                 rate[k] += columns[j][k] * change;
             }
         }
-        Ok(FrictionStep {
-            rate,
-            leg_rate: mat6_vec(&terms.jacobian, &rate),
-            force_n: lambda,
-        })
+        (next.shown.pose_rate, next.friction_force_n) = (rate, lambda);
+        Ok(mat6_vec(&terms.jacobian, &rate))
     }
 
     /// With [`ScrewFriction`], at rest: the forces `λ = J⁻ᵀ(VẊ + G) − force` that hold every leg
