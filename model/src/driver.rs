@@ -126,6 +126,7 @@ impl Driver {
             counts,
             // Exact: each count is a power of two.
             inverse_counts: counts.map(|c| if c > 0.0 { 1.0 / c } else { 0.0 }),
+            counts_per_volt: counts.map(|c| c / supply_v),
             quantises: self.quantises(),
             dead_time_loss_v: self
                 .has_dead_time()
@@ -153,6 +154,9 @@ pub(crate) struct Bridges {
     counts: [f64; 6],
     /// `2^−N` of each leg (0 for a continuous duty).
     inverse_counts: [f64; 6],
+    /// `2^N/V_supply` of each leg, rounded: [`on_pwm_grid`]'s count from a product instead of
+    /// a quotient where that cannot change it.
+    counts_per_volt: [f64; 6],
     quantises: bool,
     /// [`Driver::dead_time_loss_v`] of each leg, with a dead time.
     dead_time_loss_v: Option<[f64; 6]>,
@@ -168,8 +172,10 @@ impl Bridges {
         let mut applied = command_v.map(|v| v.clamp(-supply_v, supply_v));
         if self.quantises {
             for (leg, a) in applied.iter_mut().enumerate() {
-                if self.counts[leg] > 0.0 {
-                    *a = on_pwm_grid(*a, supply_v, self.counts[leg], self.inverse_counts[leg]);
+                let counts = self.counts[leg];
+                if counts > 0.0 {
+                    let count = pwm_count(*a, supply_v, counts, self.counts_per_volt[leg]);
+                    *a = count.copysign(*a) * self.inverse_counts[leg] * supply_v;
                 }
             }
         }
@@ -193,6 +199,24 @@ fn on_pwm_grid(voltage_v: f64, supply_v: f64, counts: f64, inverse_counts: f64) 
     let count = round_half_away(voltage_v.abs() / supply_v * counts).min(counts);
     // Multiplying by `2^−N` is dividing by `2^N`, exactly.
     count.copysign(voltage_v) * inverse_counts * supply_v
+}
+
+/// How far from a tie `|V|·(2^N/V_supply)` must be for its nearest integer to be that of
+/// `(|V|/V_supply)·2^N`: the two differ by at most 3 rounding errors of a value ≤ 2^16,
+/// below 2.2e-11.
+const PWM_TIE_MARGIN: f64 = 1e-6;
+
+/// [`on_pwm_grid`]'s count `n`, bit for bit, from the product `|V|·counts_per_volt` (a
+/// multiplication instead of a division) when it is not within [`PWM_TIE_MARGIN`] of a tie.
+fn pwm_count(voltage_v: f64, supply_v: f64, counts: f64, counts_per_volt: f64) -> f64 {
+    let x = voltage_v.abs() * counts_per_volt;
+    let nearest = (x + TWO_POW_52) - TWO_POW_52;
+    let count = if ((x - nearest).abs() - 0.5).abs() > PWM_TIE_MARGIN {
+        nearest
+    } else {
+        round_half_away(voltage_v.abs() / supply_v * counts)
+    };
+    count.min(counts)
 }
 
 /// `2^52`: adding it to `0 ≤ x < 2^52` leaves no bit below the units, so the sum is `x` rounded
@@ -252,6 +276,39 @@ mod tests {
                 for ulps in -2i64..=2 {
                     let x = f64::from_bits((x.to_bits() as i64 + ulps).max(0) as u64);
                     assert_eq!(round_half_away(x).to_bits(), x.round().to_bits(), "{x:e}");
+                }
+            }
+        }
+    }
+
+    /// The bridges' count from a product is the quotient's, bit for bit: at every tie of the
+    /// finest resolution and its neighbours, and across the range for every resolution.
+    #[test]
+    fn the_bridges_count_as_the_duty_formula_does() {
+        for supply_v in [24.0, 12.0, 13.8, 3.3] {
+            let driver = Driver {
+                pwm_bits: [16, 1, 5, 10, 12, 0],
+                ..Driver::default()
+            };
+            let bridges = driver.bridges(supply_v);
+            let mut voltages = Vec::new();
+            for n in 0..=1u32 << MAX_PWM_BITS {
+                let tie = (f64::from(n) + 0.5) / 65_536.0 * supply_v;
+                for ulps in -3i64..=3 {
+                    voltages.push(f64::from_bits((tie.to_bits() as i64 + ulps) as u64));
+                }
+            }
+            for k in 0..=200_000 {
+                voltages.push(supply_v * (f64::from(k) / 100_000.0 - 1.0));
+            }
+            for v in voltages.into_iter().filter(|v| v.abs() <= supply_v) {
+                let applied = bridges.voltages_v(&[v; 6], &[0.0; 6]);
+                for leg in 0..6 {
+                    assert_eq!(
+                        applied[leg].to_bits(),
+                        driver.pwm_voltage_v(leg, v, supply_v).to_bits(),
+                        "leg {leg}, {v:e} V of {supply_v} V"
+                    );
                 }
             }
         }
