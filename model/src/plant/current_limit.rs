@@ -97,6 +97,8 @@ impl StepSetup {
     /// back-EMF of the limit's tests and voltages is the motor side's, `K_b(2πn/p)·u⁺`.
     /// Writes `Ẋ⁺`, the voltages and limited legs, the friction forces and the backlash contacts
     /// into `next` (`s` with, at most, a step's results written in).
+    // Out of line: most steps start with no leg limited and do not need it.
+    #[inline(never)]
     pub(super) fn rate_with_current_limit(
         &self,
         s: &State,
