@@ -25,6 +25,9 @@ pub(super) struct StepCache {
     /// The matrix does not depend on the voltages, so it is factorised together with eq. 19's
     /// at the outputs, and the next step only solves with it.
     pub(super) step_factor: StepFactor,
+    /// The screw friction's stuck test's `J⁻ᵀ(VẊ + G)` at `terms`, once a plant step at rest
+    /// has solved it (a platform held at rest keeps its terms, and this, from period to period).
+    pub(super) held_statics: Option<[f64; 6]>,
     /// The outputs at `s`.
     pub(super) outputs: PlantOutputs,
     /// `[kinetic, potential, magnetic]` at `s`, J.
@@ -65,6 +68,7 @@ impl StepCache {
                 positive_definite: false,
                 leg_mass_kg: [0.0; 6],
             },
+            held_statics: None,
             outputs: PlantOutputs {
                 t_s: 0.0,
                 pose: [0.0; 6],

@@ -105,7 +105,7 @@ impl StepSetup {
         terms: &DynamicsTerms,
         (leg_force, voltage_v): (&[f64; 6], &[f64; 6]),
         h: f64,
-        start: Option<&StepFactor>,
+        (start, statics): (Option<&StepFactor>, &mut Option<[f64; 6]>),
         next: &mut State,
     ) -> Result<LimitedCurrents, DivergenceReason> {
         let legs = self.model.leg_actuators();
@@ -134,8 +134,6 @@ impl StepSetup {
             free_steady_a: [0.0; 6],
         };
         let backlash = self.options.backlash.is_on();
-        // The stuck test's statics `J⁻ᵀ(VẊ + G)` depend on the state only: solved once.
-        let mut statics = None;
         for _ in 0..LIMIT_ROUNDS {
             let mut force = *leg_force;
             let mut mass = leg_mass_kg;
@@ -177,14 +175,14 @@ impl StepSetup {
                 }
                 drive.mass = mass;
                 step.leg_rate =
-                    self.rate_with_backlash(s, terms, &drive, h, (start, &mut statics), next)?;
+                    self.rate_with_backlash(s, terms, &drive, h, (start, &mut *statics), next)?;
             } else if self.options.screw_friction.is_on() {
                 step.leg_rate = self.rate_with_friction(
                     s,
                     terms,
                     (&force, &mass),
                     h,
-                    (start, &mut statics),
+                    (start, &mut *statics),
                     next,
                 )?;
             } else {

@@ -70,14 +70,16 @@ impl StepSetup {
     /// with `c_i = (1 − φ)(K_t/K_a)(K_b 2πn/p)/R + N_a/K_a` of leg i's motor; then
     /// `Ẋ⁺ = Ẋ + hẌ`, `X⁺ = X + hẊ⁺`, `I⁺ = I_ss + (I − I_ss)e^{−a}`.
     /// `start`: `s` is the state the outputs were shown for, whose envelope is checked, with
-    /// the step's matrix factorised there ([`StepCache::derive`]).
+    /// the step's matrix factorised there ([`StepCache::derive`]). `statics`: the screw
+    /// friction's stuck test's `J⁻ᵀ(VẊ + G)` at `terms` if solved already (`None`: not yet),
+    /// kept for the steps after while the terms stay.
     pub(super) fn exponential_step(
         &self,
         s: &State,
         terms: &DynamicsTerms,
         voltage_v: &[f64; 6],
         h: f64,
-        start: Option<&StepFactor>,
+        (start, statics): (Option<&StepFactor>, &mut Option<[f64; 6]>),
     ) -> Result<State, DivergenceReason> {
         let legs = self.model.leg_actuators();
         // R is the same on every leg.
@@ -127,7 +129,7 @@ impl StepSetup {
                 terms,
                 voltage_v,
                 (&leg_force, &leg_mass),
-                start,
+                (start, &mut *statics),
                 &mut next,
             )?;
             if limits {
@@ -147,7 +149,7 @@ impl StepSetup {
                 terms,
                 (&leg_force, voltage_v),
                 h,
-                start,
+                (start, statics),
                 &mut next,
             )?;
             leg_rate_next = step.leg_rate;
@@ -217,15 +219,15 @@ impl StepSetup {
         terms: &DynamicsTerms,
         voltage_v: &[f64; 6],
         forces: (&[f64; 6], &[f64; 6]),
-        start: Option<&StepFactor>,
+        (start, statics): (Option<&StepFactor>, &mut Option<[f64; 6]>),
         next: &mut State,
     ) -> Result<[f64; 6], DivergenceReason> {
         let h = self.plant_step_s;
         if self.options.backlash.is_on() {
             let drive = self.backlash_drive(s, voltage_v);
-            self.rate_with_backlash(s, terms, &drive, h, (start, &mut None), next)
+            self.rate_with_backlash(s, terms, &drive, h, (start, statics), next)
         } else if self.options.screw_friction.is_on() {
-            self.rate_with_friction(s, terms, forces, h, (start, &mut None), next)
+            self.rate_with_friction(s, terms, forces, h, (start, statics), next)
         } else {
             let leg_rate;
             (next.shown.pose_rate, leg_rate) =

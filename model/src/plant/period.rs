@@ -29,6 +29,8 @@ impl StepSetup {
         let mut s = state.clone();
         // Whether `next_cache.terms` holds the terms at `s` (else `cache.terms` does).
         let mut terms_moved = false;
+        // The stuck test's statics at those terms, if solved.
+        let mut statics = cache.held_statics;
         for substep in 0..substeps {
             let terms = if terms_moved {
                 &next_cache.terms
@@ -42,7 +44,7 @@ impl StepSetup {
                 // envelope is checked and its matrix factorised (`StepCache::derive`).
                 Integrator::Exponential => {
                     let start = (substep == 0).then_some(&cache.step_factor);
-                    self.exponential_step(&s, terms, applied, h, start)
+                    self.exponential_step(&s, terms, applied, h, (start, &mut statics))
                 }
             };
             let mut next = result.map_err(|reason| self.diverged(reason, &s))?;
@@ -59,11 +61,13 @@ impl StepSetup {
                 self.model
                     .terms_into(&s.shown.pose, &s.shown.pose_rate, &mut next_cache.terms);
                 terms_moved = true;
+                statics = None;
             }
         }
         if !terms_moved {
             next_cache.terms = cache.terms;
         }
+        next_cache.held_statics = statics;
         next_cache
             .derive(self, &s)
             .map_err(|reason| self.diverged(reason, &s))?;
