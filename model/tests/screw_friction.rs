@@ -62,6 +62,45 @@ fn stiction_holds_the_platform_exactly_without_chattering() {
     }
 }
 
+/// Held again after moving, the friction force is the statics of the new pose, not of the old
+/// one: stuck at home (the statics solved there), pushed up past breakaway, then left at 0 V to
+/// slide down until it sticks at another pose, where each leg's friction force is that pose's
+/// `J⁻ᵀG` (its hold voltage's force) to 1e-9 N.
+#[test]
+fn stuck_again_elsewhere_the_friction_holds_the_new_poses_statics() {
+    let params = Params::default();
+    let mut plant = plant_with(screw_friction_on_every_leg(), H);
+    plant.step(&[0.0; 6], 0.1).unwrap();
+    assert!(!moved(&plant));
+    let hold = hold_voltages(&params, &params.home.as_pose()).unwrap();
+    let push = hold.map(|v| v + volts_for_force(STATIC_N + 5.0));
+    plant.step(&push, 0.3).unwrap();
+    let mut stuck_periods = 0;
+    for _ in 0..2000 {
+        plant.step(&[0.0; 6], H).unwrap();
+        stuck_periods = if plant.state().pose_rate == [0.0; 6] {
+            stuck_periods + 1
+        } else {
+            0
+        };
+        if stuck_periods == 20 {
+            break;
+        }
+    }
+    assert_eq!(stuck_periods, 20, "the platform did not stick again");
+    let pose = plant.state().pose;
+    let home = params.home.as_pose();
+    assert!((pose[2] - home[2]).abs() > 1e-4, "it did not move: {pose:?}");
+    let hold_there = hold_voltages(&params, &pose).unwrap();
+    for (f, v) in plant.screw_friction_force_n().iter().zip(hold_there) {
+        let statics = v / volts_for_force(1.0);
+        assert!(
+            (f - statics).abs() < 1e-9,
+            "friction {f} N, statics there {statics} N"
+        );
+    }
+}
+
 /// One leg's breakaway voltage (the other legs stuck) is `V_hold + R·F_s/(K_t/K_a)` upwards
 /// and `V_hold − R·F_s/(K_t/K_a)` downwards: a millivolt inside, the platform stays exactly at
 /// rest for 1 s; a millivolt outside, it moves within 0.1 s.
