@@ -57,11 +57,6 @@ impl Driver {
         self.current_limit_a.iter().any(|&i| i > 0.0)
     }
 
-    /// Whether any leg quantises its duty.
-    pub fn quantises(&self) -> bool {
-        self.pwm_bits.iter().any(|&b| b > 0)
-    }
-
     /// Whether any leg has a dead time.
     pub fn has_dead_time(&self) -> bool {
         self.dead_time_s.iter().any(|&t| t > 0.0)
@@ -127,7 +122,6 @@ impl Driver {
             // Exact: each count is a power of two.
             inverse_counts: counts.map(|c| if c > 0.0 { 1.0 / c } else { 0.0 }),
             counts_per_volt: counts.map(|c| c / supply_v),
-            quantises: self.quantises(),
             dead_time_loss_v: self
                 .has_dead_time()
                 .then(|| std::array::from_fn(|leg| self.dead_time_loss_v(leg, supply_v))),
@@ -142,7 +136,12 @@ impl Driver {
             return voltage_v;
         }
         let counts = f64::from(1u32 << bits);
-        on_pwm_grid(voltage_v, supply_v, counts, 1.0 / counts)
+        count_voltage_v(
+            duty_count(voltage_v, supply_v, counts),
+            voltage_v,
+            1.0 / counts,
+            supply_v,
+        )
     }
 }
 
@@ -154,10 +153,9 @@ pub(crate) struct Bridges {
     counts: [f64; 6],
     /// `2^−N` of each leg (0 for a continuous duty).
     inverse_counts: [f64; 6],
-    /// `2^N/V_supply` of each leg, rounded: [`on_pwm_grid`]'s count from a product instead of
-    /// a quotient where that cannot change it.
+    /// `2^N/V_supply` of each leg, rounded: [`duty_count`] from a product instead of a
+    /// quotient where that cannot change it.
     counts_per_volt: [f64; 6],
-    quantises: bool,
     /// [`Driver::dead_time_loss_v`] of each leg, with a dead time.
     dead_time_loss_v: Option<[f64; 6]>,
 }
@@ -170,13 +168,11 @@ impl Bridges {
     pub(crate) fn voltages_v(&self, command_v: &[f64; 6], current_a: &[f64; 6]) -> [f64; 6] {
         let supply_v = self.supply_v;
         let mut applied = command_v.map(|v| v.clamp(-supply_v, supply_v));
-        if self.quantises {
-            for (leg, a) in applied.iter_mut().enumerate() {
-                let counts = self.counts[leg];
-                if counts > 0.0 {
-                    let count = pwm_count(*a, supply_v, counts, self.counts_per_volt[leg]);
-                    *a = count.copysign(*a) * self.inverse_counts[leg] * supply_v;
-                }
+        for (leg, a) in applied.iter_mut().enumerate() {
+            let counts = self.counts[leg];
+            if counts > 0.0 {
+                let count = pwm_count(*a, supply_v, counts, self.counts_per_volt[leg]);
+                *a = count_voltage_v(count, *a, self.inverse_counts[leg], supply_v);
             }
         }
         if let Some(loss_v) = &self.dead_time_loss_v {
@@ -193,11 +189,15 @@ impl Bridges {
     }
 }
 
-/// `voltage_v` (within ±`supply_v`) on the grid of `counts = 2^N` counts over the supply
-/// (`inverse_counts = 2^−N`): `sign(V)·(n/2^N)·V_supply`, `n = round(|V|/V_supply·2^N)`.
-fn on_pwm_grid(voltage_v: f64, supply_v: f64, counts: f64, inverse_counts: f64) -> f64 {
-    let count = round_half_away(voltage_v.abs() / supply_v * counts).min(counts);
-    // Multiplying by `2^−N` is dividing by `2^N`, exactly.
+/// The duty's count of `voltage_v` (within ±`supply_v`) on a grid of `counts = 2^N` counts
+/// over the supply: `n = round(|V|/V_supply·2^N)` (nearest, ties away from zero), at most `2^N`.
+fn duty_count(voltage_v: f64, supply_v: f64, counts: f64) -> f64 {
+    round_half_away(voltage_v.abs() / supply_v * counts).min(counts)
+}
+
+/// The voltage of count `n` on that grid (`inverse_counts = 2^−N`), with the sign of
+/// `voltage_v`: `sign(V)·n·2^−N·V_supply` (multiplying by `2^−N` is dividing by `2^N`, exactly).
+fn count_voltage_v(count: f64, voltage_v: f64, inverse_counts: f64, supply_v: f64) -> f64 {
     count.copysign(voltage_v) * inverse_counts * supply_v
 }
 
@@ -206,28 +206,32 @@ fn on_pwm_grid(voltage_v: f64, supply_v: f64, counts: f64, inverse_counts: f64) 
 /// below 2.2e-11.
 const PWM_TIE_MARGIN: f64 = 1e-6;
 
-/// [`on_pwm_grid`]'s count `n`, bit for bit, from the product `|V|·counts_per_volt` (a
-/// multiplication instead of a division) when it is not within [`PWM_TIE_MARGIN`] of a tie.
+/// [`duty_count`], bit for bit, from the product `|V|·counts_per_volt` (a multiplication
+/// instead of a division) when it is not within [`PWM_TIE_MARGIN`] of a tie.
 fn pwm_count(voltage_v: f64, supply_v: f64, counts: f64, counts_per_volt: f64) -> f64 {
     let x = voltage_v.abs() * counts_per_volt;
-    let nearest = (x + TWO_POW_52) - TWO_POW_52;
-    let count = if ((x - nearest).abs() - 0.5).abs() > PWM_TIE_MARGIN {
-        nearest
+    let nearest = round_half_even(x);
+    if ((x - nearest).abs() - 0.5).abs() > PWM_TIE_MARGIN {
+        nearest.min(counts)
     } else {
-        round_half_away(voltage_v.abs() / supply_v * counts)
-    };
-    count.min(counts)
+        duty_count(voltage_v, supply_v, counts)
+    }
 }
 
 /// `2^52`: adding it to `0 ≤ x < 2^52` leaves no bit below the units, so the sum is `x` rounded
 /// to the nearest integer, ties to even.
 const TWO_POW_52: f64 = 4_503_599_627_370_496.0;
 
+/// The nearest integer to `0 ≤ x < 2^52`, ties to even: `(x + 2^52) − 2^52`.
+fn round_half_even(x: f64) -> f64 {
+    (x + TWO_POW_52) - TWO_POW_52
+}
+
 /// `x.round()` for `0 ≤ x < 2^52` (nearest integer, ties away from zero), without the library
-/// call `f64::round` compiles to on baseline x86-64: `(x + 2^52) − 2^52` rounds ties to even,
-/// and the one tie it rounds down, `x − n = ½`, is moved up (the difference is exact).
+/// call `f64::round` compiles to on baseline x86-64: [`round_half_even`], with the one tie it
+/// rounds down, `x − n = ½`, moved up (the difference is exact).
 fn round_half_away(x: f64) -> f64 {
-    let nearest = (x + TWO_POW_52) - TWO_POW_52;
+    let nearest = round_half_even(x);
     if x - nearest == 0.5 {
         nearest + 1.0
     } else {

@@ -90,7 +90,10 @@ fn stuck_again_elsewhere_the_friction_holds_the_new_poses_statics() {
     assert_eq!(stuck_periods, 20, "the platform did not stick again");
     let pose = plant.state().pose;
     let home = params.home.as_pose();
-    assert!((pose[2] - home[2]).abs() > 1e-4, "it did not move: {pose:?}");
+    assert!(
+        (pose[2] - home[2]).abs() > 1e-4,
+        "it did not move: {pose:?}"
+    );
     let hold_there = hold_voltages(&params, &pose).unwrap();
     for (f, v) in plant.screw_friction_force_n().iter().zip(hold_there) {
         let statics = v / volts_for_force(1.0);

@@ -8,7 +8,7 @@ use super::state::State;
 use super::DivergenceReason;
 use crate::dynamics::DynamicsTerms;
 use crate::friction::solve_friction;
-use crate::linalg::{mat6_vec, Ldlt6, SingularMatrix};
+use crate::linalg::{mat6_vec, Ldlt6};
 
 /// The electrical drive of each leg over one exponential step, as [`StepSetup::rate_with_backlash`]
 /// takes it: the force the current pushes the motor side with, `electrical` (N, without the
@@ -301,31 +301,6 @@ impl StepSetup {
         }
         (next.shown.pose_rate, next.friction_force_n) = (rate, lambda);
         Ok(Some(leg_rate_next))
-    }
-
-    /// The step's matrix for the leg masses `mass`: `start`'s factorisation if it was made with
-    /// them, else `mass`'s factorised into `local` (left as it is in the first case).
-    fn factor_for<'a>(
-        &self,
-        terms: &DynamicsTerms,
-        start: Option<&'a StepFactor>,
-        mass: &[f64; 6],
-        local: &'a mut Option<Ldlt6>,
-    ) -> Result<&'a Ldlt6, DivergenceReason> {
-        match start {
-            Some(start) if start.leg_mass_kg == *mass => start.result(),
-            _ => {
-                let local = local.insert(Ldlt6::ZERO);
-                let [positive_definite] =
-                    self.model.factor_loaded_mass(terms, [mass], [&mut *local]);
-                if positive_definite {
-                    Ok(&*local)
-                } else {
-                    Err(SingularMatrix)
-                }
-            }
-        }
-        .map_err(|_| DivergenceReason::SingularMassMatrix)
     }
 
     /// [`StepSetup::rate_with_backlash`]'s friction for one engaged set (`side`) and the step's

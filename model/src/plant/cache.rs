@@ -90,7 +90,7 @@ impl StepCache {
     /// outputs and the stored energies.
     pub(super) fn derive(&mut self, setup: &StepSetup, s: &State) -> Result<(), DivergenceReason> {
         let eq19 = self.output_dynamics(setup, s)?;
-        self.write_outputs(setup, s, eq19.as_ref().map(|(a, phi)| (a, phi)));
+        self.write_outputs(setup, s, eq19.as_ref());
         Ok(())
     }
 
@@ -149,12 +149,7 @@ impl StepCache {
 
     /// Writes the outputs and `[kinetic, potential, magnetic]` energies at `s` (`self.terms` =
     /// `Model::terms` at `s`, `eq19` its eq. 19 acceleration and Φ, `None` with backlash).
-    fn write_outputs(
-        &mut self,
-        setup: &StepSetup,
-        s: &State,
-        eq19: Option<(&[f64; 6], &[f64; 6])>,
-    ) {
+    fn write_outputs(&mut self, setup: &StepSetup, s: &State, eq19: Option<&Eq19>) {
         let (model, backlash) = (&setup.model, &setup.options.backlash);
         let (terms, outputs) = (&self.terms, &mut self.outputs);
         outputs.t_s = s.shown.t_s;

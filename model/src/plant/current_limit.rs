@@ -2,7 +2,7 @@
 //! at `±I_max` through eq. 8's closed form, the limited set found by rounds.
 
 use super::cache::StepFactor;
-use super::exponential::CurrentDecay;
+use super::exponential::{steady_current_a, CurrentDecay, StepForces};
 use super::setup::StepSetup;
 use super::state::State;
 use super::DivergenceReason;
@@ -39,13 +39,13 @@ impl StepSetup {
         motor_rate: &[f64; 6],
     ) -> Option<[f64; 6]> {
         let limit = &self.options.driver.current_limit_a;
-        let decay = self.current_decay.decay;
         let mut steady_a = [0.0; 6];
         for (i, a) in self.model.leg_actuators().iter().enumerate() {
-            let back_emf = a.back_emf_v_s_per_m * motor_rate[i];
-            let steady = (voltage_v[i] - back_emf) / a.resistance_ohm;
-            if limit[i] > 0.0 && (steady + (s.shown.current_a[i] - steady) * decay).abs() > limit[i]
-            {
+            let steady = steady_current_a(a, voltage_v[i], motor_rate[i]);
+            let end = self
+                .current_decay
+                .end_current_a(steady, s.shown.current_a[i]);
+            if limit[i] > 0.0 && end.abs() > limit[i] {
                 return None;
             }
             steady_a[i] = steady;
@@ -104,7 +104,6 @@ impl StepSetup {
         s: &State,
         terms: &DynamicsTerms,
         (leg_force, voltage_v): (&[f64; 6], &[f64; 6]),
-        h: f64,
         (start, statics): (Option<&StepFactor>, &mut Option<[f64; 6]>),
         next: &mut State,
     ) -> Result<LimitedCurrents, DivergenceReason> {
@@ -154,9 +153,8 @@ impl StepSetup {
                             (sign * limit[i] - s.shown.current_a[i] * decay) / (1.0 - decay);
                         step.steady_a[i] = steady;
                         if !backlash {
-                            let free_steady = (voltage_v[i]
-                                - a.back_emf_v_s_per_m * terms.leg_rate_m_s[i])
-                                / a.resistance_ohm;
+                            let free_steady =
+                                steady_current_a(a, voltage_v[i], terms.leg_rate_m_s[i]);
                             force[i] += k * (1.0 - phi) * (steady - free_steady);
                         }
                         mass[i] = limited_leg_mass_kg[i];
@@ -164,31 +162,24 @@ impl StepSetup {
                 }
             }
             let start = start.filter(|f| f.leg_mass_kg == mass);
-            if backlash {
-                let mut drive = self.backlash_drive(s, &command);
+            let drive;
+            let forces = if backlash {
+                let mut limited_drive = self.backlash_drive(s, &command);
                 for (i, a) in legs.iter().enumerate() {
                     if let LegLimit::Limited(_) = state[i] {
-                        drive.electrical[i] = a.force_per_current_n_per_a
+                        limited_drive.electrical[i] = a.force_per_current_n_per_a
                             * ((1.0 - phi) * step.steady_a[i] + phi * s.shown.current_a[i]);
-                        drive.damping[i] = a.reflected_damping_n_s_per_m;
+                        limited_drive.damping[i] = a.reflected_damping_n_s_per_m;
                     }
                 }
-                drive.mass = mass;
-                step.leg_rate =
-                    self.rate_with_backlash(s, terms, &drive, h, (start, &mut *statics), next)?;
-            } else if self.options.screw_friction.is_on() {
-                step.leg_rate = self.rate_with_friction(
-                    s,
-                    terms,
-                    (&force, &mass),
-                    h,
-                    (start, &mut *statics),
-                    next,
-                )?;
+                limited_drive.mass = mass;
+                drive = limited_drive;
+                StepForces::Backlash(&drive)
             } else {
-                (next.shown.pose_rate, step.leg_rate) =
-                    self.frictionless_rate(s, terms, (&force, &mass), h, start)?;
-            }
+                StepForces::Rigid(&force, &mass)
+            };
+            step.leg_rate =
+                self.end_of_step_rate(s, terms, forces, (start, &mut *statics), next)?;
             let mut changed = false;
             // The back-EMF follows the motor side.
             let motor_rate = if backlash {
@@ -197,13 +188,14 @@ impl StepSetup {
                 step.leg_rate
             };
             for (i, a) in legs.iter().enumerate() {
-                let back_emf = a.back_emf_v_s_per_m * motor_rate[i];
                 next.limited.voltage_v[i] = command[i];
                 let mut free_steady = None;
                 match state[i] {
                     LegLimit::Free if limit[i] > 0.0 => {
-                        let steady = (command[i] - back_emf) / a.resistance_ohm;
-                        let end = steady + (s.shown.current_a[i] - steady) * decay;
+                        let steady = steady_current_a(a, command[i], motor_rate[i]);
+                        let end = self
+                            .current_decay
+                            .end_current_a(steady, s.shown.current_a[i]);
                         if end.abs() > limit[i] {
                             state[i] = LegLimit::Limited(end.signum());
                             changed = true;
@@ -212,7 +204,8 @@ impl StepSetup {
                         }
                     }
                     LegLimit::Limited(sign) => {
-                        let v = a.resistance_ohm * step.steady_a[i] + back_emf;
+                        let v = a.resistance_ohm * step.steady_a[i]
+                            + a.back_emf_v_s_per_m * motor_rate[i];
                         next.limited.voltage_v[i] = v;
                         if sign * v > sign * voltage_v[i] {
                             state[i] = LegLimit::Free;
@@ -227,7 +220,7 @@ impl StepSetup {
                 }
                 if !matches!(state[i], LegLimit::Limited(_)) {
                     step.free_steady_a[i] = free_steady.unwrap_or_else(|| {
-                        (next.limited.voltage_v[i] - back_emf) / a.resistance_ohm
+                        steady_current_a(a, next.limited.voltage_v[i], motor_rate[i])
                     });
                 }
             }

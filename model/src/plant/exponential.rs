@@ -4,12 +4,13 @@
 //! and backlash solve the step's end-of-step rate (`friction_step.rs`, `current_limit.rs`,
 //! `backlash_step.rs`).
 
+use super::backlash_step::LegDrive;
 use super::cache::{check_envelope, StepFactor};
 use super::setup::StepSetup;
 use super::state::State;
 use super::DivergenceReason;
-use crate::dynamics::{DynamicsTerms, Model};
-use crate::linalg::mat6_vec;
+use crate::dynamics::{ActuatorConstants, DynamicsTerms, Model};
+use crate::linalg::{mat6_vec, Ldlt6, SingularMatrix};
 
 /// What the exponential integrator's step keeps constant for a plant step, a model and a motor
 /// circuit (computed once, not every plant step): `e^{−hR/L}`, `φ = (1 − e^{−hR/L})/(hR/L)`,
@@ -57,6 +58,28 @@ impl CurrentDecay {
             limited_leg_mass_kg,
         }
     }
+}
+
+impl CurrentDecay {
+    /// Eq. 8's current at the end of a plant step from `current_a` towards the steady current
+    /// `steady_a`: `I⁺ = I_ss + (I − I_ss)e^{−a}`, A.
+    pub(super) fn end_current_a(&self, steady_a: f64, current_a: f64) -> f64 {
+        steady_a + (current_a - steady_a) * self.decay
+    }
+}
+
+/// The forces of one exponential step as the effect that solves its rate takes them: with
+/// [`Backlash`](crate::Backlash) each leg's [`LegDrive`], else every other leg force of the step
+/// and the step's leg masses.
+pub(super) enum StepForces<'a> {
+    Backlash(&'a LegDrive),
+    Rigid(&'a [f64; 6], &'a [f64; 6]),
+}
+
+/// Eq. 8's steady current of a leg driven at `voltage_v` with its motor side at `motor_rate_m_s`
+/// along the leg: `I_ss = (V − K_b(2πn/p)·u)/R`, A.
+pub(super) fn steady_current_a(a: &ActuatorConstants, voltage_v: f64, motor_rate_m_s: f64) -> f64 {
+    (voltage_v - a.back_emf_v_s_per_m * motor_rate_m_s) / a.resistance_ohm
 }
 
 impl StepSetup {
@@ -124,14 +147,15 @@ impl StepSetup {
         let mut leg_rate_next = [0.0; 6];
         let mut limit_rounds = limits && s.limited.limiting.contains(&true);
         if !limit_rounds {
-            leg_rate_next = self.unlimited_rate(
-                s,
-                terms,
-                voltage_v,
-                (&leg_force, &leg_mass),
-                (start, &mut *statics),
-                &mut next,
-            )?;
+            let drive;
+            let forces = if backlash {
+                drive = self.backlash_drive(s, voltage_v);
+                StepForces::Backlash(&drive)
+            } else {
+                StepForces::Rigid(&leg_force, &leg_mass)
+            };
+            leg_rate_next =
+                self.end_of_step_rate(s, terms, forces, (start, &mut *statics), &mut next)?;
             if limits {
                 let motor_rate = if backlash {
                     &next.backlash.motor_rate_m_s
@@ -148,7 +172,6 @@ impl StepSetup {
                 s,
                 terms,
                 (&leg_force, voltage_v),
-                h,
                 (start, statics),
                 &mut next,
             )?;
@@ -168,7 +191,7 @@ impl StepSetup {
         let mut mean_current = [0.0; 6];
         let mut copper_integral_a2_s = 0.0;
         let limit = &self.options.driver.current_limit_a;
-        let applied = if driven && self.options.driver.limits_current() {
+        let applied = if limits {
             next.limited.voltage_v
         } else {
             *voltage_v
@@ -179,9 +202,7 @@ impl StepSetup {
                 let steady = match free_steady {
                     _ if limiting => limited_steady[i],
                     Some(free) => free[i],
-                    None => {
-                        (applied[i] - a.back_emf_v_s_per_m * motor_rate_next[i]) / a.resistance_ohm
-                    }
+                    None => steady_current_a(a, applied[i], motor_rate_next[i]),
                 };
                 let excess = s.shown.current_a[i] - steady;
                 mean_current[i] = steady + phi * excess;
@@ -208,32 +229,58 @@ impl StepSetup {
         Ok(next)
     }
 
-    /// The end-of-step leg rates `L̇⁺` of the step at `voltage_v` without the driver's current
-    /// limit, its `Ẋ⁺`, friction forces and backlash contacts written into `next`: with
-    /// [`Backlash`] [`StepSetup::rate_with_backlash`]'s, with [`ScrewFriction`]
-    /// [`StepSetup::rate_with_friction`]'s, else [`StepSetup::frictionless_rate`]'s (`leg_force`
-    /// and `leg_mass` as in [`StepSetup::exponential_step`]).
-    fn unlimited_rate(
+    /// The end-of-step leg rates `L̇⁺` of a step with `forces`, its `Ẋ⁺`, friction forces and
+    /// backlash contacts written into `next`: with [`Backlash`] [`StepSetup::rate_with_backlash`]'s,
+    /// with [`ScrewFriction`] [`StepSetup::rate_with_friction`]'s, else
+    /// [`StepSetup::frictionless_rate`]'s.
+    pub(super) fn end_of_step_rate(
         &self,
         s: &State,
         terms: &DynamicsTerms,
-        voltage_v: &[f64; 6],
-        forces: (&[f64; 6], &[f64; 6]),
+        forces: StepForces,
         (start, statics): (Option<&StepFactor>, &mut Option<[f64; 6]>),
         next: &mut State,
     ) -> Result<[f64; 6], DivergenceReason> {
         let h = self.plant_step_s;
-        if self.options.backlash.is_on() {
-            let drive = self.backlash_drive(s, voltage_v);
-            self.rate_with_backlash(s, terms, &drive, h, (start, statics), next)
-        } else if self.options.screw_friction.is_on() {
-            self.rate_with_friction(s, terms, forces, h, (start, statics), next)
-        } else {
-            let leg_rate;
-            (next.shown.pose_rate, leg_rate) =
-                self.frictionless_rate(s, terms, forces, h, start)?;
-            Ok(leg_rate)
+        match forces {
+            StepForces::Backlash(drive) => {
+                self.rate_with_backlash(s, terms, drive, h, (start, statics), next)
+            }
+            StepForces::Rigid(force, mass) if self.options.screw_friction.is_on() => {
+                self.rate_with_friction(s, terms, (force, mass), h, (start, statics), next)
+            }
+            StepForces::Rigid(force, mass) => {
+                let leg_rate;
+                (next.shown.pose_rate, leg_rate) =
+                    self.frictionless_rate(s, terms, (force, mass), h, start)?;
+                Ok(leg_rate)
+            }
         }
+    }
+
+    /// The step's matrix for the leg masses `mass`: `start`'s factorisation if it was made with
+    /// them, else `mass`'s factorised into `local` (left as it is in the first case).
+    pub(super) fn factor_for<'a>(
+        &self,
+        terms: &DynamicsTerms,
+        start: Option<&'a StepFactor>,
+        mass: &[f64; 6],
+        local: &'a mut Option<Ldlt6>,
+    ) -> Result<&'a Ldlt6, DivergenceReason> {
+        match start {
+            Some(start) if start.leg_mass_kg == *mass => start.result(),
+            _ => {
+                let local = local.insert(Ldlt6::ZERO);
+                let [positive_definite] =
+                    self.model.factor_loaded_mass(terms, [mass], [&mut *local]);
+                if positive_definite {
+                    Ok(&*local)
+                } else {
+                    Err(SingularMatrix)
+                }
+            }
+        }
+        .map_err(|_| DivergenceReason::SingularMassMatrix)
     }
 
     /// The end-of-step rate without friction or backlash: `Ẋ⁺ = Ẋ + hẌ` with `Ẍ` solved in the

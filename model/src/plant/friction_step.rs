@@ -8,7 +8,7 @@ use super::state::State;
 use super::DivergenceReason;
 use crate::dynamics::DynamicsTerms;
 use crate::friction::solve_friction;
-use crate::linalg::{lu_solve6_transposed, mat6_vec, Ldlt6, SingularMatrix};
+use crate::linalg::{lu_solve6_transposed, mat6_vec};
 
 /// Every leg stuck: the platform at rest (`Ẋ⁺ = 0` exactly, written into `next`), held by
 /// `force_n`; returns `L̇⁺ = 0`.
@@ -45,21 +45,7 @@ impl StepSetup {
             return Ok(stuck(next, held));
         }
         let mut local = None;
-        let factor = match start {
-            Some(factor) => factor.result(),
-            None => {
-                let local = local.insert(Ldlt6::ZERO);
-                let [positive_definite] =
-                    self.model
-                        .factor_loaded_mass(terms, [leg_mass], [&mut *local]);
-                if positive_definite {
-                    Ok(&*local)
-                } else {
-                    Err(SingularMatrix)
-                }
-            }
-        }
-        .map_err(|_| DivergenceReason::SingularMassMatrix)?;
+        let factor = self.factor_for(terms, start, leg_mass, &mut local)?;
         let guess: [f64; 6] = std::array::from_fn(|i| {
             if bound[i] > 0.0 && leg_rate[i] != 0.0 {
                 -bound[i] * leg_rate[i].signum()
